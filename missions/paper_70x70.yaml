@@ -1,0 +1,19 @@
+# The chapter's reference scenario: 70 x 70 m, 196 nodes 5 m apart, 6 random obstacles,
+# base station at the centre, 5 UAVs, beta = 1.
+name: paper-70x70
+origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
+area: {width_m: 70, height_m: 70}
+grid: {spacing_m: 5}
+base: {x_m: 32.5, y_m: 32.5}
+obstacles:
+  random: {count: 6, min_size_m: 5, max_size_m: 15, seed: 0}
+comm: {range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+coverage: {beta: 1.0, min_visits: 1}
+planner: {policy: chapter, solver: dual-ascent, seed: 0}
+uavs:
+  - {id: uav1, sysid: 1, url: "udpin://0.0.0.0:14540"}
+  - {id: uav2, sysid: 2, url: "udpin://0.0.0.0:14541"}
+  - {id: uav3, sysid: 3, url: "udpin://0.0.0.0:14542"}
+  - {id: uav4, sysid: 4, url: "udpin://0.0.0.0:14543"}
+  - {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}
+flight: {altitude_m: 10, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30}
