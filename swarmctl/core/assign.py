@@ -1,0 +1,38 @@
+"""Chain and spare nodes -> UAVs.
+
+The chain names nodes, not UAVs. The master keeps the master's node; every other node goes to
+the UAV that makes the total travel smallest (the Hungarian method on straight-line distances),
+so the swarm spends the least flight time rearranging. Ties resolve by mission order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+__all__ = ["assign_nodes"]
+
+
+def assign_nodes(
+    xy_m: np.ndarray,
+    uav_nodes: dict[str, int],
+    master: str,
+    master_node: int,
+    nodes: list[int],
+) -> dict[str, int]:
+    """Map `nodes` (relays and spares) to the UAVs in `uav_nodes` other than the master.
+
+    `uav_nodes` holds each pool UAV's current node (in mission order). Returns
+    {uav: node} including the master; UAVs left over (more UAVs than nodes) are not in it.
+    """
+    others = [u for u in uav_nodes if u != master]
+    out = {master: master_node}
+    if not nodes or not others:
+        return out
+    here = xy_m[[uav_nodes[u] for u in others]]
+    there = xy_m[nodes]
+    cost = np.linalg.norm(here[:, None, :] - there[None, :, :], axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    for r, c in zip(rows, cols):
+        out[others[r]] = int(nodes[c])
+    return out

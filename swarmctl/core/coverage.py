@@ -1,0 +1,82 @@
+"""Visit counts and the coverage term of the edge cost, c_cov = beta * count(destination).
+
+Two counts are kept: `total` (every visit since the start, which decides coverage) and the
+count the cost term reads, which is either the total, the total less its minimum
+(`normalise`: the term stays bounded in long runs, as the chapter suggests), or the visits of
+the last `window_rounds` rounds only (a sliding window).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["VisitCounts"]
+
+
+@dataclass
+class VisitCounts:
+    n_nodes: int
+    base: int
+    normalise: bool = False
+    window_rounds: int | None = None
+    total: np.ndarray = field(init=False)
+    _recent: deque[tuple[int, ...]] = field(init=False)
+    _windowed: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        self.total = np.zeros(self.n_nodes, dtype=np.int64)
+        self._windowed = np.zeros(self.n_nodes, dtype=np.int64)
+        self._recent = deque()
+
+    def add_round(self, nodes: list[int] | tuple[int, ...]) -> tuple[int, ...]:
+        """Count one visit for each distinct non-base node; returns the nodes counted (sorted)."""
+        counted = tuple(sorted({int(n) for n in nodes if int(n) != self.base}))
+        idx = np.asarray(counted, dtype=np.int64)
+        self.total[idx] += 1
+        if self.window_rounds is not None:
+            self._windowed[idx] += 1
+            self._recent.append(counted)
+            if len(self._recent) > self.window_rounds:
+                old = np.asarray(self._recent.popleft(), dtype=np.int64)
+                self._windowed[old] -= 1
+        return counted
+
+    def cost_counts(self) -> np.ndarray:
+        """The counts c_cov reads, as float64 (base excluded from the minimum)."""
+        counts = self._windowed if self.window_rounds is not None else self.total
+        out = counts.astype(np.float64)
+        if self.normalise and self.n_nodes > 1:
+            mask = np.ones(self.n_nodes, dtype=bool)
+            mask[self.base] = False
+            out -= out[mask].min()
+            out[self.base] = 0.0
+        return out
+
+    def edge_weights(self, c_comm: np.ndarray, dest: np.ndarray, beta: float) -> np.ndarray:
+        """c_tot per edge = c_comm + beta * count(destination)."""
+        if beta == 0.0:
+            return c_comm.astype(np.float64, copy=True)
+        return c_comm + beta * self.cost_counts()[dest]
+
+    def targets(self) -> np.ndarray:
+        """Boolean mask of coverage targets: every node but the base."""
+        mask = np.ones(self.n_nodes, dtype=bool)
+        mask[self.base] = False
+        return mask
+
+    def covered(self, min_visits: int) -> bool:
+        return bool((self.total[self.targets()] >= min_visits).all())
+
+    # --- checkpointing: small, JSON-friendly -------------------------------------------------
+    def snapshot(self) -> dict:
+        return {"total": self.total.tolist(), "recent": [list(r) for r in self._recent]}
+
+    def restore(self, snap: dict) -> None:
+        self.total = np.asarray(snap["total"], dtype=np.int64)
+        self._recent = deque(tuple(r) for r in snap["recent"])
+        self._windowed = np.zeros(self.n_nodes, dtype=np.int64)
+        for r in self._recent:
+            self._windowed[np.asarray(r, dtype=np.int64)] += 1
