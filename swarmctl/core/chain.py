@@ -1,0 +1,347 @@
+"""Relay chain solvers: the minimum-cost chain from a source to a target with at most K hops.
+
+All solvers read a directed graph in CSR form (`indptr`, `indices`) with one nonnegative
+weight per edge `w` (callers pass w = c_comm + beta * count[head]). A chain is the node list
+source ... target; its hops are len(nodes) - 1, one UAV per non-source node.
+
+- `dual_ascent`: the chapter's Algorithm 1 (Dijkstra MLMC tree + dual ascent on alpha). It
+  can return a suboptimal chain or fail while a feasible one exists (see bench/dual_ascent_gap.py).
+- `exact` / `exact_all`: layered Bellman-Ford, exact, vectorised; `exact_all` gives the best
+  chain with <= k hops to every node for every k <= K in one pass.
+- `reference_networkx`: slow and plain, for tests.
+
+Tie-breaking everywhere: among chains of equal cost, the one with fewer hops wins; this is
+also what makes the returned chains simple paths when zero-weight edges exist.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+# Dual ascent makes progress only through ties (after alpha += eps, the new shorter chain costs
+# exactly as much as the old one in real arithmetic), so label costs a, b are treated as equal
+# when |a - b| <= TIE_REL_TOL * max(a, b) + TIE_ABS_TOL. Costs are sums of O(10) numbers of
+# magnitude O(1..100); rounding errors are ~1e-14 relative, far below 1e-9, while genuinely
+# different chain costs on our maps differ by far more than 1e-9 relative.
+TIE_REL_TOL = 1e-9
+TIE_ABS_TOL = 1e-12
+
+
+@dataclass(frozen=True)
+class Chain:
+    """A relay chain: nodes[0] is the source (base), nodes[-1] the target (master's node)."""
+
+    nodes: tuple[int, ...]
+    cost: float  # sum of the solver's edge weights w along the chain
+
+    @property
+    def hops(self) -> int:
+        return len(self.nodes) - 1
+
+
+def _check_inputs(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int,
+                  max_hops: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    indptr = np.asarray(indptr, dtype=np.int64)
+    indices = np.asarray(indices, dtype=np.int64)
+    w = np.asarray(w, dtype=np.float64)
+    n = len(indptr) - 1
+    if w.shape != indices.shape or indptr[-1] != len(indices):
+        raise ValueError("w and indices must have one entry per edge (indptr[-1])")
+    if np.any(~np.isfinite(w)) or np.any(w < 0):
+        raise ValueError("edge weights must be finite and nonnegative")
+    if not 0 <= source < n:
+        raise ValueError(f"source {source} is not a node")
+    if max_hops < 0:
+        raise ValueError("max_hops must be >= 0")
+    return indptr, indices, w
+
+
+def chain_cost(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, nodes: tuple[int, ...]) -> float:
+    """Sum of w over the chain's edges, in chain order; ValueError if a hop is not an edge."""
+    total = 0.0
+    for u, v in zip(nodes, nodes[1:]):
+        row = indices[indptr[u]:indptr[u + 1]]
+        hits = np.flatnonzero(row == v)
+        if hits.size == 0:
+            raise ValueError(f"({u}, {v}) is not an edge")
+        total += float(np.min(w[indptr[u] + hits]))
+    return total
+
+
+# ---------------------------------------------------------------------------------------------
+# Dual ascent (Algorithm 1)
+
+
+@dataclass(frozen=True)
+class DualAscentOutcome:
+    """What dual ascent did: the chain (or None), why it stopped, and its last alpha."""
+
+    chain: Chain | None
+    reason: str  # "found", "source", "unreachable", "no-improving-edge", "stalled"
+    iterations: int  # MLMC trees computed
+    alpha: float
+
+
+def mlmc_tree(indptr_l: list[int], indices_l: list[int], w_l: list[float], n: int, source: int,
+              alpha: float) -> tuple[list[float], list[int], list[int]]:
+    """Dijkstra over labels (y, q) = (cost with every edge raised by alpha, hops), ordered cost
+    first then hops, over the whole graph. Returns y, q (-1 if unreachable) and predecessors.
+
+    Ties use the tolerance above. Because the heap orders labels exactly while comparisons are
+    tolerant, a node may be improved (by a tie with fewer hops) after it was expanded; it is
+    then simply pushed and expanded again (label correcting), which keeps the tree consistent.
+    """
+    inf = math.inf
+    unreached = n + 1  # a depth larger than any real one, so "fewer hops" tests need no branch
+    y = [inf] * n
+    q = [unreached] * n
+    pred = [-1] * n
+    y[source] = 0.0
+    q[source] = 0
+    heap: list[tuple[float, int, int]] = [(0.0, 0, source)]
+    pop, push = heapq.heappop, heapq.heappush
+    rel, eps_abs = TIE_REL_TOL, TIE_ABS_TOL
+    while heap:
+        yu, qu, u = pop(heap)
+        if yu != y[u] or qu != q[u]:
+            continue  # stale entry
+        q1 = qu + 1
+        for e in range(indptr_l[u], indptr_l[u + 1]):
+            v = indices_l[e]
+            cand = yu + (w_l[e] + alpha)
+            yv = y[v]
+            if cand < yv:
+                # Accept unless it is only a tie (within tolerance) without fewer hops. An
+                # unreached v has q = n + 1, so it is always accepted (no inf arithmetic).
+                if q1 >= q[v] and yv - cand <= rel * yv + eps_abs:
+                    continue
+            elif not (q1 < q[v] and cand - yv <= rel * cand + eps_abs):
+                continue  # dearer, or a tie without fewer hops: keep the current label
+            if v == source:
+                continue
+            y[v] = cand
+            q[v] = q1
+            pred[v] = u
+            push(heap, (cand, q1, v))
+    return y, [d if d != unreached else -1 for d in q], pred
+
+
+def _tree_path(pred: list[int], source: int, target: int, n: int) -> tuple[int, ...] | None:
+    path = [target]
+    while path[-1] != source:
+        u = pred[path[-1]]
+        if u < 0 or len(path) > n:
+            return None  # broken or cyclic predecessor chain (cannot happen; guarded anyway)
+        path.append(u)
+    return tuple(reversed(path))
+
+
+def dual_ascent_detailed(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int,
+                         target: int, max_hops: int, alpha0: float = 0.0) -> DualAscentOutcome:
+    """Algorithm 1 with its reason for stopping. See `dual_ascent`."""
+    indptr, indices, w = _check_inputs(indptr, indices, w, source, max_hops)
+    n = len(indptr) - 1
+    if source == target:
+        return DualAscentOutcome(Chain((source,), 0.0), "source", 0, alpha0)
+    indptr_l, indices_l, w_l = indptr.tolist(), indices.tolist(), w.tolist()
+    tails = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    if alpha0 < 0:
+        raise ValueError("alpha0 must be >= 0 (negative edge costs would break Dijkstra)")
+    alpha = float(alpha0)
+    iterations = 0
+    prev_depth_sum: int | None = None
+    while True:
+        y_l, q_l, pred = mlmc_tree(indptr_l, indices_l, w_l, n, source, alpha)
+        iterations += 1
+        if q_l[target] < 0:
+            return DualAscentOutcome(None, "unreachable", iterations, alpha)
+        path = _tree_path(pred, source, target, n)
+        if path is not None and len(path) - 1 <= max_hops:
+            cost = chain_cost(indptr, indices, w, path)  # in the original w, not w + alpha
+            return DualAscentOutcome(Chain(path, cost), "found", iterations, alpha)
+        y = np.asarray(y_l)
+        q = np.asarray(q_l, dtype=np.int64)
+        # S: edges that would shorten a tree chain, q[n'] > q[n] + 1 (tails reachable only).
+        in_s = (q[tails] >= 0) & (q[indices] > q[tails] + 1)
+        if not in_s.any():
+            return DualAscentOutcome(None, "no-improving-edge", iterations, alpha)
+        # Termination guard. As alpha grows, every node's tree depth can only fall (the
+        # parametric cost min_pi cost(pi) + alpha*hops(pi) is concave in alpha and the
+        # lexicographic tie-break picks its right slope), and each step makes the minimising
+        # edge tight, lowering at least one depth. So the sum of depths over reachable nodes
+        # strictly decreases: at most sum(q) iterations. If floating point ever breaks this,
+        # stop rather than loop.
+        depth_sum = int(q[q > 0].sum())
+        if prev_depth_sum is not None and depth_sum >= prev_depth_sum:
+            return DualAscentOutcome(None, "stalled", iterations, alpha)
+        prev_depth_sum = depth_sum
+        u_s, v_s = tails[in_s], indices[in_s]
+        slack = (y[u_s] + (w[in_s] + alpha)) - y[v_s]
+        eps = float(np.min(slack / (q[v_s] - (q[u_s] + 1))))
+        alpha += max(eps, 0.0)  # eps >= 0 up to rounding: tree labels are optimal
+
+
+def dual_ascent(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int, target: int,
+                max_hops: int, alpha0: float = 0.0) -> Chain | None:
+    """The chapter's Algorithm 1: a chain with <= max_hops hops, or None when it fails.
+
+    Loop: MLMC tree with edge costs w + alpha; if the tree chain to target has <= max_hops hops
+    return it (cost reported in w); else S = {(n, n'): q[n'] > q[n] + 1}, fail if S is empty,
+    alpha += min over S of ((y[n] + w + alpha) - y[n']) / (q[n'] - (q[n] + 1)).
+    Not exact: it may return a dearer chain than `exact`, or None while a chain exists.
+    """
+    return dual_ascent_detailed(indptr, indices, w, source, target, max_hops, alpha0).chain
+
+
+# ---------------------------------------------------------------------------------------------
+# Exact: layered Bellman-Ford
+
+
+@dataclass(frozen=True, eq=False)
+class ChainTable:
+    """Best chains from `source` with at most k hops, for every k = 0..max_hops.
+
+    cost[k, v]: minimum cost of a chain source -> v with <= k hops (inf if none).
+    pred[k, v]: predecessor of v on that chain, reached with <= k-1 hops; -1 when the <= k-1
+    chain is kept (no strict improvement at layer k) and at the source.
+    """
+
+    source: int
+    max_hops: int
+    cost: np.ndarray  # (K+1, N) float64
+    pred: np.ndarray  # (K+1, N) int64
+    w_indptr: np.ndarray
+    w_indices: np.ndarray
+    w: np.ndarray
+
+    def best_cost(self, target: int, k: int | None = None) -> float:
+        return float(self.cost[self.max_hops if k is None else k, target])
+
+    def chain_to(self, target: int, k: int | None = None) -> Chain | None:
+        """The best chain to `target` with <= k (default max_hops) hops, or None."""
+        k = self.max_hops if k is None else k
+        if not 0 <= k <= self.max_hops:
+            raise ValueError(f"k must be in 0..{self.max_hops}")
+        if not math.isfinite(self.cost[k, target]):
+            return None
+        nodes = [target]
+        v = target
+        while v != self.source:
+            while self.pred[k, v] < 0:  # value unchanged from layer k-1: step down
+                k -= 1
+            v = int(self.pred[k, v])
+            k -= 1
+            nodes.append(v)
+        path = tuple(reversed(nodes))
+        return Chain(path, chain_cost(self.w_indptr, self.w_indices, self.w, path))
+
+
+def exact_all(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int,
+              max_hops: int) -> ChainTable:
+    """Layered Bellman-Ford: K rounds, round k reading only layer k-1.
+
+    cost[k] = min(cost[k-1], segment-min over in-edges (u, v) of cost[k-1][u] + w). Only a
+    strict improvement replaces the <= k-1 chain, and among equal candidates the lowest tail id
+    wins, so the result is deterministic and, among minimum-cost chains, has the fewest hops.
+    That makes it a simple path: a repeated node would close a cycle of weight >= 0 whose
+    removal keeps the (floating-point, monotone) cost and saves hops. Vectorised over edges;
+    edges are grouped by head once so each layer is one np.minimum.reduceat.
+    """
+    indptr, indices, w = _check_inputs(indptr, indices, w, source, max_hops)
+    n = len(indptr) - 1
+    tails = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    by_head = np.argsort(indices, kind="stable")  # within a head, tails stay ascending
+    heads_s, tails_s, w_s = indices[by_head], tails[by_head], w[by_head]
+    seg_heads, seg_starts = np.unique(heads_s, return_index=True)
+    seg_len = np.diff(np.append(seg_starts, len(heads_s)))
+    position = np.arange(len(heads_s))
+
+    cost = np.full((max_hops + 1, n), np.inf)
+    pred = np.full((max_hops + 1, n), -1, dtype=np.int64)
+    cost[0, source] = 0.0
+    for k in range(1, max_hops + 1):
+        prev = cost[k - 1]
+        cost[k] = prev
+        if len(heads_s) == 0:
+            continue
+        cand = prev[tails_s] + w_s
+        seg_min = np.minimum.reduceat(cand, seg_starts)
+        better = seg_min < prev[seg_heads]
+        better &= seg_heads != source  # the source stays at cost 0 with no predecessor
+        if not better.any():
+            cost[k + 1:] = prev  # nothing changes any more
+            break
+        # First edge (lowest tail) in each head's segment that attains the minimum.
+        hit = np.where(cand == np.repeat(seg_min, seg_len), position, len(heads_s))
+        first = np.minimum.reduceat(hit, seg_starts)
+        v = seg_heads[better]
+        cost[k, v] = seg_min[better]
+        pred[k, v] = tails_s[first[better]]
+    return ChainTable(source, max_hops, cost, pred, indptr, indices, w)
+
+
+def exact(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int, target: int,
+          max_hops: int) -> Chain | None:
+    """The minimum-cost chain source -> target with <= max_hops hops (fewest hops on ties)."""
+    if source == target:
+        _check_inputs(indptr, indices, w, source, max_hops)
+        return Chain((source,), 0.0)
+    return exact_all(indptr, indices, w, source, max_hops).chain_to(target)
+
+
+# ---------------------------------------------------------------------------------------------
+# Reference
+
+
+def csr_to_networkx(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray) -> nx.DiGraph:
+    """DiGraph with edge attribute `weight` (parallel edges keep the cheapest)."""
+    g = nx.DiGraph()
+    n = len(indptr) - 1
+    g.add_nodes_from(range(n))
+    for u in range(n):
+        for e in range(int(indptr[u]), int(indptr[u + 1])):
+            v, c = int(indices[e]), float(w[e])
+            if not g.has_edge(u, v) or g[u][v]["weight"] > c:
+                g.add_edge(u, v, weight=c)
+    return g
+
+
+def reference_networkx(g: nx.DiGraph, source: int, target: int, max_hops: int,
+                       weight: str = "weight") -> Chain | None:
+    """Plain Dijkstra over states (node, hops used), hops <= max_hops. Slow, obviously right.
+
+    States are ordered by (cost, hops), so the first time the target is popped its chain is the
+    cheapest with <= max_hops hops, and the one with fewest hops among the cheapest.
+    """
+    if source == target:
+        return Chain((source,), 0.0)
+    best: dict[tuple[int, int], float] = {(source, 0): 0.0}
+    parent: dict[tuple[int, int], tuple[int, int]] = {}
+    heap: list[tuple[float, int, int]] = [(0.0, 0, source)]
+    done: set[tuple[int, int]] = set()
+    while heap:
+        c, h, u = heapq.heappop(heap)
+        if (u, h) in done:
+            continue
+        done.add((u, h))
+        if u == target:
+            nodes = [u]
+            state = (u, h)
+            while state in parent:
+                state = parent[state]
+                nodes.append(state[0])
+            return Chain(tuple(reversed(nodes)), c)
+        if h == max_hops:
+            continue
+        for v, attrs in g[u].items():
+            nc = c + float(attrs[weight])
+            if nc < best.get((v, h + 1), math.inf):
+                best[(v, h + 1)] = nc
+                parent[(v, h + 1)] = (u, h)
+                heapq.heappush(heap, (nc, h + 1, v))
+    return None
