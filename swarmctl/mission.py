@@ -112,6 +112,8 @@ class Comm(_Model):
     max_cost: PositiveFloat = 10.0
     obstacle_penalty: NonNegFloat = 2.0
     penalty_radius_m: NonNegFloat = 3.0
+    # what "obstacles within penalty_radius_m of the link" is measured from
+    penalty_reference: Literal["segment", "midpoint"] = "segment"
 
 
 class Coverage(_Model):

@@ -1,0 +1,334 @@
+"""The round state machine: UAV states and observed nodes in, a RoundPlan out.
+
+One round (the chapter's interleaved rounds):
+  1. the master picks its next node: a busy master holds; else an operator's target; else the
+     policy's step;
+  2. the chain from the base to that node is solved with at most K hops, K = UAVs in the pool,
+     on c_tot = c_comm + beta * count(destination) with the counts before the round;
+  3. relay and spare nodes are assigned to the other pool UAVs with the least travel;
+  4. the caller flies (or, in the simulator, teleports) and reports which UAV reached which
+     node; `commit` counts each distinct reached node once, runs busy timers and starts
+     target tasks.
+
+The planner is pure and deterministic for a given seed, holds no I/O, and its whole state
+round-trips through `snapshot()` / `restore()` as plain JSON data, so the controller can
+checkpoint it every round.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import chain as chain_mod
+from .assign import assign_nodes
+from .coverage import VisitCounts
+from .graph import MapGraph
+from .policy import StepContext, make_policy
+from .roles import UavState, next_state
+
+__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "TargetSpec"]
+
+
+@dataclass(frozen=True)
+class TargetSpec:
+    node: int
+    task_rounds: int
+
+
+@dataclass(frozen=True)
+class PlannerConfig:
+    beta: float = 1.0
+    policy: str = "default"
+    solver: str = "dual-ascent"
+    seed: int = 0
+    min_visits: int = 1
+    normalise: bool = False
+    window_rounds: int | None = None
+    targets: tuple[TargetSpec, ...] = ()
+
+
+@dataclass(frozen=True)
+class RoundPlan:
+    round: int
+    master: str | None
+    master_node: int | None
+    chain: tuple[int, ...]  # base ... master_node; empty when nobody can fly
+    assignment: dict[str, int]  # every UAV that flies this round -> its node
+    relays: tuple[int, ...]
+    spares: tuple[int, ...]
+    available: tuple[str, ...]  # the chain pool (busy master included)
+    comm_cost: float
+    total_cost: float
+    bottleneck_cost: float  # the worst single link of the chain (c_comm)
+    solver: str  # the solver that produced the chain (after any fallback)
+    events: tuple[dict[str, Any], ...] = ()
+
+
+@dataclass(frozen=True)
+class RoundOutcome:
+    round: int
+    visits: tuple[int, ...]
+    events: tuple[dict[str, Any], ...]
+    covered: bool
+
+
+@dataclass
+class _Busy:
+    node: int
+    rounds_left: int | None  # None: until freed
+
+
+@dataclass
+class RoundPlanner:
+    graph: MapGraph
+    uav_ids: tuple[str, ...]
+    config: PlannerConfig = PlannerConfig()
+    round: int = 0
+    states: dict[str, UavState] = field(init=False)
+    master: str | None = field(init=False)
+    last_master_node: int = field(init=False)
+    last_nodes: dict[str, int] = field(init=False)
+    busy: dict[str, _Busy] = field(init=False)  # insertion order = the busy queue
+    targets_done: set[int] = field(init=False)
+    operator_target: int | None = field(init=False)
+
+    def __post_init__(self) -> None:
+        if len(set(self.uav_ids)) != len(self.uav_ids) or not self.uav_ids:
+            raise ValueError("uav_ids must be non-empty and unique")
+        self.states = {u: UavState.ACTIVE for u in self.uav_ids}
+        self.master = self.uav_ids[0]
+        self.last_master_node = self.graph.base
+        self.last_nodes = {u: self.graph.base for u in self.uav_ids}
+        self.busy = {}
+        self.targets_done = set()
+        self.operator_target = None
+        self.counts = VisitCounts(
+            self.graph.n_nodes, self.graph.base, self.config.normalise, self.config.window_rounds
+        )
+        self.rng = np.random.default_rng(self.config.seed)
+        self.policy = make_policy(self.config.policy)
+        self._pending: list[dict[str, Any]] = []
+        self._target_nodes = {t.node: t for t in self.config.targets}
+
+    # --- events and operator calls -----------------------------------------------------------
+    def apply_event(self, uav: str, kind: str, rounds: int | None = None, reason: str = "") -> bool:
+        """Move `uav` through the state table. Returns False when the event does not apply."""
+        if uav not in self.states:
+            raise KeyError(f"unknown UAV {uav!r}")
+        new = next_state(self.states[uav], kind)
+        event: dict[str, Any] = {"uav": uav, "kind": kind, "applied": new is not None}
+        if reason:
+            event["reason"] = reason
+        if new is None:
+            self._pending.append(event)
+            return False
+        old = self.states[uav]
+        self.states[uav] = new
+        if new is UavState.BUSY:
+            self.busy[uav] = _Busy(self.last_nodes[uav], rounds)
+            event["node"] = self.last_nodes[uav]
+            if rounds is not None:
+                event["rounds"] = rounds
+        elif old is UavState.BUSY:
+            del self.busy[uav]
+        self._pending.append(event)
+        return True
+
+    def set_master(self, uav: str) -> None:
+        """Operator: make `uav` the master (it must be ACTIVE; a busy queue still takes precedence)."""
+        if self.states.get(uav) is not UavState.ACTIVE:
+            raise ValueError(f"{uav} cannot be master: it is {self.states.get(uav)}")
+        self.master = uav
+        self._pending.append({"kind": "master_set", "uav": uav})
+
+    def set_master_target(self, node: int) -> None:
+        """Operator: the master's next node (checked against the pool's reach when planned)."""
+        if not 0 <= node < self.graph.n_nodes or node == self.graph.base:
+            raise ValueError(f"node {node} is not a coverage node of this map")
+        self.operator_target = int(node)
+
+    def note_position(self, uav: str, node: int) -> None:
+        self.last_nodes[uav] = int(node)
+
+    # --- planning ------------------------------------------------------------------------------
+    def pool(self) -> list[str]:
+        return [u for u in self.uav_ids if self.states[u] is UavState.ACTIVE]
+
+    def _choose_master(self, pool: list[str]) -> tuple[str | None, bool]:
+        """(master, is_busy). Busy queue head first; a lost master goes to the nearest pool UAV."""
+        if self.busy:
+            return next(iter(self.busy)), True
+        if self.master in pool:
+            return self.master, False
+        if not pool:
+            return None, False
+        ref = self.graph.xy_m[self.last_master_node]
+        d = [float(np.linalg.norm(self.graph.xy_m[self.last_nodes[u]] - ref)) for u in pool]
+        new = pool[int(np.argmin(d))]  # argmin keeps the first: mission order breaks ties
+        if self.master is not None:
+            self._pending.append({"kind": "master_changed", "from": self.master, "to": new,
+                                  "reason": str(self.states[self.master].value)})
+        return new, False
+
+    def _weights(self) -> np.ndarray:
+        g = self.graph
+        return self.counts.edge_weights(g.c_comm, g.indices, self.config.beta)
+
+    def _solve(self, w: np.ndarray, target: int, max_hops: int) -> tuple[chain_mod.Chain | None, str]:
+        g = self.graph
+        if self.config.solver == "dual-ascent":
+            found = chain_mod.dual_ascent(g.indptr, g.indices, w, g.base, target, max_hops)
+            if found is not None:
+                return found, "dual-ascent"
+            # Algorithm 1 fails when S empties before a short enough chain appears although one
+            # exists (ties, duality gap); the exact solver keeps the swarm flying.
+            return chain_mod.exact(g.indptr, g.indices, w, g.base, target, max_hops), "exact-fallback"
+        return chain_mod.exact(g.indptr, g.indices, w, g.base, target, max_hops), "exact"
+
+    def plan(self, uav_nodes: dict[str, int] | None = None) -> RoundPlan:
+        """Plan the next round. `uav_nodes` gives observed nodes (missing entries: last known)."""
+        for u, n in (uav_nodes or {}).items():
+            self.note_position(u, n)
+        g = self.graph
+        pool = self.pool()
+        master, master_busy = self._choose_master(pool)
+        events = list(self._pending)
+        self._pending.clear()
+        holders = {u: b.node for u, b in self.busy.items() if u != master}
+        if master is None:
+            return RoundPlan(self.round, None, None, (), dict(holders), (), (), (), 0.0, 0.0, 0.0,
+                             self.config.solver, tuple(events + [{"kind": "no_uav_available"}]))
+        if master != self.master and not master_busy:
+            self.master = master
+        elif master_busy and master != self.master:
+            events.append({"kind": "master_changed", "from": self.master, "to": master, "reason": "busy"})
+            self.master = master
+        chain_pool = pool + ([master] if master_busy else [])
+        k = len(chain_pool)
+        w = self._weights()
+        here = self.last_nodes[master]
+
+        if master_busy:
+            master_node = self.busy[master].node
+        elif self.operator_target is not None and g.hop_from_base[self.operator_target] <= k:
+            master_node = self.operator_target
+            self.operator_target = None
+            events.append({"kind": "operator_target", "node": master_node})
+        else:
+            if self.operator_target is not None:
+                events.append({"kind": "operator_target_unreachable", "node": self.operator_target})
+                self.operator_target = None
+            cache: dict[int, tuple[int, ...] | None] = {}
+
+            def chain_to(node: int) -> tuple[int, ...] | None:
+                if node not in cache:
+                    c = chain_mod.exact(g.indptr, g.indices, w, g.base, node, k)
+                    cache[node] = None if c is None else c.nodes
+                return cache[node]
+
+            ctx = StepContext(g, self.counts.total, here, k, self.rng, chain_to)
+            master_node = int(self.policy.master_step(ctx))
+
+        found, solver_used = self._solve(w, master_node, k)
+        if found is None:
+            # cannot happen for reachable nodes; hold everyone where they are rather than guess
+            events.append({"kind": "no_chain", "node": master_node})
+            return RoundPlan(self.round, master, here, (), {u: self.last_nodes[u] for u in chain_pool} | holders,
+                             (), (), tuple(chain_pool), 0.0, 0.0, 0.0, solver_used, tuple(events))
+        nodes = found.nodes
+        relays = list(nodes[1:-1])
+        n_spares = k - (len(nodes) - 1)
+        ctx = StepContext(g, self.counts.total, master_node, k, self.rng, lambda n: None)
+        spares = list(self.policy.spares(ctx, list(nodes[1:]), n_spares)) if n_spares > 0 else []
+        positions = {u: self.last_nodes[u] for u in chain_pool}
+        assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)
+        assignment.update(holders)
+        hop_costs = [g.edge_cost(a, b) for a, b in zip(nodes[:-1], nodes[1:])]
+        total = float(sum(w[self._edge_index(a, b)] for a, b in zip(nodes[:-1], nodes[1:])))
+        self.last_master_node = master_node
+        return RoundPlan(
+            round=self.round,
+            master=master,
+            master_node=master_node,
+            chain=tuple(int(n) for n in nodes),
+            assignment=assignment,
+            relays=tuple(relays),
+            spares=tuple(int(s) for s in spares),
+            available=tuple(chain_pool),
+            comm_cost=float(sum(hop_costs)),
+            total_cost=total,
+            bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0,
+            solver=solver_used,
+            events=tuple(events),
+        )
+
+    def _edge_index(self, u: int, v: int) -> int:
+        g = self.graph
+        lo, hi = g.indptr[u], g.indptr[u + 1]
+        pos = lo + int(np.searchsorted(g.indices[lo:hi], v))
+        if pos >= hi or g.indices[pos] != v:
+            raise KeyError(f"no edge {u}->{v}")
+        return pos
+
+    def commit(self, plan: RoundPlan, reached: dict[str, int]) -> RoundOutcome:
+        """Record the round: `reached` maps each UAV that got to a node to that node."""
+        for u, n in reached.items():
+            self.note_position(u, n)
+        visits = self.counts.add_round(list(reached.values()))
+        events: list[dict[str, Any]] = []
+        for u in list(self.busy):
+            b = self.busy[u]
+            if b.rounds_left is not None:
+                b.rounds_left -= 1
+                if b.rounds_left <= 0:
+                    self.apply_event(u, "free", reason="task done")
+        for n in visits:
+            t = self._target_nodes.get(n)
+            if t is None or n in self.targets_done:
+                continue
+            self.targets_done.add(n)
+            finder = next((u for u in self.uav_ids if reached.get(u) == n), None)
+            events.append({"kind": "target_found", "node": n, "uav": finder})
+            if finder is not None and self.states[finder] is UavState.ACTIVE:
+                self.apply_event(finder, "busy", rounds=t.task_rounds, reason="target task")
+        self.round += 1
+        return RoundOutcome(plan.round, visits, tuple(events), self.counts.covered(self.config.min_visits))
+
+    def covered(self) -> bool:
+        return self.counts.covered(self.config.min_visits)
+
+    # --- checkpointing ------------------------------------------------------------------------
+    def snapshot(self) -> dict[str, Any]:
+        return {
+            "round": self.round,
+            "states": {u: s.value for u, s in self.states.items()},
+            "master": self.master,
+            "last_master_node": self.last_master_node,
+            "last_nodes": dict(self.last_nodes),
+            "busy": [[u, b.node, b.rounds_left] for u, b in self.busy.items()],
+            "targets_done": sorted(self.targets_done),
+            "operator_target": self.operator_target,
+            "counts": self.counts.snapshot(),
+            "rng": self.rng.bit_generator.state,
+            "pending": list(self._pending),
+        }
+
+    def restore(self, snap: dict[str, Any]) -> None:
+        if set(snap["states"]) != set(self.uav_ids):
+            raise ValueError("checkpoint UAVs do not match the mission's UAVs")
+        if len(snap["counts"]["total"]) != self.graph.n_nodes:
+            raise ValueError("checkpoint map does not match the mission's map (node count differs)")
+        self.round = int(snap["round"])
+        self.states = {u: UavState(s) for u, s in snap["states"].items()}
+        self.master = snap["master"]
+        self.last_master_node = int(snap["last_master_node"])
+        self.last_nodes = {u: int(n) for u, n in snap["last_nodes"].items()}
+        self.busy = {u: _Busy(int(n), None if r is None else int(r)) for u, n, r in snap["busy"]}
+        self.targets_done = set(int(n) for n in snap["targets_done"])
+        self.operator_target = snap["operator_target"]
+        self.counts.restore(snap["counts"])
+        self.rng.bit_generator.state = snap["rng"]
+        self._pending = list(snap["pending"])

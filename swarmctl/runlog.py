@@ -1,0 +1,98 @@
+"""The run log: JSON Lines, append-only, one object per line, flushed as it is written.
+
+Line types (the README documents every field):
+  header   once, first: the settings and the whole map (nodes and edges with c_comm)
+  round    one per round: master, chain, assignment, visits counted, costs, events
+  sample   (flight only) a UAV's position at a moment
+  event    (flight only) something that happened between rounds
+  summary  once, last: the outcome and the final counts
+
+Anyone can check a run from the log alone: every chain hop must be an edge of the header's
+map, every visit a node of it, and the summary's counts the sum of the rounds' visits.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any, Iterator
+
+import numpy as np
+
+from .core.graph import MapGraph
+
+__all__ = ["RunLog", "read_log", "header_record"]
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.integer):
+        return int(value)
+    if isinstance(value, np.floating):
+        return float(value)
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    return value
+
+
+class RunLog:
+    """Append JSON objects to a file, one per line; `append=True` continues a resumed run."""
+
+    def __init__(self, path: str | Path, *, append: bool = False, fsync: bool = False):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self._file = open(self.path, "a" if append else "w", encoding="utf-8")
+        self._fsync = fsync
+
+    def write(self, record: dict[str, Any]) -> None:
+        self._file.write(json.dumps(_plain(record), separators=(",", ":")) + "\n")
+        self._file.flush()
+        if self._fsync:
+            os.fsync(self._file.fileno())
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self._file.close()
+
+    def __enter__(self) -> RunLog:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def header_record(graph: MapGraph, *, policy: str, solver: str, beta: float, normalise: bool,
+                  window: int | None, uavs: list[str], **extra: Any) -> dict[str, Any]:
+    tails = graph.tails
+    return {
+        "type": "header",
+        "policy": policy,
+        "solver": solver,
+        "beta": beta,
+        "normalise": normalise,
+        "window": window,
+        "base": graph.base,
+        "range_m": graph.range_m,
+        "uavs": list(uavs),
+        "nodes": [[i, round(float(x), 3), round(float(y), 3)] for i, (x, y) in enumerate(graph.xy_m)],
+        "edges": [[int(u), int(v), round(float(c), 6)] for u, v, c in zip(tails, graph.indices, graph.c_comm)],
+        "obstacles": [[b.x_m, b.y_m, b.width_m, b.height_m] for b in graph.boxes],
+        **extra,
+    }
+
+
+def read_log(path: str | Path) -> Iterator[dict[str, Any]]:
+    """Yield each record; a torn last line (a crash mid-write) is skipped, not fatal."""
+    with open(path, encoding="utf-8") as f:
+        for line in f:
+            line = line.strip()
+            if not line:
+                continue
+            try:
+                yield json.loads(line)
+            except json.JSONDecodeError:
+                continue
