@@ -70,7 +70,7 @@ def _slab_open(
     For d == 0 the interval is (-inf, inf) when lo < p < hi and empty (inf, -inf) otherwise,
     so the caller can intersect slabs without special cases.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
         t_a = (lo - p) / d
         t_b = (hi - p) / d
     t_enter = np.minimum(t_a, t_b)
