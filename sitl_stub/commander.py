@@ -1,0 +1,464 @@
+"""The vehicle's brain: PX4-like arming, modes, command handling and failsafe reactions.
+
+Theory of operation
+-------------------
+State is (armed, mode, landed state) plus the mode's target. Commands arrive as `Command`
+values and return a MAV_RESULT; the commander never sees a socket. `update(dt)` advances
+phase changes (takeoff reached -> HOLD, RTL climb -> return -> land, touchdown -> disarm) and
+the failsafes; `setpoint()` tells the physics where to steer.
+
+Mode requests (DO_SET_MODE and the NAV_* commands), the rules PX4 applies:
+
+  mode       needs                     does
+  HOLD       -                         hold here (on the ground: just the mode)
+  POSCTL     -                         hold here (the stub has no RC sticks)
+  ALTCTL     -                         hold here
+  TAKEOFF    armed, on the ground      climb to MIS_TAKEOFF_ALT (or NAV_TAKEOFF p7, AMSL), then HOLD
+  RTL        armed, in the air         climb to RTL_RETURN_ALT, fly home, land, disarm
+  LAND       armed                     descend (PX4 landing speeds) and disarm on touchdown
+  MISSION    -                         denied: the stub has no mission
+  OFFBOARD   -                         denied: the stub takes no setpoint stream
+  MANUAL     -                         denied: no RC
+
+Arming: denied in the air, without GPS, or at critical battery (unless forced with 21196).
+Disarming in the air is denied unless forced. Auto-disarm COM_DISARM_LAND s after touchdown,
+and COM_DISARM_PRFLT s after arming when the vehicle never took off.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+
+from .battery import Battery
+from .failsafe import (
+    BATTERY_TEXTS,
+    DLL_REACTIONS,
+    BatteryLevel,
+    DataLinkMonitor,
+    Reaction,
+    battery_level,
+    battery_reaction,
+)
+from .geo import GeoOrigin
+from .messages import Command, StatusText
+from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
+from .params import ParamStore
+from .physics import Kinematics, Limits, Setpoint
+
+_TAKEOFF_REACHED_M = 0.2
+_HOME_REACHED_M = 0.5
+_HOLD_MODES = (FlightMode.HOLD, FlightMode.POSCTL, FlightMode.ALTCTL)
+_DENIED_MODES = (FlightMode.MISSION, FlightMode.OFFBOARD, FlightMode.MANUAL)
+
+
+class RtlPhase(Enum):
+    CLIMB = "climb"
+    RETURN = "return"
+    LAND = "land"
+
+
+@dataclass
+class Target:
+    x_m: float
+    y_m: float
+    z_m: float
+    yaw_rad: float | None = None
+
+
+def _finite(value: float) -> bool:
+    return math.isfinite(value)
+
+
+def _is(value: float, wanted: int) -> bool:
+    return math.isfinite(value) and round(value) == wanted and abs(value - wanted) < 1e-3
+
+
+class Commander:
+    def __init__(
+        self,
+        params: ParamStore,
+        kinematics: Kinematics,
+        battery: Battery,
+        origin: GeoOrigin,
+    ) -> None:
+        self.params = params
+        self.kin = kinematics
+        self.battery = battery
+        self.gps_ok = True  # set by the vehicle from its faults
+        self.origin = origin
+        self.armed = False
+        self.mode = FlightMode.HOLD
+        self.home = Target(0.0, 0.0, 0.0)
+        self.target = Target(0.0, 0.0, 0.0)
+        self.rtl_phase = RtlPhase.CLIMB
+        self.rtl_alt_m = 0.0
+        self.speed_override_m_s: float | None = None
+        self.xy_speed_m_s: float | None = None  # DO_REPOSITION ground speed, for that leg only
+        self.flew_since_arm = False
+        self.armed_for_s = 0.0
+        self.on_ground_for_s = 0.0
+        self.datalink = DataLinkMonitor()
+        self.battery_level = BatteryLevel.OK
+        self.pending_reaction: Reaction = Reaction.NONE
+        self.pending_for_s = 0.0
+        self.gps_failsafe = False
+        self._texts: list[StatusText] = []
+
+    # ----- state ----------------------------------------------------------------------------
+
+    @property
+    def in_air(self) -> bool:
+        return not self.kin.state.on_ground
+
+    @property
+    def landed_state(self) -> LandedState:
+        if not self.in_air:
+            if self.armed and self.mode == FlightMode.TAKEOFF:
+                return LandedState.TAKEOFF
+            return LandedState.ON_GROUND
+        if self.mode == FlightMode.TAKEOFF:
+            return LandedState.TAKEOFF
+        if self.mode == FlightMode.LAND or (self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND):
+            return LandedState.LANDING
+        return LandedState.IN_AIR
+
+    def take_texts(self) -> list[StatusText]:
+        texts, self._texts = self._texts, []
+        return texts
+
+    def _say(self, severity: Severity, text: str) -> None:
+        self._texts.append(StatusText(severity, text))
+
+    # ----- commands -------------------------------------------------------------------------
+
+    def handle(self, cmd: Command) -> MavResult:
+        handler = _COMMAND_HANDLERS.get(cmd.command)
+        if handler is None:
+            return MavResult.UNSUPPORTED
+        return handler(self, cmd)
+
+    def _cmd_arm_disarm(self, cmd: Command) -> MavResult:
+        forced = _is(cmd.p2, FORCE_DISARM_MAGIC)
+        if _is(cmd.p1, 1):
+            return self.arm(forced)
+        if _is(cmd.p1, 0):
+            return self.disarm(forced)
+        return MavResult.DENIED
+
+    def arm(self, forced: bool = False) -> MavResult:
+        if self.armed:
+            return MavResult.ACCEPTED
+        if self.in_air:
+            return MavResult.DENIED
+        if not forced:
+            if not self.gps_ok:
+                self._say(Severity.CRITICAL, "Arming denied: no valid global position")
+                return MavResult.DENIED
+            if self.battery_level >= BatteryLevel.CRITICAL:
+                self._say(Severity.CRITICAL, "Arming denied: battery level too low")
+                return MavResult.DENIED
+        self.armed = True
+        self.flew_since_arm = False
+        self.armed_for_s = 0.0
+        s = self.kin.state
+        self.home = Target(s.x_m, s.y_m, s.z_m)
+        self._say(Severity.INFO, "Armed by external command")
+        return MavResult.ACCEPTED
+
+    def disarm(self, forced: bool = False, reason: str = "external command") -> MavResult:
+        if not self.armed:
+            return MavResult.ACCEPTED
+        if self.in_air and not forced:
+            self._say(Severity.CRITICAL, "Disarming denied: not landed")
+            return MavResult.DENIED
+        self.armed = False
+        self.pending_reaction = Reaction.NONE
+        self._say(Severity.INFO, f"Disarmed by {reason}")
+        return MavResult.ACCEPTED
+
+    def _cmd_takeoff(self, cmd: Command) -> MavResult:
+        alt_m = self.params["MIS_TAKEOFF_ALT"]
+        if _finite(cmd.p7):
+            alt_m = cmd.p7 - self.origin.alt_amsl_m - self.home.z_m
+        if not alt_m > 0:
+            return MavResult.DENIED
+        return self.request_mode(FlightMode.TAKEOFF, takeoff_alt_m=alt_m)
+
+    def _cmd_land(self, cmd: Command) -> MavResult:
+        return self.request_mode(FlightMode.LAND)
+
+    def _cmd_rtl(self, cmd: Command) -> MavResult:
+        return self.request_mode(FlightMode.RTL)
+
+    def _cmd_set_mode(self, cmd: Command) -> MavResult:
+        if not (_finite(cmd.p1) and _finite(cmd.p2) and int(cmd.p1) & 1):
+            return MavResult.DENIED
+        sub = int(cmd.p3) if _finite(cmd.p3) else 0
+        mode = FlightMode.from_main_sub(int(cmd.p2), sub)
+        if mode is None:
+            return MavResult.DENIED
+        return self.request_mode(mode)
+
+    def _cmd_change_speed(self, cmd: Command) -> MavResult:
+        if not _finite(cmd.p2) or not (_is(cmd.p1, 0) or _is(cmd.p1, 1)):
+            return MavResult.DENIED
+        if _is(cmd.p2, -1):
+            return MavResult.ACCEPTED
+        if _is(cmd.p2, -2):
+            self.speed_override_m_s = None
+            return MavResult.ACCEPTED
+        if not 0 < cmd.p2 <= self.params["MPC_XY_VEL_MAX"]:
+            return MavResult.DENIED
+        self.speed_override_m_s = cmd.p2
+        self.xy_speed_m_s = None
+        return MavResult.ACCEPTED
+
+    def _cmd_reposition(self, cmd: Command) -> MavResult:
+        if not self.armed or not self.in_air:
+            return MavResult.DENIED
+        if not self.gps_ok:
+            return MavResult.DENIED
+        s = self.kin.state
+        x_m, y_m, z_m = s.x_m, s.y_m, s.z_m
+        if _finite(cmd.p5) and _finite(cmd.p6):
+            if not (-90 <= cmd.p5 <= 90 and -180 <= cmd.p6 <= 180):
+                return MavResult.DENIED
+            x_m, y_m, _ = self.origin.to_local(cmd.p5, cmd.p6, 0.0)
+        if _finite(cmd.p7):
+            # MAV_FRAME_GLOBAL_RELATIVE_ALT(_INT) = 3 / 6: relative to home; otherwise AMSL.
+            relative = cmd.frame in (3, 6)
+            z_m = cmd.p7 + self.home.z_m if relative else cmd.p7 - self.origin.alt_amsl_m
+            if z_m < 0:
+                return MavResult.DENIED
+        if _finite(cmd.p1) and cmd.p1 > 0:
+            self.xy_speed_m_s = min(cmd.p1, self.params["MPC_XY_VEL_MAX"])
+        else:
+            self.xy_speed_m_s = None
+        yaw = cmd.p4 if _finite(cmd.p4) else s.yaw_rad
+        self._cancel_pending()
+        self.mode = FlightMode.HOLD
+        self.target = Target(x_m, y_m, z_m, yaw)
+        return MavResult.ACCEPTED
+
+    # ----- modes ----------------------------------------------------------------------------
+
+    def request_mode(self, mode: FlightMode, takeoff_alt_m: float | None = None) -> MavResult:
+        if mode in _DENIED_MODES:
+            return MavResult.DENIED
+        s = self.kin.state
+        if mode in _HOLD_MODES:
+            self._enter_hold()
+            self.mode = mode
+            return MavResult.ACCEPTED
+        if mode == FlightMode.TAKEOFF:
+            if not self.armed:
+                self._say(Severity.CRITICAL, "Takeoff denied: disarmed")
+                return MavResult.DENIED
+            if self.in_air:
+                return MavResult.TEMPORARILY_REJECTED
+            if not self.gps_ok:
+                return MavResult.DENIED
+            alt_m = self.params["MIS_TAKEOFF_ALT"] if takeoff_alt_m is None else takeoff_alt_m
+            self._cancel_pending()
+            self.mode = FlightMode.TAKEOFF
+            self.target = Target(s.x_m, s.y_m, self.home.z_m + alt_m, s.yaw_rad)
+            return MavResult.ACCEPTED
+        if mode == FlightMode.RTL:
+            if not (self.armed and self.in_air):
+                return MavResult.DENIED
+            self._cancel_pending()
+            self._enter_rtl()
+            return MavResult.ACCEPTED
+        if mode == FlightMode.LAND:
+            if not self.armed:
+                return MavResult.DENIED
+            self._cancel_pending()
+            self._enter_land()
+            return MavResult.ACCEPTED
+        return MavResult.DENIED
+
+    def _enter_hold(self) -> None:
+        s = self.kin.state
+        self.mode = FlightMode.HOLD
+        self.xy_speed_m_s = None
+        # Brake to a stop as PX4 does: hold where the vehicle can stop, not where it is now.
+        speed = s.ground_speed_m_s
+        brake_m = speed * speed / (2.0 * self.params["MPC_ACC_HOR"]) if speed > 0 else 0.0
+        ux, uy = (s.vx_m_s / speed, s.vy_m_s / speed) if speed > 0 else (0.0, 0.0)
+        self.target = Target(s.x_m + ux * brake_m, s.y_m + uy * brake_m, s.z_m, s.yaw_rad)
+
+    def _enter_rtl(self) -> None:
+        s = self.kin.state
+        self.mode = FlightMode.RTL
+        self.rtl_phase = RtlPhase.CLIMB
+        self.rtl_alt_m = max(s.z_m, self.home.z_m + self.params["RTL_RETURN_ALT"])
+        self.xy_speed_m_s = None
+        self.target = Target(s.x_m, s.y_m, self.rtl_alt_m, s.yaw_rad)
+        self._say(Severity.INFO, "RTL: start return at %d m (%d m above destination)" % (round(s.z_m), round(self.rtl_alt_m - self.home.z_m)))
+
+    def _enter_land(self) -> None:
+        s = self.kin.state
+        self.mode = FlightMode.LAND
+        self.target = Target(s.x_m, s.y_m, 0.0, s.yaw_rad)
+
+    def _cancel_pending(self) -> None:
+        self.pending_reaction = Reaction.NONE
+
+    # ----- time -----------------------------------------------------------------------------
+
+    def update(self, dt_s: float, wall_s: float) -> None:
+        """Advance phase changes and failsafes by `dt_s` simulated seconds."""
+        self._update_phases(dt_s)
+        self._update_auto_disarm(dt_s)
+        self._update_datalink(wall_s)
+        self._update_battery()
+        self._update_gps()
+        self._update_pending(dt_s)
+
+    def _update_phases(self, dt_s: float) -> None:
+        s = self.kin.state
+        if not self.armed:
+            return
+        if self.mode == FlightMode.TAKEOFF and abs(s.z_m - self.target.z_m) < _TAKEOFF_REACHED_M:
+            self.mode = FlightMode.HOLD
+            self.target = Target(self.target.x_m, self.target.y_m, self.target.z_m, self.target.yaw_rad)
+        elif self.mode == FlightMode.RTL:
+            if self.rtl_phase == RtlPhase.CLIMB and s.z_m >= self.rtl_alt_m - _TAKEOFF_REACHED_M:
+                self.rtl_phase = RtlPhase.RETURN
+                self.target = Target(self.home.x_m, self.home.y_m, self.rtl_alt_m, s.yaw_rad)
+            elif self.rtl_phase == RtlPhase.RETURN:
+                if math.hypot(s.x_m - self.home.x_m, s.y_m - self.home.y_m) < _HOME_REACHED_M and s.ground_speed_m_s < 0.3:
+                    self.rtl_phase = RtlPhase.LAND
+                    self._say(Severity.INFO, "RTL: land at destination")
+        if self.in_air:
+            self.flew_since_arm = True
+
+    def _update_auto_disarm(self, dt_s: float) -> None:
+        if not self.armed:
+            return
+        self.armed_for_s += dt_s
+        self.on_ground_for_s = 0.0 if self.in_air or self.mode == FlightMode.TAKEOFF else self.on_ground_for_s + dt_s
+        if self.flew_since_arm:
+            limit_s = self.params["COM_DISARM_LAND"]
+            if limit_s > 0 and self.on_ground_for_s >= limit_s:
+                self._say(Severity.INFO, "Landing detected")
+                self.disarm(reason="auto disarm on land")
+        else:
+            limit_s = self.params["COM_DISARM_PRFLT"]
+            if limit_s > 0 and self.on_ground_for_s >= limit_s:
+                self.disarm(reason="auto preflight disarming")
+
+    def _update_datalink(self, wall_s: float) -> None:
+        text = self.datalink.check(wall_s, self.params["COM_DL_LOSS_T"])
+        if text is None:
+            return
+        self._texts.append(text)
+        reaction = DLL_REACTIONS.get(int(self.params["NAV_DLL_ACT"]), Reaction.LAND)
+        self._react(reaction, "Failsafe activated: no connection to ground station")
+
+    def on_gcs_heartbeat(self, wall_s: float) -> None:
+        text = self.datalink.on_heartbeat(wall_s)
+        if text is not None:
+            self._texts.append(text)
+
+    def _update_battery(self) -> None:
+        level = battery_level(
+            self.battery.remaining, self.params["BAT_LOW_THR"], self.params["BAT_CRIT_THR"], self.params["BAT_EMERGEN_THR"]
+        )
+        if level == self.battery_level:
+            return
+        rising = level > self.battery_level
+        self.battery_level = level
+        if not rising:
+            return
+        self._texts.append(BATTERY_TEXTS[level])
+        reaction = battery_reaction(level, int(self.params["COM_LOW_BAT_ACT"]))
+        self._react(reaction, "Failsafe activated: battery level")
+
+    def _update_gps(self) -> None:
+        lost = not self.gps_ok
+        if lost and not self.gps_failsafe:
+            self.gps_failsafe = True
+            self._say(Severity.CRITICAL, "Failsafe activated: no global position")
+            if self.armed and self.in_air and self.mode != FlightMode.LAND:
+                self._cancel_pending()
+                self._enter_land()
+        elif not lost and self.gps_failsafe:
+            self.gps_failsafe = False
+            self._say(Severity.INFO, "Global position regained")
+
+    def _react(self, reaction: Reaction, text: str) -> None:
+        if reaction == Reaction.NONE or not (self.armed and self.in_air):
+            return
+        if self.mode == FlightMode.LAND or (reaction == Reaction.RETURN and self.mode == FlightMode.RTL):
+            return
+        self._say(Severity.CRITICAL, text)
+        self._enter_hold()
+        delay_s = self.params["COM_FAIL_ACT_T"]
+        if reaction == Reaction.HOLD:
+            return
+        self.pending_reaction = reaction
+        self.pending_for_s = 0.0
+        if delay_s <= 0:
+            self._update_pending(0.0)
+
+    def _update_pending(self, dt_s: float) -> None:
+        if self.pending_reaction == Reaction.NONE:
+            return
+        self.pending_for_s += dt_s
+        if self.pending_for_s < self.params["COM_FAIL_ACT_T"]:
+            return
+        reaction, self.pending_reaction = self.pending_reaction, Reaction.NONE
+        if not (self.armed and self.in_air):
+            return
+        if reaction == Reaction.RETURN:
+            self._enter_rtl()
+        elif reaction == Reaction.LAND:
+            self._enter_land()
+
+    # ----- physics --------------------------------------------------------------------------
+
+    def limits(self) -> Limits:
+        p = self.params
+        cruise = self.speed_override_m_s if self.speed_override_m_s is not None else p["MPC_XY_CRUISE"]
+        if self.xy_speed_m_s is not None:
+            cruise = self.xy_speed_m_s
+        up_m_s = p["MPC_TKO_SPEED"] if self.mode == FlightMode.TAKEOFF else p["MPC_Z_VEL_MAX_UP"]
+        return Limits(
+            xy_speed_m_s=min(cruise, p["MPC_XY_VEL_MAX"]),
+            up_speed_m_s=up_m_s,
+            down_speed_m_s=p["MPC_Z_VEL_MAX_DN"],
+            xy_accel_m_s2=p["MPC_ACC_HOR"],
+            up_accel_m_s2=p["MPC_ACC_UP_MAX"],
+            down_accel_m_s2=p["MPC_ACC_DOWN_MAX"],
+            yaw_rate_rad_s=math.radians(p["MPC_YAWRAUTO_MAX"]),
+            land_speed_m_s=p["MPC_LAND_SPEED"],
+            land_alt1_m=p["MPC_LAND_ALT1"],
+            land_alt2_m=p["MPC_LAND_ALT2"],
+        )
+
+    def setpoint(self) -> Setpoint | None:
+        """Where to steer now; None means motors off (disarmed) or idling on the ground."""
+        if not self.armed:
+            return None
+        if not self.in_air and self.mode not in (FlightMode.TAKEOFF,):
+            return None
+        t = self.target
+        land = self.mode == FlightMode.LAND or (self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND)
+        if self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND:
+            t = Target(self.home.x_m, self.home.y_m, 0.0, t.yaw_rad)
+        return Setpoint(t.x_m, t.y_m, t.z_m, t.yaw_rad, self.limits(), land=land)
+
+
+_COMMAND_HANDLERS: dict[int, Callable[[Commander, Command], MavResult]] = {
+    Cmd.COMPONENT_ARM_DISARM: Commander._cmd_arm_disarm,
+    Cmd.NAV_TAKEOFF: Commander._cmd_takeoff,
+    Cmd.NAV_LAND: Commander._cmd_land,
+    Cmd.NAV_RETURN_TO_LAUNCH: Commander._cmd_rtl,
+    Cmd.DO_SET_MODE: Commander._cmd_set_mode,
+    Cmd.DO_CHANGE_SPEED: Commander._cmd_change_speed,
+    Cmd.DO_REPOSITION: Commander._cmd_reposition,
+}

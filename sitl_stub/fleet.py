@@ -1,0 +1,227 @@
+"""Fleet: N vehicles, their sockets and one ticker, on the running asyncio loop.
+
+    specs = [VehicleSpec(sysid=1, gcs_port=14540, home_lat_deg=47.3977, home_lon_deg=8.5456,
+                         home_alt_amsl_m=488.0)]
+    async with Fleet(specs, speed_factor=10) as fleet:
+        fleet.inject(1, "link_loss", duration_s=30)
+        print(fleet.state(1).mode)
+
+Everything is plain data so a controller can build a fleet from its mission file; the stub
+imports nothing from swarmctl.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from .clock import ScaledClock
+from .faults import Fault, FaultKind, parse_fault
+from .geo import GeoOrigin
+from .mavlink_io import VehicleEndpoint
+from .vehicle import Vehicle, VehicleConfig, VehicleTruth
+
+DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # PX4 SITL's default spawn point
+TICK_HZ = 25.0
+
+
+@dataclass(frozen=True)
+class VehicleSpec:
+    """One vehicle: its MAVLink sysid, the UDP port its GCS listens on, and where it stands."""
+
+    sysid: int
+    gcs_port: int
+    home_lat_deg: float
+    home_lon_deg: float
+    home_alt_amsl_m: float
+    uav: Any = None  # the mission's name for this vehicle, so faults can say {uav: ...}
+    gcs_host: str = "127.0.0.1"
+    battery_endurance_s: float = 1200.0
+    params: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.sysid <= 250:
+            raise ValueError(f"sysid must be 1..250, got {self.sysid}")
+        if not 1 <= self.gcs_port <= 65535:
+            raise ValueError(f"gcs_port must be 1..65535, got {self.gcs_port}")
+        for name in ("home_lat_deg", "home_lon_deg", "home_alt_amsl_m"):
+            if not math.isfinite(getattr(self, name)):
+                raise ValueError(f"{name} must be finite")
+
+
+def grid_specs(
+    count: int,
+    base_port: int = 14540,
+    sysid_start: int = 1,
+    home: tuple[float, float, float] = DEFAULT_HOME,
+    spacing_m: float = 2.0,
+    battery_endurance_s: float = 1200.0,
+) -> list[VehicleSpec]:
+    """PX4's multi-vehicle convention: vehicle i has sysid sysid_start+i, GCS port base_port+i,
+    and stands spacing_m east of vehicle i-1."""
+    origin = GeoOrigin(*home)
+    specs = []
+    for i in range(count):
+        lat, lon, alt = origin.to_global(i * spacing_m, 0.0, 0.0)
+        specs.append(VehicleSpec(sysid_start + i, base_port + i, lat, lon, alt, battery_endurance_s=battery_endurance_s))
+    return specs
+
+
+class Fleet:
+    def __init__(
+        self,
+        vehicles: Sequence[VehicleSpec],
+        *,
+        speed_factor: float = 1.0,
+        faults: Iterable[Mapping[str, Any] | Fault] = (),
+        gps_noise_m: float = 0.0,
+        seed: int = 0,
+        tick_hz: float = TICK_HZ,
+    ) -> None:
+        sysids = [s.sysid for s in vehicles]
+        if len(set(sysids)) != len(sysids):
+            raise ValueError(f"duplicate sysids in fleet: {sysids}")
+        ports = [(s.gcs_host, s.gcs_port) for s in vehicles]
+        if len(set(ports)) != len(ports):
+            raise ValueError("two vehicles share a GCS port: MAVSDK would merge or lose them")
+        self.specs = list(vehicles)
+        self.clock = ScaledClock(speed_factor)
+        self.speed_factor = speed_factor
+        self._tick_s = 1.0 / tick_hz
+        self.vehicles: dict[int, Vehicle] = {
+            s.sysid: Vehicle(
+                VehicleConfig(
+                    sysid=s.sysid,
+                    origin=GeoOrigin(s.home_lat_deg, s.home_lon_deg, s.home_alt_amsl_m),
+                    battery_endurance_s=s.battery_endurance_s,
+                    gps_noise_m=gps_noise_m,
+                    seed=seed,
+                    params=dict(s.params),
+                ),
+                self.clock,
+            )
+            for s in self.specs
+        }
+        self._sysid_for_uav = {s.uav: s.sysid for s in self.specs if s.uav is not None}
+        self._schedule: list[Fault] = []
+        for fault in faults:
+            self.schedule(fault)
+        self._endpoints: dict[int, VehicleEndpoint] = {}
+        self._task: asyncio.Task[None] | None = None
+
+    # ----- lifecycle ------------------------------------------------------------------------
+
+    async def start(self) -> None:
+        for spec in self.specs:
+            self._endpoints[spec.sysid] = await VehicleEndpoint.open(self.vehicles[spec.sysid], (spec.gcs_host, spec.gcs_port))
+        self._task = asyncio.create_task(self._run(), name="sitl_stub.fleet")
+
+    async def stop(self) -> None:
+        if self._task is not None:
+            self._task.cancel()
+            try:
+                await self._task
+            except asyncio.CancelledError:
+                pass
+            self._task = None
+        for endpoint in self._endpoints.values():
+            endpoint.close()
+        self._endpoints.clear()
+
+    async def __aenter__(self) -> "Fleet":
+        await self.start()
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.stop()
+
+    async def run_forever(self) -> None:
+        assert self._task is not None, "start() first"
+        await self._task
+
+    async def _run(self) -> None:
+        loop = asyncio.get_running_loop()
+        next_s = loop.time()
+        while True:
+            self._apply_due_faults()
+            for sysid, vehicle in self.vehicles.items():
+                endpoint = self._endpoints.get(sysid)
+                try:
+                    sends = vehicle.tick()
+                except Exception:  # noqa: BLE001 - a bug in one vehicle must not ground the fleet
+                    continue
+                if endpoint is not None:
+                    endpoint.send(sends)
+            next_s += self._tick_s
+            now_s = loop.time()
+            if next_s < now_s:
+                next_s = now_s  # overloaded: do not try to catch up with a burst
+            await asyncio.sleep(next_s - now_s)
+
+    # ----- state ----------------------------------------------------------------------------
+
+    @property
+    def sysids(self) -> list[int]:
+        return [s.sysid for s in self.specs]
+
+    def mission_time_s(self) -> float:
+        """Simulated seconds since the fleet was created (the clock fault at_s counts in)."""
+        return self.clock.sim_s()
+
+    def vehicle(self, sysid: int) -> Vehicle:
+        return self.vehicles[sysid]
+
+    def state(self, sysid: int) -> VehicleTruth:
+        return self.vehicles[sysid].truth()
+
+    def states(self) -> list[VehicleTruth]:
+        return [v.truth() for v in self.vehicles.values()]
+
+    def local_address(self, sysid: int) -> tuple[str, int]:
+        """The vehicle's own UDP address (where a `udpout` client can send)."""
+        return self._endpoints[sysid].local_address
+
+    # ----- faults ---------------------------------------------------------------------------
+
+    def inject(
+        self,
+        sysid: int,
+        kind: str | FaultKind,
+        *,
+        duration_s: float | None = None,
+        percent: float | None = None,
+        direction: str = "both",
+        mode: str = "nack",
+    ) -> Fault:
+        """Start a fault now. duration_s is in mission (simulated) seconds; None lasts until clear()."""
+        fault = Fault(
+            FaultKind(kind), sysid, self.clock.sim_s(), duration_s=duration_s, percent=percent, direction=direction, mode=mode
+        )
+        self._vehicle_for(fault).inject(fault)
+        return fault
+
+    def schedule(self, fault: Mapping[str, Any] | Fault) -> Fault:
+        """Queue a fault for its at_s (mission seconds from fleet start); plain dicts accepted."""
+        parsed = fault if isinstance(fault, Fault) else parse_fault(fault, self._sysid_for_uav)
+        self._vehicle_for(parsed)
+        self._schedule.append(parsed)
+        self._schedule.sort(key=lambda f: f.at_s)
+        return parsed
+
+    def clear(self, sysid: int, kind: str | FaultKind) -> None:
+        self.vehicles[sysid].faults.clear(FaultKind(kind))
+
+    def _vehicle_for(self, fault: Fault) -> Vehicle:
+        if fault.sysid not in self.vehicles:
+            raise ValueError(f"fault for sysid {fault.sysid}, which is not in the fleet {self.sysids}")
+        return self.vehicles[fault.sysid]
+
+    def _apply_due_faults(self) -> None:
+        now_s = self.clock.sim_s()
+        while self._schedule and self._schedule[0].at_s <= now_s:
+            fault = self._schedule.pop(0)
+            # Vehicle.inject counts a lasting fault's duration from its at_s, not from this tick.
+            self.vehicles[fault.sysid].inject(fault)

@@ -1,0 +1,216 @@
+"""What the vehicle streams unasked, how often (wall-clock), and how each message is built.
+
+Rates are in wall time: a ground station sees the same message rates at any speed factor,
+like PX4 SITL's MAVLink module, which is paced by the host clock.
+"""
+
+from __future__ import annotations
+
+import math
+import random
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from .messages import (
+    Attitude,
+    AutopilotVersion,
+    BatteryStatus,
+    ExtendedSysState,
+    GlobalPositionInt,
+    GpsRawInt,
+    HeartbeatOut,
+    HomePosition,
+    Outgoing,
+    SysStatus,
+)
+from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED, MAV_STATE_ACTIVE, MAV_STATE_STANDBY
+from .wire import CAPABILITIES, MSG_ID
+
+# MAV_SYS_STATUS_SENSOR bits: gyro, accel, mag, baro, GPS, motors, AHRS, battery, pre-arm checks.
+SENSOR_GPS = 0x20
+SENSOR_PREARM_CHECK = 0x10000000
+SENSORS_PRESENT = 0x1 | 0x2 | 0x4 | 0x8 | SENSOR_GPS | 0x8000 | 0x200000 | 0x2000000 | SENSOR_PREARM_CHECK
+
+# Default stream rates, Hz of wall time (PX4's "normal" link profile, trimmed for big fleets).
+DEFAULT_RATES_HZ: dict[int, float] = {
+    MSG_ID[HeartbeatOut]: 1.0,
+    MSG_ID[GlobalPositionInt]: 10.0,
+    MSG_ID[Attitude]: 10.0,
+    MSG_ID[ExtendedSysState]: 1.0,
+    MSG_ID[SysStatus]: 1.0,
+    MSG_ID[BatteryStatus]: 1.0,
+    MSG_ID[GpsRawInt]: 2.0,
+    MSG_ID[HomePosition]: 0.5,
+}
+MAX_RATE_HZ = 50.0
+
+
+@dataclass(frozen=True)
+class Snapshot:
+    """Everything the streams report, taken once per tick."""
+
+    time_boot_ms: int
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    relative_alt_m: float
+    vn_m_s: float
+    ve_m_s: float
+    vd_m_s: float
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    custom_mode: int
+    armed: bool
+    landed_state: int
+    battery_remaining: float
+    battery_voltage_v: float
+    battery_current_a: float
+    battery_consumed_mah: float
+    battery_charge_state: int
+    gps_ok: bool
+    armable: bool
+    home_lat_deg: float
+    home_lon_deg: float
+    home_alt_amsl_m: float
+    sysid: int
+
+
+def _heartbeat(s: Snapshot) -> Outgoing:
+    base_mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV_MODE_FLAG_SAFETY_ARMED if s.armed else 0)
+    return HeartbeatOut(s.custom_mode, base_mode, MAV_STATE_ACTIVE if s.armed else MAV_STATE_STANDBY)
+
+
+def _global_position(s: Snapshot) -> Outgoing | None:
+    if not s.gps_ok:
+        return None
+    return GlobalPositionInt(
+        s.time_boot_ms, s.lat_deg, s.lon_deg, s.alt_amsl_m, s.relative_alt_m, s.vn_m_s, s.ve_m_s, s.vd_m_s, math.degrees(s.yaw_rad)
+    )
+
+
+def _attitude(s: Snapshot) -> Outgoing:
+    return Attitude(s.time_boot_ms, s.roll_rad, s.pitch_rad, s.yaw_rad)
+
+
+def _ext_sys_state(s: Snapshot) -> Outgoing:
+    return ExtendedSysState(s.landed_state)
+
+
+def _sys_status(s: Snapshot) -> Outgoing:
+    health = SENSORS_PRESENT
+    if not s.gps_ok:
+        health &= ~SENSOR_GPS
+    if not s.armable:
+        health &= ~SENSOR_PREARM_CHECK
+    return SysStatus(
+        SENSORS_PRESENT,
+        SENSORS_PRESENT,
+        health,
+        int(s.battery_voltage_v * 1000),
+        int(s.battery_current_a * 100),
+        int(round(s.battery_remaining * 100)),
+    )
+
+
+def _battery(s: Snapshot) -> Outgoing:
+    return BatteryStatus(
+        int(s.battery_voltage_v * 1000),
+        int(s.battery_current_a * 100),
+        int(s.battery_consumed_mah),
+        int(round(s.battery_remaining * 100)),
+        s.battery_charge_state,
+    )
+
+
+def _gps_raw(s: Snapshot) -> Outgoing:
+    if not s.gps_ok:
+        return GpsRawInt(s.time_boot_ms * 1000, 0, 0.0, 0.0, 0.0, 0, math.inf, math.inf, 0.0)
+    return GpsRawInt(
+        s.time_boot_ms * 1000, 3, s.lat_deg, s.lon_deg, s.alt_amsl_m, 12, 0.8, 1.2, math.hypot(s.vn_m_s, s.ve_m_s)
+    )
+
+
+def _home(s: Snapshot) -> Outgoing:
+    return HomePosition(s.home_lat_deg, s.home_lon_deg, s.home_alt_amsl_m)
+
+
+def _autopilot_version(s: Snapshot) -> Outgoing:
+    # flight_sw_version 1.14.0 release, as PX4 encodes it (major, minor, patch, type 0xFF).
+    return AutopilotVersion(CAPABILITIES, 0x010E00FF, 0x5354554200000000 | s.sysid)
+
+
+BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
+    MSG_ID[HeartbeatOut]: _heartbeat,
+    MSG_ID[GlobalPositionInt]: _global_position,
+    MSG_ID[Attitude]: _attitude,
+    MSG_ID[ExtendedSysState]: _ext_sys_state,
+    MSG_ID[SysStatus]: _sys_status,
+    MSG_ID[BatteryStatus]: _battery,
+    MSG_ID[GpsRawInt]: _gps_raw,
+    MSG_ID[HomePosition]: _home,
+    MSG_ID[AutopilotVersion]: _autopilot_version,
+}
+
+
+class StreamSchedule:
+    """Per-message intervals and due times, in wall seconds."""
+
+    def __init__(self, now_wall_s: float, phase_s: float = 0.0) -> None:
+        self._interval_s: dict[int, float | None] = {m: 1.0 / hz for m, hz in DEFAULT_RATES_HZ.items()}
+        self._due_s: dict[int, float] = {m: now_wall_s + (phase_s % iv if iv else 0.0) for m, iv in self._interval_s.items() if iv}
+
+    def set_interval(self, msg_id: int, interval_us: float, now_wall_s: float) -> bool:
+        """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, >0 microseconds. False if unknown."""
+        if msg_id not in BUILDERS or msg_id == MSG_ID[AutopilotVersion] or not math.isfinite(interval_us):
+            return False
+        if interval_us < 0:
+            self._interval_s[msg_id] = None
+            self._due_s.pop(msg_id, None)
+            return True
+        if interval_us == 0:
+            hz = DEFAULT_RATES_HZ.get(msg_id)
+            interval_s = 1.0 / hz if hz else None
+        else:
+            interval_s = max(interval_us * 1e-6, 1.0 / MAX_RATE_HZ)
+        self._interval_s[msg_id] = interval_s
+        if interval_s is None:
+            self._due_s.pop(msg_id, None)
+        else:
+            self._due_s[msg_id] = min(self._due_s.get(msg_id, now_wall_s), now_wall_s + interval_s)
+        return True
+
+    def interval_s(self, msg_id: int) -> float | None:
+        return self._interval_s.get(msg_id)
+
+    def due(self, now_wall_s: float) -> list[int]:
+        """Message ids due now; their next due time moves on by one interval (no bursts after a stall)."""
+        ready: list[int] = []
+        for msg_id, due_s in self._due_s.items():
+            if now_wall_s >= due_s:
+                ready.append(msg_id)
+                interval_s = self._interval_s[msg_id] or 1.0
+                next_s = due_s + interval_s
+                self._due_s[msg_id] = next_s if next_s > now_wall_s else now_wall_s + interval_s
+        return ready
+
+
+class GpsNoise:
+    """Seeded first-order Gauss-Markov error (metres east, north, up), as GNSS error wanders."""
+
+    def __init__(self, sigma_m: float, seed: int, correlation_s: float = 10.0) -> None:
+        self.sigma_m = sigma_m
+        self._rng = random.Random(seed)
+        self._tau_s = correlation_s
+        self.offset_m = (0.0, 0.0, 0.0)
+        if sigma_m > 0:
+            self.offset_m = (self._rng.gauss(0, sigma_m), self._rng.gauss(0, sigma_m), self._rng.gauss(0, 1.5 * sigma_m))
+
+    def advance(self, dt_s: float) -> tuple[float, float, float]:
+        if self.sigma_m <= 0 or dt_s <= 0:
+            return self.offset_m
+        decay = math.exp(-dt_s / self._tau_s)
+        spread = math.sqrt(1.0 - decay * decay)
+        sigmas = (self.sigma_m, self.sigma_m, 1.5 * self.sigma_m)
+        self.offset_m = tuple(o * decay + s * spread * self._rng.gauss(0, 1) for o, s in zip(self.offset_m, sigmas))  # type: ignore[assignment]
+        return self.offset_m

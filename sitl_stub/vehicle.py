@@ -1,0 +1,319 @@
+"""One simulated vehicle without sockets: datagrams in, `Send`s out, time from an injected clock.
+
+`Vehicle.on_datagram` decodes, filters (faults, target sysid, retransmissions) and dispatches
+each message through one table keyed by message type; `Vehicle.tick` advances the world and
+emits the streams that are due. `mavlink_io.py` moves the bytes.
+"""
+
+from __future__ import annotations
+
+import math
+import struct
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from .battery import Battery
+from .clock import Clock
+from .commander import Commander
+from .failsafe import BatteryLevel
+from .faults import ActiveFaults, Fault, FaultKind
+from .geo import GeoOrigin
+from .messages import (
+    Command,
+    CommandAck,
+    Heartbeat,
+    ParamRequestList,
+    ParamRequestRead,
+    ParamSet,
+    Received,
+    Send,
+)
+from .modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult
+from .param_server import ParamServer
+from .params import ParamStore
+from .physics import Kinematics
+from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
+from .wire import Codec
+
+# MAVSDK resends an unanswered command 4 times, 0.5 s apart, with identical bytes: copies that
+# arrive within this window of the previous copy are the same command, ACKed again but not redone.
+RETRANSMIT_WINDOW_S = 1.2
+# Commands that configure the link rather than fly: a refuse_commands fault leaves them alone.
+_LINK_COMMANDS = (Cmd.SET_MESSAGE_INTERVAL, Cmd.REQUEST_MESSAGE, Cmd.REQUEST_AUTOPILOT_CAPABILITIES)
+_CHARGE_STATE = {BatteryLevel.OK: 1, BatteryLevel.LOW: 2, BatteryLevel.CRITICAL: 3, BatteryLevel.EMERGENCY: 4}
+
+Address = tuple[str, int]
+
+
+@dataclass(frozen=True)
+class VehicleTruth:
+    """The vehicle's true state, for tests and the in-process API (not what telemetry says)."""
+
+    sysid: int
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    relative_alt_m: float
+    x_m: float
+    y_m: float
+    ground_speed_m_s: float
+    mode: FlightMode
+    armed: bool
+    landed_state: LandedState
+    battery_percent: float
+    crashed: bool
+    gcs_link_lost: bool
+    home_lat_deg: float
+    home_lon_deg: float
+    home_alt_amsl_m: float
+
+
+@dataclass
+class _SeenCommand:
+    key: bytes
+    wall_s: float
+    result: MavResult | None  # None: dropped (no ACK)
+
+
+@dataclass
+class VehicleConfig:
+    sysid: int
+    origin: GeoOrigin
+    battery_endurance_s: float = 1200.0
+    gps_noise_m: float = 0.0
+    seed: int = 0
+    params: dict[str, float] = field(default_factory=dict)
+
+
+class Vehicle:
+    def __init__(self, config: VehicleConfig, clock: Clock) -> None:
+        self.config = config
+        self.sysid = config.sysid
+        self.clock = clock
+        self.origin = config.origin
+        self.params = ParamStore({"MAV_SYS_ID": config.sysid, **config.params})
+        self.kin = Kinematics()
+        self.battery = Battery(endurance_s=config.battery_endurance_s)
+        self.faults = ActiveFaults()
+        self.commander = Commander(self.params, self.kin, self.battery, self.origin)
+        self.param_server = ParamServer(self.params)
+        self.codec = Codec(config.sysid)
+        self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
+        self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
+        self._last_sim_s = clock.sim_s()
+        self._seen: dict[tuple[int, int, int], _SeenCommand] = {}
+        self._handlers: dict[type, Callable[[Received, Address], list[Send]]] = {
+            Heartbeat: self._on_heartbeat,
+            Command: self._on_command,
+            ParamRequestRead: self._on_param_read,
+            ParamRequestList: self._on_param_list,
+            ParamSet: self._on_param_set,
+        }
+
+    # ----- input ----------------------------------------------------------------------------
+
+    def on_datagram(self, datagram: bytes, sender: Address) -> list[Send]:
+        if self.faults.uplink_lost(self.clock.sim_s()):
+            return []
+        sends: list[Send] = []
+        for received in self.codec.decode_datagram(datagram):
+            sends.extend(self.on_message(received, sender))
+        return self._transmittable(sends)
+
+    def on_message(self, received: Received, sender: Address) -> list[Send]:
+        if received.src_system == self.sysid:
+            return []  # our own echo, or an impostor with our sysid
+        target = getattr(received.msg, "target_system", 0)
+        if target not in (0, self.sysid):
+            return []
+        handler = self._handlers.get(type(received.msg))
+        return handler(received, sender) if handler is not None else []
+
+    def _on_heartbeat(self, received: Received, sender: Address) -> list[Send]:
+        msg = received.msg
+        assert isinstance(msg, Heartbeat)
+        if msg.mav_type == MAV_TYPE_GCS:
+            self.commander.on_gcs_heartbeat(self.clock.wall_s())
+        return []
+
+    def _on_command(self, received: Received, sender: Address) -> list[Send]:
+        cmd = received.msg
+        assert isinstance(cmd, Command)
+        if cmd.target_component not in (0, 1):
+            return []
+        result = self._command_result(received, cmd, sender)
+        if result is None:
+            return []
+        sends = [Send(CommandAck(cmd.command, int(result), received.src_system, received.src_component), sender)]
+        if result == MavResult.ACCEPTED:
+            sends.extend(self._command_followups(cmd, sender))
+        return sends + [Send(t, None) for t in self.commander.take_texts()]
+
+    def _command_result(self, received: Received, cmd: Command, sender: Address) -> MavResult | None:
+        now_wall_s = self.clock.wall_s()
+        source = (received.src_system, received.src_component, cmd.command)
+        key = struct.pack("<7dii", *cmd.params, cmd.frame if cmd.frame is not None else -1, cmd.target_system)
+        seen = self._seen.get(source)
+        if seen is not None and seen.key == key and now_wall_s - seen.wall_s <= RETRANSMIT_WINDOW_S:
+            seen.wall_s = now_wall_s
+            return seen.result
+        result = self._execute(cmd, now_wall_s)
+        self._seen[source] = _SeenCommand(key, now_wall_s, result)
+        return result
+
+    def _execute(self, cmd: Command, now_wall_s: float) -> MavResult | None:
+        if cmd.command in _LINK_COMMANDS:
+            return self._link_command(cmd, now_wall_s)
+        refusing = self.faults.refusing(self.clock.sim_s())
+        if refusing == "no_ack":
+            return None
+        if refusing == "nack":
+            return MavResult.DENIED
+        self.commander.gps_ok = not self.faults.gps_lost(self.clock.sim_s())
+        return self.commander.handle(cmd)
+
+    def _link_command(self, cmd: Command, now_wall_s: float) -> MavResult:
+        if not math.isfinite(cmd.p1) or cmd.p1 < 0:
+            return MavResult.DENIED
+        msg_id = int(cmd.p1)
+        if cmd.command == Cmd.SET_MESSAGE_INTERVAL:
+            ok = self.streams.set_interval(msg_id, cmd.p2, now_wall_s)
+            return MavResult.ACCEPTED if ok else MavResult.UNSUPPORTED
+        if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
+            return MavResult.ACCEPTED
+        return MavResult.ACCEPTED if msg_id in BUILDERS else MavResult.UNSUPPORTED
+
+    def _command_followups(self, cmd: Command, sender: Address) -> list[Send]:
+        """The message a REQUEST_MESSAGE asked for, sent after its ACK."""
+        if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
+            msg_id = 148
+        elif cmd.command == Cmd.REQUEST_MESSAGE:
+            msg_id = int(cmd.p1)
+        else:
+            return []
+        built = BUILDERS[msg_id](self.snapshot())
+        return [] if built is None else [Send(built, sender)]
+
+    def _on_param_read(self, received: Received, sender: Address) -> list[Send]:
+        assert isinstance(received.msg, ParamRequestRead)
+        return [Send(v, sender) for v in self.param_server.on_read(received.msg)]
+
+    def _on_param_list(self, received: Received, sender: Address) -> list[Send]:
+        assert isinstance(received.msg, ParamRequestList)
+        return [Send(v, sender) for v in self.param_server.on_list(received.msg)]
+
+    def _on_param_set(self, received: Received, sender: Address) -> list[Send]:
+        assert isinstance(received.msg, ParamSet)
+        # PX4 broadcasts the changed value so every GCS on the link sees it.
+        return [Send(v, None) for v in self.param_server.on_set(received.msg)]
+
+    # ----- time -----------------------------------------------------------------------------
+
+    def tick(self) -> list[Send]:
+        """Advance to the clock's now; return the streams and status texts that are due."""
+        if self.faults.crashed:
+            return []
+        now_sim_s = self.clock.sim_s()
+        dt_s = max(0.0, now_sim_s - self._last_sim_s)
+        self._last_sim_s = now_sim_s
+        self.commander.gps_ok = not self.faults.gps_lost(now_sim_s)
+        if not self.faults.frozen(now_sim_s):
+            self.kin.advance(dt_s, self.commander.setpoint())
+        else:
+            self.kin.advance(0.0, None)
+        self.battery.drain(dt_s, self.commander.armed, self.commander.in_air)
+        self.commander.update(dt_s, self.clock.wall_s())
+        sends = [Send(t, None) for t in self.commander.take_texts()]
+        due = self.streams.due(self.clock.wall_s())
+        if due:
+            self.noise.advance(dt_s)
+            snap = self.snapshot()
+            for msg_id in due:
+                built = BUILDERS[msg_id](snap)
+                if built is not None:
+                    sends.append(Send(built, None))
+        return self._transmittable(sends)
+
+    def _transmittable(self, sends: list[Send]) -> list[Send]:
+        if self.faults.downlink_lost(self.clock.sim_s()):
+            return []
+        return sends
+
+    # ----- faults ---------------------------------------------------------------------------
+
+    def inject(self, fault: Fault) -> None:
+        """Apply a fault; a lasting one runs from fault.at_s (sim seconds) for its duration."""
+        now_sim_s = fault.at_s
+        if fault.kind == FaultKind.BATTERY:
+            assert fault.percent is not None
+            self.battery.set_percent(fault.percent)
+            self.faults.history.append((now_sim_s, fault))
+            return
+        self.faults.start(fault, now_sim_s)
+        if fault.kind == FaultKind.CRASH:
+            self.commander.armed = False
+            s = self.kin.state
+            s.z_m, s.vx_m_s, s.vy_m_s, s.vz_m_s, s.on_ground = 0.0, 0.0, 0.0, 0.0, True
+
+    # ----- state ----------------------------------------------------------------------------
+
+    def snapshot(self) -> Snapshot:
+        s = self.kin.state
+        c = self.commander
+        ex, ey, ez = self.noise.offset_m
+        lat, lon, alt = self.origin.to_global(s.x_m + ex, s.y_m + ey, s.z_m + ez)
+        home_lat, home_lon, home_alt = self.origin.to_global(c.home.x_m, c.home.y_m, c.home.z_m)
+        roll, pitch = self.kin.attitude_rad()
+        gps_ok = not self.faults.gps_lost(self.clock.sim_s())
+        return Snapshot(
+            time_boot_ms=int(self.clock.sim_s() * 1000),
+            lat_deg=lat,
+            lon_deg=lon,
+            alt_amsl_m=alt,
+            relative_alt_m=alt - home_alt,
+            vn_m_s=s.vy_m_s,
+            ve_m_s=s.vx_m_s,
+            vd_m_s=-s.vz_m_s,
+            roll_rad=roll,
+            pitch_rad=pitch,
+            yaw_rad=s.yaw_rad,
+            custom_mode=c.mode.custom_mode,
+            armed=c.armed,
+            landed_state=int(c.landed_state),
+            battery_remaining=self.battery.remaining,
+            battery_voltage_v=self.battery.voltage_v,
+            battery_current_a=self.battery.current_a(c.armed, c.in_air),
+            battery_consumed_mah=self.battery.consumed_mah,
+            battery_charge_state=_CHARGE_STATE[c.battery_level],
+            gps_ok=gps_ok,
+            armable=gps_ok and c.battery_level < BatteryLevel.CRITICAL,
+            home_lat_deg=home_lat,
+            home_lon_deg=home_lon,
+            home_alt_amsl_m=home_alt,
+            sysid=self.sysid,
+        )
+
+    def truth(self) -> VehicleTruth:
+        s = self.kin.state
+        c = self.commander
+        lat, lon, alt = self.origin.to_global(s.x_m, s.y_m, s.z_m)
+        home_lat, home_lon, home_alt = self.origin.to_global(c.home.x_m, c.home.y_m, c.home.z_m)
+        return VehicleTruth(
+            sysid=self.sysid,
+            lat_deg=lat,
+            lon_deg=lon,
+            alt_amsl_m=alt,
+            relative_alt_m=s.z_m - c.home.z_m,
+            x_m=s.x_m,
+            y_m=s.y_m,
+            ground_speed_m_s=s.ground_speed_m_s,
+            mode=c.mode,
+            armed=c.armed,
+            landed_state=c.landed_state,
+            battery_percent=self.battery.remaining * 100.0,
+            crashed=self.faults.crashed,
+            gcs_link_lost=c.datalink.lost,
+            home_lat_deg=home_lat,
+            home_lon_deg=home_lon,
+            home_alt_amsl_m=home_alt,
+        )
