@@ -21,7 +21,9 @@ from .geo import GeoOrigin
 from .messages import (
     Command,
     CommandAck,
+    ExtendedSysState,
     Heartbeat,
+    HeartbeatOut,
     ParamRequestList,
     ParamRequestRead,
     ParamSet,
@@ -33,16 +35,20 @@ from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
 from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
-from .wire import Codec
+from .wire import MSG_ID, Codec
 
 # MAVSDK resends an unanswered command 4 times, 0.5 s apart, with identical bytes: copies that
-# arrive within this window of the previous copy are the same command, ACKed again but not redone.
+# arrive within this window of the previous copy of an accepted command are the same command,
+# ACKed again but not redone. A refused command is evaluated afresh: a client that retries after
+# fixing the cause (takeoff denied, arm, takeoff again) must not get the stale refusal.
 RETRANSMIT_WINDOW_S = 1.2
 # Commands that configure the link rather than fly: a refuse_commands fault leaves them alone.
 _LINK_COMMANDS = (Cmd.SET_MESSAGE_INTERVAL, Cmd.REQUEST_MESSAGE, Cmd.REQUEST_AUTOPILOT_CAPABILITIES)
 _CHARGE_STATE = {BatteryLevel.OK: 1, BatteryLevel.LOW: 2, BatteryLevel.CRITICAL: 3, BatteryLevel.EMERGENCY: 4}
 
 Address = tuple[str, int]
+_HEARTBEAT_ID = MSG_ID[HeartbeatOut]
+_EXT_SYS_STATE_ID = MSG_ID[ExtendedSysState]
 
 
 @dataclass(frozen=True)
@@ -101,6 +107,7 @@ class Vehicle:
         self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
         self._last_sim_s = clock.sim_s()
+        self._reported_state: tuple[FlightMode, bool, LandedState] | None = None
         self._seen: dict[tuple[int, int, int], _SeenCommand] = {}
         self._handlers: dict[type, Callable[[Received, Address], list[Send]]] = {
             Heartbeat: self._on_heartbeat,
@@ -155,8 +162,9 @@ class Vehicle:
         key = struct.pack("<7dii", *cmd.params, cmd.frame if cmd.frame is not None else -1, cmd.target_system)
         seen = self._seen.get(source)
         if seen is not None and seen.key == key and now_wall_s - seen.wall_s <= RETRANSMIT_WINDOW_S:
-            seen.wall_s = now_wall_s
-            return seen.result
+            if seen.result == MavResult.ACCEPTED:
+                seen.wall_s = now_wall_s
+                return seen.result
         result = self._execute(cmd, now_wall_s)
         self._seen[source] = _SeenCommand(key, now_wall_s, result)
         return result
@@ -225,6 +233,7 @@ class Vehicle:
         self.commander.update(dt_s, self.clock.wall_s())
         sends = [Send(t, None) for t in self.commander.take_texts()]
         due = self.streams.due(self.clock.wall_s())
+        due.extend(self._changed_state_messages(due))
         if due:
             self.noise.advance(dt_s)
             snap = self.snapshot()
@@ -233,6 +242,20 @@ class Vehicle:
                 if built is not None:
                     sends.append(Send(built, None))
         return self._transmittable(sends)
+
+    def _changed_state_messages(self, due: list[int]) -> list[int]:
+        """HEARTBEAT / EXTENDED_SYS_STATE at once when mode, arming or landed state change.
+
+        PX4 waits for the next 1 Hz slot; at a speed factor of 10 that is 10 simulated seconds,
+        long enough to hide a whole takeoff from the ground station, so the stub reports changes
+        as they happen (the rates stay as scheduled)."""
+        c = self.commander
+        state = (c.mode, c.armed, c.landed_state)
+        if state == self._reported_state:
+            return []
+        extra = [m for m in (_HEARTBEAT_ID, _EXT_SYS_STATE_ID) if m not in due]
+        self._reported_state = state
+        return extra
 
     def _transmittable(self, sends: list[Send]) -> list[Send]:
         if self.faults.downlink_lost(self.clock.sim_s()):
