@@ -1,0 +1,108 @@
+"""python -m sitl_stub --count N [...]: run N PX4-like vehicles until Ctrl-C (exit code 0)."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import asyncio
+import json
+import signal
+import sys
+from pathlib import Path
+from typing import Any
+
+from .control import ControlChannel
+from .fleet import DEFAULT_HOME, Fleet, grid_specs
+
+
+def _home(text: str) -> tuple[float, float, float]:
+    try:
+        lat, lon, alt = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError("expected LAT,LON,ALT (degrees, degrees, metres AMSL)") from None
+    return lat, lon, alt
+
+
+def _param(text: str) -> tuple[str, float]:
+    name, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError("expected NAME=VALUE")
+    return name.strip(), float(value)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="python -m sitl_stub", description=__doc__)
+    parser.add_argument("--count", type=int, required=True, help="number of vehicles")
+    parser.add_argument("--base-port", type=int, default=14540, help="vehicle i sends to UDP 127.0.0.1:BASE_PORT+i")
+    parser.add_argument("--sysid-start", type=int, default=1, help="vehicle i has MAVLink sysid SYSID_START+i")
+    parser.add_argument("--home", type=_home, default=DEFAULT_HOME, help="LAT,LON,ALT of vehicle 0 (AMSL metres)")
+    parser.add_argument("--spacing-m", type=float, default=2.0, help="vehicles stand this far apart, in a row to the east")
+    parser.add_argument("--speed-factor", type=float, default=1.0, help="physics and battery run this much faster than wall time")
+    parser.add_argument("--battery-endurance-s", type=float, default=1200.0, help="hover time on a full battery (simulated s)")
+    parser.add_argument("--gps-noise-m", type=float, default=0.0, help="1-sigma GPS position noise in metres (0: exact)")
+    parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise")
+    parser.add_argument("--param", type=_param, action="append", default=[], help="PX4 parameter override NAME=VALUE (repeatable)")
+    parser.add_argument("--control-port", type=int, default=None, help="UDP port on 127.0.0.1 for JSON fault requests")
+    parser.add_argument("--faults", type=Path, default=None, help="YAML/JSON file: a list of faults, or {faults: [...]}")
+    return parser
+
+
+def load_faults(path: Path) -> list[dict[str, Any]]:
+    text = path.read_text()
+    if path.suffix.lower() == ".json":
+        data: Any = json.loads(text)
+    else:
+        import yaml
+
+        data = yaml.safe_load(text)
+    if isinstance(data, dict):
+        data = data.get("sitl", data).get("faults", [])
+    if not isinstance(data, list):
+        raise ValueError(f"{path}: expected a list of faults")
+    return data
+
+
+async def run(args: argparse.Namespace) -> int:
+    specs = grid_specs(args.count, args.base_port, args.sysid_start, args.home, args.spacing_m, args.battery_endurance_s)
+    if args.param:
+        overrides = dict(args.param)
+        specs = [dataclasses.replace(s, params=overrides) for s in specs]
+    faults = load_faults(args.faults) if args.faults else []
+    fleet = Fleet(specs, speed_factor=args.speed_factor, faults=faults, gps_noise_m=args.gps_noise_m, seed=args.seed)
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    await fleet.start()
+    control = await ControlChannel.open(fleet, args.control_port) if args.control_port is not None else None
+    last = specs[-1]
+    print(
+        f"sitl_stub: {len(specs)} vehicle(s), sysid {specs[0].sysid}..{last.sysid} -> udp 127.0.0.1:"
+        f"{specs[0].gcs_port}..{last.gcs_port}, speed factor {args.speed_factor:g}"
+        + (f", control port {args.control_port}" if control else ""),
+        file=sys.stderr,
+        flush=True,
+    )
+    try:
+        await stop.wait()
+    finally:
+        if control is not None:
+            control.close()
+        await fleet.stop()
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.count < 1:
+        print("--count must be >= 1", file=sys.stderr)
+        return 2
+    try:
+        return asyncio.run(run(args))
+    except (ValueError, OSError) as exc:
+        print(f"sitl_stub: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
