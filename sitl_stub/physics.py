@@ -103,7 +103,7 @@ class Kinematics:
             self._pending_s = 0.0
             self._stop()
             return
-        while self._pending_s >= PHYSICS_DT_S:
+        while self._pending_s >= PHYSICS_DT_S - 1e-9:  # tolerate float dust in the remainder
             self._pending_s -= PHYSICS_DT_S
             if setpoint is None:
                 self._fall()

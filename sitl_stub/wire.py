@@ -161,6 +161,11 @@ class Codec:
             raw = self._mav.decode(bytearray(frame))
         except Exception:  # noqa: BLE001 - pymavlink raises several types on hostile input
             return None
+        if isinstance(raw, mavlink.MAVLink_unknown):
+            # pymavlink cannot check the CRC of an id it does not know, so this "frame" may be
+            # junk that starts with a magic byte; treating it as valid would swallow the real
+            # frame behind it. Resync instead.
+            return None
         decoder = DECODERS.get(raw.get_type())
         if decoder is None:
             return True
