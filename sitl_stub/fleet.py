@@ -59,14 +59,18 @@ def grid_specs(
     home: tuple[float, float, float] = DEFAULT_HOME,
     spacing_m: float = 2.0,
     battery_endurance_s: float = 1200.0,
+    ports: Sequence[int] | None = None,
 ) -> list[VehicleSpec]:
-    """PX4's multi-vehicle convention: vehicle i has sysid sysid_start+i, GCS port base_port+i,
-    and stands spacing_m east of vehicle i-1."""
+    """PX4's multi-vehicle convention: vehicle i has sysid sysid_start+i, GCS port base_port+i
+    (or ports[i] when given), and stands spacing_m east of vehicle i-1."""
+    if ports is not None and len(ports) != count:
+        raise ValueError(f"{count} vehicles but {len(ports)} ports")
     origin = GeoOrigin(*home)
     specs = []
     for i in range(count):
         lat, lon, alt = origin.to_global(i * spacing_m, 0.0, 0.0)
-        specs.append(VehicleSpec(sysid_start + i, base_port + i, lat, lon, alt, battery_endurance_s=battery_endurance_s))
+        port = base_port + i if ports is None else ports[i]
+        specs.append(VehicleSpec(sysid_start + i, port, lat, lon, alt, battery_endurance_s=battery_endurance_s))
     return specs
 
 

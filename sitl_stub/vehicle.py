@@ -107,6 +107,7 @@ class Vehicle:
         self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
         self._last_sim_s = clock.sim_s()
+        self.last_heartbeat_sent_wall_s: float | None = None
         self._reported_state: tuple[FlightMode, bool, LandedState] | None = None
         self._seen: dict[tuple[int, int, int], _SeenCommand] = {}
         self._handlers: dict[type, Callable[[Received, Address], list[Send]]] = {
@@ -241,7 +242,10 @@ class Vehicle:
                 built = BUILDERS[msg_id](snap)
                 if built is not None:
                     sends.append(Send(built, None))
-        return self._transmittable(sends)
+        sends = self._transmittable(sends)
+        if any(isinstance(s.msg, HeartbeatOut) for s in sends):
+            self.last_heartbeat_sent_wall_s = self.clock.wall_s()
+        return sends
 
     def _changed_state_messages(self, due: list[int]) -> list[int]:
         """HEARTBEAT / EXTENDED_SYS_STATE at once when mode, arming or landed state change.

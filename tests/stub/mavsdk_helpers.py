@@ -12,6 +12,7 @@ import contextlib
 import math
 import time
 from collections.abc import AsyncIterator, Awaitable, Callable
+from dataclasses import dataclass
 from typing import TypeVar
 
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
@@ -32,21 +33,33 @@ class Drone:
         self.param = ParamAsync(system)
 
 
+@dataclass
+class GroundStation:
+    mavsdk: Mavsdk
+    drones: dict[int, Drone]
+    handles: dict[int, object]  # port -> connection handle, for remove_connection()
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        # `async with ground_station(...) as (mavsdk, drones)` keeps working.
+        return iter((self.mavsdk, self.drones))
+
+
 @contextlib.asynccontextmanager
-async def ground_station(ports: list[int], expect: int | None = None, timeout_s: float = 5.0) -> AsyncIterator[tuple[Mavsdk, dict[int, Drone]]]:
+async def ground_station(ports: list[int], expect: int | None = None, timeout_s: float = 5.0) -> AsyncIterator[GroundStation]:
     """A Mavsdk instance with one udpin connection per port; yields once `expect` systems are found."""
     loop = asyncio.get_running_loop()
     # MAVSDK's blocking calls run in the default executor: size it to the fleet (see the notes).
     loop.set_default_executor(concurrent.futures.ThreadPoolExecutor(max_workers=max(16, 4 * len(ports))))
-    drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
     try:
+        handles = {}
         for port in ports:
-            await asyncio.wait_for(drone.add_any_connection(f"udpin://127.0.0.1:{port}"), 5.0)
+            handles[port] = await asyncio.wait_for(mavsdk.add_any_connection(f"udpin://127.0.0.1:{port}"), 5.0)
         wanted = len(ports) if expect is None else expect
-        drones = await asyncio.wait_for(_discover(drone, wanted), timeout_s)
-        yield drone, drones
+        drones = await asyncio.wait_for(_discover(mavsdk, wanted), timeout_s)
+        yield GroundStation(mavsdk, drones, handles)
     finally:
-        drone.destroy()
+        mavsdk.destroy()
 
 
 async def _discover(drone: Mavsdk, wanted: int) -> dict[int, Drone]:
