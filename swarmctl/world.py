@@ -28,7 +28,10 @@ class World:
 
     @property
     def lower_bound(self) -> int:
-        return tether_lower_bound(self.graph.hop_from_base, len(self.mission.uavs), self.planner.min_visits)
+        k = len(self.mission.uavs)
+        hops = self.graph.hop_from_base
+        # nodes beyond k hops can never be covered and are not coverage targets
+        return tether_lower_bound(hops[hops <= k], k, self.planner.min_visits)
 
 
 def mission_boxes(mission: Mission, seed_offset: int = 0) -> tuple[Box, ...]:

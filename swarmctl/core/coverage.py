@@ -22,6 +22,9 @@ class VisitCounts:
     base: int
     normalise: bool = False
     window_rounds: int | None = None
+    # coverage targets; default every node but the base. Nodes no chain can reach are left out
+    # by the planner: they can never be visited, and the chapter leaves them at 0 too.
+    target_mask: np.ndarray | None = None
     total: np.ndarray = field(init=False)
     _recent: deque[tuple[int, ...]] = field(init=False)
     _windowed: np.ndarray = field(init=False)
@@ -30,6 +33,9 @@ class VisitCounts:
         self.total = np.zeros(self.n_nodes, dtype=np.int64)
         self._windowed = np.zeros(self.n_nodes, dtype=np.int64)
         self._recent = deque()
+        mask = np.ones(self.n_nodes, dtype=bool) if self.target_mask is None else self.target_mask.copy()
+        mask[self.base] = False
+        self.target_mask = mask
 
     def add_round(self, nodes: list[int] | tuple[int, ...]) -> tuple[int, ...]:
         """Count one visit for each distinct non-base node; returns the nodes counted (sorted)."""
@@ -48,10 +54,8 @@ class VisitCounts:
         """The counts c_cov reads, as float64 (base excluded from the minimum)."""
         counts = self._windowed if self.window_rounds is not None else self.total
         out = counts.astype(np.float64)
-        if self.normalise and self.n_nodes > 1:
-            mask = np.ones(self.n_nodes, dtype=bool)
-            mask[self.base] = False
-            out -= out[mask].min()
+        if self.normalise and self.target_mask.any():
+            out -= out[self.target_mask].min()
             out[self.base] = 0.0
         return out
 
@@ -62,10 +66,8 @@ class VisitCounts:
         return c_comm + beta * self.cost_counts()[dest]
 
     def targets(self) -> np.ndarray:
-        """Boolean mask of coverage targets: every node but the base."""
-        mask = np.ones(self.n_nodes, dtype=bool)
-        mask[self.base] = False
-        return mask
+        """Boolean mask of coverage targets."""
+        return self.target_mask
 
     def covered(self, min_visits: int) -> bool:
         return bool((self.total[self.targets()] >= min_visits).all())

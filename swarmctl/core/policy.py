@@ -5,14 +5,17 @@ Two named policies:
 ``chapter``  the chapter's loop as written: the master takes a Node Count step on the shared
              map (the least-visited neighbour, ties drawn with the seeded generator); UAVs the
              chain does not need hold at the base station and count nothing.
-``default``  ours. The master looks one round ahead: for each neighbour it may step to, it
-             evaluates the whole swarm's configuration (the best chain to that node plus the
-             spare UAVs) and takes the step that brings the most least-visited nodes into the
-             round; ties go to the lower count, then to the node nearest the unvisited frontier
-             (so a master in a visited region walks out of it instead of wandering), then to the
-             generator. Spare UAVs grow the configuration as a tree: each takes the
-             least-visited node within radio range of a node already occupied this round, so
-             they stay connected to the base through the chain (safe) and add coverage (useful).
+``default``  ours: one round of lookahead over the whole swarm. Candidate master nodes are the
+             neighbours of every pool UAV (the master role is only logical, so it passes to the
+             UAV nearest the chosen node: the chapter lets the master change at any round). For
+             each candidate it builds the configuration the round would fly (the best chain to
+             it, plus the spare UAVs) and takes the candidate that brings the most least-visited
+             nodes into the round; ties go to the candidate nearest the least-visited frontier
+             (so a swarm in a visited region walks out of it instead of wandering), then to the
+             lower count, then to the seeded generator. Spare UAVs grow the configuration as a
+             tree: each takes the least-visited node within radio range of the base or of a node
+             already occupied this round, farthest from the base first; so they stay connected
+             to the base through the chain (safe) and add coverage (useful).
 
 Both policies exclude the base node from the master's steps (it is not a coverage target and
 a master stepping onto it ping-pongs, see chapter-results.md) and only step to nodes that a
@@ -25,6 +28,7 @@ from dataclasses import dataclass
 from typing import Callable, Protocol
 
 import numpy as np
+import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from .graph import MapGraph
@@ -36,11 +40,14 @@ __all__ = ["StepContext", "Policy", "ChapterPolicy", "DefaultPolicy", "make_poli
 class StepContext:
     graph: MapGraph
     counts: np.ndarray  # total visits per node (int)
+    targets: np.ndarray  # bool per node: a coverage target
     master_node: int
     max_hops: int  # UAVs in the chain pool
     rng: np.random.Generator
     # best chain (nodes, base first) to a node with at most max_hops hops, or None
     chain_to: Callable[[int], tuple[int, ...] | None]
+    # nodes of the other pool UAVs (a policy that hands the master role on steps from these too)
+    pool_nodes: tuple[int, ...] = ()
 
 
 class Policy(Protocol):
@@ -51,10 +58,12 @@ class Policy(Protocol):
     def spares(self, ctx: StepContext, occupied: list[int], n_spares: int) -> list[int]: ...
 
 
-def reachable_candidates(ctx: StepContext) -> np.ndarray:
-    """Nodes the master may step to: its neighbours, minus the base, within the pool's reach."""
+def reachable_candidates(ctx: StepContext, origins: tuple[int, ...] = ()) -> np.ndarray:
+    """Nodes the master may step to: its neighbours (and those of `origins`), minus the base,
+    within the pool's reach."""
     g = ctx.graph
-    nbrs = np.asarray(g.neighbors(ctx.master_node), dtype=np.int64)
+    starts = (ctx.master_node,) + tuple(origins)
+    nbrs = np.unique(np.concatenate([np.asarray(g.neighbors(n), dtype=np.int64) for n in starts]))
     ok = (nbrs != g.base) & (g.hop_from_base[nbrs] <= ctx.max_hops)
     cands = nbrs[ok]
     if cands.size:
@@ -67,12 +76,16 @@ def reachable_candidates(ctx: StepContext) -> np.ndarray:
     return reach[d == d.min()]
 
 
+_FAR_SCALE = 10**9  # > any distance in cm on maps up to 10,000 km: count dominates the key
+
+
 def _draw(rng: np.random.Generator, options: np.ndarray) -> int:
     return int(options[0]) if options.size == 1 else int(rng.choice(options))
 
 
 class ChapterPolicy:
     name = "chapter"
+    hands_on_master = False
 
     def master_step(self, ctx: StepContext) -> int:
         cands = reachable_candidates(ctx)
@@ -85,20 +98,27 @@ class ChapterPolicy:
 
 class DefaultPolicy:
     name = "default"
+    # the master role passes to the UAV nearest the chosen node (the role is only logical)
+    hands_on_master = True
 
     def _wanted(self, ctx: StepContext) -> np.ndarray:
         """Nodes at the lowest visit level among coverage targets (the ones worth a visit now)."""
-        g = ctx.graph
-        mask = np.ones(g.n_nodes, dtype=bool)
-        mask[g.base] = False
-        level = ctx.counts[mask].min() if mask.any() else 0
-        return mask & (ctx.counts == level)
+        # only targets the current pool can reach: a shrunk pool must not chase the unreachable
+        mask = ctx.targets & (ctx.graph.hop_from_base <= ctx.max_hops)
+        if not mask.any():
+            return mask
+        return mask & (ctx.counts == ctx.counts[mask].min())
 
-    def _grow(self, ctx: StepContext, occupied: list[int], n_spares: int, wanted: np.ndarray) -> list[int]:
+    @staticmethod
+    def _far_cm(g: MapGraph) -> np.ndarray:
+        """Whole centimetres from the base: an integer key, so ties are exact, not float noise."""
+        return np.round(np.linalg.norm(g.xy_m - g.xy_m[g.base], axis=1) * 100).astype(np.int64)
+
+    def _grow(self, ctx: StepContext, occupied: list[int], n_spares: int, far_cm: np.ndarray) -> list[int]:
         g = ctx.graph
         taken = set(occupied)
         taken.add(g.base)
-        frontier: set[int] = set()
+        frontier: set[int] = set(int(m) for m in g.neighbors(g.base))
         for n in occupied:
             frontier.update(int(m) for m in g.neighbors(n))
         picks: list[int] = []
@@ -106,9 +126,10 @@ class DefaultPolicy:
             options = np.asarray(sorted(frontier - taken), dtype=np.int64)
             if options.size == 0:
                 break
-            # least visited first; among equals the farthest from the base, whose nodes are
-            # the costliest to reach later (they need the longest chains)
-            key = ctx.counts[options] * (g.n_nodes + 1) - g.hop_from_base[options]
+            # least visited first; among equals the farthest from the base: far nodes are the
+            # costliest to reach later (they need the longest chains), near ones get covered by
+            # relays passing through anyway
+            key = ctx.counts[options] * _FAR_SCALE - far_cm[options]
             best = options[key == key.min()]
             pick = _draw(ctx.rng, best)
             picks.append(pick)
@@ -118,8 +139,9 @@ class DefaultPolicy:
 
     def master_step(self, ctx: StepContext) -> int:
         g = ctx.graph
-        cands = reachable_candidates(ctx)
+        cands = reachable_candidates(ctx, ctx.pool_nodes)
         wanted = self._wanted(ctx)
+        far_cm = self._far_cm(g)
         dist = self._frontier_distance(ctx, wanted)
         best_key: tuple | None = None
         best: list[int] = []
@@ -128,10 +150,10 @@ class DefaultPolicy:
             if chain is None:
                 continue
             nodes = list(chain[1:])
-            spares = self._grow(ctx, nodes, ctx.max_hops - len(nodes), wanted)
+            spares = self._grow(ctx, nodes, ctx.max_hops - len(nodes), far_cm)
             config = set(nodes) | set(spares)
             gain = int(wanted[list(config)].sum()) if config else 0
-            key = (gain, -int(ctx.counts[c]), -float(dist[c]))
+            key = (gain, -float(dist[c]), -int(ctx.counts[c]))
             if best_key is None or key > best_key:
                 best_key, best = key, [c]
             elif key == best_key:
@@ -141,14 +163,22 @@ class DefaultPolicy:
         return _draw(ctx.rng, np.asarray(best, dtype=np.int64))
 
     def _frontier_distance(self, ctx: StepContext, wanted: np.ndarray) -> np.ndarray:
+        """Hops from each node to the nearest wanted node, moving only where the master may go
+        (within the pool's reach, never through the base); elsewhere n_nodes."""
+        g = ctx.graph
         src = np.flatnonzero(wanted)
         if src.size == 0:
-            return np.zeros(ctx.graph.n_nodes)
-        d = dijkstra(ctx.graph.as_csr(), directed=True, indices=src, unweighted=True, min_only=True)
-        return np.where(np.isfinite(d), d, ctx.graph.n_nodes)
+            return np.zeros(g.n_nodes)
+        allowed = (g.hop_from_base <= ctx.max_hops)
+        allowed[g.base] = False
+        keep = allowed[g.tails] & allowed[g.indices]
+        sub = sp.csr_matrix((np.ones(int(keep.sum())), (g.tails[keep], g.indices[keep])),
+                            shape=(g.n_nodes, g.n_nodes))
+        d = dijkstra(sub, directed=True, indices=src, unweighted=True, min_only=True)
+        return np.where(np.isfinite(d), d, g.n_nodes)
 
     def spares(self, ctx: StepContext, occupied: list[int], n_spares: int) -> list[int]:
-        picks = self._grow(ctx, occupied, n_spares, self._wanted(ctx))
+        picks = self._grow(ctx, occupied, n_spares, self._far_cm(ctx.graph))
         # nothing connected left to take (tiny maps): the rest hold at the base
         return picks + [ctx.graph.base] * (n_spares - len(picks))
 

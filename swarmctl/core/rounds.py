@@ -106,7 +106,8 @@ class RoundPlanner:
         self.targets_done = set()
         self.operator_target = None
         self.counts = VisitCounts(
-            self.graph.n_nodes, self.graph.base, self.config.normalise, self.config.window_rounds
+            self.graph.n_nodes, self.graph.base, self.config.normalise, self.config.window_rounds,
+            self.graph.hop_from_base <= len(self.uav_ids),
         )
         self.rng = np.random.default_rng(self.config.seed)
         self.policy = make_policy(self.config.policy)
@@ -173,6 +174,18 @@ class RoundPlanner:
                                   "reason": str(self.states[self.master].value)})
         return new, False
 
+    def _nearest_uav(self, pool: list[str], node: int, prefer: str, events: list[dict[str, Any]]) -> str:
+        """The pool UAV nearest `node` (the current master on ties) takes the master role."""
+        xy = self.graph.xy_m
+        d = {u: float(np.linalg.norm(xy[self.last_nodes[u]] - xy[node])) for u in pool}
+        best = min(d.values())
+        if d[prefer] <= best + 1e-9:
+            return prefer
+        new = next(u for u in pool if d[u] <= best + 1e-9)
+        events.append({"kind": "master_changed", "from": prefer, "to": new, "reason": "handover"})
+        self.master = new
+        return new
+
     def _weights(self) -> np.ndarray:
         g = self.graph
         return self.counts.edge_weights(g.c_comm, g.indices, self.config.beta)
@@ -229,8 +242,12 @@ class RoundPlanner:
                     cache[node] = None if c is None else c.nodes
                 return cache[node]
 
-            ctx = StepContext(g, self.counts.total, here, k, self.rng, chain_to)
+            others = tuple(self.last_nodes[u] for u in pool if u != master)
+            ctx = StepContext(g, self.counts.total, self.counts.targets(), here, k, self.rng, chain_to, others)
             master_node = int(self.policy.master_step(ctx))
+            if getattr(self.policy, "hands_on_master", False):
+                master = self._nearest_uav(pool, master_node, prefer=master, events=events)
+                here = self.last_nodes[master]
 
         found, solver_used = self._solve(w, master_node, k)
         if found is None:
@@ -241,7 +258,7 @@ class RoundPlanner:
         nodes = found.nodes
         relays = list(nodes[1:-1])
         n_spares = k - (len(nodes) - 1)
-        ctx = StepContext(g, self.counts.total, master_node, k, self.rng, lambda n: None)
+        ctx = StepContext(g, self.counts.total, self.counts.targets(), master_node, k, self.rng, lambda n: None)
         spares = list(self.policy.spares(ctx, list(nodes[1:]), n_spares)) if n_spares > 0 else []
         positions = {u: self.last_nodes[u] for u in chain_pool}
         assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)

@@ -1,0 +1,173 @@
+"""The `swarmctl` command: parse arguments, call one function per subcommand, map errors to exit codes.
+
+Exit codes:
+  0  done (validate: the file is good; simulate / run: coverage reached)
+  1  the run failed at run time (a link, a vehicle, an internal error)
+  2  bad input: the mission file or the command line (one line per problem on stderr)
+  3  the run ended without coverage (round or time limit reached)
+  130 interrupted (Ctrl-C); in flight, everyone was landed first
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Sequence
+
+from .mission import Mission, MissionError, load_mission
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_RUNTIME, EXIT_INPUT, EXIT_UNCOVERED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
+
+
+class UsageError(Exception):
+    pass
+
+
+def parse_seeds(text: str) -> list[int]:
+    """'3' -> [3]; '0-9' -> [0..9]; '0,2,5' -> [0, 2, 5]."""
+    seeds: list[int] = []
+    try:
+        for part in text.split(","):
+            part = part.strip()
+            if "-" in part[1:]:
+                lo, hi = part.split("-", 1) if not part.startswith("-") else part[1:].split("-", 1)
+                lo_i, hi_i = int(lo), int(hi)
+                if hi_i < lo_i:
+                    raise ValueError
+                seeds.extend(range(lo_i, hi_i + 1))
+            else:
+                seeds.append(int(part))
+    except ValueError:
+        raise UsageError(f"--seeds: {text!r} is not a seed list (e.g. 3, 0-9, 0,2,5)") from None
+    return seeds
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="swarmctl", description=__doc__.split("\n")[0])
+    sub = p.add_subparsers(dest="command", required=True)
+
+    v = sub.add_parser("validate", help="check a mission file")
+    v.add_argument("mission")
+
+    s = sub.add_parser("simulate", help="run the rounds offline (no MAVLink), print metrics")
+    s.add_argument("mission")
+    s.add_argument("--beta", type=float, nargs="+", help="one or more beta values (default: the mission's)")
+    s.add_argument("--seeds", default="0", help="seed offsets: 3, 0-9 or 0,2,5 (default 0)")
+    s.add_argument("--min-visits", type=int, help="coverage goal (default: the mission's)")
+    s.add_argument("--policy", choices=["default", "chapter"])
+    s.add_argument("--solver", choices=["dual-ascent", "exact"])
+    s.add_argument("--max-rounds", type=int, help="round cap (default: planner.max_rounds)")
+    s.add_argument("--log", type=Path, help="JSONL run log (FILE-b<beta>-s<seed>.jsonl for several runs)")
+    s.add_argument("--plots", type=Path, help="write PNG figures to this folder")
+    s.add_argument("--json", action="store_true", help="print results as JSON")
+    s.add_argument("--jobs", type=int, default=1, help="parallel worker processes for sweeps")
+    s.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+    r = sub.add_parser("run", help="fly the mission over MAVLink")
+    r.add_argument("mission")
+    r.add_argument("--sitl", action="store_true", help="start the bundled sitl_stub for the mission's UAVs first")
+    r.add_argument("--speed-factor", type=float, help="sitl speed factor (with --sitl)")
+    r.add_argument("--max-rounds", type=int)
+    r.add_argument("--log", type=Path)
+    r.add_argument("--checkpoint", type=Path)
+    r.add_argument("--resume", action="store_true")
+    r.add_argument("--policy", choices=["default", "chapter"])
+    r.add_argument("--quiet", action="store_true", help="no live status")
+
+    t = sub.add_parser("sitl", help="run the bundled sitl_stub: one vehicle per mission UAV, at the base")
+    t.add_argument("mission")
+    t.add_argument("--speed-factor", type=float)
+    return p
+
+
+def _load(path: str) -> Mission:
+    return load_mission(path)
+
+
+def cmd_validate(args: argparse.Namespace) -> int:
+    from .world import build_world
+
+    m = _load(args.mission)
+    w = build_world(m)
+    g = w.graph
+    print(f"{args.mission}: ok: {m.name}: {g.n_nodes} nodes, {g.n_edges} edges, {len(g.boxes)} obstacles, "
+          f"{len(m.uavs)} UAVs, max hop {int(g.hop_from_base.max())}, lower bound {w.lower_bound} rounds")
+    if int(g.hop_from_base.max()) > len(m.uavs):
+        print(f"{args.mission}: warning: some nodes are more than {len(m.uavs)} hops from the base and can "
+              "never be covered", file=sys.stderr)
+    return EXIT_OK
+
+
+def cmd_simulate(args: argparse.Namespace) -> int:
+    from .sweep import SweepSpec, print_table, run_sweep
+
+    m = _load(args.mission)
+    if args.max_rounds is not None and args.max_rounds < 1:
+        raise UsageError("--max-rounds: must be >= 1")
+    if args.min_visits is not None and args.min_visits < 1:
+        raise UsageError("--min-visits: must be >= 1")
+    if args.jobs < 1:
+        raise UsageError("--jobs: must be >= 1")
+    betas = args.beta if args.beta else [m.coverage.beta]
+    if any(b < 0 for b in betas):
+        raise UsageError("--beta: values must be >= 0")
+    spec = SweepSpec(
+        mission_path=args.mission,
+        betas=tuple(betas),
+        seeds=tuple(parse_seeds(args.seeds)),
+        policy=args.policy or m.planner.policy,
+        solver=args.solver or m.planner.solver,
+        min_visits=args.min_visits,
+        max_rounds=args.max_rounds,
+        log=args.log,
+        plots=args.plots,
+    )
+    results = run_sweep(m, spec, jobs=args.jobs, progress=not args.no_progress and sys.stderr.isatty())
+    if args.json:
+        print(json.dumps({"results": [r.row() for r in results]}, indent=1))
+    else:
+        print_table(results, sys.stdout)
+    return EXIT_OK if all(r.covered for r in results) else EXIT_UNCOVERED
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from .control.runner import run_from_cli
+
+    return run_from_cli(args)
+
+
+def cmd_sitl(args: argparse.Namespace) -> int:
+    from .control.runner import sitl_from_cli
+
+    return sitl_from_cli(args)
+
+
+COMMANDS = {"validate": cmd_validate, "simulate": cmd_simulate, "run": cmd_run, "sitl": cmd_sitl}
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed its usage line
+        return EXIT_INPUT if exc.code else EXIT_OK
+    try:
+        return COMMANDS[args.command](args)
+    except MissionError as exc:
+        for problem in exc.problems:
+            print(problem, file=sys.stderr)
+        return EXIT_INPUT
+    except UsageError as exc:
+        print(f"swarmctl {args.command}: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("swarmctl: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,129 @@
+"""Sweeps of offline runs over betas and seeds, their table of medians, logs and figures."""
+
+from __future__ import annotations
+
+import statistics
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TextIO
+
+from .mission import Mission
+from .runlog import RunLog
+from .sim import SimResult, simulate
+from .world import build_world
+
+__all__ = ["SweepSpec", "run_sweep", "print_table", "summarise"]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    mission_path: str
+    betas: tuple[float, ...]
+    seeds: tuple[int, ...]
+    policy: str
+    solver: str
+    min_visits: int | None = None
+    max_rounds: int | None = None
+    log: Path | None = None
+    plots: Path | None = None
+
+    def log_path(self, beta: float, seed: int) -> Path | None:
+        if self.log is None:
+            return None
+        if len(self.betas) * len(self.seeds) == 1:
+            return self.log
+        return self.log.with_name(f"{self.log.stem}-b{beta:g}-s{seed}{self.log.suffix or '.jsonl'}")
+
+
+def _one(mission: Mission, spec: SweepSpec, beta: float, seed: int) -> SimResult:
+    world = build_world(mission, seed, beta=beta, policy=spec.policy, solver=spec.solver,
+                        min_visits=spec.min_visits)
+    path = spec.log_path(beta, seed)
+    if path is None:
+        return simulate(world, max_rounds=spec.max_rounds)
+    with RunLog(path) as log:
+        return simulate(world, max_rounds=spec.max_rounds, log=log)
+
+
+class _Progress:
+    def __init__(self, total: int, enabled: bool, out: TextIO = sys.stderr):
+        self.total, self.done, self.enabled, self.out = total, 0, enabled and total > 1, out
+
+    def step(self) -> None:
+        self.done += 1
+        if self.enabled:
+            filled = int(30 * self.done / self.total)
+            self.out.write(f"\r[{'#' * filled}{' ' * (30 - filled)}] {self.done}/{self.total} runs")
+            if self.done == self.total:
+                self.out.write("\n")
+            self.out.flush()
+
+
+def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, progress: bool = False) -> list[SimResult]:
+    tasks = [(b, s) for b in spec.betas for s in spec.seeds]
+    bar = _Progress(len(tasks), progress)
+    results: list[SimResult] = []
+    if jobs <= 1 or len(tasks) == 1:
+        for b, s in tasks:
+            results.append(_one(mission, spec, b, s))
+            bar.step()
+    else:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            futures = [pool.submit(_one, mission, spec, b, s) for b, s in tasks]
+            for f in futures:
+                results.append(f.result())
+                bar.step()
+    if spec.plots is not None:
+        write_plots(mission, spec, results)
+    return results
+
+
+def write_plots(mission: Mission, spec: SweepSpec, results: list[SimResult]) -> list[Path]:
+    from .report.plots import chain_cost_plot, visit_heatmap
+
+    spec.plots.mkdir(parents=True, exist_ok=True)  # type: ignore[union-attr]
+    written: list[Path] = []
+    first_seed = spec.seeds[0]
+    for r in results:
+        if r.seed != first_seed:
+            continue
+        world = build_world(mission, r.seed, beta=r.beta, policy=spec.policy, solver=spec.solver)
+        tag = f"b{r.beta:g}-s{r.seed}"
+        goal = spec.min_visits or mission.coverage.min_visits
+        state = "covered" if r.covered else "NOT covered"
+        written.append(visit_heatmap(
+            world.graph, r.counts, spec.plots / f"visits-{tag}.png",  # type: ignore[operator]
+            f"{mission.name}: visits, beta={r.beta:g}, {spec.policy}, {r.rounds} rounds ({state}, goal {goal})"))
+        written.append(chain_cost_plot(
+            r.comm_costs, spec.plots / f"chain-cost-{tag}.png",  # type: ignore[operator]
+            f"{mission.name}: chain cost per round, beta={r.beta:g}, {spec.policy}"))
+    return written
+
+
+def summarise(results: list[SimResult]) -> list[dict]:
+    """One row per beta: medians over seeds (covered: the fraction of seeds that reached coverage)."""
+    rows = []
+    for beta in dict.fromkeys(r.beta for r in results):
+        rs = [r for r in results if r.beta == beta]
+        med = lambda key: statistics.median(getattr(r, key) for r in rs)  # noqa: E731
+        rows.append({
+            "beta": beta, "runs": len(rs), "rounds": med("rounds"),
+            "covered": sum(r.covered for r in rs) / len(rs),
+            "max_visits": med("max_visits"), "avg_visits": med("avg_visits"),
+            "comm_cost_mean": med("comm_cost_mean"), "comm_cost_max": med("comm_cost_max"),
+            "bottleneck_max": med("bottleneck_max"), "lower_bound": med("lower_bound"),
+        })
+    return rows
+
+
+def print_table(results: list[SimResult], out: TextIO) -> None:
+    header = ("beta", "runs", "rounds", "covered", "max_vis", "avg_vis", "cost_mean", "cost_max",
+              "worst_link", "lower_bnd")
+    out.write("  ".join(f"{h:>9}" for h in header) + "\n")
+    for row in summarise(results):
+        cells = [f"{row['beta']:g}", str(row["runs"]), f"{row['rounds']:g}", f"{row['covered']:.0%}",
+                 f"{row['max_visits']:g}", f"{row['avg_visits']:.2f}", f"{row['comm_cost_mean']:.2f}",
+                 f"{row['comm_cost_max']:.2f}", f"{row['bottleneck_max']:.2f}", f"{row['lower_bound']:g}"]
+        out.write("  ".join(f"{c:>9}" for c in cells) + "\n")
