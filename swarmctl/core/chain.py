@@ -193,7 +193,13 @@ def dual_ascent(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: 
     Loop: MLMC tree with edge costs w + alpha; if the tree chain to target has <= max_hops hops
     return it (cost reported in w); else S = {(n, n'): q[n'] > q[n] + 1}, fail if S is empty,
     alpha += min over S of ((y[n] + w + alpha) - y[n']) / (q[n'] - (q[n] + 1)).
-    Not exact: it may return a dearer chain than `exact`, or None while a chain exists.
+    Not exact: it may return a dearer chain than `exact` (measured in bench/dual_ascent_gap.py).
+    It returns None only when no chain with <= max_hops hops exists: S is empty exactly when
+    every tree depth equals the BFS hop distance (q[n'] <= q[n] + 1 on every edge), i.e. the
+    target's depth is its minimum hop count. ("stalled", a floating-point guard, never fired
+    in the measurements.)
+    Cost: one Dijkstra per alpha step, and alpha steps through every breakpoint of every node
+    (eps is a minimum over the whole graph), so large maps with large K need thousands of trees.
     """
     return dual_ascent_detailed(indptr, indices, w, source, target, max_hops, alpha0).chain
 

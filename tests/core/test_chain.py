@@ -135,11 +135,13 @@ def test_dual_ascent_valid_never_better_than_optimum(case):
     for t in range(n):
         out = dual_ascent_detailed(indptr, indices, w, source, t, k)
         if out.chain is None:
-            # Fails only with a reason; "unreachable" exactly when no path exists at all.
-            assert out.reason in ("unreachable", "no-improving-edge", "stalled")
-            if out.reason != "unreachable":
-                continue
-            assert math.isinf(brute_force(n, edges, source, n)[n][t][0])
+            # Measured (bench/dual_ascent_gap.py) and provable: S is empty only when every
+            # tree depth equals the BFS hop distance, so dual ascent fails exactly when no
+            # chain with <= K hops exists. "unreachable" when no path exists at all.
+            assert out.reason in ("unreachable", "no-improving-edge")
+            assert math.isinf(oracle[k][t][0])
+            if out.reason == "unreachable":
+                assert math.isinf(brute_force(n, edges, source, n)[n][t][0])
             continue
         assert_valid(out.chain, indptr, indices, w, source, t, k)
         assert out.chain.cost >= oracle[k][t][0] - 1e-9 * max(1.0, oracle[k][t][0])
