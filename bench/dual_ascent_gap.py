@@ -24,12 +24,40 @@ from swarmctl.core.geometry import random_boxes
 from swarmctl.core.graph import LinearCommModel, build_map_graph
 
 
+def hull_prediction(cost_by_hops: np.ndarray, k: int) -> float:
+    """What Lagrangian theory says Algorithm 1 returns: the cost D_h of the largest h <= k that
+    is a vertex of the lower convex hull of the points (h, D_h), D_h = best cost with <= h hops.
+
+    Dual ascent walks alpha through the breakpoints of min_h (D_h + alpha * h); at a breakpoint
+    the tie goes to fewer hops, so points on a hull edge but not hull vertices are skipped.
+    """
+    pts = [(h, float(c)) for h, c in enumerate(cost_by_hops) if np.isfinite(c)]
+    hull: list[tuple[int, float]] = []
+    for p in pts:
+        while len(hull) >= 2:
+            (x1, y1), (x2, y2) = hull[-2], hull[-1]
+            cross = (x2 - x1) * (p[1] - y1) - (y2 - y1) * (p[0] - x1)
+            if cross <= 1e-9 * max(1.0, abs(y1), abs(p[1])):  # drop non-convex and collinear
+                hull.pop()
+            else:
+                break
+        hull.append(p)
+    return max((p for p in hull if p[0] <= k), key=lambda p: p[0])[1]
+
+
 class Tally:
     def __init__(self) -> None:
         self.cases = 0
         self.optimal = 0
         self.gaps: list[float] = []
         self.fails: Counter[str] = Counter()
+        self.hull_agree = 0
+        self.hull_checked = 0
+
+    def check_hull(self, predicted: float, got_cost: float | None) -> None:
+        self.hull_checked += 1
+        if got_cost is not None and abs(predicted - got_cost) <= 1e-9 * max(1.0, predicted):
+            self.hull_agree += 1
 
     def add(self, best_cost: float, got_cost: float | None, reason: str) -> None:
         self.cases += 1
@@ -54,6 +82,8 @@ class Tally:
         else:
             print()
         print(f"  failed      {fail:7d}  {100 * fail / self.cases:6.2f}%   reasons {dict(self.fails)}")
+        if self.hull_checked:
+            print(f"  dual ascent cost == lower-convex-hull prediction in {self.hull_agree}/{self.hull_checked} cases")
 
 
 def random_graph(rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, int]:
@@ -76,12 +106,15 @@ def small_graphs(count: int, seed: int) -> Tally:
     tally = Tally()
     for _ in range(count):
         indptr, indices, w, source, k = random_graph(rng)
-        table = exact_all(indptr, indices, w, source, k)
-        for t in range(len(indptr) - 1):
+        n = len(indptr) - 1
+        table = exact_all(indptr, indices, w, source, max(n, k))  # all hop counts (hull check)
+        for t in range(n):
             if t == source or not np.isfinite(table.cost[k, t]):
                 continue
             out = dual_ascent_detailed(indptr, indices, w, source, t, k)
-            tally.add(float(table.cost[k, t]), out.chain.cost if out.chain else None, out.reason)
+            got = out.chain.cost if out.chain else None
+            tally.add(float(table.cost[k, t]), got, out.reason)
+            tally.check_hull(hull_prediction(table.cost[:, t], k), got)
     return tally
 
 
@@ -97,13 +130,16 @@ def paper_maps(count: int, seed: int, beta: float, k: int, max_count: int) -> tu
         t0 = time.perf_counter()
         table = exact_all(g.indptr, g.indices, w, g.base, k)
         t_ex += time.perf_counter() - t0
+        deep = exact_all(g.indptr, g.indices, w, g.base, g.n_nodes - 1)  # for the hull check
         for t in range(g.n_nodes):
             if t == g.base or not np.isfinite(table.cost[k, t]):
                 continue
             t0 = time.perf_counter()
             out = dual_ascent_detailed(g.indptr, g.indices, w, g.base, t, k)
             t_da += time.perf_counter() - t0
-            tally.add(float(table.cost[k, t]), out.chain.cost if out.chain else None, out.reason)
+            got = out.chain.cost if out.chain else None
+            tally.add(float(table.cost[k, t]), got, out.reason)
+            tally.check_hull(hull_prediction(deep.cost[:, t], k), got)
     return tally, t_da, t_ex
 
 

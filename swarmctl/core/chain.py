@@ -198,6 +198,11 @@ def dual_ascent(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: 
     every tree depth equals the BFS hop distance (q[n'] <= q[n] + 1 on every edge), i.e. the
     target's depth is its minimum hop count. ("stalled", a floating-point guard, never fired
     in the measurements.)
+    Which chain it returns (measured to agree in every one of ~12,000 cases in
+    bench/dual_ascent_gap.py): with D_h the best cost with <= h hops, the D_h of the largest
+    h <= max_hops that is a vertex of the lower convex hull of the points (h, D_h). It is optimal
+    exactly when D_{max_hops} is on that hull as a vertex (a hull edge's interior points tie at
+    the breakpoint, and the tie goes to fewer hops, so they are skipped as well).
     Cost: one Dijkstra per alpha step, and alpha steps through every breakpoint of every node
     (eps is a minimum over the whole graph), so large maps with large K need thousands of trees.
     """
