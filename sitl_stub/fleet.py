@@ -13,6 +13,7 @@ imports nothing from swarmctl.
 from __future__ import annotations
 
 import asyncio
+import logging
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -24,6 +25,7 @@ from .geo import GeoOrigin
 from .mavlink_io import VehicleEndpoint
 from .vehicle import Vehicle, VehicleConfig, VehicleTruth
 
+_log = logging.getLogger(__name__)
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # PX4 SITL's default spawn point
 TICK_HZ = 25.0
 
@@ -115,6 +117,7 @@ class Fleet:
             self.schedule(fault)
         self._endpoints: dict[int, VehicleEndpoint] = {}
         self._task: asyncio.Task[None] | None = None
+        self._tick_failures: set[int] = set()
 
     # ----- lifecycle ------------------------------------------------------------------------
 
@@ -156,6 +159,9 @@ class Fleet:
                 try:
                     sends = vehicle.tick()
                 except Exception:  # noqa: BLE001 - a bug in one vehicle must not ground the fleet
+                    if sysid not in self._tick_failures:
+                        _log.exception("sitl_stub: vehicle %d tick failed (further failures not logged)", sysid)
+                    self._tick_failures.add(sysid)
                     continue
                 if endpoint is not None:
                     endpoint.send(sends)

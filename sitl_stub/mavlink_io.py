@@ -8,11 +8,13 @@ the request came from, so both `udpin` clients (MAVSDK) and `udpout` clients wor
 from __future__ import annotations
 
 import asyncio
+import logging
 import time
 
 from .messages import Send
 from .vehicle import Address, Vehicle
 
+_log = logging.getLogger(__name__)
 # A peer that sent nothing for this long stops getting streams (the GCS address always gets them).
 PEER_TIMEOUT_S = 10.0
 
@@ -49,6 +51,7 @@ class VehicleEndpoint(asyncio.DatagramProtocol):
         try:
             sends = self.vehicle.on_datagram(data, sender)
         except Exception:  # noqa: BLE001 - one bad datagram must not stop the fleet's loop
+            _log.exception("sitl_stub: vehicle %d failed on a datagram from %s", self.vehicle.sysid, sender)
             return
         self.send(sends)
 
