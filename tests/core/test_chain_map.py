@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarmctl.core.chain import chain_cost, dual_ascent, exact, exact_all, reference_networkx
+from swarmctl.core.chain import chain_cost, csr_to_networkx, dual_ascent, exact, exact_all, reference_networkx
 from swarmctl.core.geometry import random_boxes
 from swarmctl.core.graph import LinearCommModel, build_map_graph
 
@@ -21,12 +21,10 @@ def paper(request):
 @pytest.mark.parametrize("k", [2, 5])
 def test_exact_matches_reference_on_every_target(paper, k):
     g, w = paper
-    nxg = g.to_networkx()
-    for u, v, data in nxg.edges(data=True):
-        data["w"] = float(w[g._edge_position(u, v)])
+    nxg = csr_to_networkx(g.indptr, g.indices, w)
     table = exact_all(g.indptr, g.indices, w, g.base, k)
     for t in range(g.n_nodes):
-        ref = reference_networkx(nxg, g.base, t, k, weight="w")
+        ref = reference_networkx(nxg, g.base, t, k)
         got = table.chain_to(t)
         assert (got is None) == (ref is None) == (g.hop_from_base[t] > k)
         if got is None:
