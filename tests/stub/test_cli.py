@@ -1,0 +1,104 @@
+"""`python -m sitl_stub`: vehicles on base-port+i, the JSON control channel, faults file, Ctrl-C."""
+
+from __future__ import annotations
+
+import json
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from pymavlink import mavutil
+
+REPO = Path(__file__).resolve().parents[2]
+
+
+def consecutive_free_ports(udp_ports, count: int) -> int:  # type: ignore[no-untyped-def]
+    """A base port from the kernel whose next count-1 neighbours are free too (the CLI uses base+i)."""
+    for _ in range(50):
+        base = udp_ports(1)[0]
+        if base + count > 65535:
+            continue
+        sockets = []
+        try:
+            for port in range(base, base + count):
+                sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                sockets.append(sock)
+                sock.bind(("0.0.0.0", port))
+            return base
+        except OSError:
+            continue
+        finally:
+            for sock in sockets:
+                sock.close()
+    raise RuntimeError("no run of free ports")
+
+
+def control(port: int, request: dict) -> dict:  # type: ignore[type-arg]
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        sock.settimeout(2.0)
+        sock.sendto(json.dumps(request).encode(), ("127.0.0.1", port))
+        return json.loads(sock.recv(65535))
+
+
+def heartbeat_sysids(port: int, window_s: float) -> set[int]:
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    try:
+        seen = set()
+        end_s = time.monotonic() + window_s
+        while time.monotonic() < end_s:
+            msg = conn.recv_match(type="HEARTBEAT", blocking=True, timeout=0.2)
+            if msg is not None:
+                seen.add(msg.get_srcSystem())
+        return seen
+    finally:
+        conn.close()
+
+
+def test_cli_runs_vehicles_takes_control_requests_and_exits_0_on_sigint(udp_ports, tmp_path) -> None:
+    base = consecutive_free_ports(udp_ports, 2)
+    control_port = udp_ports(1)[0]
+    faults = tmp_path / "faults.yaml"
+    faults.write_text("faults:\n  - {sysid: 11, at_s: 0, kind: battery, percent: 55}\n")
+    proc = subprocess.Popen(
+        [
+            sys.executable, "-m", "sitl_stub", "--count", "2", "--base-port", str(base), "--sysid-start", "10",
+            "--home", "47.0,8.0,500", "--speed-factor", "10", "--control-port", str(control_port), "--faults", str(faults),
+        ],
+        cwd=REPO,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert heartbeat_sysids(base, 1.5) == {10}
+        assert heartbeat_sysids(base + 1, 1.5) == {11}
+        state = control(control_port, {"op": "state"})
+        assert state["ok"] and [v["sysid"] for v in state["vehicles"]] == [10, 11]
+        v10, v11 = state["vehicles"]
+        assert abs(v10["lat_deg"] - 47.0) < 1e-9 and abs(v10["alt_amsl_m"] - 500.0) < 1e-6
+        assert v11["lon_deg"] > v10["lon_deg"]  # --spacing-m 2 to the east
+        assert abs(v11["battery_percent"] - 55.0) < 1e-6 and v10["battery_percent"] == 100.0  # from --faults
+        assert control(control_port, {"op": "fault", "sysid": 11, "kind": "crash"})["ok"]
+        time.sleep(0.2)
+        assert heartbeat_sysids(base + 1, 1.5) == set()
+        assert control(control_port, {"op": "state", "sysid": 11})["vehicle"]["crashed"]
+        bad = control(control_port, {"op": "fault", "sysid": 10, "kind": "meteor"})
+        assert not bad["ok"] and "kind" in bad["error"]
+        assert not control(control_port, {"op": "fly"})["ok"]
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            sock.settimeout(2.0)
+            sock.sendto(b"{not json", ("127.0.0.1", control_port))
+            assert not json.loads(sock.recv(4096))["ok"]
+        assert proc.poll() is None
+    finally:
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(10)
+    assert code == 0
+    assert "2 vehicle(s), sysid 10..11" in (proc.stderr.read() if proc.stderr else "")
+
+
+def test_cli_rejects_bad_arguments() -> None:
+    result = subprocess.run([sys.executable, "-m", "sitl_stub", "--count", "1", "--home", "x"], cwd=REPO, capture_output=True, text=True, timeout=20)
+    assert result.returncode == 2 and "LAT,LON,ALT" in result.stderr
