@@ -170,7 +170,7 @@ class Fault(_Model):
     duration_s: NonNegFloat | None = None
     percent: Annotated[float, Field(ge=0, le=100)] | None = None
     direction: Literal["both", "uplink", "downlink"] = "both"
-    mode: Literal["nack", "silent"] = "nack"
+    mode: Literal["nack", "no_ack"] = "nack"
 
     @model_validator(mode="after")
     def _percent(self) -> Fault:

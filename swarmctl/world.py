@@ -56,8 +56,12 @@ def build_world(
     policy: str | None = None,
     solver: str | None = None,
     min_visits: int | None = None,
+    timed_targets: bool = False,
 ) -> World:
-    """Build the map for `mission`; a seed offset shifts both the random obstacles and the planner."""
+    """Build the map for `mission`; a seed offset shifts both the random obstacles and the planner.
+
+    The offline simulator turns a target's task_s into rounds; a flight (`timed_targets`)
+    times the task on its clock instead, so the planner holds the UAV until it is freed."""
     area = (mission.area.width_m, mission.area.height_m) if mission.area.polygon is None else mission.area.polygon
     c = mission.comm
     model = LinearCommModel(c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m, c.penalty_reference)
@@ -67,7 +71,8 @@ def build_world(
     )
     p = mission.planner
     targets = tuple(
-        TargetSpec(graph.nearest_node(t.x_m, t.y_m), max(1, math.ceil(t.task_s / p.sim_round_s)))
+        TargetSpec(graph.nearest_node(t.x_m, t.y_m),
+                   None if timed_targets else max(1, math.ceil(t.task_s / p.sim_round_s)))
         for t in mission.targets
     )
     cfg = PlannerConfig(

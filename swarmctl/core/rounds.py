@@ -35,7 +35,7 @@ __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "Target
 @dataclass(frozen=True)
 class TargetSpec:
     node: int
-    task_rounds: int
+    task_rounds: int | None  # None: the task lasts until the caller frees the UAV (flight: task_s)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,249 @@
+"""The production link: one `Mavsdk` instance, one `udpin` connection per mission UAV.
+
+MAVSDK is confined to this file. `MavsdkHub.connect()` checks the port census (census.py),
+adds the connections, waits for the expected systems (quorum and timeout), and returns one
+`MavsdkUavLink` per UAV found. Each link keeps a Telemetry snapshot fresh from MAVSDK's
+streams; `streams()` returns the coroutines that do so, for the swarm's task group to run:
+the hub starts no task of its own.
+
+Why one instance: 20+ `Mavsdk` instances in one process crashed at exit after destroy(); one
+instance with 40 connections did not (mavsdk-px4-notes.md). MAVSDK's blocking calls run in the
+loop's default executor, which the hub sizes to the fleet (6 workers would queue 20 arms).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import concurrent.futures
+import logging
+import math
+from dataclasses import dataclass, replace
+from typing import Any, Awaitable, Callable, Coroutine
+
+from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
+from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+
+from ..mission import Mission
+from .census import PortCensus, take_census, udp_listen_address
+from .clock import Clock
+from .link import LinkError, Telemetry
+
+__all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError"]
+
+_log = logging.getLogger(__name__)
+COMMAND_TIMEOUT_S = 6.0  # wall: MAVSDK gives up after 2 s (4 sends); DO_SET_MODE + REPOSITION is two
+
+
+class SetupError(Exception):
+    """The vehicles are not what the mission says; `problems` has one line per UAV or port."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = problems
+        super().__init__("\n".join(problems))
+
+
+def _finite(*values: float) -> bool:
+    return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
+
+
+class MavsdkUavLink:
+    def __init__(self, uav: str, sysid: int, system: Any, clock: Clock):
+        self.uav, self.sysid = uav, sysid
+        self._system = system
+        self._action = ActionAsync(system)
+        self._telemetry = TelemetryAsync(system)
+        self._clock = clock
+        self._state = Telemetry(connected=True, connected_t_s=clock.now_s())
+
+    # --- telemetry ---------------------------------------------------------------------------
+    def telemetry(self) -> Telemetry:
+        return self._state
+
+    def _update(self, **fields: Any) -> None:
+        self._state = replace(self._state, **fields)
+
+    def streams(self) -> list[Coroutine[Any, Any, None]]:
+        """Coroutines that follow MAVSDK's streams until cancelled (run them in a task group)."""
+        tel = self._telemetry
+
+        def position(p: Any) -> None:
+            if _finite(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m):
+                self._update(lat_deg=p.latitude_deg, lon_deg=p.longitude_deg, alt_amsl_m=p.absolute_altitude_m,
+                             rel_alt_m=p.relative_altitude_m, position_t_s=self._clock.now_s())
+
+        def battery(b: Any) -> None:
+            if _finite(b.remaining_percent):
+                self._update(battery_percent=float(b.remaining_percent))
+
+        def connected(c: bool) -> None:
+            if c != self._state.connected:
+                self._update(connected=c, connected_t_s=self._clock.now_s())
+
+        return [
+            self._follow(self._connection_state, connected),
+            self._follow(tel.subscribe_position, position),
+            self._follow(tel.subscribe_armed, lambda v: self._update(armed=bool(v))),
+            self._follow(tel.subscribe_in_air, lambda v: self._update(in_air=bool(v))),
+            self._follow(tel.subscribe_landed_state, lambda v: self._update(landed_state=v.name.lower())),
+            self._follow(tel.subscribe_flight_mode, lambda v: self._update(flight_mode=v.name.lower())),
+            self._follow(tel.subscribe_battery, battery),
+            self._follow(tel.subscribe_health_all_ok, lambda v: self._update(health_ok=bool(v))),
+        ]
+
+    async def _connection_state(self) -> Any:
+        # is_connected_state() yields only on change: read the current value first
+        yield await self._system.is_connected()
+        async for c in self._system.is_connected_state():
+            yield c
+
+    async def _follow(self, subscribe: Callable[[], Any], apply: Callable[[Any], None]) -> None:
+        async for item in subscribe():
+            apply(item)
+
+    # --- commands ----------------------------------------------------------------------------
+    async def _command(self, name: str, call: Callable[[], Awaitable[Any]]) -> None:
+        try:
+            await asyncio.wait_for(call(), COMMAND_TIMEOUT_S)
+        except ActionError as exc:
+            raise LinkError(self.uav, name, exc.result.name.lower()) from None
+        except asyncio.TimeoutError:
+            raise LinkError(self.uav, name, "timeout", f"no answer in {COMMAND_TIMEOUT_S} s") from None
+
+    async def set_takeoff_altitude(self, rel_alt_m: float) -> None:
+        await self._command("set_takeoff_altitude", lambda: self._action.set_takeoff_altitude(float(rel_alt_m)))
+
+    async def set_rtl_altitude(self, rel_alt_m: float) -> None:
+        await self._command("set_rtl_altitude", lambda: self._action.set_return_to_launch_altitude(float(rel_alt_m)))
+
+    async def set_speed(self, speed_m_s: float) -> None:
+        await self._command("set_speed", lambda: self._action.set_current_speed(float(speed_m_s)))
+
+    async def arm(self) -> None:
+        await self._command("arm", self._action.arm)
+
+    async def takeoff(self) -> None:
+        await self._command("takeoff", self._action.takeoff)
+
+    async def goto(self, lat_deg: float, lon_deg: float, alt_amsl_m: float, yaw_deg: float) -> None:
+        if not _finite(lat_deg, lon_deg, alt_amsl_m, yaw_deg):
+            raise LinkError(self.uav, "goto", "invalid", "non-finite coordinate refused before sending")
+        await self._command("goto", lambda: self._action.goto_location(lat_deg, lon_deg, alt_amsl_m, yaw_deg))
+
+    async def hold(self) -> None:
+        await self._command("hold", self._action.hold)
+
+    async def return_to_launch(self) -> None:
+        await self._command("return_to_launch", self._action.return_to_launch)
+
+    async def land(self) -> None:
+        await self._command("land", self._action.land)
+
+
+@dataclass
+class MavsdkHub:
+    """Owns the one Mavsdk instance. Use `async with MavsdkHub(mission, clock) as hub`."""
+
+    mission: Mission
+    clock: Clock
+    _mavsdk: Mavsdk | None = None
+
+    async def __aenter__(self) -> MavsdkHub:
+        loop = asyncio.get_running_loop()
+        loop.set_default_executor(
+            concurrent.futures.ThreadPoolExecutor(max_workers=max(16, 4 * len(self.mission.uavs)),
+                                                  thread_name_prefix="mavsdk")
+        )
+        self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        if self._mavsdk is not None:
+            self._mavsdk.destroy()
+            self._mavsdk = None
+
+    async def connect(self) -> tuple[dict[str, MavsdkUavLink], list[str]]:
+        """Returns (links by UAV id, UAVs that never appeared). Raises SetupError when the
+        vehicles contradict the mission, or when fewer than the quorum appear in time."""
+        assert self._mavsdk is not None, "use `async with MavsdkHub(...)`"
+        m = self.mission
+        f = m.flight
+        quorum = f.quorum if f.quorum is not None else len(m.uavs)
+        udp = {u.id: udp_listen_address(u.url) for u in m.uavs}
+        census_targets = [(uid, a) for uid, a in udp.items() if a is not None]
+        censuses = await take_census([a for _, a in census_targets], timeout_s=f.connect_timeout_s)
+        by_uav: dict[str, PortCensus] = {uid: c for (uid, _), c in zip(census_targets, censuses)}
+        problems = self._census_problems(by_uav)
+        if problems:
+            raise SetupError(problems)
+        for u in m.uavs:
+            try:
+                await asyncio.wait_for(self._mavsdk.add_any_connection(u.url), 10.0)
+            except Exception as exc:  # noqa: BLE001 - MavsdkConnectionError and friends
+                raise SetupError([f"{u.id} ({u.url}): cannot open the connection: {exc}"]) from None
+        expected = {u.sysid: u.id for u in m.uavs}
+        heard = {u.id for u in m.uavs if udp[u.id] is None or by_uav[u.id].sysids}
+        wanted = {u.sysid for u in m.uavs if u.id in heard}
+        systems = await self._wait_systems(wanted, min(f.connect_timeout_s, 10.0))
+        for sysid in systems:
+            if sysid not in expected:
+                problems.append(f"an unexpected vehicle with sysid {sysid} is on the mission's links "
+                                f"(expected sysids {sorted(expected)})")
+        if problems:
+            raise SetupError(problems)
+        links = {expected[s]: MavsdkUavLink(expected[s], s, sys, self.clock) for s, sys in systems.items()}
+        missing = [u.id for u in m.uavs if u.id not in links]
+        if len(links) < quorum:
+            raise SetupError(
+                [f"only {len(links)} of {len(m.uavs)} UAVs answered within {f.connect_timeout_s} s "
+                 f"(quorum {quorum}); missing: "
+                 + ", ".join(f"{u} ({m.uav(u).url}, sysid {m.uav(u).sysid})" for u in missing)]
+            )
+        return links, missing
+
+    def _census_problems(self, by_uav: dict[str, PortCensus]) -> list[str]:
+        m = self.mission
+        problems: list[str] = []
+        seen: dict[int, str] = {}
+        for u in m.uavs:
+            c = by_uav.get(u.id)
+            if c is None:
+                continue
+            where = f"{u.id} ({u.url})"
+            if c.bind_error:
+                problems.append(f"{where}: cannot listen on port {c.address[1]}: {c.bind_error} "
+                                "(another program holds it; stop it or change the port)")
+                continue
+            others = sorted(c.sysids - {u.sysid})
+            if others:
+                problems.append(f"{where}: heard sysid {', '.join(map(str, others))} on this port, "
+                                f"the mission expects sysid {u.sysid} (fix uavs[].sysid or the vehicle's MAV_SYS_ID)")
+            for s in c.sysids:
+                if s in seen:
+                    problems.append(f"sysid {s} answers on two ports ({seen[s]} and {where}): MAVSDK would merge "
+                                    "them into one vehicle; give each vehicle its own MAV_SYS_ID")
+                seen.setdefault(s, where)
+        return problems
+
+    async def find(self, uav_id: str) -> MavsdkUavLink | None:
+        """A UAV that was missing at start and has appeared since (its sysid now connected)."""
+        assert self._mavsdk is not None
+        sysid = self.mission.uav(uav_id).sysid
+        for system in await self._mavsdk.get_systems():
+            if await system.get_system_id() == sysid and await system.is_connected():
+                return MavsdkUavLink(uav_id, sysid, system, self.clock)
+        return None
+
+    async def _wait_systems(self, sysids: set[int], timeout_s: float) -> dict[int, Any]:
+        assert self._mavsdk is not None
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout_s
+        found: dict[int, Any] = {}
+        while True:
+            found = {}
+            for system in await self._mavsdk.get_systems():
+                if await system.is_connected():
+                    found[await system.get_system_id()] = system
+            if sysids <= set(found) or loop.time() > deadline:
+                return found
+            await asyncio.sleep(0.1)

@@ -1,0 +1,43 @@
+"""The bundled sitl_stub, started for a mission: one vehicle per mission UAV, at the base.
+
+Vehicles stand on a 1 m grid centred on the base station (never two on one spot), with the
+mission's sysids, sending to the ports of the mission's `udpin` URLs. The mission's `sitl`
+section gives the speed factor, GPS noise and the fault schedule.
+"""
+
+from __future__ import annotations
+
+import math
+
+from sitl_stub import Fleet, VehicleSpec
+
+from ..geo import LocalFrame
+from ..mission import Mission
+from .census import udp_listen_address
+
+__all__ = ["fleet_for_mission", "stand_offsets_m"]
+
+
+def stand_offsets_m(count: int, spacing_m: float = 1.0) -> list[tuple[float, float]]:
+    """`count` distinct ground spots on a square grid centred on (0, 0)."""
+    side = max(1, math.ceil(math.sqrt(count)))
+    half = (side - 1) / 2
+    spots = [((c - half) * spacing_m, (r - half) * spacing_m) for r in range(side) for c in range(side)]
+    spots.sort(key=lambda p: (math.hypot(*p), p))
+    return spots[:count]
+
+
+def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
+                      battery_endurance_s: float = 1200.0) -> Fleet:
+    o = mission.origin
+    frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
+    specs = []
+    for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs))):
+        addr = udp_listen_address(u.url)
+        if addr is None:
+            raise ValueError(f"{u.id}: the bundled stub serves udpin:// URLs only, not {u.url}")
+        lat, lon, alt = frame.to_global(mission.base.x_m + dx, mission.base.y_m + dy, 0.0)
+        specs.append(VehicleSpec(u.sysid, addr[1], lat, lon, alt, uav=u.id, battery_endurance_s=battery_endurance_s))
+    faults = [f.model_dump() for f in mission.sitl.faults]
+    return Fleet(specs, speed_factor=speed_factor or mission.sitl.speed_factor, faults=faults,
+                 gps_noise_m=mission.sitl.gps_noise_m)

@@ -1,0 +1,650 @@
+"""Swarm: the asyncio controller that flies the planner's rounds over real links.
+
+    async with Swarm.from_mission("missions/demo.yaml") as swarm:
+        summary = await swarm.run()
+
+Concurrency: one task group per swarm (opened by `async with`), in which run the links'
+telemetry streams, one supervisor per UAV and the position sampler. The round loop runs in
+the caller's task (`run()`). Supervisors never touch the planner: they post requests
+(missing, leave, rejoin) to a bounded queue that the round loop applies at safe points, so
+the planner has exactly one writer. Operator calls post to the same queue. Every network
+await is bounded by a timeout.
+
+One round: apply requests -> read positions, map them to nodes -> plan -> send every goto at
+once -> wait until each assigned UAV is within `arrive_tolerance_m` or `round_timeout_s`
+passes -> count only the nodes reached -> log and checkpoint. A UAV that is lost, refuses
+its goto or makes no progress interrupts the wait; the round is committed with what was
+reached and the next plan (without that UAV) goes out at once.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, AsyncIterator, Callable
+
+from ..core.roles import UavState
+from ..core.rounds import RoundPlan, RoundPlanner
+from ..mission import Mission, load_mission
+from ..runlog import RunLog, header_record
+from ..sim import round_record
+from ..world import World, build_world
+from . import events as ev
+from .checkpoint import load_checkpoint, save_checkpoint
+from .clock import Clock, ScaledClock
+from .geofence import Geofence
+from .link import LinkError, UavLink
+from .mavsdk_link import MavsdkHub
+from .uav import UavRuntime, link_verdict
+
+__all__ = ["Swarm", "RunSummary", "UavStatus"]
+
+_log = logging.getLogger(__name__)
+POLL_WALL_S = 0.1
+SUPERVISE_WALL_S = 0.2
+REQUEST_QUEUE_SIZE = 256
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    reason: str  # covered, round_limit, time_limit, aborted
+    rounds: int
+    covered: bool
+    max_visits: int
+    avg_visits: float
+    t_s: float
+    landed: tuple[str, ...]
+    not_landed: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class UavStatus:
+    uav: str
+    role: str  # master, relay, spare, holder, idle, busy, missing, left
+    link: str  # ok or the reason it is not
+    battery_percent: float | None
+    target_node: int | None
+    distance_m: float | None
+
+
+class Swarm:
+    def __init__(
+        self,
+        mission: Mission,
+        *,
+        clock: Clock | None = None,
+        hub_factory: Callable[[Mission, Clock], Any] | None = None,
+        log_path: Path | None = None,
+        checkpoint_path: Path | None = None,
+        resume: bool = False,
+        max_rounds: int | None = None,
+        max_time_s: float | None = None,
+        policy: str | None = None,
+    ):
+        self.mission = mission
+        self.clock: Clock = clock or ScaledClock(1.0)
+        self.world: World = build_world(mission, policy=policy, timed_targets=True)
+        self.graph = self.world.graph
+        self.frame = self.world.frame
+        self.geofence = Geofence.for_mission(mission)
+        self.planner = RoundPlanner(self.graph, mission.uav_ids, self.world.planner)
+        self.max_rounds = max_rounds if max_rounds is not None else mission.planner.max_rounds
+        self.max_time_s = max_time_s
+        self._hub_factory = hub_factory or (lambda m, c: MavsdkHub(m, c))
+        self._log_path, self._ckpt_path, self._resume = log_path, checkpoint_path, resume
+        f = mission.flight
+        self.uavs = {
+            u.id: UavRuntime(u.id, u.sysid, i, f.altitude_m + i * f.layer_spacing_m)
+            for i, u in enumerate(mission.uavs)
+        }
+        self._requests: asyncio.Queue[tuple[str, str, str]] = asyncio.Queue(REQUEST_QUEUE_SIZE)
+        self._subscribers: list[asyncio.Queue[ev.SwarmEvent | None]] = []
+        self._paused = asyncio.Event()
+        self._paused.set()  # set = running
+        self._abort = asyncio.Event()
+        self._tg: asyncio.TaskGroup | None = None
+        self._background: list[asyncio.Task[Any]] = []
+        self._hub: Any = None
+        self._log: RunLog | None = None
+        self._t0_s = 0.0
+        self._plan: RoundPlan | None = None
+        self._pending_rtl: list[str] = []
+        self.missing_at_start: list[str] = []
+
+    # --- construction and lifecycle ----------------------------------------------------------
+    @classmethod
+    def from_mission(cls, mission: str | Path | Mission, **options: Any) -> Swarm:
+        m = mission if isinstance(mission, Mission) else load_mission(mission)
+        return cls(m, **options)
+
+    def now_s(self) -> float:
+        """Mission seconds since the run started (continues across --resume)."""
+        return self._t0_s + self.clock.now_s()
+
+    async def __aenter__(self) -> Swarm:
+        self._tg = asyncio.TaskGroup()
+        await self._tg.__aenter__()
+        try:
+            self._hub = self._hub_factory(self.mission, self.clock)
+            await self._hub.__aenter__()
+            links, missing = await self._hub.connect()
+            self.missing_at_start = missing
+            self._open_log_and_state()
+            for uid, link in links.items():
+                self._attach(uid, link)
+            for uid in missing:
+                self.planner.apply_event(uid, "missing", reason="never appeared")
+                self._log_event("uav_state", uav=uid, old="active", new="missing", reason="never appeared")
+            for rt in self.uavs.values():
+                self._spawn(self._supervise(rt), f"supervise-{rt.uav}")
+            self._spawn(self._sample(), "sampler")
+        except BaseException:
+            await self._close()
+            raise
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self._close()
+
+    async def _close(self) -> None:
+        for t in self._background:
+            t.cancel()
+        if self._tg is not None:
+            tg, self._tg = self._tg, None
+            with contextlib.suppress(asyncio.CancelledError):
+                await tg.__aexit__(None, None, None)
+        if self._hub is not None:
+            hub, self._hub = self._hub, None
+            await hub.__aexit__(None, None, None)
+        if self._log is not None:
+            self._log.close()
+        for q in self._subscribers:
+            self._put(q, None)
+
+    def _spawn(self, coro: Any, name: str) -> None:
+        assert self._tg is not None
+        self._background.append(self._tg.create_task(coro, name=name))
+
+    def _attach(self, uid: str, link: UavLink) -> None:
+        self.uavs[uid].link = link
+        for i, stream in enumerate(getattr(link, "streams", lambda: [])()):
+            self._spawn(stream, f"stream-{uid}-{i}")
+
+    def _open_log_and_state(self) -> None:
+        cfg = self.world.planner
+        if self._resume:
+            if self._ckpt_path is None:
+                raise ValueError("--resume needs --checkpoint FILE")
+            state = load_checkpoint(self._ckpt_path, self.mission.name)
+            self.planner.restore(state["planner"])
+            self._t0_s = float(state["t_s"])
+            for uid, until in state.get("tasks", {}).items():
+                self.uavs[uid].task_until_s = until
+            for uid in state.get("released", []):
+                self.uavs[uid].released = True
+        if self._log_path is not None:
+            self._log = RunLog(self._log_path, append=self._resume)
+            if self._resume:
+                self._log.write({"type": "resume", "round": self.planner.round, "t_s": round(self.now_s(), 3)})
+            else:
+                self._log.write(header_record(
+                    self.graph, policy=cfg.policy, solver=cfg.solver, beta=cfg.beta, normalise=cfg.normalise,
+                    window=cfg.window_rounds, uavs=list(self.mission.uav_ids), mission=self.mission.name,
+                    seed=cfg.seed, min_visits=cfg.min_visits, lower_bound=self.world.lower_bound, mode="flight",
+                    speed_factor=self.clock.speed_factor, origin=self.mission.origin.model_dump(),
+                    geofence=[self.geofence.min_x_m, self.geofence.min_y_m, self.geofence.max_x_m,
+                              self.geofence.max_y_m, self.geofence.min_alt_m, self.geofence.max_alt_m],
+                ))
+
+    # --- events out ----------------------------------------------------------------------------
+    async def events(self) -> AsyncIterator[ev.SwarmEvent]:
+        """Typed events from now on, until the swarm closes."""
+        q: asyncio.Queue[ev.SwarmEvent | None] = asyncio.Queue(ev.EVENT_QUEUE_SIZE)
+        self._subscribers.append(q)
+        try:
+            while True:
+                item = await q.get()
+                if item is None:
+                    return
+                yield item
+        finally:
+            self._subscribers.remove(q)
+
+    @staticmethod
+    def _put(q: asyncio.Queue[Any], item: Any) -> None:
+        if q.full():
+            q.get_nowait()  # the oldest goes: a slow reader must not stall the flight
+        q.put_nowait(item)
+
+    def _emit(self, event: ev.SwarmEvent) -> None:
+        for q in self._subscribers:
+            self._put(q, event)
+
+    def _log_event(self, kind: str, **fields: Any) -> None:
+        if self._log is not None:
+            self._log.write({"type": "event", "t_s": round(self.now_s(), 3), "kind": kind, **fields})
+
+    # --- operator calls --------------------------------------------------------------------------
+    def _request(self, uid: str, kind: str, reason: str) -> None:
+        if uid not in self.uavs:
+            raise KeyError(f"unknown UAV {uid!r} (one of {list(self.uavs)})")
+        self._requests.put_nowait((uid, kind, reason))
+
+    def set_target(self, x_m: float, y_m: float) -> int:
+        """The master's next node: the node nearest (x_m, y_m). Returns that node."""
+        node = self.graph.nearest_node(x_m, y_m)
+        self.planner.set_master_target(node)
+        return node
+
+    def mark_busy(self, uid: str) -> None:
+        self._request(uid, "busy", "operator")
+
+    def mark_free(self, uid: str) -> None:
+        self._request(uid, "free", "operator")
+
+    def release(self, uid: str) -> None:
+        """Take a UAV out: the chain is rebuilt without it, then it returns to launch."""
+        self.uavs[uid].released = True
+        self._request(uid, "leave", "operator")
+
+    def add(self, uid: str) -> None:
+        """Bring a released (or landed) UAV back: it takes off again if needed and rejoins."""
+        self.uavs[uid].released = False
+
+    def pause(self) -> None:
+        self._paused.clear()
+
+    def resume(self) -> None:
+        self._paused.set()
+
+    def abort(self) -> None:
+        """Stop covering: every UAV returns and lands; run() then returns with reason 'aborted'."""
+        self._abort.set()
+        self._paused.set()
+
+    # --- status --------------------------------------------------------------------------------
+    def status(self) -> list[UavStatus]:
+        out = []
+        plan = self._plan
+        for uid, rt in self.uavs.items():
+            state = self.planner.states[uid]
+            node = plan.assignment.get(uid) if plan else None
+            role = state.value
+            if state in (UavState.ACTIVE, UavState.BUSY) and plan is not None:
+                if uid == plan.master:
+                    role = "master" if state is UavState.ACTIVE else "master(busy)"
+                elif node in plan.relays:
+                    role = "relay"
+                elif node is not None and node != self.graph.base and node in plan.spares:
+                    role = "spare"
+                elif state is UavState.BUSY:
+                    role = "busy"
+                else:
+                    role = "idle"
+            tel = rt.link.telemetry() if rt.link else None
+            verdict = "no link" if tel is None else (link_verdict(tel, self.clock.now_s(), self.clock.speed_factor) or "ok")
+            dist = None
+            if tel is not None and node is not None and tel.lat_deg is not None:
+                x, y, _ = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+                dist = math.hypot(x - self.graph.xy_m[node][0], y - self.graph.xy_m[node][1])
+            out.append(UavStatus(uid, role, verdict, tel.battery_percent if tel else None, node, dist))
+        return out
+
+    # --- the run ---------------------------------------------------------------------------------
+    async def run(self) -> RunSummary:
+        reason = "aborted"
+        try:
+            await self._preflight()
+            reason = await self._rounds()
+        finally:
+            landed, not_landed = await self._return_all()
+            summary = self._summary(reason, landed, not_landed)
+            self._emit(ev.MissionEnded(self.now_s(), reason, self.planner.round))
+            if self._log is not None:
+                counts = self.planner.counts.total
+                self._log.write({"type": "summary", "reason": reason, "rounds": summary.rounds,
+                                 "covered": summary.covered, "max_visits": summary.max_visits,
+                                 "avg_visits": summary.avg_visits, "t_s": round(summary.t_s, 3),
+                                 "landed": list(landed), "not_landed": list(not_landed),
+                                 "lower_bound": self.world.lower_bound,
+                                 "counts": {str(i): int(c) for i, c in enumerate(counts)}})
+        return summary
+
+    def _summary(self, reason: str, landed: list[str], not_landed: list[str]) -> RunSummary:
+        counts = self.planner.counts.total
+        mask = self.planner.counts.targets()
+        return RunSummary(reason, self.planner.round, self.planner.covered(),
+                          int(counts[mask].max()) if mask.any() else 0,
+                          round(float(counts[mask].mean()), 4) if mask.any() else 0.0,
+                          self.now_s(), tuple(landed), tuple(not_landed))
+
+    def _flying_links(self) -> dict[str, UavLink]:
+        return {u: rt.link for u, rt in self.uavs.items()
+                if rt.link is not None and self.planner.states[u] in (UavState.ACTIVE, UavState.BUSY)}
+
+    async def _bounded(self, uid: str, name: str, coro: Any) -> str | None:
+        """Await a link command; None on success, else the failure reason (logged)."""
+        try:
+            await coro
+            return None
+        except LinkError as exc:
+            self._log_event("command_failed", uav=uid, command=name, reason=exc.reason)
+            return exc.reason
+
+    async def _take_off(self, uid: str) -> str | None:
+        """Arm and climb to the UAV's own layer; None when it is up there."""
+        rt = self.uavs[uid]
+        link = rt.link
+        assert link is not None
+        f = self.mission.flight
+        for name, call in (("set_takeoff_altitude", lambda: link.set_takeoff_altitude(rt.layer_alt_m)),
+                           ("set_rtl_altitude", lambda: link.set_rtl_altitude(rt.layer_alt_m)),
+                           ("arm", link.arm), ("takeoff", link.takeoff)):
+            if name == "arm" and link.telemetry().armed:
+                continue
+            err = await self._bounded(uid, name, call())
+            if err is not None:
+                return f"{name}: {err}"
+        deadline = self.clock.now_s() + max(60.0, 3 * rt.layer_alt_m)
+        while self.clock.now_s() < deadline:
+            tel = link.telemetry()
+            if tel.in_air and tel.rel_alt_m is not None and tel.rel_alt_m >= rt.layer_alt_m - f.arrive_tolerance_m:
+                err = await self._bounded(uid, "set_speed", link.set_speed(f.speed_m_s))
+                return None if err in (None, "unsupported") else f"set_speed: {err}"
+            await asyncio.sleep(POLL_WALL_S)
+        return "takeoff: did not reach its altitude"
+
+    async def _preflight(self) -> None:
+        f = self.mission.flight
+        links = self._flying_links()
+        deadline = self.clock.now_s() + f.connect_timeout_s * self.clock.speed_factor
+        while not all(l.telemetry().health_ok for l in links.values()) and self.clock.now_s() < deadline:
+            await asyncio.sleep(POLL_WALL_S)
+        for uid, link in links.items():
+            if not link.telemetry().health_ok:
+                self._fail(uid, "not healthy / not armable")
+        links = self._flying_links()
+        uids = list(links)
+        errors = await asyncio.gather(*(self._take_off(u) for u in uids if not links[u].telemetry().in_air))
+        for uid, err in zip([u for u in uids if not links[u].telemetry().in_air], errors):
+            if err is not None:
+                self._fail(uid, err)
+        for uid in uids:  # those already up (a resumed run) just get their speed
+            if uid in self._flying_links() and links[uid].telemetry().in_air:
+                await self._bounded(uid, "set_speed", links[uid].set_speed(f.speed_m_s))
+        self._log_event("preflight_done", flying=list(self._flying_links()))
+
+    def _fail(self, uid: str, reason: str) -> None:
+        old = self.planner.states[uid].value
+        if self.planner.apply_event(uid, "missing", reason=reason):
+            self.uavs[uid].last_reason = reason
+            self._log_event("uav_state", uav=uid, old=old, new="missing", reason=reason)
+            self._emit(ev.UavStateChanged(self.now_s(), uid, old, "missing", reason))
+
+    def _apply(self, uid: str, kind: str, reason: str) -> None:
+        old = self.planner.states[uid].value
+        rt = self.uavs[uid]
+        rt.requested = None
+        if kind == "missing":
+            self._fail(uid, reason)
+            return
+        if not self.planner.apply_event(uid, kind, reason=reason):
+            return
+        new = self.planner.states[uid].value
+        if kind == "leave":
+            self._pending_rtl.append(uid)
+        if kind == "free":
+            rt.task_until_s = None
+        self._log_event("uav_state", uav=uid, old=old, new=new, reason=reason)
+        self._emit(ev.UavStateChanged(self.now_s(), uid, old, new, reason))
+
+    def _drain_requests(self) -> None:
+        while not self._requests.empty():
+            self._apply(*self._requests.get_nowait())
+        now = self.now_s()
+        for uid, rt in self.uavs.items():
+            if rt.task_until_s is not None and now >= rt.task_until_s:
+                self._apply(uid, "free", "target task done")
+
+    def _uav_nodes(self) -> dict[str, int]:
+        out = {}
+        for uid, link in self._flying_links().items():
+            tel = link.telemetry()
+            if tel.lat_deg is None:
+                continue
+            x, y, _ = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+            out[uid] = self.graph.nearest_node(x, y)
+        return out
+
+    async def _goto(self, uid: str, node: int) -> str | None:
+        link = self.uavs[uid].link
+        assert link is not None
+        x, y = (float(v) for v in self.graph.xy_m[node])
+        alt = self.uavs[uid].layer_alt_m
+        lat, lon, alt_amsl = self.frame.to_global(x, y, alt)
+        why = self.geofence.violation(x, y, alt)
+        if why is None and not all(math.isfinite(v) for v in (lat, lon, alt_amsl)):
+            why = "non-finite global coordinate"
+        if why is not None:
+            self._log_event("command_refused", uav=uid, command="goto", node=node, reason=why)
+            return f"refused: {why}"
+        if self._log is not None:
+            self._log.write({"type": "command", "t_s": round(self.now_s(), 3), "uav": uid, "command": "goto",
+                             "node": node, "x_m": round(x, 3), "y_m": round(y, 3), "alt_m": alt,
+                             "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": round(alt_amsl, 3)})
+        return await self._bounded(uid, "goto", link.goto(lat, lon, alt_amsl, 0.0))
+
+    def _arrived(self, uid: str, node: int) -> tuple[bool, float]:
+        link = self.uavs[uid].link
+        tel = link.telemetry() if link else None
+        if tel is None or tel.lat_deg is None:
+            return False, math.inf
+        x, y, up = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+        tx, ty = self.graph.xy_m[node]
+        d = math.hypot(x - tx, y - ty)
+        dz = abs(up - self.uavs[uid].layer_alt_m)
+        tol = self.mission.flight.arrive_tolerance_m
+        return (d <= tol and dz <= tol + 0.5), math.hypot(d, dz)
+
+    def _position_record(self, uid: str) -> list[float] | None:
+        link = self.uavs[uid].link
+        tel = link.telemetry() if link else None
+        if tel is None or tel.lat_deg is None:
+            return None
+        x, y, up = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+        return [round(x, 3), round(y, 3), round(up, 3)]
+
+    async def _rounds(self) -> str:
+        while True:
+            if self._abort.is_set():
+                return "aborted"
+            if not self._paused.is_set():
+                self._log_event("paused")
+                while not self._paused.is_set():
+                    await asyncio.sleep(POLL_WALL_S)
+                self._log_event("resumed")
+            self._drain_requests()
+            if self.planner.covered():
+                self._emit(ev.CoverageReached(self.now_s(), self.planner.round))
+                return "covered"
+            if self.planner.round >= self.max_rounds:
+                return "round_limit"
+            if self.max_time_s is not None and self.now_s() >= self.max_time_s:
+                return "time_limit"
+            plan = self.planner.plan(self._uav_nodes())
+            self._plan = plan
+            for e in plan.events:
+                if e.get("kind") == "master_changed":
+                    self._emit(ev.MasterChanged(self.now_s(), e.get("from"), e["to"], e.get("reason", "")))
+            self._emit(ev.RoundPlanned(self.now_s(), plan.round, plan.master, plan.chain, dict(plan.assignment)))
+            t_sent = self.now_s()
+            movers = {u: n for u, n in plan.assignment.items() if self.uavs[u].link is not None}
+            if not movers:
+                # nobody can fly: wait for someone to come back rather than spin
+                await self.clock.sleep(1.0)
+                outcome = self.planner.commit(plan, {})
+                self._write_round(plan, outcome, t_sent, None, {}, interrupted=True)
+                continue
+            results = await asyncio.gather(*(self._goto(u, n) for u, n in movers.items()))
+            failed = {u: r for u, r in zip(movers, results) if r is not None}
+            for u, r in failed.items():
+                self._fail(u, f"goto failed: {r}")
+            waiting = {u: n for u, n in movers.items() if u not in failed}
+            arrived_t, interrupted = await self._await_arrival(waiting)
+            interrupted = interrupted or bool(failed)
+            reached = {u: waiting[u] for u in arrived_t}
+            positions = {u: self._position_record(u) for u in reached}
+            outcome = self.planner.commit(plan, reached)
+            self._write_round(plan, outcome, t_sent, max(arrived_t.values()) if arrived_t else None,
+                              positions, interrupted)
+            self._emit(ev.RoundCompleted(self.now_s(), plan.round, outcome.visits, tuple(reached), interrupted))
+            for e in outcome.events:
+                if e["kind"] == "target_found":
+                    self._emit(ev.TargetFound(self.now_s(), e["node"], e["uav"]))
+                    task_s = next((t.task_s for t in self.mission.targets
+                                   if self.graph.nearest_node(t.x_m, t.y_m) == e["node"]), 0.0)
+                    if e["uav"] is not None:
+                        self.uavs[e["uav"]].task_until_s = self.now_s() + task_s
+                        self._log_event("target_task", uav=e["uav"], node=e["node"], task_s=task_s)
+            await self._send_leavers_home()
+            self._checkpoint()
+
+    async def _await_arrival(self, waiting: dict[str, int]) -> tuple[dict[str, float], bool]:
+        """Wait for arrivals; returns ({uav: arrival t_s}, interrupted)."""
+        f = self.mission.flight
+        start = self.clock.now_s()
+        deadline = start + f.round_timeout_s
+        no_progress_s = max(5.0, f.round_timeout_s / 3)
+        best = {u: (math.inf, start) for u in waiting}
+        arrived: dict[str, float] = {}
+        while True:
+            now = self.clock.now_s()
+            for u, n in waiting.items():
+                if u in arrived:
+                    continue
+                ok, d = self._arrived(u, n)
+                if ok:
+                    arrived[u] = self.now_s()
+                elif d < best[u][0] - 0.5:
+                    best[u] = (d, now)
+                elif now - best[u][1] > no_progress_s and self.planner.states[u] in (UavState.ACTIVE, UavState.BUSY):
+                    self._fail(u, "no progress")
+                    return arrived, True
+            if len(arrived) == len(waiting):
+                return arrived, False
+            if now >= deadline or self._abort.is_set():
+                return arrived, False
+            for u in waiting:
+                if self.uavs[u].requested == "missing":
+                    return arrived, True
+            await asyncio.sleep(POLL_WALL_S)
+
+    def _write_round(self, plan: RoundPlan, outcome: Any, t_sent: float, arrived_t: float | None,
+                     positions: dict[str, Any], interrupted: bool) -> None:
+        if self._log is None:
+            return
+        rec = round_record(plan, outcome.visits, list(plan.events) + list(outcome.events))
+        rec.update({"t_s": round(t_sent, 3), "arrived_t_s": None if arrived_t is None else round(arrived_t, 3),
+                    "positions": positions, "interrupted": interrupted})
+        self._log.write(rec)
+
+    async def _send_leavers_home(self) -> None:
+        leavers, self._pending_rtl = self._pending_rtl, []
+        for uid in leavers:
+            link = self.uavs[uid].link
+            if link is not None:
+                await self._bounded(uid, "return_to_launch", link.return_to_launch())
+                self._log_event("returning", uav=uid)
+
+    def _checkpoint(self) -> None:
+        if self._ckpt_path is None:
+            return
+        save_checkpoint(self._ckpt_path, {
+            "mission": self.mission.name,
+            "t_s": self.now_s(),
+            "planner": self.planner.snapshot(),
+            "tasks": {u: rt.task_until_s for u, rt in self.uavs.items() if rt.task_until_s is not None},
+            "released": [u for u, rt in self.uavs.items() if rt.released],
+        })
+
+    async def _return_all(self) -> tuple[list[str], list[str]]:
+        """End of the run: every UAV with a link returns (or lands) on its own layer."""
+        f = self.mission.flight
+        links = {u: rt.link for u, rt in self.uavs.items() if rt.link is not None}
+        airborne = [u for u, l in links.items() if l.telemetry().in_air or l.telemetry().armed]
+        cmd = "return_to_launch" if f.end_action == "rtl" else "land"
+        await asyncio.gather(*(self._bounded(u, cmd, getattr(links[u], cmd)()) for u in airborne))
+        self._log_event("returning_all", uavs=airborne, command=cmd)
+        longest_m = max(math.hypot(*(self.graph.xy_m[n] - self.graph.xy_m[self.graph.base])) for n in range(self.graph.n_nodes))
+        deadline = self.clock.now_s() + 60.0 + 2 * longest_m / f.speed_m_s
+        while self.clock.now_s() < deadline:
+            if all(not links[u].telemetry().in_air and not links[u].telemetry().armed for u in airborne):
+                break
+            await asyncio.sleep(POLL_WALL_S)
+        landed = [u for u in airborne if not links[u].telemetry().in_air]
+        return landed, [u for u in airborne if u not in landed]
+
+    # --- background tasks -------------------------------------------------------------------
+    async def _supervise(self, rt: UavRuntime) -> None:
+        f = self.mission.flight
+        while True:
+            await asyncio.sleep(SUPERVISE_WALL_S)
+            if rt.link is None:
+                found = await self._hub.find(rt.uav) if hasattr(self._hub, "find") else None
+                if found is not None:
+                    self._attach(rt.uav, found)
+                    self._log_event("uav_appeared", uav=rt.uav)
+                continue
+            tel = rt.link.telemetry()
+            verdict = link_verdict(tel, self.clock.now_s(), self.clock.speed_factor)
+            state = self.planner.states[rt.uav]
+            if rt.requested is not None:
+                continue
+            if state in (UavState.ACTIVE, UavState.BUSY):
+                if verdict is not None:
+                    rt.requested = "missing"
+                    self._requests.put_nowait((rt.uav, "missing", verdict))
+                elif tel.battery_percent is not None and tel.battery_percent < f.battery_leave_percent:
+                    rt.requested = "leave"
+                    self._requests.put_nowait((rt.uav, "leave", f"battery {tel.battery_percent:.0f}%"))
+            elif verdict is None and not rt.released and not self._abort.is_set():
+                await self._bring_back(rt)
+
+    async def _bring_back(self, rt: UavRuntime) -> None:
+        """A missing or returned UAV with a good link: check it and put it back in the pool."""
+        f = self.mission.flight
+        link = rt.link
+        assert link is not None
+        tel = link.telemetry()
+        if tel.battery_percent is not None and tel.battery_percent < f.battery_rejoin_percent:
+            return  # not charged yet
+        if tel.in_air:
+            if tel.flight_mode in ("return_to_launch", "land") and self.planner.states[rt.uav] is UavState.LEFT:
+                return  # let a planned return finish landing before it flies again
+            if await self._bounded(rt.uav, "hold", link.hold()) is not None:
+                return
+        else:
+            if tel.landed_state not in ("on_ground", "unknown"):
+                return
+            err = await self._take_off(rt.uav)
+            if err is not None:
+                self._log_event("rejoin_failed", uav=rt.uav, reason=err)
+                return
+        rt.requested = "rejoin"
+        self._requests.put_nowait((rt.uav, "rejoin", "link back, checked" if tel.in_air else "took off again"))
+
+    async def _sample(self) -> None:
+        """Positions of every flying UAV at 2 Hz of mission time (at least every 0.5 s)."""
+        while True:
+            await asyncio.sleep(min(0.5, 0.5 / self.clock.speed_factor))
+            if self._log is None:
+                continue
+            t = round(self.now_s(), 3)
+            for uid, rt in self.uavs.items():
+                pos = self._position_record(uid) if rt.link is not None else None
+                if pos is not None:
+                    self._log.write({"type": "sample", "t_s": t, "uav": uid, "x_m": pos[0], "y_m": pos[1], "alt_m": pos[2]})
