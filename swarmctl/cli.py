@@ -5,6 +5,7 @@ Exit codes:
   1  the run failed at run time (a link, a vehicle, an internal error)
   2  bad input: the mission file or the command line (one line per problem on stderr)
   3  the run ended without coverage (round or time limit reached)
+  4  the vehicles are not what the mission says (wrong sysid, duplicates, too few answered)
   130 interrupted (Ctrl-C); in flight, everyone was landed first
 """
 
@@ -70,7 +71,8 @@ def _parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="fly the mission over MAVLink")
     r.add_argument("mission")
     r.add_argument("--sitl", action="store_true", help="start the bundled sitl_stub for the mission's UAVs first")
-    r.add_argument("--speed-factor", type=float, help="sitl speed factor (with --sitl)")
+    r.add_argument("--speed-factor", type=float,
+                   help="simulation speed factor: the stub's with --sitl, else that of the PX4 SITL you run")
     r.add_argument("--max-rounds", type=int)
     r.add_argument("--log", type=Path)
     r.add_argument("--checkpoint", type=Path)

@@ -20,6 +20,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Awaitable, Callable, Coroutine
 
+from mavsdk import logging as mavsdk_logging
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
@@ -32,6 +33,15 @@ from .link import LinkError, Telemetry
 __all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError"]
 
 _log = logging.getLogger(__name__)
+_mavsdk_log = logging.getLogger("mavsdk")
+_LEVELS = {0: logging.DEBUG, 1: logging.INFO, 2: logging.WARNING, 3: logging.ERROR}
+
+
+def _route_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> bool:
+    # MAVSDK prints to stdout by default; our status display owns the terminal, so its
+    # messages (vehicle STATUSTEXT included) go to Python logging instead
+    _mavsdk_log.log(_LEVELS.get(int(level), logging.INFO), "%s", message)
+    return True
 COMMAND_TIMEOUT_S = 6.0  # wall: MAVSDK gives up after 2 s (4 sends); DO_SET_MODE + REPOSITION is two
 
 
@@ -154,6 +164,7 @@ class MavsdkHub:
             concurrent.futures.ThreadPoolExecutor(max_workers=max(16, 4 * len(self.mission.uavs)),
                                                   thread_name_prefix="mavsdk")
         )
+        mavsdk_logging.log_subscribe(_route_mavsdk_log)
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         return self
 
