@@ -56,6 +56,8 @@ def _summary_text(s: RunSummary) -> str:
     lines.append(f"  landed: {', '.join(s.landed) or '-'}")
     if s.not_landed:
         lines.append(f"  NOT landed (check them!): {', '.join(s.not_landed)}")
+    if s.lost:
+        lines.append(f"  LOST (no link, last seen airborne): {', '.join(s.lost)}")
     return "\n".join(lines)
 
 

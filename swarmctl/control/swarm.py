@@ -58,7 +58,8 @@ class RunSummary:
     avg_visits: float
     t_s: float
     landed: tuple[str, ...]
-    not_landed: tuple[str, ...]
+    not_landed: tuple[str, ...]  # reachable but not confirmed on the ground in time
+    lost: tuple[str, ...]  # airborne when last heard, no link at the end
 
 
 @dataclass(frozen=True)
@@ -301,26 +302,26 @@ class Swarm:
             await self._preflight()
             reason = await self._rounds()
         finally:
-            landed, not_landed = await self._return_all()
-            summary = self._summary(reason, landed, not_landed)
+            landed, not_landed, lost = await self._return_all()
+            summary = self._summary(reason, landed, not_landed, lost)
             self._emit(ev.MissionEnded(self.now_s(), reason, self.planner.round))
             if self._log is not None:
                 counts = self.planner.counts.total
                 self._log.write({"type": "summary", "reason": reason, "rounds": summary.rounds,
                                  "covered": summary.covered, "max_visits": summary.max_visits,
                                  "avg_visits": summary.avg_visits, "t_s": round(summary.t_s, 3),
-                                 "landed": list(landed), "not_landed": list(not_landed),
+                                 "landed": list(landed), "not_landed": list(not_landed), "lost": list(lost),
                                  "lower_bound": self.world.lower_bound,
                                  "counts": {str(i): int(c) for i, c in enumerate(counts)}})
         return summary
 
-    def _summary(self, reason: str, landed: list[str], not_landed: list[str]) -> RunSummary:
+    def _summary(self, reason: str, landed: list[str], not_landed: list[str], lost: list[str]) -> RunSummary:
         counts = self.planner.counts.total
         mask = self.planner.counts.targets()
         return RunSummary(reason, self.planner.round, self.planner.covered(),
                           int(counts[mask].max()) if mask.any() else 0,
                           round(float(counts[mask].mean()), 4) if mask.any() else 0.0,
-                          self.now_s(), tuple(landed), tuple(not_landed))
+                          self.now_s(), tuple(landed), tuple(not_landed), tuple(lost))
 
     def _flying_links(self) -> dict[str, UavLink]:
         return {u: rt.link for u, rt in self.uavs.items()
@@ -571,22 +572,33 @@ class Swarm:
             "released": [u for u, rt in self.uavs.items() if rt.released],
         })
 
-    async def _return_all(self) -> tuple[list[str], list[str]]:
-        """End of the run: every UAV with a link returns (or lands) on its own layer."""
+    async def _return_all(self) -> tuple[list[str], list[str], list[str]]:
+        """End of the run: every UAV we can still reach returns (or lands) on its own layer.
+        Returns (landed, not_landed, lost): lost ones had no usable link to command."""
         f = self.mission.flight
-        links = {u: rt.link for u, rt in self.uavs.items() if rt.link is not None}
-        airborne = [u for u, l in links.items() if l.telemetry().in_air or l.telemetry().armed]
+        reachable: dict[str, UavLink] = {}
+        lost: list[str] = []
+        for u, rt in self.uavs.items():
+            if rt.link is None:
+                continue
+            tel = rt.link.telemetry()
+            if link_verdict(tel, self.clock.now_s(), self.clock.speed_factor) is None:
+                reachable[u] = rt.link
+            elif tel.in_air or tel.armed:
+                lost.append(u)
+        airborne = [u for u, l in reachable.items() if l.telemetry().in_air or l.telemetry().armed]
         cmd = "return_to_launch" if f.end_action == "rtl" else "land"
-        await asyncio.gather(*(self._bounded(u, cmd, getattr(links[u], cmd)()) for u in airborne))
-        self._log_event("returning_all", uavs=airborne, command=cmd)
-        longest_m = max(math.hypot(*(self.graph.xy_m[n] - self.graph.xy_m[self.graph.base])) for n in range(self.graph.n_nodes))
+        await asyncio.gather(*(self._bounded(u, cmd, getattr(reachable[u], cmd)()) for u in airborne))
+        self._log_event("returning_all", uavs=airborne, command=cmd, lost=lost)
+        xy = self.graph.xy_m
+        longest_m = float(max(math.hypot(*(xy[n] - xy[self.graph.base])) for n in range(self.graph.n_nodes)))
         deadline = self.clock.now_s() + 60.0 + 2 * longest_m / f.speed_m_s
         while self.clock.now_s() < deadline:
-            if all(not links[u].telemetry().in_air and not links[u].telemetry().armed for u in airborne):
+            if all(not reachable[u].telemetry().in_air and not reachable[u].telemetry().armed for u in airborne):
                 break
             await asyncio.sleep(POLL_WALL_S)
-        landed = [u for u in airborne if not links[u].telemetry().in_air]
-        return landed, [u for u in airborne if u not in landed]
+        landed = [u for u in airborne if not reachable[u].telemetry().in_air]
+        return landed, [u for u in airborne if u not in landed], lost
 
     # --- background tasks -------------------------------------------------------------------
     async def _supervise(self, rt: UavRuntime) -> None:
