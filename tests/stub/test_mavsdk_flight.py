@@ -28,26 +28,33 @@ async def fly_one(port: int, speed_factor: float) -> None:
             watch = Stopwatch()
 
             # --- read telemetry ---------------------------------------------------------
-            pos = await first(tel.subscribe_position, lambda p: True, 3, "a position")
+            # Each subscription yields at its message's rate (1 Hz for most): read them side by side.
+            pos, home, battery, mode, armed, in_air, landed, healthy = await asyncio.gather(
+                first(tel.subscribe_position, lambda p: True, 3, "a position"),
+                first(tel.subscribe_home, lambda h: True, 5, "home position"),
+                first(tel.subscribe_battery, lambda b: True, 3, "battery"),
+                first(tel.subscribe_flight_mode, lambda m: True, 3, "mode"),
+                first(tel.subscribe_armed, lambda a: True, 3, "armed"),
+                first(tel.subscribe_in_air, lambda a: True, 3, "in_air"),
+                first(tel.subscribe_landed_state, lambda s: True, 3, "landed"),
+                first(tel.subscribe_health_all_ok, lambda ok: ok, 3, "health_all_ok"),
+            )
             assert distance_m(pos.latitude_deg, pos.longitude_deg, HOME[0], HOME[1]) < 0.1
             assert abs(pos.absolute_altitude_m - HOME[2]) < 0.1
-            home = await first(tel.subscribe_home, lambda h: True, 5, "home position")
             assert distance_m(home.latitude_deg, home.longitude_deg, HOME[0], HOME[1]) < 0.1
-            battery = await first(tel.subscribe_battery, lambda b: True, 3, "battery")
             assert battery.remaining_percent == pytest.approx(100.0, abs=1.0)
             assert 16.0 < battery.voltage_v < 17.0
-            assert (await first(tel.subscribe_flight_mode, lambda m: True, 3, "mode")) == FlightMode.HOLD
-            assert (await first(tel.subscribe_armed, lambda a: True, 3, "armed")) is False
-            assert (await first(tel.subscribe_in_air, lambda a: True, 3, "in_air")) is False
-            assert (await first(tel.subscribe_landed_state, lambda s: True, 3, "landed")) == LandedState.ON_GROUND
-            assert await first(tel.subscribe_health_all_ok, lambda ok: ok, 3, "health_all_ok")
+            assert mode == FlightMode.HOLD
+            assert armed is False and in_air is False
+            assert landed == LandedState.ON_GROUND
+            assert healthy is True
 
             watch.mark('# --- params')
             # --- params through the Action plugin ---------------------------------------
             await bounded(act.set_takeoff_altitude(10.0))
             assert await bounded(act.get_takeoff_altitude()) == pytest.approx(10.0)
-            await bounded(act.set_return_to_launch_altitude(20.0))
-            assert await bounded(act.get_return_to_launch_altitude()) == pytest.approx(20.0)
+            await bounded(act.set_return_to_launch_altitude(15.0))
+            assert await bounded(act.get_return_to_launch_altitude()) == pytest.approx(15.0)
 
             watch.mark('# --- arm,')
             # --- arm, take off to 10 m --------------------------------------------------
@@ -78,7 +85,7 @@ async def fly_one(port: int, speed_factor: float) -> None:
             )
             await first(tel.subscribe_velocity_ned, lambda v: abs(v.north_m_s) + abs(v.east_m_s) < 0.05, 5, "stopped")
             anchor = await first(tel.subscribe_position, lambda p: True, 2, "anchor")
-            hold_end_s = time.monotonic() + 20.0 / speed_factor + 1.0
+            hold_end_s = time.monotonic() + max(20.0 / speed_factor, 5.0)  # 20 simulated s, 5 s of wall time at least
             worst_m = 0.0
             async for p in tel.subscribe_position():
                 worst_m = max(worst_m, distance_m(p.latitude_deg, p.longitude_deg, anchor.latitude_deg, anchor.longitude_deg))
@@ -91,7 +98,7 @@ async def fly_one(port: int, speed_factor: float) -> None:
             # --- RTL: lands within 1 m of home and disarms ------------------------------
             await bounded(act.return_to_launch())
             await first(tel.subscribe_flight_mode, lambda m: m == FlightMode.RETURN_TO_LAUNCH, 3, "RTL mode")
-            rtl_sim_s = (20.0 - 10.0) / 3.0 + 50.0 / 5.0 + 5.0 + 10.0 / 1.5 + 5.0 / 0.7 + 2.0 + 5.0
+            rtl_sim_s = (15.0 - 10.0) / 3.0 + 50.0 / 5.0 + 5.0 + 10.0 / 1.5 + 5.0 / 0.7 + 2.0 + 5.0
             await first(tel.subscribe_armed, lambda a: not a, wall_limit_s(rtl_sim_s, speed_factor), "auto-disarm")
             await first(tel.subscribe_landed_state, lambda s: s == LandedState.ON_GROUND, 3, "on ground")
             landed = await first(tel.subscribe_position, lambda p: True, 2, "landed position")
