@@ -63,7 +63,8 @@ _BY_NAME: dict[str, ParamDef] = {p.name: p for p in PX4_PARAMS}
 def encode_bytewise(value: float, param_type: ParamType) -> float:
     """The float32 that carries `value` on the wire."""
     if param_type == ParamType.INT32:
-        return struct.unpack("<f", struct.pack("<i", int(value)))[0]
+        wire: float = struct.unpack("<f", struct.pack("<i", int(value)))[0]
+        return wire
     return float(value)
 
 

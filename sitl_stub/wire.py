@@ -89,22 +89,21 @@ def _heartbeat(m: Any) -> Heartbeat:
 
 
 def _command_long(m: Any) -> Command:
-    p = [_finite_or_nan(v) for v in (m.param1, m.param2, m.param3, m.param4, m.param5, m.param6, m.param7)]
-    return Command(m.target_system, m.target_component, m.command, *p, confirmation=m.confirmation)
+    f = _finite_or_nan
+    return Command(
+        m.target_system, m.target_component, m.command,
+        f(m.param1), f(m.param2), f(m.param3), f(m.param4), f(m.param5), f(m.param6), f(m.param7),
+        confirmation=m.confirmation,
+    )  # fmt: skip
 
 
 def _command_int(m: Any) -> Command:
-    p = [_finite_or_nan(v) for v in (m.param1, m.param2, m.param3, m.param4)]
+    f = _finite_or_nan
     return Command(
-        m.target_system,
-        m.target_component,
-        m.command,
-        *p,
-        m.x * 1e-7,
-        m.y * 1e-7,
-        _finite_or_nan(m.z),
+        m.target_system, m.target_component, m.command,
+        f(m.param1), f(m.param2), f(m.param3), f(m.param4), m.x * 1e-7, m.y * 1e-7, f(m.z),
         frame=m.frame,
-    )
+    )  # fmt: skip
 
 
 def _param_request_read(m: Any) -> ParamRequestRead:
@@ -176,7 +175,7 @@ class Codec:
 
     def encode(self, msg: Outgoing) -> bytes:
         raw = _ENCODERS[type(msg)](self._mav, msg)
-        data = raw.pack(self._mav)
+        data: bytes = raw.pack(self._mav)
         self._mav.seq = (self._mav.seq + 1) % 256
         return data
 
