@@ -130,11 +130,12 @@ class Swarm:
         self._tg = asyncio.TaskGroup()
         await self._tg.__aenter__()
         try:
+            self._load_state()  # a bad checkpoint fails before any vehicle is touched
             self._hub = self._hub_factory(self.mission, self.clock)
             await self._hub.__aenter__()
             links, missing = await self._hub.connect()
             self.missing_at_start = missing
-            self._open_log_and_state()
+            self._open_log()
             for uid, link in links.items():
                 self._attach(uid, link)
             for uid in missing:
@@ -175,8 +176,7 @@ class Swarm:
         for i, stream in enumerate(getattr(link, "streams", lambda: [])()):
             self._spawn(stream, f"stream-{uid}-{i}")
 
-    def _open_log_and_state(self) -> None:
-        cfg = self.world.planner
+    def _load_state(self) -> None:
         if self._resume:
             if self._ckpt_path is None:
                 raise ValueError("--resume needs --checkpoint FILE")
@@ -187,6 +187,9 @@ class Swarm:
                 self.uavs[uid].task_until_s = until
             for uid in state.get("released", []):
                 self.uavs[uid].released = True
+
+    def _open_log(self) -> None:
+        cfg = self.world.planner
         if self._log_path is not None:
             self._log = RunLog(self._log_path, append=self._resume)
             if self._resume:
