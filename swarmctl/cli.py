@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Sequence
 
 from .mission import Mission, MissionError, load_mission
+from .world import MapBuildError
 
 __all__ = ["main"]
 
@@ -44,6 +45,11 @@ def parse_seeds(text: str) -> list[int]:
                 seeds.append(int(part))
     except ValueError:
         raise UsageError(f"--seeds: {text!r} is not a seed list (e.g. 3, 0-9, 0,2,5)") from None
+    if any(s < 0 for s in seeds):
+        raise UsageError(f"--seeds: {text!r} has a negative seed (seeds are >= 0)")
+    if len(set(seeds)) != len(seeds):
+        # two runs of one seed would write the same log file and count twice in the medians
+        raise UsageError(f"--seeds: {text!r} names a seed twice (each seed once)")
     return seeds
 
 
@@ -115,8 +121,10 @@ def cmd_simulate(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise UsageError("--jobs: must be >= 1")
     betas = args.beta if args.beta else [m.coverage.beta]
-    if any(b < 0 for b in betas):
-        raise UsageError("--beta: values must be >= 0")
+    if any(not b >= 0 or b == float("inf") for b in betas):
+        raise UsageError("--beta: values must be finite and >= 0")
+    if len(set(betas)) != len(betas):
+        raise UsageError("--beta: a value given twice (each beta once)")
     spec = SweepSpec(
         mission_path=args.mission,
         betas=tuple(betas),
@@ -165,6 +173,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INPUT
     except UsageError as exc:
         print(f"swarmctl {args.command}: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except MapBuildError as exc:  # a seed offset whose random obstacles leave no usable map
+        print(f"{getattr(args, 'mission', '')}: obstacles: cannot build the map: {exc} "
+              "(other seeds, or fewer / smaller random obstacles)", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("swarmctl: interrupted", file=sys.stderr)

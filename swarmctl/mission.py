@@ -10,6 +10,7 @@ Frame: `x_m` east and `y_m` north of `origin`, in metres. A rectangular area spa
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,9 +27,12 @@ __all__ = [
     "parse_mission",
 ]
 
-PositiveFloat = Annotated[float, Field(gt=0, allow_inf_nan=False)]
-NonNegFloat = Annotated[float, Field(ge=0, allow_inf_nan=False)]
-FiniteFloat = Annotated[float, Field(allow_inf_nan=False)]
+PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
+NonNegFloat = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
+FiniteFloat = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+# Strict: YAML `true` or a quoted "5" is a typing mistake, not a number (ints still pass as floats).
+Seed = Annotated[int, Field(strict=True, ge=0)]  # numpy's generators take no negative seeds
+StrictBool = Annotated[bool, Field(strict=True)]
 
 
 class _Model(BaseModel):
@@ -36,8 +40,8 @@ class _Model(BaseModel):
 
 
 class Origin(_Model):
-    lat_deg: Annotated[float, Field(ge=-90, le=90, allow_inf_nan=False)]
-    lon_deg: Annotated[float, Field(ge=-180, le=180, allow_inf_nan=False)]
+    lat_deg: Annotated[float, Field(strict=True, ge=-90, le=90, allow_inf_nan=False)]
+    lon_deg: Annotated[float, Field(strict=True, ge=-180, le=180, allow_inf_nan=False)]
     alt_amsl_m: FiniteFloat = 0.0
 
 
@@ -84,10 +88,10 @@ class BoxSpec(_Model):
 
 
 class RandomObstacles(_Model):
-    count: Annotated[int, Field(ge=0, le=10_000)] = 0
+    count: Annotated[int, Field(strict=True, ge=0, le=10_000)] = 0
     min_size_m: PositiveFloat = 5.0
     max_size_m: PositiveFloat = 15.0
-    seed: int = 0
+    seed: Seed = 0
 
     @model_validator(mode="after")
     def _sizes(self) -> RandomObstacles:
@@ -118,16 +122,16 @@ class Comm(_Model):
 
 class Coverage(_Model):
     beta: NonNegFloat = 1.0
-    min_visits: Annotated[int, Field(ge=1, le=1_000_000)] = 1
-    normalise: bool = False
-    window_rounds: Annotated[int, Field(ge=1)] | None = None
+    min_visits: Annotated[int, Field(strict=True, ge=1, le=1_000_000)] = 1
+    normalise: StrictBool = False
+    window_rounds: Annotated[int, Field(strict=True, ge=1)] | None = None
 
 
 class Planner(_Model):
     policy: Literal["default", "chapter"] = "default"
     solver: Literal["dual-ascent", "exact"] = "dual-ascent"
-    seed: int = 0
-    max_rounds: Annotated[int, Field(ge=1)] = 5000
+    seed: Seed = 0
+    max_rounds: Annotated[int, Field(strict=True, ge=1)] = 5000
     # The offline simulator has no clock: a target's task_s becomes ceil(task_s / sim_round_s) rounds.
     sim_round_s: PositiveFloat = 10.0
 
@@ -137,7 +141,7 @@ _URL_RE = re.compile(r"^(udpin|udp|udpout|tcpin|tcpout|tcp|serial)://.+$")
 
 class Uav(_Model):
     id: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
-    sysid: Annotated[int, Field(ge=1, le=254)]
+    sysid: Annotated[int, Field(strict=True, ge=1, le=254)]
     url: Annotated[str, Field(pattern=_URL_RE.pattern)]
 
 
@@ -150,17 +154,17 @@ class Flight(_Model):
     geofence_margin_m: NonNegFloat = 10.0
     max_altitude_m: PositiveFloat = 120.0
     connect_timeout_s: PositiveFloat = 20.0
-    quorum: Annotated[int, Field(ge=1)] | None = None  # default: every mission UAV
-    battery_leave_percent: Annotated[float, Field(ge=0, le=100)] = 25.0
-    battery_rejoin_percent: Annotated[float, Field(ge=0, le=100)] = 80.0
+    quorum: Annotated[int, Field(strict=True, ge=1)] | None = None  # default: every mission UAV
+    battery_leave_percent: Annotated[float, Field(strict=True, ge=0, le=100)] = 25.0
+    battery_rejoin_percent: Annotated[float, Field(strict=True, ge=0, le=100)] = 80.0
     end_action: Literal["rtl", "land"] = "rtl"
 
 
 class Event(_Model):
-    round: Annotated[int, Field(ge=0)]
+    round: Annotated[int, Field(strict=True, ge=0)]
     uav: str
     kind: Literal["busy", "free", "missing", "rejoin", "leave"]
-    rounds: Annotated[int, Field(ge=1)] | None = None  # busy only: how long; absent = until "free"
+    rounds: Annotated[int, Field(strict=True, ge=1)] | None = None  # busy only: how long; absent = until "free"
 
 
 class Fault(_Model):
@@ -168,7 +172,7 @@ class Fault(_Model):
     at_s: NonNegFloat
     kind: Literal["link_loss", "crash", "freeze", "battery", "refuse_commands", "gps_loss"]
     duration_s: NonNegFloat | None = None
-    percent: Annotated[float, Field(ge=0, le=100)] | None = None
+    percent: Annotated[float, Field(strict=True, ge=0, le=100)] | None = None
     direction: Literal["both", "uplink", "downlink"] = "both"
     mode: Literal["nack", "no_ack"] = "nack"
 
@@ -234,18 +238,26 @@ class MissionError(Exception):
 # --- YAML with line numbers -------------------------------------------------------------------
 
 
-def _line_map(node: yaml.Node, path: tuple[Any, ...], out: dict[tuple[Any, ...], int]) -> None:
+def _line_map(node: yaml.Node, path: tuple[Any, ...], out: dict[tuple[Any, ...], int],
+              duplicates: list[tuple[tuple[Any, ...], int]]) -> None:
     out[path] = node.start_mark.line + 1
     if isinstance(node, yaml.MappingNode):
+        seen: set[Any] = set()
         for key_node, value_node in node.value:
             key = key_node.value
+            # PyYAML keeps the last of two equal keys without a word; a silently dropped
+            # setting is worse than an error
+            if key in seen:
+                duplicates.append((path + (key,), key_node.start_mark.line + 1))
+                continue
+            seen.add(key)
             out[path + (key,)] = key_node.start_mark.line + 1
-            _line_map(value_node, path + (key,), out)
+            _line_map(value_node, path + (key,), out, duplicates)
             # the key's own line wins for the key path (a value may start on the next line)
             out[path + (key,)] = key_node.start_mark.line + 1
     elif isinstance(node, yaml.SequenceNode):
         for i, item in enumerate(node.value):
-            _line_map(item, path + (i,), out)
+            _line_map(item, path + (i,), out, duplicates)
 
 
 def _line_for(lines: dict[tuple[Any, ...], int], loc: tuple[Any, ...]) -> int:
@@ -360,14 +372,12 @@ def _cross_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
                 )
             ports.setdefault(port, u.id)
     min_x, min_y, max_x, max_y = m.area.bounds_m
-    if not (min_x <= m.base.x_m <= max_x and min_y <= m.base.y_m <= max_y):
-        problems.append(
-            (("base",), f"base ({m.base.x_m}, {m.base.y_m}) lies outside the area "
-             f"(x_m in [{min_x}, {max_x}], y_m in [{min_y}, {max_y}])")
-        )
+    if not _inside(m.area, m.base.x_m, m.base.y_m):
+        where = "inside the polygon" if m.area.polygon is not None else f"x_m in [{min_x}, {max_x}], y_m in [{min_y}, {max_y}]"
+        problems.append((("base",), f"base ({m.base.x_m}, {m.base.y_m}) lies outside the area ({where})"))
     for i, t in enumerate(m.targets):
-        if not (min_x <= t.x_m <= max_x and min_y <= t.y_m <= max_y):
-            problems.append(((("targets", i)), "target lies outside the area (inside the area bounds)"))
+        if not _inside(m.area, t.x_m, t.y_m):
+            problems.append(((("targets", i)), "target lies outside the area (inside the area)"))
     known = set(ids)
     for i, e in enumerate(m.events):
         if e.uav not in known:
@@ -394,6 +404,49 @@ def _cross_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
     return problems
 
 
+def _inside(area: Area, x_m: float, y_m: float) -> bool:
+    """Whether (x_m, y_m) lies in the area: the rectangle, or the polygon itself (not its bounds)."""
+    min_x, min_y, max_x, max_y = area.bounds_m
+    if not (min_x <= x_m <= max_x and min_y <= y_m <= max_y):
+        return False
+    if area.polygon is None:
+        return True
+    from .core.geometry import points_in_polygon
+
+    return bool(points_in_polygon([[x_m, y_m]], area.polygon)[0])
+
+
+# A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
+MAX_GRID_NODES = 200_000
+MAX_GRID_EDGES = 20_000_000
+
+
+def _map_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
+    """The map must be buildable: a sane grid size, and at least the base's node free."""
+    min_x, min_y, max_x, max_y = m.area.bounds_m
+    s = m.grid.spacing_m
+    nodes = (math.floor((max_x - min_x) / s) + 2) * (math.floor((max_y - min_y) / s) + 2)
+    links_per_node = math.pi * (m.comm.range_m / s + 1) ** 2
+    if nodes > MAX_GRID_NODES or nodes * links_per_node > MAX_GRID_EDGES:
+        return [(("grid", "spacing_m"),
+                 f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "
+                 f"(at most {MAX_GRID_NODES} nodes and {MAX_GRID_EDGES} links: raise spacing_m)")]
+    from .core.graph import grid_points_m  # late: world imports this module
+    from .world import build_world
+
+    area = (m.area.width_m, m.area.height_m) if m.area.polygon is None else m.area.polygon
+    if len(grid_points_m(area, s)) == 0:
+        return [(("grid", "spacing_m"), f"no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
+                 f"(a spacing_m that fits the area)")]
+    try:
+        build_world(m)
+    except ValueError as exc:
+        exc = exc.__cause__ or exc  # the map builder's own words, without the seed prefix
+        return [(("obstacles",) if (m.obstacles.boxes or m.obstacles.random) else ("grid", "spacing_m"),
+                 f"cannot build the map: {exc} (a grid node inside the area and clear of obstacles)")]
+    return []
+
+
 def parse_mission(text: str, file: str = "<mission>") -> Mission:
     """Parse YAML text into a Mission, or raise MissionError listing every problem."""
     try:
@@ -404,10 +457,16 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
         line = mark.line + 1 if mark is not None else 1
         problem = getattr(exc, "problem", None) or str(exc)
         raise MissionError([MissionProblem(file, line, "(yaml)", f"{problem} (valid YAML)")]) from None
-    if root is None or not isinstance(data, dict):
+    if root is None:
+        raise MissionError([MissionProblem(file, 1, "(top level)", "the file is empty (a YAML mapping of sections)")])
+    if not isinstance(data, dict):
         raise MissionError([MissionProblem(file, 1, "(top level)", "not a mapping (a YAML mapping of sections)")])
     lines: dict[tuple[Any, ...], int] = {}
-    _line_map(root, (), lines)
+    duplicates: list[tuple[tuple[Any, ...], int]] = []
+    _line_map(root, (), lines, duplicates)
+    if duplicates:
+        raise MissionError([MissionProblem(file, line, _dotted(loc), "duplicate key (each key once)")
+                            for loc, line in duplicates])
     try:
         mission = Mission.model_validate(data)
     except ValidationError as exc:
@@ -419,7 +478,7 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
                 MissionProblem(file, _line_for(lines, loc), _dotted(loc), f"{_clean_message(err['msg'])} ({allowed})")
             )
         raise MissionError(problems) from None
-    cross = _cross_checks(mission)
+    cross = _cross_checks(mission) or _map_checks(mission)
     if cross:
         raise MissionError([MissionProblem(file, _line_for(lines, loc), _dotted(loc), msg) for loc, msg in cross])
     return mission
@@ -431,7 +490,7 @@ def load_mission(path: str | Path) -> Mission:
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
-        raise MissionError([MissionProblem(str(p), 0, "(file)", f"cannot read: {exc.strerror} (a readable YAML file)")]) from None
+        raise MissionError([MissionProblem(str(p), 1, "(file)", f"cannot read: {exc.strerror} (a readable YAML file)")]) from None
     except UnicodeDecodeError:
-        raise MissionError([MissionProblem(str(p), 0, "(file)", "not UTF-8 text (a UTF-8 YAML file)")]) from None
+        raise MissionError([MissionProblem(str(p), 1, "(file)", "not UTF-8 text (a UTF-8 YAML file)")]) from None
     return parse_mission(text, str(p))

@@ -20,6 +20,10 @@ from .world import World
 __all__ = ["SimResult", "simulate", "round_record"]
 
 
+JSON_KEYS = ("beta", "seed", "policy", "solver", "rounds", "covered", "max_visits", "avg_visits",
+             "comm_cost_mean", "comm_cost_max", "bottleneck_max", "lower_bound")
+
+
 @dataclass
 class SimResult:
     beta: float
@@ -39,11 +43,9 @@ class SimResult:
     counts: list[int] = field(default_factory=list, repr=False)
 
     def row(self) -> dict[str, Any]:
-        """The public fields (the `--json` result shape)."""
+        """Exactly the `--json` result keys of the issue (scripts read them; extras live in the log)."""
         d = asdict(self)
-        d.pop("comm_costs")
-        d.pop("counts")
-        return d
+        return {k: d[k] for k in JSON_KEYS}
 
 
 def round_record(plan: RoundPlan, visits: tuple[int, ...], events: list[dict[str, Any]]) -> dict[str, Any]:
@@ -133,6 +135,7 @@ def simulate(
         log.write({
             "type": "summary",
             **result.row(),
+            "solver_fallbacks": result.solver_fallbacks,
             "counts": {str(i): int(c) for i, c in enumerate(counts)},
         })
     return result

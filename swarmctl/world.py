@@ -15,7 +15,11 @@ from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
 from .mission import Mission
 
-__all__ = ["World", "build_world"]
+__all__ = ["World", "MapBuildError", "build_world"]
+
+
+class MapBuildError(ValueError):
+    """The mission (with this seed offset) gives no usable map: bad input, not a crash."""
 
 
 @dataclass(frozen=True)
@@ -65,10 +69,13 @@ def build_world(
     area = (mission.area.width_m, mission.area.height_m) if mission.area.polygon is None else mission.area.polygon
     c = mission.comm
     model = LinearCommModel(c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m, c.penalty_reference)
-    graph = build_map_graph(
-        area, mission.grid.spacing_m, (mission.base.x_m, mission.base.y_m),
-        mission_boxes(mission, seed_offset), model,
-    )
+    try:
+        graph = build_map_graph(
+            area, mission.grid.spacing_m, (mission.base.x_m, mission.base.y_m),
+            mission_boxes(mission, seed_offset), model,
+        )
+    except ValueError as exc:
+        raise MapBuildError(f"seed offset {seed_offset}: {exc}") from exc
     p = mission.planner
     targets = tuple(
         TargetSpec(graph.nearest_node(t.x_m, t.y_m),

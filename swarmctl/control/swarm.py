@@ -39,7 +39,7 @@ from .clock import Clock, ScaledClock
 from .geofence import Geofence
 from .link import LinkError, UavLink
 from .mavsdk_link import MavsdkHub
-from .uav import UavRuntime, link_verdict
+from .uav import REJOIN_COOLDOWN_S, UavRuntime, link_verdict
 
 __all__ = ["Swarm", "RunSummary", "UavStatus"]
 
@@ -47,6 +47,8 @@ _log = logging.getLogger(__name__)
 POLL_WALL_S = 0.1
 SUPERVISE_WALL_S = 0.2
 REQUEST_QUEUE_SIZE = 256
+NO_PROGRESS_S = 5.0  # mission seconds without moving 0.5 m towards an unreached node
+FRESH_FIX_WALL_S = 1.0  # a position older than this (wall) is not evidence of anything
 
 
 @dataclass(frozen=True)
@@ -385,7 +387,10 @@ class Swarm:
     def _fail(self, uid: str, reason: str) -> None:
         old = self.planner.states[uid].value
         if self.planner.apply_event(uid, "missing", reason=reason):
-            self.uavs[uid].last_reason = reason
+            rt = self.uavs[uid]
+            rt.last_reason = reason
+            if reason not in ("link_lost", "telemetry_stale", "no_position"):
+                rt.rejoin_after_s = self.now_s() + REJOIN_COOLDOWN_S
             self._log_event("uav_state", uav=uid, old=old, new="missing", reason=reason)
             self._emit(ev.UavStateChanged(self.now_s(), uid, old, "missing", reason))
 
@@ -522,20 +527,18 @@ class Swarm:
         f = self.mission.flight
         start = self.clock.now_s()
         deadline = start + f.round_timeout_s
-        no_progress_s = max(5.0, f.round_timeout_s / 3)
-        best = {u: (math.inf, start) for u in waiting}
+        for u in waiting:
+            self.uavs[u].still_xy, self.uavs[u].still_since_s = None, start
         arrived: dict[str, float] = {}
         while True:
             now = self.clock.now_s()
             for u, n in waiting.items():
                 if u in arrived:
                     continue
-                ok, d = self._arrived(u, n)
+                ok, _ = self._arrived(u, n)
                 if ok:
                     arrived[u] = self.now_s()
-                elif d < best[u][0] - 0.5:
-                    best[u] = (d, now)
-                elif now - best[u][1] > no_progress_s and self.planner.states[u] in (UavState.ACTIVE, UavState.BUSY):
+                elif self._stuck(u, now):
                     self._fail(u, "no progress")
                     return arrived, True
             if len(arrived) == len(waiting):
@@ -546,6 +549,22 @@ class Swarm:
                 if self.uavs[u].requested == "missing":
                     return arrived, True
             await asyncio.sleep(POLL_WALL_S)
+
+    def _stuck(self, uid: str, now_s: float) -> bool:
+        """True when a UAV with fresh position fixes has not moved 0.5 m for NO_PROGRESS_S.
+        Only fresh fixes count: a UAV we cannot hear is the link verdict's business, and
+        must not look frozen because its last position stays the same."""
+        rt = self.uavs[uid]
+        tel = rt.link.telemetry() if rt.link else None
+        if tel is None or tel.lat_deg is None or tel.position_t_s is None or \
+                (now_s - tel.position_t_s) / self.clock.speed_factor > FRESH_FIX_WALL_S:
+            rt.still_xy, rt.still_since_s = None, now_s
+            return False
+        x, y, _ = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+        if rt.still_xy is None or math.hypot(x - rt.still_xy[0], y - rt.still_xy[1]) >= 0.5:
+            rt.still_xy, rt.still_since_s = (x, y), now_s
+            return False
+        return now_s - rt.still_since_s > max(NO_PROGRESS_S, self.mission.flight.round_timeout_s / 3)
 
     def _write_round(self, plan: RoundPlan, outcome: Any, t_sent: float, arrived_t: float | None,
                      positions: dict[str, Any], interrupted: bool) -> None:
@@ -635,6 +654,8 @@ class Swarm:
         link = rt.link
         assert link is not None
         tel = link.telemetry()
+        if self.now_s() < rt.rejoin_after_s:
+            return
         if tel.battery_percent is not None and tel.battery_percent < f.battery_rejoin_percent:
             return  # not charged yet
         if tel.in_air:

@@ -11,10 +11,14 @@ from dataclasses import dataclass
 
 from .link import Telemetry, UavLink
 
-__all__ = ["UavRuntime", "link_verdict", "LINK_GRACE_WALL_S", "STALE_WALL_S"]
+__all__ = ["UavRuntime", "link_verdict", "LINK_GRACE_WALL_S", "STALE_WALL_S", "REJOIN_COOLDOWN_S"]
 
-LINK_GRACE_WALL_S = 1.0  # beyond MAVSDK's own 3 s: a lost link lasting this long is real
-STALE_WALL_S = 3.0  # position at 10 Hz: 3 s of silence while "connected" is a stuck stream
+LINK_GRACE_WALL_S = 2.0  # beyond MAVSDK's own 3 s: a lost link lasting this long is real
+# a UAV taken out for refusing commands or not moving is not trusted again at once: without a
+# pause it would rejoin, fail the same way and flap in and out of the pool every round
+REJOIN_COOLDOWN_S = 30.0  # mission seconds
+STALE_WALL_S = 5.0  # position at 10 Hz: 5 s of silence while "connected" is a stuck stream
+# (longer than MAVSDK's 3 s link timeout plus our grace: a short flap must not trip it first)
 
 
 def link_verdict(tel: Telemetry, now_s: float, speed_factor: float) -> str | None:
@@ -42,5 +46,7 @@ class UavRuntime:
     requested: str | None = None  # a request posted to the round loop and not yet applied
     released: bool = False  # the operator released it: it rejoins only on add()
     task_until_s: float | None = None  # busy with a target task until this mission time
-    bringing_back: bool = False
     last_reason: str = ""
+    rejoin_after_s: float = 0.0  # mission time before which it is not brought back
+    still_xy: tuple[float, float] | None = None  # where it was when it last moved (fresh fixes)
+    still_since_s: float = 0.0

@@ -56,6 +56,9 @@ class VisitCounts:
         out = counts.astype(np.float64)
         if self.normalise and self.target_mask.any():
             out -= out[self.target_mask].min()
+            # nodes outside the targets (beyond K hops) stay at 0 visits and would go negative,
+            # which the chain solvers reject; no count term is below "least visited"
+            np.maximum(out, 0.0, out=out)
             out[self.base] = 0.0
         return out
 

@@ -245,7 +245,7 @@ async def test_pause_holds_rounds_and_resume_continues(tmp_path):
         summary, seen = await _run_with(swarm, operator)
     assert marks["after"] - marks["at_pause"] <= 1  # at most the round already under way
     assert summary.covered
-    kinds = [r["kind"] for r in read(tmp_path / "run.jsonl") if r["type"] == "event"]
+    kinds = [r["kind"] for r in check_log(tmp_path / "run.jsonl", mission) if r["type"] == "event"]
     assert "paused" in kinds and "resumed" in kinds
 
 
@@ -259,7 +259,7 @@ async def test_operator_target_sends_the_master_there(tmp_path):
             chosen["node"] = swarm.set_target(12.5, 12.5)
 
         summary, seen = await _run_with(swarm, operator)
-    rounds = [r for r in read(tmp_path / "run.jsonl") if r["type"] == "round"]
+    rounds = [r for r in check_log(tmp_path / "run.jsonl", mission) if r["type"] == "round"]
     hit = [r for r in rounds if any(e.get("kind") == "operator_target" for e in r["events"])]
     assert hit and hit[0]["master_node"] == chosen["node"]
     assert summary.covered
