@@ -1,0 +1,133 @@
+"""The controller's pure pieces, and the census on a real socket."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import math
+import socket
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink2
+
+from swarmctl.control.census import take_census, udp_listen_address
+from swarmctl.control.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from swarmctl.control.geofence import Geofence
+from swarmctl.control.link import Telemetry
+from swarmctl.control.sitl import stand_offsets_m
+from swarmctl.control.uav import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
+from swarmctl.geo import LocalFrame
+
+from .harness import make_mission
+
+
+def test_link_verdict_tolerates_flaps_shorter_than_the_grace_at_any_speed():
+    for speed in (1.0, 10.0):
+        lost_at = 100.0
+        tel = Telemetry(connected=False, connected_t_s=lost_at, position_t_s=lost_at)
+        assert link_verdict(tel, lost_at + 0.9 * LINK_GRACE_WALL_S * speed, speed) is None
+        assert link_verdict(tel, lost_at + 1.1 * LINK_GRACE_WALL_S * speed, speed) == "link_lost"
+
+
+def test_link_verdict_flags_stale_or_absent_positions():
+    assert link_verdict(Telemetry(connected=True), 10.0, 1.0) == "no_position"
+    tel = Telemetry(connected=True, position_t_s=50.0)
+    assert link_verdict(tel, 50.0 + STALE_WALL_S * 0.9, 1.0) is None
+    assert link_verdict(tel, 50.0 + STALE_WALL_S * 1.1, 1.0) == "telemetry_stale"
+    assert link_verdict(tel, 50.0 + STALE_WALL_S * 1.1 * 10, 10.0) == "telemetry_stale"
+
+
+def test_geofence_allows_the_area_plus_margin_and_refuses_the_rest():
+    mission = make_mission(2)
+    fence = Geofence.for_mission(mission)
+    m = mission.flight.geofence_margin_m
+    assert fence.violation(10, 10, 6) is None
+    assert fence.violation(-m + 0.1, 20 + m - 0.1, 6) is None
+    assert "outside the geofence" in fence.violation(-m - 0.1, 10, 6)
+    assert "outside the geofence" in fence.violation(10, 20 + m + 0.1, 6)
+    assert "altitude" in fence.violation(10, 10, mission.flight.max_altitude_m + 1)
+    assert "altitude" in fence.violation(10, 10, 0.0)
+    assert fence.violation(math.nan, 10, 6) == "non-finite coordinate"
+    assert fence.violation(10, 10, math.inf) == "non-finite coordinate"
+
+
+def test_local_frame_round_trip_is_exact_to_the_millimetre():
+    frame = LocalFrame(44.4056, 8.9463, 50.0)
+    for x, y, up in [(0, 0, 0), (70, 70, 10), (-500, 1000, 120), (1000, -1000, 2)]:
+        lat, lon, alt = frame.to_global(x, y, up)
+        bx, by, bu = frame.to_local(lat, lon, alt)
+        assert abs(bx - x) < 1e-3 and abs(by - y) < 1e-3 and abs(bu - up) < 1e-3
+
+
+def test_vehicles_stand_on_distinct_spots_around_the_base():
+    for n in (1, 2, 5, 20, 100):
+        spots = stand_offsets_m(n)
+        assert len(spots) == n and len(set(spots)) == n
+        side = math.ceil(math.sqrt(n))
+        assert all(abs(x) <= side / 2 and abs(y) <= side / 2 for x, y in spots)
+    assert stand_offsets_m(1) == [(0.0, 0.0)]
+
+
+def test_udp_listen_address_reads_udpin_urls_only():
+    assert udp_listen_address("udpin://0.0.0.0:14540") == ("0.0.0.0", 14540)
+    assert udp_listen_address("udpin://127.0.0.1:14541") == ("127.0.0.1", 14541)
+    assert udp_listen_address("udp://:14550") == ("0.0.0.0", 14550)
+    assert udp_listen_address("serial:///dev/ttyUSB0:57600") is None
+    assert udp_listen_address("tcpout://10.0.0.1:5760") is None
+
+
+def _heartbeat(sysid: int, mav_type: int = 2) -> bytes:
+    mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=1)
+    return mav.heartbeat_encode(mav_type, 12, 0, 0, 4).pack(mav)
+
+
+async def test_census_hears_each_sysid_on_its_port_and_ignores_garbage_and_gcs(udp_ports):
+    p1, p2 = udp_ports(2)
+
+    async def send() -> None:
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            for _ in range(15):
+                s.sendto(b"\xfd\x09garbage", ("127.0.0.1", p1))  # a torn frame first
+                s.sendto(_heartbeat(4), ("127.0.0.1", p1))
+                s.sendto(_heartbeat(5), ("127.0.0.1", p2))
+                s.sendto(_heartbeat(9), ("127.0.0.1", p2))  # a second vehicle on one port
+                s.sendto(_heartbeat(200, mav_type=6), ("127.0.0.1", p2))  # a GCS: not a vehicle
+                await asyncio.sleep(0.1)
+        finally:
+            s.close()
+
+    sender = asyncio.create_task(send())
+    result = await take_census([("127.0.0.1", p1), ("127.0.0.1", p2)], timeout_s=3.0, settle_s=0.3)
+    await sender
+    assert [c.sysids for c in result] == [{4}, {5, 9}]
+    assert all(c.bind_error is None for c in result)
+
+
+async def test_census_reports_a_port_someone_else_holds(udp_ports):
+    (port,) = udp_ports(1)
+    holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    holder.bind(("127.0.0.1", port))
+    try:
+        (c,) = await take_census([("127.0.0.1", port)], timeout_s=1.0)
+    finally:
+        holder.close()
+    assert c.bind_error and not c.sysids
+
+
+def test_checkpoint_is_atomic_and_checked_on_load(tmp_path):
+    path = tmp_path / "ck.json"
+    save_checkpoint(path, {"mission": "m", "t_s": 1.0, "planner": {"round": 3}})
+    save_checkpoint(path, {"mission": "m", "t_s": 2.0, "planner": {"round": 4}})
+    assert load_checkpoint(path, "m")["planner"]["round"] == 4
+    assert not (tmp_path / "ck.json.tmp").exists()
+    with pytest.raises(CheckpointError, match="not 'other'"):
+        load_checkpoint(path, "other")
+    path.write_text("{ torn")
+    with pytest.raises(CheckpointError, match="unreadable"):
+        load_checkpoint(path, "m")
+    path.write_text(json.dumps({"version": 99, "mission": "m"}))
+    with pytest.raises(CheckpointError, match="version 99"):
+        load_checkpoint(path, "m")
+    with pytest.raises(CheckpointError, match="no checkpoint"):
+        load_checkpoint(tmp_path / "absent.json", "m")
