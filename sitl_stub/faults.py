@@ -50,8 +50,8 @@ class Fault:
     def __post_init__(self) -> None:
         if not math.isfinite(self.at_s) or self.at_s < 0:
             raise ValueError(f"fault at_s must be >= 0, got {self.at_s!r}")
-        if self.duration_s is not None and not self.duration_s > 0:
-            raise ValueError(f"fault duration_s must be > 0, got {self.duration_s!r}")
+        if self.duration_s is not None and not self.duration_s >= 0:
+            raise ValueError(f"fault duration_s must be >= 0, got {self.duration_s!r}")
         if self.kind == FaultKind.BATTERY and (self.percent is None or not 0 <= self.percent <= 100):
             raise ValueError(f"battery fault needs percent in 0..100, got {self.percent!r}")
         if self.direction not in LINK_DIRECTIONS:
