@@ -34,6 +34,10 @@ class ScaledClock:
     def sim_s(self) -> float:
         return (time.monotonic() - self._start_wall_s) * self.speed_factor
 
+    def restart(self) -> None:
+        """Make sim time 0 now (a fleet's mission time counts from its start, not its creation)."""
+        self._start_wall_s = time.monotonic()
+
 
 class FakeClock:
     """A clock that moves only when told to, for tests of the vehicle's brain without sockets."""

@@ -122,6 +122,9 @@ class Fleet:
     # ----- lifecycle ------------------------------------------------------------------------
 
     async def start(self) -> None:
+        self.clock.restart()
+        for vehicle in self.vehicles.values():
+            vehicle.sync_clock()
         for spec in self.specs:
             self._endpoints[spec.sysid] = await VehicleEndpoint.open(self.vehicles[spec.sysid], (spec.gcs_host, spec.gcs_port))
         self._task = asyncio.create_task(self._run(), name="sitl_stub.fleet")
@@ -178,7 +181,7 @@ class Fleet:
         return [s.sysid for s in self.specs]
 
     def mission_time_s(self) -> float:
-        """Simulated seconds since the fleet was created (the clock fault at_s counts in)."""
+        """Simulated seconds since the fleet started (the clock fault at_s counts in)."""
         return self.clock.sim_s()
 
     def vehicle(self, sysid: int) -> Vehicle:

@@ -118,6 +118,10 @@ class Vehicle:
             ParamSet: self._on_param_set,
         }
 
+    def sync_clock(self) -> None:
+        """Forget elapsed time up to now (after the clock was restarted)."""
+        self._last_sim_s = self.clock.sim_s()
+
     # ----- input ----------------------------------------------------------------------------
 
     def on_datagram(self, datagram: bytes, sender: Address) -> list[Send]:

@@ -74,3 +74,13 @@ async def test_inject_and_clear_now(udp_ports) -> None:
         with pytest.raises(ValueError):
             fleet.inject(99, "crash")
         assert fleet.state(1).mode == FlightMode.HOLD
+
+
+async def test_mission_time_counts_from_start_not_creation(udp_ports) -> None:
+    port = udp_ports(1)[0]
+    fleet = Fleet(grid_specs(1, ports=[port]), speed_factor=20.0, faults=[{"sysid": 1, "at_s": 4.0, "kind": "crash"}])
+    await asyncio.sleep(0.5)  # 10 mission s, had the clock started at creation
+    async with fleet:
+        await asyncio.sleep(0.05)
+        assert fleet.mission_time_s() < 2.0 and not fleet.state(1).crashed
+        await wait_until(lambda: fleet.state(1).crashed, 1.0, "crash at 4 mission s")
