@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -20,25 +19,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
 
+from tests.conftest import free_udp_ports  # noqa: E402
 from tests.stub.mavsdk_helpers import bounded, ground_station, offset_deg  # noqa: E402
-
-
-def free_port_run(count: int) -> int:
-    """A base port with `count` consecutive free UDP ports (the CLI uses base+i)."""
-    for base in range(20000, 60000 - count, 997):
-        sockets = []
-        try:
-            for port in range(base, base + count):
-                sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                sockets.append(sock)
-                sock.bind(("0.0.0.0", port))
-            return base
-        except OSError:
-            continue
-        finally:
-            for sock in sockets:
-                sock.close()
-    raise RuntimeError("no run of free ports")
+from tests.stub.ports import consecutive_free_ports  # noqa: E402
 
 
 def cpu_s(pid: int) -> float:
@@ -52,7 +35,7 @@ async def main() -> None:
     parser.add_argument("--speed-factor", type=float, default=1.0)
     parser.add_argument("--seconds", type=float, default=20.0)
     args = parser.parse_args()
-    base = free_port_run(args.count)
+    base = consecutive_free_ports(free_udp_ports, args.count, tries=500)
     stub = subprocess.Popen(
         [sys.executable, "-m", "sitl_stub", "--count", str(args.count), "--base-port", str(base), "--speed-factor", str(args.speed_factor)],
         cwd=Path(__file__).resolve().parents[2],

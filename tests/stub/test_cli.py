@@ -12,28 +12,9 @@ from pathlib import Path
 
 from pymavlink import mavutil
 
+from tests.stub.ports import consecutive_free_ports
+
 REPO = Path(__file__).resolve().parents[2]
-
-
-def consecutive_free_ports(udp_ports, count: int) -> int:  # type: ignore[no-untyped-def]
-    """A base port from the kernel whose next count-1 neighbours are free too (the CLI uses base+i)."""
-    for _ in range(50):
-        base = udp_ports(1)[0]
-        if base + count > 65535:
-            continue
-        sockets = []
-        try:
-            for port in range(base, base + count):
-                sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                sockets.append(sock)
-                sock.bind(("0.0.0.0", port))
-            return base
-        except OSError:
-            continue
-        finally:
-            for sock in sockets:
-                sock.close()
-    raise RuntimeError("no run of free ports")
 
 
 def control(port: int, request: dict) -> dict:  # type: ignore[type-arg]
