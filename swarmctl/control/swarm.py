@@ -493,10 +493,9 @@ class Swarm:
             t_sent = self.now_s()
             movers = {u: n for u, n in plan.assignment.items() if self.uavs[u].link is not None}
             if not movers:
-                # nobody can fly: wait for someone to come back rather than spin
+                # nobody can fly: no round is spent; wait for someone to come back
+                self._log_event("no_uav_available", round=plan.round, events=list(plan.events))
                 await self.clock.sleep(1.0)
-                outcome = self.planner.commit(plan, {})
-                self._write_round(plan, outcome, t_sent, None, {}, interrupted=True)
                 continue
             results = await asyncio.gather(*(self._goto(u, n) for u, n in movers.items()))
             failed = {u: r for u, r in zip(movers, results) if r is not None}
@@ -664,8 +663,8 @@ class Swarm:
             if await self._bounded(rt.uav, "hold", link.hold()) is not None:
                 return
         else:
-            if tel.landed_state not in ("on_ground", "unknown"):
-                return
+            if tel.landed_state not in ("on_ground", "unknown") or not tel.health_ok:
+                return  # still landing, or not armable: wait
             err = await self._take_off(rt.uav)
             if err is not None:
                 self._log_event("rejoin_failed", uav=rt.uav, reason=err)

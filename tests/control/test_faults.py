@@ -34,7 +34,10 @@ async def test_frozen_refusing_and_blind_uavs_go_missing_for_the_right_reason(tm
     recs = check_log(tmp_path / "run.jsonl", mission)
     assert "no progress" in _reasons(recs, "uav3")
     assert any(r.startswith("goto failed: timeout") for r in _reasons(recs, "uav4")), _reasons(recs, "uav4")
-    assert set(_reasons(recs, "uav5")) & {"telemetry_stale", "no_position"}, _reasons(recs, "uav5")
+    # without GPS the vehicle stops reporting a position and PX4 denies repositions: whichever
+    # the controller notices first takes it out
+    blind = _reasons(recs, "uav5")
+    assert blind and all(r in ("telemetry_stale", "no_position", "goto failed: command_denied") for r in blind), blind
     assert "uav1" not in {e.uav for e in seen if isinstance(e, ev.UavStateChanged) and e.new == "missing"}
     assert summary.covered
 
