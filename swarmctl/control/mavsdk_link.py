@@ -73,8 +73,9 @@ class MavsdkUavLink:
     def _update(self, **fields: Any) -> None:
         self._state = replace(self._state, **fields)
 
-    def streams(self) -> list[Coroutine[Any, Any, None]]:
-        """Coroutines that follow MAVSDK's streams until cancelled (run them in a task group)."""
+    def streams(self) -> list[Callable[[], Coroutine[Any, Any, None]]]:
+        """Factories of coroutines that follow MAVSDK's streams until cancelled; the caller runs
+        them in its task group and calls a factory again should its stream ever fail."""
         tel = self._telemetry
 
         def position(p: Any) -> None:
@@ -90,16 +91,17 @@ class MavsdkUavLink:
             if c != self._state.connected:
                 self._update(connected=c, connected_t_s=self._clock.now_s())
 
-        return [
-            self._follow(self._connection_state, connected),
-            self._follow(tel.subscribe_position, position),
-            self._follow(tel.subscribe_armed, lambda v: self._update(armed=bool(v))),
-            self._follow(tel.subscribe_in_air, lambda v: self._update(in_air=bool(v))),
-            self._follow(tel.subscribe_landed_state, lambda v: self._update(landed_state=v.name.lower())),
-            self._follow(tel.subscribe_flight_mode, lambda v: self._update(flight_mode=v.name.lower())),
-            self._follow(tel.subscribe_battery, battery),
-            self._follow(tel.subscribe_health_all_ok, lambda v: self._update(health_ok=bool(v))),
+        pairs: list[tuple[Callable[[], Any], Callable[[Any], None]]] = [
+            (self._connection_state, connected),
+            (tel.subscribe_position, position),
+            (tel.subscribe_armed, lambda v: self._update(armed=bool(v))),
+            (tel.subscribe_in_air, lambda v: self._update(in_air=bool(v))),
+            (tel.subscribe_landed_state, lambda v: self._update(landed_state=v.name.lower())),
+            (tel.subscribe_flight_mode, lambda v: self._update(flight_mode=v.name.lower())),
+            (tel.subscribe_battery, battery),
+            (tel.subscribe_health_all_ok, lambda v: self._update(health_ok=bool(v))),
         ]
+        return [lambda sub=sub, apply=apply: self._follow(sub, apply) for sub, apply in pairs]
 
     async def _connection_state(self) -> Any:
         # is_connected_state() yields only on change: read the current value first

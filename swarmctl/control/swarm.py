@@ -106,6 +106,7 @@ class Swarm:
         }
         self._requests: asyncio.Queue[tuple[str, str, str]] = asyncio.Queue(REQUEST_QUEUE_SIZE)
         self._subscribers: list[asyncio.Queue[ev.SwarmEvent | None]] = []
+        self._dropped: dict[int, int] = {}
         self._paused = asyncio.Event()
         self._paused.set()  # set = running
         self._abort = asyncio.Event()
@@ -144,8 +145,8 @@ class Swarm:
                 self.planner.apply_event(uid, "missing", reason="never appeared")
                 self._log_event("uav_state", uav=uid, old="active", new="missing", reason="never appeared")
             for rt in self.uavs.values():
-                self._spawn(self._supervise(rt), f"supervise-{rt.uav}")
-            self._spawn(self._sample(), "sampler")
+                self._spawn(lambda rt=rt: self._supervise(rt), f"supervise-{rt.uav}")
+            self._spawn(self._sample, "sampler")
         except BaseException:
             await self._close()
             raise
@@ -169,14 +170,28 @@ class Swarm:
         for q in self._subscribers:
             self._put(q, None)
 
-    def _spawn(self, coro: Any, name: str) -> None:
+    def _spawn(self, factory: Callable[[], Any], name: str) -> None:
         assert self._tg is not None
-        self._background.append(self._tg.create_task(coro, name=name))
+        self._background.append(self._tg.create_task(self._guarded(factory, name), name=name))
+
+    async def _guarded(self, factory: Callable[[], Any], name: str) -> None:
+        """Run a background coroutine; if it fails, log it and start it again. In a task group
+        one failing stream would otherwise cancel every other UAV's telemetry with it."""
+        while True:
+            try:
+                await factory()
+                return
+            except asyncio.CancelledError:
+                raise
+            except Exception as exc:  # noqa: BLE001 - logged, then restarted
+                _log.exception("background task %s failed; restarting it", name)
+                self._log_event("task_failed", task=name, error=f"{type(exc).__name__}: {exc}")
+                await asyncio.sleep(1.0)
 
     def _attach(self, uid: str, link: UavLink) -> None:
         self.uavs[uid].link = link
-        for i, stream in enumerate(getattr(link, "streams", lambda: [])()):
-            self._spawn(stream, f"stream-{uid}-{i}")
+        for i, factory in enumerate(getattr(link, "streams", lambda: [])()):
+            self._spawn(factory, f"stream-{uid}-{i}")
 
     def _load_state(self) -> None:
         if self._resume:
@@ -214,16 +229,19 @@ class Swarm:
         try:
             while True:
                 item = await q.get()
+                dropped = self._dropped.pop(id(q), 0)
+                if dropped:
+                    yield ev.EventsDropped(self.now_s(), dropped)
                 if item is None:
                     return
                 yield item
         finally:
             self._subscribers.remove(q)
 
-    @staticmethod
-    def _put(q: asyncio.Queue[Any], item: Any) -> None:
+    def _put(self, q: asyncio.Queue[Any], item: Any) -> None:
         if q.full():
             q.get_nowait()  # the oldest goes: a slow reader must not stall the flight
+            self._dropped[id(q)] = self._dropped.get(id(q), 0) + 1
         q.put_nowait(item)
 
     def _emit(self, event: ev.SwarmEvent) -> None:
