@@ -234,13 +234,13 @@ class RoundPlanner:
             if self.operator_target is not None:
                 events.append({"kind": "operator_target_unreachable", "node": self.operator_target})
                 self.operator_target = None
-            cache: dict[int, tuple[int, ...] | None] = {}
+            table: list[chain_mod.ChainTable] = []  # one layered pass serves every candidate
 
             def chain_to(node: int) -> tuple[int, ...] | None:
-                if node not in cache:
-                    c = chain_mod.exact(g.indptr, g.indices, w, g.base, node, k)
-                    cache[node] = None if c is None else c.nodes
-                return cache[node]
+                if not table:
+                    table.append(chain_mod.exact_all(g.indptr, g.indices, w, g.base, k))
+                c = table[0].chain_to(node)
+                return None if c is None else c.nodes
 
             others = tuple(self.last_nodes[u] for u in pool if u != master)
             ctx = StepContext(g, self.counts.total, self.counts.targets(), here, k, self.rng, chain_to, others)
