@@ -74,6 +74,15 @@ async def flight(mission: Mission, tmp_path: Path, *, speed_factor: float = 10.0
         yield fleet, swarm
 
 
+async def wait_landed(fleet: Any, sysid: int, timeout_s: float = 60.0) -> None:
+    """Until the stub's vehicle is on the ground and disarmed (its truth, not its telemetry)."""
+    async def poll() -> None:
+        while not (fleet.state(sysid).landed_state.name == "ON_GROUND" and not fleet.state(sysid).armed):
+            await asyncio.sleep(0.1)
+
+    await asyncio.wait_for(poll(), timeout_s)
+
+
 def read(path: Path) -> list[dict[str, Any]]:
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
 

@@ -4,13 +4,12 @@ flap that must NOT take the UAV out. Plus the operator's release / add."""
 
 from __future__ import annotations
 
-import asyncio
 
 import pytest
 
 from swarmctl.control import events as ev
 
-from .harness import check_log, flight, make_mission
+from .harness import check_log, flight, make_mission, wait_landed
 from .test_flight import _rounds_done, _run_with, _states
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
@@ -62,12 +61,7 @@ async def test_released_uav_returns_and_stays_out_until_added(tmp_path):
         async def operator(seen):
             await _rounds_done(seen, 1)
             swarm.release("uav2")
-
-            async def landed() -> None:
-                while not (fleet.state(2).landed_state.name == "ON_GROUND" and not fleet.state(2).armed):
-                    await asyncio.sleep(0.1)
-
-            await asyncio.wait_for(landed(), 60)
+            await wait_landed(fleet, 2)
             n = sum(isinstance(e, ev.RoundCompleted) for e in seen)
             await _rounds_done(seen, n + 2)
             assert swarm.planner.states["uav2"].value == "left"  # it did not rejoin by itself

@@ -15,7 +15,7 @@ import pytest
 from swarmctl.control import events as ev
 from swarmctl.control.swarm import Swarm
 
-from .harness import check_log, flight, make_mission, read, repo_mission
+from .harness import check_log, flight, make_mission, repo_mission, wait_landed
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
 
@@ -159,7 +159,7 @@ async def test_lost_relay_shrinks_the_pool_then_rejoins_when_its_link_returns(tm
             await _rounds_done(seen, 2)
             relay = next(u for u in mission.uav_ids if u != swarm.planner.master)
             chosen["uav"] = relay
-            # 10 s of wall silence at speed 10: MAVSDK notices after 3 s, we after 4 s
+            # 10 s of wall silence at speed 10: MAVSDK notices after 3 s, we 2 s later
             fleet.inject(mission.uav(relay).sysid, "link_loss", duration_s=100.0)
 
         summary, seen = await _run_with(swarm, operator)
@@ -188,11 +188,7 @@ async def test_low_battery_leaves_after_the_chain_is_rebuilt_then_rejoins_charge
             chosen["uav"] = uav
             sysid = mission.uav(uav).sysid
             fleet.inject(sysid, "battery", percent=20.0)  # below battery_leave_percent (25)
-            # wait until it has landed at home, then "recharge" it
-            async def landed() -> None:
-                while not (fleet.state(sysid).landed_state.name == "ON_GROUND" and not fleet.state(sysid).armed):
-                    await asyncio.sleep(0.1)
-            await asyncio.wait_for(landed(), 60)
+            await wait_landed(fleet, sysid)  # at home: now "recharge" it
             fleet.inject(sysid, "battery", percent=100.0)
 
         summary, seen = await _run_with(swarm, operator)
