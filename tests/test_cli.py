@@ -161,3 +161,23 @@ def test_console_script_runs_as_a_process(tmp_path):
                          text=True, timeout=60)
     assert res.returncode == 2 and "Traceback" not in res.stderr
     assert res.stderr.startswith(f"{bad}:")
+
+
+def test_validate_warns_about_nodes_beyond_reach(tmp_path, capsys):
+    # a 40 m corridor, 5 m grid, 6 m radio range: hop = node index 0..7, but only 3 UAVs
+    text = DEMO.read_text()
+    text = text.replace("area: {width_m: 30, height_m: 30}", "area: {width_m: 40, height_m: 5}")
+    text = text.replace("comm: {range_m: 12,", "comm: {range_m: 6,")
+    text = "".join(line for line in text.splitlines(True)
+                   if not line.startswith(("obstacles:", "  boxes:", "targets:", "  - {id: uav4", "  - {id: uav5")))
+    path = tmp_path / "corridor.yaml"
+    path.write_text(text)
+    assert main(["validate", str(path)]) == 0
+    out = capsys.readouterr()
+    assert "8 nodes" in out.out and "max hop 7" in out.out
+    assert out.err.splitlines() == [f"{path}: warning: some nodes are more than 3 hops from the base and can "
+                                    "never be covered"]
+    # and the simulator covers the 3 reachable targets, not the unreachable 4
+    assert main(["simulate", str(path), "--json"]) == 0
+    row = json.loads(capsys.readouterr().out)["results"][0]
+    assert row["covered"] is True and row["lower_bound"] == row["rounds"] == 1  # one chain 1-2-3
