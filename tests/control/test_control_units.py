@@ -14,7 +14,7 @@ from swarmctl.control.census import take_census, udp_listen_address
 from swarmctl.control.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from swarmctl.control.geofence import Geofence
 from swarmctl.control.link import Telemetry
-from swarmctl.control.sitl import stand_offsets_m
+from swarmctl.control.sitl import fleet_for_mission, stand_offsets_m
 from swarmctl.control.uav import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
 from swarmctl.geo import LocalFrame
 
@@ -148,3 +148,26 @@ async def test_a_slow_event_reader_loses_the_oldest_events_and_is_told_how_many(
     assert isinstance(got[0], ev.EventsDropped) and got[0].count == 150
     assert got[1:] == [ev.CoverageReached(150.0, 150), ev.CoverageReached(151.0, 151)]
     await stream.aclose()
+
+
+async def test_mission_sitl_section_sets_speed_and_schedules_faults_by_uav_name():
+    mission = make_mission(2, sitl={"speed_factor": 20.0, "faults": [
+        {"uav": "uav2", "at_s": 10.0, "kind": "battery", "percent": 42.0}]})
+    fleet = fleet_for_mission(mission)
+    assert fleet.speed_factor == 20.0
+    async with fleet:
+        assert fleet.state(2).battery_percent > 99.0
+        async def due() -> None:
+            while fleet.mission_time_s() < 12.0:
+                await asyncio.sleep(0.05)
+        await asyncio.wait_for(due(), 5.0)  # 12 mission s = 0.6 wall s at speed 20
+        await asyncio.sleep(0.1)
+        assert abs(fleet.state(2).battery_percent - 42.0) < 1.0
+        assert fleet.state(1).battery_percent > 99.0
+        # every vehicle stands at the base, on its own spot, at the origin's altitude
+        for s in fleet.states():
+            assert abs(s.home_alt_amsl_m - mission.origin.alt_amsl_m) < 0.01
+        frame = LocalFrame(mission.origin.lat_deg, mission.origin.lon_deg, mission.origin.alt_amsl_m)
+        spots = [frame.to_local(s.lat_deg, s.lon_deg, s.alt_amsl_m)[:2] for s in fleet.states()]
+        assert all(math.hypot(x - mission.base.x_m, y - mission.base.y_m) <= 1.5 for x, y in spots)
+        assert math.dist(*spots) >= 0.9
