@@ -180,3 +180,18 @@ def test_default_policy_within_1_25x_of_the_lower_bound():
         assert r.covered
         ratios.append(r.rounds / r.lower_bound)
     assert statistics.median(ratios) <= 1.25, ratios
+
+
+def test_chapter_policy_ping_pongs_in_a_pocket_and_stops_at_the_cap(tmp_path, capsys):
+    """Seed 4, beta 1: from round ~270 the master alternates 10, 11, 10, 22 in a corner at the
+    reach limit (its other neighbours are out of reach or counted by every chain's relays)."""
+    log = tmp_path / "pp.jsonl"
+    code = main(["simulate", str(PAPER), "--policy", "chapter", "--beta", "1", "--seeds", "4",
+                 "--max-rounds", "400", "--log", str(log)])
+    capsys.readouterr()
+    assert code == 3
+    _, rounds, summary = check_log(log)
+    assert summary["covered"] is False and summary["rounds"] == 400
+    tail = [r["master_node"] for r in rounds[-100:]]
+    assert len(set(tail)) <= 3  # a cycle, not a walk
+    assert all(a != b for a, b in zip(tail, tail[1:]))  # stepping back and forth every round
