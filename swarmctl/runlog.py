@@ -86,13 +86,14 @@ def header_record(graph: MapGraph, *, policy: str, solver: str, beta: float, nor
 
 
 def read_log(path: str | Path) -> Iterator[dict[str, Any]]:
-    """Yield each record; a torn last line (a crash mid-write) is skipped, not fatal."""
+    """Yield each record. A torn last line (a crash mid-write) is skipped; a corrupt line
+    anywhere else is an error (ValueError naming the line), since the log must be complete."""
     with open(path, encoding="utf-8") as f:
-        for line in f:
-            line = line.strip()
-            if not line:
-                continue
-            try:
-                yield json.loads(line)
-            except json.JSONDecodeError:
-                continue
+        lines = [(i, line.strip()) for i, line in enumerate(f, start=1) if line.strip()]
+    for pos, (lineno, line) in enumerate(lines):
+        try:
+            yield json.loads(line)
+        except json.JSONDecodeError:
+            if pos == len(lines) - 1:
+                return
+            raise ValueError(f"{path}:{lineno}: corrupt log line (not JSON)") from None

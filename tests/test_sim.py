@@ -195,3 +195,12 @@ def test_chapter_policy_ping_pongs_in_a_pocket_and_stops_at_the_cap(tmp_path, ca
     tail = [r["master_node"] for r in rounds[-100:]]
     assert len(set(tail)) <= 3  # a cycle, not a walk
     assert all(a != b for a, b in zip(tail, tail[1:]))  # stepping back and forth every round
+
+
+def test_read_log_skips_only_a_torn_last_line(tmp_path):
+    path = tmp_path / "torn.jsonl"
+    path.write_text('{"type":"header"}\n{"type":"round","round":0}\n{"type":"rou')
+    assert [r["type"] for r in read_log(path)] == ["header", "round"]
+    path.write_text('{"type":"header"}\n{"type":\n{"type":"round","round":0}\n')
+    with pytest.raises(ValueError, match=r"torn.jsonl:2: corrupt log line"):
+        list(read_log(path))

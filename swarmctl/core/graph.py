@@ -53,7 +53,7 @@ class LinearCommModel:
     `penalty_reference` says what "within penalty_radius_m of the link" is measured from:
     "segment" (the whole link, the literal reading of the issue) or "midpoint" (the link's
     midpoint, the variant chapter-results.md reports near the chapter's naive row). See
-    bench/penalty_reference.py for the measured difference.
+    the README ("Reproducing the chapter") for the measured difference.
     """
 
     range_m: float = 12.0
