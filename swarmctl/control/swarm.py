@@ -47,6 +47,7 @@ _log = logging.getLogger(__name__)
 POLL_WALL_S = 0.1
 SUPERVISE_WALL_S = 0.2
 REQUEST_QUEUE_SIZE = 256
+GOTO_ATTEMPTS = 3
 NO_PROGRESS_S = 5.0  # mission seconds without moving 0.5 m towards an unreached node
 FRESH_FIX_WALL_S = 1.0  # a position older than this (wall) is not evidence of anything
 
@@ -463,7 +464,14 @@ class Swarm:
             self._log.write({"type": "command", "t_s": round(self.now_s(), 3), "uav": uid, "command": "goto",
                              "node": node, "x_m": round(x, 3), "y_m": round(y, 3), "alt_m": alt,
                              "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": round(alt_amsl, 3)})
-        return await self._bounded(uid, "goto", link.goto(lat, lon, alt_amsl, 0.0))
+        err = None
+        for _ in range(GOTO_ATTEMPTS):
+            err = await self._bounded(uid, "goto", link.goto(lat, lon, alt_amsl, 0.0))
+            if err != "timeout":
+                return err
+            # no answer at all: a link flap shorter than MAVSDK's 3 s swallows every retry of
+            # one attempt (4 sends in 2 s), so further attempts ride it out; a refusal is final
+        return err
 
     def _arrived(self, uid: str, node: int) -> tuple[bool, float]:
         link = self.uavs[uid].link
