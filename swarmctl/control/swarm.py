@@ -523,14 +523,8 @@ class Swarm:
                 self._log_event("no_uav_available", round=plan.round, events=list(plan.events))
                 await self.clock.sleep(1.0)
                 continue
-            results = await asyncio.gather(*(self._goto(u, n) for u, n in movers.items()))
-            failed = {u: r for u, r in zip(movers, results) if r is not None}
-            for u, r in failed.items():
-                self._fail(u, f"goto failed: {r}")
-            waiting = {u: n for u, n in movers.items() if u not in failed}
-            arrived_t, interrupted = await self._await_arrival(waiting)
-            interrupted = interrupted or bool(failed)
-            reached = {u: waiting[u] for u in arrived_t}
+            arrived_t, interrupted = await self._fly_round(movers)
+            reached = {u: movers[u] for u in arrived_t}
             positions = {u: self._position_record(u) for u in reached}
             outcome = self.planner.commit(plan, reached)
             self._write_round(plan, outcome, t_sent, max(arrived_t.values()) if arrived_t else None,
@@ -547,8 +541,33 @@ class Swarm:
             await self._send_leavers_home()
             self._checkpoint()
 
-    async def _await_arrival(self, waiting: dict[str, int]) -> tuple[dict[str, float], bool]:
-        """Wait for arrivals; returns ({uav: arrival t_s}, interrupted)."""
+    async def _fly_round(self, movers: dict[str, int]) -> tuple[dict[str, float], bool]:
+        """Send every goto at once and watch arrivals while they are still being answered, so
+        one UAV's retries do not hold up the others. Returns ({uav: arrival t_s}, interrupted);
+        a refused goto, a lost UAV or one that makes no progress interrupts the round."""
+        sent: set[str] = set()
+        failed: list[str] = []
+
+        async def send(u: str, n: int) -> None:
+            err = await self._goto(u, n)
+            if err is None:
+                sent.add(u)
+            else:
+                failed.append(u)
+                self._fail(u, f"goto failed: {err}")
+
+        async with asyncio.TaskGroup() as tg:
+            sends = [tg.create_task(send(u, n)) for u, n in movers.items()]
+            arrived, interrupted = await self._await_arrival(movers, sent, failed)
+            if self._abort.is_set():
+                for t in sends:
+                    t.cancel()
+            # otherwise a goto still retrying is waited for (its attempts are bounded): it either
+            # lands, and the UAV flies on next round, or fails, and the UAV is out before replanning
+        return arrived, interrupted or bool(failed)
+
+    async def _await_arrival(self, waiting: dict[str, int], sent: set[str],
+                             failed: list[str]) -> tuple[dict[str, float], bool]:
         f = self.mission.flight
         start = self.clock.now_s()
         deadline = start + f.round_timeout_s
@@ -557,12 +576,16 @@ class Swarm:
         arrived: dict[str, float] = {}
         while True:
             now = self.clock.now_s()
+            if failed:
+                return arrived, True
             for u, n in waiting.items():
                 if u in arrived:
                     continue
                 ok, _ = self._arrived(u, n)
                 if ok:
                     arrived[u] = self.now_s()
+                elif u not in sent:
+                    self.uavs[u].still_since_s = now  # no accepted goto yet: not judged
                 elif self._stuck(u, now):
                     self._fail(u, "no progress")
                     return arrived, True

@@ -26,7 +26,8 @@ async def test_frozen_refusing_and_blind_uavs_go_missing_for_the_right_reason(tm
         async def operator(seen):
             await _rounds_done(seen, 1)
             fleet.inject(3, "freeze", duration_s=60.0)
-            fleet.inject(4, "refuse_commands", duration_s=60.0, mode="no_ack")
+            # longer than the controller's goto attempts (3 x MAVSDK's 2 s) at speed 10
+            fleet.inject(4, "refuse_commands", duration_s=150.0, mode="no_ack")
             fleet.inject(5, "gps_loss", duration_s=60.0)
 
         summary, seen = await _run_with(swarm, operator)
