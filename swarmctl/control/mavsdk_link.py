@@ -243,7 +243,7 @@ class MavsdkHub:
         assert self._mavsdk is not None
         sysid = self.mission.uav(uav_id).sysid
         for system in await self._mavsdk.get_systems():
-            if await system.get_system_id() == sysid and await system.is_connected():
+            if await system.get_system_id() == sysid and await system.is_connected() and await system.has_autopilot():
                 return MavsdkUavLink(uav_id, sysid, system, self.clock)
         return None
 
@@ -255,7 +255,8 @@ class MavsdkHub:
         while True:
             found = {}
             for system in await self._mavsdk.get_systems():
-                if await system.is_connected():
+                # another ground station sharing the link is a System too, but no vehicle
+                if await system.is_connected() and await system.has_autopilot():
                     found[await system.get_system_id()] = system
             if sysids <= set(found) or loop.time() > deadline:
                 return found

@@ -105,7 +105,7 @@ async def _run(mission: Mission, args: Any, speed_factor: float) -> int:
     print(_summary_text(summary))
     if interrupted:
         return EXIT_INTERRUPTED
-    if summary.not_landed:
+    if summary.not_landed or summary.reason == "no_uav":
         return EXIT_RUNTIME
     return EXIT_OK if summary.covered else EXIT_UNCOVERED
 

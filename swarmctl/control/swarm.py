@@ -34,7 +34,7 @@ from ..runlog import RunLog, header_record
 from ..sim import round_record
 from ..world import World, build_world
 from . import events as ev
-from .checkpoint import load_checkpoint, save_checkpoint
+from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .clock import Clock, ScaledClock
 from .geofence import Geofence
 from .link import LinkError, UavLink
@@ -47,14 +47,15 @@ _log = logging.getLogger(__name__)
 POLL_WALL_S = 0.1
 SUPERVISE_WALL_S = 0.2
 REQUEST_QUEUE_SIZE = 256
-GOTO_ATTEMPTS = 3
+GOTO_ATTEMPTS = 3  # also for the commands that send a UAV home
+NO_UAV_GIVE_UP_S = 120.0  # mission seconds with nobody to fly before the run ends (reason no_uav)
 NO_PROGRESS_S = 5.0  # mission seconds without moving 0.5 m towards an unreached node
 FRESH_FIX_WALL_S = 1.0  # a position older than this (wall) is not evidence of anything
 
 
 @dataclass(frozen=True)
 class RunSummary:
-    reason: str  # covered, round_limit, time_limit, aborted
+    reason: str  # covered, round_limit, time_limit, no_uav (nobody left to fly), aborted
     rounds: int
     covered: bool
     max_visits: int
@@ -111,6 +112,7 @@ class Swarm:
         self._paused = asyncio.Event()
         self._paused.set()  # set = running
         self._abort = asyncio.Event()
+        self._finishing = False  # run() is bringing everyone home: supervisors stand down
         self._tg: asyncio.TaskGroup | None = None
         self._background: list[asyncio.Task[Any]] = []
         self._hub: Any = None
@@ -199,12 +201,16 @@ class Swarm:
             if self._ckpt_path is None:
                 raise ValueError("--resume needs --checkpoint FILE")
             state = load_checkpoint(self._ckpt_path, self.mission.name)
-            self.planner.restore(state["planner"])
-            self._t0_s = float(state["t_s"])
-            for uid, until in state.get("tasks", {}).items():
-                self.uavs[uid].task_until_s = until
-            for uid in state.get("released", []):
-                self.uavs[uid].released = True
+            try:
+                self.planner.restore(state["planner"])
+                self._t0_s = float(state["t_s"])
+                for uid, until in state.get("tasks", {}).items():
+                    self.uavs[uid].task_until_s = until
+                for uid in state.get("released", []):
+                    self.uavs[uid].released = True
+            except (KeyError, ValueError, TypeError) as exc:
+                raise CheckpointError(f"{self._ckpt_path}: does not fit mission {self.mission.name!r} "
+                                      f"as it is now ({exc}); start without --resume") from None
 
     def _open_log(self) -> None:
         cfg = self.world.planner
@@ -326,6 +332,7 @@ class Swarm:
             await self._preflight()
             reason = await self._rounds()
         finally:
+            self._finishing = True
             landed, not_landed, lost = await self._return_all()
             summary = self._summary(reason, landed, not_landed, lost)
             self._emit(ev.MissionEnded(self.now_s(), reason, self.planner.round))
@@ -360,6 +367,18 @@ class Swarm:
             self._log_event("command_failed", uav=uid, command=name, reason=exc.reason)
             return exc.reason
 
+    async def _retrying(self, uid: str, name: str, call: Callable[[], Any]) -> str | None:
+        """A command worth riding out a link flap for: retried while it gets no answer."""
+        err = None
+        for _ in range(GOTO_ATTEMPTS):
+            err = await self._bounded(uid, name, call())
+            if err != "timeout":
+                return err
+        return err
+
+    def _standing_down(self) -> bool:
+        return self._finishing or self._abort.is_set()
+
     async def _take_off(self, uid: str) -> str | None:
         """Arm and climb to the UAV's own layer; None when it is up there."""
         rt = self.uavs[uid]
@@ -371,6 +390,8 @@ class Swarm:
                            ("arm", link.arm), ("takeoff", link.takeoff)):
             if name == "arm" and link.telemetry().armed:
                 continue
+            if self._standing_down() and name in ("arm", "takeoff"):
+                return "the run is ending"
             err = await self._bounded(uid, name, call())
             if err is not None:
                 return f"{name}: {err}"
@@ -394,8 +415,9 @@ class Swarm:
                 self._fail(uid, "not healthy / not armable")
         links = self._flying_links()
         uids = list(links)
-        errors = await asyncio.gather(*(self._take_off(u) for u in uids if not links[u].telemetry().in_air))
-        for uid, err in zip([u for u in uids if not links[u].telemetry().in_air], errors):
+        grounded = [u for u in uids if not links[u].telemetry().in_air]
+        errors = await asyncio.gather(*(self._take_off(u) for u in grounded))
+        for uid, err in zip(grounded, errors):
             if err is not None:
                 self._fail(uid, err)
         for uid in uids:  # those already up (a resumed run) just get their speed
@@ -408,6 +430,7 @@ class Swarm:
         if self.planner.apply_event(uid, "missing", reason=reason):
             rt = self.uavs[uid]
             rt.last_reason = reason
+            rt.task_until_s = None  # a task ends when its UAV leaves BUSY, however it leaves
             if reason not in ("link_lost", "telemetry_stale", "no_position"):
                 rt.rejoin_after_s = self.now_s() + REJOIN_COOLDOWN_S
             self._log_event("uav_state", uav=uid, old=old, new="missing", reason=reason)
@@ -420,12 +443,17 @@ class Swarm:
         if kind == "missing":
             self._fail(uid, reason)
             return
+        if kind == "rejoin" and rt.released:
+            self._log_event("rejoin_refused", uav=uid, reason="released by the operator")
+            return
         if not self.planner.apply_event(uid, kind, reason=reason):
+            if kind == "free":
+                rt.task_until_s = None
             return
         new = self.planner.states[uid].value
         if kind == "leave":
             self._pending_rtl.append(uid)
-        if kind == "free":
+        if old == UavState.BUSY.value:
             rt.task_until_s = None
         self._log_event("uav_state", uav=uid, old=old, new=new, reason=reason)
         self._emit(ev.UavStateChanged(self.now_s(), uid, old, new, reason))
@@ -464,14 +492,9 @@ class Swarm:
             self._log.write({"type": "command", "t_s": round(self.now_s(), 3), "uav": uid, "command": "goto",
                              "node": node, "x_m": round(x, 3), "y_m": round(y, 3), "alt_m": alt,
                              "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": round(alt_amsl, 3)})
-        err = None
-        for _ in range(GOTO_ATTEMPTS):
-            err = await self._bounded(uid, "goto", link.goto(lat, lon, alt_amsl, 0.0))
-            if err != "timeout":
-                return err
-            # no answer at all: a link flap shorter than MAVSDK's 3 s swallows every retry of
-            # one attempt (4 sends in 2 s), so further attempts ride it out; a refusal is final
-        return err
+        # no answer at all: a link flap shorter than MAVSDK's 3 s swallows every retry of one
+        # attempt (4 sends in 2 s), so further attempts ride it out; a refusal is final
+        return await self._retrying(uid, "goto", lambda: link.goto(lat, lon, alt_amsl, 0.0))
 
     def _arrived(self, uid: str, node: int) -> tuple[bool, float]:
         link = self.uavs[uid].link
@@ -494,13 +517,19 @@ class Swarm:
         return [round(x, 3), round(y, 3), round(up, 3)]
 
     async def _rounds(self) -> str:
+        idle_since: float | None = None
         while True:
             if self._abort.is_set():
                 return "aborted"
             if not self._paused.is_set():
                 self._log_event("paused")
                 while not self._paused.is_set():
+                    # a pause stops covering, not safety: leaves (battery) still go home
+                    self._drain_requests()
+                    await self._send_leavers_home()
                     await asyncio.sleep(POLL_WALL_S)
+                if self._abort.is_set():
+                    return "aborted"
                 self._log_event("resumed")
             self._drain_requests()
             if self.planner.covered():
@@ -519,14 +548,24 @@ class Swarm:
             t_sent = self.now_s()
             movers = {u: n for u, n in plan.assignment.items() if self.uavs[u].link is not None}
             if not movers:
-                # nobody can fly: no round is spent; wait for someone to come back
+                # nobody can fly: no round is spent; wait a while for someone to come back
                 self._log_event("no_uav_available", round=plan.round, events=list(plan.events))
+                await self._send_leavers_home()
+                idle_since = self.now_s() if idle_since is None else idle_since
+                if self.now_s() - idle_since >= NO_UAV_GIVE_UP_S:
+                    return "no_uav"
                 await self.clock.sleep(1.0)
                 continue
+            idle_since = None
             arrived_t, interrupted = await self._fly_round(movers)
             reached = {u: movers[u] for u in arrived_t}
             positions = {u: self._position_record(u) for u in reached}
+            before = dict(self.planner.states)
             outcome = self.planner.commit(plan, reached)
+            for u, state in self.planner.states.items():  # commit's own moves (target tasks, timers)
+                if state is not before[u]:
+                    self._log_event("uav_state", uav=u, old=before[u].value, new=state.value, reason="round")
+                    self._emit(ev.UavStateChanged(self.now_s(), u, before[u].value, state.value, "round"))
             self._write_round(plan, outcome, t_sent, max(arrived_t.values()) if arrived_t else None,
                               positions, interrupted)
             self._emit(ev.RoundCompleted(self.now_s(), plan.round, outcome.visits, tuple(reached), interrupted))
@@ -535,7 +574,7 @@ class Swarm:
                     self._emit(ev.TargetFound(self.now_s(), e["node"], e["uav"]))
                     task_s = next((t.task_s for t in self.mission.targets
                                    if self.graph.nearest_node(t.x_m, t.y_m) == e["node"]), 0.0)
-                    if e["uav"] is not None:
+                    if e["uav"] is not None and self.planner.states[e["uav"]] is UavState.BUSY:
                         self.uavs[e["uav"]].task_until_s = self.now_s() + task_s
                         self._log_event("target_task", uav=e["uav"], node=e["node"], task_s=task_s)
             await self._send_leavers_home()
@@ -628,7 +667,7 @@ class Swarm:
         for uid in leavers:
             link = self.uavs[uid].link
             if link is not None:
-                await self._bounded(uid, "return_to_launch", link.return_to_launch())
+                await self._retrying(uid, "return_to_launch", link.return_to_launch)
                 self._log_event("returning", uav=uid)
 
     def _checkpoint(self) -> None:
@@ -644,36 +683,64 @@ class Swarm:
 
     async def _return_all(self) -> tuple[list[str], list[str], list[str]]:
         """End of the run: every UAV we can still reach returns (or lands) on its own layer.
-        Returns (landed, not_landed, lost): lost ones had no usable link to command."""
+        Returns (landed, not_landed, lost): lost ones had no usable link to command.
+
+        The command is sent again to any UAV that is in the air (or armed) and not returning
+        or landing, until the deadline: a goto still in MAVSDK's pipeline may overtake it, a
+        flap may swallow it, and a UAV may come back into reach while the others land."""
         f = self.mission.flight
-        reachable: dict[str, UavLink] = {}
-        lost: list[str] = []
-        for u, rt in self.uavs.items():
-            if rt.link is None:
-                continue
-            tel = rt.link.telemetry()
-            if link_verdict(tel, self.clock.now_s(), self.clock.speed_factor) is None:
-                reachable[u] = rt.link
-            elif tel.in_air or tel.armed:
-                lost.append(u)
-        airborne = [u for u, l in reachable.items() if l.telemetry().in_air or l.telemetry().armed]
         cmd = "return_to_launch" if f.end_action == "rtl" else "land"
-        await asyncio.gather(*(self._bounded(u, cmd, getattr(reachable[u], cmd)()) for u in airborne))
-        self._log_event("returning_all", uavs=airborne, command=cmd, lost=lost)
+        homing_modes = ("return_to_launch", "land")
         xy = self.graph.xy_m
         longest_m = float(max(math.hypot(*(xy[n] - xy[self.graph.base])) for n in range(self.graph.n_nodes)))
         deadline = self.clock.now_s() + 60.0 + 2 * longest_m / f.speed_m_s
-        while self.clock.now_s() < deadline:
-            if all(not reachable[u].telemetry().in_air and not reachable[u].telemetry().armed for u in airborne):
+        commanded: dict[str, float] = {}  # uav -> when last commanded (mission s)
+        flew: set[str] = set()
+        logged = False
+        while True:
+            now = self.clock.now_s()
+            reachable = {u: rt.link for u, rt in self.uavs.items() if rt.link is not None
+                         and link_verdict(rt.link.telemetry(), now, self.clock.speed_factor) is None}
+            due = []
+            for u, link in reachable.items():
+                tel = link.telemetry()
+                if tel.in_air or tel.armed:
+                    flew.add(u)
+                    if tel.in_air and tel.flight_mode not in homing_modes and \
+                            now - commanded.get(u, -math.inf) >= 2.0 * self.clock.speed_factor:
+                        due.append(u)
+            if due:
+                await asyncio.gather(*(self._retrying(u, cmd, getattr(reachable[u], cmd)) for u in due))
+                for u in due:
+                    commanded[u] = self.clock.now_s()
+            if not logged:
+                self._log_event("returning_all", uavs=sorted(flew), command=cmd)
+                logged = True
+            airborne = [u for u in flew if u in reachable and
+                        (reachable[u].telemetry().in_air or reachable[u].telemetry().armed)]
+            if not airborne or self.clock.now_s() >= deadline:
                 break
             await asyncio.sleep(POLL_WALL_S)
-        landed = [u for u in airborne if not reachable[u].telemetry().in_air]
-        return landed, [u for u in airborne if u not in landed], lost
+        lost = [u for u, rt in self.uavs.items() if rt.link is not None and u not in reachable
+                and (rt.link.telemetry().in_air or rt.link.telemetry().armed)]
+        # on the ground at the end, whenever they landed (a leaver may have been home for long)
+        landed = [u for u in self.uavs if u in reachable and not reachable[u].telemetry().in_air]
+        not_landed = [u for u in self.uavs if u in reachable and u not in landed]
+        self._log_event("home", landed=landed, not_landed=not_landed, lost=lost)
+        return landed, not_landed, lost
 
     # --- background tasks -------------------------------------------------------------------
+    def _post(self, rt: UavRuntime, kind: str, reason: str) -> None:
+        """Hand a request to the round loop; `requested` marks it in flight until applied."""
+        try:
+            self._requests.put_nowait((rt.uav, kind, reason))
+        except asyncio.QueueFull:
+            return  # the round loop is behind; this UAV is looked at again in 0.2 s
+        rt.requested = kind
+
     async def _supervise(self, rt: UavRuntime) -> None:
         f = self.mission.flight
-        while True:
+        while not self._finishing:
             await asyncio.sleep(SUPERVISE_WALL_S)
             if rt.link is None:
                 found = await self._hub.find(rt.uav) if hasattr(self._hub, "find") else None
@@ -688,12 +755,10 @@ class Swarm:
                 continue
             if state in (UavState.ACTIVE, UavState.BUSY):
                 if verdict is not None:
-                    rt.requested = "missing"
-                    self._requests.put_nowait((rt.uav, "missing", verdict))
+                    self._post(rt, "missing", verdict)
                 elif tel.battery_percent is not None and tel.battery_percent < f.battery_leave_percent:
-                    rt.requested = "leave"
-                    self._requests.put_nowait((rt.uav, "leave", f"battery {tel.battery_percent:.0f}%"))
-            elif verdict is None and not rt.released and not self._abort.is_set():
+                    self._post(rt, "leave", f"battery {tel.battery_percent:.0f}%")
+            elif verdict is None and not rt.released and not self._standing_down():
                 await self._bring_back(rt)
 
     async def _bring_back(self, rt: UavRuntime) -> None:
@@ -704,22 +769,29 @@ class Swarm:
         tel = link.telemetry()
         if self.now_s() < rt.rejoin_after_s:
             return
-        if tel.battery_percent is not None and tel.battery_percent < f.battery_rejoin_percent:
-            return  # not charged yet
+        battery = tel.battery_percent
         if tel.in_air:
             if tel.flight_mode in ("return_to_launch", "land") and self.planner.states[rt.uav] is UavState.LEFT:
                 return  # let a planned return finish landing before it flies again
-            if await self._bounded(rt.uav, "hold", link.hold()) is not None:
+            if battery is not None and battery < f.battery_leave_percent:
+                # back in reach but too low to go on: a planned leave sends it home
+                if self.planner.states[rt.uav] is UavState.MISSING:
+                    self._post(rt, "leave", f"battery {battery:.0f}% after being missing")
+                return
+            if await self._bounded(rt.uav, "hold", link.hold()) is not None or self._standing_down():
                 return
         else:
+            if battery is not None and battery < f.battery_rejoin_percent:
+                return  # not charged yet
             if tel.landed_state not in ("on_ground", "unknown") or not tel.health_ok:
                 return  # still landing, or not armable: wait
             err = await self._take_off(rt.uav)
             if err is not None:
                 self._log_event("rejoin_failed", uav=rt.uav, reason=err)
                 return
-        rt.requested = "rejoin"
-        self._requests.put_nowait((rt.uav, "rejoin", "link back, checked" if tel.in_air else "took off again"))
+        if self._standing_down() or rt.released:
+            return
+        self._post(rt, "rejoin", "link back, checked" if tel.in_air else "took off again")
 
     async def _sample(self) -> None:
         """Positions of every flying UAV at 2 Hz of mission time (at least every 0.5 s)."""

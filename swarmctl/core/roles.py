@@ -16,8 +16,9 @@ Master rule (the chapter defines it for one busy UAV; we define it for several):
   busy UAVs queue in the order they became busy (FIFO). The head of the queue is the master
   and the chain ends at its node. The other busy UAVs hold their nodes outside the relay
   pool; they become master in turn as the head finishes. With nobody busy the master stays
-  who it is while ACTIVE; a master that goes MISSING or LEFT is replaced by the ACTIVE UAV
-  nearest its last node (ties: mission order).
+  who it is while ACTIVE, unless the policy hands the role on (the default policy gives it to
+  the UAV nearest the node it chose; the role is only logical); a master that goes MISSING or
+  LEFT is replaced by the ACTIVE UAV nearest its last node (ties: mission order).
 """
 
 from __future__ import annotations
@@ -45,6 +46,7 @@ TRANSITIONS: dict[tuple[UavState, str], UavState] = {
     (B, "missing"): M,
     (B, "leave"): L,
     (M, "rejoin"): A,
+    (M, "leave"): L,  # released, or back in reach with too little battery: sent home
     (L, "rejoin"): A,
 }
 

@@ -159,6 +159,8 @@ async def test_lost_relay_shrinks_the_pool_then_rejoins_when_its_link_returns(tm
             await _rounds_done(seen, 2)
             relay = next(u for u in mission.uav_ids if u != swarm.planner.master)
             chosen["uav"] = relay
+            # below the rejoin-after-charging level, above the leave level: in the air it may rejoin
+            fleet.inject(mission.uav(relay).sysid, "battery", percent=60.0)
             # 10 s of wall silence at speed 10: MAVSDK notices after 3 s, we 2 s later
             fleet.inject(mission.uav(relay).sysid, "link_loss", duration_s=100.0)
 
@@ -259,3 +261,19 @@ async def test_operator_target_sends_the_master_there(tmp_path):
     hit = [r for r in rounds if any(e.get("kind") == "operator_target" for e in r["events"])]
     assert hit and hit[0]["master_node"] == chosen["node"]
     assert summary.covered
+
+
+async def test_a_low_battery_uav_still_goes_home_when_nobody_is_left_to_fly(tmp_path):
+    mission = make_mission(2, coverage={"beta": 1.0, "min_visits": 50})
+    async with flight(mission, tmp_path) as (fleet, swarm):
+        async def operator(seen):
+            await _rounds_done(seen, 1)
+            fleet.inject(1, "crash")
+            await asyncio.sleep(6.0)  # the crash is noticed (3 s + grace)
+            fleet.inject(2, "battery", percent=20.0)
+
+        summary, seen = await _run_with(swarm, operator)
+    assert summary.reason == "no_uav" and "uav1" in summary.lost
+    recs = check_log(tmp_path / "run.jsonl", mission)
+    assert any(r["type"] == "event" and r["kind"] == "returning" and r["uav"] == "uav2" for r in recs)
+    assert "uav2" in summary.landed
