@@ -319,9 +319,9 @@ class Swarm:
             tel = rt.link.telemetry() if rt.link else None
             verdict = "no link" if tel is None else (link_verdict(tel, self.clock.now_s(), self.clock.speed_factor) or "ok")
             dist = None
-            if tel is not None and node is not None and tel.lat_deg is not None:
-                x, y, _ = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
-                dist = math.hypot(x - self.graph.xy_m[node][0], y - self.graph.xy_m[node][1])
+            here = self._local(uid)
+            if here is not None and node is not None:
+                dist = math.hypot(here[0] - self.graph.xy_m[node][0], here[1] - self.graph.xy_m[node][1])
             out.append(UavStatus(uid, role, verdict, tel.battery_percent if tel else None, node, dist))
         return out
 
@@ -468,13 +468,19 @@ class Swarm:
 
     def _uav_nodes(self) -> dict[str, int]:
         out = {}
-        for uid, link in self._flying_links().items():
-            tel = link.telemetry()
-            if tel.lat_deg is None:
-                continue
-            x, y, _ = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
-            out[uid] = self.graph.nearest_node(x, y)
+        for uid in self._flying_links():
+            here = self._local(uid)
+            if here is not None:
+                out[uid] = self.graph.nearest_node(here[0], here[1])
         return out
+
+    def _local(self, uid: str) -> tuple[float, float, float] | None:
+        """The UAV's last known position in the mission frame (east, north, up), if any."""
+        link = self.uavs[uid].link
+        tel = link.telemetry() if link else None
+        if tel is None or tel.lat_deg is None or tel.lon_deg is None or tel.alt_amsl_m is None:
+            return None
+        return self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
 
     async def _goto(self, uid: str, node: int) -> str | None:
         link = self.uavs[uid].link
@@ -497,11 +503,10 @@ class Swarm:
         return await self._retrying(uid, "goto", lambda: link.goto(lat, lon, alt_amsl, 0.0))
 
     def _arrived(self, uid: str, node: int) -> tuple[bool, float]:
-        link = self.uavs[uid].link
-        tel = link.telemetry() if link else None
-        if tel is None or tel.lat_deg is None:
+        here = self._local(uid)
+        if here is None:
             return False, math.inf
-        x, y, up = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+        x, y, up = here
         tx, ty = self.graph.xy_m[node]
         d = math.hypot(x - tx, y - ty)
         dz = abs(up - self.uavs[uid].layer_alt_m)
@@ -509,12 +514,8 @@ class Swarm:
         return (d <= tol and dz <= tol + 0.5), math.hypot(d, dz)
 
     def _position_record(self, uid: str) -> list[float] | None:
-        link = self.uavs[uid].link
-        tel = link.telemetry() if link else None
-        if tel is None or tel.lat_deg is None:
-            return None
-        x, y, up = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
-        return [round(x, 3), round(y, 3), round(up, 3)]
+        here = self._local(uid)
+        return None if here is None else [round(v, 3) for v in here]
 
     async def _rounds(self) -> str:
         idle_since: float | None = None
@@ -584,29 +585,34 @@ class Swarm:
         """Send every goto at once and watch arrivals while they are still being answered, so
         one UAV's retries do not hold up the others. Returns ({uav: arrival t_s}, interrupted);
         a refused goto, a lost UAV or one that makes no progress interrupts the round."""
+        pending = set(movers)
         sent: set[str] = set()
-        failed: list[str] = []
+        out: set[str] = set()
 
         async def send(u: str, n: int) -> None:
-            err = await self._goto(u, n)
+            try:
+                err = await self._goto(u, n)
+            finally:
+                pending.discard(u)
             if err is None:
                 sent.add(u)
             else:
-                failed.append(u)
+                out.add(u)
                 self._fail(u, f"goto failed: {err}")
 
         async with asyncio.TaskGroup() as tg:
             sends = [tg.create_task(send(u, n)) for u, n in movers.items()]
-            arrived, interrupted = await self._await_arrival(movers, sent, failed)
+            arrived = await self._await_arrival(movers, pending, sent, out)
             if self._abort.is_set():
                 for t in sends:
                     t.cancel()
-            # otherwise a goto still retrying is waited for (its attempts are bounded): it either
-            # lands, and the UAV flies on next round, or fails, and the UAV is out before replanning
-        return arrived, interrupted or bool(failed)
+        return arrived, bool(out)
 
-    async def _await_arrival(self, waiting: dict[str, int], sent: set[str],
-                             failed: list[str]) -> tuple[dict[str, float], bool]:
+    async def _await_arrival(self, waiting: dict[str, int], pending: set[str], sent: set[str],
+                             out: set[str]) -> dict[str, float]:
+        """Watch until every UAV has arrived or is out, or the round times out, and no goto is
+        still being retried (those are bounded): a UAV is judged all the while, so one UAV's
+        retries never hide another's trouble. A UAV taken out ends the wait early."""
         f = self.mission.flight
         start = self.clock.now_s()
         deadline = start + f.round_timeout_s
@@ -615,10 +621,8 @@ class Swarm:
         arrived: dict[str, float] = {}
         while True:
             now = self.clock.now_s()
-            if failed:
-                return arrived, True
             for u, n in waiting.items():
-                if u in arrived:
+                if u in arrived or u in out:
                     continue
                 ok, _ = self._arrived(u, n)
                 if ok:
@@ -626,15 +630,14 @@ class Swarm:
                 elif u not in sent:
                     self.uavs[u].still_since_s = now  # no accepted goto yet: not judged
                 elif self._stuck(u, now):
+                    out.add(u)
                     self._fail(u, "no progress")
-                    return arrived, True
-            if len(arrived) == len(waiting):
-                return arrived, False
-            if now >= deadline or self._abort.is_set():
-                return arrived, False
-            for u in waiting:
-                if self.uavs[u].requested == "missing":
-                    return arrived, True
+                elif self.uavs[u].requested == "missing":
+                    out.add(u)
+            if self._abort.is_set():
+                return arrived
+            if not pending and (out or len(arrived) == len(waiting) or now >= deadline):
+                return arrived
             await asyncio.sleep(POLL_WALL_S)
 
     def _stuck(self, uid: str, now_s: float) -> bool:
@@ -643,11 +646,12 @@ class Swarm:
         must not look frozen because its last position stays the same."""
         rt = self.uavs[uid]
         tel = rt.link.telemetry() if rt.link else None
-        if tel is None or tel.lat_deg is None or tel.position_t_s is None or \
+        here = self._local(uid)
+        if here is None or tel is None or tel.position_t_s is None or \
                 (now_s - tel.position_t_s) / self.clock.speed_factor > FRESH_FIX_WALL_S:
             rt.still_xy, rt.still_since_s = None, now_s
             return False
-        x, y, _ = self.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+        x, y, _ = here
         if rt.still_xy is None or math.hypot(x - rt.still_xy[0], y - rt.still_xy[1]) >= 0.5:
             rt.still_xy, rt.still_since_s = (x, y), now_s
             return False
