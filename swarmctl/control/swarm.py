@@ -113,6 +113,7 @@ class Swarm:
         self._paused.set()  # set = running
         self._abort = asyncio.Event()
         self._finishing = False  # run() is bringing everyone home: supervisors stand down
+        self._summarised = False
         self._tg: asyncio.TaskGroup | None = None
         self._background: list[asyncio.Task[Any]] = []
         self._hub: Any = None
@@ -256,7 +257,7 @@ class Swarm:
             self._put(q, event)
 
     def _log_event(self, kind: str, **fields: Any) -> None:
-        if self._log is not None:
+        if self._log is not None and not self._summarised:
             self._log.write({"type": "event", "t_s": round(self.now_s(), 3), "kind": kind, **fields})
 
     # --- operator calls --------------------------------------------------------------------------
@@ -344,6 +345,7 @@ class Swarm:
                                  "landed": list(landed), "not_landed": list(not_landed), "lost": list(lost),
                                  "lower_bound": self.world.lower_bound,
                                  "counts": {str(i): int(c) for i, c in enumerate(counts)}})
+            self._summarised = True  # the summary is the log's last line: nothing follows it
         return summary
 
     def _summary(self, reason: str, landed: list[str], not_landed: list[str], lost: list[str]) -> RunSummary:
@@ -801,7 +803,7 @@ class Swarm:
         """Positions of every flying UAV at 2 Hz of mission time (at least every 0.5 s)."""
         while True:
             await asyncio.sleep(min(0.5, 0.5 / self.clock.speed_factor))
-            if self._log is None:
+            if self._log is None or self._summarised:
                 continue
             t = round(self.now_s(), 3)
             for uid, rt in self.uavs.items():

@@ -98,6 +98,7 @@ def check_log(path: Path, mission: Mission) -> list[dict[str, Any]]:
     base = header["base"]
     x0, y0, x1, y1 = mission.area.bounds_m
     margin = mission.flight.geofence_margin_m
+    assert recs[-1]["type"] == "summary", "the summary must be the log's last line"
     rounds = [r for r in recs if r["type"] == "round"]
     for r in rounds:
         chain = r["chain"]
