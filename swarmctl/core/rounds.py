@@ -264,7 +264,7 @@ class RoundPlanner:
         assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)
         assignment.update(holders)
         hop_costs = [g.edge_cost(a, b) for a, b in zip(nodes[:-1], nodes[1:])]
-        total = float(sum(w[self._edge_index(a, b)] for a, b in zip(nodes[:-1], nodes[1:])))
+        total = chain_mod.chain_cost(g.indptr, g.indices, w, nodes)
         self.last_master_node = master_node
         return RoundPlan(
             round=self.round,
@@ -281,14 +281,6 @@ class RoundPlanner:
             solver=solver_used,
             events=tuple(events),
         )
-
-    def _edge_index(self, u: int, v: int) -> int:
-        g = self.graph
-        lo, hi = g.indptr[u], g.indptr[u + 1]
-        pos = lo + int(np.searchsorted(g.indices[lo:hi], v))
-        if pos >= hi or g.indices[pos] != v:
-            raise KeyError(f"no edge {u}->{v}")
-        return pos
 
     def commit(self, plan: RoundPlan, reached: dict[str, int]) -> RoundOutcome:
         """Record the round: `reached` maps each UAV that got to a node to that node."""

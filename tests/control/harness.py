@@ -38,26 +38,24 @@ flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.
 """
 
 
-def make_mission(n_uavs: int = 3, text: str = SMALL, ports: list[int] | None = None, **sections: Any) -> Mission:
-    """A mission on fresh UDP ports; `sections` replace top-level keys (as plain YAML data)."""
+def make_mission(n_uavs: int | None = 3, text: str = SMALL, ports: list[int] | None = None,
+                 file: str = "<test>", **sections: Any) -> Mission:
+    """A mission on fresh UDP ports (n_uavs None: as many UAVs as the text lists); `sections`
+    replace top-level keys (as plain YAML data)."""
     import yaml
 
     data = yaml.safe_load(text)
-    ports = ports or free_udp_ports(n_uavs)
+    n = n_uavs if n_uavs is not None else len(data["uavs"])
+    ports = ports or free_udp_ports(n)
     data["uavs"] = [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://127.0.0.1:{p}"} for i, p in enumerate(ports)]
     data.update(sections)
-    return parse_mission(yaml.safe_dump(data), "<test>")
+    return parse_mission(yaml.safe_dump(data), file)
 
 
 def repo_mission(name: str, n_uavs: int | None = None) -> Mission:
-    import yaml
-
+    """A bundled mission, moved onto fresh ports."""
     path = Path(__file__).resolve().parents[2] / "missions" / name
-    data = yaml.safe_load(path.read_text())
-    n = n_uavs or len(data["uavs"])
-    ports = free_udp_ports(n)
-    data["uavs"] = [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://127.0.0.1:{p}"} for i, p in enumerate(ports)]
-    return parse_mission(yaml.safe_dump(data), str(path))
+    return make_mission(n_uavs, path.read_text(), file=str(path))
 
 
 @contextlib.asynccontextmanager
