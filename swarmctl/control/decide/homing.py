@@ -1,0 +1,68 @@
+"""The end of a run: every UAV that can still be reached returns (or lands), and we say who is
+down.
+
+The command is sent again to any UAV that is in the air and not returning or landing, every
+`RESEND_WALL_S`, until the deadline: a goto still in MAVSDK's pipeline may overtake it, a flap
+may swallow it, and a UAV may come back into reach while the others land. The wait is over when
+every UAV that flew and can be heard is on the ground and disarmed, or at the deadline.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from ..link import Telemetry
+from .supervise import HOMING_MODES
+
+__all__ = ["Homing", "HomingReport", "RESEND_WALL_S", "homing_deadline_s"]
+
+RESEND_WALL_S = 2.0
+
+
+def homing_deadline_s(now_s: float, longest_m: float, speed_m_s: float) -> float:
+    """Long enough for the farthest UAV to fly home twice over, plus a minute to land."""
+    return now_s + 60.0 + 2 * longest_m / speed_m_s
+
+
+@dataclass(frozen=True)
+class HomingReport:
+    landed: tuple[str, ...]  # reachable and on the ground at the end
+    not_landed: tuple[str, ...]  # reachable but not confirmed on the ground in time
+    lost: tuple[str, ...]  # airborne when last heard, no usable link at the end
+
+
+@dataclass
+class Homing:
+    deadline_s: float
+    speed_factor: float
+    commanded_s: dict[str, float] = field(default_factory=dict)  # uav -> when last commanded
+    flew: set[str] = field(default_factory=set)
+
+    def due(self, now_s: float, reachable: dict[str, Telemetry]) -> list[str]:
+        """UAVs to (re)command home now."""
+        out = []
+        for u, tel in reachable.items():
+            if tel.in_air or tel.armed:
+                self.flew.add(u)
+                if tel.in_air and tel.flight_mode not in HOMING_MODES and \
+                        now_s - self.commanded_s.get(u, -math.inf) >= RESEND_WALL_S * self.speed_factor:
+                    out.append(u)
+        return out
+
+    def commanded(self, uavs: list[str], now_s: float) -> None:
+        for u in uavs:
+            self.commanded_s[u] = now_s
+
+    def finished(self, now_s: float, reachable: dict[str, Telemetry]) -> bool:
+        airborne = [u for u in self.flew if u in reachable and (reachable[u].in_air or reachable[u].armed)]
+        return not airborne or now_s >= self.deadline_s
+
+    @staticmethod
+    def report(order: list[str], reachable: dict[str, Telemetry], known: dict[str, Telemetry]) -> HomingReport:
+        """`known`: the last telemetry of every UAV that ever had a link; `order`: mission order."""
+        lost = [u for u in order if u in known and u not in reachable and (known[u].in_air or known[u].armed)]
+        # on the ground at the end, whenever they landed (a leaver may have been home for long)
+        landed = [u for u in order if u in reachable and not reachable[u].in_air]
+        not_landed = [u for u in order if u in reachable and u not in landed]
+        return HomingReport(tuple(landed), tuple(not_landed), tuple(lost))

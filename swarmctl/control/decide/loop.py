@@ -1,0 +1,42 @@
+"""The round loop's own decisions: when the run is over, and when to give up with nobody to fly."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+__all__ = ["end_reason", "IdleWatch", "NO_UAV_GIVE_UP_S"]
+
+NO_UAV_GIVE_UP_S = 120.0  # mission seconds with nobody to fly before the run ends (reason no_uav)
+
+
+def end_reason(*, aborted: bool, covered: bool, rounds: int, max_rounds: int, now_s: float,
+               max_time_s: float | None) -> str | None:
+    """Why the run ends before planning another round, or None to go on. Order matters: an
+    abort wins over everything, coverage over the limits."""
+    if aborted:
+        return "aborted"
+    if covered:
+        return "covered"
+    if rounds >= max_rounds:
+        return "round_limit"
+    if max_time_s is not None and now_s >= max_time_s:
+        return "time_limit"
+    return None
+
+
+@dataclass
+class IdleWatch:
+    """Rounds in which nobody can fly are not spent: the loop waits for someone to come back,
+    and ends the run (no_uav) after `give_up_s` of that."""
+
+    give_up_s: float = NO_UAV_GIVE_UP_S
+    since_s: float | None = None
+
+    def nobody(self, now_s: float) -> bool:
+        """Nobody can fly now; True when it is time to give up."""
+        if self.since_s is None:
+            self.since_s = now_s
+        return now_s - self.since_s >= self.give_up_s
+
+    def somebody(self) -> None:
+        self.since_s = None
