@@ -33,7 +33,7 @@ _LAZY = {
     "Swarm": ("swarmctl.control.swarm", "Swarm"),
     "RunSummary": ("swarmctl.control.swarm", "RunSummary"),
     "ScaledClock": ("swarmctl.control.clock", "ScaledClock"),
-    "SetupError": ("swarmctl.control.mavsdk_link", "SetupError"),
+    "SetupError": ("swarmctl.control.link", "SetupError"),
     "events": ("swarmctl.control.events", None),
 }
 

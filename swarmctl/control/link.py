@@ -9,9 +9,18 @@ bounds it with a timeout. Telemetry is a snapshot of the latest values, read wit
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Protocol
+from collections.abc import Callable, Coroutine
+from typing import Any, Protocol
 
-__all__ = ["Telemetry", "UavLink", "LinkError"]
+__all__ = ["Telemetry", "UavLink", "LinkError", "Hub", "SetupError"]
+
+
+class SetupError(Exception):
+    """The vehicles are not what the mission says; `problems` has one line per UAV or port."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = problems
+        super().__init__("\n".join(problems))
 
 
 class LinkError(Exception):
@@ -47,6 +56,11 @@ class UavLink(Protocol):
 
     def telemetry(self) -> Telemetry: ...
 
+    def streams(self) -> list[Callable[[], Coroutine[Any, Any, None]]]:
+        """Coroutine factories that keep telemetry() fresh; the swarm's task group runs them
+        (and calls a factory again should its stream fail). A fake returns none."""
+        ...
+
     async def set_takeoff_altitude(self, rel_alt_m: float) -> None: ...
 
     async def set_rtl_altitude(self, rel_alt_m: float) -> None: ...
@@ -64,3 +78,20 @@ class UavLink(Protocol):
     async def return_to_launch(self) -> None: ...
 
     async def land(self) -> None: ...
+
+
+class Hub(Protocol):
+    """Where links come from: MAVSDK in production (`mavsdk_link.MavsdkHub`), fakes in tests.
+    Entered once per swarm; `connect()` raises SetupError when the vehicles contradict the mission."""
+
+    async def __aenter__(self) -> Hub: ...
+
+    async def __aexit__(self, *exc: object) -> None: ...
+
+    async def connect(self) -> tuple[dict[str, UavLink], list[str]]:
+        """(links by UAV id, UAVs that never appeared)."""
+        ...
+
+    async def find(self, uav: str) -> UavLink | None:
+        """A UAV missing at start that has appeared since, else None."""
+        ...

@@ -28,7 +28,7 @@ from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from ..mission import Mission
 from .census import PortCensus, take_census, udp_listen_address
 from .clock import Clock
-from .link import LinkError, Telemetry
+from .link import LinkError, SetupError, Telemetry, UavLink
 
 __all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError"]
 
@@ -43,14 +43,6 @@ def _route_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> 
     _mavsdk_log.log(_LEVELS.get(int(level), logging.INFO), "%s", message)
     return True
 COMMAND_TIMEOUT_S = 6.0  # wall: MAVSDK gives up after 2 s (4 sends); DO_SET_MODE + REPOSITION is two
-
-
-class SetupError(Exception):
-    """The vehicles are not what the mission says; `problems` has one line per UAV or port."""
-
-    def __init__(self, problems: list[str]):
-        self.problems = problems
-        super().__init__("\n".join(problems))
 
 
 def _finite(*values: float) -> bool:
@@ -175,7 +167,7 @@ class MavsdkHub:
             self._mavsdk.destroy()
             self._mavsdk = None
 
-    async def connect(self) -> tuple[dict[str, MavsdkUavLink], list[str]]:
+    async def connect(self) -> tuple[dict[str, UavLink], list[str]]:
         """Returns (links by UAV id, UAVs that never appeared). Raises SetupError when the
         vehicles contradict the mission, or when fewer than the quorum appear in time."""
         assert self._mavsdk is not None, "use `async with MavsdkHub(...)`"
@@ -204,7 +196,8 @@ class MavsdkHub:
                                 f"(expected sysids {sorted(expected)})")
         if problems:
             raise SetupError(problems)
-        links = {expected[s]: MavsdkUavLink(expected[s], s, sys, self.clock) for s, sys in systems.items()}
+        links: dict[str, UavLink] = {expected[s]: MavsdkUavLink(expected[s], s, sys, self.clock)
+                                     for s, sys in systems.items()}
         missing = [u.id for u in m.uavs if u.id not in links]
         if len(links) < quorum:
             raise SetupError(
@@ -238,7 +231,7 @@ class MavsdkHub:
                 seen.setdefault(s, where)
         return problems
 
-    async def find(self, uav_id: str) -> MavsdkUavLink | None:
+    async def find(self, uav_id: str) -> UavLink | None:
         """A UAV that was missing at start and has appeared since (its sysid now connected)."""
         assert self._mavsdk is not None
         sysid = self.mission.uav(uav_id).sysid

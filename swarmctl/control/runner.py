@@ -16,7 +16,7 @@ from ..mission import Mission, load_mission
 from . import events as ev
 from .checkpoint import CheckpointError
 from .clock import ScaledClock
-from .mavsdk_link import SetupError
+from .link import SetupError
 from .swarm import RunSummary, Swarm
 
 __all__ = ["run_from_cli", "sitl_from_cli", "format_status"]

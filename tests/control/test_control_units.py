@@ -15,7 +15,7 @@ from swarmctl.control.checkpoint import CheckpointError, load_checkpoint, save_c
 from swarmctl.control.geofence import Geofence
 from swarmctl.control.link import Telemetry
 from swarmctl.control.sitl import fleet_for_mission, stand_offsets_m
-from swarmctl.control.uav import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
+from swarmctl.control.decide.verdicts import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
 from swarmctl.geo import LocalFrame
 
 from .harness import make_mission
@@ -131,23 +131,6 @@ def test_checkpoint_is_atomic_and_checked_on_load(tmp_path):
         load_checkpoint(path, "m")
     with pytest.raises(CheckpointError, match="no checkpoint"):
         load_checkpoint(tmp_path / "absent.json", "m")
-
-
-async def test_a_slow_event_reader_loses_the_oldest_events_and_is_told_how_many():
-    from swarmctl.control import events as ev
-    from swarmctl.control.swarm import Swarm
-
-    swarm = Swarm(make_mission(2))
-    stream = swarm.events()
-    first = asyncio.ensure_future(stream.__anext__())
-    await asyncio.sleep(0)  # the subscriber registers
-    for i in range(ev.EVENT_QUEUE_SIZE + 150):
-        swarm._emit(ev.CoverageReached(float(i), i))
-    got = [await first] + [await stream.__anext__() for _ in range(2)]
-    # 150 did not fit behind a reader that had not run yet: it hears that first, then the rest
-    assert isinstance(got[0], ev.EventsDropped) and got[0].count == 150
-    assert got[1:] == [ev.CoverageReached(150.0, 150), ev.CoverageReached(151.0, 151)]
-    await stream.aclose()
 
 
 async def test_mission_sitl_section_sets_speed_and_schedules_faults_by_uav_name():

@@ -9,7 +9,7 @@ import socket
 import pytest
 
 from swarmctl.control.clock import ScaledClock
-from swarmctl.control.mavsdk_link import SetupError
+from swarmctl.control.link import SetupError
 from swarmctl.control.sitl import fleet_for_mission
 from swarmctl.control.swarm import Swarm
 from swarmctl.mission import Mission

@@ -1,0 +1,56 @@
+"""Sending commands to UAVs: bounded, logged when they fail, retried when unanswered.
+
+Every command either returns once the vehicle accepted it or raises `LinkError`, which the
+link itself bounds in time (MAVSDK: 2 s of retransmissions, our 6 s cap on top). A command with
+no answer at all is worth another attempt: a link flap shorter than MAVSDK's 3 s swallows every
+retransmission of one attempt. A refusal is final.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Awaitable, Callable
+
+from .context import FlightContext
+from .link import LinkError
+
+__all__ = ["bounded", "retrying", "goto", "ATTEMPTS"]
+
+ATTEMPTS = 3  # gotos and the commands that send a UAV home
+
+
+async def bounded(fc: FlightContext, uav: str, name: str, command: Awaitable[None]) -> str | None:
+    """Await a link command; None on success, else the failure reason (logged)."""
+    try:
+        await command
+        return None
+    except LinkError as exc:
+        fc.log_event("command_failed", uav=uav, command=name, reason=exc.reason)
+        return exc.reason
+
+
+async def retrying(fc: FlightContext, uav: str, name: str, call: Callable[[], Awaitable[None]]) -> str | None:
+    err = None
+    for _ in range(ATTEMPTS):
+        err = await bounded(fc, uav, name, call())
+        if err != "timeout":
+            return err
+    return err
+
+
+async def goto(fc: FlightContext, uav: str, node: int) -> str | None:
+    """Send `uav` to `node` on its own layer, after the geofence check; None when accepted."""
+    link = fc.links[uav]
+    x, y = (float(v) for v in fc.world.graph.xy_m[node])
+    alt = fc.table[uav].layer_alt_m
+    lat, lon, alt_amsl = fc.world.frame.to_global(x, y, alt)
+    why = fc.geofence.violation(x, y, alt)
+    if why is None and not all(math.isfinite(v) for v in (lat, lon, alt_amsl)):
+        why = "non-finite global coordinate"
+    if why is not None:
+        fc.log_event("command_refused", uav=uav, command="goto", node=node, reason=why)
+        return f"refused: {why}"
+    fc.recorder.write({"type": "command", "t_s": round(fc.now_s(), 3), "uav": uav, "command": "goto",
+                       "node": node, "x_m": round(x, 3), "y_m": round(y, 3), "alt_m": alt,
+                       "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": round(alt_amsl, 3)})
+    return await retrying(fc, uav, "goto", lambda: link.goto(lat, lon, alt_amsl, 0.0))

@@ -1,0 +1,122 @@
+"""The state one flying swarm shares between the shell's parts, and the few operations on it
+that every part needs (where a UAV is, what its link says, applying requests' effects).
+
+`Swarm` owns one `FlightContext`; preflight, the round loop, the supervisors and the homing
+code receive it. Only the round loop (and preflight before it) writes the planner and the
+runtime table; everyone else posts `Request`s to `requests`.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from dataclasses import dataclass, field
+
+from ..core.roles import UavState
+from ..core.rounds import RoundPlan, RoundPlanner
+from ..mission import Mission
+from ..world import World
+from . import events as ev
+from .bus import EventBus
+from .clock import Clock
+from .decide.requests import Effect, Note, Request, SendHome, TargetRequest, StateChanged, apply_request, take_out, timer_requests
+from .decide.table import UavTable
+from .decide.verdicts import link_verdict
+from .geofence import Geofence
+from .link import Telemetry, UavLink
+from .recorder import Recorder
+
+__all__ = ["FlightContext", "REQUEST_QUEUE_SIZE"]
+
+REQUEST_QUEUE_SIZE = 256
+
+
+@dataclass
+class FlightContext:
+    mission: Mission
+    world: World
+    clock: Clock
+    planner: RoundPlanner
+    table: UavTable
+    geofence: Geofence
+    recorder: Recorder
+    bus: EventBus
+    links: dict[str, UavLink] = field(default_factory=dict)
+    requests: asyncio.Queue[Request | TargetRequest] = field(default_factory=lambda: asyncio.Queue(REQUEST_QUEUE_SIZE))
+    abort: asyncio.Event = field(default_factory=asyncio.Event)
+    running: asyncio.Event = field(default_factory=asyncio.Event)  # cleared while paused
+    finishing: bool = False  # run() is bringing everyone home: supervisors stand down
+    t0_s: float = 0.0  # mission seconds already flown before this process (a resumed run)
+    plan: RoundPlan | None = None
+    pending_home: list[str] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        self.running.set()
+
+    # --- time and observations -------------------------------------------------------------------
+    def now_s(self) -> float:
+        """Mission seconds since the run started (continues across --resume)."""
+        return self.t0_s + self.clock.now_s()
+
+    def telemetry(self, uav: str) -> Telemetry | None:
+        link = self.links.get(uav)
+        return None if link is None else link.telemetry()
+
+    def verdict(self, uav: str) -> str | None:
+        tel = self.telemetry(uav)
+        return "no link" if tel is None else link_verdict(tel, self.clock.now_s(), self.clock.speed_factor)
+
+    def local(self, uav: str) -> tuple[float, float, float] | None:
+        """The UAV's last known position in the mission frame (east, north, up), if any."""
+        tel = self.telemetry(uav)
+        if tel is None or tel.lat_deg is None or tel.lon_deg is None or tel.alt_amsl_m is None:
+            return None
+        return self.world.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+
+    def fix_age_wall_s(self, uav: str) -> float | None:
+        tel = self.telemetry(uav)
+        if tel is None or tel.position_t_s is None:
+            return None
+        return (self.clock.now_s() - tel.position_t_s) / self.clock.speed_factor
+
+    def position_record(self, uav: str) -> list[float] | None:
+        here = self.local(uav)
+        return None if here is None else [round(v, 3) for v in here]
+
+    def flying_links(self) -> dict[str, UavLink]:
+        return {u: link for u, link in self.links.items()
+                if self.planner.states[u] in (UavState.ACTIVE, UavState.BUSY)}
+
+    def standing_down(self) -> bool:
+        return self.finishing or self.abort.is_set()
+
+    # --- writing the planner and the table (the round loop only) ---------------------------------
+    def log_event(self, kind: str, **fields: object) -> None:
+        self.recorder.event(self.now_s(), kind, **fields)
+
+    def apply(self, effects: list[Effect]) -> None:
+        for e in effects:
+            if isinstance(e, StateChanged):
+                self.log_event("uav_state", uav=e.uav, old=e.old, new=e.new, reason=e.reason)
+                self.bus.emit(ev.UavStateChanged(self.now_s(), e.uav, e.old, e.new, e.reason))
+            elif isinstance(e, SendHome):
+                self.pending_home.append(e.uav)
+            elif isinstance(e, Note):
+                self.log_event(e.kind, **e.fields)
+
+    def take_out(self, uav: str, reason: str) -> None:
+        self.apply(take_out(self.planner, self.table, uav, reason, self.now_s()))
+
+    def drain_requests(self) -> None:
+        while not self.requests.empty():
+            req = self.requests.get_nowait()
+            self.apply(apply_request(self.planner, self.table, req, self.now_s()))
+        for req in timer_requests(self.table, self.now_s()):
+            self.apply(apply_request(self.planner, self.table, req, self.now_s()))
+
+    def post(self, req: Request | TargetRequest) -> bool:
+        """Hand a request to the round loop; False when the queue is full (try again later)."""
+        try:
+            self.requests.put_nowait(req)
+        except asyncio.QueueFull:
+            return False
+        return True

@@ -1,0 +1,151 @@
+"""The round loop: apply requests -> plan -> send every goto at once -> watch arrivals -> commit.
+
+Only the nodes reached count. A UAV that is lost, refuses its goto or makes no progress ends the
+wait early: the round is committed with what was reached, and the next plan (without that UAV)
+goes out at once. A pause stops covering, not safety: requests (a low battery's leave) are still
+applied and leavers still sent home.
+"""
+
+from __future__ import annotations
+
+import asyncio
+
+from ..core.roles import UavState
+from ..core.rounds import RoundPlan
+from ..sim import round_record
+from . import events as ev
+from .commands import goto, retrying
+from .context import FlightContext
+from .decide.loop import IdleWatch, end_reason
+from .decide.watch import Observation, RoundWatch
+
+__all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "POLL_WALL_S"]
+
+POLL_WALL_S = 0.1
+
+
+async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None) -> str:
+    idle = IdleWatch()
+    while True:
+        if fc.abort.is_set():
+            return "aborted"
+        if not fc.running.is_set():
+            fc.log_event("paused")
+            while not fc.running.is_set():
+                fc.drain_requests()
+                await send_leavers_home(fc)
+                await fc.clock.sleep_wall(POLL_WALL_S)
+            if fc.abort.is_set():
+                return "aborted"
+            fc.log_event("resumed")
+        fc.drain_requests()
+        why = end_reason(aborted=fc.abort.is_set(), covered=fc.planner.covered(), rounds=fc.planner.round,
+                         max_rounds=max_rounds, now_s=fc.now_s(), max_time_s=max_time_s)
+        if why == "covered":
+            fc.bus.emit(ev.CoverageReached(fc.now_s(), fc.planner.round))
+        if why is not None:
+            return why
+        plan = fc.planner.plan(uav_nodes(fc))
+        fc.plan = plan
+        for e in plan.events:
+            if e.get("kind") == "master_changed":
+                fc.bus.emit(ev.MasterChanged(fc.now_s(), e.get("from"), e["to"], e.get("reason", "")))
+        fc.bus.emit(ev.RoundPlanned(fc.now_s(), plan.round, plan.master, plan.chain, dict(plan.assignment)))
+        t_sent = fc.now_s()
+        movers = {u: n for u, n in plan.assignment.items() if u in fc.links}
+        if not movers:
+            # nobody can fly: no round is spent; wait a while for someone to come back
+            fc.log_event("no_uav_available", round=plan.round, events=list(plan.events))
+            await send_leavers_home(fc)
+            if idle.nobody(fc.now_s()):
+                return "no_uav"
+            await fc.clock.sleep(1.0)
+            continue
+        idle.somebody()
+        watch = await fly_round(fc, movers)
+        commit_round(fc, plan, watch, t_sent)
+        await send_leavers_home(fc)
+        fc.recorder.checkpoint(checkpoint_state(fc))
+
+
+def uav_nodes(fc: FlightContext) -> dict[str, int]:
+    out = {}
+    for uav in fc.flying_links():
+        here = fc.local(uav)
+        if here is not None:
+            out[uav] = fc.world.graph.nearest_node(here[0], here[1])
+    return out
+
+
+def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: float) -> None:
+    reached = {u: plan.assignment[u] for u in watch.arrived_s}
+    positions = {u: fc.position_record(u) for u in reached}
+    before = dict(fc.planner.states)
+    outcome = fc.planner.commit(plan, reached)
+    for u, state in fc.planner.states.items():  # commit's own moves (target tasks, timers)
+        if state is not before[u]:
+            fc.log_event("uav_state", uav=u, old=before[u].value, new=state.value, reason="round")
+            fc.bus.emit(ev.UavStateChanged(fc.now_s(), u, before[u].value, state.value, "round"))
+    arrived_t = max(watch.arrived_s.values()) if watch.arrived_s else None
+    if fc.recorder.logging:
+        rec = round_record(plan, outcome.visits, list(plan.events) + list(outcome.events))
+        rec.update({"t_s": round(t_sent, 3), "arrived_t_s": None if arrived_t is None else round(arrived_t, 3),
+                    "positions": positions, "interrupted": watch.interrupted})
+        fc.recorder.write(rec)
+    fc.bus.emit(ev.RoundCompleted(fc.now_s(), plan.round, outcome.visits, tuple(reached), watch.interrupted))
+    for e in outcome.events:
+        if e["kind"] == "target_found":
+            fc.bus.emit(ev.TargetFound(fc.now_s(), e["node"], e["uav"]))
+            if e["uav"] is not None and fc.planner.states[e["uav"]] is UavState.BUSY:
+                task_s = next((t.task_s for t in fc.mission.targets
+                               if fc.world.graph.nearest_node(t.x_m, t.y_m) == e["node"]), 0.0)
+                fc.table.start_task(e["uav"], fc.now_s() + task_s)
+                fc.log_event("target_task", uav=e["uav"], node=e["node"], task_s=task_s)
+
+
+async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
+    """Send every goto at once and watch arrivals while they are still being answered, so one
+    UAV's retries do not hold up the others."""
+    xy = fc.world.graph.xy_m
+    watch = RoundWatch({u: (float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m) for u, n in movers.items()},
+                       fc.now_s(), fc.mission.flight.round_timeout_s, fc.mission.flight.arrive_tolerance_m)
+
+    async def send(u: str, n: int) -> None:
+        try:
+            err = await goto(fc, u, n)
+        except asyncio.CancelledError:  # the run was aborted: nobody is judged any more
+            watch.pending.discard(u)
+            raise
+        reason = watch.goto_done(u, err)
+        if reason is not None:
+            fc.take_out(u, reason)
+
+    async with asyncio.TaskGroup() as tg:
+        sends = [tg.create_task(send(u, n)) for u, n in movers.items()]
+        while True:
+            now = fc.now_s()
+            obs = {u: Observation(fc.local(u), fc.fix_age_wall_s(u), fc.table[u].requested == "missing")
+                   for u in movers}
+            for u, reason in watch.observe(now, obs):
+                fc.take_out(u, reason)
+            if fc.abort.is_set():
+                for t in sends:
+                    t.cancel()
+                break
+            if watch.finished(now):
+                break
+            await fc.clock.sleep_wall(POLL_WALL_S)
+    return watch
+
+
+async def send_leavers_home(fc: FlightContext) -> None:
+    leavers, fc.pending_home = fc.pending_home, []
+    for uav in leavers:
+        link = fc.links.get(uav)
+        if link is not None:
+            await retrying(fc, uav, "return_to_launch", link.return_to_launch)
+            fc.log_event("returning", uav=uav)
+
+
+def checkpoint_state(fc: FlightContext) -> dict[str, object]:
+    return {"mission": fc.mission.name, "t_s": fc.now_s(), "planner": fc.planner.snapshot(), **fc.table.snapshot()}

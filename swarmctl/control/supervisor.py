@@ -1,0 +1,79 @@
+"""One supervisor per UAV, and the position sampler: the swarm's background watchers.
+
+A supervisor looks at its UAV every `SUPERVISE_WALL_S` and carries out what
+`decide.supervise` says: post a request (lost, low battery) or bring the UAV back (hold or take
+off, then post a rejoin). It never touches the planner. A UAV that was missing at start is
+looked for on the hub until it appears.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from .commands import bounded
+from .context import FlightContext
+from .decide.requests import Request
+from .decide.supervise import BringBack, Post, supervise
+from .link import Hub, UavLink
+from .preflight import take_off
+
+__all__ = ["supervise_uav", "sample_positions", "SUPERVISE_WALL_S"]
+
+SUPERVISE_WALL_S = 0.2
+SAMPLE_MISSION_S = 0.5  # 2 Hz of mission time (and at least every 0.5 s of wall time)
+
+
+async def supervise_uav(fc: FlightContext, uav: str, hub: Hub, attach: Callable[[str, UavLink], None]) -> None:
+    f = fc.mission.flight
+    while not fc.finishing:
+        await fc.clock.sleep_wall(SUPERVISE_WALL_S)
+        link = fc.links.get(uav)
+        if link is None:
+            found = await hub.find(uav)
+            if found is not None:
+                attach(uav, found)
+                fc.log_event("uav_appeared", uav=uav)
+            continue
+        tel = link.telemetry()
+        action = supervise(fc.planner.states[uav], fc.table[uav], tel, fc.verdict(uav), fc.now_s(),
+                           leave_percent=f.battery_leave_percent, rejoin_percent=f.battery_rejoin_percent,
+                           standing_down=fc.standing_down())
+        if isinstance(action, Post):
+            post(fc, Request(uav, action.kind, action.reason, "supervisor"))
+        elif isinstance(action, BringBack):
+            await bring_back(fc, uav, link, action)
+
+
+def post(fc: FlightContext, req: Request) -> None:
+    if fc.post(req):
+        fc.table.post(req.uav, req.kind)
+    # a full queue: the round loop is behind; this UAV is looked at again shortly
+
+
+async def bring_back(fc: FlightContext, uav: str, link: UavLink, action: BringBack) -> None:
+    if action.how == "hold":
+        if await bounded(fc, uav, "hold", link.hold()) is not None:
+            return
+    else:
+        err = await take_off(fc, uav)
+        if err is not None:
+            fc.log_event("rejoin_failed", uav=uav, reason=err)
+            return
+    # the world moved while we waited on the vehicle: look again before asking
+    if fc.standing_down() or fc.table[uav].released or fc.table[uav].requested is not None:
+        return
+    post(fc, Request(uav, "rejoin", action.reason, "supervisor"))
+
+
+async def sample_positions(fc: FlightContext) -> None:
+    """Positions of every flying UAV at 2 Hz of mission time (at least every 0.5 s)."""
+    while True:
+        await fc.clock.sleep_wall(min(SAMPLE_MISSION_S, SAMPLE_MISSION_S / fc.clock.speed_factor))
+        if not fc.recorder.logging:
+            continue
+        t = round(fc.now_s(), 3)
+        for uav in fc.links:
+            pos = fc.position_record(uav)
+            if pos is not None:
+                fc.recorder.write({"type": "sample", "t_s": t, "uav": uav, "x_m": pos[0], "y_m": pos[1],
+                                   "alt_m": pos[2]})
