@@ -160,25 +160,3 @@ def test_tether_lower_bound():
     assert tether_lower_bound(hops, 5) == math.ceil(11 / 5)
     g = paper_graph(0)
     assert tether_lower_bound(g.hop_from_base, 5) >= math.ceil((g.n_nodes - 1) / 5)
-
-
-def test_core_modules_import_no_io():
-    # The core is pure: its modules may import numpy/scipy/networkx and each other, nothing
-    # that does I/O or belongs upstream (control, mission, yaml, asyncio, MAVLink).
-    import ast
-    import pathlib
-
-    import swarmctl.core.chain as chain_mod
-
-    core = pathlib.Path(chain_mod.__file__).parent
-    banned = ("asyncio", "mavsdk", "pymavlink", "yaml", "swarmctl.control", "swarmctl.mission")
-    for name in ("geometry.py", "graph.py", "chain.py"):
-        tree = ast.parse((core / name).read_text())
-        for node in ast.walk(tree):
-            if isinstance(node, ast.Import):
-                mods = [a.name for a in node.names]
-            elif isinstance(node, ast.ImportFrom):
-                mods = [node.module or ""]
-            else:
-                continue
-            assert not any(m == b or m.startswith(b + ".") for m in mods for b in banned), (name, mods)

@@ -1,0 +1,228 @@
+"""The flight core's rules, one at a time, with plain values: no loop, no clock, no link."""
+
+from __future__ import annotations
+
+import pytest
+
+from swarmctl.control.decide.homing import RESEND_WALL_S, Homing
+from swarmctl.control.decide.loop import IdleWatch, end_reason
+from swarmctl.control.decide.requests import REJOIN_COOLDOWN_S, Note, Request, SendHome, StateChanged, \
+    TargetRequest, apply_request, timer_requests
+from swarmctl.control.decide.supervise import BringBack, Idle, Post, supervise
+from swarmctl.control.decide.table import IllegalTransition, UavRow, UavTable
+from swarmctl.control.decide.verdicts import ProgressWatch, arrived, at_layer
+from swarmctl.control.decide.watch import Observation, RoundWatch
+from swarmctl.control.link import Telemetry
+from swarmctl.core.roles import UavState
+from swarmctl.core.rounds import RoundPlanner
+from swarmctl.world import build_world
+
+from ..harness import make_mission
+
+A, B, M, L = UavState.ACTIVE, UavState.BUSY, UavState.MISSING, UavState.LEFT
+
+
+def table(*uavs: str) -> UavTable:
+    return UavTable([UavRow(u, i + 1, i, 6.0 + 2 * i) for i, u in enumerate(uavs)])
+
+
+def planner() -> RoundPlanner:
+    m = make_mission(3, ports=[21001, 21002, 21003])
+    w = build_world(m, timed_targets=True)
+    return RoundPlanner(w.graph, m.uav_ids, w.planner)
+
+
+# --- the runtime table ------------------------------------------------------------------------
+def test_table_transitions_are_checked_not_ignored() -> None:
+    t = table("a")
+    t.post("a", "missing")
+    with pytest.raises(IllegalTransition, match="still in flight"):
+        t.post("a", "leave")
+    with pytest.raises(IllegalTransition):
+        t.applied("a", "leave")
+    t.applied("a", "missing")
+    assert t["a"].requested is None
+    t.release("a")
+    with pytest.raises(IllegalTransition, match="already released"):
+        t.release("a")
+    t.add("a")
+    with pytest.raises(IllegalTransition, match="not released"):
+        t.add("a")
+    t.start_task("a", 50.0)
+    with pytest.raises(IllegalTransition):
+        t.start_task("a", 60.0)
+    assert t.tasks_due(49.9) == [] and t.tasks_due(50.0) == ["a"]
+    t.end_task("a")
+    with pytest.raises(IllegalTransition):
+        t.end_task("a")
+    t.cool_down("a", 30.0, "x")
+    t.cool_down("a", 10.0, "y")
+    assert t["a"].rejoin_after_s == 30.0  # the later time wins
+
+
+# --- requests -----------------------------------------------------------------------------------
+def test_a_misbehaving_uav_cools_down_a_silent_one_does_not() -> None:
+    p, t = planner(), table("uav1", "uav2", "uav3")
+    fx = apply_request(p, t, Request("uav1", "missing", "no progress", "controller"), 100.0)
+    assert fx == [StateChanged("uav1", "active", "missing", "no progress")]
+    assert t["uav1"].rejoin_after_s == 100.0 + REJOIN_COOLDOWN_S
+    t.post("uav2", "missing")
+    apply_request(p, t, Request("uav2", "missing", "link_lost", "supervisor"), 100.0)
+    assert t["uav2"].rejoin_after_s == 0.0 and t["uav2"].requested is None
+    # a second missing for a UAV already out changes nothing
+    assert apply_request(p, t, Request("uav1", "missing", "again", "controller"), 101.0) == []
+
+
+def test_leave_sends_home_release_keeps_out_add_lets_back() -> None:
+    p, t = planner(), table("uav1", "uav2", "uav3")
+    fx = apply_request(p, t, Request("uav2", "release", "operator"), 5.0)
+    assert Note("released", {"uav": "uav2"}) in fx and SendHome("uav2") in fx
+    assert p.states["uav2"] is L and t["uav2"].released
+    fx = apply_request(p, t, Request("uav2", "rejoin", "took off again", "controller"), 6.0)
+    assert fx[0].kind == "rejoin_refused" and p.states["uav2"] is L  # type: ignore[union-attr]
+    apply_request(p, t, Request("uav2", "add", "operator"), 7.0)
+    apply_request(p, t, Request("uav2", "rejoin", "took off again", "controller"), 8.0)
+    assert p.states["uav2"] is A
+    assert apply_request(p, t, Request("uav2", "add", "operator"), 9.0)[0].kind == "add_ignored"  # type: ignore[union-attr]
+
+
+def test_a_task_ends_with_busy_and_its_timer_frees_the_uav() -> None:
+    p, t = planner(), table("uav1", "uav2", "uav3")
+    apply_request(p, t, Request("uav3", "busy", "operator"), 0.0)
+    t.start_task("uav3", 40.0)
+    assert timer_requests(t, 39.0) == []
+    (req,) = timer_requests(t, 40.0)
+    fx = apply_request(p, t, req, 40.0)
+    assert fx == [StateChanged("uav3", "busy", "active", "target task done")] and t["uav3"].task_until_s is None
+    apply_request(p, t, Request("uav3", "busy", "operator"), 50.0)
+    t.start_task("uav3", 90.0)
+    apply_request(p, t, Request("uav3", "missing", "link_lost", "controller"), 60.0)
+    assert t["uav3"].task_until_s is None
+
+
+def test_an_operator_target_reaches_the_planner() -> None:
+    p, t = planner(), table("uav1", "uav2", "uav3")
+    assert apply_request(p, t, TargetRequest(5), 0.0) == [Note("operator_target_set", {"node": 5})]
+    assert p.operator_target == 5
+    with pytest.raises(ValueError):
+        Request("uav1", "explode", "x")
+
+
+# --- supervision --------------------------------------------------------------------------------
+FLYING = Telemetry(connected=True, position_t_s=0.0, in_air=True, armed=True, flight_mode="hold",
+                   battery_percent=90.0, health_ok=True, landed_state="in_air")
+GROUND = Telemetry(connected=True, position_t_s=0.0, in_air=False, armed=False, flight_mode="hold",
+                   battery_percent=90.0, health_ok=True, landed_state="on_ground")
+
+
+def sup(role: UavState, tel: Telemetry, verdict: str | None = None, now_s: float = 0.0, *,
+        row: UavRow | None = None, standing_down: bool = False) -> object:
+    return supervise(role, row or UavRow("a", 1, 0, 6.0), tel, verdict, now_s, leave_percent=25.0,
+                     rejoin_percent=80.0, standing_down=standing_down)
+
+
+def test_supervisor_reports_lost_and_low_uavs_in_the_pool() -> None:
+    assert sup(A, FLYING, "link_lost") == Post("missing", "link_lost")
+    assert sup(B, FLYING, "telemetry_stale") == Post("missing", "telemetry_stale")
+    low = Telemetry(**{**FLYING.__dict__, "battery_percent": 20.0})
+    assert sup(A, low) == Post("leave", "battery 20%")
+    assert isinstance(sup(A, FLYING), Idle)
+    assert isinstance(sup(A, FLYING, "link_lost", row=UavRow("a", 1, 0, 6.0, requested="missing")), Idle)
+
+
+def test_supervisor_brings_back_only_fit_uavs() -> None:
+    assert sup(M, FLYING) == BringBack("hold", "link back, checked")
+    assert sup(L, GROUND) == BringBack("take_off", "took off again")
+    assert isinstance(sup(M, FLYING, "link_lost"), Idle)
+    assert isinstance(sup(M, FLYING, row=UavRow("a", 1, 0, 6.0, released=True)), Idle)
+    assert isinstance(sup(M, FLYING, standing_down=True), Idle)
+    assert isinstance(sup(M, FLYING, now_s=10.0, row=UavRow("a", 1, 0, 6.0, rejoin_after_s=20.0)), Idle)
+    homing = Telemetry(**{**FLYING.__dict__, "flight_mode": "return_to_launch"})
+    assert isinstance(sup(L, homing), Idle)  # a planned return lands first
+    low_air = Telemetry(**{**FLYING.__dict__, "battery_percent": 20.0})
+    assert sup(M, low_air) == Post("leave", "battery 20% after being missing")
+    assert isinstance(sup(L, low_air), Idle)
+    charging = Telemetry(**{**GROUND.__dict__, "battery_percent": 70.0})
+    assert isinstance(sup(L, charging), Idle)
+    unhealthy = Telemetry(**{**GROUND.__dict__, "health_ok": False})
+    assert isinstance(sup(L, unhealthy), Idle)
+    landing = Telemetry(**{**GROUND.__dict__, "landed_state": "landing"})
+    assert isinstance(sup(L, landing), Idle)
+
+
+# --- verdicts and the round watch ------------------------------------------------------------------
+def test_arrival_needs_position_and_layer() -> None:
+    assert arrived((10.0, 10.0, 6.0), (10.5, 10.0), 6.0, 1.0)
+    assert not arrived((10.0, 10.0, 8.0), (10.0, 10.0), 6.0, 1.0)  # wrong layer
+    assert not arrived((12.0, 10.0, 6.0), (10.0, 10.0), 6.0, 1.0)
+    assert not arrived(None, (10.0, 10.0), 6.0, 1.0)
+    assert at_layer(Telemetry(in_air=True, rel_alt_m=5.5), 6.0, 1.0)
+    assert not at_layer(Telemetry(in_air=True, rel_alt_m=4.0), 6.0, 1.0)
+
+
+def test_progress_watch_counts_only_fresh_fixes() -> None:
+    w = ProgressWatch(5.0, None, 0.0)
+    assert not w.stuck((0.0, 0.0), 0.1, 0.0)
+    assert not w.stuck((0.1, 0.0), 0.1, 4.0)
+    assert w.stuck((0.2, 0.0), 0.1, 5.5)
+    w.reset(6.0)
+    assert not w.stuck((0.2, 0.0), 3.0, 20.0)  # an old fix proves nothing
+    assert not w.stuck((5.0, 0.0), 0.1, 21.0)
+    assert not w.stuck((6.0, 0.0), 0.1, 30.0)  # moved: the clock restarts
+
+
+def test_round_watch_ends_on_arrival_failure_or_timeout() -> None:
+    targets = {"a": (10.0, 0.0, 6.0), "b": (20.0, 0.0, 8.0)}
+    w = RoundWatch(targets, 0.0, 30.0, 1.0)
+    assert not w.finished(0.0)
+    w.goto_done("a", None)
+    assert not w.finished(1.0)  # b's goto is still being sent
+    w.goto_done("b", None)
+    obs = {"a": Observation((10.0, 0.0, 6.0), 0.1), "b": Observation((5.0, 0.0, 8.0), 0.1)}
+    assert w.observe(2.0, obs) == []
+    assert set(w.arrived_s) == {"a"} and not w.finished(2.0)
+    assert w.finished(30.0) and not w.interrupted  # timed out: b did not count
+    w2 = RoundWatch(targets, 0.0, 30.0, 1.0)
+    assert w2.goto_done("a", "command_denied") == "goto failed: command_denied"
+    w2.goto_done("b", None)
+    assert w2.finished(0.5) and w2.interrupted
+    w3 = RoundWatch({"b": targets["b"]}, 0.0, 30.0, 1.0)
+    w3.goto_done("b", None)
+    for t in range(0, 12):
+        fails = w3.observe(float(t), {"b": Observation((5.0, 0.0, 8.0), 0.1)})
+    assert fails == [("b", "no progress")] and w3.finished(11.0)
+    w4 = RoundWatch({"b": targets["b"]}, 0.0, 30.0, 1.0)
+    w4.observe(0.0, {"b": Observation((5.0, 0.0, 8.0), 0.1)})
+    for t in range(0, 12):  # not judged before its goto is accepted
+        assert w4.observe(float(t), {"b": Observation((5.0, 0.0, 8.0), 0.1)}) == []
+    w4.goto_done("b", None)
+    assert w4.observe(12.0, {"b": Observation((5.0, 0.0, 8.0), 0.1, missing_requested=True)}) == []
+    assert w4.out == {"b": "missing"}
+
+
+# --- homing and the loop ---------------------------------------------------------------------------------
+def test_homing_resends_to_uavs_not_homing_and_reports_who_is_down() -> None:
+    h = Homing(deadline_s=100.0, speed_factor=10.0)
+    up = {"a": FLYING, "b": FLYING}
+    assert h.due(0.0, up) == ["a", "b"]
+    h.commanded(["a", "b"], 0.0)
+    assert h.due(RESEND_WALL_S * 10 - 1, up) == []
+    rtl = Telemetry(**{**FLYING.__dict__, "flight_mode": "return_to_launch"})
+    assert h.due(RESEND_WALL_S * 10, {"a": rtl, "b": FLYING}) == ["b"]
+    assert not h.finished(30.0, {"a": rtl, "b": FLYING})
+    assert h.finished(30.0, {"a": GROUND, "b": GROUND}) and h.finished(100.0, up)
+    rep = Homing.report(["a", "b", "c"], {"a": GROUND, "b": FLYING}, {"a": GROUND, "b": FLYING, "c": FLYING})
+    assert rep.landed == ("a",) and rep.not_landed == ("b",) and rep.lost == ("c",)
+
+
+def test_end_reason_order_and_idle_give_up() -> None:
+    kw = dict(covered=False, rounds=3, max_rounds=10, now_s=5.0, max_time_s=None)
+    assert end_reason(aborted=False, **kw) is None  # type: ignore[arg-type]
+    assert end_reason(aborted=True, **{**kw, "covered": True}) == "aborted"  # type: ignore[arg-type]
+    assert end_reason(aborted=False, **{**kw, "covered": True, "rounds": 10}) == "covered"  # type: ignore[arg-type]
+    assert end_reason(aborted=False, **{**kw, "rounds": 10}) == "round_limit"  # type: ignore[arg-type]
+    assert end_reason(aborted=False, **{**kw, "max_time_s": 5.0}) == "time_limit"  # type: ignore[arg-type]
+    idle = IdleWatch(give_up_s=120.0)
+    assert not idle.nobody(0.0) and not idle.nobody(119.0) and idle.nobody(120.0)
+    idle.somebody()
+    assert not idle.nobody(200.0)

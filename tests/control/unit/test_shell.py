@@ -1,0 +1,259 @@
+"""The controller's behaviours, end to end through the real Swarm shell, against fake vehicles
+under a manual clock: no socket, no sleep, the same outcome every run. Each scenario here has a
+twin over real MAVSDK and the sitl_stub in tests/control/test_flight.py / test_faults.py."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from swarmctl.control import events as ev
+from swarmctl.control.link import SetupError
+from swarmctl.control.swarm import Swarm
+from swarmctl.mission import Mission
+
+from ..harness import make_mission
+from .fakeflight import FakeFlight, run_fake
+
+pytestmark = pytest.mark.timeout(60)
+
+
+def mission(n: int = 3, **sections: object) -> Mission:
+    return make_mission(n, ports=[20001 + i for i in range(n)], **sections)
+
+
+def demo() -> Mission:
+    path = Path(__file__).resolve().parents[3] / "missions" / "demo.yaml"
+    return make_mission(None, path.read_text(), ports=[20101 + i for i in range(5)], file=str(path))
+
+
+async def test_demo_reaches_coverage_finds_the_target_and_lands_everyone(tmp_path: Path) -> None:
+    ff = await run_fake(demo(), tmp_path)
+    s = ff.summary
+    assert s is not None and s.reason == "covered" and s.covered
+    assert set(s.landed) == set(ff.mission.uav_ids) and not s.not_landed and not s.lost
+    assert all(not ff.link(u).truth().armed and ff.link(u).truth().h_m == 0 for u in ff.mission.uav_ids)
+    found = [e for e in ff.seen if isinstance(e, ev.TargetFound)]
+    assert len(found) == 1 and found[0].uav is not None
+    tasks = [r for r in ff.records("event") if r["kind"] == "target_task"]
+    assert tasks and tasks[0]["task_s"] == ff.mission.targets[0].task_s
+    assert ff.records()[-1]["type"] == "summary"
+    rounds = ff.records("round")
+    counted = {}
+    for r in rounds:
+        for n in r["visits"]:
+            counted[n] = counted.get(n, 0) + 1
+    assert {int(k): v for k, v in ff.records("summary")[0]["counts"].items() if v} == counted
+
+
+async def test_a_lost_master_is_replaced_and_the_pool_shrinks(tmp_path: Path) -> None:
+    lost: dict[str, str] = {}
+
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        lost["uav"] = master = ff.swarm.planner.master or ""
+        ff.link(master).cut_link()
+        await ff.until(lambda: ff.swarm.planner.states[master].value == "missing")
+
+    ff = await run_fake(mission(3), tmp_path, script)
+    master = lost["uav"]
+    assert ff.states(master) == ["missing"] and ff.reasons(master) == ["link_lost"]
+    later = [r for r in ff.records("round") if master not in r["available"]]
+    assert later and all(r["master"] != master and len(r["available"]) == 2 for r in later)
+    assert any(isinstance(e, ev.MasterChanged) and e.old == master for e in ff.seen)
+    assert ff.summary is not None and ff.summary.covered and master in ff.summary.lost
+
+
+async def test_a_lost_relay_rejoins_from_the_air_when_its_link_comes_back(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        relay = next(u for u in ff.mission.uav_ids if u != ff.swarm.planner.master)
+        ff.link(relay).cut_link()
+        await ff.until(lambda: ff.swarm.planner.states[relay].value == "missing")
+        ff.link(relay).restore_link()
+        await ff.until(lambda: ff.swarm.planner.states[relay].value == "active")
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 3}), tmp_path, script)
+    relay = next(u for u in ff.mission.uav_ids if ff.states(u))
+    assert ff.states(relay) == ["missing", "active"]
+    assert ff.reasons(relay) == ["link_lost", "link back, checked"]
+    assert ("hold" in [c for _, c in ff.link(relay).commands])
+    assert ff.summary is not None and ff.summary.covered and relay in ff.summary.landed
+
+
+async def test_a_busy_master_holds_its_node_while_the_others_cover(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.swarm.mark_busy("uav2")
+        await ff.rounds_done(4)
+        ff.swarm.mark_free("uav2")
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 2}), tmp_path, script)
+    busy = [r for r in ff.records("round") if r["master"] == "uav2" and any(
+        e.get("kind") == "busy" and e.get("applied") for e in r["events"])]
+    assert busy, "uav2 became master when it was marked busy"
+    held = [r for r in ff.records("round") if r["round"] > busy[0]["round"]][:2]
+    node = busy[0]["assignment"]["uav2"]
+    assert all(r["master"] == "uav2" and r["assignment"]["uav2"] == node for r in held)
+    assert ff.states("uav2") == ["busy", "active"]
+
+
+async def test_low_battery_leaves_after_the_chain_is_rebuilt_then_recharges_and_rejoins(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.link("uav3").battery_percent = 20.0
+        await ff.until(lambda: ff.swarm.planner.states["uav3"].value == "left")
+        await ff.until(lambda: not ff.link("uav3").truth().armed and ff.link("uav3").truth().h_m == 0)
+        ff.link("uav3").battery_percent = 100.0  # a fresh battery
+        await ff.until(lambda: ff.swarm.planner.states["uav3"].value == "active")
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 4}), tmp_path, script)
+    assert ff.states("uav3") == ["left", "active"]
+    assert ff.reasons("uav3") == ["battery 20%", "took off again"]
+    left_at = next(r["t_s"] for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left")
+    returning = next(r["t_s"] for r in ff.records("event") if r["kind"] == "returning" and r["uav"] == "uav3")
+    planned_without = [r for r in ff.records("round") if "uav3" not in r["available"]]
+    assert planned_without and returning >= left_at
+    # the chain went out without uav3 before uav3 was sent home
+    assert min(r["t_s"] for r in planned_without) <= returning
+    cmds = [c for _, c in ff.link("uav3").commands]
+    assert cmds.count("takeoff") == 2 and "return_to_launch" in cmds
+
+
+async def test_pause_stops_planning_and_resume_goes_on(tmp_path: Path) -> None:
+    gap: dict[str, float] = {}
+
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.swarm.pause()
+        gap["paused"] = ff.clock.now_s()
+        await ff.clock.sleep(120.0)
+        gap["resumed"] = ff.clock.now_s()
+        ff.swarm.resume()
+
+    ff = await run_fake(mission(3), tmp_path, script)
+    kinds = [r["kind"] for r in ff.records("event")]
+    assert "paused" in kinds and "resumed" in kinds
+    planned = [e.t_s for e in ff.seen if isinstance(e, ev.RoundPlanned)]
+    assert not [t for t in planned if gap["paused"] + 30 < t < gap["resumed"]]
+    assert ff.summary is not None and ff.summary.covered
+
+
+async def test_abort_brings_everyone_home(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.swarm.abort()
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 5}), tmp_path, script)
+    assert ff.summary is not None and ff.summary.reason == "aborted" and not ff.summary.covered
+    assert set(ff.summary.landed) == set(ff.mission.uav_ids)
+    assert all(not ff.link(u).truth().armed for u in ff.mission.uav_ids)
+    assert ff.records()[-1]["type"] == "summary" and ff.records()[-1]["reason"] == "aborted"
+
+
+async def test_the_operator_target_is_the_masters_next_node(tmp_path: Path) -> None:
+    chosen: dict[str, int] = {}
+
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        chosen["node"] = ff.swarm.set_target(17.5, 17.5)
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 2}), tmp_path, script)
+    hits = [r for r in ff.records("round") if any(e.get("kind") == "operator_target" for e in r["events"])]
+    assert len(hits) == 1 and hits[0]["master_node"] == chosen["node"]
+    with pytest.raises(ValueError):
+        ff.swarm.set_target(2.5, 2.5)  # the base's own node is no coverage node
+
+
+async def test_homing_is_sent_again_to_a_uav_that_did_not_take_it(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.link("uav2").refuse["return_to_launch"] = "no_ack"
+        await ff.until(lambda: ff.swarm._fc.finishing)
+        await ff.until(lambda: sum(1 for r in ff.records("event") if r["kind"] == "command_failed"
+                                   and r["command"] == "return_to_launch") >= 3)
+        del ff.link("uav2").refuse["return_to_launch"]
+
+    # speed 1: the three unanswered attempts (6 wall s) fit well inside the homing deadline
+    ff = await run_fake(mission(2, coverage={"beta": 1.0, "min_visits": 1}), tmp_path, script, speed_factor=1.0)
+    assert ff.summary is not None and "uav2" in ff.summary.landed
+    assert [c for _, c in ff.link("uav2").commands].count("return_to_launch") == 1
+
+
+async def test_stuck_refusing_and_unanswering_uavs_go_missing_for_the_right_reason(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.link("uav1").frozen = True
+        ff.link("uav2").refuse["goto"] = "denied"
+        ff.link("uav3").refuse["goto"] = "no_ack"
+        await ff.until(lambda: all(ff.swarm.planner.states[u].value == "missing" for u in ("uav1", "uav2", "uav3")))
+        ff.swarm.abort()
+
+    ff = await run_fake(mission(4, coverage={"beta": 1.0, "min_visits": 5}), tmp_path, script)
+    assert ff.reasons("uav1")[0] == "no progress"
+    assert ff.reasons("uav2")[0] == "goto failed: command_denied"
+    assert ff.reasons("uav3")[0] == "goto failed: timeout"
+    # taken out for misbehaving: not brought back before the cool-down
+    cool = [r for r in ff.records("event") if r["kind"] == "uav_state" and r["uav"] == "uav2"]
+    assert len(cool) == 1 or cool[1]["t_s"] - cool[0]["t_s"] >= 30.0
+
+
+async def test_gps_loss_makes_a_uav_stale(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.link("uav2").gps_ok = False
+        await ff.until(lambda: ff.swarm.planner.states["uav2"].value == "missing")
+        ff.swarm.abort()
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 5}), tmp_path, script)
+    assert ff.reasons("uav2")[0] in ("telemetry_stale", "no progress")
+
+
+async def test_a_released_uav_stays_out_until_added(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.swarm.release("uav2")
+        await ff.until(lambda: not ff.link("uav2").truth().armed)
+        await ff.clock.sleep(60.0)
+        assert ff.swarm.planner.states["uav2"].value == "left"  # it did not rejoin by itself
+        ff.swarm.add("uav2")
+        await ff.until(lambda: ff.swarm.planner.states["uav2"].value == "active")
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 10}), tmp_path, script)
+    assert ff.states("uav2") == ["left", "active"]
+    kinds = [r["kind"] for r in ff.records("event")]
+    assert kinds.index("released") < kinds.index("added")
+
+
+async def test_a_uav_missing_at_start_joins_when_it_appears(tmp_path: Path) -> None:
+    m = mission(3, flight={**mission(3).flight.model_dump(), "quorum": 2}, coverage={"beta": 1.0, "min_visits": 4})
+    ff = await run_fake(m, tmp_path, hub_options={"late": {"uav3": 20.0}})
+    assert ff.states("uav3")[0] == "missing" and "active" in ff.states("uav3")
+    assert any(r["kind"] == "uav_appeared" for r in ff.records("event"))
+
+
+async def test_nobody_left_to_fly_ends_the_run_with_no_uav(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        for u in ff.mission.uav_ids:
+            ff.link(u).cut_link()
+
+    ff = await run_fake(mission(2, coverage={"beta": 1.0, "min_visits": 5}), tmp_path, script)
+    assert ff.summary is not None and ff.summary.reason == "no_uav"
+    assert set(ff.summary.lost) == set(ff.mission.uav_ids)
+
+
+async def test_round_limit_and_setup_errors(tmp_path: Path) -> None:
+    ff = await run_fake(mission(2, coverage={"beta": 1.0, "min_visits": 5}), tmp_path, max_rounds=3)
+    assert ff.summary is not None and ff.summary.reason == "round_limit" and ff.summary.rounds == 3
+    from swarmctl.control.clock import ManualClock
+    from swarmctl.control.fake import FakeHub
+
+    m = mission(2)
+    clock = ManualClock(10.0)
+    hub = FakeHub(m, clock, setup_problems=["uav2 (udpin://...): heard sysid 7"])
+    with pytest.raises(SetupError, match="sysid 7"):
+        async with Swarm(m, clock=clock, hub_factory=hub):
+            pass
+    assert hub.exited
