@@ -47,8 +47,9 @@ async def test_short_link_flap_is_tolerated(tmp_path):
     async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen):
             await _rounds_done(seen, 1)
-            # 3 s wall of silence: MAVSDK reports the link lost for at most ~1 s, under our grace
-            fleet.inject(2, "link_loss", duration_s=30.0)
+            # 2 s wall of silence, under MAVSDK's own 3 s: no verdict may come of it however
+            # loaded the machine is (the grace on top of MAVSDK's is unit-tested with a fake link)
+            fleet.inject(2, "link_loss", duration_s=20.0)
 
         summary, seen = await _run_with(swarm, operator)
     recs = check_log(tmp_path / "run.jsonl", mission)

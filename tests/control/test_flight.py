@@ -236,7 +236,9 @@ async def test_pause_holds_rounds_and_resume_continues(tmp_path):
             await _rounds_done(seen, 1)
             swarm.pause()
             marks["at_pause"] = sum(isinstance(e, ev.RoundPlanned) for e in seen)
-            await asyncio.sleep(2.0)  # 20 mission s: several rounds' worth
+            t_pause = fleet.mission_time_s()
+            while fleet.mission_time_s() < t_pause + 20.0:  # several rounds' worth, on mission time
+                await asyncio.sleep(0.05)
             marks["after"] = sum(isinstance(e, ev.RoundPlanned) for e in seen)
             swarm.resume()
 
@@ -269,7 +271,9 @@ async def test_a_low_battery_uav_still_goes_home_when_nobody_is_left_to_fly(tmp_
         async def operator(seen):
             await _rounds_done(seen, 1)
             fleet.inject(1, "crash")
-            await asyncio.sleep(6.0)  # the crash is noticed (3 s + grace)
+            while not any(isinstance(e, ev.UavStateChanged) and e.uav == "uav1" and e.new == "missing"
+                          for e in seen):  # the crash is noticed (3 s + grace)
+                await asyncio.sleep(0.05)
             fleet.inject(2, "battery", percent=20.0)
 
         summary, seen = await _run_with(swarm, operator)

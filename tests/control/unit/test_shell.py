@@ -65,6 +65,18 @@ async def test_a_lost_master_is_replaced_and_the_pool_shrinks(tmp_path: Path) ->
     assert ff.summary is not None and ff.summary.covered and master in ff.summary.lost
 
 
+async def test_a_link_flap_shorter_than_the_grace_takes_nobody_out(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.link("uav2").cut_link()  # MAVSDK has already said "disconnected": our grace runs
+        await ff.clock.sleep_wall(1.5)
+        ff.link("uav2").restore_link()
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 3}), tmp_path, script)
+    assert ff.states("uav2") == []
+    assert ff.summary is not None and ff.summary.covered
+
+
 async def test_a_lost_relay_rejoins_from_the_air_when_its_link_comes_back(tmp_path: Path) -> None:
     async def script(ff: FakeFlight) -> None:
         await ff.rounds_done(1)
