@@ -10,10 +10,17 @@ from __future__ import annotations
 
 from collections import deque
 from dataclasses import dataclass, field
+from typing import TypedDict
 
 import numpy as np
+from numpy.typing import NDArray
 
 __all__ = ["VisitCounts"]
+
+
+class CountsSnapshot(TypedDict):
+    total: list[int]
+    recent: list[list[int]]
 
 
 @dataclass
@@ -24,10 +31,10 @@ class VisitCounts:
     window_rounds: int | None = None
     # coverage targets; default every node but the base. Nodes no chain can reach are left out
     # by the planner: they can never be visited, and the chapter leaves them at 0 too.
-    target_mask: np.ndarray | None = None
-    total: np.ndarray = field(init=False)
+    target_mask: NDArray[np.bool_] | None = None
+    total: NDArray[np.int64] = field(init=False)
     _recent: deque[tuple[int, ...]] = field(init=False)
-    _windowed: np.ndarray = field(init=False)
+    _windowed: NDArray[np.int64] = field(init=False)
 
     def __post_init__(self) -> None:
         self.total = np.zeros(self.n_nodes, dtype=np.int64)
@@ -50,36 +57,38 @@ class VisitCounts:
                 self._windowed[old] -= 1
         return counted
 
-    def cost_counts(self) -> np.ndarray:
+    def cost_counts(self) -> NDArray[np.float64]:
         """The counts c_cov reads, as float64 (base excluded from the minimum)."""
         counts = self._windowed if self.window_rounds is not None else self.total
         out = counts.astype(np.float64)
-        if self.normalise and self.target_mask.any():
-            out -= out[self.target_mask].min()
+        targets = self.targets()
+        if self.normalise and targets.any():
+            out -= out[targets].min()
             # nodes outside the targets (beyond K hops) stay at 0 visits and would go negative,
             # which the chain solvers reject; no count term is below "least visited"
             np.maximum(out, 0.0, out=out)
             out[self.base] = 0.0
         return out
 
-    def edge_weights(self, c_comm: np.ndarray, dest: np.ndarray, beta: float) -> np.ndarray:
+    def edge_weights(self, c_comm: NDArray[np.float64], dest: NDArray[np.int64], beta: float) -> NDArray[np.float64]:
         """c_tot per edge = c_comm + beta * count(destination)."""
         if beta == 0.0:
             return c_comm.astype(np.float64, copy=True)
         return c_comm + beta * self.cost_counts()[dest]
 
-    def targets(self) -> np.ndarray:
+    def targets(self) -> NDArray[np.bool_]:
         """Boolean mask of coverage targets."""
+        assert self.target_mask is not None  # only None before __post_init__ fills it in
         return self.target_mask
 
     def covered(self, min_visits: int) -> bool:
         return bool((self.total[self.targets()] >= min_visits).all())
 
     # --- checkpointing: small, JSON-friendly -------------------------------------------------
-    def snapshot(self) -> dict:
+    def snapshot(self) -> CountsSnapshot:
         return {"total": self.total.tolist(), "recent": [list(r) for r in self._recent]}
 
-    def restore(self, snap: dict) -> None:
+    def restore(self, snap: CountsSnapshot) -> None:
         self.total = np.asarray(snap["total"], dtype=np.int64)
         self._recent = deque(tuple(r) for r in snap["recent"])
         self._windowed = np.zeros(self.n_nodes, dtype=np.int64)

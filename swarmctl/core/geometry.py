@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 # A rectangle (width_m, height_m) with its south-west corner at the origin, or a polygon
 # given as its vertices [(x_m, y_m), ...] in either winding order.
@@ -46,14 +47,14 @@ class Box:
         return self.y_m + self.height_m
 
 
-def boxes_array(boxes: Sequence[Box]) -> np.ndarray:
+def boxes_array(boxes: Sequence[Box]) -> NDArray[np.float64]:
     """(B, 4) float64 array of [x_min, y_min, x_max, y_max] per box."""
     if len(boxes) == 0:
         return np.zeros((0, 4), dtype=np.float64)
     return np.array([[b.x_m, b.y_m, b.x_max_m, b.y_max_m] for b in boxes], dtype=np.float64)
 
 
-def points_in_boxes(xy_m: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+def points_in_boxes(xy_m: ArrayLike, boxes: Sequence[Box]) -> NDArray[np.bool_]:
     """(N,) bool: the point lies in the closed region of at least one box."""
     xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
     inside = np.zeros(len(xy), dtype=bool)
@@ -63,8 +64,8 @@ def points_in_boxes(xy_m: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
 
 
 def _slab_open(
-    p: np.ndarray, d: np.ndarray, lo: float, hi: float
-) -> tuple[np.ndarray, np.ndarray]:
+    p: NDArray[np.float64], d: NDArray[np.float64], lo: float, hi: float
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Parameter interval (t_enter, t_exit) where p + t*d lies strictly between lo and hi.
 
     For d == 0 the interval is (-inf, inf) when lo < p < hi and empty (inf, -inf) otherwise,
@@ -84,8 +85,8 @@ def _slab_open(
 
 
 def segments_cross_box(
-    p_xy: np.ndarray, q_xy: np.ndarray, box: Box, tol_m: float = DEFAULT_TOL_M
-) -> np.ndarray:
+    p_xy: ArrayLike, q_xy: ArrayLike, box: Box, tol_m: float = DEFAULT_TOL_M
+) -> NDArray[np.bool_]:
     """(M,) bool: segment p->q meets the open interior of `box` (Liang-Barsky slab test)."""
     p = np.asarray(p_xy, dtype=np.float64).reshape(-1, 2)
     q = np.asarray(q_xy, dtype=np.float64).reshape(-1, 2)
@@ -99,8 +100,8 @@ def segments_cross_box(
 
 
 def segments_cross_boxes(
-    p_xy: np.ndarray, q_xy: np.ndarray, boxes: Sequence[Box], tol_m: float = DEFAULT_TOL_M
-) -> np.ndarray:
+    p_xy: ArrayLike, q_xy: ArrayLike, boxes: Sequence[Box], tol_m: float = DEFAULT_TOL_M
+) -> NDArray[np.bool_]:
     """(M,) bool: segment p->q meets the open interior of at least one box."""
     p = np.asarray(p_xy, dtype=np.float64).reshape(-1, 2)
     q = np.asarray(q_xy, dtype=np.float64).reshape(-1, 2)
@@ -119,7 +120,7 @@ def segments_cross_boxes(
     return blocked
 
 
-def point_box_distance_m(xy_m: np.ndarray, box: Box) -> np.ndarray:
+def point_box_distance_m(xy_m: ArrayLike, box: Box) -> NDArray[np.float64]:
     """(N,) Euclidean distance from each point to the closed box (0 inside)."""
     xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
     dx = np.maximum(np.maximum(box.x_m - xy[:, 0], 0.0), xy[:, 0] - box.x_max_m)
@@ -127,7 +128,7 @@ def point_box_distance_m(xy_m: np.ndarray, box: Box) -> np.ndarray:
     return np.hypot(dx, dy)
 
 
-def point_segment_distance_m(xy_m: np.ndarray, p_xy: np.ndarray, q_xy: np.ndarray) -> np.ndarray:
+def point_segment_distance_m(xy_m: ArrayLike, p_xy: ArrayLike, q_xy: ArrayLike) -> NDArray[np.float64]:
     """(M,) distance from point xy[i] (or one point broadcast) to segment p[i]->q[i]."""
     xy = np.asarray(xy_m, dtype=np.float64)
     p = np.asarray(p_xy, dtype=np.float64).reshape(-1, 2)
@@ -138,12 +139,13 @@ def point_segment_distance_m(xy_m: np.ndarray, p_xy: np.ndarray, q_xy: np.ndarra
         t = np.einsum("ij,ij->i", xy - p, d) / len2
     t = np.where(len2 > 0, np.clip(t, 0.0, 1.0), 0.0)
     closest = p + t[:, None] * d
-    return np.hypot(*(xy - closest).T)
+    gap = xy - closest
+    return np.hypot(gap[:, 0], gap[:, 1])
 
 
 def segment_box_distance_m(
-    p_xy: np.ndarray, q_xy: np.ndarray, box: Box, tol_m: float = DEFAULT_TOL_M
-) -> np.ndarray:
+    p_xy: ArrayLike, q_xy: ArrayLike, box: Box, tol_m: float = DEFAULT_TOL_M
+) -> NDArray[np.float64]:
     """(M,) shortest distance between segment p->q and the solid box.
 
     Two disjoint convex sets in the plane are closest at a vertex of one of them, so when the
@@ -160,7 +162,7 @@ def segment_box_distance_m(
     return np.where(segments_cross_box(p, q, box, tol_m), 0.0, dist)
 
 
-def points_in_polygon(xy_m: np.ndarray, polygon: Sequence[tuple[float, float]]) -> np.ndarray:
+def points_in_polygon(xy_m: ArrayLike, polygon: Sequence[tuple[float, float]]) -> NDArray[np.bool_]:
     """(N,) bool, even-odd (crossing number) rule, vectorised over points.
 
     Points exactly on the boundary may fall either way; grid nodes sit at spacing/2 offsets,
@@ -172,7 +174,7 @@ def points_in_polygon(xy_m: np.ndarray, polygon: Sequence[tuple[float, float]]) 
         raise ValueError("a polygon needs at least 3 vertices")
     x, y = xy[:, 0], xy[:, 1]
     inside = np.zeros(len(xy), dtype=bool)
-    for (xa, ya), (xb, yb) in zip(poly, np.roll(poly, -1, axis=0)):
+    for (xa, ya), (xb, yb) in zip(poly, np.roll(poly, -1, axis=0), strict=True):
         # Edge straddles the horizontal ray's line (half-open rule avoids double counts).
         straddles = (ya > y) != (yb > y)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -195,7 +197,7 @@ def area_bounds_m(area: Area) -> tuple[float, float, float, float]:
             float(poly[:, 0].max()), float(poly[:, 1].max()))
 
 
-def points_in_area(xy_m: np.ndarray, area: Area) -> np.ndarray:
+def points_in_area(xy_m: ArrayLike, area: Area) -> NDArray[np.bool_]:
     """(N,) bool: inside the closed rectangle, or inside the polygon (even-odd rule)."""
     xy = np.asarray(xy_m, dtype=np.float64).reshape(-1, 2)
     if is_rectangle(area):
