@@ -22,6 +22,7 @@ from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 # Dual ascent makes progress only through ties (after alpha += eps, the new shorter chain costs
 # exactly as much as the old one in real arithmetic), so label costs a, b are treated as equal
@@ -44,8 +45,8 @@ class Chain:
         return len(self.nodes) - 1
 
 
-def _check_inputs(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int,
-                  max_hops: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _check_inputs(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int,
+                  max_hops: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
     indptr = np.asarray(indptr, dtype=np.int64)
     indices = np.asarray(indices, dtype=np.int64)
     w = np.asarray(w, dtype=np.float64)
@@ -61,10 +62,11 @@ def _check_inputs(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source
     return indptr, indices, w
 
 
-def chain_cost(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, nodes: tuple[int, ...]) -> float:
+def chain_cost(indptr: NDArray[np.int64], indices: NDArray[np.int64], w: NDArray[np.float64],
+               nodes: tuple[int, ...]) -> float:
     """Sum of w over the chain's edges, in chain order; ValueError if a hop is not an edge."""
     total = 0.0
-    for u, v in zip(nodes, nodes[1:]):
+    for u, v in zip(nodes, nodes[1:], strict=False):
         row = indices[indptr[u]:indptr[u + 1]]
         hits = np.flatnonzero(row == v)
         if hits.size == 0:
@@ -141,7 +143,7 @@ def _tree_path(pred: list[int], source: int, target: int, n: int) -> tuple[int, 
     return tuple(reversed(path))
 
 
-def dual_ascent_detailed(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int,
+def dual_ascent_detailed(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int,
                          target: int, max_hops: int, alpha0: float = 0.0) -> DualAscentOutcome:
     """Algorithm 1 with its reason for stopping. See `dual_ascent`."""
     indptr, indices, w = _check_inputs(indptr, indices, w, source, max_hops)
@@ -186,7 +188,7 @@ def dual_ascent_detailed(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray,
         alpha += max(eps, 0.0)  # eps >= 0 up to rounding: tree labels are optimal
 
 
-def dual_ascent(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int, target: int,
+def dual_ascent(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int, target: int,
                 max_hops: int, alpha0: float = 0.0) -> Chain | None:
     """The chapter's Algorithm 1: a chain with <= max_hops hops, or None when it fails.
 
@@ -224,11 +226,11 @@ class ChainTable:
 
     source: int
     max_hops: int
-    cost: np.ndarray  # (K+1, N) float64
-    pred: np.ndarray  # (K+1, N) int64
-    w_indptr: np.ndarray
-    w_indices: np.ndarray
-    w: np.ndarray
+    cost: NDArray[np.float64]  # (K+1, N)
+    pred: NDArray[np.int64]  # (K+1, N)
+    w_indptr: NDArray[np.int64]
+    w_indices: NDArray[np.int64]
+    w: NDArray[np.float64]
 
     def best_cost(self, target: int, k: int | None = None) -> float:
         return float(self.cost[self.max_hops if k is None else k, target])
@@ -252,7 +254,7 @@ class ChainTable:
         return Chain(path, chain_cost(self.w_indptr, self.w_indices, self.w, path))
 
 
-def exact_all(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int,
+def exact_all(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int,
               max_hops: int) -> ChainTable:
     """Layered Bellman-Ford: K rounds, round k reading only layer k-1.
 
@@ -296,7 +298,7 @@ def exact_all(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: in
     return ChainTable(source, max_hops, cost, pred, indptr, indices, w)
 
 
-def exact(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int, target: int,
+def exact(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int, target: int,
           max_hops: int) -> Chain | None:
     """The minimum-cost chain source -> target with <= max_hops hops (fewest hops on ties)."""
     if source == target:
@@ -309,9 +311,9 @@ def exact(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray, source: int, t
 # Reference
 
 
-def csr_to_networkx(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray) -> nx.DiGraph:
+def csr_to_networkx(indptr: NDArray[np.int64], indices: NDArray[np.int64], w: NDArray[np.float64]) -> nx.DiGraph[int]:
     """DiGraph with edge attribute `weight` (parallel edges keep the cheapest)."""
-    g = nx.DiGraph()
+    g: nx.DiGraph[int] = nx.DiGraph()
     n = len(indptr) - 1
     g.add_nodes_from(range(n))
     for u in range(n):
@@ -322,7 +324,7 @@ def csr_to_networkx(indptr: np.ndarray, indices: np.ndarray, w: np.ndarray) -> n
     return g
 
 
-def reference_networkx(g: nx.DiGraph, source: int, target: int, max_hops: int,
+def reference_networkx(g: nx.DiGraph[int], source: int, target: int, max_hops: int,
                        weight: str = "weight") -> Chain | None:
     """Plain Dijkstra over states (node, hops used), hops <= max_hops. Slow, obviously right.
 
