@@ -17,6 +17,7 @@ from typing import Literal, Protocol
 import networkx as nx
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from swarmctl.core.geometry import (
@@ -41,7 +42,9 @@ class CommModel(Protocol):
     @property
     def range_m(self) -> float: ...
 
-    def edge_costs(self, p_xy: np.ndarray, q_xy: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+    def edge_costs(
+        self, p_xy: NDArray[np.float64], q_xy: NDArray[np.float64], boxes: Sequence[Box]
+    ) -> NDArray[np.float64]:
         """(M,) nonnegative cost per link p[i] -> q[i]; links are in range and unblocked."""
         ...
 
@@ -70,7 +73,7 @@ class LinearCommModel:
         if self.penalty_reference not in ("segment", "midpoint"):
             raise ValueError("penalty_reference must be 'segment' or 'midpoint'")
 
-    def obstacle_counts(self, p_xy: np.ndarray, q_xy: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+    def obstacle_counts(self, p_xy: ArrayLike, q_xy: ArrayLike, boxes: Sequence[Box]) -> NDArray[np.int64]:
         """(M,) number of boxes within penalty_radius_m of each link."""
         p = np.asarray(p_xy, dtype=np.float64).reshape(-1, 2)
         q = np.asarray(q_xy, dtype=np.float64).reshape(-1, 2)
@@ -95,10 +98,10 @@ class LinearCommModel:
             counts[cand] += gap_m <= r
         return counts
 
-    def edge_costs(self, p_xy: np.ndarray, q_xy: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+    def edge_costs(self, p_xy: ArrayLike, q_xy: ArrayLike, boxes: Sequence[Box]) -> NDArray[np.float64]:
         p = np.asarray(p_xy, dtype=np.float64).reshape(-1, 2)
         q = np.asarray(q_xy, dtype=np.float64).reshape(-1, 2)
-        d_m = np.hypot(*(q - p).T)
+        d_m = np.hypot(q[:, 0] - p[:, 0], q[:, 1] - p[:, 1])
         return self.max_cost * d_m / self.range_m + self.obstacle_penalty * self.obstacle_counts(p, q, boxes)
 
 
@@ -110,16 +113,16 @@ class MapGraph:
     node n are positions indptr[n]:indptr[n+1], heads indices[...] sorted ascending.
     """
 
-    xy_m: np.ndarray  # (N, 2) float64 node positions
+    xy_m: NDArray[np.float64]  # (N, 2) node positions
     base: int  # node of the base station
-    indptr: np.ndarray  # (N+1,) int64
-    indices: np.ndarray  # (E,) int64 edge heads
-    c_comm: np.ndarray  # (E,) float64 communication cost per edge
+    indptr: NDArray[np.int64]  # (N+1,)
+    indices: NDArray[np.int64]  # (E,) edge heads
+    c_comm: NDArray[np.float64]  # (E,) communication cost per edge
     boxes: tuple[Box, ...]
     spacing_m: float
     range_m: float
-    hop_from_base: np.ndarray = field(init=False)  # (N,) int64, BFS hops over the comm graph
-    tails: np.ndarray = field(init=False)  # (E,) int64 edge tails (CSR rows expanded)
+    hop_from_base: NDArray[np.int64] = field(init=False)  # (N,) BFS hops over the comm graph
+    tails: NDArray[np.int64] = field(init=False)  # (E,) edge tails (CSR rows expanded)
     _tree: cKDTree = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -145,7 +148,7 @@ class MapGraph:
         """Positions in indices/c_comm of the edges leaving n."""
         return slice(int(self.indptr[n]), int(self.indptr[n + 1]))
 
-    def neighbors(self, n: int) -> np.ndarray:
+    def neighbors(self, n: int) -> NDArray[np.int64]:
         """Heads of the edges leaving n, ascending."""
         return self.indices[self.edge_slice(n)]
 
@@ -172,18 +175,18 @@ class MapGraph:
         """(N, N) sparse matrix of c_comm (all stored values > 0: no self loops)."""
         return sp.csr_matrix((self.c_comm, self.indices, self.indptr), shape=(self.n_nodes, self.n_nodes))
 
-    def to_networkx(self) -> nx.DiGraph:
+    def to_networkx(self) -> nx.DiGraph[int]:
         """A DiGraph for inspection and tests: node attr `pos`, `hop`; edge attr `c_comm`."""
-        g = nx.DiGraph()
+        g: nx.DiGraph[int] = nx.DiGraph()
         for n, (x, y) in enumerate(self.xy_m.tolist()):
             g.add_node(n, pos=(x, y), hop=int(self.hop_from_base[n]))
         g.add_weighted_edges_from(
-            zip(self.tails.tolist(), self.indices.tolist(), self.c_comm.tolist()), weight="c_comm"
+            zip(self.tails.tolist(), self.indices.tolist(), self.c_comm.tolist(), strict=True), weight="c_comm"
         )
         return g
 
 
-def bfs_hops(indptr: np.ndarray, indices: np.ndarray, source: int) -> np.ndarray:
+def bfs_hops(indptr: NDArray[np.int64], indices: NDArray[np.int64], source: int) -> NDArray[np.int64]:
     """(N,) hop distance from `source` over the CSR graph; -1 where unreachable.
 
     Level-synchronous BFS: one numpy step per level, so ~diameter Python iterations.
@@ -205,7 +208,7 @@ def bfs_hops(indptr: np.ndarray, indices: np.ndarray, source: int) -> np.ndarray
     return hops
 
 
-def grid_points_m(area: Area, spacing_m: float) -> np.ndarray:
+def grid_points_m(area: Area, spacing_m: float) -> NDArray[np.float64]:
     """Lattice spacing/2 + i*spacing (i integer) covering the area's bounding box, row-major
     from the south-west (y outer, x inner), filtered to the area.
 
@@ -274,7 +277,9 @@ def build_map_graph(
     )
 
 
-def _csr_order(n: int, tails: np.ndarray, heads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _csr_order(
+    n: int, tails: NDArray[np.int64], heads: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.intp]]:
     """indptr and the permutation that sorts edges by (tail, head)."""
     order = np.lexsort((heads, tails))
     indptr = np.zeros(n + 1, dtype=np.int64)
@@ -282,12 +287,14 @@ def _csr_order(n: int, tails: np.ndarray, heads: np.ndarray) -> tuple[np.ndarray
     return indptr, order
 
 
-def _csr_structure(n: int, tails: np.ndarray, heads: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _csr_structure(
+    n: int, tails: NDArray[np.int64], heads: NDArray[np.int64]
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
     indptr, order = _csr_order(n, tails, heads)
     return indptr, heads[order]
 
 
-def tether_lower_bound(hop_from_base: np.ndarray, k_uavs: int, min_visits: int = 1) -> int:
+def tether_lower_bound(hop_from_base: ArrayLike, k_uavs: int, min_visits: int = 1) -> int:
     """Rounds needed at least to visit every non-base node `min_visits` times with K UAVs.
 
     A chain base, n_1, ..., n_K has n_i at hop distance <= i from the base, so at most K-j+1
