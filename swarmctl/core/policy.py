@@ -24,11 +24,13 @@ chain of the available UAVs can reach (hop distance from the base <= pool size).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Protocol
+from typing import Protocol
 
 import numpy as np
 import scipy.sparse as sp
+from numpy.typing import NDArray
 from scipy.sparse.csgraph import dijkstra
 
 from .graph import MapGraph
@@ -39,8 +41,8 @@ __all__ = ["StepContext", "Policy", "ChapterPolicy", "DefaultPolicy", "make_poli
 @dataclass
 class StepContext:
     graph: MapGraph
-    counts: np.ndarray  # total visits per node (int)
-    targets: np.ndarray  # bool per node: a coverage target
+    counts: NDArray[np.int64]  # total visits per node
+    targets: NDArray[np.bool_]  # per node: a coverage target
     master_node: int
     max_hops: int  # UAVs in the chain pool
     rng: np.random.Generator
@@ -58,14 +60,14 @@ class Policy(Protocol):
     def spares(self, ctx: StepContext, occupied: list[int], n_spares: int) -> list[int]: ...
 
 
-def reachable_candidates(ctx: StepContext, origins: tuple[int, ...] = ()) -> np.ndarray:
+def reachable_candidates(ctx: StepContext, origins: tuple[int, ...] = ()) -> NDArray[np.int64]:
     """Nodes the master may step to: its neighbours (and those of `origins`), minus the base,
     within the pool's reach."""
     g = ctx.graph
     starts = (ctx.master_node,) + tuple(origins)
     nbrs = np.unique(np.concatenate([np.asarray(g.neighbors(n), dtype=np.int64) for n in starts]))
     ok = (nbrs != g.base) & (g.hop_from_base[nbrs] <= ctx.max_hops)
-    cands = nbrs[ok]
+    cands: NDArray[np.int64] = nbrs[ok]
     if cands.size:
         return cands
     # Stranded (the pool shrank under a far master): retreat to the nearest node still in reach.
@@ -73,13 +75,15 @@ def reachable_candidates(ctx: StepContext, origins: tuple[int, ...] = ()) -> np.
     if reach.size == 0:
         return np.asarray([ctx.master_node], dtype=np.int64)
     d = np.linalg.norm(g.xy_m[reach] - g.xy_m[ctx.master_node], axis=1)
-    return reach[d == d.min()]
+    # numpy's stubs type a comparison with a reduction as Any; the annotation keeps the dtype
+    nearest: NDArray[np.int64] = reach[d == d.min()]
+    return nearest
 
 
 _FAR_SCALE = 10**9  # > any distance in cm on maps up to 10,000 km: count dominates the key
 
 
-def _draw(rng: np.random.Generator, options: np.ndarray) -> int:
+def _draw(rng: np.random.Generator, options: NDArray[np.int64]) -> int:
     return int(options[0]) if options.size == 1 else int(rng.choice(options))
 
 
@@ -101,20 +105,22 @@ class DefaultPolicy:
     # the master role passes to the UAV nearest the chosen node (the role is only logical)
     hands_on_master = True
 
-    def _wanted(self, ctx: StepContext) -> np.ndarray:
+    def _wanted(self, ctx: StepContext) -> NDArray[np.bool_]:
         """Nodes at the lowest visit level among coverage targets (the ones worth a visit now)."""
         # only targets the current pool can reach: a shrunk pool must not chase the unreachable
         mask = ctx.targets & (ctx.graph.hop_from_base <= ctx.max_hops)
         if not mask.any():
             return mask
-        return mask & (ctx.counts == ctx.counts[mask].min())
+        lowest: NDArray[np.bool_] = mask & (ctx.counts == ctx.counts[mask].min())
+        return lowest
 
     @staticmethod
-    def _far_cm(g: MapGraph) -> np.ndarray:
+    def _far_cm(g: MapGraph) -> NDArray[np.int64]:
         """Whole centimetres from the base: an integer key, so ties are exact, not float noise."""
-        return np.round(np.linalg.norm(g.xy_m - g.xy_m[g.base], axis=1) * 100).astype(np.int64)
+        far_cm: NDArray[np.int64] = np.round(np.linalg.norm(g.xy_m - g.xy_m[g.base], axis=1) * 100).astype(np.int64)
+        return far_cm
 
-    def _grow(self, ctx: StepContext, occupied: list[int], n_spares: int, far_cm: np.ndarray) -> list[int]:
+    def _grow(self, ctx: StepContext, occupied: list[int], n_spares: int, far_cm: NDArray[np.int64]) -> list[int]:
         g = ctx.graph
         taken = set(occupied)
         taken.add(g.base)
@@ -143,7 +149,7 @@ class DefaultPolicy:
         wanted = self._wanted(ctx)
         far_cm = self._far_cm(g)
         dist = self._frontier_distance(ctx, wanted)
-        best_key: tuple | None = None
+        best_key: tuple[int, float, int] | None = None
         best: list[int] = []
         for c in cands.tolist():
             chain = ctx.chain_to(c)
@@ -162,7 +168,7 @@ class DefaultPolicy:
             return int(cands[0])
         return _draw(ctx.rng, np.asarray(best, dtype=np.int64))
 
-    def _frontier_distance(self, ctx: StepContext, wanted: np.ndarray) -> np.ndarray:
+    def _frontier_distance(self, ctx: StepContext, wanted: NDArray[np.bool_]) -> NDArray[np.float64]:
         """Hops from each node to the nearest wanted node, moving only where the master may go
         (within the pool's reach, never through the base); elsewhere n_nodes."""
         g = ctx.graph
@@ -183,7 +189,7 @@ class DefaultPolicy:
         return picks + [ctx.graph.base] * (n_spares - len(picks))
 
 
-POLICIES: dict[str, type] = {"chapter": ChapterPolicy, "default": DefaultPolicy}
+POLICIES: dict[str, Callable[[], Policy]] = {"chapter": ChapterPolicy, "default": DefaultPolicy}
 
 
 def make_policy(name: str) -> Policy:
