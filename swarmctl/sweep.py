@@ -6,6 +6,7 @@ import statistics
 import sys
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import TextIO
 
@@ -83,7 +84,9 @@ def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, progress: boo
 def write_plots(mission: Mission, spec: SweepSpec, results: list[SimResult]) -> list[Path]:
     from .report.plots import chain_cost_plot, visit_heatmap
 
-    spec.plots.mkdir(parents=True, exist_ok=True)  # type: ignore[union-attr]
+    plots = spec.plots
+    assert plots is not None  # run_sweep calls this only when plots are asked for
+    plots.mkdir(parents=True, exist_ok=True)
     written: list[Path] = []
     first_seed = spec.seeds[0]
     for r in results:
@@ -94,20 +97,25 @@ def write_plots(mission: Mission, spec: SweepSpec, results: list[SimResult]) -> 
         goal = spec.min_visits or mission.coverage.min_visits
         state = "covered" if r.covered else "NOT covered"
         written.append(visit_heatmap(
-            world.graph, r.counts, spec.plots / f"visits-{tag}.png",  # type: ignore[operator]
+            world.graph, r.counts, plots / f"visits-{tag}.png",
             f"{mission.name}: visits, beta={r.beta:g}, {spec.policy}, {r.rounds} rounds ({state}, goal {goal})"))
         written.append(chain_cost_plot(
-            r.comm_costs, spec.plots / f"chain-cost-{tag}.png",  # type: ignore[operator]
+            r.comm_costs, plots / f"chain-cost-{tag}.png",
             f"{mission.name}: chain cost per round, beta={r.beta:g}, {spec.policy}"))
     return written
 
 
-def summarise(results: list[SimResult]) -> list[dict]:
+def _median(rs: list[SimResult], key: str) -> float:
+    m: float = statistics.median(getattr(r, key) for r in rs)
+    return m
+
+
+def summarise(results: list[SimResult]) -> list[dict[str, float]]:
     """One row per beta: medians over seeds (covered: the fraction of seeds that reached coverage)."""
-    rows = []
+    rows: list[dict[str, float]] = []
     for beta in dict.fromkeys(r.beta for r in results):
         rs = [r for r in results if r.beta == beta]
-        med = lambda key: statistics.median(getattr(r, key) for r in rs)  # noqa: E731
+        med = partial(_median, rs)
         rows.append({
             "beta": beta, "runs": len(rs), "rounds": med("rounds"),
             "covered": sum(r.covered for r in rs) / len(rs),
