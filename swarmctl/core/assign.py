@@ -8,13 +8,14 @@ so the swarm spends the least flight time rearranging. Ties resolve by mission o
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 __all__ = ["assign_nodes"]
 
 
 def assign_nodes(
-    xy_m: np.ndarray,
+    xy_m: NDArray[np.float64],
     uav_nodes: dict[str, int],
     master: str,
     master_node: int,
@@ -33,6 +34,6 @@ def assign_nodes(
     there = xy_m[nodes]
     cost = np.linalg.norm(here[:, None, :] - there[None, :, :], axis=2)
     rows, cols = linear_sum_assignment(cost)
-    for r, c in zip(rows, cols):
+    for r, c in zip(rows, cols, strict=True):
         out[others[r]] = int(nodes[c])
     return out

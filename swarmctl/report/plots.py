@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Sequence
 
 import matplotlib
 
@@ -28,7 +28,7 @@ def visit_heatmap(graph: MapGraph, counts: Sequence[int], path: Path, title: str
                     s=(s * 6.5) ** 2 / 25, zorder=2)
     bx, by = graph.xy_m[graph.base]
     ax.plot([bx], [by], marker="*", color="red", markersize=14, zorder=3, label="base")
-    for (x, y), c in zip(graph.xy_m, counts_a):
+    for (x, y), c in zip(graph.xy_m, counts_a, strict=True):
         ax.text(x, y, str(int(c)), ha="center", va="center", fontsize=6, color="white", zorder=4)
     ax.set_aspect("equal")
     ax.set_xlabel("x_m (east)")
