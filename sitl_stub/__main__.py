@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import asyncio
+import dataclasses
 import json
 import signal
 import sys
@@ -36,14 +36,20 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--base-port", type=int, default=14540, help="vehicle i sends to UDP 127.0.0.1:BASE_PORT+i")
     parser.add_argument("--sysid-start", type=int, default=1, help="vehicle i has MAVLink sysid SYSID_START+i")
     parser.add_argument("--home", type=_home, default=DEFAULT_HOME, help="LAT,LON,ALT of vehicle 0 (AMSL metres)")
-    parser.add_argument("--spacing-m", type=float, default=2.0, help="vehicles stand this far apart, in a row to the east")
-    parser.add_argument("--speed-factor", type=float, default=1.0, help="physics and battery run this much faster than wall time")
-    parser.add_argument("--battery-endurance-s", type=float, default=1200.0, help="hover time on a full battery (simulated s)")
-    parser.add_argument("--gps-noise-m", type=float, default=0.0, help="1-sigma GPS position noise in metres (0: exact)")
+    parser.add_argument("--spacing-m", type=float, default=2.0,
+                        help="vehicles stand this far apart, in a row to the east")
+    parser.add_argument("--speed-factor", type=float, default=1.0,
+                        help="physics and battery run this much faster than wall time")
+    parser.add_argument("--battery-endurance-s", type=float, default=1200.0,
+                        help="hover time on a full battery (simulated s)")
+    parser.add_argument("--gps-noise-m", type=float, default=0.0,
+                        help="1-sigma GPS position noise in metres (0: exact)")
     parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise")
-    parser.add_argument("--param", type=_param, action="append", default=[], help="PX4 parameter override NAME=VALUE (repeatable)")
+    parser.add_argument("--param", type=_param, action="append", default=[],
+                        help="PX4 parameter override NAME=VALUE (repeatable)")
     parser.add_argument("--control-port", type=int, default=None, help="UDP port on 127.0.0.1 for JSON fault requests")
-    parser.add_argument("--faults", type=Path, default=None, help="YAML/JSON file: a list of faults, or {faults: [...]}")
+    parser.add_argument("--faults", type=Path, default=None,
+                        help="YAML/JSON file: a list of faults, or {faults: [...]}")
     return parser
 
 
@@ -63,7 +69,9 @@ def load_faults(path: Path) -> list[dict[str, Any]]:
 
 
 async def run(args: argparse.Namespace) -> int:
-    specs = grid_specs(args.count, args.base_port, args.sysid_start, args.home, args.spacing_m, args.battery_endurance_s)
+    specs = grid_specs(
+        args.count, args.base_port, args.sysid_start, args.home, args.spacing_m, args.battery_endurance_s
+    )
     if args.param:
         overrides = dict(args.param)
         specs = [dataclasses.replace(s, params=overrides) for s in specs]

@@ -297,7 +297,8 @@ class Commander:
         self.rtl_alt_m = max(s.z_m, self.home.z_m + self.params["RTL_RETURN_ALT"])
         self.xy_speed_m_s = None
         self.target = Target(s.x_m, s.y_m, self.rtl_alt_m, s.yaw_rad)
-        self._say(Severity.INFO, "RTL: start return at %d m (%d m above destination)" % (round(s.z_m), round(self.rtl_alt_m - self.home.z_m)))
+        self._say(Severity.INFO, f"RTL: start return at {round(s.z_m):d} m "
+                                 f"({round(self.rtl_alt_m - self.home.z_m):d} m above destination)")
 
     def _enter_land(self) -> None:
         s = self.kin.state
@@ -330,7 +331,8 @@ class Commander:
                 self.rtl_phase = RtlPhase.RETURN
                 self.target = Target(self.home.x_m, self.home.y_m, self.rtl_alt_m, s.yaw_rad)
             elif self.rtl_phase == RtlPhase.RETURN:
-                if math.hypot(s.x_m - self.home.x_m, s.y_m - self.home.y_m) < _HOME_REACHED_M and s.ground_speed_m_s < 0.3:
+                at_home = math.hypot(s.x_m - self.home.x_m, s.y_m - self.home.y_m) < _HOME_REACHED_M
+                if at_home and s.ground_speed_m_s < 0.3:
                     self.rtl_phase = RtlPhase.LAND
                     self._say(Severity.INFO, "RTL: land at destination")
         if self.in_air:
@@ -366,7 +368,10 @@ class Commander:
 
     def _update_battery(self) -> None:
         level = battery_level(
-            self.battery.remaining, self.params["BAT_LOW_THR"], self.params["BAT_CRIT_THR"], self.params["BAT_EMERGEN_THR"]
+            self.battery.remaining,
+            self.params["BAT_LOW_THR"],
+            self.params["BAT_CRIT_THR"],
+            self.params["BAT_EMERGEN_THR"],
         )
         if level == self.battery_level:
             return

@@ -47,7 +47,8 @@ def handle_request(fleet: Fleet, request: Any) -> dict[str, Any]:
         if op == "state":
             if "sysid" in fields:
                 return {"ok": True, "vehicle": truth_to_json(fleet.state(int(fields["sysid"])))}
-            return {"ok": True, "mission_time_s": fleet.mission_time_s(), "vehicles": [truth_to_json(t) for t in fleet.states()]}
+            vehicles = [truth_to_json(t) for t in fleet.states()]
+            return {"ok": True, "mission_time_s": fleet.mission_time_s(), "vehicles": vehicles}
         raise ValueError(f"unknown op {op!r}; expected fault, clear or state")
     except (KeyError, TypeError, ValueError) as exc:
         return {"ok": False, "error": str(exc) or type(exc).__name__}
@@ -59,7 +60,7 @@ class ControlChannel(asyncio.DatagramProtocol):
         self._transport: asyncio.DatagramTransport | None = None
 
     @classmethod
-    async def open(cls, fleet: Fleet, port: int, host: str = "127.0.0.1") -> "ControlChannel":
+    async def open(cls, fleet: Fleet, port: int, host: str = "127.0.0.1") -> ControlChannel:
         loop = asyncio.get_running_loop()
         _, protocol = await loop.create_datagram_endpoint(lambda: cls(fleet), local_addr=(host, port))
         return protocol

@@ -24,7 +24,8 @@ from enum import Enum
 from typing import Any
 
 
-class FaultKind(str, Enum):
+# Not StrEnum: that would change str() and format() of a member (public API) from "FaultKind.CRASH" to "crash".
+class FaultKind(str, Enum):  # noqa: UP042
     LINK_LOSS = "link_loss"
     CRASH = "crash"
     FREEZE = "freeze"
@@ -74,7 +75,8 @@ def parse_fault(raw: Mapping[str, Any], sysid_for_uav: Mapping[Any, int]) -> Fau
         sysid = int(raw["sysid"])
     elif "uav" in raw:
         if raw["uav"] not in sysid_for_uav:
-            raise ValueError(f"fault names uav {raw['uav']!r}, which is not in the fleet {sorted(map(str, sysid_for_uav))}")
+            fleet = sorted(map(str, sysid_for_uav))
+            raise ValueError(f"fault names uav {raw['uav']!r}, which is not in the fleet {fleet}")
         sysid = sysid_for_uav[raw["uav"]]
     else:
         raise ValueError("fault needs a sysid or a uav")

@@ -126,7 +126,8 @@ class Fleet:
         for vehicle in self.vehicles.values():
             vehicle.sync_clock()
         for spec in self.specs:
-            self._endpoints[spec.sysid] = await VehicleEndpoint.open(self.vehicles[spec.sysid], (spec.gcs_host, spec.gcs_port))
+            gcs = (spec.gcs_host, spec.gcs_port)
+            self._endpoints[spec.sysid] = await VehicleEndpoint.open(self.vehicles[spec.sysid], gcs)
         self._task = asyncio.create_task(self._run(), name="sitl_stub.fleet")
 
     async def stop(self) -> None:
@@ -141,7 +142,7 @@ class Fleet:
             endpoint.close()
         self._endpoints.clear()
 
-    async def __aenter__(self) -> "Fleet":
+    async def __aenter__(self) -> Fleet:
         await self.start()
         return self
 
@@ -211,7 +212,8 @@ class Fleet:
     ) -> Fault:
         """Start a fault now. duration_s is in mission (simulated) seconds; None lasts until clear()."""
         fault = Fault(
-            FaultKind(kind), sysid, self.clock.sim_s(), duration_s=duration_s, percent=percent, direction=direction, mode=mode
+            FaultKind(kind), sysid, self.clock.sim_s(),
+            duration_s=duration_s, percent=percent, direction=direction, mode=mode,
         )
         self._vehicle_for(fault).inject(fault)
         return fault

@@ -29,7 +29,7 @@ class VehicleEndpoint(asyncio.DatagramProtocol):
         self.received_datagrams = 0
 
     @classmethod
-    async def open(cls, vehicle: Vehicle, gcs_address: Address, bind_host: str = "127.0.0.1") -> "VehicleEndpoint":
+    async def open(cls, vehicle: Vehicle, gcs_address: Address, bind_host: str = "127.0.0.1") -> VehicleEndpoint:
         loop = asyncio.get_running_loop()
         _, protocol = await loop.create_datagram_endpoint(lambda: cls(vehicle, gcs_address), local_addr=(bind_host, 0))
         return protocol

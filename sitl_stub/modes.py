@@ -27,7 +27,7 @@ class FlightMode(Enum):
         return main_mode << 16 | sub_mode << 24
 
     @classmethod
-    def from_main_sub(cls, main_mode: int, sub_mode: int) -> "FlightMode | None":
+    def from_main_sub(cls, main_mode: int, sub_mode: int) -> FlightMode | None:
         for mode in cls:
             if mode.value == (main_mode, sub_mode):
                 return mode

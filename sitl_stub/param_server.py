@@ -14,7 +14,11 @@ class ParamServer:
         definition = self.store.definition(name)
         assert definition is not None
         return ParamValue(
-            name, encode_bytewise(self.store[name], definition.type), int(definition.type), self.store.count, self.store.index_of(name)
+            name,
+            encode_bytewise(self.store[name], definition.type),
+            int(definition.type),
+            self.store.count,
+            self.store.index_of(name),
         )
 
     def on_read(self, msg: ParamRequestRead) -> list[ParamValue]:

@@ -85,7 +85,8 @@ def _global_position(s: Snapshot) -> Outgoing | None:
     if not s.gps_ok:
         return None
     return GlobalPositionInt(
-        s.time_boot_ms, s.lat_deg, s.lon_deg, s.alt_amsl_m, s.relative_alt_m, s.vn_m_s, s.ve_m_s, s.vd_m_s, math.degrees(s.yaw_rad)
+        s.time_boot_ms, s.lat_deg, s.lon_deg, s.alt_amsl_m, s.relative_alt_m,
+        s.vn_m_s, s.ve_m_s, s.vd_m_s, math.degrees(s.yaw_rad),
     )
 
 
@@ -158,7 +159,9 @@ class StreamSchedule:
 
     def __init__(self, now_wall_s: float, phase_s: float = 0.0) -> None:
         self._interval_s: dict[int, float | None] = {m: 1.0 / hz for m, hz in DEFAULT_RATES_HZ.items()}
-        self._due_s: dict[int, float] = {m: now_wall_s + (phase_s % iv if iv else 0.0) for m, iv in self._interval_s.items() if iv}
+        self._due_s: dict[int, float] = {
+            m: now_wall_s + (phase_s % iv if iv else 0.0) for m, iv in self._interval_s.items() if iv
+        }
 
     def set_interval(self, msg_id: int, interval_us: float, now_wall_s: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, >0 microseconds. False if unknown."""
@@ -204,13 +207,17 @@ class GpsNoise:
         self._tau_s = correlation_s
         self.offset_m = (0.0, 0.0, 0.0)
         if sigma_m > 0:
-            self.offset_m = (self._rng.gauss(0, sigma_m), self._rng.gauss(0, sigma_m), self._rng.gauss(0, 1.5 * sigma_m))
+            gauss = self._rng.gauss
+            self.offset_m = (gauss(0, sigma_m), gauss(0, sigma_m), gauss(0, 1.5 * sigma_m))
 
     def advance(self, dt_s: float) -> tuple[float, float, float]:
         if self.sigma_m <= 0 or dt_s <= 0:
             return self.offset_m
         decay = math.exp(-dt_s / self._tau_s)
         spread = math.sqrt(1.0 - decay * decay)
-        sigmas = (self.sigma_m, self.sigma_m, 1.5 * self.sigma_m)
-        self.offset_m = tuple(o * decay + s * spread * self._rng.gauss(0, 1) for o, s in zip(self.offset_m, sigmas))  # type: ignore[assignment]
+        (ox, oy, oz), gauss = self.offset_m, self._rng.gauss
+        sx, sy, sz = self.sigma_m, self.sigma_m, 1.5 * self.sigma_m
+        # x, y, z in this order: the draws must come off the seeded generator as before
+        self.offset_m = (ox * decay + sx * spread * gauss(0, 1), oy * decay + sy * spread * gauss(0, 1),
+                         oz * decay + sz * spread * gauss(0, 1))
         return self.offset_m

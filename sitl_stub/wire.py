@@ -244,7 +244,8 @@ def _enc_ext_sys_state(mav: Any, m: ExtendedSysState) -> Any:
 
 def _enc_sys_status(mav: Any, m: SysStatus) -> Any:
     return mav.sys_status_encode(
-        m.sensors_present, m.sensors_enabled, m.sensors_health, 100, m.voltage_mv, m.current_ca, m.remaining_pct, 0, 0, 0, 0, 0, 0
+        m.sensors_present, m.sensors_enabled, m.sensors_health, 100, m.voltage_mv, m.current_ca, m.remaining_pct,
+        0, 0, 0, 0, 0, 0,
     )
 
 
@@ -278,7 +279,9 @@ def _enc_home(mav: Any, m: HomePosition) -> Any:
 
 def _enc_autopilot_version(mav: Any, m: AutopilotVersion) -> Any:
     zeros8 = [0] * 8
-    return mav.autopilot_version_encode(m.capabilities, m.flight_sw_version, 0, 0, 0, zeros8, zeros8, zeros8, 0, 0, m.uid)
+    return mav.autopilot_version_encode(
+        m.capabilities, m.flight_sw_version, 0, 0, 0, zeros8, zeros8, zeros8, 0, 0, m.uid
+    )
 
 
 _ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
