@@ -31,7 +31,7 @@ def test_exact_matches_reference_on_every_target(paper, k):
             continue
         assert got.cost == pytest.approx(ref.cost, rel=1e-12)
         assert got.hops <= k and len(set(got.nodes)) == len(got.nodes)
-        assert all(g.has_edge(a, b) for a, b in zip(got.nodes, got.nodes[1:]))
+        assert all(g.has_edge(a, b) for a, b in zip(got.nodes, got.nodes[1:], strict=False))
         assert exact(g.indptr, g.indices, w, g.base, t, k) == got
 
 

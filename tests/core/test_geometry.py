@@ -74,7 +74,7 @@ def test_segments_cross_boxes_vectorised_matches_scalar():
     p = rng.uniform(-1, 8, (500, 2))
     q = rng.uniform(-1, 8, (500, 2))
     got = segments_cross_boxes(p, q, boxes)
-    want = np.array([any(cross(a, b, box) for box in boxes) for a, b in zip(p, q)])
+    want = np.array([any(cross(a, b, box) for box in boxes) for a, b in zip(p, q, strict=True)])
     assert (got == want).all()
     assert got.any() and not got.all()
 

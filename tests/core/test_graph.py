@@ -43,7 +43,7 @@ def test_edges_in_range_exactly_both_ways_no_self_loops():
     # Interior node: all offsets (dx, dy) in 5 m units with 25 (dx^2+dy^2) <= 144.
     offsets = [(i, j) for i in range(-2, 3) for j in range(-2, 3) if (i, j) != (0, 0) and 25 * (i * i + j * j) <= 144]
     assert len(g.neighbors(g.base)) == len(offsets) == 20
-    for u, v in zip(g.tails.tolist(), g.indices.tolist()):
+    for u, v in zip(g.tails.tolist(), g.indices.tolist(), strict=True):
         assert g.has_edge(v, u)
     assert not g.has_edge(0, 0) and not g.has_edge(0, 195)
     with pytest.raises(KeyError):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from collections import Counter
+from itertools import pairwise
 
 import numpy as np
 import pytest
@@ -25,7 +26,7 @@ def check_plan(planner: RoundPlanner, plan) -> None:
     assert plan.master in pool
     assert plan.chain[0] == g.base
     assert plan.chain[-1] == plan.master_node
-    assert all(g.has_edge(a, b) for a, b in zip(plan.chain, plan.chain[1:]))
+    assert all(g.has_edge(a, b) for a, b in pairwise(plan.chain))
     assert 1 <= len(plan.chain) - 1 <= len(pool)
     assert g.hop_from_base[plan.master_node] <= len(pool)
     assert plan.master_node != g.base
@@ -42,9 +43,9 @@ def check_plan(planner: RoundPlanner, plan) -> None:
         assert u in planner.busy and plan.assignment[u] == planner.busy[u].node
     # total cost: c_comm + beta * count before the round, over the chain's edges
     counts = planner.counts.cost_counts()
-    want = sum(g.edge_cost(a, b) + planner.config.beta * counts[b] for a, b in zip(plan.chain, plan.chain[1:]))
+    want = sum(g.edge_cost(a, b) + planner.config.beta * counts[b] for a, b in pairwise(plan.chain))
     assert plan.total_cost == pytest.approx(want)
-    assert plan.comm_cost == pytest.approx(sum(g.edge_cost(a, b) for a, b in zip(plan.chain, plan.chain[1:])))
+    assert plan.comm_cost == pytest.approx(sum(g.edge_cost(a, b) for a, b in pairwise(plan.chain)))
 
 
 def step(planner: RoundPlanner, reached=None):
@@ -241,7 +242,7 @@ def test_normalise_and_window_cost_terms_reach_the_chain(normalise, window):
         if normalise:
             c = np.maximum(c - c[p.counts.targets()].min(), 0)
             c[GRID.base] = 0
-        want = sum(GRID.edge_cost(a, b) + 2.0 * c[b] for a, b in zip(plan.chain, plan.chain[1:]))
+        want = sum(GRID.edge_cost(a, b) + 2.0 * c[b] for a, b in pairwise(plan.chain))
         assert plan.total_cost == pytest.approx(want)
         out = p.commit(plan, dict(plan.assignment))
         history.append(out.visits)
