@@ -77,8 +77,9 @@ class Tally:
         if sub:
             g = np.array(self.gaps)
             fin = g[np.isfinite(g)]
+            zero_opt = f"  (+{len(g) - len(fin)} vs a 0-cost optimum)" if len(fin) < len(g) else ""
             print(f"   gap median {100 * np.median(fin):.1f}%  mean {100 * fin.mean():.1f}%  "
-                  f"max {100 * fin.max():.1f}%" + (f"  (+{len(g) - len(fin)} vs a 0-cost optimum)" if len(fin) < len(g) else ""))
+                  f"max {100 * fin.max():.1f}%" + zero_opt)
         else:
             print()
         print(f"  failed      {fail:7d}  {100 * fail / self.cases:6.2f}%   reasons {dict(self.fails)}")

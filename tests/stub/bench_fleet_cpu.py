@@ -37,7 +37,8 @@ async def main() -> None:
     args = parser.parse_args()
     base = consecutive_free_ports(free_udp_ports, args.count, tries=500)
     stub = subprocess.Popen(
-        [sys.executable, "-m", "sitl_stub", "--count", str(args.count), "--base-port", str(base), "--speed-factor", str(args.speed_factor)],
+        [sys.executable, "-m", "sitl_stub", "--count", str(args.count), "--base-port", str(base),
+         "--speed-factor", str(args.speed_factor)],
         cwd=Path(__file__).resolve().parents[2],
     )
     try:
@@ -56,15 +57,18 @@ async def main() -> None:
             homes = await asyncio.gather(*(bounded(d.telemetry.home(), 20) for d in drones.values()))
             await asyncio.gather(
                 *(
-                    bounded(d.action.goto_location(*offset_deg(h.latitude_deg, h.longitude_deg, 200.0, 0.0), h.absolute_altitude_m + 10.0, 0.0), 20)
-                    for d, h in zip(drones.values(), homes)
+                    bounded(d.action.goto_location(
+                        *offset_deg(h.latitude_deg, h.longitude_deg, 200.0, 0.0), h.absolute_altitude_m + 10.0, 0.0
+                    ), 20)
+                    for d, h in zip(drones.values(), homes, strict=True)
                 )
             )
             c0, t0 = cpu_s(stub.pid), time.monotonic()
             await asyncio.sleep(args.seconds)
             used = cpu_s(stub.pid) - c0
             wall = time.monotonic() - t0
-            print(f"stub flying {len(drones)} vehicles with a MAVSDK GCS: {used / wall * 100:.1f}% of one core over {wall:.1f} s")
+            print(f"stub flying {len(drones)} vehicles with a MAVSDK GCS: "
+                  f"{used / wall * 100:.1f}% of one core over {wall:.1f} s")
             positions = await asyncio.gather(*(bounded(d.telemetry.position(), 20) for d in drones.values()))
             airborne = sum(1 for p in positions if p.relative_altitude_m > 9.0)
             print(f"{airborne}/{len(drones)} vehicles at 10 m")

@@ -16,7 +16,9 @@ ORIGIN = GeoOrigin(47.397742, 8.545594, 488.0)
 
 
 class Harness:
-    def __init__(self, speed_factor: float = 1.0, sysid: int = 1, gcs_heartbeats: bool = True, **config: object) -> None:
+    def __init__(
+        self, speed_factor: float = 1.0, sysid: int = 1, gcs_heartbeats: bool = True, **config: object
+    ) -> None:
         self.clock = FakeClock(speed_factor)
         self.vehicle = Vehicle(VehicleConfig(sysid=sysid, origin=ORIGIN, **config), self.clock)  # type: ignore[arg-type]
         self.sysid = sysid

@@ -45,7 +45,9 @@ class GroundStation:
 
 
 @contextlib.asynccontextmanager
-async def ground_station(ports: list[int], expect: int | None = None, timeout_s: float = 5.0) -> AsyncIterator[GroundStation]:
+async def ground_station(
+    ports: list[int], expect: int | None = None, timeout_s: float = 5.0
+) -> AsyncIterator[GroundStation]:
     """A Mavsdk instance with one udpin connection per port; yields once `expect` systems are found."""
     loop = asyncio.get_running_loop()
     # MAVSDK's blocking calls run in the default executor: size it to the fleet (see the notes).
@@ -95,7 +97,7 @@ async def first(stream: Callable[[], object], predicate: Callable[[T], bool], ti
 
     try:
         return await asyncio.wait_for(scan(), timeout_s)
-    except asyncio.TimeoutError:
+    except TimeoutError:
         raise AssertionError(f"timed out after {timeout_s} s waiting for: {what}") from None
 
 

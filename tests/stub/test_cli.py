@@ -46,7 +46,8 @@ def test_cli_runs_vehicles_takes_control_requests_and_exits_0_on_sigint(udp_port
     proc = subprocess.Popen(
         [
             sys.executable, "-m", "sitl_stub", "--count", "2", "--base-port", str(base), "--sysid-start", "10",
-            "--home", "47.0,8.0,500", "--speed-factor", "10", "--control-port", str(control_port), "--faults", str(faults),
+            "--home", "47.0,8.0,500", "--speed-factor", "10", "--control-port", str(control_port),
+            "--faults", str(faults),
         ],
         cwd=REPO,
         stderr=subprocess.PIPE,
@@ -81,5 +82,8 @@ def test_cli_runs_vehicles_takes_control_requests_and_exits_0_on_sigint(udp_port
 
 
 def test_cli_rejects_bad_arguments() -> None:
-    result = subprocess.run([sys.executable, "-m", "sitl_stub", "--count", "1", "--home", "x"], cwd=REPO, capture_output=True, text=True, timeout=20)
+    result = subprocess.run(
+        [sys.executable, "-m", "sitl_stub", "--count", "1", "--home", "x"],
+        cwd=REPO, capture_output=True, text=True, timeout=20,
+    )
     assert result.returncode == 2 and "LAT,LON,ALT" in result.stderr

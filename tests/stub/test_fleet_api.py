@@ -30,7 +30,10 @@ def test_fault_parsing_by_uav_and_validation() -> None:
     fault = parse_fault({"uav": "u2", "at_s": 30, "kind": "battery", "percent": 12}, {"u2": 7})
     assert fault == Fault(FaultKind.BATTERY, 7, at_s=30.0, percent=12.0)
     # A mission file's fault as pydantic dumps it: unset fields present as None.
-    dumped = {"uav": "u2", "at_s": 5.0, "kind": "link_loss", "duration_s": 0.0, "percent": None, "direction": "uplink", "mode": "nack"}
+    dumped = {
+        "uav": "u2", "at_s": 5.0, "kind": "link_loss", "duration_s": 0.0, "percent": None,
+        "direction": "uplink", "mode": "nack",
+    }
     assert parse_fault(dumped, {"u2": 7}).direction == "uplink"
     with pytest.raises(ValueError, match="kind must be one of"):
         parse_fault({"sysid": 1, "kind": "meteor"}, {})

@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import time
 
-import pytest
 from mavsdk.asyncio.plugins.telemetry import LandedState
 
 from sitl_stub import Fleet, grid_specs
@@ -20,14 +19,18 @@ async def fly_fleet(ports: list[int], speed_factor: float) -> None:
             discovered_s = time.monotonic() - start_s
             assert sorted(drones) == fleet.sysids, "every sysid once: no merged or missing systems"
             assert discovered_s < 2.0
-            await asyncio.gather(*(bounded(d.action.set_takeoff_altitude(8.0 + d.sysid % 3), 10) for d in drones.values()))
+            await asyncio.gather(
+                *(bounded(d.action.set_takeoff_altitude(8.0 + d.sysid % 3), 10) for d in drones.values())
+            )
             await asyncio.gather(*(bounded(d.action.arm(), 10) for d in drones.values()))
             await asyncio.gather(*(bounded(d.action.takeoff(), 10) for d in drones.values()))
 
             async def fly(d) -> None:  # type: ignore[no-untyped-def]
                 home = await first(d.telemetry.subscribe_home, lambda h: True, 5, "home")
                 alt_m = 8.0 + d.sysid % 3
-                await first(d.telemetry.subscribe_position, lambda p: p.relative_altitude_m > alt_m - 0.2, 10, "takeoff")
+                await first(
+                    d.telemetry.subscribe_position, lambda p: p.relative_altitude_m > alt_m - 0.2, 10, "takeoff"
+                )
                 # Each vehicle its own target, fanned out so their paths differ.
                 target = offset_deg(home.latitude_deg, home.longitude_deg, 20.0 + 2.0 * d.sysid, 5.0 * (d.sysid % 4))
                 await bounded(d.action.goto_location(*target, home.absolute_altitude_m + alt_m, 0.0))

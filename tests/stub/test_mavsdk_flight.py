@@ -64,7 +64,8 @@ async def fly_one(port: int, speed_factor: float) -> None:
             climb_sim_s = 10.0 / 1.5 + 2.0  # MPC_TKO_SPEED
             await first(tel.subscribe_landed_state, lambda s: s == LandedState.TAKING_OFF, 3, "taking off")
             pos = await first(
-                tel.subscribe_position, lambda p: p.relative_altitude_m > 9.8, wall_limit_s(climb_sim_s, speed_factor), "10 m"
+                tel.subscribe_position, lambda p: p.relative_altitude_m > 9.8,
+                wall_limit_s(climb_sim_s, speed_factor), "10 m",
             )
             await first(tel.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 3, "HOLD after takeoff")
             await first(tel.subscribe_landed_state, lambda s: s == LandedState.IN_AIR, 3, "in air")
@@ -88,7 +89,8 @@ async def fly_one(port: int, speed_factor: float) -> None:
             hold_end_s = time.monotonic() + max(20.0 / speed_factor, 5.0)  # 20 simulated s, 5 s of wall time at least
             worst_m = 0.0
             async for p in tel.subscribe_position():
-                worst_m = max(worst_m, distance_m(p.latitude_deg, p.longitude_deg, anchor.latitude_deg, anchor.longitude_deg))
+                off_m = distance_m(p.latitude_deg, p.longitude_deg, anchor.latitude_deg, anchor.longitude_deg)
+                worst_m = max(worst_m, off_m)
                 if time.monotonic() > hold_end_s:
                     break
             assert worst_m < 0.25

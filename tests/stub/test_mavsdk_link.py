@@ -76,7 +76,9 @@ async def test_downlink_loss_disconnects_mavsdk_but_vehicle_still_hears_gcs(udp_
             assert datalink.last_heartbeat_wall_s is not None and datalink.last_heartbeat_wall_s > injected_s + 1.0
             assert not fleet.state(1).gcs_link_lost
             regain_wait_s = injected_s + 7.0 + 2.5 - time.monotonic()
-            await wait_until(lambda: log.first_after(injected_s + 7.0, True) is not None, regain_wait_s, "MAVSDK reconnected")
+            await wait_until(
+                lambda: log.first_after(injected_s + 7.0, True) is not None, regain_wait_s, "MAVSDK reconnected"
+            )
             log.stop()
 
 
@@ -94,7 +96,9 @@ async def test_uplink_loss_vehicle_reports_lost_and_regained_over_statustext(udp
 
             task = asyncio.create_task(collect())
             # PX4 only declares a link lost that it once had: wait for the first GCS heartbeat.
-            await wait_until(lambda: fleet.vehicle(1).commander.datalink.last_heartbeat_wall_s is not None, 3.0, "GCS heard")
+            await wait_until(
+                lambda: fleet.vehicle(1).commander.datalink.last_heartbeat_wall_s is not None, 3.0, "GCS heard"
+            )
             injected_s = time.monotonic()
             fleet.inject(1, "link_loss", duration_s=80.0, direction="uplink")  # 8 s of wall time
             await wait_until(lambda: fleet.state(1).gcs_link_lost, 7.0, "vehicle detects GCS loss")
@@ -103,7 +107,8 @@ async def test_uplink_loss_vehicle_reports_lost_and_regained_over_statustext(udp
             assert 5.0 <= time.monotonic() - last_heard_s <= 5.5  # COM_DL_LOSS_T after the last GCS heartbeat
             assert await bounded(d.system.is_connected())  # MAVSDK still hears the vehicle
             await wait_until(lambda: "Connection to ground station lost" in texts, 2.0, "loss STATUSTEXT")
-            await wait_until(lambda: "Data link regained" in texts, 8.0 + 2.5 - (time.monotonic() - injected_s), "regain STATUSTEXT")
+            regain_left_s = 8.0 + 2.5 - (time.monotonic() - injected_s)
+            await wait_until(lambda: "Data link regained" in texts, regain_left_s, "regain STATUSTEXT")
             assert not fleet.state(1).gcs_link_lost
             task.cancel()
 

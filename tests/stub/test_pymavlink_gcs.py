@@ -20,7 +20,9 @@ class MavutilGcs:
     """A blocking pymavlink GCS listening where the vehicle sends (like QGC on 14550)."""
 
     def __init__(self, port: int) -> None:
-        self.conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", source_system=255, source_component=190, dialect="common")
+        self.conn = mavutil.mavlink_connection(
+            f"udpin:127.0.0.1:{port}", source_system=255, source_component=190, dialect="common"
+        )
 
     def recv(self, msg_type: str, timeout_s: float, predicate=lambda m: True):  # type: ignore[no-untyped-def]
         end_s = time.monotonic() + timeout_s
@@ -118,7 +120,7 @@ class RawClient:
         while (left := end_s - time.monotonic()) > 0:
             try:
                 data = await asyncio.wait_for(loop.sock_recv(self.sock, 4096), left)
-            except asyncio.TimeoutError:
+            except TimeoutError:
                 break
             for msg in self.parser.parse_buffer(data) or []:
                 if msg.get_type() == "COMMAND_ACK":
@@ -181,7 +183,9 @@ async def test_garbage_datagrams_over_udp_do_not_deafen_the_vehicle(udp_ports) -
         try:
             address = fleet.local_address(1)
             valid = command_long(1, ARM, 1)
-            junk = [b"", b"\xfd", valid[:7], valid[:-3], b"\xfd\xff" + bytes(range(200)), bytes(1400), b"\xfe\x09" * 300]
+            junk = [
+                b"", b"\xfd", valid[:7], valid[:-3], b"\xfd\xff" + bytes(range(200)), bytes(1400), b"\xfe\x09" * 300
+            ]
             bad_crc = bytearray(valid)
             bad_crc[-2] ^= 0x55
             for data in [*junk, bytes(bad_crc)]:

@@ -105,7 +105,9 @@ def test_command_long_with_any_floats_never_crashes(command: int, params: list[f
     ANY_FLOAT,
     st.integers(0, 21),
 )
-def test_command_int_with_any_values_never_crashes(command: int, params: list[float], x: int, y: int, z: float, frame: int) -> None:
+def test_command_int_with_any_values_never_crashes(
+    command: int, params: list[float], x: int, y: int, z: float, frame: int
+) -> None:
     h = Harness()
     h.takeoff_to(5.0)
     data = GCS_MAV.command_int_encode(1, 1, frame, command, 0, 0, *params, x, y, z).pack(GCS_MAV)
