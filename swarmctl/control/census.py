@@ -12,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import socket
 from dataclasses import dataclass, field
+from functools import partial
 from urllib.parse import urlsplit
 
 from pymavlink.dialects.v20 import common as mavlink2
@@ -77,7 +78,7 @@ async def take_census(addresses: list[tuple[str, int]], *, timeout_s: float, set
                 heard.set()
                 continue
             sock.setblocking(False)
-            transport, _ = await loop.create_datagram_endpoint(lambda c=census, h=heard: _Listener(c, h), sock=sock)
+            transport, _ = await loop.create_datagram_endpoint(partial(_Listener, census, heard), sock=sock)
             transports.append(transport)
 
         async def all_heard() -> None:
@@ -86,7 +87,7 @@ async def take_census(addresses: list[tuple[str, int]], *, timeout_s: float, set
 
         try:
             await asyncio.wait_for(all_heard(), timeout_s)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             pass
     finally:
         for t in transports:

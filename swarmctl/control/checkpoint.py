@@ -35,13 +35,16 @@ def save_checkpoint(path: Path, state: dict[str, Any]) -> None:
 def load_checkpoint(path: Path, mission_name: str) -> dict[str, Any]:
     try:
         with open(path, encoding="utf-8") as f:
-            state = json.load(f)
+            state: Any = json.load(f)
     except FileNotFoundError:
         raise CheckpointError(f"{path}: no checkpoint to resume from (run once with --checkpoint {path})") from None
     except (OSError, json.JSONDecodeError) as exc:
         raise CheckpointError(f"{path}: unreadable checkpoint: {exc}") from None
+    if not isinstance(state, dict):
+        raise CheckpointError(f"{path}: not a checkpoint (a JSON object written by --checkpoint)")
     if state.get("version") != CHECKPOINT_VERSION:
-        raise CheckpointError(f"{path}: checkpoint version {state.get('version')} (this swarmctl reads {CHECKPOINT_VERSION})")
+        raise CheckpointError(f"{path}: checkpoint version {state.get('version')} "
+                              f"(this swarmctl reads {CHECKPOINT_VERSION})")
     if state.get("mission") != mission_name:
         raise CheckpointError(f"{path}: checkpoint is of mission {state.get('mission')!r}, not {mission_name!r}")
     return state

@@ -18,7 +18,17 @@ from ..world import World
 from . import events as ev
 from .bus import EventBus
 from .clock import Clock
-from .decide.requests import Effect, Note, Request, SendHome, TargetRequest, StateChanged, apply_request, take_out, timer_requests
+from .decide.requests import (
+    Effect,
+    Note,
+    Request,
+    SendHome,
+    StateChanged,
+    TargetRequest,
+    apply_request,
+    take_out,
+    timer_requests,
+)
 from .decide.table import UavTable
 from .decide.verdicts import link_verdict
 from .geofence import Geofence

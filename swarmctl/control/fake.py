@@ -256,7 +256,7 @@ class FakeHub:
         frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
         self.mission, self.clock = mission, clock
         self.links: dict[str, FakeLink] = {}
-        for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs))):
+        for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs)), strict=True):
             self.links[u.id] = FakeLink(u.id, u.sysid, clock, frame, (mission.base.x_m + dx, mission.base.y_m + dy))
         self.absent, self.late = set(absent), dict(late or {})
         self.setup_problems = setup_problems or []

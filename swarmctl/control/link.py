@@ -8,8 +8,8 @@ bounds it with a timeout. Telemetry is a snapshot of the latest values, read wit
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from collections.abc import Callable, Coroutine
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 __all__ = ["Telemetry", "UavLink", "LinkError", "Hub", "SetupError"]

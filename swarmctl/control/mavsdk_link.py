@@ -17,8 +17,10 @@ import asyncio
 import concurrent.futures
 import logging
 import math
+from collections.abc import Awaitable, Callable, Coroutine
 from dataclasses import dataclass, replace
-from typing import Any, Awaitable, Callable, Coroutine
+from functools import partial
+from typing import Any
 
 from mavsdk import logging as mavsdk_logging
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
@@ -93,7 +95,7 @@ class MavsdkUavLink:
             (tel.subscribe_battery, battery),
             (tel.subscribe_health_all_ok, lambda v: self._update(health_ok=bool(v))),
         ]
-        return [lambda sub=sub, apply=apply: self._follow(sub, apply) for sub, apply in pairs]
+        return [partial(self._follow, sub, apply) for sub, apply in pairs]
 
     async def _connection_state(self) -> Any:
         # is_connected_state() yields only on change: read the current value first
@@ -111,7 +113,7 @@ class MavsdkUavLink:
             await asyncio.wait_for(call(), COMMAND_TIMEOUT_S)
         except ActionError as exc:
             raise LinkError(self.uav, name, exc.result.name.lower()) from None
-        except asyncio.TimeoutError:
+        except TimeoutError:
             raise LinkError(self.uav, name, "timeout", f"no answer in {COMMAND_TIMEOUT_S} s") from None
 
     async def set_takeoff_altitude(self, rel_alt_m: float) -> None:
@@ -177,7 +179,7 @@ class MavsdkHub:
         udp = {u.id: udp_listen_address(u.url) for u in m.uavs}
         census_targets = [(uid, a) for uid, a in udp.items() if a is not None]
         censuses = await take_census([a for _, a in census_targets], timeout_s=f.connect_timeout_s)
-        by_uav: dict[str, PortCensus] = {uid: c for (uid, _), c in zip(census_targets, censuses)}
+        by_uav: dict[str, PortCensus] = {uid: c for (uid, _), c in zip(census_targets, censuses, strict=True)}
         problems = self._census_problems(by_uav)
         if problems:
             raise SetupError(problems)

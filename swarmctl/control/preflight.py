@@ -57,7 +57,7 @@ async def preflight(fc: FlightContext) -> None:
     links = fc.flying_links()
     grounded = [u for u, link in links.items() if not link.telemetry().in_air]
     errors = await asyncio.gather(*(take_off(fc, u) for u in grounded))
-    for uav, err in zip(grounded, errors):
+    for uav, err in zip(grounded, errors, strict=True):
         if err is not None:
             fc.take_out(uav, err)
     for uav, link in links.items():  # those already up (a resumed run) just get their speed

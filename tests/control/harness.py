@@ -10,11 +10,13 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import itertools
 import json
 import math
 import sys
+from collections.abc import AsyncIterator
 from pathlib import Path
-from typing import Any, AsyncIterator
+from typing import Any
 
 from swarmctl.control.clock import ScaledClock
 from swarmctl.control.sitl import fleet_for_mission
@@ -34,7 +36,8 @@ comm: {range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, min_visits: 1}
 planner: {solver: dual-ascent, seed: 0}
 uavs: []
-flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30, connect_timeout_s: 10}
+flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30,
+         connect_timeout_s: 10}
 """
 
 
@@ -105,7 +108,7 @@ def check_log(path: Path, mission: Mission) -> list[dict[str, Any]]:
         assert chain[0] == base, r
         assert chain[-1] == r["master_node"], r
         assert len(chain) - 1 <= len(r["available"]), r
-        for a, b in zip(chain, chain[1:]):
+        for a, b in itertools.pairwise(chain):
             assert (a, b) in edges, f"round {r['round']}: hop {a}->{b} is not an edge"
         assert set(r["visits"]) <= set(r["assignment"].values()), r
         assert base not in r["visits"]

@@ -40,7 +40,7 @@ async def _wait_for(predicate, timeout_s: float, what: str) -> None:  # type: ig
 
     try:
         await asyncio.wait_for(poll(), timeout_s)
-    except asyncio.TimeoutError:
+    except TimeoutError:
         raise AssertionError(f"timed out waiting for {what}") from None
 
 

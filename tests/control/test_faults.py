@@ -4,7 +4,6 @@ flap that must NOT take the UAV out. Plus the operator's release / add."""
 
 from __future__ import annotations
 
-
 import pytest
 
 from swarmctl.control import events as ev

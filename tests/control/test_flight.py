@@ -204,7 +204,8 @@ async def test_low_battery_leaves_after_the_chain_is_rebuilt_then_rejoins_charge
     returning = next(r for r in recs if r["type"] == "event" and r["kind"] == "returning" and r["uav"] == uav)
     assert returning["t_s"] >= rounds[left]["t_s"]
     assert uav not in rounds[left]["assignment"]
-    rejoin = [r for r in recs if r["type"] == "event" and r["kind"] == "uav_state" and r["uav"] == uav and r["new"] == "active"]
+    rejoin = [r for r in recs if r["type"] == "event" and r["kind"] == "uav_state" and r["uav"] == uav
+              and r["new"] == "active"]
     assert rejoin and "took off" in rejoin[0]["reason"]
     assert any(uav in r["available"] for r in rounds[left + 1:])
     assert summary.covered

@@ -6,8 +6,16 @@ import pytest
 
 from swarmctl.control.decide.homing import RESEND_WALL_S, Homing
 from swarmctl.control.decide.loop import IdleWatch, end_reason
-from swarmctl.control.decide.requests import REJOIN_COOLDOWN_S, Note, Request, SendHome, StateChanged, \
-    TargetRequest, apply_request, timer_requests
+from swarmctl.control.decide.requests import (
+    REJOIN_COOLDOWN_S,
+    Note,
+    Request,
+    SendHome,
+    StateChanged,
+    TargetRequest,
+    apply_request,
+    timer_requests,
+)
 from swarmctl.control.decide.supervise import BringBack, Idle, Post, supervise
 from swarmctl.control.decide.table import IllegalTransition, UavRow, UavTable
 from swarmctl.control.decide.verdicts import ProgressWatch, arrived, at_layer
