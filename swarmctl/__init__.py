@@ -11,7 +11,7 @@ from typing import Any
 
 from .mission import Mission, MissionError, load_mission, parse_mission
 from .sim import SimResult, simulate
-from .world import World, build_world
+from .world import World, build_world, load_world, parse_world
 
 __all__ = [
     "Mission",
@@ -20,6 +20,8 @@ __all__ = [
     "parse_mission",
     "World",
     "build_world",
+    "load_world",
+    "parse_world",
     "simulate",
     "SimResult",
     "Swarm",

@@ -17,8 +17,8 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
-from .mission import Mission, MissionError, load_mission
-from .world import MapBuildError
+from .mission import MissionError
+from .world import MapBuildError, load_world
 
 __all__ = ["main"]
 
@@ -92,15 +92,9 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _load(path: str) -> Mission:
-    return load_mission(path)
-
-
 def cmd_validate(args: argparse.Namespace) -> int:
-    from .world import build_world
-
-    m = _load(args.mission)
-    w = build_world(m)
+    w = load_world(args.mission)
+    m = w.mission
     g = w.graph
     print(f"{args.mission}: ok: {m.name}: {g.n_nodes} nodes, {g.n_edges} edges, {len(g.boxes)} obstacles, "
           f"{len(m.uavs)} UAVs, max hop {int(g.hop_from_base.max())}, lower bound {w.lower_bound} rounds")
@@ -113,7 +107,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 def cmd_simulate(args: argparse.Namespace) -> int:
     from .sweep import SweepSpec, print_table, run_sweep
 
-    m = _load(args.mission)
+    m = load_world(args.mission).mission  # the sweep builds a world per beta and seed
     if args.max_rounds is not None and args.max_rounds < 1:
         raise UsageError("--max-rounds: must be >= 1")
     if args.min_visits is not None and args.min_visits < 1:

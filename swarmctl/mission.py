@@ -2,7 +2,8 @@
 
 Every problem in a file is reported as one line `FILE:LINE: field.path: what is wrong (what is
 allowed)` through `MissionError`; the CLI prints those lines and exits with code 2. Nothing here
-raises a traceback for bad user input.
+raises a traceback for bad user input. This module checks the schema and the rules across
+sections; whether the map can be built is checked by `world.load_world`, which builds it once.
 
 Frame: `x_m` east and `y_m` north of `origin`, in metres. A rectangular area spans
 [0, width_m] x [0, height_m]; obstacle boxes are given by their south-west corner.
@@ -10,8 +11,8 @@ Frame: `x_m` east and `y_m` north of `origin`, in metres. A rectangular area spa
 
 from __future__ import annotations
 
-import math
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -20,11 +21,17 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 __all__ = [
+    "LineMap",
+    "LocatedMission",
     "Mission",
     "MissionError",
     "MissionProblem",
+    "Problem",
     "load_mission",
+    "mission_error",
+    "parse_located",
     "parse_mission",
+    "read_mission_text",
 ]
 
 PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
@@ -216,6 +223,11 @@ class Mission(_Model):
         return tuple(u.id for u in self.uavs)
 
 
+Loc = tuple[Any, ...]  # a field path: ("uavs", 2, "sysid")
+LineMap = Mapping[Loc, int]  # field path -> line of the file where it is written
+Problem = tuple[Loc, str]  # (field path, "what is wrong (what is allowed)")
+
+
 @dataclass(frozen=True)
 class MissionProblem:
     file: str
@@ -260,7 +272,7 @@ def _line_map(node: yaml.Node, path: tuple[Any, ...], out: dict[tuple[Any, ...],
             _line_map(item, path + (i,), out, duplicates)
 
 
-def _line_for(lines: dict[tuple[Any, ...], int], loc: tuple[Any, ...]) -> int:
+def _line_for(lines: LineMap, loc: Loc) -> int:
     for cut in range(len(loc), -1, -1):
         if loc[:cut] in lines:
             return lines[loc[:cut]]
@@ -342,9 +354,9 @@ def _clean_message(msg: str) -> str:
     return msg.removeprefix("Value error, ")
 
 
-def _cross_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
+def _cross_checks(m: Mission) -> list[Problem]:
     """Rules that span several sections; each returns (field path, message (allowed))."""
-    problems: list[tuple[tuple[Any, ...], str]] = []
+    problems: list[Problem] = []
     ids = [u.id for u in m.uavs]
     seen: dict[str, int] = {}
     for i, uid in enumerate(ids):
@@ -416,39 +428,28 @@ def _inside(area: Area, x_m: float, y_m: float) -> bool:
     return bool(points_in_polygon([[x_m, y_m]], area.polygon)[0])
 
 
-# A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
-MAX_GRID_NODES = 200_000
-MAX_GRID_EDGES = 20_000_000
+def mission_error(file: str, lines: LineMap, problems: Sequence[Problem]) -> MissionError:
+    """One MissionError for checks run on a parsed mission: each problem gets its field's line."""
+    return MissionError([MissionProblem(file, _line_for(lines, loc), _dotted(loc), msg) for loc, msg in problems])
 
 
-def _map_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
-    """The map must be buildable: a sane grid size, and at least the base's node free."""
-    min_x, min_y, max_x, max_y = m.area.bounds_m
-    s = m.grid.spacing_m
-    nodes = (math.floor((max_x - min_x) / s) + 2) * (math.floor((max_y - min_y) / s) + 2)
-    links_per_node = math.pi * (m.comm.range_m / s + 1) ** 2
-    if nodes > MAX_GRID_NODES or nodes * links_per_node > MAX_GRID_EDGES:
-        return [(("grid", "spacing_m"),
-                 f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "
-                 f"(at most {MAX_GRID_NODES} nodes and {MAX_GRID_EDGES} links: raise spacing_m)")]
-    from .core.graph import grid_points_m  # late: world imports this module
-    from .world import build_world
+@dataclass(frozen=True)
+class LocatedMission:
+    """A mission that passed the schema and cross checks, with the line of every field, so that
+    later checks (the map's, in world.py) report problems the same way."""
 
-    area = (m.area.width_m, m.area.height_m) if m.area.polygon is None else m.area.polygon
-    if len(grid_points_m(area, s)) == 0:
-        return [(("grid", "spacing_m"), f"no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
-                 f"(a spacing_m that fits the area)")]
-    try:
-        build_world(m)
-    except ValueError as exc:
-        exc = exc.__cause__ or exc  # the map builder's own words, without the seed prefix
-        return [(("obstacles",) if (m.obstacles.boxes or m.obstacles.random) else ("grid", "spacing_m"),
-                 f"cannot build the map: {exc} (a grid node inside the area and clear of obstacles)")]
-    return []
+    mission: Mission
+    file: str
+    lines: LineMap
+
+    def error(self, problems: Sequence[Problem]) -> MissionError:
+        return mission_error(self.file, self.lines, problems)
 
 
-def parse_mission(text: str, file: str = "<mission>") -> Mission:
-    """Parse YAML text into a Mission, or raise MissionError listing every problem."""
+def parse_located(text: str, file: str = "<mission>") -> LocatedMission:
+    """Parse YAML text into a Mission with its line map, or raise MissionError listing every problem.
+
+    Checks the schema and the rules across sections, not the map: `world.parse_world` does all."""
     try:
         root = yaml.compose(text)
         data = yaml.safe_load(text)
@@ -461,8 +462,8 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
         raise MissionError([MissionProblem(file, 1, "(top level)", "the file is empty (a YAML mapping of sections)")])
     if not isinstance(data, dict):
         raise MissionError([MissionProblem(file, 1, "(top level)", "not a mapping (a YAML mapping of sections)")])
-    lines: dict[tuple[Any, ...], int] = {}
-    duplicates: list[tuple[tuple[Any, ...], int]] = []
+    lines: dict[Loc, int] = {}
+    duplicates: list[tuple[Loc, int]] = []
     _line_map(root, (), lines, duplicates)
     if duplicates:
         raise MissionError([MissionProblem(file, line, _dotted(loc), "duplicate key (each key once)")
@@ -473,24 +474,37 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
         problems = []
         for err in exc.errors():
             loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-            allowed = _allowed(err, _fields_at(loc) if err["type"] == "extra_forbidden" else None)
+            allowed = _allowed(dict(err), _fields_at(loc) if err["type"] == "extra_forbidden" else None)
             problems.append(
                 MissionProblem(file, _line_for(lines, loc), _dotted(loc), f"{_clean_message(err['msg'])} ({allowed})")
             )
         raise MissionError(problems) from None
-    cross = _cross_checks(mission) or _map_checks(mission)
+    cross = _cross_checks(mission)
     if cross:
-        raise MissionError([MissionProblem(file, _line_for(lines, loc), _dotted(loc), msg) for loc, msg in cross])
-    return mission
+        raise mission_error(file, lines, cross)
+    return LocatedMission(mission, file, lines)
 
 
-def load_mission(path: str | Path) -> Mission:
-    """Read and validate a mission file; raise MissionError (never a traceback) on any problem."""
+def parse_mission(text: str, file: str = "<mission>") -> Mission:
+    """Parse YAML text into a Mission, or raise MissionError listing every problem.
+
+    The map is not built here; `world.parse_world` also checks that it can be."""
+    return parse_located(text, file).mission
+
+
+def read_mission_text(path: str | Path) -> str:
+    """The file's text; MissionError (never a traceback) when it cannot be read as UTF-8."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        return p.read_text(encoding="utf-8")
     except OSError as exc:
         raise MissionError([MissionProblem(str(p), 1, "(file)", f"cannot read: {exc.strerror} (a readable YAML file)")]) from None
     except UnicodeDecodeError:
         raise MissionError([MissionProblem(str(p), 1, "(file)", "not UTF-8 text (a UTF-8 YAML file)")]) from None
-    return parse_mission(text, str(p))
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read and validate a mission file; raise MissionError (never a traceback) on any problem.
+
+    The map is not built here; `world.load_world` also checks that it can be."""
+    return parse_mission(read_mission_text(path), str(Path(path)))

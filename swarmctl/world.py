@@ -1,21 +1,29 @@
 """A mission made concrete: its map graph, local frame, targets and planner settings.
 
 This is the one place that turns the mission's YAML vocabulary into the core's plain
-parameters, so the core never imports the mission models.
+parameters, so the core never imports the mission models. `load_world` / `parse_world` are
+the complete check of a mission file: mission.py checks the schema and the rules across
+sections, this module that the map can be built, and the World built while checking is the
+one returned (a map is built once per file).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from pathlib import Path
 
-from .core.geometry import Box, random_boxes
-from .core.graph import LinearCommModel, MapGraph, build_map_graph, tether_lower_bound
+from .core.geometry import Area, Box, random_boxes
+from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
 from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
-from .mission import Mission
+from .mission import Mission, Problem, parse_located, read_mission_text
 
-__all__ = ["World", "MapBuildError", "build_world"]
+__all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES"]
+
+# A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
+MAX_GRID_NODES = 200_000
+MAX_GRID_EDGES = 20_000_000
 
 
 class MapBuildError(ValueError):
@@ -52,6 +60,15 @@ def mission_boxes(mission: Mission, seed_offset: int = 0) -> tuple[Box, ...]:
     return fixed + tuple(Box(b.x_m + min_x, b.y_m + min_y, b.width_m, b.height_m) for b in rand)
 
 
+def mission_area(mission: Mission) -> Area:
+    """The area as the map builder takes it: (width_m, height_m) or the polygon's vertices."""
+    a = mission.area
+    if a.polygon is not None:
+        return a.polygon
+    assert a.width_m is not None and a.height_m is not None  # Area's validator: both, or a polygon
+    return (a.width_m, a.height_m)
+
+
 def build_world(
     mission: Mission,
     seed_offset: int = 0,
@@ -66,7 +83,7 @@ def build_world(
 
     The offline simulator turns a target's task_s into rounds; a flight (`timed_targets`)
     times the task on its clock instead, so the planner holds the UAV until it is freed."""
-    area = (mission.area.width_m, mission.area.height_m) if mission.area.polygon is None else mission.area.polygon
+    area = mission_area(mission)
     c = mission.comm
     model = LinearCommModel(c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m, c.penalty_reference)
     try:
@@ -94,3 +111,41 @@ def build_world(
     )
     o = mission.origin
     return World(mission, graph, LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m), cfg, seed_offset)
+
+
+def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
+    """The map must be buildable: a sane grid size, and at least the base's node free.
+    Returns the problems, or none and the World built to find that out."""
+    min_x, min_y, max_x, max_y = m.area.bounds_m
+    s = m.grid.spacing_m
+    nodes = (math.floor((max_x - min_x) / s) + 2) * (math.floor((max_y - min_y) / s) + 2)
+    links_per_node = math.pi * (m.comm.range_m / s + 1) ** 2
+    if nodes > MAX_GRID_NODES or nodes * links_per_node > MAX_GRID_EDGES:
+        return [(("grid", "spacing_m"),
+                 f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "
+                 f"(at most {MAX_GRID_NODES} nodes and {MAX_GRID_EDGES} links: raise spacing_m)")], None
+    if len(grid_points_m(mission_area(m), s)) == 0:
+        return [(("grid", "spacing_m"), f"no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
+                 f"(a spacing_m that fits the area)")], None
+    try:
+        return [], build_world(m)
+    except ValueError as exc:
+        cause = exc.__cause__ or exc  # the map builder's own words, without the seed prefix
+        return [(("obstacles",) if (m.obstacles.boxes or m.obstacles.random) else ("grid", "spacing_m"),
+                 f"cannot build the map: {cause} (a grid node inside the area and clear of obstacles)")], None
+
+
+def parse_world(text: str, file: str = "<mission>") -> World:
+    """Parse and check YAML text completely, map included; MissionError lists every problem
+    of the first stage that finds any (schema, then cross-section rules, then the map)."""
+    located = parse_located(text, file)
+    problems, world = _map_checks(located.mission)
+    if world is None:
+        raise located.error(problems)
+    return world
+
+
+def load_world(path: str | Path) -> World:
+    """Read and check a mission file completely and build its map; MissionError (never a
+    traceback) on any problem."""
+    return parse_world(read_mission_text(path), str(Path(path)))

@@ -6,6 +6,7 @@ number is the line of the edited text, found by search, never a hard-coded numbe
 
 from __future__ import annotations
 
+import ast
 from pathlib import Path
 
 import pytest
@@ -14,6 +15,7 @@ from hypothesis import strategies as st
 
 from swarmctl.cli import main
 from swarmctl.mission import MissionError, load_mission, parse_mission
+from swarmctl.world import load_world, parse_world
 
 REPO = Path(__file__).resolve().parents[1]
 MISSIONS = sorted((REPO / "missions").glob("*.yaml"))
@@ -273,7 +275,7 @@ _lines = GOOD.splitlines(keepends=True)
 @settings(max_examples=150, deadline=None)
 @given(st.data())
 def test_mangled_missions_never_raise_anything_but_mission_error(data):
-    """Drop, duplicate or garble lines of a good mission: parse_mission either succeeds or raises
+    """Drop, duplicate or garble lines of a good mission: parse_world either succeeds or raises
     MissionError whose every line has a line number inside the file."""
     lines = list(_lines)
     for _ in range(data.draw(st.integers(1, 4))):
@@ -293,7 +295,7 @@ def test_mangled_missions_never_raise_anything_but_mission_error(data):
             break
     text = "".join(lines)
     try:
-        parse_mission(text, "f.yaml")
+        parse_world(text, "f.yaml")
     except MissionError as exc:
         n_lines = max(1, text.count("\n") + 1)
         assert exc.problems
@@ -301,3 +303,69 @@ def test_mangled_missions_never_raise_anything_but_mission_error(data):
             assert 1 <= p.line <= n_lines, p
             assert str(p).startswith(f"f.yaml:{p.line}: ")
             assert p.message.endswith(")"), p  # every message says what is allowed
+
+
+# --- mission.py parses, world.py builds: no import circle, one map per file ------------------
+
+
+def _imports(module: str) -> set[str]:
+    """swarmctl modules `module` imports anywhere in its source (late imports too)."""
+    path = REPO / (module.replace(".", "/") + ".py")
+    if not path.exists():
+        path = REPO / module.replace(".", "/") / "__init__.py"
+    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = package
+            for _ in range(node.level - 1):
+                base = base.rpartition(".")[0]
+            target = (base + ("." + node.module if node.module else "")) if node.level else node.module
+            out.add(target)
+            out.update(f"{target}.{a.name}" for a in node.names)  # `from . import chain`
+    return {m for m in out if m == "swarmctl" or m.startswith("swarmctl.")}
+
+
+def test_mission_does_not_import_world_even_indirectly():
+    seen, todo = set(), ["swarmctl.mission"]
+    while todo:
+        module = todo.pop()
+        if module in seen or not (REPO / (module.replace(".", "/") + ".py")).exists() and \
+                not (REPO / module.replace(".", "/") / "__init__.py").exists():
+            continue
+        seen.add(module)
+        todo.extend(_imports(module))
+    assert "swarmctl.world" not in seen, sorted(seen)
+    assert "swarmctl.core.geometry" in seen  # the walker sees mission's late import of the geometry
+    assert "swarmctl.mission" in _imports("swarmctl.world")
+
+
+def test_load_world_builds_the_map_once_and_returns_that_world(monkeypatch, tmp_path):
+    import swarmctl.world as world
+
+    built = []
+    real = world.build_map_graph
+
+    def counting(*args, **kwargs):
+        built.append(real(*args, **kwargs))
+        return built[-1]
+
+    monkeypatch.setattr(world, "build_map_graph", counting)
+    path = tmp_path / "m.yaml"
+    path.write_text(GOOD)
+    w = load_world(path)
+    assert len(built) == 1 and w.graph is built[0]
+    assert w.mission == parse_mission(GOOD)
+    assert parse_world(GOOD).graph is built[1] and len(built) == 2
+
+
+def test_map_problems_come_from_parse_world_not_parse_mission():
+    text = edit("spacing_m: 5", "spacing_m: 70")
+    assert parse_mission(text, "f.yaml").grid.spacing_m == 70  # schema and cross checks pass
+    with pytest.raises(MissionError) as exc:
+        parse_world(text, "f.yaml")
+    assert [str(p) for p in exc.value.problems] == [
+        f"f.yaml:{line_of(text, 'spacing_m: 70')}: grid.spacing_m: no grid node (at spacing_m/2 + i * "
+        "spacing_m) lies inside the area (a spacing_m that fits the area)"]

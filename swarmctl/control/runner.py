@@ -12,7 +12,8 @@ import signal
 import sys
 from typing import Any, TextIO
 
-from ..mission import Mission, load_mission
+from ..mission import Mission
+from ..world import load_world
 from . import events as ev
 from .checkpoint import CheckpointError
 from .clock import ScaledClock
@@ -111,7 +112,7 @@ async def _run(mission: Mission, args: Any, speed_factor: float) -> int:
 
 
 def run_from_cli(args: Any) -> int:
-    mission = load_mission(args.mission)
+    mission = load_world(args.mission).mission
     if args.resume and args.checkpoint is None:
         print("swarmctl run: --resume needs --checkpoint FILE", file=sys.stderr)
         return EXIT_INPUT
@@ -141,7 +142,7 @@ async def _sitl(mission: Mission, speed_factor: float | None) -> int:
 
 
 def sitl_from_cli(args: Any) -> int:
-    mission = load_mission(args.mission)
+    mission = load_world(args.mission).mission
     if args.speed_factor is not None and not args.speed_factor > 0:
         print("swarmctl sitl: --speed-factor must be > 0", file=sys.stderr)
         return EXIT_INPUT

@@ -29,10 +29,10 @@ from typing import Any, AsyncIterator, Callable
 
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan, RoundPlanner
-from ..mission import Mission, load_mission
+from ..mission import Mission
 from ..runlog import RunLog, header_record
 from ..sim import round_record
-from ..world import World, build_world
+from ..world import World, build_world, load_world
 from . import events as ev
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from .clock import Clock, ScaledClock
@@ -126,7 +126,7 @@ class Swarm:
     # --- construction and lifecycle ----------------------------------------------------------
     @classmethod
     def from_mission(cls, mission: str | Path | Mission, **options: Any) -> Swarm:
-        m = mission if isinstance(mission, Mission) else load_mission(mission)
+        m = mission if isinstance(mission, Mission) else load_world(mission).mission
         return cls(m, **options)
 
     def now_s(self) -> float:
