@@ -1,6 +1,6 @@
 """The `swarmctl` command: parse arguments, call one function per subcommand, map errors to exit codes.
 
-Exit codes:
+Exit codes (swarmctl.exitcodes; a test keeps this table equal to it):
   0  done (validate: the file is good; simulate / run: coverage reached)
   1  the run failed at run time (a link, a vehicle, an internal error)
   2  bad input: the mission file or the command line (one line per problem on stderr)
@@ -17,12 +17,11 @@ import sys
 from pathlib import Path
 from typing import Sequence
 
+from .exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNCOVERED
 from .mission import MissionError
 from .world import MapBuildError, load_world
 
 __all__ = ["main"]
-
-EXIT_OK, EXIT_RUNTIME, EXIT_INPUT, EXIT_UNCOVERED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
 
 
 class UsageError(Exception):

@@ -181,3 +181,13 @@ def test_validate_warns_about_nodes_beyond_reach(tmp_path, capsys):
     assert main(["simulate", str(path), "--json"]) == 0
     row = json.loads(capsys.readouterr().out)["results"][0]
     assert row["covered"] is True and row["lower_bound"] == row["rounds"] == 1  # one chain 1-2-3
+
+
+def test_the_help_text_exit_table_is_the_exit_code_module():
+    import swarmctl.cli as cli
+    from swarmctl.exitcodes import ExitCode, help_table
+
+    table = cli.__doc__.split("Exit codes", 1)[1].split("\n", 1)[1].rstrip("\n")
+    assert table == help_table()
+    assert [int(c) for c in ExitCode] == [0, 1, 2, 3, 4, 130]
+    assert all(c.__doc__ for c in ExitCode)

@@ -12,6 +12,7 @@ import signal
 import sys
 from typing import Any, TextIO
 
+from ..exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_SETUP, EXIT_UNCOVERED
 from ..mission import Mission
 from ..world import load_world
 from . import events as ev
@@ -21,8 +22,6 @@ from .mavsdk_link import SetupError
 from .swarm import RunSummary, Swarm
 
 __all__ = ["run_from_cli", "sitl_from_cli", "format_status"]
-
-EXIT_OK, EXIT_RUNTIME, EXIT_INPUT, EXIT_UNCOVERED, EXIT_SETUP, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
 
 
 def format_status(swarm: Swarm) -> str:

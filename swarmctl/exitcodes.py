@@ -1,0 +1,50 @@
+"""The exit codes of the `swarmctl` command, in one place for the CLI and the flight runner.
+
+Scripts branch on these numbers (README documents them), so they never change; each member's
+docstring is the line the CLI's help text gives for it (a test keeps the two equal).
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+__all__ = [
+    "ExitCode",
+    "EXIT_OK",
+    "EXIT_RUNTIME",
+    "EXIT_INPUT",
+    "EXIT_UNCOVERED",
+    "EXIT_SETUP",
+    "EXIT_INTERRUPTED",
+]
+
+
+class ExitCode(IntEnum):
+    """A process exit status; an int, so it goes straight to `sys.exit` or `SystemExit`."""
+
+    def __new__(cls, value: int, doc: str) -> ExitCode:
+        member = int.__new__(cls, value)
+        member._value_ = value
+        member.__doc__ = doc
+        return member
+
+    OK = 0, "done (validate: the file is good; simulate / run: coverage reached)"
+    RUNTIME = 1, "the run failed at run time (a link, a vehicle, an internal error)"
+    INPUT = 2, "bad input: the mission file or the command line (one line per problem on stderr)"
+    UNCOVERED = 3, "the run ended without coverage (round or time limit reached)"
+    SETUP = 4, "the vehicles are not what the mission says (wrong sysid, duplicates, too few answered)"
+    INTERRUPTED = 130, "interrupted (Ctrl-C); in flight, everyone was landed first"
+
+
+# the names the CLI and the runner have always used
+EXIT_OK = ExitCode.OK
+EXIT_RUNTIME = ExitCode.RUNTIME
+EXIT_INPUT = ExitCode.INPUT
+EXIT_UNCOVERED = ExitCode.UNCOVERED
+EXIT_SETUP = ExitCode.SETUP
+EXIT_INTERRUPTED = ExitCode.INTERRUPTED
+
+
+def help_table() -> str:
+    """The exit-code table as the CLI's docstring writes it (two-space indent, code, text)."""
+    return "\n".join(f"  {int(c):<2} {c.__doc__}" for c in ExitCode)
