@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -26,7 +27,8 @@ __all__ = ["RunLog", "read_log", "header_record"]
 
 
 def _plain(value: Any) -> Any:
-    if isinstance(value, dict):
+    # any Mapping, not only dicts: a planner event (core.plan_events) is written as its record
+    if isinstance(value, Mapping):
         return {str(k): _plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_plain(v) for v in value]

@@ -13,6 +13,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .core.plan_events import PlanEvent
 from .core.rounds import RoundPlan, RoundPlanner
 from .runlog import RunLog, header_record
 from .world import World
@@ -48,7 +49,7 @@ class SimResult:
         return {k: d[k] for k in JSON_KEYS}
 
 
-def round_record(plan: RoundPlan, visits: tuple[int, ...], events: list[dict[str, Any]]) -> dict[str, Any]:
+def round_record(plan: RoundPlan, visits: tuple[int, ...], events: list[PlanEvent]) -> dict[str, Any]:
     return {
         "type": "round",
         "round": plan.round,
@@ -64,7 +65,7 @@ def round_record(plan: RoundPlan, visits: tuple[int, ...], events: list[dict[str
         "total_cost": round(plan.total_cost, 6),
         "bottleneck_cost": round(plan.bottleneck_cost, 6),
         "solver": plan.solver,
-        "events": events,
+        "events": [e.record() for e in events],
     }
 
 

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, AsyncIterator, Callable
 
+from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan, RoundPlanner
 from ..mission import Mission
@@ -545,14 +546,14 @@ class Swarm:
             plan = self.planner.plan(self._uav_nodes())
             self._plan = plan
             for e in plan.events:
-                if e.get("kind") == "master_changed":
-                    self._emit(ev.MasterChanged(self.now_s(), e.get("from"), e["to"], e.get("reason", "")))
+                if isinstance(e, MasterChange):
+                    self._emit(ev.MasterChanged(self.now_s(), e.from_uav, e.to_uav, e.reason))
             self._emit(ev.RoundPlanned(self.now_s(), plan.round, plan.master, plan.chain, dict(plan.assignment)))
             t_sent = self.now_s()
             movers = {u: n for u, n in plan.assignment.items() if self.uavs[u].link is not None}
             if not movers:
                 # nobody can fly: no round is spent; wait a while for someone to come back
-                self._log_event("no_uav_available", round=plan.round, events=list(plan.events))
+                self._log_event("no_uav_available", round=plan.round, events=[e.record() for e in plan.events])
                 await self._send_leavers_home()
                 idle_since = self.now_s() if idle_since is None else idle_since
                 if self.now_s() - idle_since >= NO_UAV_GIVE_UP_S:
@@ -573,7 +574,7 @@ class Swarm:
                               positions, interrupted)
             self._emit(ev.RoundCompleted(self.now_s(), plan.round, outcome.visits, tuple(reached), interrupted))
             for e in outcome.events:
-                if e["kind"] == "target_found":
+                if isinstance(e, TargetDiscovery):
                     self._emit(ev.TargetFound(self.now_s(), e["node"], e["uav"]))
                     task_s = next((t.task_s for t in self.mission.targets
                                    if self.graph.nearest_node(t.x_m, t.y_m) == e["node"]), 0.0)

@@ -26,6 +26,17 @@ from . import chain as chain_mod
 from .assign import assign_nodes
 from .coverage import VisitCounts
 from .graph import MapGraph
+from .plan_events import (
+    EmptyPool,
+    MasterAssignment,
+    MasterChange,
+    NoChain,
+    OperatorTarget,
+    PlanEvent,
+    TargetDiscovery,
+    UavEvent,
+    UnreachableOperatorTarget,
+)
 from .policy import StepContext, make_policy
 from .roles import UavState, next_state
 
@@ -64,14 +75,14 @@ class RoundPlan:
     total_cost: float
     bottleneck_cost: float  # the worst single link of the chain (c_comm)
     solver: str  # the solver that produced the chain (after any fallback)
-    events: tuple[dict[str, Any], ...] = ()
+    events: tuple[PlanEvent, ...] = ()
 
 
 @dataclass(frozen=True)
 class RoundOutcome:
     round: int
     visits: tuple[int, ...]
-    events: tuple[dict[str, Any], ...]
+    events: tuple[PlanEvent, ...]
     covered: bool
 
 
@@ -111,7 +122,7 @@ class RoundPlanner:
         )
         self.rng = np.random.default_rng(self.config.seed)
         self.policy = make_policy(self.config.policy)
-        self._pending: list[dict[str, Any]] = []
+        self._pending: list[PlanEvent] = []
         self._target_nodes = {t.node: t for t in self.config.targets}
 
     # --- events and operator calls -----------------------------------------------------------
@@ -120,22 +131,18 @@ class RoundPlanner:
         if uav not in self.states:
             raise KeyError(f"unknown UAV {uav!r}")
         new = next_state(self.states[uav], kind)
-        event: dict[str, Any] = {"uav": uav, "kind": kind, "applied": new is not None}
-        if reason:
-            event["reason"] = reason
         if new is None:
-            self._pending.append(event)
+            self._pending.append(UavEvent(uav, kind, False, reason))
             return False
         old = self.states[uav]
         self.states[uav] = new
         if new is UavState.BUSY:
             self.busy[uav] = _Busy(self.last_nodes[uav], rounds)
-            event["node"] = self.last_nodes[uav]
-            if rounds is not None:
-                event["rounds"] = rounds
-        elif old is UavState.BUSY:
+            self._pending.append(UavEvent(uav, kind, True, reason, self.last_nodes[uav], rounds))
+            return True
+        if old is UavState.BUSY:
             del self.busy[uav]
-        self._pending.append(event)
+        self._pending.append(UavEvent(uav, kind, True, reason))
         return True
 
     def set_master(self, uav: str) -> None:
@@ -143,7 +150,7 @@ class RoundPlanner:
         if self.states.get(uav) is not UavState.ACTIVE:
             raise ValueError(f"{uav} cannot be master: it is {self.states.get(uav)}")
         self.master = uav
-        self._pending.append({"kind": "master_set", "uav": uav})
+        self._pending.append(MasterAssignment(uav))
 
     def set_master_target(self, node: int) -> None:
         """Operator: the master's next node (checked against the pool's reach when planned)."""
@@ -170,11 +177,10 @@ class RoundPlanner:
         d = [float(np.linalg.norm(self.graph.xy_m[self.last_nodes[u]] - ref)) for u in pool]
         new = pool[int(np.argmin(d))]  # argmin keeps the first: mission order breaks ties
         if self.master is not None:
-            self._pending.append({"kind": "master_changed", "from": self.master, "to": new,
-                                  "reason": str(self.states[self.master].value)})
+            self._pending.append(MasterChange(self.master, new, str(self.states[self.master].value)))
         return new, False
 
-    def _nearest_uav(self, pool: list[str], node: int, prefer: str, events: list[dict[str, Any]]) -> str:
+    def _nearest_uav(self, pool: list[str], node: int, prefer: str, events: list[PlanEvent]) -> str:
         """The pool UAV nearest `node` (the current master on ties) takes the master role."""
         xy = self.graph.xy_m
         d = {u: float(np.linalg.norm(xy[self.last_nodes[u]] - xy[node])) for u in pool}
@@ -182,7 +188,7 @@ class RoundPlanner:
         if d[prefer] <= best + 1e-9:
             return prefer
         new = next(u for u in pool if d[u] <= best + 1e-9)
-        events.append({"kind": "master_changed", "from": prefer, "to": new, "reason": "handover"})
+        events.append(MasterChange(prefer, new, "handover"))
         self.master = new
         return new
 
@@ -213,11 +219,11 @@ class RoundPlanner:
         holders = {u: b.node for u, b in self.busy.items() if u != master}
         if master is None:
             return RoundPlan(self.round, None, None, (), dict(holders), (), (), (), 0.0, 0.0, 0.0,
-                             self.config.solver, tuple(events + [{"kind": "no_uav_available"}]))
+                             self.config.solver, tuple(events + [EmptyPool()]))
         if master != self.master and not master_busy:
             self.master = master
         elif master_busy and master != self.master:
-            events.append({"kind": "master_changed", "from": self.master, "to": master, "reason": "busy"})
+            events.append(MasterChange(self.master, master, "busy"))
             self.master = master
         chain_pool = pool + ([master] if master_busy else [])
         k = len(chain_pool)
@@ -229,10 +235,10 @@ class RoundPlanner:
         elif self.operator_target is not None and g.hop_from_base[self.operator_target] <= k:
             master_node = self.operator_target
             self.operator_target = None
-            events.append({"kind": "operator_target", "node": master_node})
+            events.append(OperatorTarget(master_node))
         else:
             if self.operator_target is not None:
-                events.append({"kind": "operator_target_unreachable", "node": self.operator_target})
+                events.append(UnreachableOperatorTarget(self.operator_target))
                 self.operator_target = None
             table: list[chain_mod.ChainTable] = []  # one layered pass serves every candidate
 
@@ -252,7 +258,7 @@ class RoundPlanner:
         found, solver_used = self._solve(w, master_node, k)
         if found is None:
             # cannot happen for reachable nodes; hold everyone where they are rather than guess
-            events.append({"kind": "no_chain", "node": master_node})
+            events.append(NoChain(master_node))
             return RoundPlan(self.round, master, here, (), {u: self.last_nodes[u] for u in chain_pool} | holders,
                              (), (), tuple(chain_pool), 0.0, 0.0, 0.0, solver_used, tuple(events))
         nodes = found.nodes
@@ -287,7 +293,7 @@ class RoundPlanner:
         for u, n in reached.items():
             self.note_position(u, n)
         visits = self.counts.add_round(list(reached.values()))
-        events: list[dict[str, Any]] = []
+        events: list[PlanEvent] = []
         for u in list(self.busy):
             b = self.busy[u]
             if b.rounds_left is not None:
@@ -300,7 +306,7 @@ class RoundPlanner:
                 continue
             self.targets_done.add(n)
             finder = next((u for u in self.uav_ids if reached.get(u) == n), None)
-            events.append({"kind": "target_found", "node": n, "uav": finder})
+            events.append(TargetDiscovery(n, finder))
             if finder is not None and self.states[finder] is UavState.ACTIVE:
                 self.apply_event(finder, "busy", rounds=t.task_rounds, reason="target task")
         self.round += 1
@@ -322,7 +328,7 @@ class RoundPlanner:
             "operator_target": self.operator_target,
             "counts": self.counts.snapshot(),
             "rng": self.rng.bit_generator.state,
-            "pending": list(self._pending),
+            "pending": [e.record() for e in self._pending],  # the checkpoint keeps the log's form
         }
 
     def restore(self, snap: dict[str, Any]) -> None:
@@ -340,4 +346,4 @@ class RoundPlanner:
         self.operator_target = snap["operator_target"]
         self.counts.restore(snap["counts"])
         self.rng.bit_generator.state = snap["rng"]
-        self._pending = list(snap["pending"])
+        self._pending = [PlanEvent.from_record(d) for d in snap["pending"]]

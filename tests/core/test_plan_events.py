@@ -1,0 +1,91 @@
+"""The planner's typed events: their records are the log's and the checkpoint's format."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from swarmctl.core.graph import LinearCommModel, build_map_graph
+from swarmctl.core.plan_events import (
+    EmptyPool,
+    MasterAssignment,
+    MasterChange,
+    NoChain,
+    OperatorTarget,
+    PlanEvent,
+    TargetDiscovery,
+    UavEvent,
+    UnreachableOperatorTarget,
+)
+from swarmctl.core.rounds import PlannerConfig, RoundPlanner
+
+# (event, its record with the keys in the order the log has always written them)
+CASES = [
+    (UavEvent("a", "free", False), {"uav": "a", "kind": "free", "applied": False}),
+    (UavEvent("a", "leave", True, "battery 20%"), {"uav": "a", "kind": "leave", "applied": True, "reason": "battery 20%"}),
+    (UavEvent("a", "busy", True, "", 7), {"uav": "a", "kind": "busy", "applied": True, "node": 7}),
+    (UavEvent("a", "busy", True, "target task", 7, 3),
+     {"uav": "a", "kind": "busy", "applied": True, "reason": "target task", "node": 7, "rounds": 3}),
+    (MasterChange("a", "b", "missing"), {"kind": "master_changed", "from": "a", "to": "b", "reason": "missing"}),
+    (MasterChange(None, "b", "busy"), {"kind": "master_changed", "from": None, "to": "b", "reason": "busy"}),
+    (MasterAssignment("c"), {"kind": "master_set", "uav": "c"}),
+    (OperatorTarget(3), {"kind": "operator_target", "node": 3}),
+    (UnreachableOperatorTarget(5), {"kind": "operator_target_unreachable", "node": 5}),
+    (NoChain(9), {"kind": "no_chain", "node": 9}),
+    (EmptyPool(), {"kind": "no_uav_available"}),
+    (TargetDiscovery(4, "a", 30.0), {"kind": "target_found", "node": 4, "uav": "a"}),
+    (TargetDiscovery(4, None), {"kind": "target_found", "node": 4, "uav": None}),
+]
+
+
+@pytest.mark.parametrize("event, record", CASES, ids=[f"{type(e).__name__}-{i}" for i, (e, _) in enumerate(CASES)])
+def test_record_is_the_logged_dict_key_order_included(event, record):
+    assert list(event.record().items()) == list(record.items())
+    assert json.dumps(event.record()) == json.dumps(record)
+    back = PlanEvent.from_record(json.loads(json.dumps(record)))
+    assert type(back) is type(event) and back.record() == record
+    if not isinstance(event, TargetDiscovery):  # the log never had task_s
+        assert back == event and hash(back) == hash(event)
+    assert type(event).from_record(record) == back
+
+
+@pytest.mark.parametrize("event, record", CASES, ids=[f"{type(e).__name__}-{i}" for i, (e, _) in enumerate(CASES)])
+def test_events_still_read_like_the_dicts_they_replace(event, record):
+    assert event == record and record == event and event in (record,)
+    assert event["kind"] == record["kind"] and event.get("nope") is None and dict(event) == record
+    assert event.kind == record["kind"]
+
+
+def test_task_s_is_carried_but_not_recorded():
+    assert TargetDiscovery(4, "a", 30.0) != TargetDiscovery(4, "a", 0.0)
+    assert PlanEvent.from_record({"kind": "target_found", "node": 4, "uav": "a"}).task_s == 0.0
+
+
+def test_unknown_or_foreign_records_are_value_errors():
+    with pytest.raises(ValueError):
+        PlanEvent.from_record({"kind": "explode"})
+    with pytest.raises(ValueError):
+        NoChain.from_record({"kind": "operator_target", "node": 3})
+    with pytest.raises(KeyError):
+        PlanEvent.from_record({"kind": "no_chain"})
+
+
+def test_checkpoint_keeps_pending_events_as_records_and_restores_them_typed():
+    g = build_map_graph((20, 20), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5))
+    p = RoundPlanner(g, ("a", "b", "c"), PlannerConfig(policy="default"))
+    plan = p.plan()
+    p.commit(plan, dict(plan.assignment))
+    p.apply_event("b", "busy", 2, reason="operator")
+    p.apply_event("c", "free")
+    p.set_master("a")
+    snap = json.loads(json.dumps(p.snapshot()))
+    assert snap["pending"] == [
+        {"uav": "b", "kind": "busy", "applied": True, "reason": "operator", "node": p.last_nodes["b"], "rounds": 2},
+        {"uav": "c", "kind": "free", "applied": False},
+        {"kind": "master_set", "uav": "a"},
+    ]
+    q = RoundPlanner(g, ("a", "b", "c"), PlannerConfig(policy="default"))
+    q.restore(snap)
+    assert [type(e) for e in q.plan().events[:3]] == [UavEvent, UavEvent, MasterAssignment]
+    assert q.snapshot()["pending"] == []
