@@ -9,6 +9,7 @@ Line types (the README documents every field):
 
 Anyone can check a run from the log alone: every chain hop must be an edge of the header's
 map, every visit a node of it, and the summary's counts the sum of the rounds' visits.
+The records themselves are built in records.py.
 """
 
 from __future__ import annotations
@@ -21,9 +22,7 @@ from typing import Any, Iterator
 
 import numpy as np
 
-from .core.graph import MapGraph
-
-__all__ = ["RunLog", "read_log", "header_record"]
+__all__ = ["RunLog", "read_log"]
 
 
 def _plain(value: Any) -> Any:
@@ -65,26 +64,6 @@ class RunLog:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
-
-
-def header_record(graph: MapGraph, *, policy: str, solver: str, beta: float, normalise: bool,
-                  window: int | None, uavs: list[str], **extra: Any) -> dict[str, Any]:
-    tails = graph.tails
-    return {
-        "type": "header",
-        "policy": policy,
-        "solver": solver,
-        "beta": beta,
-        "normalise": normalise,
-        "window": window,
-        "base": graph.base,
-        "range_m": graph.range_m,
-        "uavs": list(uavs),
-        "nodes": [[i, round(float(x), 3), round(float(y), 3)] for i, (x, y) in enumerate(graph.xy_m)],
-        "edges": [[int(u), int(v), round(float(c), 6)] for u, v, c in zip(tails, graph.indices, graph.c_comm)],
-        "obstacles": [[b.x_m, b.y_m, b.width_m, b.height_m] for b in graph.boxes],
-        **extra,
-    }
 
 
 def read_log(path: str | Path) -> Iterator[dict[str, Any]]:

@@ -13,11 +13,13 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .core.plan_events import PlanEvent
-from .core.rounds import RoundPlan, RoundPlanner
-from .runlog import RunLog, header_record
+from .core.rounds import RoundPlanner
+from .mission import Event
+from .records import header_record, round_record, sim_summary_record, visit_stats
+from .runlog import RunLog
 from .world import World
 
+# round_record moved to records.py; listed here so `from swarmctl.sim import round_record` keeps working
 __all__ = ["SimResult", "simulate", "round_record"]
 
 
@@ -49,26 +51,6 @@ class SimResult:
         return {k: d[k] for k in JSON_KEYS}
 
 
-def round_record(plan: RoundPlan, visits: tuple[int, ...], events: list[PlanEvent]) -> dict[str, Any]:
-    return {
-        "type": "round",
-        "round": plan.round,
-        "master": plan.master,
-        "master_node": plan.master_node,
-        "chain": list(plan.chain),
-        "assignment": dict(plan.assignment),
-        "relays": list(plan.relays),
-        "spares": list(plan.spares),
-        "visits": list(visits),
-        "available": list(plan.available),
-        "comm_cost": round(plan.comm_cost, 6),
-        "total_cost": round(plan.total_cost, 6),
-        "bottleneck_cost": round(plan.bottleneck_cost, 6),
-        "solver": plan.solver,
-        "events": [e.record() for e in events],
-    }
-
-
 def simulate(
     world: World,
     *,
@@ -83,7 +65,7 @@ def simulate(
     cap = max_rounds if max_rounds is not None else mission.planner.max_rounds
     base = world.graph.base
     positions = {u: base for u in uavs}
-    schedule: dict[int, list] = {}
+    schedule: dict[int, list[Event]] = {}
     for e in mission.events:
         schedule.setdefault(e.round, []).append(e)
     if log is not None:
@@ -114,7 +96,7 @@ def simulate(
         if on_round is not None:
             on_round(planner.round)
     counts = planner.counts.total
-    mask = planner.counts.targets()
+    max_visits, avg_visits = visit_stats(counts, planner.counts.targets())
     result = SimResult(
         beta=cfg.beta,
         seed=world.seed_offset,
@@ -122,8 +104,8 @@ def simulate(
         solver=cfg.solver,
         rounds=planner.round,
         covered=bool(covered),
-        max_visits=int(counts[mask].max()) if mask.any() else 0,
-        avg_visits=round(float(counts[mask].mean()), 4) if mask.any() else 0.0,
+        max_visits=max_visits,
+        avg_visits=avg_visits,
         comm_cost_mean=round(float(np.mean(costs)), 4) if costs else 0.0,
         comm_cost_max=round(float(np.max(costs)), 4) if costs else 0.0,
         bottleneck_max=round(float(np.max(bottlenecks)), 4) if bottlenecks else 0.0,
@@ -133,10 +115,5 @@ def simulate(
         counts=counts.tolist(),
     )
     if log is not None:
-        log.write({
-            "type": "summary",
-            **result.row(),
-            "solver_fallbacks": result.solver_fallbacks,
-            "counts": {str(i): int(c) for i, c in enumerate(counts)},
-        })
+        log.write(sim_summary_record(result.row(), result.solver_fallbacks, counts))
     return result

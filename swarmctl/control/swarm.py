@@ -31,8 +31,8 @@ from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan, RoundPlanner
 from ..mission import Mission
-from ..runlog import RunLog, header_record
-from ..sim import round_record
+from ..records import flight_summary_record, header_record, round_record, visit_stats
+from ..runlog import RunLog
 from ..world import World, build_world, load_world
 from . import events as ev
 from .checkpoint import CheckpointError, load_checkpoint, save_checkpoint
@@ -339,22 +339,14 @@ class Swarm:
             summary = self._summary(reason, landed, not_landed, lost)
             self._emit(ev.MissionEnded(self.now_s(), reason, self.planner.round))
             if self._log is not None:
-                counts = self.planner.counts.total
-                self._log.write({"type": "summary", "reason": reason, "rounds": summary.rounds,
-                                 "covered": summary.covered, "max_visits": summary.max_visits,
-                                 "avg_visits": summary.avg_visits, "t_s": round(summary.t_s, 3),
-                                 "landed": list(landed), "not_landed": list(not_landed), "lost": list(lost),
-                                 "lower_bound": self.world.lower_bound,
-                                 "counts": {str(i): int(c) for i, c in enumerate(counts)}})
+                self._log.write(flight_summary_record(summary, lower_bound=self.world.lower_bound,
+                                                      counts=self.planner.counts.total))
             self._summarised = True  # the summary is the log's last line: nothing follows it
         return summary
 
     def _summary(self, reason: str, landed: list[str], not_landed: list[str], lost: list[str]) -> RunSummary:
-        counts = self.planner.counts.total
-        mask = self.planner.counts.targets()
-        return RunSummary(reason, self.planner.round, self.planner.covered(),
-                          int(counts[mask].max()) if mask.any() else 0,
-                          round(float(counts[mask].mean()), 4) if mask.any() else 0.0,
+        max_visits, avg_visits = visit_stats(self.planner.counts.total, self.planner.counts.targets())
+        return RunSummary(reason, self.planner.round, self.planner.covered(), max_visits, avg_visits,
                           self.now_s(), tuple(landed), tuple(not_landed), tuple(lost))
 
     def _flying_links(self) -> dict[str, UavLink]:
