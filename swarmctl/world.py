@@ -94,10 +94,16 @@ def build_world(
     except ValueError as exc:
         raise MapBuildError(f"seed offset {seed_offset}: {exc}") from exc
     p = mission.planner
+    nodes = [graph.nearest_node(t.x_m, t.y_m) for t in mission.targets]
+    # Two targets on one node: the planner uses the last one's spec, while a flight has always
+    # timed the task by the first one's task_s; every spec on a node carries that first task_s
+    # so that neither changes.
+    first_task_s: dict[int, float] = {}
+    for n, t in zip(nodes, mission.targets):
+        first_task_s.setdefault(n, t.task_s)
     targets = tuple(
-        TargetSpec(graph.nearest_node(t.x_m, t.y_m),
-                   None if timed_targets else max(1, math.ceil(t.task_s / p.sim_round_s)))
-        for t in mission.targets
+        TargetSpec(n, None if timed_targets else max(1, math.ceil(t.task_s / p.sim_round_s)), first_task_s[n])
+        for n, t in zip(nodes, mission.targets)
     )
     cfg = PlannerConfig(
         beta=mission.coverage.beta if beta is None else beta,

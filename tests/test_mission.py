@@ -369,3 +369,17 @@ def test_map_problems_come_from_parse_world_not_parse_mission():
     assert [str(p) for p in exc.value.problems] == [
         f"f.yaml:{line_of(text, 'spacing_m: 70')}: grid.spacing_m: no grid node (at spacing_m/2 + i * "
         "spacing_m) lies inside the area (a spacing_m that fits the area)"]
+
+
+def test_target_specs_carry_task_s_the_first_target_on_a_node_wins():
+    text = edit("  - {x_m: 27.5, y_m: 27.5, task_s: 10}\n",
+                "  - {x_m: 27.5, y_m: 27.5, task_s: 10}\n  - {x_m: 7.5, y_m: 27.5, task_s: 45}\n"
+                "  - {x_m: 27.4, y_m: 27.6, task_s: 99}\n")
+    w = parse_world(text)
+    specs = w.planner.targets
+    assert [(s.task_rounds, s.task_s) for s in specs] == [(1, 10), (5, 45), (10, 10)]
+    assert specs[0].node == specs[2].node == w.graph.nearest_node(27.5, 27.5)
+    from swarmctl.world import build_world
+
+    assert [(s.task_rounds, s.task_s) for s in build_world(w.mission, timed_targets=True).planner.targets] == [
+        (None, 10), (None, 45), (None, 10)]

@@ -568,8 +568,7 @@ class Swarm:
             for e in outcome.events:
                 if isinstance(e, TargetDiscovery):
                     self._emit(ev.TargetFound(self.now_s(), e["node"], e["uav"]))
-                    task_s = next((t.task_s for t in self.mission.targets
-                                   if self.graph.nearest_node(t.x_m, t.y_m) == e["node"]), 0.0)
+                    task_s = e.task_s
                     if e["uav"] is not None and self.planner.states[e["uav"]] is UavState.BUSY:
                         self.uavs[e["uav"]].task_until_s = self.now_s() + task_s
                         self._log_event("target_task", uav=e["uav"], node=e["node"], task_s=task_s)

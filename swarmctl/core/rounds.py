@@ -47,6 +47,7 @@ __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "Target
 class TargetSpec:
     node: int
     task_rounds: int | None  # None: the task lasts until the caller frees the UAV (flight: task_s)
+    task_s: float = 0.0  # the task's time; the planner only passes it on (target_found) to the timer
 
 
 @dataclass(frozen=True)
@@ -306,7 +307,7 @@ class RoundPlanner:
                 continue
             self.targets_done.add(n)
             finder = next((u for u in self.uav_ids if reached.get(u) == n), None)
-            events.append(TargetDiscovery(n, finder))
+            events.append(TargetDiscovery(n, finder, t.task_s))
             if finder is not None and self.states[finder] is UavState.ACTIVE:
                 self.apply_event(finder, "busy", rounds=t.task_rounds, reason="target task")
         self.round += 1

@@ -18,7 +18,7 @@ from swarmctl.core.plan_events import (
     UavEvent,
     UnreachableOperatorTarget,
 )
-from swarmctl.core.rounds import PlannerConfig, RoundPlanner
+from swarmctl.core.rounds import PlannerConfig, RoundPlanner, TargetSpec
 
 # (event, its record with the keys in the order the log has always written them)
 CASES = [
@@ -89,3 +89,13 @@ def test_checkpoint_keeps_pending_events_as_records_and_restores_them_typed():
     q.restore(snap)
     assert [type(e) for e in q.plan().events[:3]] == [UavEvent, UavEvent, MasterAssignment]
     assert q.snapshot()["pending"] == []
+
+
+def test_target_found_carries_the_target_specs_task_s():
+    g = build_map_graph((20, 20), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5))
+    target = int(g.nearest_node(7.5, 2.5))
+    p = RoundPlanner(g, ("a", "b"), PlannerConfig(policy="default", targets=(TargetSpec(target, None, 42.5),)))
+    out = p.commit(p.plan(), {"b": target})  # whatever was planned, b reports the target's node
+    found = [e for e in out.events if isinstance(e, TargetDiscovery)]
+    assert found == [TargetDiscovery(target, "b", 42.5)]
+    assert found[0].record() == {"kind": "target_found", "node": target, "uav": "b"}
