@@ -131,8 +131,8 @@ def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
                  f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "
                  f"(at most {MAX_GRID_NODES} nodes and {MAX_GRID_EDGES} links: raise spacing_m)")], None
     if len(grid_points_m(mission_area(m), s)) == 0:
-        return [(("grid", "spacing_m"), f"no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
-                 f"(a spacing_m that fits the area)")], None
+        return [(("grid", "spacing_m"), "no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
+                 "(a spacing_m that fits the area)")], None
     try:
         return [], build_world(m)
     except ValueError as exc:
