@@ -2,7 +2,8 @@
 
 Every problem in a file is reported as one line `FILE:LINE: field.path: what is wrong (what is
 allowed)` through `MissionError`; the CLI prints those lines and exits with code 2. Nothing here
-raises a traceback for bad user input.
+raises a traceback for bad user input. This module checks the schema and the rules across
+sections; whether the map can be built is checked by `world.load_world`, which builds it once.
 
 Frame: `x_m` east and `y_m` north of `origin`, in metres. A rectangular area spans
 [0, width_m] x [0, height_m]; obstacle boxes are given by their south-west corner.
@@ -10,8 +11,8 @@ Frame: `x_m` east and `y_m` north of `origin`, in metres. A rectangular area spa
 
 from __future__ import annotations
 
-import math
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -19,12 +20,20 @@ from typing import Annotated, Any, Literal
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .problems import LineMap, Loc, MissionError, MissionProblem, Problem, dotted, line_for, line_map, mission_error
+
 __all__ = [
+    "LineMap",
+    "LocatedMission",
     "Mission",
     "MissionError",
     "MissionProblem",
+    "Problem",
     "load_mission",
+    "mission_error",
+    "parse_located",
     "parse_mission",
+    "read_mission_text",
 ]
 
 PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
@@ -216,69 +225,8 @@ class Mission(_Model):
         return tuple(u.id for u in self.uavs)
 
 
-@dataclass(frozen=True)
-class MissionProblem:
-    file: str
-    line: int
-    path: str
-    message: str
-
-    def __str__(self) -> str:
-        return f"{self.file}:{self.line}: {self.path}: {self.message}"
-
-
-class MissionError(Exception):
-    """A mission file that cannot be used; `problems` holds one entry per problem."""
-
-    def __init__(self, problems: list[MissionProblem]):
-        self.problems = problems
-        super().__init__("\n".join(str(p) for p in problems))
-
-
-# --- YAML with line numbers -------------------------------------------------------------------
-
-
-def _line_map(node: yaml.Node, path: tuple[Any, ...], out: dict[tuple[Any, ...], int],
-              duplicates: list[tuple[tuple[Any, ...], int]]) -> None:
-    out[path] = node.start_mark.line + 1
-    if isinstance(node, yaml.MappingNode):
-        seen: set[Any] = set()
-        for key_node, value_node in node.value:
-            key = key_node.value
-            # PyYAML keeps the last of two equal keys without a word; a silently dropped
-            # setting is worse than an error
-            if key in seen:
-                duplicates.append((path + (key,), key_node.start_mark.line + 1))
-                continue
-            seen.add(key)
-            out[path + (key,)] = key_node.start_mark.line + 1
-            _line_map(value_node, path + (key,), out, duplicates)
-            # the key's own line wins for the key path (a value may start on the next line)
-            out[path + (key,)] = key_node.start_mark.line + 1
-    elif isinstance(node, yaml.SequenceNode):
-        for i, item in enumerate(node.value):
-            _line_map(item, path + (i,), out, duplicates)
-
-
-def _line_for(lines: dict[tuple[Any, ...], int], loc: tuple[Any, ...]) -> int:
-    for cut in range(len(loc), -1, -1):
-        if loc[:cut] in lines:
-            return lines[loc[:cut]]
-    return 1
-
-
-def _dotted(loc: tuple[Any, ...]) -> str:
-    out = ""
-    for part in loc:
-        if isinstance(part, int):
-            out += f"[{part}]"
-        else:
-            out += ("." if out else "") + str(part)
-    return out or "(top level)"
-
-
 def _allowed(error: dict[str, Any], model_fields: list[str] | None) -> str:
-    kind = error["type"]
+    kind: str = error["type"]
     ctx = error.get("ctx") or {}
     if kind == "missing":
         return "required"
@@ -342,9 +290,9 @@ def _clean_message(msg: str) -> str:
     return msg.removeprefix("Value error, ")
 
 
-def _cross_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
+def _cross_checks(m: Mission) -> list[Problem]:
     """Rules that span several sections; each returns (field path, message (allowed))."""
-    problems: list[tuple[tuple[Any, ...], str]] = []
+    problems: list[Problem] = []
     ids = [u.id for u in m.uavs]
     seen: dict[str, int] = {}
     for i, uid in enumerate(ids):
@@ -373,7 +321,8 @@ def _cross_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
             ports.setdefault(port, u.id)
     min_x, min_y, max_x, max_y = m.area.bounds_m
     if not _inside(m.area, m.base.x_m, m.base.y_m):
-        where = "inside the polygon" if m.area.polygon is not None else f"x_m in [{min_x}, {max_x}], y_m in [{min_y}, {max_y}]"
+        where = ("inside the polygon" if m.area.polygon is not None
+                 else f"x_m in [{min_x}, {max_x}], y_m in [{min_y}, {max_y}]")
         problems.append((("base",), f"base ({m.base.x_m}, {m.base.y_m}) lies outside the area ({where})"))
     for i, t in enumerate(m.targets):
         if not _inside(m.area, t.x_m, t.y_m):
@@ -416,39 +365,23 @@ def _inside(area: Area, x_m: float, y_m: float) -> bool:
     return bool(points_in_polygon([[x_m, y_m]], area.polygon)[0])
 
 
-# A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
-MAX_GRID_NODES = 200_000
-MAX_GRID_EDGES = 20_000_000
+@dataclass(frozen=True)
+class LocatedMission:
+    """A mission that passed the schema and cross checks, with the line of every field, so that
+    later checks (the map's, in world.py) report problems the same way."""
+
+    mission: Mission
+    file: str
+    lines: LineMap
+
+    def error(self, problems: Sequence[Problem]) -> MissionError:
+        return mission_error(self.file, self.lines, problems)
 
 
-def _map_checks(m: Mission) -> list[tuple[tuple[Any, ...], str]]:
-    """The map must be buildable: a sane grid size, and at least the base's node free."""
-    min_x, min_y, max_x, max_y = m.area.bounds_m
-    s = m.grid.spacing_m
-    nodes = (math.floor((max_x - min_x) / s) + 2) * (math.floor((max_y - min_y) / s) + 2)
-    links_per_node = math.pi * (m.comm.range_m / s + 1) ** 2
-    if nodes > MAX_GRID_NODES or nodes * links_per_node > MAX_GRID_EDGES:
-        return [(("grid", "spacing_m"),
-                 f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "
-                 f"(at most {MAX_GRID_NODES} nodes and {MAX_GRID_EDGES} links: raise spacing_m)")]
-    from .core.graph import grid_points_m  # late: world imports this module
-    from .world import build_world
+def parse_located(text: str, file: str = "<mission>") -> LocatedMission:
+    """Parse YAML text into a Mission with its line map, or raise MissionError listing every problem.
 
-    area = (m.area.width_m, m.area.height_m) if m.area.polygon is None else m.area.polygon
-    if len(grid_points_m(area, s)) == 0:
-        return [(("grid", "spacing_m"), f"no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
-                 f"(a spacing_m that fits the area)")]
-    try:
-        build_world(m)
-    except ValueError as exc:
-        exc = exc.__cause__ or exc  # the map builder's own words, without the seed prefix
-        return [(("obstacles",) if (m.obstacles.boxes or m.obstacles.random) else ("grid", "spacing_m"),
-                 f"cannot build the map: {exc} (a grid node inside the area and clear of obstacles)")]
-    return []
-
-
-def parse_mission(text: str, file: str = "<mission>") -> Mission:
-    """Parse YAML text into a Mission, or raise MissionError listing every problem."""
+    Checks the schema and the rules across sections, not the map: `world.parse_world` does all."""
     try:
         root = yaml.compose(text)
         data = yaml.safe_load(text)
@@ -461,11 +394,11 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
         raise MissionError([MissionProblem(file, 1, "(top level)", "the file is empty (a YAML mapping of sections)")])
     if not isinstance(data, dict):
         raise MissionError([MissionProblem(file, 1, "(top level)", "not a mapping (a YAML mapping of sections)")])
-    lines: dict[tuple[Any, ...], int] = {}
-    duplicates: list[tuple[tuple[Any, ...], int]] = []
-    _line_map(root, (), lines, duplicates)
+    lines: dict[Loc, int] = {}
+    duplicates: list[tuple[Loc, int]] = []
+    line_map(root, (), lines, duplicates)
     if duplicates:
-        raise MissionError([MissionProblem(file, line, _dotted(loc), "duplicate key (each key once)")
+        raise MissionError([MissionProblem(file, line, dotted(loc), "duplicate key (each key once)")
                             for loc, line in duplicates])
     try:
         mission = Mission.model_validate(data)
@@ -473,24 +406,38 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
         problems = []
         for err in exc.errors():
             loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-            allowed = _allowed(err, _fields_at(loc) if err["type"] == "extra_forbidden" else None)
+            allowed = _allowed(dict(err), _fields_at(loc) if err["type"] == "extra_forbidden" else None)
             problems.append(
-                MissionProblem(file, _line_for(lines, loc), _dotted(loc), f"{_clean_message(err['msg'])} ({allowed})")
+                MissionProblem(file, line_for(lines, loc), dotted(loc), f"{_clean_message(err['msg'])} ({allowed})")
             )
         raise MissionError(problems) from None
-    cross = _cross_checks(mission) or _map_checks(mission)
+    cross = _cross_checks(mission)
     if cross:
-        raise MissionError([MissionProblem(file, _line_for(lines, loc), _dotted(loc), msg) for loc, msg in cross])
-    return mission
+        raise mission_error(file, lines, cross)
+    return LocatedMission(mission, file, lines)
+
+
+def parse_mission(text: str, file: str = "<mission>") -> Mission:
+    """Parse YAML text into a Mission, or raise MissionError listing every problem.
+
+    The map is not built here; `world.parse_world` also checks that it can be."""
+    return parse_located(text, file).mission
+
+
+def read_mission_text(path: str | Path) -> str:
+    """The file's text; MissionError (never a traceback) when it cannot be read as UTF-8."""
+    p = Path(path)
+    try:
+        return p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise MissionError([MissionProblem(str(p), 1, "(file)",
+                                           f"cannot read: {exc.strerror} (a readable YAML file)")]) from None
+    except UnicodeDecodeError:
+        raise MissionError([MissionProblem(str(p), 1, "(file)", "not UTF-8 text (a UTF-8 YAML file)")]) from None
 
 
 def load_mission(path: str | Path) -> Mission:
-    """Read and validate a mission file; raise MissionError (never a traceback) on any problem."""
-    p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise MissionError([MissionProblem(str(p), 1, "(file)", f"cannot read: {exc.strerror} (a readable YAML file)")]) from None
-    except UnicodeDecodeError:
-        raise MissionError([MissionProblem(str(p), 1, "(file)", "not UTF-8 text (a UTF-8 YAML file)")]) from None
-    return parse_mission(text, str(p))
+    """Read and validate a mission file; raise MissionError (never a traceback) on any problem.
+
+    The map is not built here; `world.load_world` also checks that it can be."""
+    return parse_mission(read_mission_text(path), str(Path(path)))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import statistics
 from collections import deque
@@ -58,12 +59,12 @@ def check_log(path: Path) -> tuple[dict, list[dict], dict]:
             assert r["master"] is None or any(e["kind"] == "no_chain" for e in r["events"])
         else:
             assert chain[0] == base and chain[-1] == r["master_node"]
-            assert all((a, b) in c_comm for a, b in zip(chain, chain[1:]))
+            assert all((a, b) in c_comm for a, b in itertools.pairwise(chain))
             assert len(chain) - 1 <= len(r["available"])
             assert r["assignment"][r["master"]] == r["master_node"]
-            assert r["comm_cost"] == pytest.approx(sum(c_comm[a, b] for a, b in zip(chain, chain[1:])), abs=1e-5)
+            assert r["comm_cost"] == pytest.approx(sum(c_comm[a, b] for a, b in itertools.pairwise(chain)), abs=1e-5)
             # total cost reads the counts *before* this round
-            want = sum(c_comm[a, b] + beta * counts[b] for a, b in zip(chain, chain[1:]))
+            want = sum(c_comm[a, b] + beta * counts[b] for a, b in itertools.pairwise(chain))
             assert r["total_cost"] == pytest.approx(want, abs=1e-5)
         assert set(r["available"]) <= set(header["uavs"])
         assert set(r["assignment"]) <= set(header["uavs"])
@@ -194,7 +195,7 @@ def test_chapter_policy_ping_pongs_in_a_pocket_and_stops_at_the_cap(tmp_path, ca
     assert summary["covered"] is False and summary["rounds"] == 400
     tail = [r["master_node"] for r in rounds[-100:]]
     assert len(set(tail)) <= 3  # a cycle, not a walk
-    assert all(a != b for a, b in zip(tail, tail[1:]))  # stepping back and forth every round
+    assert all(a != b for a, b in itertools.pairwise(tail))  # stepping back and forth every round
 
 
 def test_read_log_skips_only_a_torn_last_line(tmp_path):

@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import asyncio
 
+from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan
-from ..sim import round_record
+from ..records import round_record
 from . import events as ev
 from .commands import goto, retrying
 from .context import FlightContext
@@ -48,14 +49,14 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
         plan = fc.planner.plan(uav_nodes(fc))
         fc.plan = plan
         for e in plan.events:
-            if e.get("kind") == "master_changed":
-                fc.bus.emit(ev.MasterChanged(fc.now_s(), e.get("from"), e["to"], e.get("reason", "")))
+            if isinstance(e, MasterChange):
+                fc.bus.emit(ev.MasterChanged(fc.now_s(), e.from_uav, e.to_uav, e.reason))
         fc.bus.emit(ev.RoundPlanned(fc.now_s(), plan.round, plan.master, plan.chain, dict(plan.assignment)))
         t_sent = fc.now_s()
         movers = {u: n for u, n in plan.assignment.items() if u in fc.links}
         if not movers:
             # nobody can fly: no round is spent; wait a while for someone to come back
-            fc.log_event("no_uav_available", round=plan.round, events=list(plan.events))
+            fc.log_event("no_uav_available", round=plan.round, events=[e.record() for e in plan.events])
             await send_leavers_home(fc)
             if idle.nobody(fc.now_s()):
                 return "no_uav"
@@ -88,19 +89,17 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
             fc.bus.emit(ev.UavStateChanged(fc.now_s(), u, before[u].value, state.value, "round"))
     arrived_t = max(watch.arrived_s.values()) if watch.arrived_s else None
     if fc.recorder.logging:
-        rec = round_record(plan, outcome.visits, list(plan.events) + list(outcome.events))
+        rec = round_record(plan, outcome.visits, [*plan.events, *outcome.events])
         rec.update({"t_s": round(t_sent, 3), "arrived_t_s": None if arrived_t is None else round(arrived_t, 3),
                     "positions": positions, "interrupted": watch.interrupted})
         fc.recorder.write(rec)
     fc.bus.emit(ev.RoundCompleted(fc.now_s(), plan.round, outcome.visits, tuple(reached), watch.interrupted))
     for e in outcome.events:
-        if e["kind"] == "target_found":
-            fc.bus.emit(ev.TargetFound(fc.now_s(), e["node"], e["uav"]))
-            if e["uav"] is not None and fc.planner.states[e["uav"]] is UavState.BUSY:
-                task_s = next((t.task_s for t in fc.mission.targets
-                               if fc.world.graph.nearest_node(t.x_m, t.y_m) == e["node"]), 0.0)
-                fc.table.start_task(e["uav"], fc.now_s() + task_s)
-                fc.log_event("target_task", uav=e["uav"], node=e["node"], task_s=task_s)
+        if isinstance(e, TargetDiscovery):
+            fc.bus.emit(ev.TargetFound(fc.now_s(), e.node, e.uav))
+            if e.uav is not None and fc.planner.states[e.uav] is UavState.BUSY:
+                fc.table.start_task(e.uav, fc.now_s() + e.task_s)
+                fc.log_event("target_task", uav=e.uav, node=e.node, task_s=e.task_s)
 
 
 async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:

@@ -12,7 +12,9 @@ import signal
 import sys
 from typing import Any, TextIO
 
-from ..mission import Mission, load_mission
+from ..exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_SETUP, EXIT_UNCOVERED
+from ..mission import Mission
+from ..world import World, load_world
 from . import events as ev
 from .checkpoint import CheckpointError
 from .clock import ScaledClock
@@ -20,8 +22,6 @@ from .link import SetupError
 from .swarm import RunSummary, Swarm
 
 __all__ = ["run_from_cli", "sitl_from_cli", "format_status"]
-
-EXIT_OK, EXIT_RUNTIME, EXIT_INPUT, EXIT_UNCOVERED, EXIT_SETUP, EXIT_INTERRUPTED = 0, 1, 2, 3, 4, 130
 
 
 def format_status(swarm: Swarm) -> str:
@@ -61,7 +61,8 @@ def _summary_text(s: RunSummary) -> str:
     return "\n".join(lines)
 
 
-async def _run(mission: Mission, args: Any, speed_factor: float) -> int:
+async def _run(world: World, args: Any, speed_factor: float) -> int:
+    mission = world.mission
     from .sitl import fleet_for_mission
 
     clock = ScaledClock(speed_factor)
@@ -72,7 +73,7 @@ async def _run(mission: Mission, args: Any, speed_factor: float) -> int:
             await stack.enter_async_context(fleet_for_mission(mission, speed_factor=speed_factor))
             print(f"swarmctl: sitl_stub started: {len(mission.uavs)} vehicles at speed factor {speed_factor:g}",
                   file=sys.stderr)
-        swarm = Swarm(mission, clock=clock, log_path=args.log, checkpoint_path=args.checkpoint,
+        swarm = Swarm(world, clock=clock, log_path=args.log, checkpoint_path=args.checkpoint,
                       resume=args.resume, max_rounds=args.max_rounds, policy=args.policy)
         try:
             await stack.enter_async_context(swarm)
@@ -111,7 +112,8 @@ async def _run(mission: Mission, args: Any, speed_factor: float) -> int:
 
 
 def run_from_cli(args: Any) -> int:
-    mission = load_mission(args.mission)
+    world = load_world(args.mission)
+    mission = world.mission
     if args.resume and args.checkpoint is None:
         print("swarmctl run: --resume needs --checkpoint FILE", file=sys.stderr)
         return EXIT_INPUT
@@ -120,7 +122,7 @@ def run_from_cli(args: Any) -> int:
         return EXIT_INPUT
     # the controller's mission clock must run at the simulator's speed
     speed = args.speed_factor if args.speed_factor is not None else (mission.sitl.speed_factor if args.sitl else 1.0)
-    return asyncio.run(_run(mission, args, speed))
+    return asyncio.run(_run(world, args, speed))
 
 
 async def _sitl(mission: Mission, speed_factor: float | None) -> int:
@@ -141,7 +143,7 @@ async def _sitl(mission: Mission, speed_factor: float | None) -> int:
 
 
 def sitl_from_cli(args: Any) -> int:
-    mission = load_mission(args.mission)
+    mission = load_world(args.mission).mission
     if args.speed_factor is not None and not args.speed_factor > 0:
         print("swarmctl sitl: --speed-factor must be > 0", file=sys.stderr)
         return EXIT_INPUT

@@ -21,16 +21,16 @@ import contextlib
 import logging
 import math
 from collections.abc import AsyncIterator, Callable, Coroutine
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 from ..core.roles import UavState
 from ..core.rounds import RoundPlanner
-from ..mission import Mission, load_mission
-from ..runlog import header_record
-from ..world import World, build_world
+from ..mission import Mission
+from ..records import flight_summary_record, header_record, visit_stats
+from ..world import World, build_world, load_world
 from . import events as ev
 from .bus import EventBus
 from .checkpoint import CheckpointError, load_checkpoint
@@ -75,6 +75,15 @@ class UavStatus:
     distance_m: float | None
 
 
+def flight_world(world: World, policy: str | None = None) -> World:
+    """The world as a flight plans it: a target's task is timed on the mission clock (the planner
+    holds the finder until the controller frees it) rather than counted in rounds; the map is
+    the one already built."""
+    targets = tuple(replace(t, task_rounds=None) for t in world.planner.targets)
+    cfg = replace(world.planner, targets=targets, policy=policy or world.planner.policy)
+    return replace(world, planner=cfg)
+
+
 def _mavsdk_hub(mission: Mission, clock: Clock) -> Hub:
     from .mavsdk_link import MavsdkHub  # MAVSDK loads only when a real swarm flies
 
@@ -95,11 +104,11 @@ class Swarm:
         max_time_s: float | None = None,
         policy: str | None = None,
     ):
-        world = mission if isinstance(mission, World) and policy is None else None
-        m = mission.mission if isinstance(mission, World) else mission
+        world = mission if isinstance(mission, World) else build_world(mission)
+        m = world.mission
         self.mission = m
         self.clock: Clock = clock or ScaledClock(1.0)
-        self.world: World = world or build_world(m, policy=policy, timed_targets=True)
+        self.world: World = flight_world(world, policy)
         self.graph = self.world.graph
         self.max_rounds = max_rounds if max_rounds is not None else m.planner.max_rounds
         self.max_time_s = max_time_s
@@ -121,7 +130,7 @@ class Swarm:
     # --- construction and lifecycle ----------------------------------------------------------
     @classmethod
     def from_mission(cls, mission: str | Path | Mission | World, **options: Any) -> Swarm:
-        m = mission if isinstance(mission, (Mission, World)) else load_mission(mission)
+        m = mission if isinstance(mission, (Mission, World)) else load_world(mission)
         return cls(m, **options)
 
     @property
@@ -315,20 +324,12 @@ class Swarm:
             report = await return_all(fc)
             summary = self._summary(reason, report.landed, report.not_landed, report.lost)
             fc.bus.emit(ev.MissionEnded(self.now_s(), reason, self.planner.round))
-            counts = self.planner.counts.total
-            fc.recorder.summary({"type": "summary", "reason": reason, "rounds": summary.rounds,
-                                 "covered": summary.covered, "max_visits": summary.max_visits,
-                                 "avg_visits": summary.avg_visits, "t_s": round(summary.t_s, 3),
-                                 "landed": list(summary.landed), "not_landed": list(summary.not_landed),
-                                 "lost": list(summary.lost), "lower_bound": self.world.lower_bound,
-                                 "counts": {str(i): int(c) for i, c in enumerate(counts)}})
+            fc.recorder.summary(flight_summary_record(summary, lower_bound=self.world.lower_bound,
+                                                      counts=self.planner.counts.total))
         return summary
 
     def _summary(self, reason: str, landed: tuple[str, ...], not_landed: tuple[str, ...],
                  lost: tuple[str, ...]) -> RunSummary:
-        counts = self.planner.counts.total
-        mask = self.planner.counts.targets()
-        return RunSummary(reason, self.planner.round, self.planner.covered(),
-                          int(counts[mask].max()) if mask.any() else 0,
-                          round(float(counts[mask].mean()), 4) if mask.any() else 0.0,
+        max_visits, avg_visits = visit_stats(self.planner.counts.total, self.planner.counts.targets())
+        return RunSummary(reason, self.planner.round, self.planner.covered(), max_visits, avg_visits,
                           self.now_s(), landed, not_landed, lost)

@@ -28,7 +28,7 @@ from enum import Enum
 __all__ = ["UavState", "TRANSITIONS", "next_state"]
 
 
-class UavState(str, Enum):
+class UavState(str, Enum):  # noqa: UP042 - str() stays 'UavState.ACTIVE' for API users
     ACTIVE = "active"
     BUSY = "busy"
     MISSING = "missing"

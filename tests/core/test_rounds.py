@@ -19,6 +19,10 @@ GRID = build_map_graph((30, 30), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5)
 LINE = build_map_graph((40, 5), 5, (2.5, 2.5), (), LinearCommModel(range_m=6))
 
 
+def records(events):  # type: ignore[no-untyped-def]
+    return [e.record() for e in events]
+
+
 def check_plan(planner: RoundPlanner, plan) -> None:
     """The rules every plan must keep, checked from the plan and the map alone."""
     g = planner.graph
@@ -65,7 +69,7 @@ def step(planner: RoundPlanner, reached=None):
 
 
 def kinds(plan, out=None):
-    return [e["kind"] for e in plan.events] + ([e["kind"] for e in out.events] if out else [])
+    return [e.record()["kind"] for e in plan.events] + ([e.record()["kind"] for e in out.events] if out else [])
 
 
 @pytest.mark.parametrize("policy", ["chapter", "default"])
@@ -101,9 +105,9 @@ def test_busy_uav_becomes_master_holds_and_counts_its_node():
         assert plan.master == "c" and plan.master_node == node
         assert p.counts.total[node] == before + 1
         if i == 0:
-            assert {"kind": "busy", "uav": "c", "applied": True, "node": node, "rounds": 3} in plan.events
+            assert {"kind": "busy", "uav": "c", "applied": True, "node": node, "rounds": 3} in records(plan.events)
     assert p.states["c"].value == "active"
-    assert any(e["kind"] == "free" and e["uav"] == "c" for e in p._pending)
+    assert any(e.record()["kind"] == "free" and e.record()["uav"] == "c" for e in p._pending)
     plan, _ = step(p)
     assert "c" in plan.available
 
@@ -144,7 +148,7 @@ def test_missing_master_is_replaced_by_the_nearest_pool_uav():
     plan, _ = step(p)
     assert plan.master == expected
     assert old not in plan.assignment and old not in plan.available
-    assert {"kind": "master_changed", "from": old, "to": expected, "reason": "missing"} in plan.events
+    assert {"kind": "master_changed", "from": old, "to": expected, "reason": "missing"} in records(plan.events)
 
 
 def test_missing_relay_shrinks_the_pool_and_rejoin_grows_it():
@@ -169,7 +173,7 @@ def test_planned_leave_and_events_that_do_not_apply():
     assert not p.apply_event("e", "free")  # not busy: ignored and reported, not an error
     plan, _ = step(p)
     assert "e" not in plan.available and "e" not in plan.assignment
-    assert {"uav": "e", "kind": "free", "applied": False} in plan.events
+    assert {"uav": "e", "kind": "free", "applied": False} in records(plan.events)
     assert p.apply_event("e", "rejoin")
     plan, _ = step(p)
     assert "e" in plan.available
@@ -188,7 +192,7 @@ def test_target_found_makes_the_finder_busy_and_master():
             break
     else:
         pytest.fail("the target node was never reached")
-    found = next(e for e in out.events if e["kind"] == "target_found")
+    found = next(e.record() for e in out.events if e.record()["kind"] == "target_found")
     finder = found["uav"]
     assert found["node"] == target and plan.assignment[finder] == target
     for _ in range(2):
@@ -206,10 +210,10 @@ def test_operator_target_and_unreachable_operator_target():
     step(p)
     p.set_master_target(3)
     plan, _ = step(p)
-    assert plan.master_node == 3 and {"kind": "operator_target", "node": 3} in plan.events
+    assert plan.master_node == 3 and {"kind": "operator_target", "node": 3} in records(plan.events)
     p.set_master_target(5)  # 5 hops out, 3 UAVs
     plan, _ = step(p)
-    assert plan.master_node != 5 and {"kind": "operator_target_unreachable", "node": 5} in plan.events
+    assert plan.master_node != 5 and {"kind": "operator_target_unreachable", "node": 5} in records(plan.events)
     with pytest.raises(ValueError):
         p.set_master_target(LINE.base)
 

@@ -21,6 +21,7 @@ from swarmctl.control.decide.table import IllegalTransition, UavRow, UavTable
 from swarmctl.control.decide.verdicts import ProgressWatch, arrived, at_layer
 from swarmctl.control.decide.watch import Observation, RoundWatch
 from swarmctl.control.link import Telemetry
+from swarmctl.control.swarm import flight_world
 from swarmctl.core.roles import UavState
 from swarmctl.core.rounds import RoundPlanner
 from swarmctl.world import build_world
@@ -36,7 +37,7 @@ def table(*uavs: str) -> UavTable:
 
 def planner() -> RoundPlanner:
     m = make_mission(3, ports=[21001, 21002, 21003])
-    w = build_world(m, timed_targets=True)
+    w = flight_world(build_world(m))
     return RoundPlanner(w.graph, m.uav_ids, w.planner)
 
 
