@@ -269,3 +269,25 @@ async def test_round_limit_and_setup_errors(tmp_path: Path) -> None:
         async with Swarm(m, clock=clock, hub_factory=hub):
             pass
     assert hub.exited
+
+
+async def test_a_resumed_run_continues_the_checkpoints_counts_and_log(tmp_path: Path) -> None:
+    ckpt = tmp_path / "run.ckpt"
+
+    async def stop_after_two(ff: FakeFlight) -> None:
+        await ff.rounds_done(2)
+        ff.swarm.abort()
+
+    m = mission(3, coverage={"beta": 1.0, "min_visits": 2})
+    first = await run_fake(m, tmp_path, stop_after_two, checkpoint_path=ckpt)
+    before = {int(k): v for k, v in first.records("summary")[0]["counts"].items()}
+    rounds_before = len(first.records("round"))
+    second = await run_fake(m, tmp_path, checkpoint_path=ckpt, resume=True)
+    recs = second.records()
+    assert [r["type"] for r in recs].count("header") == 1 and any(r["type"] == "resume" for r in recs)
+    assert second.summary is not None and second.summary.covered
+    after = {int(k): v for k, v in recs[-1]["counts"].items()}
+    later = [r for r in recs if r["type"] == "round"][rounds_before:]
+    assert later and later[0]["round"] == rounds_before  # round numbers go on
+    for n, c in after.items():  # nothing lost, nothing counted twice
+        assert c == before[n] + sum(r["visits"].count(n) for r in later)
