@@ -15,6 +15,8 @@ __all__ = [
     "EXIT_INPUT",
     "EXIT_UNCOVERED",
     "EXIT_SETUP",
+    "EXIT_UNREACHABLE",
+    "EXIT_DATA_LOST",
     "EXIT_INTERRUPTED",
 ]
 
@@ -33,7 +35,9 @@ class ExitCode(IntEnum):
     INPUT = 2, "bad input: the mission file or the command line (one line per problem on stderr)"
     UNCOVERED = 3, "the run ended without coverage (round or time limit reached)"
     SETUP = 4, "the vehicles are not what the mission says (wrong sysid, duplicates, too few answered)"
-    INTERRUPTED = 130, "interrupted (Ctrl-C); in flight, everyone was landed first"
+    UNREACHABLE = 5, "the goal became unreachable (too few UAVs left to reach every target in time)"
+    DATA_LOST = 6, "the flight ended, but its log or checkpoint could not be written (records lost)"
+    INTERRUPTED = 130, "interrupted (Ctrl-C, SIGTERM, SIGHUP); in flight, everyone was landed first"
 
 
 # the names the CLI and the runner have always used
@@ -42,6 +46,8 @@ EXIT_RUNTIME = ExitCode.RUNTIME
 EXIT_INPUT = ExitCode.INPUT
 EXIT_UNCOVERED = ExitCode.UNCOVERED
 EXIT_SETUP = ExitCode.SETUP
+EXIT_UNREACHABLE = ExitCode.UNREACHABLE
+EXIT_DATA_LOST = ExitCode.DATA_LOST
 EXIT_INTERRUPTED = ExitCode.INTERRUPTED
 
 

@@ -1,7 +1,9 @@
 """`swarmctl run` and `swarmctl sitl`: the command-line shell around Swarm and the stub.
 
-Ctrl-C during a run asks the swarm to abort: every UAV returns and lands on its own layer,
-the log gets its summary, and the exit code is 130. A second Ctrl-C stops at once.
+Ctrl-C (SIGINT), SIGTERM (a service manager, `kill`) and SIGHUP (a dropped SSH login) all ask
+the swarm to abort: every UAV returns and lands on its own layer, the log gets its summary, and
+the exit code is 130. The handlers are installed before anything connects, so a signal during
+set-up aborts too. A second signal stops at once (the vehicles' own failsafes take over).
 """
 
 from __future__ import annotations
@@ -12,7 +14,17 @@ import signal
 import sys
 from typing import Any, TextIO
 
-from ..exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_SETUP, EXIT_UNCOVERED
+from ..exitcodes import (
+    EXIT_DATA_LOST,
+    EXIT_INPUT,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_RUNTIME,
+    EXIT_SETUP,
+    EXIT_UNCOVERED,
+    EXIT_UNREACHABLE,
+    ExitCode,
+)
 from ..mission import Mission
 from ..world import World, load_world
 from . import events as ev
@@ -58,22 +70,68 @@ def _summary_text(s: RunSummary) -> str:
         lines.append(f"  NOT landed (check them!): {', '.join(s.not_landed)}")
     if s.lost:
         lines.append(f"  LOST (no link, last seen airborne): {', '.join(s.lost)}")
+    if s.records_lost:
+        lines.append(f"  RECORDS LOST (could not be written to the end): {', '.join(s.records_lost)}")
     return "\n".join(lines)
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class _Stopper:
+    """Turns the first stop signal into an abort of the swarm (as soon as there is one) and a
+    second into a stop at once."""
+
+    def __init__(self, main: asyncio.Task[Any]):
+        self.main = main
+        self.signals: list[str] = []
+        self.swarm: Swarm | None = None
+
+    def __call__(self, sig: signal.Signals) -> None:
+        if self.signals:
+            print(f"\nswarmctl: {sig.name} again: stopping at once", file=sys.stderr)
+            self.main.cancel()
+            return
+        self.signals.append(sig.name)
+        print(f"\nswarmctl: {sig.name}: returning and landing every UAV ({sig.name} again to stop at once)",
+              file=sys.stderr)
+        if self.swarm is not None:
+            self.swarm.abort()
+
+    def attach(self, swarm: Swarm) -> None:
+        self.swarm = swarm
+        if self.signals:
+            swarm.abort()
+
+
 async def _run(world: World, args: Any, speed_factor: float) -> int:
-    mission = world.mission
+    loop = asyncio.get_running_loop()
+    main = asyncio.current_task()
+    assert main is not None
+    stopper = _Stopper(main)
+    for sig in STOP_SIGNALS:
+        loop.add_signal_handler(sig, stopper, sig)
+    try:
+        return await _fly(world, args, speed_factor, stopper)
+    except asyncio.CancelledError:
+        if stopper.signals:
+            return EXIT_INTERRUPTED
+        raise
+    finally:
+        for sig in STOP_SIGNALS:
+            loop.remove_signal_handler(sig)
+
+
+async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) -> int:
     from .sitl import fleet_for_mission
 
-    clock = ScaledClock(speed_factor)
-    loop = asyncio.get_running_loop()
-    interrupted = False
+    mission = world.mission
     async with contextlib.AsyncExitStack() as stack:
         if args.sitl:
             await stack.enter_async_context(fleet_for_mission(mission, speed_factor=speed_factor))
             print(f"swarmctl: sitl_stub started: {len(mission.uavs)} vehicles at speed factor {speed_factor:g}",
                   file=sys.stderr)
-        swarm = Swarm(world, clock=clock, log_path=args.log, checkpoint_path=args.checkpoint,
+        swarm = Swarm(world, clock=ScaledClock(speed_factor), log_path=args.log, checkpoint_path=args.checkpoint,
                       resume=args.resume, max_rounds=args.max_rounds, policy=args.policy)
         try:
             await stack.enter_async_context(swarm)
@@ -84,30 +142,26 @@ async def _run(world: World, args: Any, speed_factor: float) -> int:
         except CheckpointError as exc:
             print(f"swarmctl run: {exc}", file=sys.stderr)
             return EXIT_INPUT
-
-        def on_sigint() -> None:
-            nonlocal interrupted
-            if interrupted:
-                raise SystemExit(EXIT_INTERRUPTED)
-            interrupted = True
-            print("\nswarmctl: Ctrl-C: returning and landing every UAV (Ctrl-C again to stop at once)",
-                  file=sys.stderr)
-            swarm.abort()
-
-        loop.add_signal_handler(signal.SIGINT, on_sigint)
-        try:
-            async with asyncio.TaskGroup() as tg:
-                printer = tg.create_task(_print_events(swarm, sys.stderr)) if not args.quiet else None
-                summary = await swarm.run()
-                if printer is not None:
-                    printer.cancel()
-        finally:
-            loop.remove_signal_handler(signal.SIGINT)
+        stopper.attach(swarm)
+        async with asyncio.TaskGroup() as tg:
+            printer = tg.create_task(_print_events(swarm, sys.stderr)) if not args.quiet else None
+            summary = await swarm.run()
+            if printer is not None:
+                printer.cancel()
     print(_summary_text(summary))
+    return exit_code(summary, interrupted=bool(stopper.signals))
+
+
+def exit_code(summary: RunSummary, *, interrupted: bool) -> ExitCode:
+    """What a finished flight exits with; the first that applies wins."""
     if interrupted:
         return EXIT_INTERRUPTED
     if summary.not_landed or summary.reason == "no_uav":
         return EXIT_RUNTIME
+    if summary.records_lost:
+        return EXIT_DATA_LOST
+    if summary.reason == "unreachable":
+        return EXIT_UNREACHABLE
     return EXIT_OK if summary.covered else EXIT_UNCOVERED
 
 
