@@ -167,6 +167,10 @@ class Flight(_Model):
     battery_leave_percent: Annotated[float, Field(strict=True, ge=0, le=100)] = 25.0
     battery_rejoin_percent: Annotated[float, Field(strict=True, ge=0, le=100)] = 80.0
     end_action: Literal["rtl", "land"] = "rtl"
+    # when the log or checkpoint cannot be written: fly on without it, or bring everyone home
+    on_record_loss: Literal["continue", "return"] = "continue"
+    # mission seconds to wait for UAVs to come back when too few are left to reach every target
+    unreachable_wait_s: NonNegFloat = 600.0
 
 
 class Event(_Model):

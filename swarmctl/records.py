@@ -111,6 +111,8 @@ class FlightOutcome(Protocol):
     def not_landed(self) -> Sequence[str]: ...
     @property
     def lost(self) -> Sequence[str]: ...
+    @property
+    def records_lost(self) -> Sequence[str]: ...
 
 
 def flight_summary_record(outcome: FlightOutcome, *, lower_bound: int,
@@ -119,4 +121,5 @@ def flight_summary_record(outcome: FlightOutcome, *, lower_bound: int,
     return {"type": "summary", "reason": outcome.reason, "rounds": outcome.rounds, "covered": outcome.covered,
             "max_visits": outcome.max_visits, "avg_visits": outcome.avg_visits, "t_s": round(outcome.t_s, 3),
             "landed": list(outcome.landed), "not_landed": list(outcome.not_landed), "lost": list(outcome.lost),
-            "lower_bound": lower_bound, "counts": counts_record(counts)}
+            "lower_bound": lower_bound, "counts": counts_record(counts)} | (
+        {"records_lost": list(outcome.records_lost)} if outcome.records_lost else {})

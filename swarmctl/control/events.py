@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 __all__ = [
     "SwarmEvent", "RoundPlanned", "RoundCompleted", "UavStateChanged", "MasterChanged",
-    "TargetFound", "CoverageReached", "MissionEnded", "EventsDropped", "EVENT_QUEUE_SIZE",
+    "TargetFound", "CoverageReached", "MissionEnded", "EventsDropped", "GoalUnreachable", "RecordsLost",
+    "EVENT_QUEUE_SIZE",
 ]
 
 EVENT_QUEUE_SIZE = 1000
@@ -66,10 +67,26 @@ class CoverageReached(SwarmEvent):
 
 @dataclass(frozen=True)
 class MissionEnded(SwarmEvent):
-    reason: str  # covered, round_limit, time_limit, aborted, error
+    reason: str  # covered, round_limit, time_limit, unreachable, no_uav, aborted
     rounds: int
 
 
 @dataclass(frozen=True)
 class EventsDropped(SwarmEvent):
     count: int
+
+
+@dataclass(frozen=True)
+class GoalUnreachable(SwarmEvent):
+    """Too few UAVs are left to reach these coverage targets (more hops out than UAVs)."""
+
+    nodes: tuple[int, ...]
+    pool: int
+
+
+@dataclass(frozen=True)
+class RecordsLost(SwarmEvent):
+    """The run log or the checkpoint can no longer be written."""
+
+    what: str  # log or checkpoint
+    reason: str

@@ -2,10 +2,18 @@
 
 The log's summary is its last line: once written, nothing else is (samples and events racing
 the end of a run are dropped), so anyone reading the log knows where it ends.
+
+Writing must never take flight supervision down: a write that fails (a full disk, a removed
+USB stick, a value JSON cannot hold) marks that record stream lost, says so once on stderr, and
+tells the swarm (`on_loss`), which goes on flying or brings everyone home as the mission says
+(`flight.on_record_loss`); the run's summary and exit status report the loss.
 """
 
 from __future__ import annotations
 
+import logging
+import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -14,12 +22,17 @@ from .checkpoint import save_checkpoint
 
 __all__ = ["Recorder"]
 
+_log = logging.getLogger(__name__)
+
 
 class Recorder:
-    def __init__(self, log_path: Path | None, checkpoint_path: Path | None):
+    def __init__(self, log_path: Path | None, checkpoint_path: Path | None,
+                 on_loss: Callable[[str], None] | None = None):
         self.log_path, self.checkpoint_path = log_path, checkpoint_path
         self._log: RunLog | None = None
         self.summarised = False
+        self.lost: dict[str, str] = {}  # "log" / "checkpoint" -> why it stopped
+        self.on_loss = on_loss
 
     def open(self, *, append: bool) -> None:
         if self.log_path is not None:
@@ -27,11 +40,32 @@ class Recorder:
 
     @property
     def logging(self) -> bool:
-        return self._log is not None and not self.summarised
+        return self._log is not None and not self.summarised and "log" not in self.lost
+
+    def _lose(self, what: str, exc: BaseException) -> None:
+        if what in self.lost:
+            return
+        self.lost[what] = f"{type(exc).__name__}: {exc}"
+        path = self.log_path if what == "log" else self.checkpoint_path
+        print(f"swarmctl: the {what} ({path}) can no longer be written: {exc}; the flight goes on without it",
+              file=sys.stderr)
+        _log.error("%s lost: %s", what, exc)
+        if what == "log" and self._log is not None:
+            try:
+                self._log.close()
+            except Exception:  # noqa: BLE001 - already lost; closing is best effort
+                pass
+        if self.on_loss is not None:
+            self.on_loss(what)
 
     def write(self, record: dict[str, Any]) -> None:
-        if self._log is not None and not self.summarised:
+        if not self.logging:
+            return
+        assert self._log is not None
+        try:
             self._log.write(record)
+        except Exception as exc:  # noqa: BLE001 - any failure here is a lost log, never a crash
+            self._lose("log", exc)
 
     def event(self, t_s: float, kind: str, **fields: Any) -> None:
         self.write({"type": "event", "t_s": round(t_s, 3), "kind": kind, **fields})
@@ -41,9 +75,16 @@ class Recorder:
         self.summarised = True
 
     def checkpoint(self, state: dict[str, Any]) -> None:
-        if self.checkpoint_path is not None:
+        if self.checkpoint_path is None or "checkpoint" in self.lost:
+            return
+        try:
             save_checkpoint(self.checkpoint_path, state)
+        except Exception as exc:  # noqa: BLE001 - as for the log
+            self._lose("checkpoint", exc)
 
     def close(self) -> None:
         if self._log is not None:
-            self._log.close()
+            try:
+                self._log.close()
+            except Exception as exc:  # noqa: BLE001 - a close that flushes onto a full disk
+                self._lose("log", exc)

@@ -17,7 +17,7 @@ from ..records import round_record
 from . import events as ev
 from .commands import goto, retrying
 from .context import FlightContext
-from .decide.loop import IdleWatch, end_reason
+from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.watch import Observation, RoundWatch
 
 __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "POLL_WALL_S"]
@@ -27,6 +27,7 @@ POLL_WALL_S = 0.1
 
 async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None) -> str:
     idle = IdleWatch()
+    reach = ReachWatch(fc.mission.flight.unreachable_wait_s)
     while True:
         if fc.abort.is_set():
             return "aborted"
@@ -46,6 +47,8 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
             fc.bus.emit(ev.CoverageReached(fc.now_s(), fc.planner.round))
         if why is not None:
             return why
+        if goal_out_of_reach(fc, reach):
+            return "unreachable"
         plan = fc.planner.plan(uav_nodes(fc))
         fc.plan = plan
         for e in plan.events:
@@ -67,6 +70,25 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
         commit_round(fc, plan, watch, t_sent)
         await send_leavers_home(fc)
         fc.recorder.checkpoint(checkpoint_state(fc))
+
+
+def goal_out_of_reach(fc: FlightContext, reach: ReachWatch) -> bool:
+    """Too few UAVs left to reach some targets: say so (once per spell), and give up after the
+    mission's `unreachable_wait_s` unless enough come back."""
+    p = fc.planner
+    if not p.pool():
+        return False  # nobody to fly at all: the no-UAV rule decides
+    k = len(p.pool()) + (1 if p.busy else 0)  # the busy head joins the chain pool
+    nodes = unreachable_targets(fc.world.graph.hop_from_base, p.counts.total, p.counts.targets(),
+                                fc.world.planner.min_visits, k)
+    was = reach.since_s is not None
+    give_up = reach.observe(fc.now_s(), bool(nodes))
+    if nodes and not was:
+        fc.log_event("goal_unreachable", nodes=nodes, pool=k, wait_s=reach.wait_s)
+        fc.bus.emit(ev.GoalUnreachable(fc.now_s(), tuple(nodes), k))
+    elif was and not nodes:
+        fc.log_event("goal_reachable", pool=k)
+    return give_up
 
 
 def uav_nodes(fc: FlightContext) -> dict[str, int]:

@@ -54,7 +54,7 @@ RESTART_WALL_S = 1.0
 
 @dataclass(frozen=True)
 class RunSummary:
-    reason: str  # covered, round_limit, time_limit, no_uav (nobody left to fly), aborted
+    reason: str  # covered, round_limit, time_limit, unreachable, no_uav (nobody left to fly), aborted
     rounds: int
     covered: bool
     max_visits: int
@@ -63,6 +63,7 @@ class RunSummary:
     landed: tuple[str, ...]
     not_landed: tuple[str, ...]  # reachable but not confirmed on the ground in time
     lost: tuple[str, ...]  # airborne when last heard, no link at the end
+    records_lost: tuple[str, ...] = ()  # "log" / "checkpoint": could not be written to the end
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,8 @@ class Swarm:
                           for i, u in enumerate(m.uavs)])
         self._fc = FlightContext(
             m, self.world, self.clock, RoundPlanner(self.graph, m.uav_ids, self.world.planner), table,
-            Geofence.for_mission(m), Recorder(log_path, checkpoint_path), EventBus(lambda: self.now_s()),
+            Geofence.for_mission(m), Recorder(log_path, checkpoint_path, self._records_lost),
+            EventBus(lambda: self.now_s()),
         )
         self._ckpt_path = checkpoint_path
         self._tg: asyncio.TaskGroup | None = None
@@ -200,6 +202,12 @@ class Swarm:
                 _log.exception("background task %s failed; restarting it", name)
                 self._fc.log_event("task_failed", task=name, error=f"{type(exc).__name__}: {exc}")
                 await self.clock.sleep_wall(RESTART_WALL_S)
+
+    def _records_lost(self, what: str) -> None:
+        fc = self._fc
+        fc.bus.emit(ev.RecordsLost(self.now_s(), what, fc.recorder.lost[what]))
+        if self.mission.flight.on_record_loss == "return" and not fc.finishing:
+            self.abort()
 
     def _attach(self, uid: str, link: UavLink) -> None:
         self._fc.links[uid] = link
@@ -332,4 +340,4 @@ class Swarm:
                  lost: tuple[str, ...]) -> RunSummary:
         max_visits, avg_visits = visit_stats(self.planner.counts.total, self.planner.counts.targets())
         return RunSummary(reason, self.planner.round, self.planner.covered(), max_visits, avg_visits,
-                          self.now_s(), landed, not_landed, lost)
+                          self.now_s(), landed, not_landed, lost, tuple(self._fc.recorder.lost))

@@ -90,7 +90,8 @@ async def test_resume_after_kill_continues_with_the_same_counts(tmp_path):
     assert [summary["counts"][str(i)] for i in range(len(counts))] == counts
 
 
-async def test_ctrl_c_lands_everyone_and_exits_130(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP], ids=lambda s: s.name)
+async def test_stop_signals_land_everyone_and_exit_130(tmp_path, sig):
     mission = make_mission(3, coverage={"beta": 1.0, "min_visits": 50})
     path = _write(mission, tmp_path / "m.yaml")
     log = tmp_path / "run.jsonl"
@@ -103,7 +104,7 @@ async def test_ctrl_c_lands_everyone_and_exits_130(tmp_path):
             return 0
 
     await _wait_for(lambda: rounds() >= 2, 90, "two rounds")
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     out, err = await asyncio.wait_for(proc.communicate(), 120)
     assert proc.returncode == 130, err.decode()[-2000:]
     summary = read(log)[-1]

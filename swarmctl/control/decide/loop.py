@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["end_reason", "IdleWatch", "NO_UAV_GIVE_UP_S"]
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["end_reason", "IdleWatch", "ReachWatch", "unreachable_targets", "NO_UAV_GIVE_UP_S"]
 
 NO_UAV_GIVE_UP_S = 120.0  # mission seconds with nobody to fly before the run ends (reason no_uav)
 
@@ -40,3 +43,29 @@ class IdleWatch:
 
     def somebody(self) -> None:
         self.since_s = None
+
+
+def unreachable_targets(hop_from_base: npt.NDArray[np.int64], counts: npt.NDArray[np.int64],
+                        targets: npt.NDArray[np.bool_], min_visits: int, pool_size: int) -> list[int]:
+    """Coverage targets still short of `min_visits` that a chain of `pool_size` UAVs cannot reach
+    (more hops from the base than UAVs): the goal cannot be met until someone comes back."""
+    short = targets & (counts < min_visits) & (hop_from_base > pool_size)
+    return [int(n) for n in np.flatnonzero(short)]
+
+
+@dataclass
+class ReachWatch:
+    """How long the goal has been out of reach; the run ends (reason unreachable) after
+    `wait_s` of it without a break."""
+
+    wait_s: float
+    since_s: float | None = None
+
+    def observe(self, now_s: float, unreachable: bool) -> bool:
+        """Feed one look; True when it is time to give up."""
+        if not unreachable:
+            self.since_s = None
+            return False
+        if self.since_s is None:
+            self.since_s = now_s
+        return now_s - self.since_s >= self.wait_s

@@ -291,3 +291,65 @@ async def test_a_resumed_run_continues_the_checkpoints_counts_and_log(tmp_path: 
     assert later and later[0]["round"] == rounds_before  # round numbers go on
     for n, c in after.items():  # nothing lost, nothing counted twice
         assert c == before[n] + sum(r["visits"].count(n) for r in later)
+
+
+async def test_a_log_that_cannot_be_written_never_stops_the_flight(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    from swarmctl.runlog import RunLog
+
+    real = RunLog.write
+    writes = {"n": 0}
+
+    def full_disk(self: RunLog, record: dict[str, object]) -> None:
+        writes["n"] += 1
+        if writes["n"] > 30:
+            raise OSError(28, "No space left on device")
+        real(self, record)
+
+    monkeypatch.setattr(RunLog, "write", full_disk)
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 2}), tmp_path)
+    s = ff.summary
+    assert s is not None and s.covered and set(s.landed) == set(ff.mission.uav_ids)
+    assert s.records_lost == ("log",)
+    assert any(isinstance(e, ev.RecordsLost) and e.what == "log" for e in ff.seen)
+    assert "can no longer be written: [Errno 28] No space left on device" in capsys.readouterr().err
+    from swarmctl.control.runner import exit_code
+
+    assert int(exit_code(s, interrupted=False)) == 6
+
+
+async def test_on_record_loss_return_brings_everyone_home(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from swarmctl.control import recorder
+
+    def broken(path: Path, state: dict[str, object]) -> None:
+        raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(recorder, "save_checkpoint", broken)
+    m = mission(3, coverage={"beta": 1.0, "min_visits": 5},
+                flight={**mission(3).flight.model_dump(), "on_record_loss": "return"})
+    ff = await run_fake(m, tmp_path, checkpoint_path=tmp_path / "ck.json")
+    s = ff.summary
+    assert s is not None and s.reason == "aborted" and s.records_lost == ("checkpoint",)
+    assert set(s.landed) == set(m.uav_ids) and ff.records()[-1]["records_lost"] == ["checkpoint"]
+    assert len(ff.records("round")) == 1  # home after the first round's checkpoint failed
+
+
+async def test_a_goal_out_of_reach_ends_the_run_after_the_wait(tmp_path: Path) -> None:
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.link("uav2").cut_link()
+        ff.link("uav3").cut_link()
+
+    m = mission(3, coverage={"beta": 1.0, "min_visits": 3},
+                flight={**mission(3).flight.model_dump(), "unreachable_wait_s": 40.0})
+    ff = await run_fake(m, tmp_path, script)
+    s = ff.summary
+    assert s is not None and s.reason == "unreachable" and not s.covered
+    (note,) = [r for r in ff.records("event") if r["kind"] == "goal_unreachable"]
+    hops = {i: h for i, h in enumerate(ff.swarm.graph.hop_from_base)}
+    assert note["pool"] == 1 and note["nodes"] and all(hops[n] > 1 for n in note["nodes"])
+    ended = ff.records("summary")[0]["t_s"]
+    assert ended - note["t_s"] >= 40.0
+    from swarmctl.control.runner import exit_code
+
+    assert int(exit_code(s, interrupted=False)) == 5
