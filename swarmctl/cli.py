@@ -6,7 +6,9 @@ Exit codes (swarmctl.exitcodes; a test keeps this table equal to it):
   2  bad input: the mission file or the command line (one line per problem on stderr)
   3  the run ended without coverage (round or time limit reached)
   4  the vehicles are not what the mission says (wrong sysid, duplicates, too few answered)
-  130 interrupted (Ctrl-C); in flight, everyone was landed first
+  5  the goal became unreachable (too few UAVs left to reach every target in time)
+  6  the flight ended, but its log or checkpoint could not be written (records lost)
+  130 interrupted (Ctrl-C, SIGTERM, SIGHUP); in flight, everyone was landed first
 """
 
 from __future__ import annotations
