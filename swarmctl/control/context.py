@@ -17,6 +17,7 @@ from ..mission import Mission
 from ..world import World
 from . import events as ev
 from .bus import EventBus
+from .checkpoint import fingerprint
 from .clock import Clock
 from .decide.requests import (
     Effect,
@@ -58,9 +59,11 @@ class FlightContext:
     t0_s: float = 0.0  # mission seconds already flown before this process (a resumed run)
     plan: RoundPlan | None = None
     pending_home: list[str] = field(default_factory=list)
+    fingerprint: dict[str, str] = field(default_factory=dict)  # of the world; checkpoints carry it
 
     def __post_init__(self) -> None:
         self.running.set()
+        self.fingerprint = fingerprint(self.world)
 
     # --- time and observations -------------------------------------------------------------------
     def now_s(self) -> float:

@@ -169,4 +169,5 @@ async def send_leavers_home(fc: FlightContext) -> None:
 
 
 def checkpoint_state(fc: FlightContext) -> dict[str, object]:
-    return {"mission": fc.mission.name, "t_s": fc.now_s(), "planner": fc.planner.snapshot(), **fc.table.snapshot()}
+    return {"mission": fc.mission.name, "t_s": fc.now_s(), "fingerprint": fc.fingerprint,
+            "planner": fc.planner.snapshot(), **fc.table.snapshot()}

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import logging
 import math
 from collections.abc import AsyncIterator, Callable, Coroutine
@@ -29,11 +30,11 @@ from typing import Any
 from ..core.roles import UavState
 from ..core.rounds import RoundPlanner
 from ..mission import Mission
-from ..records import flight_summary_record, header_record, visit_stats
+from ..records import counts_record, flight_summary_record, header_record, visit_stats
 from ..world import World, build_world, load_world
 from . import events as ev
 from .bus import EventBus
-from .checkpoint import CheckpointError, load_checkpoint
+from .checkpoint import load_checkpoint
 from .clock import Clock, ScaledClock
 from .context import FlightContext
 from .decide.requests import Request, TargetRequest
@@ -74,6 +75,18 @@ class UavStatus:
     battery_percent: float | None
     target_node: int | None
     distance_m: float | None
+
+
+def _has_header(path: Path | None) -> bool:
+    """Whether `path` is a run log we can continue: it starts with a header line."""
+    if path is None:
+        return False
+    try:
+        with open(path, encoding="utf-8") as f:
+            first = f.readline()
+        return isinstance(rec := json.loads(first), dict) and rec.get("type") == "header"
+    except (OSError, ValueError):
+        return False
 
 
 def flight_world(world: World, policy: str | None = None) -> World:
@@ -151,7 +164,8 @@ class Swarm:
         self._tg = asyncio.TaskGroup()
         await self._tg.__aenter__()
         try:
-            self._load_state()  # a bad checkpoint fails before any vehicle is touched
+            self._fc.recorder.check_paths()  # bad output paths and a bad checkpoint fail before
+            self._load_state()  # any vehicle is touched
             hub = self._hub = self._hub_factory(self.mission, self.clock)
             await hub.__aenter__()
             links, missing = await hub.connect()
@@ -219,24 +233,25 @@ class Swarm:
             return
         if self._ckpt_path is None:
             raise ValueError("--resume needs --checkpoint FILE")
-        state = load_checkpoint(self._ckpt_path, self.mission.name)
-        try:
-            self.planner.restore(state["planner"])
-            self._fc.t0_s = float(state["t_s"])
-            for uid, until in state.get("tasks", {}).items():
-                self.table.start_task(uid, float(until))
-            for uid in state.get("released", []):
-                self.table.release(uid)
-        except (KeyError, ValueError, TypeError) as exc:
-            raise CheckpointError(f"{self._ckpt_path}: does not fit mission {self.mission.name!r} "
-                                  f"as it is now ({exc}); start without --resume") from None
+        state = load_checkpoint(self._ckpt_path, self.world)  # checked whole: restoring cannot fail
+        self.planner.restore(state["planner"])
+        self._fc.t0_s = float(state["t_s"])
+        for uid, until in state["tasks"].items():
+            self.table.start_task(uid, float(until))
+        for uid in state["released"]:
+            self.table.release(uid)
 
     def _open_log(self) -> None:
         rec = self._fc.recorder
-        rec.open(append=self._resume)
-        if self._resume:
+        continued = self._resume and _has_header(rec.log_path)
+        rec.open(append=continued)
+        if continued:
             rec.write({"type": "resume", "round": self.planner.round, "t_s": round(self.now_s(), 3)})
             return
+        resumed: dict[str, Any] = {}
+        if self._resume:  # the old log is gone: a new one that says where it starts from
+            resumed = {"resumed_from_round": self.planner.round, "t_s": round(self.now_s(), 3),
+                       "counts": counts_record(self.planner.counts.total)}
         cfg, gf = self.world.planner, self._fc.geofence
         rec.write(header_record(
             self.graph, policy=cfg.policy, solver=cfg.solver, beta=cfg.beta, normalise=cfg.normalise,
@@ -244,6 +259,7 @@ class Swarm:
             seed=cfg.seed, min_visits=cfg.min_visits, lower_bound=self.world.lower_bound, mode="flight",
             speed_factor=self.clock.speed_factor, origin=self.mission.origin.model_dump(),
             geofence=[gf.min_x_m, gf.min_y_m, gf.max_x_m, gf.max_y_m, gf.min_alt_m, gf.max_alt_m],
+            **resumed,
         ))
 
     # --- events out ----------------------------------------------------------------------------

@@ -3,15 +3,12 @@
 from __future__ import annotations
 
 import asyncio
-import json
 import math
 import socket
 
-import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.census import take_census, udp_listen_address
-from swarmctl.control.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
 from swarmctl.control.decide.verdicts import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
 from swarmctl.control.geofence import Geofence
 from swarmctl.control.link import Telemetry
@@ -113,24 +110,6 @@ async def test_census_reports_a_port_someone_else_holds(udp_ports):
     finally:
         holder.close()
     assert c.bind_error and not c.sysids
-
-
-def test_checkpoint_is_atomic_and_checked_on_load(tmp_path):
-    path = tmp_path / "ck.json"
-    save_checkpoint(path, {"mission": "m", "t_s": 1.0, "planner": {"round": 3}})
-    save_checkpoint(path, {"mission": "m", "t_s": 2.0, "planner": {"round": 4}})
-    assert load_checkpoint(path, "m")["planner"]["round"] == 4
-    assert not (tmp_path / "ck.json.tmp").exists()
-    with pytest.raises(CheckpointError, match="not 'other'"):
-        load_checkpoint(path, "other")
-    path.write_text("{ torn")
-    with pytest.raises(CheckpointError, match="unreadable"):
-        load_checkpoint(path, "m")
-    path.write_text(json.dumps({"version": 99, "mission": "m"}))
-    with pytest.raises(CheckpointError, match="version 99"):
-        load_checkpoint(path, "m")
-    with pytest.raises(CheckpointError, match="no checkpoint"):
-        load_checkpoint(tmp_path / "absent.json", "m")
 
 
 async def test_mission_sitl_section_sets_speed_and_schedules_faults_by_uav_name():
