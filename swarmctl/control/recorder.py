@@ -12,6 +12,7 @@ tells the swarm (`on_loss`), which goes on flying or brings everyone home as the
 from __future__ import annotations
 
 import logging
+import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -20,9 +21,31 @@ from typing import Any
 from ..runlog import RunLog
 from .checkpoint import save_checkpoint
 
-__all__ = ["Recorder"]
+__all__ = ["Recorder", "OutputPathError", "output_path_problem"]
 
 _log = logging.getLogger(__name__)
+
+
+class OutputPathError(Exception):
+    """An output file that could not be written: found before anything connects (exit 2)."""
+
+
+def output_path_problem(path: Path, what: str) -> str | None:
+    """Why `path` cannot be written as a file (created with its folders if need be), or None."""
+    p = Path(path)
+    if p.is_dir():
+        example = p / ("run.jsonl" if what == "--log" else "run.ckpt")
+        return f"{what} {p}: is a folder (give a file path, e.g. {example})"
+    if p.exists() and not os.access(p, os.W_OK):
+        return f"{what} {p}: not writable (check its permissions)"
+    ancestor = p.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        return f"{what} {p}: {ancestor} is a file, not a folder (a path in a folder)"
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        return f"{what} {p}: cannot create files in {ancestor} (check its permissions)"
+    return None
 
 
 class Recorder:
@@ -33,6 +56,13 @@ class Recorder:
         self.summarised = False
         self.lost: dict[str, str] = {}  # "log" / "checkpoint" -> why it stopped
         self.on_loss = on_loss
+
+    def check_paths(self) -> None:
+        """Refuse unwritable output paths before anything connects or flies."""
+        problems = [msg for path, what in ((self.log_path, "--log"), (self.checkpoint_path, "--checkpoint"))
+                    if path is not None and (msg := output_path_problem(path, what)) is not None]
+        if problems:
+            raise OutputPathError("\n".join(problems))
 
     def open(self, *, append: bool) -> None:
         if self.log_path is not None:

@@ -31,6 +31,7 @@ from . import events as ev
 from .checkpoint import CheckpointError
 from .clock import ScaledClock
 from .link import SetupError
+from .recorder import OutputPathError
 from .swarm import RunSummary, Swarm
 
 __all__ = ["run_from_cli", "sitl_from_cli", "format_status"]
@@ -139,8 +140,9 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
             for p in exc.problems:
                 print(f"swarmctl run: {p}", file=sys.stderr)
             return EXIT_SETUP
-        except CheckpointError as exc:
-            print(f"swarmctl run: {exc}", file=sys.stderr)
+        except (CheckpointError, OutputPathError) as exc:
+            for line in str(exc).splitlines():
+                print(f"swarmctl run: {line}", file=sys.stderr)
             return EXIT_INPUT
         stopper.attach(swarm)
         async with asyncio.TaskGroup() as tg:
