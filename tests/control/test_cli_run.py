@@ -133,3 +133,13 @@ async def test_bad_invocations_exit_2_with_one_clear_line(tmp_path):
                            "--speed-factor", "10")
     _, err = await asyncio.wait_for(proc.communicate(), 60)
     assert proc.returncode == 2 and "no checkpoint to resume from" in err.decode()
+    for flag in ("--log", "--checkpoint"):  # a folder where a file belongs: refused before any flight
+        proc = await _swarmctl("run", str(path), flag, str(tmp_path), "--sitl", "--speed-factor", "10")
+        _, err = await asyncio.wait_for(proc.communicate(), 60)
+        lines = [x for x in err.decode().splitlines() if x.startswith("swarmctl run:")]
+        assert proc.returncode == 2 and len(lines) == 1 and f"{flag} {tmp_path}: is a folder" in lines[0], err
+        assert "Traceback" not in err.decode()
+    (tmp_path / "ck.json").write_text('{"version": 2, "mission": "%s", "planner": []}' % mission.name)
+    proc = await _swarmctl("run", str(path), "--resume", "--checkpoint", str(tmp_path / "ck.json"))
+    _, err = await asyncio.wait_for(proc.communicate(), 60)
+    assert proc.returncode == 2 and "Traceback" not in err.decode() and "ck.json: " in err.decode()
