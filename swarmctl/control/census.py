@@ -92,4 +92,5 @@ async def take_census(addresses: list[tuple[str, int]], *, timeout_s: float, set
     finally:
         for t in transports:
             t.close()
+        await asyncio.sleep(0)  # the sockets close on the loop's next turn: the guards bind next
     return results

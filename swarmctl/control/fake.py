@@ -280,6 +280,9 @@ class FakeHub:
                                      if u not in self.absent and u not in self.late}
         return links, [u for u in self.links if u not in links]
 
+    def set_alert_handler(self, handler: Callable[[str, str, dict[str, Any]], None]) -> None:
+        self.alert = handler  # fakes raise no alerts of their own; a test may call it
+
     async def find(self, uav: str) -> UavLink | None:
         t = self.late.get(uav)
         if t is not None and self.clock.now_s() >= t:

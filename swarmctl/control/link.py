@@ -48,6 +48,7 @@ class Telemetry:
     battery_percent: float | None = None
     health_ok: bool = False
     connected_t_s: float | None = None  # when `connected` last changed
+    refused_fixes: int = 0  # position fixes not believed (out of range, impossible jumps)
 
 
 class UavLink(Protocol):
@@ -94,4 +95,8 @@ class Hub(Protocol):
 
     async def find(self, uav: str) -> UavLink | None:
         """A UAV missing at start that has appeared since, else None."""
+        ...
+
+    def set_alert_handler(self, handler: Callable[[str, str, dict[str, Any]], None]) -> None:
+        """Where the hub reports link trouble that is no UAV's state: handler(uav, kind, fields)."""
         ...

@@ -18,7 +18,7 @@ import concurrent.futures
 import logging
 import math
 from collections.abc import Awaitable, Callable, Coroutine
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Any
 
@@ -30,6 +30,9 @@ from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from ..mission import Mission
 from .census import PortCensus, take_census, udp_listen_address
 from .clock import Clock
+from .decide.pinning import Alert
+from .decide.verdicts import implausible_fix
+from .guard import LinkGuard
 from .link import LinkError, SetupError, Telemetry, UavLink
 
 __all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError"]
@@ -73,9 +76,15 @@ class MavsdkUavLink:
         tel = self._telemetry
 
         def position(p: Any) -> None:
-            if _finite(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m):
-                self._update(lat_deg=p.latitude_deg, lon_deg=p.longitude_deg, alt_amsl_m=p.absolute_altitude_m,
-                             rel_alt_m=p.relative_altitude_m, position_t_s=self._clock.now_s())
+            now = self._clock.now_s()
+            s = self._state
+            last = None if s.lat_deg is None or s.lon_deg is None or s.alt_amsl_m is None or s.position_t_s is None \
+                else (s.lat_deg, s.lon_deg, s.alt_amsl_m, s.position_t_s)
+            if implausible_fix(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m, now, last) is not None:
+                self._update(refused_fixes=s.refused_fixes + 1)  # never reaches a decision
+                return
+            self._update(lat_deg=p.latitude_deg, lon_deg=p.longitude_deg, alt_amsl_m=p.absolute_altitude_m,
+                         rel_alt_m=p.relative_altitude_m, position_t_s=now)
 
         def battery(b: Any) -> None:
             if _finite(b.remaining_percent):
@@ -153,6 +162,16 @@ class MavsdkHub:
     mission: Mission
     clock: Clock
     _mavsdk: Mavsdk | None = None
+    _guards: list[LinkGuard] = field(default_factory=list)
+    _alert: Callable[[str, str, dict[str, Any]], None] | None = None
+
+    def set_alert_handler(self, handler: Callable[[str, str, dict[str, Any]], None]) -> None:
+        self._alert = handler
+
+    def _on_guard_alert(self, uav: str, alert: Alert) -> None:
+        if self._alert is not None:
+            self._alert(uav, f"link_{alert.kind}", {"source": f"{alert.source[0]}:{alert.source[1]}",
+                                                     "sysid": alert.sysid, "dropped": alert.dropped})
 
     async def __aenter__(self) -> MavsdkHub:
         loop = asyncio.get_running_loop()
@@ -168,6 +187,9 @@ class MavsdkHub:
         if self._mavsdk is not None:
             self._mavsdk.destroy()
             self._mavsdk = None
+        for g in self._guards:
+            g.close()
+        self._guards.clear()
 
     async def connect(self) -> tuple[dict[str, UavLink], list[str]]:
         """Returns (links by UAV id, UAVs that never appeared). Raises SetupError when the
@@ -184,8 +206,18 @@ class MavsdkHub:
         if problems:
             raise SetupError(problems)
         for u in m.uavs:
+            url = u.url
+            listen = udp[u.id]
+            if listen is not None:  # MAVSDK hears this UAV only through its guard (guard.py)
+                guard = LinkGuard(u.id, u.sysid, listen, self.clock, self._on_guard_alert)
+                try:
+                    url = await guard.start()
+                except OSError as exc:
+                    raise SetupError([f"{u.id} ({u.url}): cannot listen on port {listen[1]}: {exc.strerror} "
+                                      "(another program holds it; stop it or change the port)"]) from None
+                self._guards.append(guard)
             try:
-                await asyncio.wait_for(self._mavsdk.add_any_connection(u.url), 10.0)
+                await asyncio.wait_for(self._mavsdk.add_any_connection(url), 10.0)
             except Exception as exc:  # noqa: BLE001 - MavsdkConnectionError and friends
                 raise SetupError([f"{u.id} ({u.url}): cannot open the connection: {exc}"]) from None
         expected = {u.sysid: u.id for u in m.uavs}

@@ -167,6 +167,7 @@ class Swarm:
             self._fc.recorder.check_paths()  # bad output paths and a bad checkpoint fail before
             self._load_state()  # any vehicle is touched
             hub = self._hub = self._hub_factory(self.mission, self.clock)
+            hub.set_alert_handler(lambda uav, kind, fields: self._fc.log_event(kind, uav=uav, **fields))
             await hub.__aenter__()
             links, missing = await hub.connect()
             self.missing_at_start = missing

@@ -15,7 +15,8 @@ from ..link import Telemetry
 
 __all__ = [
     "link_verdict", "arrived", "ProgressWatch", "LINK_GRACE_WALL_S", "STALE_WALL_S",
-    "FRESH_FIX_WALL_S", "NO_PROGRESS_S", "PROGRESS_STEP_M", "LINK_REASONS", "at_layer",
+    "FRESH_FIX_WALL_S", "NO_PROGRESS_S", "PROGRESS_STEP_M", "LINK_REASONS", "at_layer", "implausible_fix",
+    "MAX_SPEED_M_S",
 ]
 
 LINK_GRACE_WALL_S = 2.0  # beyond MAVSDK's own 3 s: a lost link lasting this long is real
@@ -87,3 +88,38 @@ class ProgressWatch:
 def at_layer(tel: Telemetry, layer_alt_m: float, tolerance_m: float) -> bool:
     """Taken off and up at its layer (height above home, which is what take-off climbs to)."""
     return tel.in_air and tel.rel_alt_m is not None and tel.rel_alt_m >= layer_alt_m - tolerance_m
+
+
+MAX_SPEED_M_S = 40.0  # twice what an IRIS-class quadcopter can fly: faster is a bad fix, not flight
+JUMP_SLACK_M = 50.0  # GPS noise and a late first fix
+REANCHOR_S = 10.0  # mission s of refused fixes after which a new position is believed again
+
+
+def implausible_fix(lat_deg: float, lon_deg: float, alt_amsl_m: float, t_s: float,
+                    last: tuple[float, float, float, float] | None) -> str | None:
+    """Why a position fix is not to be believed, or None. `last` is the last believed fix
+    (lat, lon, alt, t_s); times in mission seconds. A fix far from it after `REANCHOR_S` of
+    refusals is believed again (the vehicle is where it says; our anchor was the bad one)."""
+    if not all(math.isfinite(v) for v in (lat_deg, lon_deg, alt_amsl_m)):
+        return "non-finite"
+    if not (-90.0 <= lat_deg <= 90.0 and -180.0 <= lon_deg <= 180.0):
+        return f"latitude/longitude ({lat_deg}, {lon_deg}) out of range"
+    if not -500.0 <= alt_amsl_m <= 10_000.0:
+        return f"altitude {alt_amsl_m} m AMSL out of range"
+    if last is None:
+        return None
+    lat0, lon0, alt0, t0 = last
+    dt = max(t_s - t0, 0.0)
+    if dt >= REANCHOR_S:
+        return None
+    d = _ground_distance_m(lat0, lon0, lat_deg, lon_deg)
+    if math.hypot(d, alt_amsl_m - alt0) > MAX_SPEED_M_S * dt + JUMP_SLACK_M:
+        return f"moved {d:.0f} m in {dt:.1f} s"
+    return None
+
+
+def _ground_distance_m(lat0: float, lon0: float, lat1: float, lon1: float) -> float:
+    """Great-circle distance on the mean Earth sphere (good to 0.5 %: a plausibility bound)."""
+    p0, p1 = math.radians(lat0), math.radians(lat1)
+    a = math.sin((p1 - p0) / 2) ** 2 + math.cos(p0) * math.cos(p1) * math.sin(math.radians(lon1 - lon0) / 2) ** 2
+    return 2 * 6_371_008.8 * math.asin(min(1.0, math.sqrt(a)))

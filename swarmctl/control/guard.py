@@ -1,0 +1,98 @@
+"""The per-port MAVLink guard in front of MAVSDK (the rules are `decide.pinning`'s).
+
+For each UAV with a `udpin://` URL the guard binds the UAV's port itself (without
+SO_REUSEADDR: a port someone else holds fails loudly) and a private loopback port that MAVSDK
+connects to with `udpout://`. Datagrams from the vehicle are screened by the UAV's `PortPin` and
+only its own frames go on to MAVSDK; MAVSDK's datagrams go back to the pinned vehicle only.
+Each datagram is cut into frames on its own, so a torn frame never swallows the next one.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import socket
+from collections.abc import Callable
+
+from .clock import Clock
+from .decide.pinning import Alert, PortPin, split_frames
+
+__all__ = ["LinkGuard"]
+
+_log = logging.getLogger(__name__)
+Address = tuple[str, int]
+
+
+class _Outer(asyncio.DatagramProtocol):
+    def __init__(self, guard: LinkGuard):
+        self.guard = guard
+
+    def datagram_received(self, data: bytes, addr: tuple[str | bytes | int, ...]) -> None:
+        self.guard.from_vehicle(data, (str(addr[0]), int(addr[1])))
+
+
+class _Inner(asyncio.DatagramProtocol):
+    def __init__(self, guard: LinkGuard):
+        self.guard = guard
+
+    def datagram_received(self, data: bytes, addr: tuple[str | bytes | int, ...]) -> None:
+        self.guard.from_mavsdk(data, (str(addr[0]), int(addr[1])))
+
+
+class LinkGuard:
+    def __init__(self, uav: str, sysid: int, listen: Address, clock: Clock,
+                 on_alert: Callable[[str, Alert], None] | None = None):
+        self.uav, self.listen, self.clock = uav, listen, clock
+        self.pin = PortPin(sysid)
+        self.on_alert = on_alert
+        self._outer: asyncio.DatagramTransport | None = None
+        self._inner: asyncio.DatagramTransport | None = None
+        self._mavsdk: Address | None = None
+        self.inner_port = 0
+
+    async def start(self) -> str:
+        """Bind both ends; returns the URL MAVSDK should connect with. OSError when the UAV's
+        port is taken."""
+        loop = asyncio.get_running_loop()
+        outer = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            outer.bind(self.listen)  # no SO_REUSEADDR: a second bind must fail, not share
+        except OSError:
+            outer.close()
+            raise
+        outer.setblocking(False)
+        self._outer, _ = await loop.create_datagram_endpoint(lambda: _Outer(self), sock=outer)
+        self._inner, _ = await loop.create_datagram_endpoint(lambda: _Inner(self), local_addr=("127.0.0.1", 0))
+        self.inner_port = int(self._inner.get_extra_info("sockname")[1])
+        return f"udpout://127.0.0.1:{self.inner_port}"
+
+    def close(self) -> None:
+        for t in (self._outer, self._inner):
+            if t is not None:
+                t.close()
+        self._outer = self._inner = None
+
+    def _alert(self, alerts: list[Alert]) -> None:
+        for a in alerts:
+            level = logging.INFO if a.kind == "pinned" else logging.WARNING
+            _log.log(level, "%s port %s: %s from %s (sysid %s, %d dropped)", self.uav, self.listen[1], a.kind,
+                     a.source, a.sysid, a.dropped)
+            if self.on_alert is not None:
+                self.on_alert(self.uav, a)
+
+    def from_vehicle(self, data: bytes, source: Address) -> None:
+        now = self.clock.wall_s()
+        if self.pin.screens_out(source, now):
+            return
+        passed, alerts = self.pin.admit(source, split_frames(data), now)
+        self._alert(alerts)
+        if passed and self._inner is not None and self._mavsdk is not None:
+            self._inner.sendto(passed, self._mavsdk)
+
+    def from_mavsdk(self, data: bytes, source: Address) -> None:
+        if self._mavsdk is None:
+            self._mavsdk = source  # MAVSDK's own socket: the first to speak on our private port
+        elif source != self._mavsdk:
+            return
+        if self.pin.pinned is not None and self._outer is not None:
+            self._outer.sendto(data, self.pin.pinned)

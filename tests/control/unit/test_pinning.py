@@ -1,0 +1,80 @@
+"""The per-port pin: who may speak for a UAV, and the cheap frame splitter it stands on."""
+
+from __future__ import annotations
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pymavlink.dialects.v20 import common as mavlink2
+
+from swarmctl.control.decide.pinning import REPIN_SILENCE_S, REPORT_EVERY_S, PortPin, split_frames
+from swarmctl.control.decide.verdicts import implausible_fix
+
+VEHICLE, ATTACKER = ("127.0.0.1", 40001), ("127.0.0.1", 40999)
+
+
+def frame(sysid: int, msg: str = "heartbeat", compid: int = 1, v1: bool = False) -> bytes:
+    mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+    if v1:
+        mav.WIRE_PROTOCOL_VERSION = "1.0"
+    if msg == "heartbeat":
+        m = mav.heartbeat_encode(2, 12, 1, 0, 4)  # quadrotor, PX4
+    elif msg == "gcs":
+        m = mav.heartbeat_encode(6, 8, 0, 0, 4)  # a ground station's
+    else:
+        m = mav.command_ack_encode(16, 2)  # a forged DENIED
+    return bytes(m.pack(mav))
+
+
+def test_split_frames_reads_v1_and_v2_headers_and_skips_garbage() -> None:
+    data = b"\x00garbage" + frame(3) + frame(7, "ack") + frame(4, v1=True) + frame(9, "gcs") + frame(5)[:-4]
+    got = split_frames(data)
+    assert [(f.sysid, f.autopilot_heartbeat) for f in got] == [(3, True), (7, False), (4, True), (9, False)]
+    assert got[0].raw == frame(3)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.binary(max_size=600), st.lists(st.integers(1, 254), max_size=4))
+def test_split_frames_never_fails_and_finds_every_whole_frame(noise: bytes, sysids: list[int]) -> None:
+    frames = [frame(s) for s in sysids]
+    data = noise.replace(b"\xfd", b"").replace(b"\xfe", b"") + b"".join(frames)
+    assert [f.raw for f in split_frames(data)] == frames
+
+
+def test_the_first_vehicle_heartbeat_pins_and_others_are_dropped_before_parsing() -> None:
+    pin = PortPin(3)
+    passed, alerts = pin.admit(ATTACKER, split_frames(frame(3, "gcs")), 0.0)
+    assert passed == b"" and pin.pinned is None  # a ground station's heartbeat proves nothing
+    passed, alerts = pin.admit(VEHICLE, split_frames(frame(3)), 0.1)
+    assert passed == frame(3) and pin.pinned == VEHICLE and alerts[0].kind == "pinned"
+    # an impostor with the same sysid, a forged ACK, a flood: screened out by address alone
+    assert all(pin.screens_out(ATTACKER, 0.2 + i / 1000) for i in range(1000))
+    assert not pin.screens_out(VEHICLE, 1.0)
+    passed, alerts = pin.admit(VEHICLE, split_frames(frame(3) + frame(8, "ack")), 1.0)
+    assert passed == frame(3)  # another sysid riding on the vehicle's own datagram is dropped
+    kinds = {a.kind: a for a in alerts}
+    assert kinds["foreign_source"].dropped == 1000 and kinds["foreign_source"].source == ATTACKER
+    assert kinds["foreign_sysid"].sysid == 8
+    # reports are rate-limited
+    pin.screens_out(ATTACKER, 2.0)
+    assert pin.admit(VEHICLE, split_frames(frame(3)), 2.0)[1] == []
+    assert [a.kind for a in pin.admit(VEHICLE, split_frames(frame(3)), 1.0 + REPORT_EVERY_S)[1]] == ["foreign_source"]
+
+
+def test_a_silent_pin_can_be_replaced_by_a_source_that_proves_itself() -> None:
+    pin = PortPin(3)
+    pin.admit(VEHICLE, split_frames(frame(3)), 0.0)
+    assert pin.screens_out(ATTACKER, REPIN_SILENCE_S - 0.1)
+    assert not pin.screens_out(ATTACKER, REPIN_SILENCE_S)  # the vehicle went quiet
+    assert pin.admit(ATTACKER, split_frames(frame(7)), REPIN_SILENCE_S)[0] == b""  # wrong sysid: no
+    passed, alerts = pin.admit(ATTACKER, split_frames(frame(3)), REPIN_SILENCE_S + 0.1)
+    assert passed and pin.pinned == ATTACKER and alerts[0].kind == "repinned"  # reported, not silent
+
+
+def test_positions_that_cannot_be_are_refused() -> None:
+    assert implausible_fix(214.7, 8.9, 50.0, 1.0, None) is not None
+    assert implausible_fix(float("nan"), 8.9, 50.0, 1.0, None) == "non-finite"
+    assert implausible_fix(44.0, 8.9, 50_000.0, 1.0, None) is not None
+    last = (44.0, 8.9, 50.0, 10.0)
+    assert implausible_fix(44.0001, 8.9, 50.0, 10.1, last) is None  # 11 m in 0.1 s: within slack
+    assert implausible_fix(44.01, 8.9, 50.0, 11.0, last) is not None  # 1.1 km in 1 s
+    assert implausible_fix(44.01, 8.9, 50.0, 30.0, last) is None  # believed again after a while
