@@ -8,6 +8,8 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from swarmctl.control.checkpoint import (
     CHECKPOINT_VERSION,
@@ -173,3 +175,61 @@ async def test_resume_after_the_log_was_deleted_starts_a_log_that_says_so(tmp_pa
 
 
 
+
+
+def _mutations() -> st.SearchStrategy[Any]:
+    leaf = st.one_of(st.none(), st.booleans(), st.integers(-10**20, 10**20), st.floats(allow_nan=True),
+                     st.text(max_size=8), st.just("ghost"), st.just(-1), st.just(10**9))
+    return st.recursive(leaf, lambda inner: st.one_of(st.lists(inner, max_size=4),
+                                                      st.dictionaries(st.text(max_size=6), inner, max_size=4)),
+                        max_leaves=12)
+
+
+def _paths(value: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    out = [prefix]
+    if isinstance(value, dict):
+        for k, v in value.items():
+            out += _paths(v, prefix + (k,))
+    elif isinstance(value, list):
+        for i, v in enumerate(value[:6]):
+            out += _paths(v, prefix + (i,))
+    return out
+
+
+@pytest.fixture(scope="module")
+def good_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    import asyncio
+
+    return asyncio.run(written(tmp_path_factory.mktemp("ck")))[1]
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_a_mutated_checkpoint_loads_or_is_refused_with_a_checkpoint_error(
+        good_checkpoint: dict[str, Any], tmp_path: Path, data: st.DataObject) -> None:
+    state = json.loads(json.dumps(good_checkpoint))
+    for _ in range(data.draw(st.integers(1, 3))):
+        path = data.draw(st.sampled_from(_paths(state)))
+        new = data.draw(_mutations())
+        if not path:
+            state = new
+            continue
+        node = state
+        for k in path[:-1]:
+            node = node[k]
+        if data.draw(st.booleans()) and isinstance(node, dict):
+            node.pop(path[-1], None)
+        else:
+            node[path[-1]] = new
+    target = tmp_path / "fuzz.ckpt"
+    target.write_text(json.dumps(state, allow_nan=True))
+    w = world(coverage={"beta": 1.0, "min_visits": 2})
+    try:
+        loaded = load_checkpoint(target, w)
+    except CheckpointError as exc:
+        assert str(exc) and all(line.startswith(str(target)) for line in str(exc).splitlines())
+        return
+    # accepted: then restoring it must work too (what the controller does next)
+    from swarmctl.core.rounds import RoundPlanner
+
+    RoundPlanner(w.graph, w.mission.uav_ids, w.planner).restore(loaded["planner"])
