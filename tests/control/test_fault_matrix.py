@@ -136,13 +136,14 @@ async def test_a_full_disk_never_stops_the_flight(tmp_path: Path) -> None:
         assert on_ground(fleet, [u.sysid for u in mission.uavs])
     assert summary.covered and summary.records_lost == ("log",)
     assert set(summary.landed) == set(mission.uav_ids)
-    assert any(isinstance(e, ev.RecordsLost) for e in seen)
+    # (the header is the first write: the loss comes before any subscriber, so no RecordsLost
+    # event is seen here; the unit test sees one when a log fails mid-flight)
 
 
 async def test_the_stub_process_killed_and_restarted(tmp_path: Path) -> None:
-    from tests.stub.ports import consecutive_free_ports
+    from conftest import free_udp_ports  # tests/ is on sys.path (the harness puts it there)
 
-    from ..conftest import free_udp_ports
+    from tests.stub.ports import consecutive_free_ports
 
     base = consecutive_free_ports(free_udp_ports, 3)
     mission = make_mission(3, ports=[base, base + 1, base + 2], coverage={"beta": 1.0, "min_visits": 4})
