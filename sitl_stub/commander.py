@@ -163,6 +163,9 @@ class Commander:
         self.armed = True
         self.flew_since_arm = False
         self.armed_for_s = 0.0
+        # COM_DISARM_PRFLT counts from the moment of arming (PX4 commander: the landed timer
+        # restarts at arming), not from whenever the vehicle last touched down.
+        self.on_ground_for_s = 0.0
         s = self.kin.state
         self.home = Target(s.x_m, s.y_m, s.z_m)
         self._say(Severity.INFO, "Armed by external command")
@@ -180,11 +183,18 @@ class Commander:
         return MavResult.ACCEPTED
 
     def _cmd_takeoff(self, cmd: Command) -> MavResult:
-        alt_m = self.params["MIS_TAKEOFF_ALT"]
+        # PX4 navigator Takeoff::set_takeoff_position(): an altitude below home + MIS_TAKEOFF_ALT
+        # is raised to it (with a critical STATUSTEXT when more than 0.1 m below), not refused.
+        min_alt_m = self.params["MIS_TAKEOFF_ALT"]
+        alt_m = min_alt_m
         if _finite(cmd.p7):
             alt_m = cmd.p7 - self.origin.alt_amsl_m - self.home.z_m
-        if not alt_m > 0:
-            return MavResult.DENIED
+            if alt_m < min_alt_m:
+                if alt_m < min_alt_m - 0.1 and self.armed and not self.in_air:
+                    self._say(Severity.CRITICAL, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
+                alt_m = min_alt_m
+        elif self.armed and not self.in_air:
+            self._say(Severity.INFO, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
         return self.request_mode(FlightMode.TAKEOFF, takeoff_alt_m=alt_m)
 
     def _cmd_land(self, cmd: Command) -> MavResult:

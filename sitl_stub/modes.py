@@ -26,6 +26,14 @@ class FlightMode(Enum):
         main_mode, sub_mode = self.value
         return main_mode << 16 | sub_mode << 24
 
+    @property
+    def base_mode_flags(self) -> int:
+        """HEARTBEAT.base_mode bits the mode implies, as PX4's get_mavlink_navigation_mode() sets
+        them (src/modules/mavlink/mavlink_messages.cpp): AUTO | GUIDED | STABILIZE for the AUTO
+        modes and OFFBOARD, MANUAL_INPUT | STABILIZE | GUIDED for POSCTL, MANUAL_INPUT | STABILIZE
+        for ALTCTL and (on a multicopter) MANUAL. CUSTOM_MODE_ENABLED and SAFETY_ARMED come on top."""
+        return _BASE_MODE_FLAGS[self]
+
     @classmethod
     def from_main_sub(cls, main_mode: int, sub_mode: int) -> FlightMode | None:
         for mode in cls:
@@ -35,6 +43,25 @@ class FlightMode(Enum):
         if (main_mode, sub_mode) == (4, 0):
             return cls.HOLD
         return None
+
+
+MAV_MODE_FLAG_MANUAL_INPUT_ENABLED = 64
+MAV_MODE_FLAG_STABILIZE_ENABLED = 16
+MAV_MODE_FLAG_GUIDED_ENABLED = 8
+MAV_MODE_FLAG_AUTO_ENABLED = 4
+_AUTO_FLAGS = MAV_MODE_FLAG_AUTO_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED | MAV_MODE_FLAG_GUIDED_ENABLED
+_BASE_MODE_FLAGS: dict[FlightMode, int] = {
+    FlightMode.MANUAL: MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED,
+    FlightMode.ALTCTL: MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED,
+    FlightMode.POSCTL: MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED
+    | MAV_MODE_FLAG_GUIDED_ENABLED,
+    FlightMode.TAKEOFF: _AUTO_FLAGS,
+    FlightMode.HOLD: _AUTO_FLAGS,
+    FlightMode.MISSION: _AUTO_FLAGS,
+    FlightMode.RTL: _AUTO_FLAGS,
+    FlightMode.LAND: _AUTO_FLAGS,
+    FlightMode.OFFBOARD: _AUTO_FLAGS,
+}
 
 
 class LandedState(IntEnum):

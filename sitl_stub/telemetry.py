@@ -61,6 +61,7 @@ class Snapshot:
     pitch_rad: float
     yaw_rad: float
     custom_mode: int
+    mode_flags: int
     armed: bool
     landed_state: int
     battery_remaining: float
@@ -77,7 +78,7 @@ class Snapshot:
 
 
 def _heartbeat(s: Snapshot) -> Outgoing:
-    base_mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (MAV_MODE_FLAG_SAFETY_ARMED if s.armed else 0)
+    base_mode = MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | s.mode_flags | (MAV_MODE_FLAG_SAFETY_ARMED if s.armed else 0)
     return HeartbeatOut(s.custom_mode, base_mode, MAV_STATE_ACTIVE if s.armed else MAV_STATE_STANDBY)
 
 

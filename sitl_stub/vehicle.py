@@ -309,6 +309,7 @@ class Vehicle:
             pitch_rad=pitch,
             yaw_rad=s.yaw_rad,
             custom_mode=c.mode.custom_mode,
+            mode_flags=c.mode.base_mode_flags,
             armed=c.armed,
             landed_state=int(c.landed_state),
             battery_remaining=self.battery.remaining,
