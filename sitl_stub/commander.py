@@ -16,7 +16,7 @@ Mode requests (DO_SET_MODE and the NAV_* commands), the rules PX4 applies:
   TAKEOFF    armed, on the ground      climb to MIS_TAKEOFF_ALT (or NAV_TAKEOFF p7, AMSL), then HOLD
   RTL        armed, in the air         climb to RTL_RETURN_ALT, fly home, land, disarm
   LAND       armed                     descend (PX4 landing speeds) and disarm on touchdown
-  MISSION    -                         denied: the stub has no mission
+  MISSION    a mission uploaded        fly it (mission_exec.py); on the ground it starts once armed
   OFFBOARD   -                         denied: the stub takes no setpoint stream
   MANUAL     -                         denied: no RC
 
@@ -43,15 +43,18 @@ from .failsafe import (
     battery_reaction,
 )
 from .geo import GeoOrigin
+from .geofence import GfAction
 from .messages import Command, StatusText
+from .mission_exec import MissionState
 from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
+from .navigator import GF_REACTIONS, Navigator
 from .params import ParamStore
 from .physics import Kinematics, Limits, Setpoint
 
 _TAKEOFF_REACHED_M = 0.2
 _HOME_REACHED_M = 0.5
 _HOLD_MODES = (FlightMode.HOLD, FlightMode.POSCTL, FlightMode.ALTCTL)
-_DENIED_MODES = (FlightMode.MISSION, FlightMode.OFFBOARD, FlightMode.MANUAL)
+_DENIED_MODES = (FlightMode.OFFBOARD, FlightMode.MANUAL)
 
 
 class RtlPhase(Enum):
@@ -106,6 +109,9 @@ class Commander:
         self.pending_for_s = 0.0
         self.gps_failsafe = False
         self._texts: list[StatusText] = []
+        self.nav = Navigator(origin)
+        self.mission_land = False  # the current mission item is a NAV_LAND descent
+        self.sim_s = 0.0
 
     # ----- state ----------------------------------------------------------------------------
 
@@ -121,9 +127,14 @@ class Commander:
             return LandedState.ON_GROUND
         if self.mode == FlightMode.TAKEOFF:
             return LandedState.TAKEOFF
-        if self.mode == FlightMode.LAND or (self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND):
+        if self._landing:
             return LandedState.LANDING
         return LandedState.IN_AIR
+
+    @property
+    def _landing(self) -> bool:
+        return (self.mode == FlightMode.LAND or (self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND)
+                or (self.mode == FlightMode.MISSION and self.mission_land))
 
     def take_texts(self) -> list[StatusText]:
         texts, self._texts = self._texts, []
@@ -169,6 +180,8 @@ class Commander:
         s = self.kin.state
         self.home = Target(s.x_m, s.y_m, s.z_m)
         self._say(Severity.INFO, "Armed by external command")
+        if self.mode == FlightMode.MISSION:
+            self.nav.runner.start(on_ground=True)
         return MavResult.ACCEPTED
 
     def disarm(self, forced: bool = False, reason: str = "external command") -> MavResult:
@@ -276,6 +289,18 @@ class Commander:
             self.mode = FlightMode.TAKEOFF
             self.target = Target(s.x_m, s.y_m, self.home.z_m + alt_m, s.yaw_rad)
             return MavResult.ACCEPTED
+        if mode == FlightMode.MISSION:
+            self.nav.sync()
+            if not self.nav.runner.has_mission:
+                self._say(Severity.CRITICAL, "Mode not available: no valid mission")
+                return MavResult.DENIED
+            self._cancel_pending()
+            if self.mode != FlightMode.MISSION:
+                self.mission_land = False
+                if self.armed:
+                    self.nav.runner.start(on_ground=not self.in_air)
+            self.mode = FlightMode.MISSION
+            return MavResult.ACCEPTED
         if mode == FlightMode.RTL:
             if not (self.armed and self.in_air):
                 return MavResult.DENIED
@@ -322,7 +347,10 @@ class Commander:
 
     def update(self, dt_s: float, wall_s: float) -> None:
         """Advance phase changes and failsafes by `dt_s` simulated seconds."""
+        self.sim_s += dt_s
         self._update_phases(dt_s)
+        self._update_mission(dt_s)
+        self._update_geofence()
         self._update_auto_disarm(dt_s)
         self._update_datalink(wall_s)
         self._update_battery()
@@ -347,6 +375,62 @@ class Commander:
                     self._say(Severity.INFO, "RTL: land at destination")
         if self.in_air:
             self.flew_since_arm = True
+
+    def _update_mission(self, dt_s: float) -> None:
+        runner = self.nav.runner
+        if self.nav.sync() and self.mode == FlightMode.MISSION and self.armed:
+            runner.start(on_ground=not self.in_air)  # a new upload restarts the mission at item 0
+        if self.mode != FlightMode.MISSION:
+            runner.pause()
+            self.mission_land = False
+            return
+        if not self.armed or runner.state != MissionState.ACTIVE:
+            return
+        s, p = self.kin.state, self.params
+        if self.mission_land and not self.in_air:
+            runner.landed()
+            self.mission_land = False
+            return
+        step = runner.step((s.x_m, s.y_m, s.z_m), self.home.z_m, dt_s, p["NAV_ACC_RAD"], p["NAV_MC_ALT_RAD"],
+                           p["MIS_TAKEOFF_ALT"])
+        if step.rtl:
+            self.mission_land = False
+            self._enter_rtl()
+            return
+        self.mission_land = step.land
+        self.xy_speed_m_s = step.speed_m_s
+        yaw = self.target.yaw_rad
+        dx, dy = step.x_m - s.x_m, step.y_m - s.y_m
+        if math.hypot(dx, dy) > 1.0:
+            yaw = math.atan2(dx, dy)  # PX4 multicopters point their nose along the leg in missions
+        self.target = Target(step.x_m, step.y_m, step.z_m, yaw)
+
+    def _update_geofence(self) -> None:
+        if not (self.armed and self.in_air):
+            self.nav.geofence.breached = False
+            return
+        s, h, p = self.kin.state, self.home, self.params
+        breach, new, text = self.nav.check_fence((s.x_m, s.y_m, s.z_m), (h.x_m, h.y_m, h.z_m), p["GF_MAX_HOR_DIST"],
+                                                 p["GF_MAX_VER_DIST"], self.sim_s)
+        action = GfAction(int(p["GF_ACTION"]))
+        if text is not None and action != GfAction.NONE:
+            self._say(Severity.CRITICAL, text)
+        if not new or breach is None:
+            return
+        if action == GfAction.TERMINATE:
+            self._say(Severity.EMERGENCY, "Flight termination active")
+            self.disarm(forced=True, reason="flight termination")
+            return
+        reaction = GF_REACTIONS[action]
+        if reaction == Reaction.HOLD:
+            self._cancel_pending()
+            self._enter_hold()
+        elif reaction == Reaction.RETURN and self.mode != FlightMode.RTL:
+            self._cancel_pending()
+            self._enter_rtl()
+        elif reaction == Reaction.LAND and self.mode != FlightMode.LAND:
+            self._cancel_pending()
+            self._enter_land()
 
     def _update_auto_disarm(self, dt_s: float) -> None:
         if not self.armed:
@@ -459,10 +543,11 @@ class Commander:
         """Where to steer now; None means motors off (disarmed) or idling on the ground."""
         if not self.armed:
             return None
-        if not self.in_air and self.mode not in (FlightMode.TAKEOFF,):
+        mission_flying = self.mode == FlightMode.MISSION and self.nav.runner.state == MissionState.ACTIVE
+        if not self.in_air and not (self.mode == FlightMode.TAKEOFF or (mission_flying and not self.mission_land)):
             return None
         t = self.target
-        land = self.mode == FlightMode.LAND or (self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND)
+        land = self._landing
         if self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND:
             t = Target(self.home.x_m, self.home.y_m, 0.0, t.yaw_rad)
         return Setpoint(t.x_m, t.y_m, t.z_m, t.yaw_rad, self.limits(), land=land)

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from .mission_messages import MissionIncoming, MissionOutgoing
+from .stream_messages import LinkIncoming, StreamOutgoing
+
 # ----- received -----------------------------------------------------------------------------
 
 
@@ -68,7 +71,7 @@ class ParamSet:
     param_type: int
 
 
-Incoming = Heartbeat | Command | ParamRequestRead | ParamRequestList | ParamSet
+Incoming = Heartbeat | Command | ParamRequestRead | ParamRequestList | ParamSet | MissionIncoming | LinkIncoming
 
 
 @dataclass(frozen=True)
@@ -198,6 +201,8 @@ Outgoing = (
     | GpsRawInt
     | HomePosition
     | AutopilotVersion
+    | MissionOutgoing
+    | StreamOutgoing
 )
 
 

@@ -23,7 +23,27 @@ from .messages import (
     Outgoing,
     SysStatus,
 )
+from .mission_messages import MissionCurrent
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED, MAV_STATE_ACTIVE, MAV_STATE_STANDBY
+from .stream_messages import (
+    Altitude,
+    AttitudeQuaternion,
+    GpsGlobalOrigin,
+    HighresImu,
+    LocalPositionNed,
+    Odometry,
+    SystemTime,
+)
+from .telemetry_local import (
+    _altitude,
+    _attitude_quaternion,
+    _gps_global_origin,
+    _highres_imu,
+    _local_ned,
+    _mission_current,
+    _odometry,
+    _system_time,
+)
 from .wire import CAPABILITIES, MSG_ID
 
 # MAV_SYS_STATUS_SENSOR bits: gyro, accel, mag, baro, GPS, motors, AHRS, battery, pre-arm checks.
@@ -41,6 +61,15 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     MSG_ID[BatteryStatus]: 1.0,
     MSG_ID[GpsRawInt]: 2.0,
     MSG_ID[HomePosition]: 0.5,
+    # PX4 sends these too; the stub keeps them at 1 Hz so big fleets stay cheap (SET_MESSAGE_INTERVAL
+    # raises them, up to MAX_RATE_HZ). GPS_GLOBAL_ORIGIN is sent on request only.
+    MSG_ID[LocalPositionNed]: 1.0,
+    MSG_ID[AttitudeQuaternion]: 1.0,
+    MSG_ID[Altitude]: 1.0,
+    MSG_ID[HighresImu]: 1.0,
+    MSG_ID[Odometry]: 1.0,
+    MSG_ID[SystemTime]: 1.0,
+    MSG_ID[MissionCurrent]: 1.0,
 }
 MAX_RATE_HZ = 50.0
 
@@ -75,6 +104,16 @@ class Snapshot:
     home_lon_deg: float
     home_alt_amsl_m: float
     sysid: int
+    x_m: float = 0.0  # local east, north, up from the spawn point
+    y_m: float = 0.0
+    z_m: float = 0.0
+    an_m_s2: float = 0.0
+    ae_m_s2: float = 0.0
+    origin_lat_deg: float = 0.0
+    origin_lon_deg: float = 0.0
+    origin_alt_amsl_m: float = 0.0
+    time_unix_usec: int = 0
+    mission_current: MissionCurrent | None = None
 
 
 def _heartbeat(s: Snapshot) -> Outgoing:
@@ -152,6 +191,14 @@ BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
     MSG_ID[GpsRawInt]: _gps_raw,
     MSG_ID[HomePosition]: _home,
     MSG_ID[AutopilotVersion]: _autopilot_version,
+    MSG_ID[LocalPositionNed]: _local_ned,
+    MSG_ID[AttitudeQuaternion]: _attitude_quaternion,
+    MSG_ID[Altitude]: _altitude,
+    MSG_ID[HighresImu]: _highres_imu,
+    MSG_ID[Odometry]: _odometry,
+    MSG_ID[GpsGlobalOrigin]: _gps_global_origin,
+    MSG_ID[SystemTime]: _system_time,
+    MSG_ID[MissionCurrent]: _mission_current,
 }
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import struct
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -29,11 +30,25 @@ from .messages import (
     ParamSet,
     Received,
     Send,
+    StatusText,
 )
-from .modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult
+from .mission_messages import (
+    MissionAckIn,
+    MissionClearAll,
+    MissionCount,
+    MissionItemIn,
+    MissionItemReached,
+    MissionRequest,
+    MissionRequestList,
+    MissionSetCurrent,
+)
+from .mission_protocol import MissionServer
+from .modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult, Severity
 from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
+from .services import TimeServices
+from .stream_messages import PingIn, TimesyncIn
 from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
 from .wire import MSG_ID, Codec
 
@@ -44,6 +59,7 @@ from .wire import MSG_ID, Codec
 RETRANSMIT_WINDOW_S = 1.2
 # Commands that configure the link rather than fly: a refuse_commands fault leaves them alone.
 _LINK_COMMANDS = (Cmd.SET_MESSAGE_INTERVAL, Cmd.REQUEST_MESSAGE, Cmd.REQUEST_AUTOPILOT_CAPABILITIES)
+DO_SET_MISSION_CURRENT = 224
 _CHARGE_STATE = {BatteryLevel.OK: 1, BatteryLevel.LOW: 2, BatteryLevel.CRITICAL: 3, BatteryLevel.EMERGENCY: 4}
 
 Address = tuple[str, int]
@@ -103,10 +119,13 @@ class Vehicle:
         self.faults = ActiveFaults()
         self.commander = Commander(self.params, self.kin, self.battery, self.origin)
         self.param_server = ParamServer(self.params)
+        self.mission_server = MissionServer(self.commander.nav.store)
+        self.services = TimeServices(config.sysid)
         self.codec = Codec(config.sysid)
         self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
         self._last_sim_s = clock.sim_s()
+        self._unix_offset_s = time.time() - clock.wall_s()  # SYSTEM_TIME: unix time = wall clock + offset
         self.last_heartbeat_sent_wall_s: float | None = None
         self._reported_state: tuple[FlightMode, bool, LandedState] | None = None
         self._seen: dict[tuple[int, int, int], _SeenCommand] = {}
@@ -116,6 +135,15 @@ class Vehicle:
             ParamRequestRead: self._on_param_read,
             ParamRequestList: self._on_param_list,
             ParamSet: self._on_param_set,
+            MissionCount: self._on_mission,
+            MissionItemIn: self._on_mission,
+            MissionRequest: self._on_mission,
+            MissionRequestList: self._on_mission,
+            MissionAckIn: self._on_mission,
+            MissionClearAll: self._on_mission,
+            MissionSetCurrent: self._on_mission_set_current,
+            TimesyncIn: self._on_time_service,
+            PingIn: self._on_time_service,
         }
 
     def sync_clock(self) -> None:
@@ -148,6 +176,24 @@ class Vehicle:
             self.commander.on_gcs_heartbeat(self.clock.wall_s())
         return []
 
+    def _on_mission(self, received: Received, sender: Address) -> list[Send]:
+        return self.mission_server.on_message(received, sender, self.clock.wall_s())
+
+    def _on_mission_set_current(self, received: Received, sender: Address) -> list[Send]:
+        msg = received.msg
+        assert isinstance(msg, MissionSetCurrent)
+        return self._set_current(msg.seq)
+
+    def _set_current(self, seq: int) -> list[Send]:
+        nav = self.commander.nav
+        nav.sync()
+        if not nav.runner.set_current(seq):
+            return [Send(StatusText(int(Severity.ERROR), "WPM: MISSION_SET_CURRENT seq out of bounds"), None)]
+        return [Send(nav.mission_current(self.commander.mode == FlightMode.MISSION), None)]
+
+    def _on_time_service(self, received: Received, sender: Address) -> list[Send]:
+        return [Send(m, sender) for m in self.services.on_message(received, self.clock.wall_s())]
+
     def _on_command(self, received: Received, sender: Address) -> list[Send]:
         cmd = received.msg
         assert isinstance(cmd, Command)
@@ -177,6 +223,9 @@ class Vehicle:
     def _execute(self, cmd: Command, now_wall_s: float) -> MavResult | None:
         if cmd.command in _LINK_COMMANDS:
             return self._link_command(cmd, now_wall_s)
+        if cmd.command == DO_SET_MISSION_CURRENT:
+            ok = math.isfinite(cmd.p1) and self.commander.nav.runner.set_current(int(cmd.p1))
+            return MavResult.ACCEPTED if ok else MavResult.DENIED
         refusing = self.faults.refusing(self.clock.sim_s())
         if refusing == "no_ack":
             return None
@@ -237,6 +286,8 @@ class Vehicle:
         self.battery.drain(dt_s, self.commander.armed, self.commander.in_air)
         self.commander.update(dt_s, self.clock.wall_s())
         sends = [Send(t, None) for t in self.commander.take_texts()]
+        sends.extend(self.mission_server.tick(self.clock.wall_s()))
+        sends.extend(Send(MissionItemReached(seq), None) for seq in self.commander.nav.runner.take_reached())
         due = self.streams.due(self.clock.wall_s())
         due.extend(self._changed_state_messages(due))
         if due:
@@ -323,6 +374,16 @@ class Vehicle:
             home_lon_deg=home_lon,
             home_alt_amsl_m=home_alt,
             sysid=self.sysid,
+            x_m=s.x_m + ex,
+            y_m=s.y_m + ey,
+            z_m=s.z_m + ez,
+            an_m_s2=s.ay_m_s2,
+            ae_m_s2=s.ax_m_s2,
+            origin_lat_deg=self.origin.lat_deg,
+            origin_lon_deg=self.origin.lon_deg,
+            origin_alt_amsl_m=self.origin.alt_amsl_m,
+            time_unix_usec=int((self._unix_offset_s + self.clock.wall_s()) * 1e6),
+            mission_current=self.commander.nav.mission_current(c.mode == FlightMode.MISSION),
         )
 
     def truth(self) -> VehicleTruth:

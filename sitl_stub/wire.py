@@ -36,6 +36,7 @@ from .messages import (
     SysStatus,
 )
 from .modes import MAV_AUTOPILOT_PX4, MAV_TYPE_QUADROTOR
+from .wire_extra import EXTRA_CAPABILITIES, EXTRA_DECODERS, EXTRA_ENCODERS, EXTRA_MSG_IDS
 
 _MAGIC_V2 = 0xFD
 _MAGIC_V1 = 0xFE
@@ -55,6 +56,7 @@ MSG_ID: dict[type, int] = {
     HomePosition: mavlink.MAVLINK_MSG_ID_HOME_POSITION,
     ExtendedSysState: mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
     AutopilotVersion: mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
+    **EXTRA_MSG_IDS,
 }
 
 
@@ -126,6 +128,7 @@ DECODERS: dict[str, Callable[[Any], Incoming]] = {
     "PARAM_REQUEST_READ": _param_request_read,
     "PARAM_REQUEST_LIST": _param_request_list,
     "PARAM_SET": _param_set,
+    **EXTRA_DECODERS,
 }
 
 
@@ -297,6 +300,7 @@ _ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     GpsRawInt: _enc_gps,
     HomePosition: _enc_home,
     AutopilotVersion: _enc_autopilot_version,
+    **EXTRA_ENCODERS,
 }
 
 CAPABILITIES = (
@@ -304,4 +308,5 @@ CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
     | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
     | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | EXTRA_CAPABILITIES
 )

@@ -1,0 +1,30 @@
+"""TIMESYNC and PING, answered as PX4's MAVLink receiver answers them (sans-IO).
+
+TIMESYNC with tc1 == 0 is a request: PX4 replies tc1 = its own clock in nanoseconds, ts1 copied
+from the request (src/modules/mavlink/timesync.cpp), which is what MAVROS / MAVSDK time sync use.
+A PING addressed to nobody (target 0/0) is a request: PX4 echoes time_usec and seq back,
+targeted at the sender (MavlinkReceiver::handle_message_ping). Responses (tc1 != 0, targeted
+PINGs) are not ours to answer.
+"""
+
+from __future__ import annotations
+
+from .messages import Received
+from .stream_messages import PingIn, PingOut, TimesyncIn, TimesyncOut
+
+
+class TimeServices:
+    def __init__(self, sysid: int) -> None:
+        self.sysid = sysid
+
+    def on_message(self, received: Received, now_wall_s: float) -> list[TimesyncOut | PingOut]:
+        msg = received.msg
+        if isinstance(msg, TimesyncIn):
+            if msg.tc1 != 0:
+                return []
+            return [TimesyncOut(int(now_wall_s * 1e9), msg.ts1)]
+        if isinstance(msg, PingIn):
+            if msg.target_system != 0 or msg.target_component != 0:
+                return []
+            return [PingOut(msg.time_usec, msg.seq, received.src_system, received.src_component)]
+        return []

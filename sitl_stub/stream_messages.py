@@ -1,0 +1,123 @@
+"""Typed messages for the local-frame streams, time services and offboard setpoints.
+
+NED here means what MAVLink means: x north, y east, z down, metres, in the vehicle's local frame
+(origin at its EKF origin, which for the stub is its spawn point on the ground).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+# ----- received -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TimesyncIn:
+    tc1: int
+    ts1: int
+
+
+@dataclass(frozen=True)
+class PingIn:
+    time_usec: int
+    seq: int
+    target_system: int
+    target_component: int
+
+
+@dataclass(frozen=True)
+class SetPositionTargetLocalNed:
+    time_boot_ms: int
+    target_system: int
+    target_component: int
+    coordinate_frame: int
+    type_mask: int
+    x_m: float
+    y_m: float
+    z_m: float
+    vx_m_s: float
+    vy_m_s: float
+    vz_m_s: float
+    yaw_rad: float
+    yaw_rate_rad_s: float
+
+
+LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed
+
+# ----- sent ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class LocalPositionNed:
+    time_boot_ms: int
+    x_m: float
+    y_m: float
+    z_m: float
+    vx_m_s: float
+    vy_m_s: float
+    vz_m_s: float
+
+
+@dataclass(frozen=True)
+class AttitudeQuaternion:
+    time_boot_ms: int
+    q: tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class Altitude:
+    time_usec: int
+    amsl_m: float
+    local_m: float
+    relative_m: float
+
+
+@dataclass(frozen=True)
+class HighresImu:
+    time_usec: int
+    acc_m_s2: tuple[float, float, float]
+    gyro_rad_s: tuple[float, float, float]
+    pressure_alt_m: float
+    abs_pressure_hpa: float
+
+
+@dataclass(frozen=True)
+class Odometry:
+    time_usec: int
+    pos_m: tuple[float, float, float]
+    q: tuple[float, float, float, float]
+    vel_m_s: tuple[float, float, float]  # body frame (MAV_FRAME_BODY_FRD), as PX4 sends it
+
+
+@dataclass(frozen=True)
+class GpsGlobalOrigin:
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    time_usec: int
+
+
+@dataclass(frozen=True)
+class TimesyncOut:
+    tc1: int
+    ts1: int
+
+
+@dataclass(frozen=True)
+class SystemTime:
+    time_unix_usec: int
+    time_boot_ms: int
+
+
+@dataclass(frozen=True)
+class PingOut:
+    time_usec: int
+    seq: int
+    target_system: int
+    target_component: int
+
+
+StreamOutgoing = (
+    LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
+    | SystemTime | PingOut
+)
