@@ -195,7 +195,7 @@ def test_mission_mode_flies_items_reports_progress_and_lands() -> None:
     assert h.command(Cmd.DO_SET_MODE, 1, 4, 4) == ACCEPTED
     assert h.arm() == ACCEPTED
     h.run_until(lambda: not h.truth.armed, 200)
-    h.run(1.5)  # MISSION_CURRENT streams at 1 Hz
+    h.run(1.5 * 5.0)  # MISSION_CURRENT streams at 1 Hz of wall time
     reached = [m.seq for m in of(h.sent, MissionItemReached)]
     assert reached == [0, 1, 2, 3]
     t = h.truth
