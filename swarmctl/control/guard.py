@@ -16,6 +16,7 @@ from collections.abc import Callable
 
 from .clock import Clock
 from .decide.pinning import Alert, PortPin, split_frames
+from .signing import LinkSigner
 
 __all__ = ["LinkGuard"]
 
@@ -41,9 +42,10 @@ class _Inner(asyncio.DatagramProtocol):
 
 class LinkGuard:
     def __init__(self, uav: str, sysid: int, listen: Address, clock: Clock,
-                 on_alert: Callable[[str, Alert], None] | None = None):
+                 on_alert: Callable[[str, Alert], None] | None = None, signer: LinkSigner | None = None):
         self.uav, self.listen, self.clock = uav, listen, clock
         self.pin = PortPin(sysid)
+        self.signer = signer
         self.on_alert = on_alert
         self._outer: asyncio.DatagramTransport | None = None
         self._inner: asyncio.DatagramTransport | None = None
@@ -84,7 +86,17 @@ class LinkGuard:
         now = self.clock.wall_s()
         if self.pin.screens_out(source, now):
             return
-        passed, alerts = self.pin.admit(source, split_frames(data), now)
+        frames = split_frames(data)
+        if self.signer is not None:  # only what the vehicle signed with our key, and fresh
+            kept = []
+            for f in frames:
+                why = self.signer.verify(f.raw, f.sysid, f.compid)
+                if why is None:
+                    kept.append(f)
+                else:
+                    self.pin.count(why, source, f.sysid, 1)
+            frames = kept
+        passed, alerts = self.pin.admit(source, frames, now)
         self._alert(alerts)
         if passed and self._inner is not None and self._mavsdk is not None:
             self._inner.sendto(passed, self._mavsdk)
@@ -94,5 +106,8 @@ class LinkGuard:
             self._mavsdk = source  # MAVSDK's own socket: the first to speak on our private port
         elif source != self._mavsdk:
             return
-        if self.pin.pinned is not None and self._outer is not None:
+        if self.signer is not None:
+            signed = [self.signer.sign(f.raw) for f in split_frames(data)]
+            data = b"".join(s for s in signed if s is not None)
+        if data and self.pin.pinned is not None and self._outer is not None:
             self._outer.sendto(data, self.pin.pinned)

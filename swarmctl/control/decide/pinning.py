@@ -71,7 +71,7 @@ def split_frames(data: bytes) -> list[FrameInfo]:
 
 @dataclass(frozen=True)
 class Alert:
-    kind: str  # pinned, repinned, foreign_source, foreign_sysid
+    kind: str  # pinned, repinned, foreign_source, foreign_sysid; with signing: unsigned, bad_signature, replayed, stale
     source: Address
     sysid: int | None
     dropped: int  # datagrams (foreign_source) or frames (foreign_sysid) since the last report
@@ -92,7 +92,7 @@ class PortPin:
             return False
         if now_s - self.last_heard_s >= REPIN_SILENCE_S:
             return False  # the pinned source went quiet: a newcomer may prove itself
-        self._count("foreign_source", source, None, 1)
+        self.count("foreign_source", source, None, 1)
         return True
 
     def admit(self, source: Address, frames: list[FrameInfo], now_s: float) -> tuple[bytes, list[Alert]]:
@@ -102,7 +102,7 @@ class PortPin:
             proof = any(f.sysid == self.sysid and f.compid == 1 and f.autopilot_heartbeat for f in frames)
             if not proof:
                 if any(f.sysid != self.sysid for f in frames):
-                    self._count("foreign_sysid", source, next(f.sysid for f in frames if f.sysid != self.sysid), 1)
+                    self.count("foreign_sysid", source, next(f.sysid for f in frames if f.sysid != self.sysid), 1)
                 return b"", self.reports(now_s)
             kind = "pinned" if self.pinned is None else "repinned"
             self.pinned = source
@@ -111,10 +111,10 @@ class PortPin:
         keep = [f.raw for f in frames if f.sysid == self.sysid]
         foreign = [f for f in frames if f.sysid != self.sysid]
         if foreign:
-            self._count("foreign_sysid", source, foreign[0].sysid, len(foreign))
+            self.count("foreign_sysid", source, foreign[0].sysid, len(foreign))
         return b"".join(keep), alerts + self.reports(now_s)
 
-    def _count(self, kind: str, source: Address, sysid: int | None, n: int) -> None:
+    def count(self, kind: str, source: Address, sysid: int | None, n: int) -> None:
         key = (kind, source, sysid)
         self._dropped[key] = self._dropped.get(key, 0) + n
 
