@@ -139,7 +139,7 @@ async def test_bad_invocations_exit_2_with_one_clear_line(tmp_path):
         lines = [x for x in err.decode().splitlines() if x.startswith("swarmctl run:")]
         assert proc.returncode == 2 and len(lines) == 1 and f"{flag} {tmp_path}: is a folder" in lines[0], err
         assert "Traceback" not in err.decode()
-    (tmp_path / "ck.json").write_text('{"version": 2, "mission": "%s", "planner": []}' % mission.name)
+    (tmp_path / "ck.json").write_text(json.dumps({"version": 2, "mission": mission.name, "planner": []}))
     proc = await _swarmctl("run", str(path), "--resume", "--checkpoint", str(tmp_path / "ck.json"))
     _, err = await asyncio.wait_for(proc.communicate(), 60)
     assert proc.returncode == 2 and "Traceback" not in err.decode() and "ck.json: " in err.decode()
