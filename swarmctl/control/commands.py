@@ -39,11 +39,19 @@ async def retrying(fc: FlightContext, uav: str, name: str, call: Callable[[], Aw
 
 
 async def goto(fc: FlightContext, uav: str, node: int) -> str | None:
-    """Send `uav` to `node` on its own layer, after the geofence check; None when accepted."""
+    """Send `uav` to `node` on its own layer, after the geofence check; None when accepted.
+
+    The layer is a height above the UAV's own home, so the AMSL sent is its home's AMSL plus
+    the layer, whatever the mission origin's altitude says (a PX4 SITL home is 488 m AMSL)."""
     link = fc.links[uav]
     x, y = (float(v) for v in fc.world.graph.xy_m[node])
     alt = fc.table[uav].layer_alt_m
-    lat, lon, alt_amsl = fc.world.frame.to_global(x, y, alt)
+    home_alt = link.telemetry().home_alt_amsl_m
+    if home_alt is None:
+        fc.log_event("command_refused", uav=uav, command="goto", node=node, reason="home unknown")
+        return "refused: its home (HOME_POSITION) is not known yet"
+    lat, lon, _ = fc.world.frame.to_global(x, y, 0.0)
+    alt_amsl = home_alt + alt
     why = fc.geofence.violation(x, y, alt)
     if why is None and not all(math.isfinite(v) for v in (lat, lon, alt_amsl)):
         why = "non-finite global coordinate"
@@ -52,5 +60,6 @@ async def goto(fc: FlightContext, uav: str, node: int) -> str | None:
         return f"refused: {why}"
     fc.recorder.write({"type": "command", "t_s": round(fc.now_s(), 3), "uav": uav, "command": "goto",
                        "node": node, "x_m": round(x, 3), "y_m": round(y, 3), "alt_m": alt,
-                       "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": round(alt_amsl, 3)})
+                       "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": round(alt_amsl, 3),
+                       "home_alt_amsl_m": round(home_alt, 3)})
     return await retrying(fc, uav, "goto", lambda: link.goto(lat, lon, alt_amsl, 0.0))

@@ -36,7 +36,16 @@ from .geofence import Geofence
 from .link import Telemetry, UavLink
 from .recorder import Recorder
 
-__all__ = ["FlightContext", "REQUEST_QUEUE_SIZE"]
+__all__ = ["FlightContext", "REQUEST_QUEUE_SIZE", "height_above_home_m"]
+
+
+def height_above_home_m(tel: Telemetry) -> float | None:
+    """PX4's relative altitude (barometric) when it has one, else AMSL minus home AMSL (GPS)."""
+    if tel.rel_alt_m is not None:
+        return tel.rel_alt_m
+    if tel.alt_amsl_m is not None and tel.home_alt_amsl_m is not None:
+        return tel.alt_amsl_m - tel.home_alt_amsl_m
+    return None
 
 REQUEST_QUEUE_SIZE = 256
 
@@ -79,11 +88,18 @@ class FlightContext:
         return "no link" if tel is None else link_verdict(tel, self.clock.now_s(), self.clock.speed_factor)
 
     def local(self, uav: str) -> tuple[float, float, float] | None:
-        """The UAV's last known position in the mission frame (east, north, up), if any."""
+        """The UAV's last known position: east and north of the mission origin, and its height
+        above its own home (the one altitude frame of the flight: layers are heights above the
+        launch ground), if known."""
         tel = self.telemetry(uav)
-        if tel is None or tel.lat_deg is None or tel.lon_deg is None or tel.alt_amsl_m is None:
+        if tel is None or tel.lat_deg is None or tel.lon_deg is None:
             return None
-        return self.world.frame.to_local(tel.lat_deg, tel.lon_deg, tel.alt_amsl_m)
+        height = height_above_home_m(tel)
+        if height is None:
+            return None
+        alt = tel.alt_amsl_m if tel.alt_amsl_m is not None else self.world.frame.alt_amsl_m
+        x, y, _ = self.world.frame.to_local(tel.lat_deg, tel.lon_deg, alt)
+        return x, y, height
 
     def fix_age_wall_s(self, uav: str) -> float | None:
         tel = self.telemetry(uav)

@@ -176,7 +176,9 @@ class FakeLink:
         in_air = b.h_m > 0.05 or b.mode == "takeoff"
         landed = "in_air" if in_air and b.mode not in ("takeoff", "land") else (
             "taking_off" if b.mode == "takeoff" and b.armed else "landing" if in_air else "on_ground")
+        home_lat, home_lon, _ = self.frame.to_global(b.home_xy[0], b.home_xy[1], 0.0)
         return Telemetry(connected=True, lat_deg=lat, lon_deg=lon, alt_amsl_m=alt, rel_alt_m=b.h_m,
+                         home_lat_deg=home_lat, home_lon_deg=home_lon, home_alt_amsl_m=self.home_alt_amsl_m,
                          position_t_s=now_s, armed=b.armed, in_air=in_air, landed_state=landed,
                          flight_mode="hold" if b.mode == "goto" else b.mode,
                          battery_percent=self.battery_percent, health_ok=self.health_ok,

@@ -17,7 +17,7 @@ class Geofence:
     min_y_m: float
     max_x_m: float
     max_y_m: float
-    min_alt_m: float  # relative to the mission origin's altitude
+    min_alt_m: float  # heights above the UAV's home (the flight's one altitude frame)
     max_alt_m: float
 
     @classmethod

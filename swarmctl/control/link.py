@@ -39,7 +39,10 @@ class Telemetry:
     lat_deg: float | None = None
     lon_deg: float | None = None
     alt_amsl_m: float | None = None
-    rel_alt_m: float | None = None
+    rel_alt_m: float | None = None  # height above home (PX4: barometric, precise; AMSL is GPS, metres off)
+    home_lat_deg: float | None = None  # HOME_POSITION: where it took off (or will)
+    home_lon_deg: float | None = None
+    home_alt_amsl_m: float | None = None
     position_t_s: float | None = None
     armed: bool = False
     in_air: bool = False

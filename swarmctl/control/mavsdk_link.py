@@ -86,6 +86,12 @@ class MavsdkUavLink:
             self._update(lat_deg=p.latitude_deg, lon_deg=p.longitude_deg, alt_amsl_m=p.absolute_altitude_m,
                          rel_alt_m=p.relative_altitude_m, position_t_s=now)
 
+        def home(h: Any) -> None:
+            if _finite(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m) and \
+                    implausible_fix(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m, 0.0, None) is None:
+                self._update(home_lat_deg=h.latitude_deg, home_lon_deg=h.longitude_deg,
+                             home_alt_amsl_m=h.absolute_altitude_m)
+
         def battery(b: Any) -> None:
             if _finite(b.remaining_percent):
                 self._update(battery_percent=float(b.remaining_percent))
@@ -97,6 +103,7 @@ class MavsdkUavLink:
         pairs: list[tuple[Callable[[], Any], Callable[[Any], None]]] = [
             (self._connection_state, connected),
             (tel.subscribe_position, position),
+            (tel.subscribe_home, home),
             (tel.subscribe_armed, lambda v: self._update(armed=bool(v))),
             (tel.subscribe_in_air, lambda v: self._update(in_air=bool(v))),
             (tel.subscribe_landed_state, lambda v: self._update(landed_state=v.name.lower())),

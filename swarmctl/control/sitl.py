@@ -28,7 +28,9 @@ def stand_offsets_m(count: int, spacing_m: float = 1.0) -> list[tuple[float, flo
 
 
 def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
-                      battery_endurance_s: float = 1200.0) -> Fleet:
+                      battery_endurance_s: float = 1200.0, home_alt_amsl_m: float | None = None) -> Fleet:
+    """`home_alt_amsl_m`: the ground's altitude where the vehicles stand (default: the mission
+    origin's), e.g. PX4 SITL's 488 m under a mission whose origin says 0."""
     o = mission.origin
     frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
     specs = []
@@ -37,6 +39,8 @@ def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
         if addr is None:
             raise ValueError(f"{u.id}: the bundled stub serves udpin:// URLs only, not {u.url}")
         lat, lon, alt = frame.to_global(mission.base.x_m + dx, mission.base.y_m + dy, 0.0)
+        if home_alt_amsl_m is not None:
+            alt = home_alt_amsl_m
         specs.append(VehicleSpec(u.sysid, addr[1], lat, lon, alt, uav=u.id, battery_endurance_s=battery_endurance_s))
     faults = [f.model_dump() for f in mission.sitl.faults]
     return Fleet(specs, speed_factor=speed_factor or mission.sitl.speed_factor, faults=faults,

@@ -56,9 +56,12 @@ class FakeFlight:
 
 async def run_fake(mission: Mission, tmp_path: Path, script: Callable[[FakeFlight], Awaitable[None]] | None = None,
                    *, speed_factor: float = 10.0, hub_options: dict[str, Any] | None = None,
-                   limit_wall_s: float = 20_000.0, **swarm_options: Any) -> FakeFlight:
-    clock = ManualClock(speed_factor)
-    hub = FakeHub(mission, clock, **(hub_options or {}))
+                   limit_wall_s: float = 20_000.0, hub: FakeHub | None = None, **swarm_options: Any) -> FakeFlight:
+    """`hub`: a FakeHub made (and its links set up) by the test, with its own ManualClock."""
+    if hub is None:
+        hub = FakeHub(mission, ManualClock(speed_factor), **(hub_options or {}))
+    clock = hub.clock
+    assert isinstance(clock, ManualClock)
     log_path = tmp_path / "run.jsonl"
     async with clock.running(limit_wall_s=limit_wall_s):
         async with Swarm(mission, clock=clock, hub_factory=hub, log_path=log_path, **swarm_options) as swarm:

@@ -7,6 +7,8 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from swarmctl.control import events as ev
 from swarmctl.control.link import SetupError
@@ -353,3 +355,35 @@ async def test_a_goal_out_of_reach_ends_the_run_after_the_wait(tmp_path: Path) -
     from swarmctl.control.runner import exit_code
 
     assert int(exit_code(s, interrupted=False)) == 5
+
+
+@settings(max_examples=12, deadline=None)
+@given(st.lists(st.floats(-100.0, 3000.0), min_size=3, max_size=3), st.floats(-100.0, 3000.0))
+def test_every_goto_flies_its_layer_above_its_own_home_whatever_the_origin_says(
+        homes: list[float], origin_alt: float) -> None:
+    import asyncio
+    import tempfile
+
+    m = mission(3)
+    m = m.model_copy(update={"origin": m.origin.model_copy(update={"alt_amsl_m": origin_alt})})
+
+    async def fly() -> FakeFlight:
+        with tempfile.TemporaryDirectory() as d:
+            from swarmctl.control.clock import ManualClock
+            from swarmctl.control.fake import FakeHub
+
+            clock = ManualClock(10.0)
+            hub = FakeHub(m, clock)
+            for link, h in zip(hub.links.values(), homes, strict=True):
+                link.home_alt_amsl_m = h
+            ff = await run_fake(m, Path(d), hub=hub)
+            ff.commands = ff.records("command")  # type: ignore[attr-defined]
+            return ff
+
+    ff = asyncio.run(fly())
+    layers = {u.id: m.flight.altitude_m + i * m.flight.layer_spacing_m for i, u in enumerate(m.uavs)}
+    home = dict(zip(m.uav_ids, homes, strict=True))
+    cmds = ff.commands  # type: ignore[attr-defined]
+    assert cmds and ff.summary is not None and ff.summary.covered
+    for c in cmds:
+        assert abs(c["alt_amsl_m"] - home[c["uav"]] - layers[c["uav"]]) <= 0.1, c
