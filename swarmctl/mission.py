@@ -16,11 +16,13 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
+from urllib.parse import urlsplit
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from .problems import LineMap, Loc, MissionError, MissionProblem, Problem, dotted, line_for, line_map, mission_error
+from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
+from .schema_errors import allowed_for, clean_message
+from .yamlsafe import MAX_FILE_BYTES, load_yaml
 
 __all__ = [
     "LineMap",
@@ -36,12 +38,39 @@ __all__ = [
     "read_mission_text",
 ]
 
-PositiveFloat = Annotated[float, Field(strict=True, gt=0, allow_inf_nan=False)]
-NonNegFloat = Annotated[float, Field(strict=True, ge=0, allow_inf_nan=False)]
-FiniteFloat = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-# Strict: YAML `true` or a quoted "5" is a typing mistake, not a number (ints still pass as floats).
-Seed = Annotated[int, Field(strict=True, ge=0)]  # numpy's generators take no negative seeds
+# Every number has a physical range, tight enough that nothing computed from a valid mission can
+# overflow (grid sizes, c_comm sums, task rounds, WGS84 conversions, timeouts): the README's
+# mission-file table lists them. Strict: YAML `true` or a quoted "5" is a typing mistake, not a
+# number (ints still pass as floats).
+MAP_M = 100_000.0  # 100 km: coordinates and lengths on the map; a tethered swarm spans a few km
+DAY_S = 86_400.0  # durations: a day
+MAX_COST = 1e6  # costs and weights: sums over chains and visit counts stay far below float range
+MAX_ROUNDS = 1_000_000  # round numbers and counts: a run of a million rounds is already days long
+
+
+def _f(*, gt: float | None = None, ge: float | None = None, le: float) -> Any:
+    """A finite float's range (gt or ge, and le) for Annotated[float, ...]."""
+    return Field(strict=True, gt=gt, ge=ge, le=le, allow_inf_nan=False)
+
+
+Coord = Annotated[float, _f(ge=-MAP_M, le=MAP_M)]
+Length = Annotated[float, _f(gt=0, le=MAP_M)]
+NonNegLength = Annotated[float, _f(ge=0, le=MAP_M)]
+Cost = Annotated[float, _f(ge=0, le=MAX_COST)]
+Duration = Annotated[float, _f(ge=0, le=DAY_S)]
+PositiveDuration = Annotated[float, _f(gt=0, le=DAY_S)]
+Altitude = Annotated[float, _f(gt=0, le=10_000.0)]  # 10 km: above any multicopter's ceiling
+Percent = Annotated[float, _f(ge=0, le=100)]
+Rounds = Annotated[int, Field(strict=True, ge=1, le=MAX_ROUNDS)]
+# numpy's generators take no negative seeds; 32 bits name more maps than anyone will sweep
+Seed = Annotated[int, Field(strict=True, ge=0, le=2**32 - 1)]
 StrictBool = Annotated[bool, Field(strict=True)]
+MAX_BOXES = 1_000  # fixed boxes; map building time grows with boxes x links (world.py caps that too)
+MAX_VERTICES = 1_000
+MAX_TARGETS = 1_000
+MAX_UAVS = 250  # one sysid each, 1..250
+MAX_EVENTS = 2_000
+MAX_FAULTS = 1_000
 
 
 class _Model(BaseModel):
@@ -51,13 +80,13 @@ class _Model(BaseModel):
 class Origin(_Model):
     lat_deg: Annotated[float, Field(strict=True, ge=-90, le=90, allow_inf_nan=False)]
     lon_deg: Annotated[float, Field(strict=True, ge=-180, le=180, allow_inf_nan=False)]
-    alt_amsl_m: FiniteFloat = 0.0
+    alt_amsl_m: Annotated[float, _f(ge=-1_000.0, le=10_000.0)] = 0.0
 
 
 class Area(_Model):
-    width_m: PositiveFloat | None = None
-    height_m: PositiveFloat | None = None
-    polygon: tuple[tuple[FiniteFloat, FiniteFloat], ...] | None = None
+    width_m: Length | None = None
+    height_m: Length | None = None
+    polygon: Annotated[tuple[tuple[Coord, Coord], ...], Field(max_length=MAX_VERTICES)] | None = None
 
     @model_validator(mode="after")
     def _one_shape(self) -> Area:
@@ -81,25 +110,26 @@ class Area(_Model):
 
 
 class Grid(_Model):
-    spacing_m: PositiveFloat = 5.0
+    # 0.1 m: finer than any GPS, and grid sizes stay computable (world.py caps the node count)
+    spacing_m: Annotated[float, _f(ge=0.1, le=MAP_M)] = 5.0
 
 
 class Point(_Model):
-    x_m: FiniteFloat
-    y_m: FiniteFloat
+    x_m: Coord
+    y_m: Coord
 
 
 class BoxSpec(_Model):
-    x_m: FiniteFloat
-    y_m: FiniteFloat
-    width_m: PositiveFloat
-    height_m: PositiveFloat
+    x_m: Coord
+    y_m: Coord
+    width_m: Length
+    height_m: Length
 
 
 class RandomObstacles(_Model):
     count: Annotated[int, Field(strict=True, ge=0, le=10_000)] = 0
-    min_size_m: PositiveFloat = 5.0
-    max_size_m: PositiveFloat = 15.0
+    min_size_m: Length = 5.0
+    max_size_m: Length = 15.0
     seed: Seed = 0
 
     @model_validator(mode="after")
@@ -110,39 +140,39 @@ class RandomObstacles(_Model):
 
 
 class Obstacles(_Model):
-    boxes: tuple[BoxSpec, ...] = ()
+    boxes: Annotated[tuple[BoxSpec, ...], Field(max_length=MAX_BOXES)] = ()
     random: RandomObstacles | None = None
 
 
 class Target(_Model):
-    x_m: FiniteFloat
-    y_m: FiniteFloat
-    task_s: NonNegFloat = 30.0
+    x_m: Coord
+    y_m: Coord
+    task_s: Duration = 30.0
 
 
 class Comm(_Model):
-    range_m: PositiveFloat = 12.0
-    max_cost: PositiveFloat = 10.0
-    obstacle_penalty: NonNegFloat = 2.0
-    penalty_radius_m: NonNegFloat = 3.0
+    range_m: Annotated[float, _f(ge=0.1, le=10_000.0)] = 12.0  # 10 km: beyond any relay radio
+    max_cost: Annotated[float, _f(gt=0, le=MAX_COST)] = 10.0
+    obstacle_penalty: Cost = 2.0
+    penalty_radius_m: NonNegLength = 3.0
     # what "obstacles within penalty_radius_m of the link" is measured from
     penalty_reference: Literal["segment", "midpoint"] = "segment"
 
 
 class Coverage(_Model):
-    beta: NonNegFloat = 1.0
+    beta: Cost = 1.0
     min_visits: Annotated[int, Field(strict=True, ge=1, le=1_000_000)] = 1
     normalise: StrictBool = False
-    window_rounds: Annotated[int, Field(strict=True, ge=1)] | None = None
+    window_rounds: Rounds | None = None
 
 
 class Planner(_Model):
     policy: Literal["default", "chapter"] = "default"
     solver: Literal["dual-ascent", "exact"] = "dual-ascent"
     seed: Seed = 0
-    max_rounds: Annotated[int, Field(strict=True, ge=1)] = 5000
+    max_rounds: Rounds = 5000
     # The offline simulator has no clock: a target's task_s becomes ceil(task_s / sim_round_s) rounds.
-    sim_round_s: PositiveFloat = 10.0
+    sim_round_s: Annotated[float, _f(ge=0.1, le=DAY_S)] = 10.0
 
 
 _URL_RE = re.compile(r"^(udpin|udp|udpout|tcpin|tcpout|tcp|serial)://.+$")
@@ -150,38 +180,38 @@ _URL_RE = re.compile(r"^(udpin|udp|udpout|tcpin|tcpout|tcp|serial)://.+$")
 
 class Uav(_Model):
     id: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
-    sysid: Annotated[int, Field(strict=True, ge=1, le=254)]
+    sysid: Annotated[int, Field(strict=True, ge=1, le=250)]  # PX4's MAV_SYS_ID range
     url: Annotated[str, Field(pattern=_URL_RE.pattern)]
 
 
 class Flight(_Model):
-    altitude_m: PositiveFloat = 10.0
-    layer_spacing_m: NonNegFloat = 2.0
-    speed_m_s: PositiveFloat = 5.0
-    arrive_tolerance_m: PositiveFloat = 1.0
-    round_timeout_s: PositiveFloat = 30.0
-    geofence_margin_m: NonNegFloat = 10.0
-    max_altitude_m: PositiveFloat = 120.0
-    connect_timeout_s: PositiveFloat = 20.0
+    altitude_m: Altitude = 10.0
+    layer_spacing_m: Annotated[float, _f(ge=0, le=1_000.0)] = 2.0
+    speed_m_s: Annotated[float, _f(gt=0, le=100.0)] = 5.0  # 100 m/s: beyond any multicopter
+    arrive_tolerance_m: Annotated[float, _f(gt=0, le=1_000.0)] = 1.0
+    round_timeout_s: PositiveDuration = 30.0
+    geofence_margin_m: Annotated[float, _f(ge=0, le=10_000.0)] = 10.0
+    max_altitude_m: Altitude = 120.0
+    connect_timeout_s: PositiveDuration = 20.0
     quorum: Annotated[int, Field(strict=True, ge=1)] | None = None  # default: every mission UAV
-    battery_leave_percent: Annotated[float, Field(strict=True, ge=0, le=100)] = 25.0
-    battery_rejoin_percent: Annotated[float, Field(strict=True, ge=0, le=100)] = 80.0
+    battery_leave_percent: Percent = 25.0
+    battery_rejoin_percent: Percent = 80.0
     end_action: Literal["rtl", "land"] = "rtl"
 
 
 class Event(_Model):
-    round: Annotated[int, Field(strict=True, ge=0)]
+    round: Annotated[int, Field(strict=True, ge=0, le=MAX_ROUNDS)]
     uav: str
     kind: Literal["busy", "free", "missing", "rejoin", "leave"]
-    rounds: Annotated[int, Field(strict=True, ge=1)] | None = None  # busy only: how long; absent = until "free"
+    rounds: Rounds | None = None  # busy only: how long; absent = until "free"
 
 
 class Fault(_Model):
     uav: str
-    at_s: NonNegFloat
+    at_s: Duration
     kind: Literal["link_loss", "crash", "freeze", "battery", "refuse_commands", "gps_loss"]
-    duration_s: NonNegFloat | None = None
-    percent: Annotated[float, Field(strict=True, ge=0, le=100)] | None = None
+    duration_s: Duration | None = None
+    percent: Percent | None = None
     direction: Literal["both", "uplink", "downlink"] = "both"
     mode: Literal["nack", "no_ack"] = "nack"
 
@@ -193,9 +223,9 @@ class Fault(_Model):
 
 
 class Sitl(_Model):
-    speed_factor: PositiveFloat = 1.0
-    faults: tuple[Fault, ...] = ()
-    gps_noise_m: NonNegFloat = 0.0
+    speed_factor: Annotated[float, _f(ge=0.01, le=1_000.0)] = 1.0
+    faults: Annotated[tuple[Fault, ...], Field(max_length=MAX_FAULTS)] = ()
+    gps_noise_m: Annotated[float, _f(ge=0, le=1_000.0)] = 0.0
 
 
 class Mission(_Model):
@@ -205,13 +235,13 @@ class Mission(_Model):
     grid: Grid = Grid()
     base: Point
     obstacles: Obstacles = Obstacles()
-    targets: tuple[Target, ...] = ()
+    targets: Annotated[tuple[Target, ...], Field(max_length=MAX_TARGETS)] = ()
     comm: Comm = Comm()
     coverage: Coverage = Coverage()
     planner: Planner = Planner()
-    uavs: Annotated[tuple[Uav, ...], Field(min_length=1)]
+    uavs: Annotated[tuple[Uav, ...], Field(min_length=1, max_length=MAX_UAVS)]
     flight: Flight = Flight()
-    events: tuple[Event, ...] = ()
+    events: Annotated[tuple[Event, ...], Field(max_length=MAX_EVENTS)] = ()
     sitl: Sitl = Sitl()
 
     def uav(self, uav_id: str) -> Uav:
@@ -223,71 +253,6 @@ class Mission(_Model):
     @property
     def uav_ids(self) -> tuple[str, ...]:
         return tuple(u.id for u in self.uavs)
-
-
-def _allowed(error: dict[str, Any], model_fields: list[str] | None) -> str:
-    kind: str = error["type"]
-    ctx = error.get("ctx") or {}
-    if kind == "missing":
-        return "required"
-    if kind == "extra_forbidden":
-        return f"allowed keys: {', '.join(model_fields)}" if model_fields else "remove it"
-    if kind in ("float_parsing", "float_type", "finite_number"):
-        return "a finite number"
-    if kind in ("int_parsing", "int_type", "int_from_float"):
-        return "a whole number"
-    if kind in ("string_type",):
-        return "a string"
-    if kind in ("bool_parsing", "bool_type"):
-        return "true or false"
-    if kind == "greater_than":
-        return f"> {ctx.get('gt')}"
-    if kind == "greater_than_equal":
-        return f">= {ctx.get('ge')}"
-    if kind == "less_than_equal":
-        return f"<= {ctx.get('le')}"
-    if kind == "literal_error":
-        return f"one of {ctx.get('expected')}"
-    if kind == "string_pattern_mismatch":
-        return f"must match {ctx.get('pattern')}"
-    if kind in ("too_short", "string_too_short"):
-        return "must not be empty"
-    if kind in ("model_type", "model_attributes_type", "dict_type"):
-        return "a mapping of keys"
-    if kind in ("tuple_type", "list_type"):
-        return "a list"
-    if kind == "value_error":
-        return "see the mission file reference in README"
-    return kind
-
-
-def _fields_at(loc: tuple[Any, ...]) -> list[str] | None:
-    """The keys a model accepts at `loc`'s parent (for extra_forbidden hints)."""
-    model: Any = Mission
-    for part in loc[:-1]:
-        if isinstance(part, int):
-            continue
-        field = model.model_fields.get(part)
-        if field is None:
-            return None
-        model = _model_of(field.annotation)
-        if model is None:
-            return None
-    return list(model.model_fields)
-
-
-def _model_of(annotation: Any) -> Any:
-    if isinstance(annotation, type) and issubclass(annotation, BaseModel):
-        return annotation
-    for arg in getattr(annotation, "__args__", ()) or ():
-        found = _model_of(arg)
-        if found is not None:
-            return found
-    return None
-
-
-def _clean_message(msg: str) -> str:
-    return msg.removeprefix("Value error, ")
 
 
 def _cross_checks(m: Mission) -> list[Problem]:
@@ -308,11 +273,13 @@ def _cross_checks(m: Mission) -> list[Problem]:
                  "(MAVSDK merges vehicles with equal sysids; give each UAV its own)")
             )
         sysids.setdefault(u.sysid, u.id)
-    ports: dict[str, str] = {}
+    ports: dict[int, str] = {}
     for i, u in enumerate(m.uavs):
-        port = u.url.rsplit(":", 1)[-1]
-        if u.url.startswith("udpin://") or u.url.startswith("udp://"):
-            if port in ports:
+        port, wrong = _url_port(u.url)
+        if wrong:
+            problems.append((("uavs", i, "url"), wrong))
+        elif port is not None and u.url.startswith(("udpin://", "udp://")):
+            if port in ports:  # as numbers: :014540 is :14540
                 problems.append(
                     (("uavs", i, "url"),
                      f"port {port} is already used by {ports[port]!r} "
@@ -320,12 +287,15 @@ def _cross_checks(m: Mission) -> list[Problem]:
                 )
             ports.setdefault(port, u.id)
     min_x, min_y, max_x, max_y = m.area.bounds_m
-    if not _inside(m.area, m.base.x_m, m.base.y_m):
+    # one polygon test for the base and every target: a call per point would cost
+    # targets x vertices Python iterations (a million at the caps)
+    inside = _inside(m.area, [(m.base.x_m, m.base.y_m)] + [(t.x_m, t.y_m) for t in m.targets])
+    if not inside[0]:
         where = ("inside the polygon" if m.area.polygon is not None
                  else f"x_m in [{min_x}, {max_x}], y_m in [{min_y}, {max_y}]")
         problems.append((("base",), f"base ({m.base.x_m}, {m.base.y_m}) lies outside the area ({where})"))
-    for i, t in enumerate(m.targets):
-        if not _inside(m.area, t.x_m, t.y_m):
+    for i in range(len(m.targets)):
+        if not inside[i + 1]:
             problems.append(((("targets", i)), "target lies outside the area (inside the area)"))
     known = set(ids)
     for i, e in enumerate(m.events):
@@ -353,16 +323,32 @@ def _cross_checks(m: Mission) -> list[Problem]:
     return problems
 
 
-def _inside(area: Area, x_m: float, y_m: float) -> bool:
-    """Whether (x_m, y_m) lies in the area: the rectangle, or the polygon itself (not its bounds)."""
+def _url_port(url: str) -> tuple[int | None, str | None]:
+    """(port, None) of a network URL, (None, None) for serial, (None, problem) when the flight
+    could not open it: the link and the port census read it with urlsplit, which raises."""
+    if url.startswith("serial://"):
+        return None, None
+    try:
+        parts = urlsplit(url)
+        port = parts.port
+    except ValueError:
+        text = url.rpartition(":")[2]
+        return None, f"{url!r} has no valid port {text!r} (scheme://host:port, port 1..65535)"
+    if port is None or not 1 <= port <= 65535:
+        return None, f"{url!r} has no port (scheme://host:port, port 1..65535)"
+    return port, None
+
+
+def _inside(area: Area, xy_m: Sequence[tuple[float, float]]) -> list[bool]:
+    """Whether each point lies in the area: the rectangle, or the polygon itself (not its bounds)."""
     min_x, min_y, max_x, max_y = area.bounds_m
-    if not (min_x <= x_m <= max_x and min_y <= y_m <= max_y):
-        return False
+    flags = [min_x <= x <= max_x and min_y <= y <= max_y for x, y in xy_m]
     if area.polygon is None:
-        return True
+        return flags
     from .core.geometry import points_in_polygon
 
-    return bool(points_in_polygon([[x_m, y_m]], area.polygon)[0])
+    in_poly = points_in_polygon(list(xy_m), area.polygon)
+    return [f and bool(p) for f, p in zip(flags, in_poly, strict=True)]
 
 
 @dataclass(frozen=True)
@@ -382,33 +368,19 @@ def parse_located(text: str, file: str = "<mission>") -> LocatedMission:
     """Parse YAML text into a Mission with its line map, or raise MissionError listing every problem.
 
     Checks the schema and the rules across sections, not the map: `world.parse_world` does all."""
-    try:
-        root = yaml.compose(text)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-        line = mark.line + 1 if mark is not None else 1
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise MissionError([MissionProblem(file, line, "(yaml)", f"{problem} (valid YAML)")]) from None
-    if root is None:
-        raise MissionError([MissionProblem(file, 1, "(top level)", "the file is empty (a YAML mapping of sections)")])
+    loaded = load_yaml(text, file)
+    data, lines = loaded.data, loaded.lines
     if not isinstance(data, dict):
         raise MissionError([MissionProblem(file, 1, "(top level)", "not a mapping (a YAML mapping of sections)")])
-    lines: dict[Loc, int] = {}
-    duplicates: list[tuple[Loc, int]] = []
-    line_map(root, (), lines, duplicates)
-    if duplicates:
-        raise MissionError([MissionProblem(file, line, dotted(loc), "duplicate key (each key once)")
-                            for loc, line in duplicates])
     try:
         mission = Mission.model_validate(data)
     except ValidationError as exc:
         problems = []
         for err in exc.errors():
             loc = tuple(p for p in err["loc"] if not (isinstance(p, str) and p.startswith("function-")))
-            allowed = _allowed(dict(err), _fields_at(loc) if err["type"] == "extra_forbidden" else None)
+            allowed = allowed_for(Mission, dict(err), loc)
             problems.append(
-                MissionProblem(file, line_for(lines, loc), dotted(loc), f"{_clean_message(err['msg'])} ({allowed})")
+                MissionProblem(file, line_for(lines, loc), dotted(loc), f"{clean_message(err['msg'])} ({allowed})")
             )
         raise MissionError(problems) from None
     cross = _cross_checks(mission)
@@ -428,10 +400,17 @@ def read_mission_text(path: str | Path) -> str:
     """The file's text; MissionError (never a traceback) when it cannot be read as UTF-8."""
     p = Path(path)
     try:
-        return p.read_text(encoding="utf-8")
+        with p.open("rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)  # never more: a huge file is refused, not read
     except OSError as exc:
         raise MissionError([MissionProblem(str(p), 1, "(file)",
                                            f"cannot read: {exc.strerror} (a readable YAML file)")]) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise MissionError([MissionProblem(str(p), 1, "(file)", f"the file is larger than {MAX_FILE_BYTES} bytes "
+                                           f"(at most {MAX_FILE_BYTES} bytes)")])
+    try:
+        # newline="" semantics: keep \r as written, so that line numbers are YAML's own
+        return raw.decode("utf-8")
     except UnicodeDecodeError:
         raise MissionError([MissionProblem(str(p), 1, "(file)", "not UTF-8 text (a UTF-8 YAML file)")]) from None
 

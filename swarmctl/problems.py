@@ -46,7 +46,9 @@ def line_map(node: yaml.Node, path: tuple[Any, ...], out: dict[tuple[Any, ...], 
     if isinstance(node, yaml.MappingNode):
         seen: set[Any] = set()
         for key_node, value_node in node.value:
-            key = key_node.value
+            # a list or mapping as a key cannot be hashed (construction then refuses it)
+            key = (key_node.value if isinstance(key_node, yaml.ScalarNode)
+                   else f"<key at line {key_node.start_mark.line + 1}>")
             # PyYAML keeps the last of two equal keys without a word; a silently dropped
             # setting is worse than an error
             if key in seen:

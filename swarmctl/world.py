@@ -19,11 +19,15 @@ from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
 from .mission import Mission, Problem, parse_located, read_mission_text
 
-__all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES"]
+__all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",
+           "MAX_LINK_BOX_CHECKS"]
 
 # A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
 MAX_GRID_NODES = 200_000
 MAX_GRID_EDGES = 20_000_000
+# Every obstacle is tested against every link (blocking, then the penalty radius), at about 10 ns
+# a pair: 200 million pairs is a couple of seconds (a 1 km map at 5 m with 100 boxes is 150 million).
+MAX_LINK_BOX_CHECKS = 200_000_000
 
 
 class MapBuildError(ValueError):
@@ -129,6 +133,12 @@ def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
         return [(("grid", "spacing_m"),
                  f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "
                  f"(at most {MAX_GRID_NODES} nodes and {MAX_GRID_EDGES} links: raise spacing_m)")], None
+    n_boxes = len(m.obstacles.boxes) + (m.obstacles.random.count if m.obstacles.random else 0)
+    links = int(nodes * links_per_node)
+    if links * n_boxes > MAX_LINK_BOX_CHECKS:
+        return [(("obstacles",),
+                 f"{n_boxes} obstacles on about {links} links are {links * n_boxes} obstacle-link tests "
+                 f"(at most {MAX_LINK_BOX_CHECKS}: fewer obstacles, a larger spacing_m or a shorter range_m)")], None
     if len(grid_points_m(mission_area(m), s)) == 0:
         return [(("grid", "spacing_m"), "no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
                  "(a spacing_m that fits the area)")], None

@@ -150,17 +150,17 @@ BAD = [
     ("missing-uav-url", '{id: uav3, sysid: 3, url: "udpin://0.0.0.0:14542"}', "{id: uav3, sysid: 3}",
      [("id: uav3", "uavs[2].url: Field required (required)")]),
     ("out-of-range-negative", "range_m: 12", "range_m: -1",
-     [("range_m: -1", "comm.range_m: Input should be greater than 0 (> 0.0)")]),
+     [("range_m: -1", "comm.range_m: Input should be greater than or equal to 0.1 (>= 0.1 and <= 10000)")]),
     ("out-of-range-lat", "lat_deg: 44.4", "lat_deg: 91",
-     [("lat_deg: 91", "origin.lat_deg: Input should be less than or equal to 90 (<= 90.0)")]),
+     [("lat_deg: 91", "origin.lat_deg: Input should be less than or equal to 90 (>= -90 and <= 90)")]),
     ("out-of-range-sysid", "sysid: 3,", "sysid: 300,",
-     [("sysid: 300", "uavs[2].sysid: Input should be less than or equal to 254 (<= 254)")]),
+     [("sysid: 300", "uavs[2].sysid: Input should be less than or equal to 250 (>= 1 and <= 250)")]),
     ("infinite", "beta: 1.0", "beta: .inf",
      [("beta: .inf", "coverage.beta: Input should be a finite number (a finite number)")]),
     ("bad-literal", "policy: chapter", "policy: greedy",
      [("policy: greedy", "planner.policy: Input should be 'default' or 'chapter' (one of 'default' or 'chapter')")]),
     ("negative-seed", "  seed: 0\nuavs", "  seed: -1\nuavs",
-     [("seed: -1\nuavs", "planner.seed: Input should be greater than or equal to 0 (>= 0)")]),
+     [("seed: -1\nuavs", "planner.seed: Input should be greater than or equal to 0 (>= 0 and <= 4294967295)")]),
     ("min-above-max", "min_size_m: 2", "min_size_m: 4",
      [("random:", "obstacles.random: min_size_m must not exceed max_size_m "
                   "(see the mission file reference in README)")]),
@@ -188,9 +188,9 @@ BAD = [
     ("all-blocked", "{x_m: 14, y_m: 14, width_m: 4, height_m: 4}", "{x_m: -1, y_m: -1, width_m: 40, height_m: 40}",
      [("obstacles:", "obstacles: cannot build the map: no free grid node in the area (a grid node inside "
                      "the area and clear of obstacles)")]),
-    ("grid-too-fine", "spacing_m: 5", "spacing_m: 0.001",
-     [("spacing_m: 0.001", "grid.spacing_m: about 900120004 grid nodes and 407272566713064960 links (at "
-                           "most 200000 nodes and 20000000 links: raise spacing_m)")]),
+    ("grid-too-fine", "spacing_m: 5", "spacing_m: 0.1",
+     [("spacing_m: 0.1", "grid.spacing_m: about 91204 grid nodes and 4195024477 links (at "
+                         "most 200000 nodes and 20000000 links: raise spacing_m)")]),
 ]
 
 
@@ -211,7 +211,7 @@ def test_every_problem_is_reported_not_just_the_first(tmp_path, capsys):
     assert code == 2
     assert out.err.splitlines() == [
         f"{path}:2: name: Field required (required)",  # the top-level mapping starts on line 2
-        f"{path}:{line_of(text, 'spacing_m: -5')}: grid.spacing_m: Input should be greater than 0 (> 0.0)",
+        f"{path}:{line_of(text, 'spacing_m: -5')}: grid.spacing_m: Input should be greater than or equal to 0.1 (>= 0.1 and <= 100000)",
         f"{path}:{line_of(text, 'beta: x')}: coverage.beta: Input should be a valid number (a finite number)",
     ]
 
