@@ -211,7 +211,8 @@ def test_every_problem_is_reported_not_just_the_first(tmp_path, capsys):
     assert code == 2
     assert out.err.splitlines() == [
         f"{path}:2: name: Field required (required)",  # the top-level mapping starts on line 2
-        f"{path}:{line_of(text, 'spacing_m: -5')}: grid.spacing_m: Input should be greater than or equal to 0.1 (>= 0.1 and <= 100000)",
+        f"{path}:{line_of(text, 'spacing_m: -5')}: grid.spacing_m: Input should be greater than or equal to 0.1 "
+        "(>= 0.1 and <= 100000)",
         f"{path}:{line_of(text, 'beta: x')}: coverage.beta: Input should be a valid number (a finite number)",
     ]
 
