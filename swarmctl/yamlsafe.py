@@ -194,7 +194,7 @@ def load_yaml(text: str, file: str) -> LoadedYaml:
         except _Limit as exc:
             raise _problem(file, exc.line, exc.message) from None
         except yaml.YAMLError as exc:
-            raise _yaml_error(file, exc) from None
+            raise _yaml_error(file, exc, text) from None
         if root is None:
             raise _problem(file, 1, "the file is empty (a YAML mapping of sections)", "(top level)")
         lines: dict[Loc, int] = {}
@@ -207,14 +207,16 @@ def load_yaml(text: str, file: str) -> LoadedYaml:
         try:
             data = loader.construct_document(root)
         except yaml.YAMLError as exc:
-            raise _yaml_error(file, exc) from None
+            raise _yaml_error(file, exc, text) from None
         return LoadedYaml(data, lines, loader._total)
     finally:
         loader.dispose()
 
 
-def _yaml_error(file: str, exc: yaml.YAMLError) -> MissionError:
+def _yaml_error(file: str, exc: yaml.YAMLError, text: str) -> MissionError:
     mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-    line = mark.line + 1 if mark is not None else 1
+    # libyaml puts "end of stream" one line past a last line without a line break: that is
+    # still the last line of the file
+    line = min(mark.line + 1, yaml_line_count(text)) if mark is not None else 1
     problem = getattr(exc, "problem", None) or str(exc)
     return _problem(file, line, f"{_one_line(problem)} (valid YAML)")
