@@ -36,6 +36,7 @@ class _Outcome:
     landed: tuple[str, ...] = ("a", "b")
     not_landed: tuple[str, ...] = ()
     lost: tuple[str, ...] = ("c",)
+    records_lost: tuple[str, ...] = ()  # the key appears only when something was lost
 
 
 def test_flight_summary_keys_order_and_rounding():

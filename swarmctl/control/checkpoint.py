@@ -138,12 +138,17 @@ def load_checkpoint(path: Path, world: World) -> dict[str, Any]:
     try:
         ck = _Checkpoint.model_validate_json(text)  # JSON mode: arrays are tuples, strings enums
     except ValidationError as exc:
-        lines = [f"{path}: {'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors()[:10]]
-        raise CheckpointError("\n".join(lines)) from None
+        lines = [f"{'.'.join(str(p) for p in e['loc'])}: {e['msg']}" for e in exc.errors()[:10]]
+        raise CheckpointError("\n".join(f"{path}: {_printable(line)}" for line in lines)) from None
     problems = _fingerprint_problems(ck, world) or _semantic_problems(ck, world)
     if problems:
-        raise CheckpointError("\n".join(f"{path}: {p}" for p in problems))
+        raise CheckpointError("\n".join(f"{path}: {_printable(p)}" for p in problems))
     return raw
+
+
+def _printable(text: str) -> str:
+    """One line, whatever names the file put in it (a key may hold a newline)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def _fingerprint_problems(ck: _Checkpoint, world: World) -> list[str]:
