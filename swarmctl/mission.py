@@ -25,6 +25,7 @@ from .schema_errors import allowed_for, clean_message
 from .yamlsafe import MAX_FILE_BYTES, load_yaml
 
 __all__ = [
+    "PX4_SITL_HOME",
     "LineMap",
     "LocatedMission",
     "Mission",
@@ -81,6 +82,13 @@ class Origin(_Model):
     lat_deg: Annotated[float, Field(strict=True, ge=-90, le=90, allow_inf_nan=False)]
     lon_deg: Annotated[float, Field(strict=True, ge=-180, le=180, allow_inf_nan=False)]
     alt_amsl_m: Annotated[float, _f(ge=-1_000.0, le=10_000.0)] = 0.0
+    # `origin: auto` in the file: the flight puts the base station at the centroid of the UAVs'
+    # homes (the numbers above are then PX4 SITL's default home, where a bundled stub starts)
+    auto: StrictBool = False
+
+
+# Where PX4's SITL puts a vehicle unless told otherwise (PX4_HOME_LAT/LON/ALT)
+PX4_SITL_HOME = Origin(lat_deg=47.397742, lon_deg=8.545594, alt_amsl_m=488.0)
 
 
 class Area(_Model):
@@ -122,8 +130,9 @@ class Point(_Model):
 class BoxSpec(_Model):
     x_m: Coord
     y_m: Coord
-    width_m: Length
-    height_m: Length
+    width_m: Length  # east
+    height_m: Length  # north (the box's footprint, not how tall it is: that is top_m)
+    top_m: Altitude | None = None  # its top above the launch ground; absent: taller than every layer
 
 
 class RandomObstacles(_Model):
@@ -131,11 +140,17 @@ class RandomObstacles(_Model):
     min_size_m: Length = 5.0
     max_size_m: Length = 15.0
     seed: Seed = 0
+    min_top_m: Altitude | None = None  # tops drawn uniformly in [min, max]; absent: taller than every layer
+    max_top_m: Altitude | None = None
 
     @model_validator(mode="after")
     def _sizes(self) -> RandomObstacles:
         if self.min_size_m > self.max_size_m:
             raise ValueError("min_size_m must not exceed max_size_m")
+        if (self.min_top_m is None) != (self.max_top_m is None):
+            raise ValueError("give both min_top_m and max_top_m, or neither")
+        if self.min_top_m is not None and self.max_top_m is not None and self.min_top_m > self.max_top_m:
+            raise ValueError("min_top_m must not exceed max_top_m")
         return self
 
 
@@ -201,6 +216,20 @@ class Flight(_Model):
     on_record_loss: Literal["continue", "return"] = "continue"
     # mission seconds to wait for UAVs to come back when too few are left to reach every target
     unreachable_wait_s: Duration = 600.0
+    launch_radius_m: Length = 30.0  # every vehicle's home within this of the base station
+    home_spread_m: NonNegLength = 5.0  # homes whose altitudes differ by more are reported ...
+    on_home_spread: Literal["warn", "refuse"] = "warn"  # ... and flown anyway, or refused
+    min_separation_m: Annotated[float, _f(ge=0, le=1_000.0)] = 1.5  # 3D, between any two UAVs
+    obstacle_clearance_m: NonNegLength = 2.0  # a layer flies over a box only this far above its top
+
+
+class Safety(_Model):
+    """What each vehicle is told to do on its own, set in preflight and read back."""
+
+    fence: StrictBool = True  # upload an inclusion fence (area + geofence_margin_m) and GF_MAX_VER_DIST
+    fence_action: Literal["warn", "hold", "rtl", "land"] = "rtl"  # GF_ACTION on a breach
+    link_loss_action: Literal["hold", "rtl", "land"] = "rtl"  # NAV_DLL_ACT when the controller is gone
+    link_loss_timeout_s: Annotated[float, _f(ge=5.0, le=300.0)] = 10.0  # COM_DL_LOSS_T (PX4: >= 5 s)
 
 
 class Event(_Model):
@@ -245,6 +274,7 @@ class Mission(_Model):
     planner: Planner = Planner()
     uavs: Annotated[tuple[Uav, ...], Field(min_length=1, max_length=MAX_UAVS)]
     flight: Flight = Flight()
+    safety: Safety = Safety()
     events: Annotated[tuple[Event, ...], Field(max_length=MAX_EVENTS)] = ()
     sitl: Sitl = Sitl()
 
@@ -253,6 +283,13 @@ class Mission(_Model):
             if u.id == uav_id:
                 return u
         raise KeyError(uav_id)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _origin_auto(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("origin") == "auto":
+            return {**data, "origin": {**PX4_SITL_HOME.model_dump(), "auto": True}}
+        return data
 
     @property
     def uav_ids(self) -> tuple[str, ...]:

@@ -118,7 +118,7 @@ def build_world(
         window_rounds=mission.coverage.window_rounds,
         targets=targets,
     )
-    o = mission.origin
+    o = mission.origin  # with `origin: auto` a stand-in: the flight sets the frame from the homes
     return World(mission, graph, LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m), cfg, seed_offset)
 
 

@@ -258,10 +258,14 @@ class Swarm:
             self.graph, policy=cfg.policy, solver=cfg.solver, beta=cfg.beta, normalise=cfg.normalise,
             window=cfg.window_rounds, uavs=list(self.mission.uav_ids), mission=self.mission.name,
             seed=cfg.seed, min_visits=cfg.min_visits, lower_bound=self.world.lower_bound, mode="flight",
-            speed_factor=self.clock.speed_factor, origin=self.mission.origin.model_dump(),
+            speed_factor=self.clock.speed_factor, origin=self._origin_record(),
             geofence=[gf.min_x_m, gf.min_y_m, gf.max_x_m, gf.max_y_m, gf.min_alt_m, gf.max_alt_m],
             **resumed,
         ))
+
+    def _origin_record(self) -> dict[str, Any]:
+        f = self._fc.world.frame  # for `origin: auto`, the one the vehicles' homes gave
+        return {"lat_deg": f.lat_deg, "lon_deg": f.lon_deg, "alt_amsl_m": f.alt_amsl_m}
 
     # --- events out ----------------------------------------------------------------------------
     def events(self) -> AsyncIterator[ev.SwarmEvent]:
