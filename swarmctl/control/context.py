@@ -30,6 +30,7 @@ from .decide.requests import (
     take_out,
     timer_requests,
 )
+from .decide.safety import SafetyPlan, safety_plan
 from .decide.table import UavTable
 from .decide.verdicts import link_verdict
 from .geofence import Geofence
@@ -73,6 +74,14 @@ class FlightContext:
     def __post_init__(self) -> None:
         self.running.set()
         self.fingerprint = fingerprint(self.world)
+
+    def safety_plan(self) -> SafetyPlan:
+        m = self.mission
+        s = m.safety
+        return safety_plan(self.world.frame, bounds_m=m.area.bounds_m, base_xy_m=(m.base.x_m, m.base.y_m),
+                           margin_m=m.flight.geofence_margin_m, max_altitude_m=m.flight.max_altitude_m,
+                           fence=s.fence, fence_action=s.fence_action, link_loss_action=s.link_loss_action,
+                           link_loss_timeout_s=s.link_loss_timeout_s)
 
     # --- time and observations -------------------------------------------------------------------
     def now_s(self) -> float:

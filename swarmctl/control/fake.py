@@ -58,6 +58,8 @@ class FakeLink:
     gps_ok: bool = True
     refuse: dict[str, Literal["denied", "no_ack"]] = field(default_factory=dict)
     commands: list[tuple[float, str]] = field(default_factory=list)  # (mission s, name) accepted
+    params: dict[str, float] = field(default_factory=dict)
+    fences: list[list[tuple[float, float]]] = field(default_factory=list)
     _body: _Body = field(init=False)
     _connected: bool = field(init=False, default=True)
     _connected_t_s: float = field(init=False, default=0.0)
@@ -156,6 +158,24 @@ class FakeLink:
         if not self._body.armed:
             raise LinkError(self.uav, "land", "command_denied")
         self._body.mode = "land"
+
+    async def set_param(self, name: str, value: int | float) -> None:
+        await self._command(f"set {name}")
+        self.params[name] = float(value)
+
+    async def get_param(self, name: str, integer: bool) -> float:
+        await self._command(f"get {name}")
+        if name not in self.params:
+            raise LinkError(self.uav, f"get {name}", "wrong_type")
+        return self.params[name]
+
+    async def upload_fence(self, polygon: tuple[tuple[float, float], ...]) -> None:
+        await self._command("upload_fence")
+        self.fences = [list(polygon)]
+
+    async def download_fence(self) -> list[list[tuple[float, float]]]:
+        await self._command("download_fence")
+        return [list(p) for p in self.fences]
 
     async def _command(self, name: str) -> None:
         self._advance()
@@ -258,7 +278,8 @@ class FakeHub:
         frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
         self.mission, self.clock = mission, clock
         self.links: dict[str, FakeLink] = {}
-        for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs)), strict=True):
+        spacing_m = max(1.0, mission.flight.min_separation_m)
+        for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs), spacing_m), strict=True):
             self.links[u.id] = FakeLink(u.id, u.sysid, clock, frame, (mission.base.x_m + dx, mission.base.y_m + dy))
         self.absent, self.late = set(absent), dict(late or {})
         self.setup_problems = setup_problems or []

@@ -83,6 +83,20 @@ class UavLink(Protocol):
 
     async def land(self) -> None: ...
 
+    async def set_param(self, name: str, value: int | float) -> None:
+        """A PX4 parameter; an int is sent as INT32, a float as REAL32."""
+        ...
+
+    async def get_param(self, name: str, integer: bool) -> float: ...
+
+    async def upload_fence(self, polygon: tuple[tuple[float, float], ...]) -> None:
+        """Replace the vehicle's geofence with one inclusion polygon of (lat_deg, lon_deg)."""
+        ...
+
+    async def download_fence(self) -> list[list[tuple[float, float]]]:
+        """The vehicle's inclusion polygons as it reports them."""
+        ...
+
 
 class Hub(Protocol):
     """Where links come from: MAVSDK in production (`mavsdk_link.MavsdkHub`), fakes in tests.

@@ -24,8 +24,11 @@ from typing import Any
 
 from mavsdk import logging as mavsdk_logging
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
-from mavsdk.asyncio.plugins.action import ActionAsync, ActionError
+from mavsdk.asyncio.plugins.action import ActionAsync
+from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceData, Point, Polygon
+from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+from mavsdk.exceptions import MavsdkError
 
 from ..mission import Mission
 from .census import PortCensus, take_census, udp_listen_address
@@ -59,6 +62,8 @@ class MavsdkUavLink:
         self.uav, self.sysid = uav, sysid
         self._system = system
         self._action = ActionAsync(system)
+        self._param = ParamAsync(system)
+        self._geofence = GeofenceAsync(system)
         self._telemetry = TelemetryAsync(system)
         self._clock = clock
         self._state = Telemetry(connected=True, connected_t_s=clock.now_s())
@@ -127,8 +132,9 @@ class MavsdkUavLink:
     async def _command(self, name: str, call: Callable[[], Awaitable[Any]]) -> None:
         try:
             await asyncio.wait_for(call(), COMMAND_TIMEOUT_S)
-        except ActionError as exc:
-            raise LinkError(self.uav, name, exc.result.name.lower()) from None
+        except MavsdkError as exc:
+            result = getattr(exc, "result", None)
+            raise LinkError(self.uav, name, getattr(result, "name", "error").lower()) from None
         except TimeoutError:
             raise LinkError(self.uav, name, "timeout", f"no answer in {COMMAND_TIMEOUT_S} s") from None
 
@@ -160,6 +166,37 @@ class MavsdkUavLink:
 
     async def land(self) -> None:
         await self._command("land", self._action.land)
+
+    async def set_param(self, name: str, value: int | float) -> None:
+        if isinstance(value, int):
+            await self._command(f"set {name}", lambda: self._param.set_param_int(name, value))
+        else:
+            await self._command(f"set {name}", lambda: self._param.set_param_float(name, float(value)))
+
+    async def get_param(self, name: str, integer: bool) -> float:
+        got: list[float] = []
+
+        async def read() -> None:
+            get = self._param.get_param_int if integer else self._param.get_param_float
+            got.append(float(await get(name)))
+
+        await self._command(f"get {name}", read)
+        return got[0]
+
+    async def upload_fence(self, polygon: tuple[tuple[float, float], ...]) -> None:
+        data = GeofenceData(polygons=[Polygon(points=[Point(lat, lon) for lat, lon in polygon],
+                                              fence_type=FenceType.INCLUSION)])
+        await self._command("upload_fence", lambda: self._geofence.upload_geofence(data))
+
+    async def download_fence(self) -> list[list[tuple[float, float]]]:
+        got: list[Any] = []
+
+        async def read() -> None:
+            got.append(await self._geofence.download_geofence())
+
+        await self._command("download_fence", read)
+        return [[(p.latitude_deg, p.longitude_deg) for p in poly.points] for poly in got[0].polygons
+                if poly.fence_type == FenceType.INCLUSION]
 
 
 @dataclass

@@ -12,16 +12,51 @@ from functools import partial
 
 from .commands import bounded
 from .context import FlightContext
+from .decide.safety import readback_problems
 from .decide.verdicts import at_layer
+from .link import LinkError
 
 __all__ = ["preflight", "take_off", "POLL_WALL_S"]
 
 POLL_WALL_S = 0.1
 
 
-async def take_off(fc: FlightContext, uav: str) -> str | None:
-    """Arm and climb to the UAV's own layer; None when it is up there."""
+async def apply_safety(fc: FlightContext, uav: str) -> str | None:
+    """Tell the vehicle what to do on its own (fence, data-link loss) and read it back; None
+    when it holds what was sent. Done before every take-off: a restarted vehicle forgets."""
     link = fc.links[uav]
+    plan = fc.safety_plan()
+    for name, value in plan.params:
+        err = await bounded(fc, uav, f"set {name}", link.set_param(name, value))
+        if err is not None:
+            return f"vehicle safety: set {name}: {err}"
+    if plan.fence:
+        err = await bounded(fc, uav, "upload_fence", link.upload_fence(plan.fence))
+        if err is not None:
+            return f"vehicle safety: fence upload: {err}"
+    got: dict[str, float] = {}
+    for name, value in plan.params:
+        try:
+            got[name] = await link.get_param(name, isinstance(value, int))
+        except LinkError as exc:
+            return f"vehicle safety: read back {name}: {exc.reason}"
+    try:
+        fences = await link.download_fence() if plan.fence else []
+    except LinkError as exc:
+        return f"vehicle safety: fence read back: {exc.reason}"
+    problems = readback_problems(plan, got, fences)
+    if problems:
+        return "vehicle safety: " + "; ".join(problems)
+    fc.log_event("vehicle_safety", uav=uav, params=dict(plan.params), fence_points=len(plan.fence))
+    return None
+
+
+async def take_off(fc: FlightContext, uav: str) -> str | None:
+    """Safety set, arm and climb to the UAV's own layer; None when it is up there."""
+    link = fc.links[uav]
+    err = await apply_safety(fc, uav)
+    if err is not None:
+        return err
     layer_alt_m = fc.table[uav].layer_alt_m
     f = fc.mission.flight
     steps: list[tuple[str, Callable[[], Awaitable[None]]]] = [

@@ -34,7 +34,9 @@ def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
     o = mission.origin
     frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
     specs = []
-    for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs)), strict=True):
+    # never closer than the mission's separation, and 1 m at least (the stub's spots are points)
+    spacing_m = max(1.0, mission.flight.min_separation_m)
+    for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs), spacing_m), strict=True):
         addr = udp_listen_address(u.url)
         if addr is None:
             raise ValueError(f"{u.id}: the bundled stub serves udpin:// URLs only, not {u.url}")

@@ -12,6 +12,7 @@ from collections.abc import Callable
 
 from .commands import bounded
 from .context import FlightContext
+from .decide.placement import Home, check_placement
 from .decide.requests import Request
 from .decide.supervise import BringBack, Post, supervise
 from .link import Hub, UavLink
@@ -50,7 +51,25 @@ def post(fc: FlightContext, req: Request) -> None:
     # a full queue: the round loop is behind; this UAV is looked at again shortly
 
 
+def placement_problem(fc: FlightContext, uav: str) -> str | None:
+    """A UAV that appears (or comes back) must stand, or have taken off, near the base too."""
+    t = fc.telemetry(uav)
+    if t is None or t.home_lat_deg is None or t.home_lon_deg is None or t.home_alt_amsl_m is None:
+        return "no home position yet"
+    m = fc.mission
+    report = check_placement([Home(uav, t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m)], fc.world.frame,
+                             (m.base.x_m, m.base.y_m), launch_radius_m=m.flight.launch_radius_m,
+                             home_spread_m=m.flight.home_spread_m)
+    return report.refused[0] if report.refused else None
+
+
 async def bring_back(fc: FlightContext, uav: str, link: UavLink, action: BringBack) -> None:
+    why = placement_problem(fc, uav)
+    if why is not None:
+        if fc.table[uav].last_reason != f"placement: {why}":
+            fc.table.note_reason(uav, f"placement: {why}")  # said once, not every look
+            fc.log_event("placement_refused", uav=uav, reason=why)
+        return
     if action.how == "hold":
         if await bounded(fc, uav, "hold", link.hold()) is not None:
             return

@@ -37,11 +37,12 @@ from .bus import EventBus
 from .checkpoint import load_checkpoint
 from .clock import Clock, ScaledClock
 from .context import FlightContext
+from .decide.placement import Home, check_placement, frame_for_homes
 from .decide.requests import Request, TargetRequest
 from .decide.table import UavRow, UavTable
 from .ending import return_all
 from .geofence import Geofence
-from .link import Hub, UavLink
+from .link import Hub, SetupError, Telemetry, UavLink
 from .preflight import preflight
 from .recorder import Recorder
 from .round_exec import run_rounds
@@ -75,6 +76,11 @@ class UavStatus:
     battery_percent: float | None
     target_node: int | None
     distance_m: float | None
+
+
+def _home(uav: str, t: Telemetry) -> Home:
+    assert t.home_lat_deg is not None and t.home_lon_deg is not None and t.home_alt_amsl_m is not None
+    return Home(uav, t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m)
 
 
 def _has_header(path: Path | None) -> bool:
@@ -140,6 +146,7 @@ class Swarm:
         self._tg: asyncio.TaskGroup | None = None
         self._background: list[asyncio.Task[None]] = []
         self._hub: Hub | None = None
+        self._home_spread: str | None = None  # reported in the log once it is open
         self.missing_at_start: list[str] = []
 
     # --- construction and lifecycle ----------------------------------------------------------
@@ -171,9 +178,13 @@ class Swarm:
             await hub.__aenter__()
             links, missing = await hub.connect()
             self.missing_at_start = missing
-            self._open_log()
             for uid, link in links.items():
                 self._attach(uid, link)
+            await self._place()  # the vehicles must stand where the mission is
+            self._open_log()
+            self._fc.log_event("homes", homes={u: [t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m]
+                                                for u in self._fc.links if (t := self._fc.telemetry(u))},
+                               spread_problem=self._home_spread)
             for uid in missing:
                 self._fc.take_out(uid, "never appeared")
             for uid in self.table:
@@ -217,6 +228,36 @@ class Swarm:
                 _log.exception("background task %s failed; restarting it", name)
                 self._fc.log_event("task_failed", task=name, error=f"{type(exc).__name__}: {exc}")
                 await self.clock.sleep_wall(RESTART_WALL_S)
+
+    async def _place(self) -> None:
+        """Wait for every linked vehicle's home, set the frame for `origin: auto`, and refuse
+        vehicles that stand too far from the base (SetupError, exit 4)."""
+        fc, f = self._fc, self.mission.flight
+        deadline = self.clock.wall_s() + f.connect_timeout_s
+        while True:
+            homes = {u: t.home_lat_deg for u in fc.links if (t := fc.telemetry(u)) is not None}
+            if all(v is not None for v in homes.values()) or self.clock.wall_s() > deadline:
+                break
+            await self.clock.sleep_wall(0.1)
+        known = [_home(u, t) for u in fc.links if (t := fc.telemetry(u)) is not None and t.home_lat_deg is not None]
+        unknown = sorted(set(fc.links) - {h.uav for h in known})
+        if unknown:
+            raise SetupError([f"{u}: no home position (HOME_POSITION) within {f.connect_timeout_s} s: without "
+                              "it there is no altitude to fly its layer above (wait for a GPS fix)" for u in unknown])
+        base = (self.mission.base.x_m, self.mission.base.y_m)
+        if self.mission.origin.auto and known:
+            fc.world = self.world = replace(self.world, frame=frame_for_homes(known, base))
+        report = check_placement(known, fc.world.frame, base, launch_radius_m=f.launch_radius_m,
+                                 home_spread_m=f.home_spread_m)
+        problems = list(report.refused)
+        if report.spread_problem is not None:
+            if f.on_home_spread == "refuse":
+                problems.append(report.spread_problem + " (flight.on_home_spread: refuse)")
+            else:
+                _log.warning("%s", report.spread_problem)
+                self._home_spread = report.spread_problem
+        if problems:
+            raise SetupError(problems)
 
     def _records_lost(self, what: str) -> None:
         fc = self._fc

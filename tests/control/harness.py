@@ -122,7 +122,7 @@ def check_log(path: Path, mission: Mission) -> list[dict[str, Any]]:
         # the lat/lon sent really is that point: independent flat-earth check, good to 1 cm at 100 m
         o = header["origin"]  # the frame the flight used (for `origin: auto`, from the homes)
         if not mission.origin.auto:
-            assert o == mission.origin.model_dump(), (o, mission.origin)
+            assert o == mission.origin.model_dump(exclude={"auto"}), (o, mission.origin)
         north = math.radians(c["lat_deg"] - o["lat_deg"]) * 6371008.8
         east = math.radians(c["lon_deg"] - o["lon_deg"]) * 6371008.8 * math.cos(math.radians(o["lat_deg"]))
         assert abs(east - c["x_m"]) < 0.5 and abs(north - c["y_m"]) < 0.5, c

@@ -1,0 +1,72 @@
+"""Are the vehicles where the mission is? Checked from their homes before anything takes off.
+
+A mission's map is in metres around its origin; the vehicles' homes are wherever they stand.
+Each home must lie within `flight.launch_radius_m` of the base station, or the UAV is refused
+(a mission near Genoa flown against PX4 SITL's homes near Zurich would send every UAV 330 km
+away). With `origin: auto` the origin is chosen so that the base station stands at the centroid
+of the homes. Homes whose altitudes differ by more than `flight.home_spread_m` (uneven ground,
+a bad GPS) are reported, and flown (warn) or refused, as the mission says.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ...geo import LocalFrame
+
+__all__ = ["Home", "PlacementReport", "frame_for_homes", "check_placement"]
+
+
+@dataclass(frozen=True)
+class Home:
+    uav: str
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+
+
+@dataclass(frozen=True)
+class PlacementReport:
+    refused: tuple[str, ...]  # one line per UAV too far from the base
+    spread_m: float  # highest minus lowest home altitude
+    spread_problem: str | None  # the line to report when the spread is over the limit
+
+
+def frame_for_homes(homes: list[Home], base_xy_m: tuple[float, float]) -> LocalFrame:
+    """The mission frame that puts the base station at the centroid of the homes (`origin: auto`);
+    its altitude is the homes' mean, so heights in the frame are near heights above ground."""
+    lat = sum(h.lat_deg for h in homes) / len(homes)
+    lon = sum(h.lon_deg for h in homes) / len(homes)
+    alt = sum(h.alt_amsl_m for h in homes) / len(homes)
+    at_base = LocalFrame(lat, lon, alt)
+    o_lat, o_lon, _ = at_base.to_global(-base_xy_m[0], -base_xy_m[1], 0.0)
+    return LocalFrame(o_lat, o_lon, alt)
+
+
+def check_placement(homes: list[Home], frame: LocalFrame, base_xy_m: tuple[float, float], *,
+                    launch_radius_m: float, home_spread_m: float) -> PlacementReport:
+    refused = []
+    for h in homes:
+        x, y, _ = frame.to_local(h.lat_deg, h.lon_deg, frame.alt_amsl_m)
+        dx, dy = x - base_xy_m[0], y - base_xy_m[1]
+        d = math.hypot(dx, dy)
+        if d > launch_radius_m:
+            bearing = math.degrees(math.atan2(dx, dy)) % 360.0  # from the base, clockwise from north
+            refused.append(f"{h.uav}: its home ({h.lat_deg:.6f}, {h.lon_deg:.6f}) is {_distance(d)} from the "
+                           f"base station, bearing {bearing:.0f} deg (flight.launch_radius_m is {launch_radius_m} m: "
+                           "move the vehicle, fix the mission's origin/base, or use origin: auto)")
+    alts = [h.alt_amsl_m for h in homes]
+    spread = max(alts) - min(alts) if alts else 0.0
+    problem = None
+    if spread > home_spread_m:
+        low = min(homes, key=lambda h: h.alt_amsl_m)
+        high = max(homes, key=lambda h: h.alt_amsl_m)
+        problem = (f"home altitudes differ by {spread:.1f} m ({low.uav} {low.alt_amsl_m:.1f} m, {high.uav} "
+                   f"{high.alt_amsl_m:.1f} m AMSL; flight.home_spread_m is {home_spread_m} m): each UAV flies "
+                   "its layer above its own home, so layers are that much apart from each other's ground")
+    return PlacementReport(tuple(refused), spread, problem)
+
+
+def _distance(d_m: float) -> str:
+    return f"{d_m / 1000:.1f} km" if d_m >= 10_000 else f"{d_m:.0f} m"
