@@ -17,7 +17,7 @@ Mode requests (DO_SET_MODE and the NAV_* commands), the rules PX4 applies:
   RTL        armed, in the air         climb to RTL_RETURN_ALT, fly home, land, disarm
   LAND       armed                     descend (PX4 landing speeds) and disarm on touchdown
   MISSION    a mission uploaded        fly it (mission_exec.py); on the ground it starts once armed
-  OFFBOARD   -                         denied: the stub takes no setpoint stream
+  OFFBOARD   setpoints streaming       fly SET_POSITION_TARGET_LOCAL_NED; loss -> COM_OBL_RC_ACT (offboard.py)
   MANUAL     -                         denied: no RC
 
 Arming: denied in the air, without GPS, or at critical battery (unless forced with 21196).
@@ -33,28 +33,22 @@ from dataclasses import dataclass
 from enum import Enum
 
 from .battery import Battery
-from .failsafe import (
-    BATTERY_TEXTS,
-    DLL_REACTIONS,
-    BatteryLevel,
-    DataLinkMonitor,
-    Reaction,
-    battery_level,
-    battery_reaction,
-)
+from .failsafe import BatteryLevel, DataLinkMonitor, Reaction
+from .failsafe_actions import update_battery, update_datalink, update_gps, update_offboard, update_pending
 from .geo import GeoOrigin
-from .geofence import GfAction
 from .messages import Command, StatusText
 from .mission_exec import MissionState
 from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
-from .navigator import GF_REACTIONS, Navigator
+from .navigator import Navigator, update_geofence, update_mission
+from .offboard import OffboardSignal
 from .params import ParamStore
 from .physics import Kinematics, Limits, Setpoint
+from .stream_messages import SetPositionTargetLocalNed
 
 _TAKEOFF_REACHED_M = 0.2
 _HOME_REACHED_M = 0.5
 _HOLD_MODES = (FlightMode.HOLD, FlightMode.POSCTL, FlightMode.ALTCTL)
-_DENIED_MODES = (FlightMode.OFFBOARD, FlightMode.MANUAL)
+_DENIED_MODES = (FlightMode.MANUAL,)
 
 
 class RtlPhase(Enum):
@@ -112,6 +106,10 @@ class Commander:
         self.nav = Navigator(origin)
         self.mission_land = False  # the current mission item is a NAV_LAND descent
         self.sim_s = 0.0
+        self.wall_s = 0.0
+        self.offboard = OffboardSignal()
+        # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
+        self.offboard_fallback_mode: FlightMode | None = None
 
     # ----- state ----------------------------------------------------------------------------
 
@@ -272,7 +270,18 @@ class Commander:
         if mode in _DENIED_MODES:
             return MavResult.DENIED
         s = self.kin.state
+        self.offboard_fallback_mode = None  # a mode change is the user taking over
+        if mode == FlightMode.OFFBOARD:
+            # offboardCheck.cpp: OFFBOARD can run only while setpoints arrive (within COM_OF_LOSS_T).
+            if not (self.gps_ok and self.offboard.available(self.wall_s, self.params["COM_OF_LOSS_T"])):
+                return MavResult.DENIED
+            self._cancel_pending()
+            self.xy_speed_m_s = None
+            self.mode = FlightMode.OFFBOARD
+            self.follow_offboard()
+            return MavResult.ACCEPTED
         if mode in _HOLD_MODES:
+            self._cancel_pending()  # a mode change during the failsafe hold is the user taking over
             self._enter_hold()
             self.mode = mode
             return MavResult.ACCEPTED
@@ -349,13 +358,15 @@ class Commander:
         """Advance phase changes and failsafes by `dt_s` simulated seconds."""
         self.sim_s += dt_s
         self._update_phases(dt_s)
-        self._update_mission(dt_s)
-        self._update_geofence()
+        update_mission(self, dt_s)
+        update_geofence(self)
         self._update_auto_disarm(dt_s)
-        self._update_datalink(wall_s)
-        self._update_battery()
-        self._update_gps()
-        self._update_pending(dt_s)
+        self.wall_s = wall_s
+        update_offboard(self, wall_s)
+        update_datalink(self, wall_s)
+        update_battery(self)
+        update_gps(self)
+        update_pending(self, dt_s)
 
     def _update_phases(self, dt_s: float) -> None:
         s = self.kin.state
@@ -376,62 +387,6 @@ class Commander:
         if self.in_air:
             self.flew_since_arm = True
 
-    def _update_mission(self, dt_s: float) -> None:
-        runner = self.nav.runner
-        if self.nav.sync() and self.mode == FlightMode.MISSION and self.armed:
-            runner.start(on_ground=not self.in_air)  # a new upload restarts the mission at item 0
-        if self.mode != FlightMode.MISSION:
-            runner.pause()
-            self.mission_land = False
-            return
-        if not self.armed or runner.state != MissionState.ACTIVE:
-            return
-        s, p = self.kin.state, self.params
-        if self.mission_land and not self.in_air:
-            runner.landed()
-            self.mission_land = False
-            return
-        step = runner.step((s.x_m, s.y_m, s.z_m), self.home.z_m, dt_s, p["NAV_ACC_RAD"], p["NAV_MC_ALT_RAD"],
-                           p["MIS_TAKEOFF_ALT"])
-        if step.rtl:
-            self.mission_land = False
-            self._enter_rtl()
-            return
-        self.mission_land = step.land
-        self.xy_speed_m_s = step.speed_m_s
-        yaw = self.target.yaw_rad
-        dx, dy = step.x_m - s.x_m, step.y_m - s.y_m
-        if math.hypot(dx, dy) > 1.0:
-            yaw = math.atan2(dx, dy)  # PX4 multicopters point their nose along the leg in missions
-        self.target = Target(step.x_m, step.y_m, step.z_m, yaw)
-
-    def _update_geofence(self) -> None:
-        if not (self.armed and self.in_air):
-            self.nav.geofence.breached = False
-            return
-        s, h, p = self.kin.state, self.home, self.params
-        breach, new, text = self.nav.check_fence((s.x_m, s.y_m, s.z_m), (h.x_m, h.y_m, h.z_m), p["GF_MAX_HOR_DIST"],
-                                                 p["GF_MAX_VER_DIST"], self.sim_s)
-        action = GfAction(int(p["GF_ACTION"]))
-        if text is not None and action != GfAction.NONE:
-            self._say(Severity.CRITICAL, text)
-        if not new or breach is None:
-            return
-        if action == GfAction.TERMINATE:
-            self._say(Severity.EMERGENCY, "Flight termination active")
-            self.disarm(forced=True, reason="flight termination")
-            return
-        reaction = GF_REACTIONS[action]
-        if reaction == Reaction.HOLD:
-            self._cancel_pending()
-            self._enter_hold()
-        elif reaction == Reaction.RETURN and self.mode != FlightMode.RTL:
-            self._cancel_pending()
-            self._enter_rtl()
-        elif reaction == Reaction.LAND and self.mode != FlightMode.LAND:
-            self._cancel_pending()
-            self._enter_land()
-
     def _update_auto_disarm(self, dt_s: float) -> None:
         if not self.armed:
             return
@@ -447,76 +402,25 @@ class Commander:
             if limit_s > 0 and self.on_ground_for_s >= limit_s:
                 self.disarm(reason="auto preflight disarming")
 
-    def _update_datalink(self, wall_s: float) -> None:
-        text = self.datalink.check(wall_s, self.params["COM_DL_LOSS_T"])
-        if text is None:
-            return
-        self._texts.append(text)
-        reaction = DLL_REACTIONS.get(int(self.params["NAV_DLL_ACT"]), Reaction.LAND)
-        self._react(reaction, "Failsafe activated: no connection to ground station")
-
     def on_gcs_heartbeat(self, wall_s: float) -> None:
         text = self.datalink.on_heartbeat(wall_s)
         if text is not None:
             self._texts.append(text)
 
-    def _update_battery(self) -> None:
-        level = battery_level(
-            self.battery.remaining,
-            self.params["BAT_LOW_THR"],
-            self.params["BAT_CRIT_THR"],
-            self.params["BAT_EMERGEN_THR"],
-        )
-        if level == self.battery_level:
-            return
-        rising = level > self.battery_level
-        self.battery_level = level
-        if not rising:
-            return
-        self._texts.append(BATTERY_TEXTS[level])
-        reaction = battery_reaction(level, int(self.params["COM_LOW_BAT_ACT"]))
-        self._react(reaction, "Failsafe activated: battery level")
+    def on_offboard_setpoint(self, msg: SetPositionTargetLocalNed, wall_s: float) -> None:
+        self.offboard.on_setpoint(msg, self.kin.state.yaw_rad, wall_s)
 
-    def _update_gps(self) -> None:
-        lost = not self.gps_ok
-        if lost and not self.gps_failsafe:
-            self.gps_failsafe = True
-            self._say(Severity.CRITICAL, "Failsafe activated: no global position")
-            if self.armed and self.in_air and self.mode != FlightMode.LAND:
-                self._cancel_pending()
-                self._enter_land()
-        elif not lost and self.gps_failsafe:
-            self.gps_failsafe = False
-            self._say(Severity.INFO, "Global position regained")
-
-    def _react(self, reaction: Reaction, text: str) -> None:
-        if reaction == Reaction.NONE or not (self.armed and self.in_air):
+    def follow_offboard(self) -> None:
+        """Steer to the latest offboard setpoint (position; a velocity is tracked in setpoint())."""
+        t = self.offboard.target
+        if t is None:
             return
-        if self.mode == FlightMode.LAND or (reaction == Reaction.RETURN and self.mode == FlightMode.RTL):
-            return
-        self._say(Severity.CRITICAL, text)
-        self._enter_hold()
-        delay_s = self.params["COM_FAIL_ACT_T"]
-        if reaction == Reaction.HOLD:
-            return
-        self.pending_reaction = reaction
-        self.pending_for_s = 0.0
-        if delay_s <= 0:
-            self._update_pending(0.0)
-
-    def _update_pending(self, dt_s: float) -> None:
-        if self.pending_reaction == Reaction.NONE:
-            return
-        self.pending_for_s += dt_s
-        if self.pending_for_s < self.params["COM_FAIL_ACT_T"]:
-            return
-        reaction, self.pending_reaction = self.pending_reaction, Reaction.NONE
-        if not (self.armed and self.in_air):
-            return
-        if reaction == Reaction.RETURN:
-            self._enter_rtl()
-        elif reaction == Reaction.LAND:
-            self._enter_land()
+        s = self.kin.state
+        yaw = t.yaw_rad if t.yaw_rad is not None else self.target.yaw_rad
+        if t.position_m is not None:
+            self.target = Target(*t.position_m, yaw)
+        else:
+            self.target = Target(s.x_m, s.y_m, s.z_m, yaw)
 
     # ----- physics --------------------------------------------------------------------------
 
@@ -525,6 +429,8 @@ class Commander:
         cruise = self.speed_override_m_s if self.speed_override_m_s is not None else p["MPC_XY_CRUISE"]
         if self.xy_speed_m_s is not None:
             cruise = self.xy_speed_m_s
+        if self.mode == FlightMode.OFFBOARD:
+            cruise = p["MPC_XY_VEL_MAX"]  # offboard setpoints go to the controller unsmoothed
         up_m_s = p["MPC_TKO_SPEED"] if self.mode == FlightMode.TAKEOFF else p["MPC_Z_VEL_MAX_UP"]
         return Limits(
             xy_speed_m_s=min(cruise, p["MPC_XY_VEL_MAX"]),
@@ -544,9 +450,14 @@ class Commander:
         if not self.armed:
             return None
         mission_flying = self.mode == FlightMode.MISSION and self.nav.runner.state == MissionState.ACTIVE
-        if not self.in_air and not (self.mode == FlightMode.TAKEOFF or (mission_flying and not self.mission_land)):
+        offboard = self.mode == FlightMode.OFFBOARD
+        if not self.in_air and not (self.mode == FlightMode.TAKEOFF or offboard
+                                    or (mission_flying and not self.mission_land)):
             return None
         t = self.target
+        if offboard and self.offboard.target is not None and self.offboard.target.position_m is None:
+            velocity = self.offboard.target.velocity_m_s
+            return Setpoint(t.x_m, t.y_m, t.z_m, t.yaw_rad, self.limits(), velocity_m_s=velocity)
         land = self._landing
         if self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND:
             t = Target(self.home.x_m, self.home.y_m, 0.0, t.yaw_rad)

@@ -18,6 +18,8 @@ class Reaction(Enum):
     HOLD = "hold"
     RETURN = "return"
     LAND = "land"
+    TERMINATE = "terminate"  # flight termination: motors off, it falls
+    DISARM = "disarm"  # lockdown: motors off at once
 
 
 # NAV_DLL_ACT: 0 disabled, 1 hold, 2 return, 3 land (4-6 are terminate/lockdown: treated as land).

@@ -2,10 +2,14 @@
 
 Kept apart from `commander.py` so each module holds one idea: the commander owns modes and
 failsafes, `mission_exec.py` walks the mission, `geofence.py` tells inside from outside; this
-module holds the two for one vehicle and the GF_ACTION reaction table.
+module holds the two for one vehicle, the GF_ACTION reaction table, and the per-tick mission and
+geofence updates the commander runs (`update_mission`, `update_geofence`).
 """
 
 from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
 
 from .failsafe import Reaction
 from .geo import GeoOrigin
@@ -13,6 +17,10 @@ from .geofence import Breach, Geofence, GfAction
 from .mission_exec import MissionRunner, MissionState
 from .mission_messages import MissionCurrent, MissionType
 from .mission_protocol import MissionStore
+from .modes import FlightMode, Severity
+
+if TYPE_CHECKING:
+    from .commander import Commander
 
 GF_REACTIONS: dict[GfAction, Reaction] = {
     GfAction.NONE: Reaction.NONE,
@@ -48,3 +56,64 @@ class Navigator:
         return MissionCurrent(r.current if total else 0, total, int(state), 1 if in_mission_mode else 2,
                               self.store.opaque_id(MissionType.MISSION), self.store.opaque_id(MissionType.FENCE),
                               self.store.opaque_id(MissionType.RALLY))
+
+
+def update_mission(c: Commander, dt_s: float) -> None:
+    """MISSION mode for one tick: pick up uploads, step the runner, steer to its target."""
+    from .commander import Target  # the commander imports this module
+    runner = c.nav.runner
+    if c.nav.sync() and c.mode == FlightMode.MISSION and c.armed:
+        runner.start(on_ground=not c.in_air)  # a new upload restarts the mission at item 0
+    if c.mode != FlightMode.MISSION:
+        runner.pause()
+        c.mission_land = False
+        return
+    if not c.armed or runner.state != MissionState.ACTIVE:
+        return
+    s, p = c.kin.state, c.params
+    if c.mission_land and not c.in_air:
+        runner.landed()
+        c.mission_land = False
+        return
+    step = runner.step((s.x_m, s.y_m, s.z_m), c.home.z_m, dt_s, p["NAV_ACC_RAD"], p["NAV_MC_ALT_RAD"],
+                       p["MIS_TAKEOFF_ALT"])
+    if step.rtl:
+        c.mission_land = False
+        c._enter_rtl()
+        return
+    c.mission_land = step.land
+    c.xy_speed_m_s = step.speed_m_s
+    yaw = c.target.yaw_rad
+    dx, dy = step.x_m - s.x_m, step.y_m - s.y_m
+    if math.hypot(dx, dy) > 1.0:
+        yaw = math.atan2(dx, dy)  # PX4 multicopters point their nose along the leg in missions
+    c.target = Target(step.x_m, step.y_m, step.z_m, yaw)
+
+
+def update_geofence(c: Commander) -> None:
+    """Check the fence while armed in the air; react once per breach (GF_ACTION)."""
+    if not (c.armed and c.in_air):
+        c.nav.geofence.breached = False
+        return
+    s, h, p = c.kin.state, c.home, c.params
+    breach, new, text = c.nav.check_fence((s.x_m, s.y_m, s.z_m), (h.x_m, h.y_m, h.z_m), p["GF_MAX_HOR_DIST"],
+                                          p["GF_MAX_VER_DIST"], c.sim_s)
+    action = GfAction(int(p["GF_ACTION"]))
+    if text is not None and action != GfAction.NONE:
+        c._say(Severity.CRITICAL, text)
+    if not new or breach is None:
+        return
+    if action == GfAction.TERMINATE:
+        c._say(Severity.EMERGENCY, "Flight termination active")
+        c.disarm(forced=True, reason="flight termination")
+        return
+    reaction = GF_REACTIONS[action]
+    if reaction == Reaction.HOLD:
+        c._cancel_pending()
+        c._enter_hold()
+    elif reaction == Reaction.RETURN and c.mode != FlightMode.RTL:
+        c._cancel_pending()
+        c._enter_rtl()
+    elif reaction == Reaction.LAND and c.mode != FlightMode.LAND:
+        c._cancel_pending()
+        c._enter_land()

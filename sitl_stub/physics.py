@@ -43,7 +43,9 @@ class Limits:
 
 @dataclass(frozen=True)
 class Setpoint:
-    """Where the position controller steers. `land` descends until touchdown instead of to z_m."""
+    """Where the position controller steers. `land` descends until touchdown instead of to z_m.
+    With `velocity_m_s` (east, north, up) the controller tracks that velocity instead of the
+    position (offboard velocity setpoints)."""
 
     x_m: float
     y_m: float
@@ -51,6 +53,7 @@ class Setpoint:
     yaw_rad: float | None
     limits: Limits
     land: bool = False
+    velocity_m_s: tuple[float, float, float] | None = None
 
 
 @dataclass
@@ -127,6 +130,9 @@ class Kinematics:
         dist = math.hypot(dx, dy)
         if s.on_ground and not sp.land and sp.z_m <= 0.0:
             dist = 0.0  # armed on the ground with nowhere to climb: stay put
+        if sp.velocity_m_s is not None:
+            self._step_velocity(sp)
+            return
         if dist > _SNAP_M:
             speed = _profile_speed(dist, lim.xy_speed_m_s, lim.xy_accel_m_s2)
             want_vx, want_vy = dx / dist * speed, dy / dist * speed
@@ -159,10 +165,39 @@ class Kinematics:
         self._integrate_z()
         if not sp.land and abs(sp.z_m - s.z_m) <= _SNAP_M and abs(s.vz_m_s) < 1e-3:
             s.z_m, s.vz_m_s = sp.z_m, 0.0
-        # Yaw.
+        self._turn(sp)
+
+    def _step_velocity(self, sp: Setpoint) -> None:
+        """Track a velocity setpoint under the same speed and acceleration limits."""
+        s, lim, dt = self.state, sp.limits, PHYSICS_DT_S
+        assert sp.velocity_m_s is not None
+        want_vx, want_vy, want_vz = sp.velocity_m_s
+        speed = math.hypot(want_vx, want_vy)
+        if speed > lim.xy_speed_m_s > 0:
+            want_vx, want_vy = want_vx / speed * lim.xy_speed_m_s, want_vy / speed * lim.xy_speed_m_s
+        want_vz = max(-lim.down_speed_m_s, min(lim.up_speed_m_s, want_vz))
+        if s.on_ground and want_vz <= 0.0:
+            want_vx = want_vy = want_vz = 0.0  # on the ground it cannot slide or sink
+        dvx, dvy = want_vx - s.vx_m_s, want_vy - s.vy_m_s
+        dv = math.hypot(dvx, dvy)
+        max_dv = lim.xy_accel_m_s2 * dt
+        if dv > max_dv:
+            dvx, dvy = dvx / dv * max_dv, dvy / dv * max_dv
+        s.ax_m_s2, s.ay_m_s2 = dvx / dt, dvy / dt
+        s.vx_m_s += dvx
+        s.vy_m_s += dvy
+        s.x_m += s.vx_m_s * dt
+        s.y_m += s.vy_m_s * dt
+        dvz = want_vz - s.vz_m_s
+        max_dvz = (lim.up_accel_m_s2 if dvz > 0 else lim.down_accel_m_s2) * dt
+        s.vz_m_s += max(-max_dvz, min(max_dvz, dvz))
+        self._integrate_z()
+        self._turn(sp)
+
+    def _turn(self, sp: Setpoint) -> None:
+        s, step = self.state, sp.limits.yaw_rate_rad_s * PHYSICS_DT_S
         if sp.yaw_rad is not None and math.isfinite(sp.yaw_rad):
             err = (sp.yaw_rad - s.yaw_rad + math.pi) % (2.0 * math.pi) - math.pi
-            step = lim.yaw_rate_rad_s * dt
             s.yaw_rad = (s.yaw_rad + max(-step, min(step, err)) + math.pi) % (2.0 * math.pi) - math.pi
 
     def _integrate_z(self) -> None:

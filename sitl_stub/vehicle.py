@@ -48,7 +48,7 @@ from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
 from .services import TimeServices
-from .stream_messages import PingIn, TimesyncIn
+from .stream_messages import PingIn, SetPositionTargetLocalNed, TimesyncIn
 from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
 from .wire import MSG_ID, Codec
 
@@ -144,6 +144,7 @@ class Vehicle:
             MissionSetCurrent: self._on_mission_set_current,
             TimesyncIn: self._on_time_service,
             PingIn: self._on_time_service,
+            SetPositionTargetLocalNed: self._on_offboard_setpoint,
         }
 
     def sync_clock(self) -> None:
@@ -190,6 +191,13 @@ class Vehicle:
         if not nav.runner.set_current(seq):
             return [Send(StatusText(int(Severity.ERROR), "WPM: MISSION_SET_CURRENT seq out of bounds"), None)]
         return [Send(nav.mission_current(self.commander.mode == FlightMode.MISSION), None)]
+
+    def _on_offboard_setpoint(self, received: Received, sender: Address) -> list[Send]:
+        msg = received.msg
+        assert isinstance(msg, SetPositionTargetLocalNed)
+        if msg.target_component in (0, 1) and not self.faults.refusing(self.clock.sim_s()):
+            self.commander.on_offboard_setpoint(msg, self.clock.wall_s())
+        return []
 
     def _on_time_service(self, received: Received, sender: Address) -> list[Send]:
         return [Send(m, sender) for m in self.services.on_message(received, self.clock.wall_s())]

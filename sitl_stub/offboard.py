@@ -1,0 +1,111 @@
+"""PX4 OFFBOARD: the setpoint stream, when the mode may run, and the fallback when the stream stops.
+
+Rules, from PX4's sources (src/modules/commander/HealthAndArmingChecks/checks/offboardCheck.cpp,
+src/modules/commander/failsafe/failsafe.cpp, framework.cpp; PX4 main, 2026):
+
+- The offboard signal is *available* while the last setpoint is younger than COM_OF_LOSS_T
+  (default 1 s). PX4 checks nothing else about the rate: the docs' "stream at > 2 Hz" is the
+  rate that keeps a 1 s window fed with margin. OFFBOARD can be entered (DO_SET_MODE 6/0),
+  armed or not, in the air or on the ground, only while the signal is available.
+- A position setpoint needs a valid local position, a velocity setpoint a valid velocity (the
+  stub: GPS not lost).
+- In OFFBOARD, when the signal is lost, PX4 applies the mode fallback COM_OBL_RC_ACT at once (no
+  COM_FAIL_ACT_T hold: the fallback cannot be deferred): 0 Position, 1 Altitude, 2 Stabilized,
+  3 Return, 4 Land, 5 Hold, 6 Terminate, 7 Disarm. Position / Altitude / Stabilized need manual
+  control; without RC (the stub has none, like SITL without a joystick) PX4 takes NAV_RCL_ACT's
+  action instead (Failsafe::manualControlLossFallbackAction): 1 Hold, 2 Return, 3 Land,
+  5 Terminate, 6 Disarm, 7 none.
+- The fallback clears when the condition clears: the user-intended mode stays OFFBOARD, so when
+  setpoints resume the vehicle goes back to OFFBOARD, unless the user changed mode meanwhile.
+
+The stub decodes SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_LOCAL_NED (position, velocity,
+both, yaw) and MAV_FRAME_BODY_NED (velocity, rotated by the heading, as MAVSDK's
+set_velocity_body sends it). Other frames, attitude and actuator setpoints are not emulated.
+Like COM_DL_LOSS_T, COM_OF_LOSS_T is measured in wall seconds (a client streams in wall time).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .failsafe import Reaction
+from .stream_messages import SetPositionTargetLocalNed
+
+MAV_FRAME_LOCAL_NED = 1
+MAV_FRAME_BODY_NED = 8
+_IGNORE_POSITION = 0b111
+_IGNORE_VELOCITY = 0b111000
+_IGNORE_YAW = 1024
+
+
+@dataclass(frozen=True)
+class OffboardTarget:
+    """A decoded setpoint in the stub's local frame (x east, y north, z up, metres; yaw from north)."""
+
+    position_m: tuple[float, float, float] | None
+    velocity_m_s: tuple[float, float, float] | None
+    yaw_rad: float | None
+
+
+def _finite(*values: float) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def decode_setpoint(msg: SetPositionTargetLocalNed, heading_rad: float) -> OffboardTarget | None:
+    """The setpoint the message carries, or None if the stub cannot fly it."""
+    mask = msg.type_mask
+    position = None
+    velocity = None
+    if msg.coordinate_frame == MAV_FRAME_LOCAL_NED:
+        if not mask & _IGNORE_POSITION and _finite(msg.x_m, msg.y_m, msg.z_m):
+            position = (msg.y_m, msg.x_m, -msg.z_m)
+        if not mask & _IGNORE_VELOCITY and _finite(msg.vx_m_s, msg.vy_m_s, msg.vz_m_s):
+            velocity = (msg.vy_m_s, msg.vx_m_s, -msg.vz_m_s)
+    elif msg.coordinate_frame == MAV_FRAME_BODY_NED:
+        if not mask & _IGNORE_VELOCITY and _finite(msg.vx_m_s, msg.vy_m_s, msg.vz_m_s):
+            c, s = math.cos(heading_rad), math.sin(heading_rad)
+            north = msg.vx_m_s * c - msg.vy_m_s * s
+            east = msg.vx_m_s * s + msg.vy_m_s * c
+            velocity = (east, north, -msg.vz_m_s)
+    if position is None and velocity is None:
+        return None
+    yaw = msg.yaw_rad if not mask & _IGNORE_YAW and math.isfinite(msg.yaw_rad) else None
+    return OffboardTarget(position, velocity, yaw)
+
+
+@dataclass
+class OffboardSignal:
+    """The last usable setpoint and when (wall seconds) it arrived."""
+
+    target: OffboardTarget | None = None
+    received_wall_s: float | None = None
+
+    def on_setpoint(self, msg: SetPositionTargetLocalNed, heading_rad: float, wall_s: float) -> bool:
+        target = decode_setpoint(msg, heading_rad)
+        if target is None:
+            return False
+        self.target = target
+        self.received_wall_s = wall_s
+        return True
+
+    def available(self, wall_s: float, loss_timeout_s: float) -> bool:
+        return self.received_wall_s is not None and wall_s - self.received_wall_s < loss_timeout_s
+
+
+# NAV_RCL_ACT and NAV_DLL_ACT share PX4's gcs_connection_loss_failsafe_mode (failsafe.h).
+LINK_LOSS_REACTIONS: dict[int, Reaction] = {
+    1: Reaction.HOLD, 2: Reaction.RETURN, 3: Reaction.LAND, 5: Reaction.TERMINATE, 6: Reaction.DISARM,
+}
+_OFFBOARD_LOSS_REACTIONS: dict[int, Reaction] = {
+    3: Reaction.RETURN, 4: Reaction.LAND, 5: Reaction.HOLD, 6: Reaction.TERMINATE, 7: Reaction.DISARM,
+}
+
+
+def offboard_loss_reaction(com_obl_rc_act: int, nav_rcl_act: int) -> Reaction:
+    """What PX4 does when the offboard signal is lost in OFFBOARD and there is no RC."""
+    if com_obl_rc_act in (0, 1, 2) or com_obl_rc_act not in _OFFBOARD_LOSS_REACTIONS:
+        # Manual-control fallbacks (and unknown values, which PX4's switch maps to Position
+        # mode) cannot run without RC: NAV_RCL_ACT decides.
+        return LINK_LOSS_REACTIONS.get(nav_rcl_act, Reaction.NONE)
+    return _OFFBOARD_LOSS_REACTIONS[com_obl_rc_act]

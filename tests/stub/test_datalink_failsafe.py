@@ -1,0 +1,81 @@
+"""Data-link-loss failsafe as PX4's failsafe framework runs it (fake clock)."""
+
+from __future__ import annotations
+
+import pytest
+
+from sitl_stub.modes import Cmd, FlightMode
+from tests.stub.harness import Harness
+
+
+def lose_link(h: Harness, nav_dll_act: int, **params: float) -> None:
+    h.vehicle.params.set("NAV_DLL_ACT", nav_dll_act)
+    for name, value in params.items():
+        h.vehicle.params.set(name, value)
+    h.takeoff_to(8.0)
+    h.gcs_heartbeats = False
+    h.run_until(lambda: h.truth.gcs_link_lost, 12.0)
+
+
+@pytest.mark.parametrize(("action", "armed"), [(5, False), (6, False)])
+def test_terminate_and_disarm_act_at_once(action: int, armed: bool) -> None:
+    h = Harness()
+    lose_link(h, action)
+    h.run(0.1)
+    assert h.truth.armed is armed  # no COM_FAIL_ACT_T hold for Terminate / Disarm
+
+
+def test_value_4_is_no_action_and_hold_is_not_delayed() -> None:
+    h = Harness()
+    lose_link(h, 4)
+    h.run(7.0)
+    assert h.truth.mode == FlightMode.HOLD and h.truth.armed
+    assert not any(t.startswith("Failsafe activated") for t in h.texts())
+    h2 = Harness()
+    h2.reposition(0, 0, 0)
+    lose_link(h2, 1)
+    assert "Failsafe activated" in h2.texts()
+
+
+def test_return_holds_for_com_fail_act_t_and_still_returns_after_regain() -> None:
+    h = Harness()
+    lose_link(h, 2)
+    assert h.truth.mode == FlightMode.HOLD
+    assert "Failsafe activated: entering Hold for 5 seconds" in h.texts()
+    h.gcs_heartbeats = True
+    h.run(1.0)
+    assert not h.truth.gcs_link_lost
+    # ClearCondition::OnModeChangeOrDisarm: regaining the link does not cancel the action.
+    h.run(4.5)
+    assert h.truth.mode == FlightMode.RTL
+
+
+def test_a_mode_change_during_the_hold_cancels_the_action() -> None:
+    h = Harness()
+    lose_link(h, 3)
+    assert h.command(Cmd.DO_SET_MODE, 129, 3, 0) == 0  # POSCTL
+    h.run(7.0)
+    assert h.truth.mode == FlightMode.POSCTL
+
+
+def test_ignored_in_land_and_in_excepted_modes() -> None:
+    h = Harness()
+    h.vehicle.params.set("NAV_DLL_ACT", 2)
+    h.takeoff_to(30.0)
+    assert h.command(Cmd.NAV_LAND) == 0
+    h.gcs_heartbeats = False
+    h.run_until(lambda: h.truth.gcs_link_lost, 12.0)
+    h.run(6.0)
+    assert h.truth.mode == FlightMode.LAND
+    h2 = Harness()
+    lose_link(h2, 2, COM_DLL_EXCEPT=2)  # bit 1: auto modes (the vehicle holds in AUTO.LOITER)
+    h2.run(7.0)
+    assert h2.truth.mode == FlightMode.HOLD
+
+
+def test_com_fail_act_t_zero_returns_at_once() -> None:
+    h = Harness()
+    lose_link(h, 2, COM_FAIL_ACT_T=0.0)
+    h.run(0.1)
+    assert h.truth.mode == FlightMode.RTL
+    assert "Failsafe activated" in h.texts()
