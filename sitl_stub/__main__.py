@@ -13,6 +13,7 @@ from typing import Any
 
 from .control import ControlChannel
 from .fleet import DEFAULT_HOME, Fleet, grid_specs
+from .signing import parse_hex_key
 
 
 def _home(text: str) -> tuple[float, float, float]:
@@ -28,6 +29,13 @@ def _param(text: str) -> tuple[str, float]:
     if not sep:
         raise argparse.ArgumentTypeError("expected NAME=VALUE")
     return name.strip(), float(value)
+
+
+def _signing_key(text: str) -> bytes:
+    try:
+        return parse_hex_key(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -47,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise")
     parser.add_argument("--param", type=_param, action="append", default=[],
                         help="PX4 parameter override NAME=VALUE (repeatable)")
+    parser.add_argument("--signing-key", type=_signing_key, default=None, metavar="HEX",
+                        help="MAVLink 2 signing key, 64 hex digits (32 bytes), for every vehicle: frames are "
+                             "signed, unsigned or wrongly signed ones dropped (as PX4 with a key)")
     parser.add_argument("--control-port", type=int, default=None, help="UDP port on 127.0.0.1 for JSON fault requests")
     parser.add_argument("--faults", type=Path, default=None,
                         help="YAML/JSON file: a list of faults, or {faults: [...]}")
@@ -75,6 +86,8 @@ async def run(args: argparse.Namespace) -> int:
     if args.param:
         overrides = dict(args.param)
         specs = [dataclasses.replace(s, params=overrides) for s in specs]
+    if args.signing_key is not None:
+        specs = [dataclasses.replace(s, signing_key=args.signing_key) for s in specs]
     faults = load_faults(args.faults) if args.faults else []
     fleet = Fleet(specs, speed_factor=args.speed_factor, faults=faults, gps_noise_m=args.gps_noise_m, seed=args.seed)
     stop = asyncio.Event()

@@ -23,6 +23,7 @@ from .clock import ScaledClock
 from .faults import Fault, FaultKind, parse_fault
 from .geo import GeoOrigin
 from .mavlink_io import VehicleEndpoint
+from .signing import SIGNING_KEY_LEN
 from .vehicle import Vehicle, VehicleConfig, VehicleTruth
 
 _log = logging.getLogger(__name__)
@@ -43,6 +44,9 @@ class VehicleSpec:
     gcs_host: str = "127.0.0.1"
     battery_endurance_s: float = 1200.0
     params: Mapping[str, float] = field(default_factory=dict)
+    # MAVLink 2 signing key (32 bytes; None: no signing), as PX4 with a key provisioned: signs
+    # every frame it sends, drops unsigned / wrongly signed / replayed ones (see signing.py).
+    signing_key: bytes | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
         if not 1 <= self.sysid <= 250:
@@ -52,6 +56,8 @@ class VehicleSpec:
         for name in ("home_lat_deg", "home_lon_deg", "home_alt_amsl_m"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite")
+        if self.signing_key is not None and len(self.signing_key) != SIGNING_KEY_LEN:
+            raise ValueError(f"signing_key must be {SIGNING_KEY_LEN} bytes, got {len(self.signing_key)}")
 
 
 def grid_specs(
@@ -106,6 +112,7 @@ class Fleet:
                     gps_noise_m=gps_noise_m,
                     seed=seed,
                     params=dict(s.params),
+                    signing_key=s.signing_key,
                 ),
                 self.clock,
             )

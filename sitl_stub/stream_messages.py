@@ -42,7 +42,17 @@ class SetPositionTargetLocalNed:
     yaw_rate_rad_s: float
 
 
-LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed
+@dataclass(frozen=True)
+class SetupSigning:
+    """SETUP_SIGNING: a 32-byte key (all zero with timestamp 0: signing off) and its initial timestamp."""
+
+    target_system: int
+    target_component: int
+    secret_key: bytes
+    initial_timestamp: int
+
+
+LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning
 
 # ----- sent ---------------------------------------------------------------------------------
 

@@ -48,7 +48,7 @@ from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
 from .services import TimeServices
-from .stream_messages import PingIn, SetPositionTargetLocalNed, TimesyncIn
+from .stream_messages import PingIn, SetPositionTargetLocalNed, SetupSigning, TimesyncIn
 from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
 from .wire import MSG_ID, Codec
 
@@ -105,6 +105,7 @@ class VehicleConfig:
     gps_noise_m: float = 0.0
     seed: int = 0
     params: dict[str, float] = field(default_factory=dict)
+    signing_key: bytes | None = None  # 32 bytes: MAVLink 2 signing on (signing.py)
 
 
 class Vehicle:
@@ -121,11 +122,11 @@ class Vehicle:
         self.param_server = ParamServer(self.params)
         self.mission_server = MissionServer(self.commander.nav.store)
         self.services = TimeServices(config.sysid)
-        self.codec = Codec(config.sysid)
+        self._unix_offset_s = time.time() - clock.wall_s()  # SYSTEM_TIME: unix time = wall clock + offset
+        self.codec = Codec(config.sysid, signing_key=config.signing_key, unix_s=self._unix_s())
         self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
         self._last_sim_s = clock.sim_s()
-        self._unix_offset_s = time.time() - clock.wall_s()  # SYSTEM_TIME: unix time = wall clock + offset
         self.last_heartbeat_sent_wall_s: float | None = None
         self._reported_state: tuple[FlightMode, bool, LandedState] | None = None
         self._seen: dict[tuple[int, int, int], _SeenCommand] = {}
@@ -145,6 +146,7 @@ class Vehicle:
             TimesyncIn: self._on_time_service,
             PingIn: self._on_time_service,
             SetPositionTargetLocalNed: self._on_offboard_setpoint,
+            SetupSigning: self._on_setup_signing,
         }
 
     def sync_clock(self) -> None:
@@ -157,6 +159,7 @@ class Vehicle:
         if self.faults.uplink_lost(self.clock.sim_s()):
             return []
         sends: list[Send] = []
+        self.codec.advance_signing_clock(self._unix_s())
         for received in self.codec.decode_datagram(datagram):
             sends.extend(self.on_message(received, sender))
         return self._transmittable(sends)
@@ -198,6 +201,18 @@ class Vehicle:
         if msg.target_component in (0, 1) and not self.faults.refusing(self.clock.sim_s()):
             self.commander.on_offboard_setpoint(msg, self.clock.wall_s())
         return []
+
+    def _on_setup_signing(self, received: Received, sender: Address) -> list[Send]:
+        msg = received.msg
+        assert isinstance(msg, SetupSigning)
+        # PX4 (message_signing.md): only when disarmed, only addressed to us or broadcast; with a
+        # key active the frame got here only if it was signed with that key. No reply exists.
+        if msg.target_component in (0, 1) and not self.commander.armed:
+            self.codec.set_signing_key(msg.secret_key, self._unix_s(), msg.initial_timestamp)
+        return []
+
+    def _unix_s(self) -> float:
+        return self._unix_offset_s + self.clock.wall_s()
 
     def _on_time_service(self, received: Received, sender: Address) -> list[Send]:
         return [Send(m, sender) for m in self.services.on_message(received, self.clock.wall_s())]
@@ -306,6 +321,7 @@ class Vehicle:
                 if built is not None:
                     sends.append(Send(built, None))
         sends = self._transmittable(sends)
+        self.codec.advance_signing_clock(self._unix_s())
         if any(isinstance(s.msg, HeartbeatOut) for s in sends):
             self.last_heartbeat_sent_wall_s = self.clock.wall_s()
         return sends
@@ -390,7 +406,7 @@ class Vehicle:
             origin_lat_deg=self.origin.lat_deg,
             origin_lon_deg=self.origin.lon_deg,
             origin_alt_amsl_m=self.origin.alt_amsl_m,
-            time_unix_usec=int((self._unix_offset_s + self.clock.wall_s()) * 1e6),
+            time_unix_usec=int(self._unix_s() * 1e6),
             mission_current=self.commander.nav.mission_current(c.mode == FlightMode.MISSION),
         )
 

@@ -36,6 +36,7 @@ from .messages import (
     SysStatus,
 )
 from .modes import MAV_AUTOPILOT_PX4, MAV_TYPE_QUADROTOR
+from .signing import SIGNING_LINK_ID, UNSIGNED_ALLOWED_MSG_IDS, check_key, signing_ticks
 from .wire_extra import EXTRA_CAPABILITIES, EXTRA_DECODERS, EXTRA_ENCODERS, EXTRA_MSG_IDS
 
 _MAGIC_V2 = 0xFD
@@ -132,11 +133,37 @@ DECODERS: dict[str, Callable[[Any], Incoming]] = {
 }
 
 
-class Codec:
-    """One vehicle's MAVLink identity (sysid, compid 1, sequence number) and its codec."""
+def _allow_unsigned(mav: Any, msg_id: int) -> bool:
+    return msg_id in UNSIGNED_ALLOWED_MSG_IDS
 
-    def __init__(self, sysid: int, compid: int = 1) -> None:
+
+class Codec:
+    """One vehicle's MAVLink identity (sysid, compid 1, sequence number) and its codec, with
+    MAVLink 2 signing (`signing.py`) when it has a key: pymavlink's own MAVLink.signing."""
+
+    def __init__(self, sysid: int, compid: int = 1, signing_key: bytes | None = None, unix_s: float = 0.0) -> None:
         self._mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.set_signing_key(signing_key, unix_s)
+
+    @property
+    def signing(self) -> bool:
+        return self._mav.signing.secret_key is not None
+
+    def set_signing_key(self, key: bytes | None, unix_s: float, initial_timestamp: int = 0) -> None:
+        """Turn signing on with `key` (32 bytes) or off (None / all zeros)."""
+        sig = self._mav.signing
+        key = check_key(key)
+        sig.secret_key = key
+        sig.sign_outgoing = key is not None
+        sig.link_id = SIGNING_LINK_ID
+        sig.allow_unsigned_callback = _allow_unsigned if key is not None else None
+        sig.timestamp = max(sig.timestamp, initial_timestamp, signing_ticks(unix_s))
+
+    def advance_signing_clock(self, unix_s: float) -> None:
+        """Keep the outgoing signing timestamp at least at the current time."""
+        sig = self._mav.signing
+        if sig.secret_key is not None:
+            sig.timestamp = max(sig.timestamp, signing_ticks(unix_s))
 
     def decode_datagram(self, datagram: bytes) -> list[Received]:
         """Every valid message in one datagram. A frame that fails its CRC is skipped one byte at
@@ -159,9 +186,16 @@ class Codec:
 
     def _decode_frame(self, frame: bytes) -> Received | bool | None:
         """The message, True for a valid frame we ignore, None for an invalid frame."""
+        sig = self._mav.signing
+        # pymavlink records a stream's timestamp before it checks the signature: keep a wrongly
+        # signed frame from moving it (else one forged frame with a far-future timestamp would make
+        # the real sender's frames look replayed). The MAVLink C library checks the signature first.
+        streams = dict(sig.stream_timestamps) if sig.secret_key is not None else None
         try:
             raw = self._mav.decode(bytearray(frame))
         except Exception:  # noqa: BLE001 - pymavlink raises several types on hostile input
+            if streams is not None:
+                sig.stream_timestamps = streams
             return None
         if isinstance(raw, mavlink.MAVLink_unknown):
             # pymavlink cannot check the CRC of an id it does not know, so this "frame" may be

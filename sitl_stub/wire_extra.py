@@ -35,6 +35,7 @@ from .stream_messages import (
     PingIn,
     PingOut,
     SetPositionTargetLocalNed,
+    SetupSigning,
     SystemTime,
     TimesyncIn,
     TimesyncOut,
@@ -89,6 +90,8 @@ EXTRA_DECODERS: dict[str, Callable[[Any], Any]] = {
     "TIMESYNC": lambda m: TimesyncIn(int(m.tc1), int(m.ts1)),
     "PING": lambda m: PingIn(int(m.time_usec), int(m.seq), m.target_system, m.target_component),
     "SET_POSITION_TARGET_LOCAL_NED": _set_position_target,
+    "SETUP_SIGNING": lambda m: SetupSigning(m.target_system, m.target_component, bytes(m.secret_key),
+                                            int(m.initial_timestamp)),
 }
 
 
