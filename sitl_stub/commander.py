@@ -431,11 +431,15 @@ class Commander:
             cruise = self.xy_speed_m_s
         if self.mode == FlightMode.OFFBOARD:
             cruise = p["MPC_XY_VEL_MAX"]  # offboard setpoints go to the controller unsmoothed
-        up_m_s = p["MPC_TKO_SPEED"] if self.mode == FlightMode.TAKEOFF else p["MPC_Z_VEL_MAX_UP"]
+        # PX4: MPC_Z_V_AUTO_UP/DN in the autonomous modes, MPC_Z_VEL_MAX_UP/DN in offboard.
+        auto = self.mode not in (FlightMode.OFFBOARD, FlightMode.POSCTL, FlightMode.ALTCTL)
+        up_m_s = p["MPC_Z_V_AUTO_UP"] if auto else p["MPC_Z_VEL_MAX_UP"]
+        if self.mode == FlightMode.TAKEOFF:
+            up_m_s = p["MPC_TKO_SPEED"]
         return Limits(
             xy_speed_m_s=min(cruise, p["MPC_XY_VEL_MAX"]),
             up_speed_m_s=up_m_s,
-            down_speed_m_s=p["MPC_Z_VEL_MAX_DN"],
+            down_speed_m_s=p["MPC_Z_V_AUTO_DN"] if auto else p["MPC_Z_VEL_MAX_DN"],
             xy_accel_m_s2=p["MPC_ACC_HOR"],
             up_accel_m_s2=p["MPC_ACC_UP_MAX"],
             down_accel_m_s2=p["MPC_ACC_DOWN_MAX"],
