@@ -230,6 +230,10 @@ class Safety(_Model):
     fence_action: Literal["warn", "hold", "rtl", "land"] = "rtl"  # GF_ACTION on a breach
     link_loss_action: Literal["hold", "rtl", "land"] = "rtl"  # NAV_DLL_ACT when the controller is gone
     link_loss_timeout_s: Annotated[float, _f(ge=5.0, le=300.0)] = 10.0  # COM_DL_LOSS_T (PX4: >= 5 s)
+    # MAVLink 2 signing: a file holding the swarm's 32-byte key as 64 hex digits (path relative
+    # to the working directory); the controller then signs everything it sends and drops
+    # whatever the vehicles did not sign with it
+    signing_key_file: Annotated[str, Field(min_length=1, max_length=4096)] | None = None
 
 
 class Event(_Model):
@@ -361,7 +365,31 @@ def _cross_checks(m: Mission) -> list[Problem]:
              f"the top altitude layer is {top} m, above max_altitude_m {m.flight.max_altitude_m} "
              "(raise max_altitude_m or lower altitude_m / layer_spacing_m)")
         )
+    if m.safety.signing_key_file is not None:
+        why = signing_key_problem(m.safety.signing_key_file)
+        if why is not None:
+            problems.append((("safety", "signing_key_file"), why))
     return problems
+
+
+def read_signing_key(path: str) -> bytes:
+    """The 32-byte key in a key file (64 hex digits, surrounding white space ignored)."""
+    with open(path, encoding="ascii") as f:
+        text = f.read(200)
+    key = bytes.fromhex(text.strip())
+    if len(key) != 32:
+        raise ValueError(f"{len(key)} bytes")
+    return key
+
+
+def signing_key_problem(path: str) -> str | None:
+    try:
+        read_signing_key(path)
+    except OSError as exc:
+        return f"cannot read {path}: {exc.strerror} (a readable file with the key as 64 hex digits)"
+    except (ValueError, UnicodeDecodeError) as exc:
+        return f"{path} holds no 32-byte key ({exc}; write the key as 64 hex digits)"
+    return None
 
 
 def _url_port(url: str) -> tuple[int | None, str | None]:

@@ -30,13 +30,14 @@ from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from mavsdk.exceptions import MavsdkError
 
-from ..mission import Mission
+from ..mission import Mission, read_signing_key
 from .census import PortCensus, take_census, udp_listen_address
 from .clock import Clock
 from .decide.pinning import Alert
 from .decide.verdicts import implausible_fix
 from .guard import LinkGuard
 from .link import LinkError, SetupError, Telemetry, UavLink
+from .signing import LinkSigner
 
 __all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError"]
 
@@ -253,7 +254,9 @@ class MavsdkHub:
             url = u.url
             listen = udp[u.id]
             if listen is not None:  # MAVSDK hears this UAV only through its guard (guard.py)
-                guard = LinkGuard(u.id, u.sysid, listen, self.clock, self._on_guard_alert)
+                key = m.safety.signing_key_file
+                signer = LinkSigner(read_signing_key(key)) if key is not None else None
+                guard = LinkGuard(u.id, u.sysid, listen, self.clock, self._on_guard_alert, signer)
                 try:
                     url = await guard.start()
                 except OSError as exc:

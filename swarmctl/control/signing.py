@@ -21,7 +21,7 @@ from collections.abc import Callable
 from pymavlink.dialects.v20 import common as mavlink2
 from pymavlink.generator.mavcrc import x25crc
 
-__all__ = ["LinkSigner", "now_10us", "read_key"]
+__all__ = ["LinkSigner", "now_10us"]
 
 _EPOCH_2015_S = 1420070400
 _NEW_STREAM_SLACK = 60 * 100_000  # one minute in 10 us units
@@ -29,14 +29,6 @@ _NEW_STREAM_SLACK = 60 * 100_000  # one minute in 10 us units
 
 def now_10us() -> int:
     return int((time.time() - _EPOCH_2015_S) * 100_000)
-
-
-def read_key(text: str) -> bytes:
-    """A key as written in a key file: 64 hex digits (32 bytes). ValueError otherwise."""
-    key = bytes.fromhex(text.strip())
-    if len(key) != 32:
-        raise ValueError(f"a signing key is 32 bytes (64 hex digits), not {len(key)}")
-    return key
 
 
 class LinkSigner:

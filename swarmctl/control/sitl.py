@@ -12,7 +12,7 @@ import math
 from sitl_stub import Fleet, VehicleSpec
 
 from ..geo import LocalFrame
-from ..mission import Mission
+from ..mission import Mission, read_signing_key
 from .census import udp_listen_address
 
 __all__ = ["fleet_for_mission", "stand_offsets_m"]
@@ -43,7 +43,9 @@ def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
         lat, lon, alt = frame.to_global(mission.base.x_m + dx, mission.base.y_m + dy, 0.0)
         if home_alt_amsl_m is not None:
             alt = home_alt_amsl_m
-        specs.append(VehicleSpec(u.sysid, addr[1], lat, lon, alt, uav=u.id, battery_endurance_s=battery_endurance_s))
+        key = read_signing_key(mission.safety.signing_key_file) if mission.safety.signing_key_file else None
+        specs.append(VehicleSpec(u.sysid, addr[1], lat, lon, alt, uav=u.id, battery_endurance_s=battery_endurance_s,
+                                 signing_key=key))
     faults = [f.model_dump() for f in mission.sitl.faults]
     return Fleet(specs, speed_factor=speed_factor or mission.sitl.speed_factor, faults=faults,
                  gps_noise_m=mission.sitl.gps_noise_m)

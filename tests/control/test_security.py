@@ -99,3 +99,28 @@ async def test_an_impostor_and_a_flood_take_nobody_out_and_are_reported(tmp_path
     # no impossible position reached the log: every sample is inside the map's neighbourhood
     for s in (r for r in recs if r["type"] == "sample"):
         assert -100 < s["x_m"] < 120 and -100 < s["y_m"] < 120, s
+
+
+async def test_a_signed_swarm_flies_and_drops_what_the_key_did_not_sign(tmp_path):
+    key = tmp_path / "swarm.key"
+    key.write_text(bytes(range(100, 132)).hex())
+    mission = make_mission(3, coverage={"beta": 1.0, "min_visits": 1}, safety={"signing_key_file": str(key)})
+    port = {u.id: udp_listen_address(u.url)[1] for u in mission.uavs}  # type: ignore[index]
+    impostor = await attacker()
+    stop = asyncio.Event()
+    async with flight(mission, tmp_path) as (fleet, swarm):
+        async def operator(seen):  # type: ignore[no-untyped-def]
+            await _rounds_done(seen, 1)
+            task = asyncio.ensure_future(impersonate(impostor, port["uav2"], 2, stop))
+            await _rounds_done(seen, 3)
+            stop.set()
+            await task
+
+        summary, seen = await _run_with(swarm, operator)
+    assert impostor.transport is not None
+    impostor.transport.close()
+    assert summary.covered and set(summary.landed) == set(mission.uav_ids)
+    assert not [e for e in seen if isinstance(e, ev.UavStateChanged) and e.new == "missing"]
+    assert not [t for t in impostor.received if t.startswith("COMMAND")]
+    recs = check_log(tmp_path / "run.jsonl", mission)
+    assert any(r["type"] == "event" and r["kind"] == "link_foreign_source" for r in recs)

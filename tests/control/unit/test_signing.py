@@ -10,7 +10,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.clock import ManualClock
 from swarmctl.control.guard import LinkGuard
-from swarmctl.control.signing import LinkSigner, now_10us, read_key
+from swarmctl.control.signing import LinkSigner, now_10us
+from swarmctl.mission import read_signing_key, signing_key_problem
 
 KEY = bytes(range(32))
 VEHICLE = ("127.0.0.1", 40001)
@@ -58,10 +59,15 @@ def test_replays_and_stale_streams_are_refused() -> None:
     assert ours.verify(heartbeat(old), 4, 1) == "stale"
 
 
-def test_keys_are_64_hex_digits() -> None:
-    assert read_key(KEY.hex() + "\n") == KEY
+def test_keys_are_64_hex_digits(tmp_path: Any) -> None:
+    good, bad = tmp_path / "good.key", tmp_path / "bad.key"
+    good.write_text(KEY.hex() + "\n")
+    bad.write_text("abcd")
+    assert read_signing_key(str(good)) == KEY and signing_key_problem(str(good)) is None
+    assert "holds no 32-byte key" in (signing_key_problem(str(bad)) or "")
+    assert "cannot read" in (signing_key_problem(str(tmp_path / "none.key")) or "")
     with pytest.raises(ValueError):
-        read_key("abcd")
+        read_signing_key(str(bad))
 
 
 class _Sent:
