@@ -78,5 +78,10 @@ def test_no_import_circle_in_swarmctl() -> None:
 
 
 def test_no_module_is_over_500_lines() -> None:
-    long = {m: n for m, p in modules().items() if (n := len(p.read_text().splitlines())) > 500}
+    files = [*PKG.rglob("*.py"), *(PKG.parent / "sitl_stub").rglob("*.py")]
+    long = {str(p.relative_to(PKG.parent)): n for p in files if (n := len(p.read_text().splitlines())) > 500}
     assert long == {}
+
+
+def test_the_swarm_module_is_lifecycle_and_operator_api_only() -> None:
+    assert len((PKG / "control" / "swarm.py").read_text().splitlines()) < 400

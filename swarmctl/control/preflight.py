@@ -7,18 +7,57 @@ the others fly. A UAV already in the air (a resumed run) only gets its cruise sp
 from __future__ import annotations
 
 import asyncio
+import logging
 from collections.abc import Awaitable, Callable
+from dataclasses import replace
 from functools import partial
 
 from .commands import bounded
 from .context import FlightContext
+from .decide.placement import Home, check_placement, frame_for_homes
 from .decide.safety import readback_problems
 from .decide.verdicts import at_layer
-from .link import LinkError
+from .link import LinkError, SetupError, Telemetry
 
-__all__ = ["preflight", "take_off", "POLL_WALL_S"]
+__all__ = ["place", "preflight", "take_off", "apply_safety", "POLL_WALL_S"]
 
 POLL_WALL_S = 0.1
+_log = logging.getLogger(__name__)
+
+
+async def place(fc: FlightContext) -> str | None:
+    """Wait for every linked vehicle's home, set the frame for `origin: auto`, and refuse
+    vehicles that stand too far from the base (SetupError, exit 4). Returns the home-altitude
+    spread problem to report, if the mission flies anyway."""
+    m, f = fc.mission, fc.mission.flight
+    deadline = fc.clock.wall_s() + f.connect_timeout_s
+    while not all(t.home_lat_deg is not None for link in fc.links.values() if (t := link.telemetry())):
+        if fc.clock.wall_s() > deadline:
+            break
+        await fc.clock.sleep_wall(POLL_WALL_S)
+    known = [_home(u, link.telemetry()) for u, link in fc.links.items() if link.telemetry().home_lat_deg is not None]
+    unknown = sorted(set(fc.links) - {h.uav for h in known})
+    if unknown:
+        raise SetupError([f"{u}: no home position (HOME_POSITION) within {f.connect_timeout_s} s: without "
+                          "it there is no altitude to fly its layer above (wait for a GPS fix)" for u in unknown])
+    base = (m.base.x_m, m.base.y_m)
+    if m.origin.auto and known:
+        fc.world = replace(fc.world, frame=frame_for_homes(known, base))
+    report = check_placement(known, fc.world.frame, base, launch_radius_m=f.launch_radius_m,
+                             home_spread_m=f.home_spread_m)
+    problems = list(report.refused)
+    if report.spread_problem is not None and f.on_home_spread == "refuse":
+        problems.append(report.spread_problem + " (flight.on_home_spread: refuse)")
+    if problems:
+        raise SetupError(problems)
+    if report.spread_problem is not None:
+        _log.warning("%s", report.spread_problem)
+    return report.spread_problem
+
+
+def _home(uav: str, t: Telemetry) -> Home:
+    assert t.home_lat_deg is not None and t.home_lon_deg is not None and t.home_alt_amsl_m is not None
+    return Home(uav, t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m)
 
 
 async def apply_safety(fc: FlightContext, uav: str) -> str | None:

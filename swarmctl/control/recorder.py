@@ -11,6 +11,7 @@ tells the swarm (`on_loss`), which goes on flying or brings everyone home as the
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import sys
@@ -21,9 +22,21 @@ from typing import Any
 from ..runlog import RunLog
 from .checkpoint import save_checkpoint
 
-__all__ = ["Recorder", "OutputPathError", "output_path_problem"]
+__all__ = ["Recorder", "OutputPathError", "output_path_problem", "has_header"]
 
 _log = logging.getLogger(__name__)
+
+
+def has_header(path: Path | None) -> bool:
+    """Whether `path` is a run log we can continue: it starts with a header line."""
+    if path is None:
+        return False
+    try:
+        with open(path, encoding="utf-8") as f:
+            first = f.readline()
+        return isinstance(rec := json.loads(first), dict) and rec.get("type") == "header"
+    except (OSError, ValueError):
+        return False
 
 
 class OutputPathError(Exception):

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-import json
 import logging
 import math
 from collections.abc import AsyncIterator, Callable, Coroutine
@@ -37,14 +36,13 @@ from .bus import EventBus
 from .checkpoint import load_checkpoint
 from .clock import Clock, ScaledClock
 from .context import FlightContext
-from .decide.placement import Home, check_placement, frame_for_homes
 from .decide.requests import Request, TargetRequest
 from .decide.table import UavRow, UavTable
 from .ending import return_all
 from .geofence import Geofence
-from .link import Hub, SetupError, Telemetry, UavLink
-from .preflight import preflight
-from .recorder import Recorder
+from .link import Hub, UavLink
+from .preflight import place, preflight
+from .recorder import Recorder, has_header
 from .round_exec import run_rounds
 from .supervisor import sample_positions, supervise_uav
 
@@ -76,23 +74,6 @@ class UavStatus:
     battery_percent: float | None
     target_node: int | None
     distance_m: float | None
-
-
-def _home(uav: str, t: Telemetry) -> Home:
-    assert t.home_lat_deg is not None and t.home_lon_deg is not None and t.home_alt_amsl_m is not None
-    return Home(uav, t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m)
-
-
-def _has_header(path: Path | None) -> bool:
-    """Whether `path` is a run log we can continue: it starts with a header line."""
-    if path is None:
-        return False
-    try:
-        with open(path, encoding="utf-8") as f:
-            first = f.readline()
-        return isinstance(rec := json.loads(first), dict) and rec.get("type") == "header"
-    except (OSError, ValueError):
-        return False
 
 
 def flight_world(world: World, policy: str | None = None) -> World:
@@ -180,7 +161,8 @@ class Swarm:
             self.missing_at_start = missing
             for uid, link in links.items():
                 self._attach(uid, link)
-            await self._place()  # the vehicles must stand where the mission is
+            self._home_spread = await place(self._fc)  # the vehicles must stand where the mission is
+            self.world = self._fc.world
             self._open_log()
             self._fc.log_event("homes", homes={u: [t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m]
                                                 for u in self._fc.links if (t := self._fc.telemetry(u))},
@@ -229,36 +211,6 @@ class Swarm:
                 self._fc.log_event("task_failed", task=name, error=f"{type(exc).__name__}: {exc}")
                 await self.clock.sleep_wall(RESTART_WALL_S)
 
-    async def _place(self) -> None:
-        """Wait for every linked vehicle's home, set the frame for `origin: auto`, and refuse
-        vehicles that stand too far from the base (SetupError, exit 4)."""
-        fc, f = self._fc, self.mission.flight
-        deadline = self.clock.wall_s() + f.connect_timeout_s
-        while True:
-            homes = {u: t.home_lat_deg for u in fc.links if (t := fc.telemetry(u)) is not None}
-            if all(v is not None for v in homes.values()) or self.clock.wall_s() > deadline:
-                break
-            await self.clock.sleep_wall(0.1)
-        known = [_home(u, t) for u in fc.links if (t := fc.telemetry(u)) is not None and t.home_lat_deg is not None]
-        unknown = sorted(set(fc.links) - {h.uav for h in known})
-        if unknown:
-            raise SetupError([f"{u}: no home position (HOME_POSITION) within {f.connect_timeout_s} s: without "
-                              "it there is no altitude to fly its layer above (wait for a GPS fix)" for u in unknown])
-        base = (self.mission.base.x_m, self.mission.base.y_m)
-        if self.mission.origin.auto and known:
-            fc.world = self.world = replace(self.world, frame=frame_for_homes(known, base))
-        report = check_placement(known, fc.world.frame, base, launch_radius_m=f.launch_radius_m,
-                                 home_spread_m=f.home_spread_m)
-        problems = list(report.refused)
-        if report.spread_problem is not None:
-            if f.on_home_spread == "refuse":
-                problems.append(report.spread_problem + " (flight.on_home_spread: refuse)")
-            else:
-                _log.warning("%s", report.spread_problem)
-                self._home_spread = report.spread_problem
-        if problems:
-            raise SetupError(problems)
-
     def _records_lost(self, what: str) -> None:
         fc = self._fc
         fc.bus.emit(ev.RecordsLost(self.now_s(), what, fc.recorder.lost[what]))
@@ -285,7 +237,7 @@ class Swarm:
 
     def _open_log(self) -> None:
         rec = self._fc.recorder
-        continued = self._resume and _has_header(rec.log_path)
+        continued = self._resume and has_header(rec.log_path)
         rec.open(append=continued)
         if continued:
             rec.write({"type": "resume", "round": self.planner.round, "t_s": round(self.now_s(), 3)})
