@@ -13,6 +13,8 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .core.geometry import Area, Box, random_boxes
 from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
 from .core.rounds import PlannerConfig, TargetSpec
@@ -50,8 +52,15 @@ class World:
         return tether_lower_bound(hops[hops <= k], k, self.planner.min_visits)
 
 
+# Random box tops come from their own generator, seeded from the map seed and this stream
+# tag, so that adding tops changes no box position or size for any seed (the chapter's maps
+# and every test built on them stay exactly as they were).
+TOP_STREAM = 0x70B5
+
+
 def mission_boxes(mission: Mission, seed_offset: int = 0) -> tuple[Box, ...]:
-    fixed = tuple(Box(b.x_m, b.y_m, b.width_m, b.height_m) for b in mission.obstacles.boxes)
+    """The fixed boxes, then the random ones; each with its top (None: taller than every layer)."""
+    fixed = tuple(Box(b.x_m, b.y_m, b.width_m, b.height_m, b.top_m) for b in mission.obstacles.boxes)
     r = mission.obstacles.random
     if r is None or r.count == 0:
         return fixed
@@ -61,7 +70,12 @@ def mission_boxes(mission: Mission, seed_offset: int = 0) -> tuple[Box, ...]:
         (mission.base.x_m - min_x, mission.base.y_m - min_y),
         clear_radius_m=mission.grid.spacing_m / 2,  # keep the base's own node free
     )
-    return fixed + tuple(Box(b.x_m + min_x, b.y_m + min_y, b.width_m, b.height_m) for b in rand)
+    tops: list[float | None] = [None] * len(rand)
+    if r.min_top_m is not None and r.max_top_m is not None:
+        top_rng = np.random.default_rng([r.seed + seed_offset, TOP_STREAM])
+        tops = [float(t) for t in r.min_top_m + top_rng.random(len(rand)) * (r.max_top_m - r.min_top_m)]
+    return fixed + tuple(Box(b.x_m + min_x, b.y_m + min_y, b.width_m, b.height_m, top)
+                         for b, top in zip(rand, tops, strict=True))
 
 
 def mission_area(mission: Mission) -> Area:

@@ -12,6 +12,7 @@ Conventions, chosen so that grid nodes and radio links agree:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -27,16 +28,24 @@ DEFAULT_TOL_M = 1e-9
 
 @dataclass(frozen=True)
 class Box:
-    """An axis-aligned obstacle; (x_m, y_m) is its SOUTH-WEST corner."""
+    """An axis-aligned obstacle; (x_m, y_m) is its SOUTH-WEST corner.
+
+    `top_m` is how tall it is (its top above the launch ground); None means taller than any
+    flight layer. Radio links ignore it (a box blocks radio whatever its height); only flight
+    routing reads it, through `blocks_layer`.
+    """
 
     x_m: float
     y_m: float
     width_m: float
     height_m: float
+    top_m: float | None = None
 
     def __post_init__(self) -> None:
         if not (self.width_m > 0 and self.height_m > 0):
             raise ValueError(f"box sides must be positive, got {self.width_m} x {self.height_m}")
+        if self.top_m is not None and not math.isfinite(self.top_m):
+            raise ValueError(f"box top must be finite, got {self.top_m}")
 
     @property
     def x_max_m(self) -> float:
@@ -45,6 +54,17 @@ class Box:
     @property
     def y_max_m(self) -> float:
         return self.y_m + self.height_m
+
+
+def blocks_layer(box: Box, layer_alt_m: float, clearance_m: float) -> bool:
+    """A UAV flying at `layer_alt_m` must go round `box` unless it passes at least
+    `clearance_m` above the box's top; a box of unknown height (top_m None) always blocks."""
+    return box.top_m is None or box.top_m > layer_alt_m - clearance_m
+
+
+def blocking_boxes(boxes: Sequence[Box], layer_alt_m: float, clearance_m: float) -> tuple[Box, ...]:
+    """The boxes a layer cannot fly over (see `blocks_layer`), in their given order."""
+    return tuple(b for b in boxes if blocks_layer(b, layer_alt_m, clearance_m))
 
 
 def boxes_array(boxes: Sequence[Box]) -> NDArray[np.float64]:
