@@ -1,0 +1,201 @@
+"""Flight routes round obstacles too tall to fly over (pure; numpy and scipy).
+
+A UAV flies at its layer altitude. A box blocks that layer when it is not at least
+`clearance_m` below it: `top_m is None or top_m > layer_alt_m - clearance_m`
+(`geometry.blocks_layer`). A route is the polyline a UAV follows from its start to its goal
+in the plane, every segment of which meets no blocking box, with the geometry module's one
+convention (`segments_cross_boxes`): a segment is blocked when it meets a box's open interior,
+so a route may run along a wall or through a corner, exactly as a radio link may.
+
+Why the box corners are enough (the classic visibility-graph argument): free space is the
+plane minus finitely many open rectangles, so a shortest path exists and is a polyline whose
+inner vertices are convex vertices of the union of the boxes (anywhere else the path could be
+pulled tight and shortened). A convex vertex of a union of rectangles is a rectangle corner
+not inside another rectangle (where two edges cross, the union's angle is reflex). So the
+shortest route is the shortest path from start to goal in the graph over {start, goal, free
+corners} whose edges are the unblocked segments between them: Dijkstra on that graph is exact.
+
+Per set of blocking boxes the corner-to-corner part never changes, so `LayerRouter` builds it
+once and keeps all-pairs shortest distances with their predecessors; a query then tests only
+start->corners and corners->goal and takes the best combination with one numpy reduction.
+The build is O(C^2 * B) segment tests and O(C^2) memory for C = 4 * B corners: milliseconds
+for tens of boxes, about a minute for a thousand.
+
+Errors, both ValueError subclasses: `InsideBoxError` when the start or the goal lies in the open
+interior of a blocking box (the planner never puts a node there, but a UAV's reported position
+can be, e.g. after a GPS glitch): the caller should not invent a path out of a building but
+hold, and route again from a trusted position (or climb above the box first when its top is
+known, which changes the layer's blocking set). `NoRouteError` when the goal is walled in (no
+route exists at that layer). Between two nodes of one MapGraph this never happens: consecutive
+radio links cross no box at all, so the radio path between them is itself a free route.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from numpy.typing import ArrayLike, NDArray
+from scipy.sparse.csgraph import dijkstra
+
+from swarmctl.core.geometry import DEFAULT_TOL_M, Box, blocking_boxes, boxes_array, segments_cross_boxes
+from swarmctl.core.graph import MapGraph
+
+XY = tuple[float, float]
+Route = tuple[XY, ...]
+
+__all__ = ["InsideBoxError", "LayerRouter", "NoRouteError", "Route", "Router", "path_length_m", "route"]
+
+
+class InsideBoxError(ValueError):
+    """The start or goal of a route lies inside a box that blocks the layer."""
+
+
+class NoRouteError(ValueError):
+    """No free route joins start and goal at this layer (one of them is walled in)."""
+
+
+def path_length_m(start_xy: ArrayLike, waypoints: Sequence[XY]) -> float:
+    """Length of the polyline start -> waypoints[0] -> ... -> waypoints[-1]."""
+    pts = np.vstack([np.asarray(start_xy, dtype=np.float64).reshape(1, 2),
+                     np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)])
+    return float(np.hypot(*np.diff(pts, axis=0).T).sum())
+
+
+def _strictly_inside(xy: NDArray[np.float64], arr: NDArray[np.float64], tol_m: float) -> NDArray[np.bool_]:
+    """(N,) bool: the point lies in the open interior (shrunk by tol_m) of some box: the same
+    interior that segments_cross_boxes tests, so a point it calls free is one a segment may leave."""
+    if len(arr) == 0:
+        return np.zeros(len(xy), dtype=bool)
+    x, y = xy[:, 0:1], xy[:, 1:2]
+    inside = (x > arr[:, 0] + tol_m) & (x < arr[:, 2] - tol_m) & (y > arr[:, 1] + tol_m) & (y < arr[:, 3] - tol_m)
+    return np.asarray(inside.any(axis=1), dtype=bool)
+
+
+@dataclass(frozen=True, eq=False)
+class LayerRouter:
+    """Shortest free routes round a fixed set of blocking boxes (one per layer, or per set)."""
+
+    boxes: tuple[Box, ...]
+    tol_m: float = DEFAULT_TOL_M
+    corners_m: NDArray[np.float64] = field(init=False, repr=False)  # (C, 2) free corners
+    _dist_m: NDArray[np.float64] = field(init=False, repr=False)  # (C, C) shortest corner-to-corner
+    _pred: NDArray[np.int32] = field(init=False, repr=False)  # (C, C) predecessors (-9999: none)
+    _arr: NDArray[np.float64] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        arr = boxes_array(self.boxes)
+        object.__setattr__(self, "_arr", arr)
+        corners = np.concatenate([arr[:, [0, 1]], arr[:, [2, 1]], arr[:, [0, 3]], arr[:, [2, 3]]])
+        corners = np.unique(corners, axis=0)  # abutting boxes share corners
+        corners = corners[~_strictly_inside(corners, arr, self.tol_m)]
+        object.__setattr__(self, "corners_m", corners)
+        c = len(corners)
+        if c == 0:  # no box: every route is straight and the tables are never read
+            object.__setattr__(self, "_dist_m", np.zeros((0, 0)))
+            object.__setattr__(self, "_pred", np.zeros((0, 0), dtype=np.int32))
+            return
+        i, j = np.triu_indices(c, k=1)
+        free = ~segments_cross_boxes(corners[i], corners[j], self.boxes, self.tol_m)
+        i, j = i[free], j[free]
+        w = np.hypot(*(corners[i] - corners[j]).T)
+        g = sp.csr_matrix((w, (i, j)), shape=(c, c))
+        dist, pred = dijkstra(g, directed=False, return_predecessors=True)
+        object.__setattr__(self, "_dist_m", np.asarray(dist, dtype=np.float64).reshape(c, c))
+        object.__setattr__(self, "_pred", np.asarray(pred, dtype=np.int32).reshape(c, c))
+
+    def _check_free(self, xy: NDArray[np.float64], what: str) -> None:
+        if _strictly_inside(xy.reshape(1, 2), self._arr, self.tol_m)[0]:
+            raise InsideBoxError(
+                f"route {what} ({xy[0]:.3f}, {xy[1]:.3f}) is inside an obstacle that blocks this layer "
+                "(hold and route again from a trusted position, or climb over it first)")
+
+    def route(self, start_xy: ArrayLike, goal_xy: ArrayLike) -> Route:
+        """The waypoints after the start, ending at the goal, of a shortest free route."""
+        s = np.asarray(start_xy, dtype=np.float64).reshape(2)
+        g = np.asarray(goal_xy, dtype=np.float64).reshape(2)
+        if not segments_cross_boxes(s, g, self.boxes, self.tol_m)[0]:
+            return ((float(g[0]), float(g[1])),)
+        return self._detour(s, g)
+
+    def routes(self, starts_xy: ArrayLike, goals_xy: ArrayLike) -> list[Route]:
+        """`route` for many pairs; the straight-line test runs once for all of them."""
+        s = np.asarray(starts_xy, dtype=np.float64).reshape(-1, 2)
+        g = np.asarray(goals_xy, dtype=np.float64).reshape(-1, 2)
+        blocked = segments_cross_boxes(s, g, self.boxes, self.tol_m)
+        return [self._detour(a, b) if hit else ((float(b[0]), float(b[1])),)
+                for a, b, hit in zip(s, g, blocked.tolist(), strict=True)]
+
+    def _detour(self, s: NDArray[np.float64], g: NDArray[np.float64]) -> Route:
+        # Only reached when the straight segment is blocked, so no box is empty here.
+        self._check_free(s, "start")
+        self._check_free(g, "goal")
+        c = self.corners_m
+        n = len(c)
+        vis_s = np.flatnonzero(~segments_cross_boxes(np.broadcast_to(s, (n, 2)), c, self.boxes, self.tol_m))
+        vis_g = np.flatnonzero(~segments_cross_boxes(c, np.broadcast_to(g, (n, 2)), self.boxes, self.tol_m))
+        if vis_s.size == 0 or vis_g.size == 0:
+            raise NoRouteError(f"no free route from ({s[0]:.3f}, {s[1]:.3f}) to ({g[0]:.3f}, {g[1]:.3f})")
+        d_s = np.hypot(*(c[vis_s] - s).T)
+        d_g = np.hypot(*(c[vis_g] - g).T)
+        total = d_s[:, None] + self._dist_m[np.ix_(vis_s, vis_g)] + d_g[None, :]
+        k = int(np.argmin(total))
+        if not np.isfinite(total.flat[k]):
+            raise NoRouteError(f"no free route from ({s[0]:.3f}, {s[1]:.3f}) to ({g[0]:.3f}, {g[1]:.3f})")
+        a, b = int(vis_s[k // vis_g.size]), int(vis_g[k % vis_g.size])
+        chain = [b]
+        while chain[-1] != a:
+            chain.append(int(self._pred[a, chain[-1]]))
+        pts = [s, *(c[i] for i in reversed(chain)), g]
+        return self._smooth(pts)
+
+    def _smooth(self, pts: list[NDArray[np.float64]]) -> Route:
+        """Drop every waypoint the route can skip with a free segment (greedy, farthest first).
+
+        A shortest path is already taut; this removes the collinear corners it may pass (three
+        box corners on one line), and can only shorten a route (triangle inequality)."""
+        out: list[XY] = []
+        i = 0
+        while i < len(pts) - 1:
+            j = len(pts) - 1
+            while j > i + 1 and segments_cross_boxes(pts[i], pts[j], self.boxes, self.tol_m)[0]:
+                j -= 1
+            out.append((float(pts[j][0]), float(pts[j][1])))
+            i = j
+        return tuple(out)
+
+
+class Router:
+    """Routes for every layer over one map's boxes; one LayerRouter per distinct blocking set,
+    built on first use (layers that block the same boxes share it)."""
+
+    def __init__(self, boxes: Sequence[Box] | MapGraph, clearance_m: float, tol_m: float = DEFAULT_TOL_M) -> None:
+        if not clearance_m >= 0:
+            raise ValueError(f"clearance_m must be >= 0, got {clearance_m}")
+        self.boxes: tuple[Box, ...] = tuple(boxes.boxes if isinstance(boxes, MapGraph) else boxes)
+        self.clearance_m = float(clearance_m)
+        self.tol_m = tol_m
+        self._layers: dict[tuple[Box, ...], LayerRouter] = {}
+
+    def layer(self, layer_alt_m: float) -> LayerRouter:
+        blocking = blocking_boxes(self.boxes, layer_alt_m, self.clearance_m)
+        lr = self._layers.get(blocking)
+        if lr is None:
+            lr = self._layers[blocking] = LayerRouter(blocking, self.tol_m)
+        return lr
+
+    def route(self, start_xy: ArrayLike, goal_xy: ArrayLike, layer_alt_m: float) -> Route:
+        return self.layer(layer_alt_m).route(start_xy, goal_xy)
+
+
+def route(
+    boxes: Sequence[Box] | MapGraph,
+    start_xy: ArrayLike,
+    goal_xy: ArrayLike,
+    layer_alt_m: float,
+    clearance_m: float,
+) -> Route:
+    """One shortest free route (no cache: build a Router to route many)."""
+    return Router(boxes, clearance_m).route(start_xy, goal_xy, layer_alt_m)
