@@ -51,9 +51,11 @@ def header_record(graph: MapGraph, *, policy: str, solver: str, beta: float, nor
     }
 
 
-def round_record(plan: RoundPlan, visits: tuple[int, ...], events: Sequence[PlanEvent]) -> dict[str, Any]:
-    """One round as planned, with the nodes it counted and the planner's events (their records)."""
-    return {
+def round_record(plan: RoundPlan, visits: tuple[int, ...], events: Sequence[PlanEvent], *,
+                 distance_m: float | None = None) -> dict[str, Any]:
+    """One round as planned, with the nodes it counted and the planner's events (their records);
+    the simulator adds the distance its UAVs flew this round (`distance_m`, last)."""
+    rec = {
         "type": "round",
         "round": plan.round,
         "master": plan.master,
@@ -70,6 +72,9 @@ def round_record(plan: RoundPlan, visits: tuple[int, ...], events: Sequence[Plan
         "solver": plan.solver,
         "events": [e.record() for e in events],
     }
+    if distance_m is not None:
+        rec["distance_m"] = round(distance_m, 3)
+    return rec
 
 
 def visit_stats(counts: npt.NDArray[np.integer[Any]], targets: npt.NDArray[np.bool_]) -> tuple[int, float]:
@@ -85,9 +90,11 @@ def counts_record(counts: npt.NDArray[np.integer[Any]]) -> dict[str, int]:
 
 
 def sim_summary_record(row: Mapping[str, Any], solver_fallbacks: int,
-                       counts: npt.NDArray[np.integer[Any]]) -> dict[str, Any]:
-    """The simulator's last line: its `--json` result row, then the fallbacks and the counts."""
-    return {"type": "summary", **row, "solver_fallbacks": solver_fallbacks, "counts": counts_record(counts)}
+                       counts: npt.NDArray[np.integer[Any]], extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """The simulator's last line: its `--json` result row, then the fallbacks and the counts, then
+    `extra` (keys added later come last, so readers of the older keys see them where they were)."""
+    return {"type": "summary", **row, "solver_fallbacks": solver_fallbacks, "counts": counts_record(counts),
+            **(extra or {})}
 
 
 class FlightOutcome(Protocol):

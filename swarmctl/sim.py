@@ -4,6 +4,12 @@ Scheduled mission `events` are applied at the start of their round. A UAV that r
 comes back from a planned leave) reappears at the base station, where it would land and
 recharge. Runs end when every node has `min_visits` visits or at the round cap, and then say
 `covered: false` — never a silent hang.
+
+Each move is flown along `core.route` at the UAV's own layer, round the boxes too tall for it,
+and its length is counted (`distance_m` per round, `flight_distance_m` and `detour_m`, the part
+beyond straight lines, per run). Routing only measures: the planner never sees it, so rounds,
+chains and counts are exactly those of a run without it. A route between two map nodes always
+exists (the radio links joining them cross no box at all), so routing cannot fail here.
 """
 
 from __future__ import annotations
@@ -13,8 +19,10 @@ from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .core.rounds import RoundPlanner
+from .core.route import LayerRouter, Router, path_length_m
 from .mission import Event
 from .records import header_record, round_record, sim_summary_record, visit_stats
 from .runlog import RunLog
@@ -43,6 +51,8 @@ class SimResult:
     bottleneck_max: float
     lower_bound: int
     solver_fallbacks: int = 0
+    flight_distance_m: float = 0.0  # every UAV's routed moves, all rounds
+    detour_m: float = 0.0  # flight_distance_m minus the straight lines of the same moves
     comm_costs: list[float] = field(default_factory=list, repr=False)
     counts: list[int] = field(default_factory=list, repr=False)
 
@@ -50,6 +60,29 @@ class SimResult:
         """Exactly the `--json` result keys of the issue (scripts read them; extras live in the log)."""
         d = asdict(self)
         return {k: d[k] for k in JSON_KEYS}
+
+
+def layer_altitudes_m(world: World) -> dict[str, float]:
+    """Each UAV's layer above its home: the i-th UAV (mission order) flies altitude_m + i * spacing."""
+    f = world.mission.flight
+    return {u: f.altitude_m + i * f.layer_spacing_m for i, u in enumerate(world.mission.uav_ids)}
+
+
+def _move_distances_m(router: Router, layers_m: dict[str, float], xy_m: NDArray[np.float64],
+                      moves: list[tuple[str, int, int]]) -> tuple[float, float]:
+    """(routed, straight) metres of the moves (uav, from node, to node), routed in one batch per
+    layer router (layers that block the same boxes share one)."""
+    groups: dict[int, tuple[LayerRouter, list[tuple[int, int]]]] = {}
+    for u, a, b in moves:
+        lr = router.layer(layers_m[u])
+        groups.setdefault(id(lr), (lr, []))[1].append((a, b))
+    routed_m = straight_m = 0.0
+    for lr, pairs in groups.values():
+        starts, goals = xy_m[[a for a, _ in pairs]], xy_m[[b for _, b in pairs]]
+        for start, r in zip(starts, lr.routes(starts, goals), strict=True):
+            routed_m += path_length_m(start, r)
+        straight_m += float(np.hypot(*(goals - starts).T).sum())
+    return routed_m, straight_m
 
 
 def simulate(
@@ -66,6 +99,10 @@ def simulate(
     cap = max_rounds if max_rounds is not None else mission.planner.max_rounds
     base = world.graph.base
     positions = {u: base for u in uavs}
+    layers_m = layer_altitudes_m(world)
+    router = Router(world.graph.boxes, mission.flight.obstacle_clearance_m)
+    xy_m = world.graph.xy_m
+    flown_m = straight_total_m = 0.0
     schedule: dict[int, list[Event]] = {}
     for e in mission.events:
         schedule.setdefault(e.round, []).append(e)
@@ -74,6 +111,8 @@ def simulate(
             world.graph, policy=cfg.policy, solver=cfg.solver, beta=cfg.beta, normalise=cfg.normalise,
             window=cfg.window_rounds, uavs=list(uavs), mission=mission.name, seed=cfg.seed,
             min_visits=cfg.min_visits, lower_bound=world.lower_bound, mode="simulate",
+            obstacle_tops_m=[b.top_m for b in world.graph.boxes], layers_m=layers_m,
+            obstacle_clearance_m=mission.flight.obstacle_clearance_m,
         ))
     costs: list[float] = []
     bottlenecks: list[float] = []
@@ -86,6 +125,10 @@ def simulate(
         flying = {u: positions[u] for u in uavs if planner.states[u].value in ("active", "busy")}
         plan = planner.plan(flying)
         outcome = planner.commit(plan, dict(plan.assignment))
+        moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
+        round_m, straight_m = _move_distances_m(router, layers_m, xy_m, moves)
+        flown_m += round_m
+        straight_total_m += straight_m
         positions.update(plan.assignment)
         if plan.chain:
             costs.append(plan.comm_cost)
@@ -93,7 +136,8 @@ def simulate(
         fallbacks += plan.solver == "exact-fallback"
         covered = outcome.covered
         if log is not None:
-            log.write(round_record(plan, outcome.visits, list(plan.events) + list(outcome.events)))
+            log.write(round_record(plan, outcome.visits, list(plan.events) + list(outcome.events),
+                                   distance_m=round_m))
         if on_round is not None:
             on_round(planner.round)
     counts = planner.counts.total
@@ -112,9 +156,12 @@ def simulate(
         bottleneck_max=round(float(np.max(bottlenecks)), 4) if bottlenecks else 0.0,
         lower_bound=world.lower_bound,
         solver_fallbacks=fallbacks,
+        flight_distance_m=round(flown_m, 3),
+        detour_m=round(max(flown_m - straight_total_m, 0.0), 3),  # never negative from rounding
         comm_costs=costs,
         counts=counts.tolist(),
     )
     if log is not None:
-        log.write(sim_summary_record(result.row(), result.solver_fallbacks, counts))
+        log.write(sim_summary_record(result.row(), result.solver_fallbacks, counts, {
+            "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m}))
     return result
