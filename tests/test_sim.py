@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import statistics
 from collections import deque
 from pathlib import Path
@@ -11,10 +12,12 @@ from pathlib import Path
 import pytest
 
 from swarmctl.cli import main
-from swarmctl.mission import load_mission
+from swarmctl.core.geometry import Box, blocking_boxes, segments_cross_boxes
+from swarmctl.core.route import Router, path_length_m
+from swarmctl.mission import load_mission, parse_mission
 from swarmctl.runlog import read_log
-from swarmctl.sim import simulate
-from swarmctl.world import build_world
+from swarmctl.sim import JSON_KEYS, simulate
+from swarmctl.world import build_world, mission_boxes
 
 REPO = Path(__file__).resolve().parents[1]
 PAPER = REPO / "missions" / "paper_70x70.yaml"
@@ -205,3 +208,124 @@ def test_read_log_skips_only_a_torn_last_line(tmp_path):
     path.write_text('{"type":"header"}\n{"type":\n{"type":"round","round":0}\n')
     with pytest.raises(ValueError, match=r"torn.jsonl:2: corrupt log line"):
         list(read_log(path))
+
+
+# ---- flight distance: moves routed round the boxes too tall for each layer -------------------
+
+# main's mission_boxes (b23afd8) on the reference map, by seed offset (tops added later must not move them)
+MAIN_BOXES = {
+    0: [
+        (2.4022934064336092, 1.0297069445991027, 11.369616873214543, 7.697867137638703),
+        (34.497737200210516, 40.75875591752928, 13.132702392002724, 14.127555772777217),
+        (48.59529720393606, 0.1523955511431902, 10.43624991465423, 14.350724237877682),
+        (41.1715070159019, 11.358620388430582, 13.574042765875694, 5.335855753054643),
+        (43.400668326223546, 41.262969922180254, 5.28319671145463, 6.242832764995639),
+        (58.68196435124014, 59.99105198130205, 11.15385111481254, 8.836775542618835),
+    ],
+    4: [
+        (54.249314999058335, 4.841004690436327, 14.430561055723675, 10.113275528143616),
+        (47.25318470661064, 10.687234235572951, 11.073558319950296, 8.764865843772725),
+        (50.77995529769441, 28.419543488185038, 13.716352741876564, 10.439414007634982),
+        (59.73320296365706, 21.115237017361782, 9.304962777294131, 12.889467175443293),
+        (9.828296204742996, 33.91896291207334, 14.689328693162349, 14.290263877654194),
+        (38.575747644345476, 7.413064014159343, 12.048647455647426, 14.428036791291671),
+    ],
+    9: [
+        (33.955737778767514, 48.309613833475446, 13.702492039700847, 7.868172090875554),
+        (49.76452656036856, 51.28008117299381, 12.160746296035652, 14.153801204905076),
+        (31.39244554355133, 3.950137404055761, 5.265877344675972, 9.372480001295088),
+        (63.859324796006256, 44.4825027908363, 5.0562605067939295, 13.30621436971257),
+        (18.502543849517917, 42.92390267096597, 8.156034899782732, 12.053337045894537),
+        (61.439971270388945, 56.387292413084396, 7.79747219748287, 12.825909153281316),
+    ],
+}
+
+
+def paper_with_tops(tops: str = "min_top_m: 8, max_top_m: 20") -> str:
+    return PAPER.read_text().replace(
+        "random: {count: 6, min_size_m: 5, max_size_m: 15, seed: 0}",
+        "random: {count: 6, min_size_m: 5, max_size_m: 15, seed: 0, " + tops + "}")
+
+
+@pytest.mark.parametrize("seed", sorted(MAIN_BOXES))
+def test_random_tops_leave_the_random_layout_as_it_was(seed):
+    with_tops = mission_boxes(parse_mission(paper_with_tops()), seed)
+    without = mission_boxes(load_mission(PAPER), seed)
+    assert [(b.x_m, b.y_m, b.width_m, b.height_m) for b in with_tops] == MAIN_BOXES[seed]
+    assert [(b.x_m, b.y_m, b.width_m, b.height_m) for b in without] == MAIN_BOXES[seed]
+    assert all(b.top_m is None for b in without)
+    tops = [b.top_m for b in with_tops]
+    assert all(t is not None and 8 <= t <= 20 for t in tops) and len(set(tops)) == len(tops)
+    assert tops == [b.top_m for b in mission_boxes(parse_mission(paper_with_tops()), seed)]  # seeded
+    assert tops != [b.top_m for b in mission_boxes(parse_mission(paper_with_tops()), seed + 1)]
+
+
+def test_fixed_boxes_carry_their_top():
+    text = DEMO.read_text()
+    spec = "{x_m: 14, y_m: 14, width_m: 4, height_m: 4}"
+    assert spec in text
+    topped = mission_boxes(parse_mission(text.replace(spec, spec[:-1] + ", top_m: 6.5}")))
+    assert topped == (Box(14.0, 14.0, 4.0, 4.0, top_m=6.5),)
+    assert mission_boxes(parse_mission(text)) == (Box(14.0, 14.0, 4.0, 4.0),)
+
+
+def check_distances(log: Path) -> tuple[float, float]:
+    """Re-fly every move of a log from the log alone (header nodes, boxes, tops, layers) and
+    check each round's distance_m and the summary's totals; returns (flown, straight)."""
+    records = list(read_log(log))
+    header, rounds, summary = records[0], records[1:-1], records[-1]
+    xy = {n: (x, y) for n, x, y in header["nodes"]}
+    boxes = [Box(*o, top) for o, top in zip(header["obstacles"], header["obstacle_tops_m"], strict=True)]
+    router = Router(boxes, header["obstacle_clearance_m"])
+    at = {u: header["base"] for u in header["uavs"]}
+    flown = straight = 0.0
+    for r in rounds:
+        for e in r["events"]:
+            if e.get("kind") == "rejoin" and e["applied"]:
+                at[e["uav"]] = header["base"]  # reappears at the base: no flight counted
+        round_m = 0.0
+        for u, n in r["assignment"].items():
+            layer_m = header["layers_m"][u]
+            path = router.route(xy[at[u]], xy[n], layer_m)
+            tall = blocking_boxes(boxes, layer_m, header["obstacle_clearance_m"])
+            assert not segments_cross_boxes([xy[at[u]], *path[:-1]], list(path), tall).any()
+            round_m += path_length_m(xy[at[u]], path)
+            straight += math.dist(xy[at[u]], xy[n])
+            at[u] = n
+        assert r["distance_m"] == pytest.approx(round_m, abs=1e-3)
+        flown += round_m
+    assert summary["flight_distance_m"] == pytest.approx(flown, abs=1e-2)
+    assert summary["detour_m"] == pytest.approx(flown - straight, abs=1e-2)
+    assert list(summary)[-2:] == ["flight_distance_m", "detour_m"]
+    return flown, straight
+
+
+def test_reference_map_moves_detour_round_its_boxes(tmp_path, capsys):
+    """The reference map's boxes have no top (taller than every layer): some moves go round."""
+    log = tmp_path / "run.jsonl"
+    main(["simulate", str(PAPER), "--policy", "default", "--log", str(log), "--json"])
+    assert set(json.loads(capsys.readouterr().out)["results"][0]) == set(JSON_KEYS)  # --json unchanged
+    header, rounds, _ = check_log(log)
+    assert header["layers_m"] == {f"uav{i + 1}": 10.0 + 2.0 * i for i in range(5)}
+    flown, straight = check_distances(log)
+    assert flown > straight > 0
+
+
+def test_low_boxes_are_flown_over_and_only_distances_change(tmp_path, capsys):
+    """Tops at 1-5 m, layers from 10 m, clearance 2 m: every move is straight; and the run is the
+    run without tops, round for round (routing never feeds back into the planner)."""
+    low = tmp_path / "low.yaml"
+    low.write_text(paper_with_tops("min_top_m: 1, max_top_m: 5"))
+    logs = {}
+    for name, mission in (("tall", PAPER), ("low", low)):
+        logs[name] = tmp_path / f"{name}.jsonl"
+        main(["simulate", str(mission), "--policy", "default", "--log", str(logs[name])])
+    capsys.readouterr()
+    flown, straight = check_distances(logs["low"])
+    assert flown == pytest.approx(straight, abs=1e-6)
+    assert list(read_log(logs["low"]))[-1]["detour_m"] == 0.0
+    tall, low_recs = list(read_log(logs["tall"])), list(read_log(logs["low"]))
+    strip = ("distance_m", "flight_distance_m", "detour_m", "obstacle_tops_m")
+    assert [{k: v for k, v in r.items() if k not in strip} for r in tall] == \
+        [{k: v for k, v in r.items() if k not in strip} for r in low_recs]
+    assert check_distances(logs["tall"])[0] > flown

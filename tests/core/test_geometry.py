@@ -9,6 +9,8 @@ from hypothesis import strategies as st
 
 from swarmctl.core.geometry import (
     Box,
+    blocking_boxes,
+    blocks_layer,
     point_box_distance_m,
     points_in_area,
     points_in_boxes,
@@ -164,3 +166,18 @@ def test_random_boxes_clear_radius_and_impossible():
         assert point_box_distance_m(np.array([35.0, 35.0]), box)[0] > 5
     with pytest.raises(ValueError):
         random_boxes(10, 10, 1, 10, 10, 0, (5, 5))  # a 10 m box in a 10 m area always covers it
+
+
+def test_box_top_is_optional_and_finite():
+    assert Box(0, 0, 1, 1).top_m is None and Box(0, 0, 1, 1, 7.5).top_m == 7.5
+    with pytest.raises(ValueError, match="finite"):
+        Box(0, 0, 1, 1, float("nan"))
+    assert Box(0, 0, 1, 1) != Box(0, 0, 1, 1, 3.0)  # a box's height is part of what it is
+
+
+@given(st.lists(st.one_of(st.none(), st.floats(0, 50)), max_size=8), st.floats(1, 60), st.floats(0, 10))
+def test_blocking_boxes_keeps_order_and_applies_the_rule(tops, layer_alt_m, clearance_m):
+    boxes = [Box(float(i), 0.0, 1.0, 1.0, t) for i, t in enumerate(tops)]
+    kept = blocking_boxes(boxes, layer_alt_m, clearance_m)
+    assert list(kept) == [b for b in boxes if b.top_m is None or layer_alt_m - b.top_m < clearance_m]
+    assert all(blocks_layer(b, layer_alt_m, clearance_m) == (b in kept) for b in boxes)
