@@ -179,5 +179,6 @@ def test_box_top_is_optional_and_finite():
 def test_blocking_boxes_keeps_order_and_applies_the_rule(tops, layer_alt_m, clearance_m):
     boxes = [Box(float(i), 0.0, 1.0, 1.0, t) for i, t in enumerate(tops)]
     kept = blocking_boxes(boxes, layer_alt_m, clearance_m)
-    assert list(kept) == [b for b in boxes if b.top_m is None or layer_alt_m - b.top_m < clearance_m]
+    # the rule exactly as documented (its rearrangement alt - top < clearance rounds differently)
+    assert list(kept) == [b for b in boxes if b.top_m is None or b.top_m > layer_alt_m - clearance_m]
     assert all(blocks_layer(b, layer_alt_m, clearance_m) == (b in kept) for b in boxes)
