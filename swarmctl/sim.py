@@ -68,19 +68,19 @@ def layer_altitudes_m(world: World) -> dict[str, float]:
     return {u: f.altitude_m + i * f.layer_spacing_m for i, u in enumerate(world.mission.uav_ids)}
 
 
-def _move_distances_m(router: Router, layers_m: dict[str, float], xy_m: NDArray[np.float64],
+def _move_distances_m(routers: dict[str, LayerRouter], xy_m: NDArray[np.float64],
                       moves: list[tuple[str, int, int]]) -> tuple[float, float]:
     """(routed, straight) metres of the moves (uav, from node, to node), routed in one batch per
     layer router (layers that block the same boxes share one)."""
     groups: dict[int, tuple[LayerRouter, list[tuple[int, int]]]] = {}
     for u, a, b in moves:
-        lr = router.layer(layers_m[u])
+        lr = routers[u]
         groups.setdefault(id(lr), (lr, []))[1].append((a, b))
     routed_m = straight_m = 0.0
     for lr, pairs in groups.values():
         starts, goals = xy_m[[a for a, _ in pairs]], xy_m[[b for _, b in pairs]]
         for start, r in zip(starts, lr.routes(starts, goals), strict=True):
-            routed_m += path_length_m(start, r)
+            routed_m += path_length_m(start.tolist(), r)
         straight_m += float(np.hypot(*(goals - starts).T).sum())
     return routed_m, straight_m
 
@@ -101,6 +101,7 @@ def simulate(
     positions = {u: base for u in uavs}
     layers_m = layer_altitudes_m(world)
     router = Router(world.graph.boxes, mission.flight.obstacle_clearance_m)
+    routers = {u: router.layer(alt_m) for u, alt_m in layers_m.items()}
     xy_m = world.graph.xy_m
     flown_m = straight_total_m = 0.0
     schedule: dict[int, list[Event]] = {}
@@ -126,7 +127,7 @@ def simulate(
         plan = planner.plan(flying)
         outcome = planner.commit(plan, dict(plan.assignment))
         moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
-        round_m, straight_m = _move_distances_m(router, layers_m, xy_m, moves)
+        round_m, straight_m = _move_distances_m(routers, xy_m, moves)
         flown_m += round_m
         straight_total_m += straight_m
         positions.update(plan.assignment)

@@ -32,6 +32,8 @@ radio links cross no box at all, so the radio path between them is itself a free
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -57,11 +59,10 @@ class NoRouteError(ValueError):
     """No free route joins start and goal at this layer (one of them is walled in)."""
 
 
-def path_length_m(start_xy: ArrayLike, waypoints: Sequence[XY]) -> float:
-    """Length of the polyline start -> waypoints[0] -> ... -> waypoints[-1]."""
-    pts = np.vstack([np.asarray(start_xy, dtype=np.float64).reshape(1, 2),
-                     np.asarray(waypoints, dtype=np.float64).reshape(-1, 2)])
-    return float(np.hypot(*np.diff(pts, axis=0).T).sum())
+def path_length_m(start_xy: Sequence[float], waypoints: Sequence[XY]) -> float:
+    """Length of the polyline start -> waypoints[0] -> ... -> waypoints[-1] (plain floats:
+    routes have a handful of points, and numpy's per-call overhead would dominate)."""
+    return sum(math.dist(a, b) for a, b in itertools.pairwise([tuple(start_xy), *waypoints]))
 
 
 def _strictly_inside(xy: NDArray[np.float64], arr: NDArray[np.float64], tol_m: float) -> NDArray[np.bool_]:
@@ -106,65 +107,78 @@ class LayerRouter:
         object.__setattr__(self, "_dist_m", np.asarray(dist, dtype=np.float64).reshape(c, c))
         object.__setattr__(self, "_pred", np.asarray(pred, dtype=np.int32).reshape(c, c))
 
-    def _check_free(self, xy: NDArray[np.float64], what: str) -> None:
-        if _strictly_inside(xy.reshape(1, 2), self._arr, self.tol_m)[0]:
-            raise InsideBoxError(
-                f"route {what} ({xy[0]:.3f}, {xy[1]:.3f}) is inside an obstacle that blocks this layer "
-                "(hold and route again from a trusted position, or climb over it first)")
-
     def route(self, start_xy: ArrayLike, goal_xy: ArrayLike) -> Route:
         """The waypoints after the start, ending at the goal, of a shortest free route."""
-        s = np.asarray(start_xy, dtype=np.float64).reshape(2)
-        g = np.asarray(goal_xy, dtype=np.float64).reshape(2)
-        if not segments_cross_boxes(s, g, self.boxes, self.tol_m)[0]:
-            return ((float(g[0]), float(g[1])),)
-        return self._detour(s, g)
+        return self.routes(np.asarray(start_xy, dtype=np.float64).reshape(1, 2),
+                           np.asarray(goal_xy, dtype=np.float64).reshape(1, 2))[0]
 
     def routes(self, starts_xy: ArrayLike, goals_xy: ArrayLike) -> list[Route]:
-        """`route` for many pairs; the straight-line test runs once for all of them."""
+        """`route` for many pairs at once: one straight-line test for all of them, then the
+        blocked ones together (their visibility tests in one call per chunk)."""
         s = np.asarray(starts_xy, dtype=np.float64).reshape(-1, 2)
         g = np.asarray(goals_xy, dtype=np.float64).reshape(-1, 2)
-        blocked = segments_cross_boxes(s, g, self.boxes, self.tol_m)
-        return [self._detour(a, b) if hit else ((float(b[0]), float(b[1])),)
-                for a, b, hit in zip(s, g, blocked.tolist(), strict=True)]
+        out: list[Route] = [((float(b[0]), float(b[1])),) for b in g]
+        blocked = np.flatnonzero(segments_cross_boxes(s, g, self.boxes, self.tol_m))
+        # Only blocked pairs get here, so there is at least one box and one corner. Chunks keep
+        # the (queries, C, C) table of candidate routes to about 4 million entries.
+        chunk = max(1, 4_000_000 // max(1, len(self.corners_m)) ** 2)
+        for k in range(0, len(blocked), chunk):
+            part = blocked[k:k + chunk]
+            for i, r in zip(part.tolist(), self._detours(s[part], g[part]), strict=True):
+                out[i] = r
+        return out
 
-    def _detour(self, s: NDArray[np.float64], g: NDArray[np.float64]) -> Route:
-        # Only reached when the straight segment is blocked, so no box is empty here.
-        self._check_free(s, "start")
-        self._check_free(g, "goal")
+    def _detours(self, s: NDArray[np.float64], g: NDArray[np.float64]) -> list[Route]:
+        for pts, what in ((s, "start"), (g, "goal")):
+            bad = np.flatnonzero(_strictly_inside(pts, self._arr, self.tol_m))
+            if bad.size:
+                x, y = pts[bad[0]]
+                raise InsideBoxError(
+                    f"route {what} ({x:.3f}, {y:.3f}) is inside an obstacle that blocks this layer "
+                    "(hold and route again from a trusted position, or climb over it first)")
         c = self.corners_m
-        n = len(c)
-        vis_s = np.flatnonzero(~segments_cross_boxes(np.broadcast_to(s, (n, 2)), c, self.boxes, self.tol_m))
-        vis_g = np.flatnonzero(~segments_cross_boxes(c, np.broadcast_to(g, (n, 2)), self.boxes, self.tol_m))
-        if vis_s.size == 0 or vis_g.size == 0:
-            raise NoRouteError(f"no free route from ({s[0]:.3f}, {s[1]:.3f}) to ({g[0]:.3f}, {g[1]:.3f})")
-        d_s = np.hypot(*(c[vis_s] - s).T)
-        d_g = np.hypot(*(c[vis_g] - g).T)
-        total = d_s[:, None] + self._dist_m[np.ix_(vis_s, vis_g)] + d_g[None, :]
-        k = int(np.argmin(total))
-        if not np.isfinite(total.flat[k]):
-            raise NoRouteError(f"no free route from ({s[0]:.3f}, {s[1]:.3f}) to ({g[0]:.3f}, {g[1]:.3f})")
-        a, b = int(vis_s[k // vis_g.size]), int(vis_g[k % vis_g.size])
-        chain = [b]
-        while chain[-1] != a:
-            chain.append(int(self._pred[a, chain[-1]]))
-        pts = [s, *(c[i] for i in reversed(chain)), g]
-        return self._smooth(pts)
+        m, n = len(s), len(c)
+        # (m, n): which corners each start (goal) sees, and how far they are
+        ends = np.repeat(np.concatenate([s, g]), n, axis=0)
+        seen = ~segments_cross_boxes(ends, np.tile(c, (2 * m, 1)), self.boxes, self.tol_m).reshape(2 * m, n)
+        far = np.hypot(*(ends - np.tile(c, (2 * m, 1))).T).reshape(2 * m, n)
+        d_s = np.where(seen[:m], far[:m], np.inf)
+        d_g = np.where(seen[m:], far[m:], np.inf)
+        # best route start -> corner a -> (shortest corner path) -> corner b -> goal, per query
+        total = d_s[:, :, None] + self._dist_m[None, :, :] + d_g[:, None, :]
+        best = np.argmin(total.reshape(m, n * n), axis=1)
+        routes: list[Route] = []
+        for q in range(m):
+            a, b = divmod(int(best[q]), n)
+            if not np.isfinite(total[q, a, b]):
+                raise NoRouteError(f"no free route from ({s[q, 0]:.3f}, {s[q, 1]:.3f}) "
+                                   f"to ({g[q, 0]:.3f}, {g[q, 1]:.3f}) at this layer")
+            chain = [b]
+            while chain[-1] != a:
+                chain.append(int(self._pred[a, chain[-1]]))
+            routes.append(self._smooth(np.vstack([s[q], c[chain[::-1]], g[q]])))
+        return routes
 
-    def _smooth(self, pts: list[NDArray[np.float64]]) -> Route:
-        """Drop every waypoint the route can skip with a free segment (greedy, farthest first).
+    def _smooth(self, pts: NDArray[np.float64]) -> Route:
+        """Drop every waypoint the route can skip with a free segment.
 
-        A shortest path is already taut; this removes the collinear corners it may pass (three
-        box corners on one line), and can only shorten a route (triangle inequality)."""
-        out: list[XY] = []
-        i = 0
-        while i < len(pts) - 1:
-            j = len(pts) - 1
-            while j > i + 1 and segments_cross_boxes(pts[i], pts[j], self.boxes, self.tol_m)[0]:
-                j -= 1
-            out.append((float(pts[j][0]), float(pts[j][1])))
-            i = j
-        return tuple(out)
+        The path is a shortest one, so a skip a -> c over waypoints is free only when they lie
+        on the segment a-c (else the skip would be strictly shorter, by the triangle inequality):
+        the droppable waypoints are exactly those on a straight run (several box corners on one
+        line). Those are found without a segment test, and the skips are then tested once, in
+        one call, as a guard against rounding (when one failed, the route is kept unsmoothed)."""
+        kept = [0]
+        for i in range(1, len(pts) - 1):
+            (ax, ay), (bx, by), (cx, cy) = pts[kept[-1]], pts[i], pts[i + 1]
+            ux, uy, vx, vy = bx - ax, by - ay, cx - bx, cy - by
+            straight_run = abs(ux * vy - uy * vx) <= 1e-12 * math.hypot(ux, uy) * math.hypot(vx, vy)
+            if not (straight_run and ux * vx + uy * vy > 0):
+                kept.append(i)
+        kept.append(len(pts) - 1)
+        out = pts[kept]
+        if len(kept) < len(pts) and segments_cross_boxes(out[:-1], out[1:], self.boxes, self.tol_m).any():
+            out = pts
+        return tuple((float(x), float(y)) for x, y in out[1:])
 
 
 class Router:
