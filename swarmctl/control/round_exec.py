@@ -4,25 +4,36 @@ Only the nodes reached count. A UAV that is lost, refuses its goto or makes no p
 wait early: the round is committed with what was reached, and the next plan (without that UAV)
 goes out at once. A pause stops covering, not safety: requests (a low battery's leave) are still
 applied and leavers still sent home.
+
+Transitions (`core/transition.py`): each relay hop stays with the UAV that held it, and the
+moves are flown in the certified stages of `plan_transition`, every mover of a stage at the
+speed that makes all of them arrive together (set before its goto, cruise speed set back after
+the round). `TRANSITION = "legacy"` flies the planner's assignment, everyone at cruise speed at
+once (the behaviour before issue #9; the bench compares the two).
 """
 
 from __future__ import annotations
 
 import asyncio
+from typing import Literal
 
+from ..core import transition as tr
 from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan
 from ..records import round_record
 from . import events as ev
-from .commands import goto, retrying
+from .commands import bounded, goto, retrying
 from .context import FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.watch import Observation, RoundWatch
 
-__all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "POLL_WALL_S"]
+__all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "POLL_WALL_S", "TRANSITION",
+           "ACC_HOR_M_S2"]
 
 POLL_WALL_S = 0.1
+TRANSITION: Literal["chain", "legacy"] = "chain"
+ACC_HOR_M_S2 = 3.0  # PX4's MPC_ACC_HOR default (and the stub's): the speed-up/brake time of a move
 
 
 async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None) -> str:
@@ -50,6 +61,8 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
         if goal_out_of_reach(fc, reach):
             return "unreachable"
         plan = fc.planner.plan(uav_nodes(fc))
+        if TRANSITION == "chain":
+            plan = tr.chain_ordered(plan, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
         fc.plan = plan
         for e in plan.events:
             if isinstance(e, MasterChange):
@@ -113,7 +126,8 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
     if fc.recorder.logging:
         rec = round_record(plan, outcome.visits, [*plan.events, *outcome.events])
         rec.update({"t_s": round(t_sent, 3), "arrived_t_s": None if arrived_t is None else round(arrived_t, 3),
-                    "positions": positions, "interrupted": watch.interrupted})
+                    "positions": positions, "interrupted": watch.interrupted,
+                    "link_margin_m": link_margin(fc, plan, positions)})
         fc.recorder.write(rec)
     fc.bus.emit(ev.RoundCompleted(fc.now_s(), plan.round, outcome.visits, tuple(reached), watch.interrupted))
     for e in outcome.events:
@@ -124,15 +138,75 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
                 fc.log_event("target_task", uav=e.uav, node=e.node, task_s=e.task_s)
 
 
-async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
-    """Send every goto at once and watch arrivals while they are still being answered, so one
-    UAV's retries do not hold up the others."""
+def link_margin(fc: FlightContext, plan: RoundPlan, positions: dict[str, list[float] | None]) -> float | None:
+    """Range minus the longest chain link (base on the ground, then every hop's UAV where it
+    was at arrival); None when a hop's UAV did not arrive or there is no chain."""
+    holders = tr.hop_holders(plan.chain, plan.assignment, plan.available, plan.master)
+    if not plan.chain or len(holders) != len(plan.chain) - 1:
+        return None
+    pts = [positions.get(u) for u in holders]
+    if any(p is None for p in pts):
+        return None
+    return round(tr.chain_link_margin_m([(p[0], p[1], p[2]) for p in pts if p is not None], base_point(fc),
+                                        fc.world.graph.range_m), 3)
+
+
+def base_point(fc: FlightContext) -> tr.Point:
+    bx, by = (float(v) for v in fc.world.graph.xy_m[fc.world.graph.base])
+    return bx, by, 0.0  # the base station's antenna stands on the ground
+
+
+def targets_of(fc: FlightContext, movers: dict[str, int]) -> dict[str, tr.Point]:
     xy = fc.world.graph.xy_m
-    watch = RoundWatch({u: (float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m) for u, n in movers.items()},
-                       fc.now_s(), fc.mission.flight.round_timeout_s, fc.mission.flight.arrive_tolerance_m)
+    return {u: (float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m) for u, n in movers.items()}
+
+
+async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
+    """Fly the round's moves: the legacy way (everyone at once at cruise speed), or in the
+    certified stages of the transition rule; returns one watch over every mover."""
+    if TRANSITION == "legacy" or fc.plan is None or fc.plan.master is None:
+        return await fly_stage(fc, movers, {})
+    here = {u: fc.local(u) for u in fc.flying_links()}
+    start = {u: p for u, p in here.items() if p is not None}
+    goals = {u: p for u, p in targets_of(fc, movers).items() if u in start}
+    f = fc.mission.flight
+    plan = tr.plan_transition(start, goals, fc.plan.master, base_point(fc), fc.world.graph.range_m, f.speed_m_s,
+                              accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m)
+    fc.log_event("transition", round=fc.plan.round, rule=plan.rule,
+                 stages=[list(s.movers) for s in plan.stages])
+    unplanned = {u: n for u, n in movers.items() if u not in goals}  # no position: fly with the first stage
+    merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)
+    merged.pending.clear()
+    slowed: set[str] = set()
+    try:
+        for i, stage in enumerate(plan.stages):
+            sub = {u: movers[u] for u in stage.movers if u in fc.links} | (unplanned if i == 0 else {})
+            slowed |= {u for u, v in stage.speeds_m_s.items() if v < f.speed_m_s}
+            w = await fly_stage(fc, sub, stage.speeds_m_s)
+            merged.arrived_s.update(w.arrived_s)
+            merged.out.update(w.out)
+            if fc.abort.is_set() or w.interrupted or len(w.arrived_s) < len(sub):
+                break  # the next stage was certified from everyone's arrival: do not fly it
+    finally:
+        if not fc.abort.is_set():
+            # back to cruise, so a return home (any time later) is not flown at a crawl
+            await asyncio.gather(*(bounded(fc, u, "set_speed", fc.links[u].set_speed(f.speed_m_s))
+                                   for u in slowed if u in fc.links))
+    return merged
+
+
+async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[str, float]) -> RoundWatch:
+    """Send every goto of the stage at once (each after its speed, if one is given) and watch
+    arrivals while they are still being answered, so one UAV's retries do not hold up the others."""
+    watch = RoundWatch(targets_of(fc, movers), fc.now_s(), fc.mission.flight.round_timeout_s,
+                       fc.mission.flight.arrive_tolerance_m)
 
     async def send(u: str, n: int) -> None:
         try:
+            speed = speeds_m_s.get(u)
+            if speed is not None:
+                # a refused speed is logged; the goto still goes (late is better than nowhere)
+                await bounded(fc, u, "set_speed", fc.links[u].set_speed(round(speed, 3)))
             err = await goto(fc, u, n)
         except asyncio.CancelledError:  # the run was aborted: nobody is judged any more
             watch.pending.discard(u)
