@@ -147,7 +147,8 @@ def main() -> None:
             print(f"{name:18} {variant}: rounds {a['rounds']}, transition samples {a['samples']}, "
                   f"connected 3D {a['connected_3d']:.3f}, horizontal {a['connected_2d']:.3f}, "
                   f"min link_margin_m {a['min_link_margin_m']}, rules {a['rules']}, min separation "
-                  f"{s['all']:.2f} m (take-off {s['takeoff']:.2f}, rounds {s['rounds']:.2f}, landing {s['landing']:.2f}); "
+                  f"{s['all']:.2f} m (take-off {s['takeoff']:.2f}, rounds {s['rounds']:.2f}, "
+                  f"landing {s['landing']:.2f}); "
                   f"closest {a['closest']}", flush=True)
         old, new = report[f"{name} old"], report[f"{name} new"]
         for key in ("connected_3d", "connected_2d"):

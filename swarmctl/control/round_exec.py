@@ -33,6 +33,7 @@ __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "
 
 POLL_WALL_S = 0.1
 TRANSITION: Literal["chain", "legacy"] = "chain"
+SPEED_SYNC_WALL_S = 0.5
 ACC_HOR_M_S2 = 3.0  # PX4's MPC_ACC_HOR default (and the stub's): the speed-up/brake time of a move
 
 
@@ -172,7 +173,7 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
     f = fc.mission.flight
     plan = tr.plan_transition(start, goals, fc.plan.master, base_point(fc), fc.world.graph.range_m, f.speed_m_s,
                               accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m)
-    fc.log_event("transition", round=fc.plan.round, rule=plan.rule,
+    fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links,
                  stages=[list(s.movers) for s in plan.stages])
     unplanned = {u: n for u, n in movers.items() if u not in goals}  # no position: fly with the first stage
     merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)
@@ -182,7 +183,9 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
         for i, stage in enumerate(plan.stages):
             sub = {u: movers[u] for u in stage.movers if u in fc.links} | (unplanned if i == 0 else {})
             slowed |= {u for u, v in stage.speeds_m_s.items() if v < f.speed_m_s}
-            w = await fly_stage(fc, sub, stage.speeds_m_s)
+            # a UAV flying at cruise speed already has it (preflight, and the reset below): only
+            # the slowed ones get a command, so a dead link costs no extra timeout
+            w = await fly_stage(fc, sub, {u: v for u, v in stage.speeds_m_s.items() if v < f.speed_m_s})
             merged.arrived_s.update(w.arrived_s)
             merged.out.update(w.out)
             if fc.abort.is_set() or w.interrupted or len(w.arrived_s) < len(sub):
@@ -196,17 +199,27 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
 
 
 async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[str, float]) -> RoundWatch:
-    """Send every goto of the stage at once (each after its speed, if one is given) and watch
+    """Send every goto of the stage at once (after the speeds, if any are given) and watch
     arrivals while they are still being answered, so one UAV's retries do not hold up the others."""
     watch = RoundWatch(targets_of(fc, movers), fc.now_s(), fc.mission.flight.round_timeout_s,
                        fc.mission.flight.arrive_tolerance_m)
 
+    # every speed first, then every goto at once: a speed's round trip between two gotos would
+    # start one mover late (at speed factor 10, 0.1 s of wall time is 5 m of flight). A refused
+    # speed is logged and its goto still goes (late is better than nowhere); a UAV whose speed
+    # gets no answer holds the others up for at most SPEED_SYNC_WALL_S, and the watch judges
+    # everyone meanwhile.
+    unset = {u for u in speeds_m_s if u in movers}
+
     async def send(u: str, n: int) -> None:
         try:
-            speed = speeds_m_s.get(u)
-            if speed is not None:
-                # a refused speed is logged; the goto still goes (late is better than nowhere)
-                await bounded(fc, u, "set_speed", fc.links[u].set_speed(round(speed, 3)))
+            if u in unset:
+                await bounded(fc, u, "set_speed", fc.links[u].set_speed(round(speeds_m_s[u], 3)))
+                unset.discard(u)
+            waited_s = 0.0
+            while unset and waited_s < SPEED_SYNC_WALL_S:
+                await fc.clock.sleep_wall(0.01)
+                waited_s += 0.01
             err = await goto(fc, u, n)
         except asyncio.CancelledError:  # the run was aborted: nobody is judged any more
             watch.pending.discard(u)

@@ -19,8 +19,12 @@ base to the master; the UAVs that do not move in a stage hold still and take par
 
 **The rule** (`plan_transition`), given where everyone is, where the plan sends them, and who
 the master is (the new round's master: the chain must reach whoever will hold its end):
-  1. If the start or the end configuration is not connected (base to master, every link within
-     range in 3D), there is nothing to keep: one synchronised stage (`rule="direct"`).
+  1. The links are judged in 3D (the base on the ground) when the start and the end are both
+     connected that way; else by horizontal distance, the planner's own link model, when both
+     are connected in it (with the altitude layers above ~range/2 the 3D chain often cannot hold
+     even at arrival: a UAV on a 12 m layer never reaches a 12 m radio on the ground, so the
+     layer-blind chain is the one there is to keep); else there is nothing to keep and the move is
+     one synchronised stage (`rule="direct"`).
   2. Else the one-stage move if it is certified (`"direct"`).
   3. Else two stages: stage 1 moves a subset S of the movers while the others hold, stage 2
      moves the rest; both must be certified. With at most `MAX_SUBSET_MOVERS` movers every
@@ -84,6 +88,7 @@ class Stage:
 class TransitionPlan:
     stages: tuple[Stage, ...]
     rule: str  # direct, staged, sequential, uncertified
+    links: str = "3d"  # how the links were judged: 3d, horizontal, none (nothing to keep)
 
 
 def hop_holders(chain: Sequence[int], assignment: Mapping[str, int], pool: Iterable[str],
@@ -240,11 +245,17 @@ class _Problem:
     master: str
     range_m: float
     keep_links: bool
+    planar: bool  # links judged by horizontal distance
     min_separation_m: float  # 0: not kept
 
 
+def _flat(points: Mapping[str, Point]) -> dict[str, Point]:
+    return {u: (x, y, 0.0) for u, (x, y, _) in points.items()}
+
+
 def _stage_ok(p: _Problem, frm: Mapping[str, Point], to: Mapping[str, Point]) -> bool:
-    if p.keep_links and not links_certified(frm, to, p.base, p.master, p.range_m):
+    a, b, base = (_flat(frm), _flat(to), (p.base[0], p.base[1], 0.0)) if p.planar else (frm, to, p.base)
+    if p.keep_links and not links_certified(a, b, base, p.master, p.range_m):
         return False
     return p.min_separation_m <= 0 or separation_kept(frm, to, p.min_separation_m)
 
@@ -266,15 +277,19 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     order = [u for u in start if u in targets]
     movers = [u for u in order if _dist(start[u], targets[u]) > _MOVE_EPS_M]
     end = dict(start) | {u: targets[u] for u in order}
-    keep_links = connected(start, base, master, range_m) and connected(end, base, master, range_m)
+    flat_base = (base[0], base[1], 0.0)
+    in_3d = connected(start, base, master, range_m) and connected(end, base, master, range_m)
+    in_plane = connected(_flat(start), flat_base, master, range_m) and connected(_flat(end), flat_base, master, range_m)
     keep_sep = min_separation_m > 0 and min(_min_pair_m(start), _min_pair_m(end)) >= min_separation_m
-    p = _Problem(start, end, base, master, range_m, keep_links, min_separation_m if keep_sep else 0.0)
+    p = _Problem(start, end, base, master, range_m, in_3d or in_plane, not in_3d and in_plane,
+                 min_separation_m if keep_sep else 0.0)
 
     def stage(frm: Mapping[str, Point], us: Sequence[str]) -> Stage:
         speeds, t_s = stage_speeds_m_s(frm, end, us, cruise_m_s, accel_m_s2, min_speed_m_s)
         return Stage(tuple(us), speeds, t_s)
 
-    direct = TransitionPlan((stage(start, order),), "direct")
+    links = "3d" if in_3d else "horizontal" if in_plane else "none"
+    direct = TransitionPlan((stage(start, order),), "direct", links)
     if not (p.keep_links or p.min_separation_m > 0) or _stage_ok(p, start, end):
         return direct
     best: tuple[float, list[str]] | None = None
@@ -290,7 +305,7 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
         first = best[1]
         mid = _after(start, p, first)
         rest = [u for u in order if u not in first]  # the non-movers arrive with stage 2
-        return TransitionPlan((stage(start, first), stage(mid, rest)), "staged")
+        return TransitionPlan((stage(start, first), stage(mid, rest)), "staged", links)
     seq = _sequential(p, movers)
     if seq is not None:
         stages, here = [], dict(start)
@@ -300,8 +315,8 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
         still = [u for u in order if u not in seq]
         if still:
             stages.append(stage(here, still))
-        return TransitionPlan(tuple(stages), "sequential")
-    return TransitionPlan(direct.stages, "uncertified")
+        return TransitionPlan(tuple(stages), "sequential", links)
+    return TransitionPlan(direct.stages, "uncertified", links)
 
 
 def _candidate_subsets(p: _Problem, movers: Sequence[str]) -> Iterable[list[str]]:

@@ -184,7 +184,18 @@ def test_certified_plans_keep_the_chain_in_every_sample(moves, m, sep) -> None: 
     assert sorted(flown) == sorted(names)
     both = oracle_connected(start, master) and oracle_connected(targets, master)
     if both and plan.rule != "uncertified":
+        assert plan.links == "3d"
         assert all(oracle_connected(p, master) for p in fly(plan, start, targets))
+
+    def flat(points: dict[str, Point]) -> dict[str, Point]:
+        return {u: (x, y, 0.0) for u, (x, y, _) in points.items()}
+
+    in_plane = oracle_connected(flat(start), master) and oracle_connected(flat(targets), master)
+    if not both and in_plane and plan.rule != "uncertified":
+        # the layer-blind chain (horizontal distances) is the one kept when the 3D one cannot be
+        assert plan.links == "horizontal"
+        assert all(oracle_connected(flat(p), master) for p in fly(plan, start, targets))
     if both and plan.rule == "uncertified":
         # the oracle agrees that no single synchronised move is safe
-        assert not links_certified(start, targets, BASE, master, R) or (sep and not separation_kept(start, targets, 1.5))
+        unsafe_links = not links_certified(start, targets, BASE, master, R)
+        assert unsafe_links or (sep and not separation_kept(start, targets, 1.5))

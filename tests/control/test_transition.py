@@ -1,0 +1,103 @@
+"""End to end (real mavsdk, the sitl_stub): the relay chain holds in every sample while the UAVs
+move between rounds, and no two UAVs come closer than `min_separation_m`, take-off and landing
+included.
+
+The mission is one where the planner's chains are also good in 3D at arrival (a 4 m grid, range
+11 m, layers 2/4/6 m: the longest planned link, 8.94 m, stays within 11 m from the ground base
+up to the top layer), so what is tested is the transition, not the layer geometry. The vehicles
+stand 2 m apart: on the sitl module's 1 m stand two UAVs are closer than 1.5 m before they even
+take off (and climb side by side), which no transition rule can change.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+from sitl_stub import Fleet, VehicleSpec
+from swarmctl.control import round_exec
+from swarmctl.control.census import udp_listen_address
+from swarmctl.control.sitl import stand_offsets_m
+from swarmctl.geo import LocalFrame
+from swarmctl.mission import Mission
+
+from .harness import flight, make_mission, read
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
+
+TEXT = """
+name: test-transition
+origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
+area: {width_m: 20, height_m: 20}
+grid: {spacing_m: 4}
+base: {x_m: 2, y_m: 2}
+comm: {range_m: 11, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+coverage: {beta: 1.0, min_visits: 1}
+planner: {solver: dual-ascent, seed: 0}
+uavs: []
+flight: {altitude_m: 2, layer_spacing_m: 2, speed_m_s: 3, arrive_tolerance_m: 1.0, round_timeout_s: 30,
+         connect_timeout_s: 10, min_separation_m: 1.5}
+"""
+
+
+def fleet_2m_apart(mission: Mission, speed_factor: float) -> Fleet:
+    o = mission.origin
+    frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
+    specs = []
+    for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs), spacing_m=2.0), strict=True):
+        addr = udp_listen_address(u.url)
+        assert addr is not None
+        lat, lon, alt = frame.to_global(mission.base.x_m + dx, mission.base.y_m + dy, 0.0)
+        specs.append(VehicleSpec(u.sysid, addr[1], lat, lon, alt, uav=u.id))
+    return Fleet(specs, speed_factor=speed_factor)
+
+
+def reaches(points: dict[str, tuple[float, float, float]], base: tuple[float, float, float], master: str,
+            range_m: float) -> bool:
+    seen, todo = set(), [base]
+    while todo:
+        here = todo.pop()
+        for u, p in points.items():
+            if u not in seen and math.dist(here, p) <= range_m:
+                seen.add(u)
+                todo.append(p)
+    return master in seen
+
+
+async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(tmp_path: Path) -> None:
+    assert round_exec.TRANSITION == "chain"
+    mission = make_mission(3, TEXT)
+    # speed factor 2: the 2 Hz samples combine each UAV's latest telemetry, which at factor 10 can
+    # be a mission second old (metres of flight); at 2 they are snapshots to a few decimetres
+    fleet = fleet_2m_apart(mission, 2.0)
+    async with fleet:
+        async with flight(mission, tmp_path, fleet=fleet, speed_factor=2.0, max_rounds=6) as (_, swarm):
+            summary = await swarm.run()
+    assert summary.rounds == 6 and set(summary.landed) == set(mission.uav_ids)
+    # (harness.check_log is not used: at this commit it compares the header's origin with one that
+    # has the new `auto` key and fails on every flight; the chain audit below needs only the log)
+    recs = read(tmp_path / "run.jsonl")
+    header = recs[0]
+    nodes = {i: (x, y) for i, x, y in header["nodes"]}
+    base = (*nodes[header["base"]], 0.0)
+    samples: dict[float, dict[str, tuple[float, float, float]]] = defaultdict(dict)
+    for r in recs:
+        if r["type"] == "sample":
+            samples[r["t_s"]][r["uav"]] = (r["x_m"], r["y_m"], r["alt_m"])
+    rounds = [r for r in recs if r["type"] == "round"]
+    assert len(rounds) == 6
+    during = 0
+    for r in rounds:
+        assert r["arrived_t_s"] is not None and not r["interrupted"], r
+        assert r["link_margin_m"] is not None and r["link_margin_m"] >= 0, r
+        for t, pts in samples.items():
+            if r["t_s"] <= t <= r["arrived_t_s"]:
+                during += 1
+                assert reaches(pts, base, r["master"], header["range_m"]), (r["round"], t, pts)
+    assert during >= 6  # the transitions were really sampled
+    closest = min(math.dist(a, b) for pts in samples.values() for a, b in itertools.combinations(pts.values(), 2))
+    assert closest >= mission.flight.min_separation_m, closest
