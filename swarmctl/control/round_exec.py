@@ -26,6 +26,7 @@ from . import events as ev
 from .commands import bounded, goto, retrying
 from .context import FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
+from .decide.verdicts import LINK_REASONS
 from .decide.watch import Observation, RoundWatch
 
 __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "POLL_WALL_S", "TRANSITION",
@@ -225,6 +226,9 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
             watch.pending.discard(u)
             raise
         reason = watch.goto_done(u, err)
+        verdict = fc.verdict(u)
+        if reason is not None and err == "timeout" and verdict in LINK_REASONS:
+            reason = verdict  # unanswered because the link is gone: say so, not "goto failed"
         if reason is not None:
             fc.take_out(u, reason)
 
