@@ -52,6 +52,7 @@ def test_sim_summary_is_the_result_row_then_fallbacks_and_counts(tmp_path):
     with RunLog(tmp_path / "s.jsonl") as log:
         result = simulate(world, log=log)
     summary = list(read_log(tmp_path / "s.jsonl"))[-1]
-    assert list(summary) == ["type", *JSON_KEYS, "solver_fallbacks", "counts"]
-    assert summary == sim_summary_record(result.row(), result.solver_fallbacks, np.array(result.counts))
+    assert list(summary) == ["type", *JSON_KEYS, "solver_fallbacks", "counts", "flight_distance_m", "detour_m"]
+    assert summary == sim_summary_record(result.row(), result.solver_fallbacks, np.array(result.counts), {
+        "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m})
     assert (summary["max_visits"], summary["avg_visits"]) == (result.max_visits, result.avg_visits)
