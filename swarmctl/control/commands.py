@@ -39,12 +39,48 @@ async def retrying(fc: FlightContext, uav: str, name: str, call: Callable[[], Aw
 
 
 async def goto(fc: FlightContext, uav: str, node: int) -> str | None:
-    """Send `uav` to `node` on its own layer, after the geofence check; None when accepted.
+    """Send `uav` to `node` on its own layer, after the geofence check; None when accepted."""
+    x, y = (float(v) for v in fc.world.graph.xy_m[node])
+    return await goto_point(fc, uav, x, y, node)
+
+
+async def fly_route(fc: FlightContext, uav: str, node: int) -> str | None:
+    """Fly to `node` round every box too tall for the UAV's layer: the route's waypoints one
+    after the other (each reached within the arrival tolerance), then the node itself; None when
+    the last goto was accepted (the round's watch judges the arrival)."""
+    here = fc.local(uav)
+    x, y = (float(v) for v in fc.world.graph.xy_m[node])
+    legs: tuple[tuple[float, float], ...] = ()
+    if here is not None:
+        try:
+            legs = fc.router.route((here[0], here[1]), (x, y), fc.table[uav].layer_alt_m)[:-1]
+        except ValueError as exc:  # inside a box (a GPS glitch) or walled in: straight, and say so
+            fc.log_event("route_failed", uav=uav, node=node, reason=str(exc))
+    if legs:
+        fc.log_event("route", uav=uav, node=node, waypoints=[[round(a, 2), round(b, 2)] for a, b in legs])
+    tol = fc.mission.flight.arrive_tolerance_m
+    for wx, wy in legs:
+        err = await goto_point(fc, uav, wx, wy, None)
+        if err is not None:
+            return err
+        while not fc.standing_down():
+            p = fc.local(uav)
+            if p is not None and math.hypot(p[0] - wx, p[1] - wy) <= tol:
+                break
+            if fc.verdict(uav) is not None or fc.table[uav].requested == "missing":
+                return None  # lost on the way: the round's watch and the supervisor take it from here
+            await fc.clock.sleep_wall(0.1)
+        if fc.standing_down():
+            return None
+    return await goto_point(fc, uav, x, y, node)
+
+
+async def goto_point(fc: FlightContext, uav: str, x: float, y: float, node: int | None) -> str | None:
+    """Send `uav` to (x, y) on its own layer, after the geofence check; None when accepted.
 
     The layer is a height above the UAV's own home, so the AMSL sent is its home's AMSL plus
     the layer, whatever the mission origin's altitude says (a PX4 SITL home is 488 m AMSL)."""
     link = fc.links[uav]
-    x, y = (float(v) for v in fc.world.graph.xy_m[node])
     alt = fc.table[uav].layer_alt_m
     home_alt = link.telemetry().home_alt_amsl_m
     if home_alt is None:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan, RoundPlanner
+from ..core.route import Router
 from ..mission import Mission
 from ..world import World
 from . import events as ev
@@ -74,6 +75,8 @@ class FlightContext:
     def __post_init__(self) -> None:
         self.running.set()
         self.fingerprint = fingerprint(self.world)
+        # every move flies round the boxes too tall for its layer (core.route), as offline
+        self.router = Router(self.world.graph, self.mission.flight.obstacle_clearance_m)
 
     def safety_plan(self) -> SafetyPlan:
         m = self.mission

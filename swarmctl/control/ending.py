@@ -6,7 +6,7 @@ from __future__ import annotations
 import asyncio
 import math
 
-from .commands import retrying
+from .commands import goto_point, retrying
 from .context import FlightContext
 from .decide.homing import Homing, HomingReport, homing_deadline_s
 from .link import Telemetry
@@ -28,7 +28,7 @@ async def return_all(fc: FlightContext) -> HomingReport:
         reachable = _reachable(fc)
         due = homing.due(fc.clock.now_s(), reachable)
         if due:
-            await asyncio.gather(*(retrying(fc, u, cmd, getattr(fc.links[u], cmd)) for u in due))
+            await asyncio.gather(*(send_home(fc, u, cmd) for u in due))
             homing.commanded(due, fc.clock.now_s())
         if not logged:
             fc.log_event("returning_all", uavs=sorted(homing.flew), command=cmd)
@@ -40,6 +40,33 @@ async def return_all(fc: FlightContext) -> HomingReport:
     report = Homing.report(list(fc.table), _reachable(fc), known)
     fc.log_event("home", landed=list(report.landed), not_landed=list(report.not_landed), lost=list(report.lost))
     return report
+
+
+async def send_home(fc: FlightContext, uav: str, cmd: str) -> str | None:
+    """Return (or land) now, unless the straight way home at its layer crosses a box too tall
+    for it: then first to the route's next waypoint (the homing loop asks again every resend,
+    and sends RTL once the way home is clear)."""
+    if cmd == "return_to_launch":
+        leg = next_leg_home(fc, uav)
+        if leg is not None:
+            return await goto_point(fc, uav, leg[0], leg[1], None)
+    return await retrying(fc, uav, cmd, getattr(fc.links[uav], cmd))
+
+
+def next_leg_home(fc: FlightContext, uav: str) -> tuple[float, float] | None:
+    tel, here = fc.telemetry(uav), fc.local(uav)
+    if tel is None or here is None or tel.home_lat_deg is None or tel.home_lon_deg is None:
+        return None
+    hx, hy, _ = fc.world.frame.to_local(tel.home_lat_deg, tel.home_lon_deg, fc.world.frame.alt_amsl_m)
+    try:
+        legs = fc.router.route((here[0], here[1]), (hx, hy), fc.table[uav].layer_alt_m)
+    except ValueError:
+        return None  # inside a box or walled in: PX4's own return is all there is
+    if len(legs) < 2:
+        return None
+    tol = fc.mission.flight.arrive_tolerance_m
+    nearest = next((p for p in legs[:-1] if math.hypot(p[0] - here[0], p[1] - here[1]) > tol), None)
+    return nearest
 
 
 def _reachable(fc: FlightContext) -> dict[str, Telemetry]:

@@ -23,7 +23,7 @@ from ..core.roles import UavState
 from ..core.rounds import RoundPlan
 from ..records import round_record
 from . import events as ev
-from .commands import bounded, goto, retrying
+from .commands import bounded, fly_route, retrying
 from .context import FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.verdicts import LINK_REASONS
@@ -221,7 +221,7 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
             while unset and waited_s < SPEED_SYNC_WALL_S:
                 await fc.clock.sleep_wall(0.01)
                 waited_s += 0.01
-            err = await goto(fc, u, n)
+            err = await fly_route(fc, u, n)
         except asyncio.CancelledError:  # the run was aborted: nobody is judged any more
             watch.pending.discard(u)
             raise

@@ -387,3 +387,21 @@ def test_every_goto_flies_its_layer_above_its_own_home_whatever_the_origin_says(
     assert cmds and ff.summary is not None and ff.summary.covered
     for c in cmds:
         assert abs(c["alt_amsl_m"] - home[c["uav"]] - layers[c["uav"]]) <= 0.1, c
+
+
+async def test_moves_fly_round_boxes_too_tall_for_the_layer_and_over_low_ones(tmp_path: Path) -> None:
+    tall = {"x_m": 6.0, "y_m": 6.0, "width_m": 8.0, "height_m": 8.0}  # no top: taller than every layer
+    m = mission(3, obstacles={"boxes": [tall]}, coverage={"beta": 1.0, "min_visits": 2})
+    ff = await run_fake(m, tmp_path)
+    assert ff.summary is not None and ff.summary.covered
+    routes = [r for r in ff.records("event") if r["kind"] == "route"]
+    assert routes, "some move had to go round the box"
+    for s in ff.records("sample"):
+        inside = 6.0 + 0.05 < s["x_m"] < 14.0 - 0.05 and 6.0 + 0.05 < s["y_m"] < 14.0 - 0.05
+        assert not inside, s
+    waypoint_gotos = [c for c in ff.records("command") if c["node"] is None]
+    assert len(waypoint_gotos) >= len(routes)
+    low = {**tall, "top_m": 3.0}  # 3 m + 2 m clearance is below the 6 m layer: flown over
+    m2 = mission(3, obstacles={"boxes": [low]}, coverage={"beta": 1.0, "min_visits": 2})
+    ff2 = await run_fake(m2, tmp_path / "low")
+    assert not [r for r in ff2.records("event") if r["kind"] == "route"]
