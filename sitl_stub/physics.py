@@ -138,16 +138,7 @@ class Kinematics:
             want_vx, want_vy = dx / dist * speed, dy / dist * speed
         else:
             want_vx = want_vy = 0.0
-        dvx, dvy = want_vx - s.vx_m_s, want_vy - s.vy_m_s
-        dv = math.hypot(dvx, dvy)
-        max_dv = lim.xy_accel_m_s2 * dt
-        if dv > max_dv:
-            dvx, dvy = dvx / dv * max_dv, dvy / dv * max_dv
-        s.ax_m_s2, s.ay_m_s2 = dvx / dt, dvy / dt
-        s.vx_m_s += dvx
-        s.vy_m_s += dvy
-        s.x_m += s.vx_m_s * dt
-        s.y_m += s.vy_m_s * dt
+        _accelerate_xy(s, want_vx, want_vy, lim.xy_accel_m_s2, dt)
         if dist <= _SNAP_M and math.hypot(s.vx_m_s, s.vy_m_s) < 1e-3:
             s.x_m, s.y_m, s.vx_m_s, s.vy_m_s = sp.x_m, sp.y_m, 0.0, 0.0
         # Vertical.
@@ -178,16 +169,7 @@ class Kinematics:
         want_vz = max(-lim.down_speed_m_s, min(lim.up_speed_m_s, want_vz))
         if s.on_ground and want_vz <= 0.0:
             want_vx = want_vy = want_vz = 0.0  # on the ground it cannot slide or sink
-        dvx, dvy = want_vx - s.vx_m_s, want_vy - s.vy_m_s
-        dv = math.hypot(dvx, dvy)
-        max_dv = lim.xy_accel_m_s2 * dt
-        if dv > max_dv:
-            dvx, dvy = dvx / dv * max_dv, dvy / dv * max_dv
-        s.ax_m_s2, s.ay_m_s2 = dvx / dt, dvy / dt
-        s.vx_m_s += dvx
-        s.vy_m_s += dvy
-        s.x_m += s.vx_m_s * dt
-        s.y_m += s.vy_m_s * dt
+        _accelerate_xy(s, want_vx, want_vy, lim.xy_accel_m_s2, dt)
         dvz = want_vz - s.vz_m_s
         max_dvz = (lim.up_accel_m_s2 if dvz > 0 else lim.down_accel_m_s2) * dt
         s.vz_m_s += max(-max_dvz, min(max_dvz, dvz))
@@ -219,3 +201,18 @@ class Kinematics:
         fwd = s.ay_m_s2 * math.cos(s.yaw_rad) + s.ax_m_s2 * math.sin(s.yaw_rad)
         right = -s.ay_m_s2 * math.sin(s.yaw_rad) + s.ax_m_s2 * math.cos(s.yaw_rad)
         return math.atan2(right, GRAVITY_M_S2), -math.atan2(fwd, GRAVITY_M_S2)
+
+
+def _accelerate_xy(s: KinematicState, want_vx: float, want_vy: float, accel_m_s2: float, dt: float) -> None:
+    """Move the horizontal velocity towards (want_vx, want_vy) by at most accel_m_s2 * dt, then
+    the position by the new velocity (the acceleration limit PX4's planner keeps)."""
+    dvx, dvy = want_vx - s.vx_m_s, want_vy - s.vy_m_s
+    dv = math.hypot(dvx, dvy)
+    max_dv = accel_m_s2 * dt
+    if dv > max_dv:
+        dvx, dvy = dvx / dv * max_dv, dvy / dv * max_dv
+    s.ax_m_s2, s.ay_m_s2 = dvx / dt, dvy / dt
+    s.vx_m_s += dvx
+    s.vy_m_s += dvy
+    s.x_m += s.vx_m_s * dt
+    s.y_m += s.vy_m_s * dt
