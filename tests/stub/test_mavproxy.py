@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import asyncio
 import re
-import shutil
 import sys
 import time
 from collections.abc import Callable
@@ -35,9 +34,7 @@ MISSION = [
 
 
 def _mavproxy_command() -> list[str]:
-    script = shutil.which("mavproxy.py")
-    if script is not None:
-        return [sys.executable, script]
+    # The MAVProxy of this interpreter (a `mavproxy.py` on PATH may belong to another one).
     return [sys.executable, "-m", "MAVProxy.mavproxy"]
 
 
