@@ -118,7 +118,8 @@ def check_log(path: Path, mission: Mission) -> list[dict[str, Any]]:
             assert math.isfinite(c[key]), c
         assert x0 - margin <= c["x_m"] <= x1 + margin and y0 - margin <= c["y_m"] <= y1 + margin, c
         assert 0 < c["alt_m"] <= mission.flight.max_altitude_m, c
-        assert c["node"] in nodes and nodes[c["node"]] == (c["x_m"], c["y_m"]), c
+        # a node's goto goes to that node; a waypoint's (node null) goes round a tall box
+        assert c["node"] is None or (c["node"] in nodes and nodes[c["node"]] == (c["x_m"], c["y_m"])), c
         # the lat/lon sent really is that point: independent flat-earth check, good to 1 cm at 100 m
         o = header["origin"]  # the frame the flight used (for `origin: auto`, from the homes)
         if not mission.origin.auto:
