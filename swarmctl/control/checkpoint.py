@@ -199,7 +199,7 @@ def _semantic_problems(ck: _Checkpoint, world: World) -> list[str]:
             node(f"planner.counts.recent[{i}]", v)
     try:
         np.random.default_rng().bit_generator.state = p.rng
-    except (TypeError, ValueError, KeyError) as exc:
+    except (TypeError, ValueError, KeyError, OverflowError) as exc:
         out.append(f"planner.rng: not a generator state of this numpy ({exc})")
     for i, d in enumerate(p.pending):
         try:

@@ -23,11 +23,12 @@ from ..core.roles import UavState
 from ..core.rounds import RoundPlan
 from ..records import round_record
 from . import events as ev
-from .commands import bounded, fly_route, retrying
+from .commands import bounded, fly_route
 from .context import FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.verdicts import LINK_REASONS
 from .decide.watch import Observation, RoundWatch
+from .ending import send_home
 
 __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "POLL_WALL_S", "TRANSITION",
            "ACC_HOR_M_S2"]
@@ -255,7 +256,7 @@ async def send_leavers_home(fc: FlightContext) -> None:
     for uav in leavers:
         link = fc.links.get(uav)
         if link is not None:
-            await retrying(fc, uav, "return_to_launch", link.return_to_launch)
+            await send_home(fc, uav, "return_to_launch")  # round a tall box first, if one is in the way
             fc.log_event("returning", uav=uav)
 
 

@@ -12,9 +12,11 @@ from collections.abc import Callable
 
 from .commands import bounded
 from .context import FlightContext
+from .decide.homing import RESEND_WALL_S
 from .decide.placement import Home, check_placement
 from .decide.requests import Request
-from .decide.supervise import BringBack, Post, supervise
+from .decide.supervise import BringBack, GoHome, Post, supervise
+from .ending import send_home
 from .link import Hub, UavLink
 from .preflight import take_off
 
@@ -26,6 +28,7 @@ SAMPLE_MISSION_S = 0.5  # 2 Hz of mission time (and at least every 0.5 s of wall
 
 async def supervise_uav(fc: FlightContext, uav: str, hub: Hub, attach: Callable[[str, UavLink], None]) -> None:
     f = fc.mission.flight
+    sent_home_wall_s = -1e18
     while not fc.finishing:
         await fc.clock.sleep_wall(SUPERVISE_WALL_S)
         link = fc.links.get(uav)
@@ -41,6 +44,10 @@ async def supervise_uav(fc: FlightContext, uav: str, hub: Hub, attach: Callable[
                            standing_down=fc.standing_down())
         if isinstance(action, Post):
             post(fc, Request(uav, action.kind, action.reason, "supervisor"))
+        elif isinstance(action, GoHome):
+            if fc.clock.wall_s() - sent_home_wall_s >= RESEND_WALL_S:  # not on every look
+                sent_home_wall_s = fc.clock.wall_s()
+                await send_home(fc, uav, "return_to_launch")
         elif isinstance(action, BringBack):
             await bring_back(fc, uav, link, action)
 

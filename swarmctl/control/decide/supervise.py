@@ -16,7 +16,7 @@ from ...core.roles import UavState
 from ..link import Telemetry
 from .table import UavRow
 
-__all__ = ["Idle", "Post", "BringBack", "SupervisorAction", "supervise", "HOMING_MODES"]
+__all__ = ["Idle", "Post", "GoHome", "BringBack", "SupervisorAction", "supervise", "HOMING_MODES"]
 
 HOMING_MODES = ("return_to_launch", "land")
 
@@ -33,6 +33,12 @@ class Post:
 
 
 @dataclass(frozen=True)
+class GoHome:
+    """A planned leaver (or released UAV) in the air and not returning: (re)send it home (the
+    way home may lead round a tall box, one waypoint at a time)."""
+
+
+@dataclass(frozen=True)
 class BringBack:
     """Hold (in the air) or take off (on the ground), then post a rejoin with `reason`."""
 
@@ -40,7 +46,7 @@ class BringBack:
     reason: str
 
 
-SupervisorAction = Idle | Post | BringBack
+SupervisorAction = Idle | Post | GoHome | BringBack
 
 
 def supervise(role: UavState, row: UavRow, tel: Telemetry, verdict: str | None, now_s: float, *,
@@ -56,6 +62,8 @@ def supervise(role: UavState, row: UavRow, tel: Telemetry, verdict: str | None, 
         return Idle()
     if verdict is not None:
         return Idle("no usable link")
+    if role is UavState.LEFT and tel.in_air and tel.flight_mode not in HOMING_MODES and not standing_down:
+        return GoHome()
     if row.released:
         return Idle("released")
     if standing_down:
@@ -63,7 +71,7 @@ def supervise(role: UavState, row: UavRow, tel: Telemetry, verdict: str | None, 
     if now_s < row.rejoin_after_s:
         return Idle("cooling down")
     if tel.in_air:
-        if tel.flight_mode in HOMING_MODES and role is UavState.LEFT:
+        if role is UavState.LEFT:
             return Idle("a planned return is landing")  # let it land before it flies again
         if battery is not None and battery < leave_percent:
             # back in reach but too low to go on: a planned leave sends it home

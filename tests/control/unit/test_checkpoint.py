@@ -203,7 +203,10 @@ def good_checkpoint(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     return asyncio.run(written(tmp_path_factory.mktemp("ck")))[1]
 
 
-@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+# derandomised: CI runs the same 150 mutations every time (a new find must not turn CI red at
+# random); widen it locally with HYPOTHESIS settings or more examples when hunting
+@settings(max_examples=150, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.data())
 def test_a_mutated_checkpoint_loads_or_is_refused_with_a_checkpoint_error(
         good_checkpoint: dict[str, Any], tmp_path: Path, data: st.DataObject) -> None:

@@ -16,7 +16,7 @@ from swarmctl.control.decide.requests import (
     apply_request,
     timer_requests,
 )
-from swarmctl.control.decide.supervise import BringBack, Idle, Post, supervise
+from swarmctl.control.decide.supervise import BringBack, GoHome, Idle, Post, supervise
 from swarmctl.control.decide.table import IllegalTransition, UavRow, UavTable
 from swarmctl.control.decide.verdicts import ProgressWatch, arrived, at_layer
 from swarmctl.control.decide.watch import Observation, RoundWatch
@@ -150,7 +150,10 @@ def test_supervisor_brings_back_only_fit_uavs() -> None:
     assert isinstance(sup(L, homing), Idle)  # a planned return lands first
     low_air = Telemetry(**{**FLYING.__dict__, "battery_percent": 20.0})
     assert sup(M, low_air) == Post("leave", "battery 20% after being missing")
-    assert isinstance(sup(L, low_air), Idle)
+    # a leaver (or released UAV) in the air and not returning, e.g. at a waypoint round a tall
+    # box, is sent on home; not while the run's own homing is in charge
+    assert sup(L, low_air) == GoHome() and sup(L, FLYING, row=UavRow("a", 1, 0, 6.0, released=True)) == GoHome()
+    assert isinstance(sup(L, low_air, standing_down=True), Idle)
     charging = Telemetry(**{**GROUND.__dict__, "battery_percent": 70.0})
     assert isinstance(sup(L, charging), Idle)
     unhealthy = Telemetry(**{**GROUND.__dict__, "health_ok": False})

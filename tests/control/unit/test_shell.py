@@ -4,6 +4,7 @@ twin over real MAVSDK and the sitl_stub in tests/control/test_flight.py / test_f
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -405,3 +406,22 @@ async def test_moves_fly_round_boxes_too_tall_for_the_layer_and_over_low_ones(tm
     m2 = mission(3, obstacles={"boxes": [low]}, coverage={"beta": 1.0, "min_visits": 2})
     ff2 = await run_fake(m2, tmp_path / "low")
     assert not [r for r in ff2.records("event") if r["kind"] == "route"]
+
+
+async def test_a_leaver_flies_home_round_a_tall_box_not_through_it(tmp_path: Path) -> None:
+    tall = {"x_m": 6.0, "y_m": 0.5, "width_m": 8.0, "height_m": 13.0}  # a wall east of the homes
+
+    async def script(ff: FakeFlight) -> None:
+        await ff.until(lambda: (p := ff.swarm._fc.local("uav2")) is not None and p[0] > 15.0 and p[2] > 5.0)
+        ff.link("uav2").battery_percent = 20.0  # beyond the wall: it must go round to get home
+        await ff.until(lambda: ff.swarm.planner.states["uav2"].value == "left")
+        await ff.until(lambda: not ff.link("uav2").truth().armed)
+
+    m = mission(3, obstacles={"boxes": [tall]}, coverage={"beta": 1.0, "min_visits": 3})
+    ff = await run_fake(m, tmp_path, script)
+    body = ff.link("uav2").truth()
+    assert math.hypot(body.x_m - body.home_xy[0], body.y_m - body.home_xy[1]) < 0.5  # home, not elsewhere
+    left_t = next(r["t_s"] for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left")
+    for s in ff.records("sample"):
+        if s["uav"] == "uav2" and s["t_s"] >= left_t:
+            assert not (6.05 < s["x_m"] < 13.95 and 0.55 < s["y_m"] < 13.45), s
