@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Awaitable, Callable
 
+from ..core.roles import UavState
 from .context import FlightContext
 from .link import LinkError
 
@@ -58,21 +59,27 @@ async def fly_route(fc: FlightContext, uav: str, node: int) -> str | None:
             fc.log_event("route_failed", uav=uav, node=node, reason=str(exc))
     if legs:
         fc.log_event("route", uav=uav, node=node, waypoints=[[round(a, 2), round(b, 2)] for a, b in legs])
-    tol = fc.mission.flight.arrive_tolerance_m
+    f = fc.mission.flight
     for wx, wy in legs:
         err = await goto_point(fc, uav, wx, wy, None)
         if err is not None:
             return err
-        while not fc.standing_down():
+        deadline_s = fc.now_s() + f.round_timeout_s
+        while True:
             p = fc.local(uav)
-            if p is not None and math.hypot(p[0] - wx, p[1] - wy) <= tol:
+            if p is not None and math.hypot(p[0] - wx, p[1] - wy) <= f.arrive_tolerance_m:
                 break
-            if fc.verdict(uav) is not None or fc.table[uav].requested == "missing":
-                return None  # lost on the way: the round's watch and the supervisor take it from here
+            if fc.standing_down() or fc.now_s() > deadline_s or not _in_pool(fc, uav) \
+                    or fc.verdict(uav) is not None or fc.table[uav].requested == "missing":
+                # lost, stuck (the round's watch takes it out), over time or the run ends: the
+                # watch and the supervisor take it from here; it must not hold up the round
+                return None
             await fc.clock.sleep_wall(0.1)
-        if fc.standing_down():
-            return None
     return await goto_point(fc, uav, x, y, node)
+
+
+def _in_pool(fc: FlightContext, uav: str) -> bool:
+    return fc.planner.states[uav] in (UavState.ACTIVE, UavState.BUSY)
 
 
 async def goto_point(fc: FlightContext, uav: str, x: float, y: float, node: int | None) -> str | None:

@@ -425,3 +425,22 @@ async def test_a_leaver_flies_home_round_a_tall_box_not_through_it(tmp_path: Pat
     for s in ff.records("sample"):
         if s["uav"] == "uav2" and s["t_s"] >= left_t:
             assert not (6.05 < s["x_m"] < 13.95 and 0.55 < s["y_m"] < 13.45), s
+
+
+async def test_a_uav_frozen_on_its_way_round_a_box_does_not_hold_up_the_round(tmp_path: Path) -> None:
+    tall = {"x_m": 6.0, "y_m": 6.0, "width_m": 8.0, "height_m": 8.0}
+
+    async def script(ff: FakeFlight) -> None:
+        await ff.until(lambda: any(r["kind"] == "route" for r in ff.records("event")))
+        routed = next(r["uav"] for r in ff.records("event") if r["kind"] == "route")
+        ff.link(routed).frozen = True  # stops between waypoints, link fine
+        await ff.until(lambda: ff.swarm.planner.states[routed].value == "missing")
+        n = sum(isinstance(e, ev.RoundCompleted) for e in ff.seen)
+        await ff.rounds_done(n + 2)  # the rounds go on without it
+        ff.swarm.abort()
+
+    m = mission(4, obstacles={"boxes": [tall]}, coverage={"beta": 1.0, "min_visits": 5})
+    ff = await run_fake(m, tmp_path, script)
+    stuck = [r for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "missing"]
+    assert stuck and stuck[0]["reason"] == "no progress"
+    assert ff.summary is not None and ff.summary.reason == "aborted"
