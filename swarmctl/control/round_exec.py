@@ -9,7 +9,8 @@ Transitions (`core/transition.py`): each relay hop stays with the UAV that held 
 moves are flown in the certified stages of `plan_transition`, every mover of a stage at the
 speed that makes all of them arrive together (set before its goto, cruise speed set back after
 the round). `TRANSITION = "legacy"` flies the planner's assignment, everyone at cruise speed at
-once (the behaviour before issue #9; the bench compares the two).
+once (the behaviour before issue #9; the bench compares the two). Each goto follows
+`commands.fly_route`: round the boxes too tall for the UAV's layer, waypoint by waypoint.
 """
 
 from __future__ import annotations
