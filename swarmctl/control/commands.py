@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 from collections.abc import Awaitable, Callable
 
-from ..core.roles import UavState
 from .context import FlightContext
 from .link import LinkError
 
@@ -69,17 +68,13 @@ async def fly_route(fc: FlightContext, uav: str, node: int) -> str | None:
             p = fc.local(uav)
             if p is not None and math.hypot(p[0] - wx, p[1] - wy) <= f.arrive_tolerance_m:
                 break
-            if fc.standing_down() or fc.now_s() > deadline_s or not _in_pool(fc, uav) \
+            if fc.standing_down() or fc.now_s() > deadline_s or not fc.in_pool(uav) \
                     or fc.verdict(uav) is not None or fc.table[uav].requested == "missing":
                 # lost, stuck (the round's watch takes it out), over time or the run ends: the
                 # watch and the supervisor take it from here; it must not hold up the round
                 return None
             await fc.clock.sleep_wall(0.1)
     return await goto_point(fc, uav, x, y, node)
-
-
-def _in_pool(fc: FlightContext, uav: str) -> bool:
-    return fc.planner.states[uav] in (UavState.ACTIVE, UavState.BUSY)
 
 
 async def goto_point(fc: FlightContext, uav: str, x: float, y: float, node: int | None) -> str | None:

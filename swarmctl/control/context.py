@@ -38,7 +38,7 @@ from .geofence import Geofence
 from .link import Telemetry, UavLink
 from .recorder import Recorder
 
-__all__ = ["FlightContext", "REQUEST_QUEUE_SIZE", "height_above_home_m"]
+__all__ = ["FlightContext", "REQUEST_QUEUE_SIZE", "POLL_WALL_S", "height_above_home_m"]
 
 
 def height_above_home_m(tel: Telemetry) -> float | None:
@@ -50,6 +50,7 @@ def height_above_home_m(tel: Telemetry) -> float | None:
     return None
 
 REQUEST_QUEUE_SIZE = 256
+POLL_WALL_S = 0.1  # how often the shell's loops look at telemetry again (wall seconds)
 
 
 @dataclass
@@ -123,9 +124,11 @@ class FlightContext:
         here = self.local(uav)
         return None if here is None else [round(v, 3) for v in here]
 
+    def in_pool(self, uav: str) -> bool:
+        return self.planner.states[uav] in (UavState.ACTIVE, UavState.BUSY)
+
     def flying_links(self) -> dict[str, UavLink]:
-        return {u: link for u, link in self.links.items()
-                if self.planner.states[u] in (UavState.ACTIVE, UavState.BUSY)}
+        return {u: link for u, link in self.links.items() if self.in_pool(u)}
 
     def standing_down(self) -> bool:
         return self.finishing or self.abort.is_set()

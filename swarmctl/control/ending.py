@@ -7,13 +7,12 @@ import asyncio
 import math
 
 from .commands import goto_point, retrying
-from .context import FlightContext
+from .context import POLL_WALL_S, FlightContext
 from .decide.homing import Homing, HomingReport, homing_deadline_s
 from .link import Telemetry
 
-__all__ = ["return_all", "POLL_WALL_S"]
+__all__ = ["return_all"]
 
-POLL_WALL_S = 0.1
 
 
 async def return_all(fc: FlightContext) -> HomingReport:

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Coroutine
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from ..geo import LocalFrame
@@ -95,11 +95,11 @@ class FakeLink:
     def telemetry(self) -> Telemetry:
         now = self.clock.now_s()
         if not self._connected:
-            return _replace(self._last, connected=False, connected_t_s=self._connected_t_s)
+            return replace(self._last, connected=False, connected_t_s=self._connected_t_s)
         self._advance()
         snap = self._snapshot(now)
         if not self.gps_ok:
-            snap = _replace(snap, lat_deg=self._last.lat_deg, lon_deg=self._last.lon_deg,
+            snap = replace(snap, lat_deg=self._last.lat_deg, lon_deg=self._last.lon_deg,
                             alt_amsl_m=self._last.alt_amsl_m, rel_alt_m=self._last.rel_alt_m,
                             position_t_s=self._last.position_t_s)
         self._last = snap
@@ -258,12 +258,6 @@ class FakeLink:
             return dt - t_needed
         b.h_m += math.copysign(CLIMB_M_S * dt, h_m - b.h_m)
         return 0.0
-
-
-def _replace(tel: Telemetry, **fields: Any) -> Telemetry:
-    from dataclasses import replace
-
-    return replace(tel, **fields)
 
 
 class FakeHub:

@@ -13,15 +13,14 @@ from dataclasses import replace
 from functools import partial
 
 from .commands import bounded
-from .context import FlightContext
-from .decide.placement import Home, check_placement, frame_for_homes
+from .context import POLL_WALL_S, FlightContext
+from .decide.placement import check_placement, frame_for_homes, home_of
 from .decide.safety import readback_problems
 from .decide.verdicts import at_layer
-from .link import LinkError, SetupError, Telemetry
+from .link import LinkError, SetupError
 
-__all__ = ["place", "preflight", "take_off", "apply_safety", "POLL_WALL_S"]
+__all__ = ["place", "preflight", "take_off", "apply_safety"]
 
-POLL_WALL_S = 0.1
 _log = logging.getLogger(__name__)
 
 
@@ -35,7 +34,7 @@ async def place(fc: FlightContext) -> str | None:
         if fc.clock.wall_s() > deadline:
             break
         await fc.clock.sleep_wall(POLL_WALL_S)
-    known = [_home(u, link.telemetry()) for u, link in fc.links.items() if link.telemetry().home_lat_deg is not None]
+    known = [h for u, link in fc.links.items() if (h := home_of(u, link.telemetry())) is not None]
     unknown = sorted(set(fc.links) - {h.uav for h in known})
     if unknown:
         raise SetupError([f"{u}: no home position (HOME_POSITION) within {f.connect_timeout_s} s: without "
@@ -53,11 +52,6 @@ async def place(fc: FlightContext) -> str | None:
     if report.spread_problem is not None:
         _log.warning("%s", report.spread_problem)
     return report.spread_problem
-
-
-def _home(uav: str, t: Telemetry) -> Home:
-    assert t.home_lat_deg is not None and t.home_lon_deg is not None and t.home_alt_amsl_m is not None
-    return Home(uav, t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m)
 
 
 async def apply_safety(fc: FlightContext, uav: str) -> str | None:

@@ -25,16 +25,15 @@ from ..core.rounds import RoundPlan
 from ..records import round_record
 from . import events as ev
 from .commands import bounded, fly_route
-from .context import FlightContext
+from .context import POLL_WALL_S, FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.verdicts import LINK_REASONS
 from .decide.watch import Observation, RoundWatch
 from .ending import send_home
 
-__all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "POLL_WALL_S", "TRANSITION",
+__all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "TRANSITION",
            "ACC_HOR_M_S2"]
 
-POLL_WALL_S = 0.1
 TRANSITION: Literal["chain", "legacy"] = "chain"
 SPEED_SYNC_WALL_S = 0.5
 ACC_HOR_M_S2 = 3.0  # PX4's MPC_ACC_HOR default (and the stub's): the speed-up/brake time of a move

@@ -13,7 +13,7 @@ from collections.abc import Callable
 from .commands import bounded
 from .context import FlightContext
 from .decide.homing import RESEND_WALL_S
-from .decide.placement import Home, check_placement
+from .decide.placement import check_placement, home_of
 from .decide.requests import Request
 from .decide.supervise import BringBack, GoHome, Post, supervise
 from .ending import send_home
@@ -60,11 +60,11 @@ def post(fc: FlightContext, req: Request) -> None:
 
 def placement_problem(fc: FlightContext, uav: str) -> str | None:
     """A UAV that appears (or comes back) must stand, or have taken off, near the base too."""
-    t = fc.telemetry(uav)
-    if t is None or t.home_lat_deg is None or t.home_lon_deg is None or t.home_alt_amsl_m is None:
+    home = home_of(uav, fc.telemetry(uav))
+    if home is None:
         return "no home position yet"
     m = fc.mission
-    report = check_placement([Home(uav, t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m)], fc.world.frame,
+    report = check_placement([home], fc.world.frame,
                              (m.base.x_m, m.base.y_m), launch_radius_m=m.flight.launch_radius_m,
                              home_spread_m=m.flight.home_spread_m)
     return report.refused[0] if report.refused else None

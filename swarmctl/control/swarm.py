@@ -123,7 +123,6 @@ class Swarm:
             Geofence.for_mission(m), Recorder(log_path, checkpoint_path, self._records_lost),
             EventBus(lambda: self.now_s()),
         )
-        self._ckpt_path = checkpoint_path
         self._tg: asyncio.TaskGroup | None = None
         self._background: list[asyncio.Task[None]] = []
         self._hub: Hub | None = None
@@ -225,9 +224,10 @@ class Swarm:
     def _load_state(self) -> None:
         if not self._resume:
             return
-        if self._ckpt_path is None:
+        path = self._fc.recorder.checkpoint_path
+        if path is None:
             raise ValueError("--resume needs --checkpoint FILE")
-        state = load_checkpoint(self._ckpt_path, self.world)  # checked whole: restoring cannot fail
+        state = load_checkpoint(path, self.world)  # checked whole: restoring cannot fail
         self.planner.restore(state["planner"])
         self._fc.t0_s = float(state["t_s"])
         for uid, until in state["tasks"].items():

@@ -14,8 +14,9 @@ import math
 from dataclasses import dataclass
 
 from ...geo import LocalFrame
+from ..link import Telemetry
 
-__all__ = ["Home", "PlacementReport", "frame_for_homes", "check_placement"]
+__all__ = ["Home", "PlacementReport", "home_of", "frame_for_homes", "check_placement"]
 
 
 @dataclass(frozen=True)
@@ -24,6 +25,13 @@ class Home:
     lat_deg: float
     lon_deg: float
     alt_amsl_m: float
+
+
+def home_of(uav: str, tel: Telemetry | None) -> Home | None:
+    """The UAV's home as its telemetry reports it (HOME_POSITION), or None before it has one."""
+    if tel is None or tel.home_lat_deg is None or tel.home_lon_deg is None or tel.home_alt_amsl_m is None:
+        return None
+    return Home(uav, tel.home_lat_deg, tel.home_lon_deg, tel.home_alt_amsl_m)
 
 
 @dataclass(frozen=True)
