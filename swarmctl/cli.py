@@ -90,6 +90,10 @@ def _parser() -> argparse.ArgumentParser:
     t = sub.add_parser("sitl", help="run the bundled sitl_stub: one vehicle per mission UAV, at the base")
     t.add_argument("mission")
     t.add_argument("--speed-factor", type=float)
+
+    from .bench import add_parser as add_bench_parser
+
+    add_bench_parser(sub)
     return p
 
 
@@ -151,7 +155,13 @@ def cmd_sitl(args: argparse.Namespace) -> int:
     return sitl_from_cli(args)
 
 
-COMMANDS = {"validate": cmd_validate, "simulate": cmd_simulate, "run": cmd_run, "sitl": cmd_sitl}
+def cmd_bench(args: argparse.Namespace) -> int:
+    from .bench import run
+
+    return run(args)
+
+
+COMMANDS = {"validate": cmd_validate, "simulate": cmd_simulate, "run": cmd_run, "sitl": cmd_sitl, "bench": cmd_bench}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
