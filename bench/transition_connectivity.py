@@ -2,6 +2,7 @@
 transitions, flown with the real controller and mavsdk against the bundled sitl_stub.
 
     python3 bench/transition_connectivity.py [--rounds 8] [--speed-factor 10] [--missions demo.yaml paper_70x70.yaml]
+        [--link-models horizontal 3d]
 
 For each mission and variant it flies a fixed number of rounds (then everyone lands) and reads
 the flight log alone: every 2 Hz `sample` time between a round's `t_s` and its `arrived_t_s` is
@@ -52,10 +53,13 @@ def free_udp_ports(count: int) -> list[int]:
             s.close()
 
 
-def load(name: str) -> Mission:
-    """A bundled mission on fresh loopback ports (so the bench runs beside anything else)."""
+def load(name: str, link_model: str | None = None) -> Mission:
+    """A bundled mission on fresh loopback ports (so the bench runs beside anything else),
+    optionally with another `comm.link_model`."""
     path = ROOT / "missions" / name
     data = yaml.safe_load(path.read_text())
+    if link_model is not None:
+        data["comm"]["link_model"] = link_model
     ports = free_udp_ports(len(data["uavs"]))
     for u, p in zip(data["uavs"], ports, strict=True):
         u["url"] = f"udpin://127.0.0.1:{p}"
@@ -82,8 +86,8 @@ def analyse(recs: list[dict[str, Any]]) -> dict[str, Any]:
     header = recs[0]
     nodes = {i: (x, y) for i, x, y in header["nodes"]}
     bx, by = nodes[header["base"]]
-    base = (bx, by, 0.0)
-    range_m = float(header["range_m"])
+    base = (bx, by, float(header.get("base_antenna_m", 0.0)))
+    range_m = float(header.get("radio_range_m", header["range_m"]))  # the radio's, not the planner's
     samples: dict[float, dict[str, Point]] = defaultdict(dict)
     for r in recs:
         if r["type"] == "sample":
@@ -133,18 +137,22 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--speed-factor", type=float, default=10.0)
     ap.add_argument("--missions", nargs="+", default=["paper_70x70.yaml", "demo.yaml"])
+    ap.add_argument("--link-models", nargs="+", choices=["horizontal", "3d"], default=None,
+                    help="fly each mission once per comm.link_model (default: the mission's own)")
     ap.add_argument("--keep-logs", type=Path, default=None, help="write the flight logs into this directory")
     args = ap.parse_args()
     out_dir = args.keep_logs or Path(tempfile.mkdtemp(prefix="transition-"))
     out_dir.mkdir(parents=True, exist_ok=True)
     report: dict[str, dict[str, Any]] = {}
-    for name in args.missions:
+    cases = [(n, lm) for n in args.missions for lm in (args.link_models or [None])]
+    for mission_name, link_model in cases:
+        name = mission_name if link_model is None else f"{mission_name}:{link_model}"
         for variant in ("old", "new"):
-            log = out_dir / f"{Path(name).stem}-{variant}.jsonl"
-            recs = asyncio.run(fly(load(name), variant, args.rounds, args.speed_factor, log))
+            log = out_dir / f"{Path(mission_name).stem}-{link_model or 'own'}-{variant}.jsonl"
+            recs = asyncio.run(fly(load(mission_name, link_model), variant, args.rounds, args.speed_factor, log))
             report[f"{name} {variant}"] = a = analyse(recs)
             s = a["min_separation_m"]
-            print(f"{name:18} {variant}: rounds {a['rounds']}, transition samples {a['samples']}, "
+            print(f"{name:24} {variant}: rounds {a['rounds']}, transition samples {a['samples']}, "
                   f"connected 3D {a['connected_3d']:.3f}, horizontal {a['connected_2d']:.3f}, "
                   f"min link_margin_m {a['min_link_margin_m']}, rules {a['rules']}, min separation "
                   f"{s['all']:.2f} m (take-off {s['takeoff']:.2f}, rounds {s['rounds']:.2f}, "
@@ -153,7 +161,7 @@ def main() -> None:
         old, new = report[f"{name} old"], report[f"{name} new"]
         for key in ("connected_3d", "connected_2d"):
             ratio = new[key] / old[key] if old[key] else math.inf
-            print(f"{name:18} {key}: old {old[key]:.3f}  new {new[key]:.3f}  new/old {ratio:.2f}")
+            print(f"{name:24} {key}: old {old[key]:.3f}  new {new[key]:.3f}  new/old {ratio:.2f}")
     print(f"logs in {out_dir}")
 
 

@@ -16,10 +16,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
-from urllib.parse import urlsplit
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .field_checks import read_signing_key, signing_key_problem, url_port
+from .link_reach import Radios, planning_range_m, vertical_gap_m
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
 from .schema_errors import allowed_for, clean_message
 from .yamlsafe import MAX_FILE_BYTES, load_yaml
@@ -37,6 +38,9 @@ __all__ = [
     "parse_located",
     "parse_mission",
     "read_mission_text",
+    "radios",
+    "read_signing_key",  # re-exported: it lives in field_checks
+    "signing_key_problem",
 ]
 
 # Every number has a physical range, tight enough that nothing computed from a valid mission can
@@ -172,6 +176,11 @@ class Comm(_Model):
     penalty_radius_m: NonNegLength = 3.0
     # what "obstacles within penalty_radius_m of the link" is measured from
     penalty_reference: Literal["segment", "midpoint"] = "segment"
+    # horizontal: links as the chapter draws them, on the map plane (its reproduction needs it);
+    # 3d: every planned link holds between the radios' real positions, layers and base antenna
+    # included (see planning_range_m)
+    link_model: Literal["horizontal", "3d"] = "horizontal"
+    base_antenna_m: Annotated[float, _f(ge=0, le=1_000.0)] = 0.0  # above the launch ground
 
 
 class Coverage(_Model):
@@ -320,7 +329,7 @@ def _cross_checks(m: Mission) -> list[Problem]:
         sysids.setdefault(u.sysid, u.id)
     ports: dict[int, str] = {}
     for i, u in enumerate(m.uavs):
-        port, wrong = _url_port(u.url)
+        port, wrong = url_port(u.url)
         if wrong:
             problems.append((("uavs", i, "url"), wrong))
         elif port is not None and u.url.startswith(("udpin://", "udp://")):
@@ -365,47 +374,20 @@ def _cross_checks(m: Mission) -> list[Problem]:
              f"the top altitude layer is {top} m, above max_altitude_m {m.flight.max_altitude_m} "
              "(raise max_altitude_m or lower altitude_m / layer_spacing_m)")
         )
+    if m.comm.link_model == "3d":
+        gap, reach = vertical_gap_m(radios(m)), planning_range_m(radios(m))
+        if reach < m.grid.spacing_m:
+            problems.append(
+                (("comm", "range_m"),
+                 f"with link_model 3d a range of {m.comm.range_m} m leaves {reach:.1f} m of horizontal reach "
+                 f"between radios {gap:g} m apart in height (the base antenna and the farthest layer), less than the "
+                 f"grid spacing {m.grid.spacing_m} m (raise range_m, bring base_antenna_m nearer the layers, "
+                 "or lower flight.altitude_m / layer_spacing_m)"))
     if m.safety.signing_key_file is not None:
         why = signing_key_problem(m.safety.signing_key_file)
         if why is not None:
             problems.append((("safety", "signing_key_file"), why))
     return problems
-
-
-def read_signing_key(path: str) -> bytes:
-    """The 32-byte key in a key file (64 hex digits, surrounding white space ignored)."""
-    with open(path, encoding="ascii") as f:
-        text = f.read(200)
-    key = bytes.fromhex(text.strip())
-    if len(key) != 32:
-        raise ValueError(f"{len(key)} bytes")
-    return key
-
-
-def signing_key_problem(path: str) -> str | None:
-    try:
-        read_signing_key(path)
-    except OSError as exc:
-        return f"cannot read {path}: {exc.strerror} (a readable file with the key as 64 hex digits)"
-    except (ValueError, UnicodeDecodeError) as exc:
-        return f"{path} holds no 32-byte key ({exc}; write the key as 64 hex digits)"
-    return None
-
-
-def _url_port(url: str) -> tuple[int | None, str | None]:
-    """(port, None) of a network URL, (None, None) for serial, (None, problem) when the flight
-    could not open it: the link and the port census read it with urlsplit, which raises."""
-    if url.startswith("serial://"):
-        return None, None
-    try:
-        parts = urlsplit(url)
-        port = parts.port
-    except ValueError:
-        text = url.rpartition(":")[2]
-        return None, f"{url!r} has no valid port {text!r} (scheme://host:port, port 1..65535)"
-    if port is None or not 1 <= port <= 65535:
-        return None, f"{url!r} has no port (scheme://host:port, port 1..65535)"
-    return port, None
 
 
 def _inside(area: Area, xy_m: Sequence[tuple[float, float]]) -> list[bool]:
@@ -463,6 +445,11 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
 
     The map is not built here; `world.parse_world` also checks that it can be."""
     return parse_located(text, file).mission
+
+
+def radios(m: Mission) -> Radios:
+    c, f = m.comm, m.flight
+    return Radios(c.range_m, c.link_model, c.base_antenna_m, f.altitude_m, f.layer_spacing_m, len(m.uavs))
 
 
 def read_mission_text(path: str | Path) -> str:

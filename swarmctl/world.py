@@ -19,7 +19,8 @@ from .core.geometry import Area, Box, random_boxes
 from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
 from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
-from .mission import Mission, Problem, parse_located, read_mission_text
+from .link_reach import planning_range_m
+from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
 __all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",
            "MAX_LINK_BOX_CHECKS"]
@@ -102,7 +103,9 @@ def build_world(
     clock instead (`control.swarm.flight_world`), keeping task_s here for that."""
     area = mission_area(mission)
     c = mission.comm
-    model = LinearCommModel(c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m, c.penalty_reference)
+    # with link_model 3d a shorter horizontal reach, so that planned links hold in 3D (link_reach)
+    model = LinearCommModel(planning_range_m(radios(mission)), c.max_cost, c.obstacle_penalty, c.penalty_radius_m,
+                            c.penalty_reference)
     try:
         graph = build_map_graph(
             area, mission.grid.spacing_m, (mission.base.x_m, mission.base.y_m),

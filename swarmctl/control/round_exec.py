@@ -151,12 +151,12 @@ def link_margin(fc: FlightContext, plan: RoundPlan, positions: dict[str, list[fl
     if any(p is None for p in pts):
         return None
     return round(tr.chain_link_margin_m([(p[0], p[1], p[2]) for p in pts if p is not None], base_point(fc),
-                                        fc.world.graph.range_m), 3)
+                                        fc.mission.comm.range_m), 3)
 
 
 def base_point(fc: FlightContext) -> tr.Point:
     bx, by = (float(v) for v in fc.world.graph.xy_m[fc.world.graph.base])
-    return bx, by, 0.0  # the base station's antenna stands on the ground
+    return bx, by, fc.mission.comm.base_antenna_m  # above the launch ground, as the layers are
 
 
 def targets_of(fc: FlightContext, movers: dict[str, int]) -> dict[str, tr.Point]:
@@ -173,7 +173,7 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
     start = {u: p for u, p in here.items() if p is not None}
     goals = {u: p for u, p in targets_of(fc, movers).items() if u in start}
     f = fc.mission.flight
-    plan = tr.plan_transition(start, goals, fc.plan.master, base_point(fc), fc.world.graph.range_m, f.speed_m_s,
+    plan = tr.plan_transition(start, goals, fc.plan.master, base_point(fc), fc.mission.comm.range_m, f.speed_m_s,
                               accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m)
     fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links,
                  stages=[list(s.movers) for s in plan.stages])

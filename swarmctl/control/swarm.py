@@ -253,6 +253,8 @@ class Swarm:
             seed=cfg.seed, min_visits=cfg.min_visits, lower_bound=self.world.lower_bound, mode="flight",
             speed_factor=self.clock.speed_factor, origin=self._origin_record(),
             geofence=[gf.min_x_m, gf.min_y_m, gf.max_x_m, gf.max_y_m, gf.min_alt_m, gf.max_alt_m],
+            link_model=self.mission.comm.link_model, radio_range_m=self.mission.comm.range_m,
+            base_antenna_m=self.mission.comm.base_antenna_m,
             **resumed,
         ))
 

@@ -4,7 +4,10 @@ included.
 
 The mission is one where the planner's chains are also good in 3D at arrival (a 4 m grid, range
 11 m, layers 2/4/6 m: the longest planned link, 8.94 m, stays within 11 m from the ground base
-up to the top layer), so what is tested is the transition, not the layer geometry. The vehicles
+up to the top layer), so what is tested is the transition, not the layer geometry; and one where
+the chapter's plane would break in 3D and `comm.link_model: 3d` keeps it (the layered landing
+order keeps the UAVs apart on the way down: a lower UAV flying home under a higher one's descent
+came within 0.4 m before it). The vehicles
 stand 2 m apart: on the sitl module's 1 m stand two UAVs are closer than 1.5 m before they even
 take off (and climb side by side), which no transition rule can change.
 """
@@ -68,9 +71,16 @@ def reaches(points: dict[str, tuple[float, float, float]], base: tuple[float, fl
     return master in seen
 
 
-async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(tmp_path: Path) -> None:
+@pytest.mark.parametrize("comm", [
+    None,
+    # a radio too short for the chapter's plane here (its 8.94 m links are 10.8 m long from the
+    # ground antenna to the 6 m layer): link_model 3d plans on sqrt(9^2 - 6^2) = 6.7 m instead
+    {"range_m": 9, "max_cost": 10, "obstacle_penalty": 2, "penalty_radius_m": 3, "link_model": "3d"},
+], ids=["horizontal-11m", "3d-9m"])
+async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(
+        tmp_path: Path, comm: dict[str, object] | None) -> None:
     assert round_exec.TRANSITION == "chain"
-    mission = make_mission(3, TEXT)
+    mission = make_mission(3, TEXT, **({"comm": comm} if comm else {}))
     # speed factor 2: the 2 Hz samples combine each UAV's latest telemetry, which at factor 10 can
     # be a mission second old (metres of flight); at 2 they are snapshots to a few decimetres
     fleet = fleet_2m_apart(mission, 2.0)
@@ -83,7 +93,7 @@ async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(tm
     recs = read(tmp_path / "run.jsonl")
     header = recs[0]
     nodes = {i: (x, y) for i, x, y in header["nodes"]}
-    base = (*nodes[header["base"]], 0.0)
+    base = (*nodes[header["base"]], header["base_antenna_m"])
     samples: dict[float, dict[str, tuple[float, float, float]]] = defaultdict(dict)
     for r in recs:
         if r["type"] == "sample":
@@ -97,7 +107,7 @@ async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(tm
         for t, pts in samples.items():
             if r["t_s"] <= t <= r["arrived_t_s"]:
                 during += 1
-                assert reaches(pts, base, r["master"], header["range_m"]), (r["round"], t, pts)
+                assert reaches(pts, base, r["master"], header["radio_range_m"]), (r["round"], t, pts)
     assert during >= 6  # the transitions were really sampled
     closest = min(math.dist(a, b) for pts in samples.values() for a, b in itertools.combinations(pts.values(), 2))
     assert closest >= mission.flight.min_separation_m, closest

@@ -1,0 +1,97 @@
+"""comm.link_model 3d: every link the planner may use holds between the radios' real heights."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from swarmctl.cli import main
+from swarmctl.link_reach import planning_range_m, vertical_gap_m
+from swarmctl.mission import Mission, MissionError, parse_mission, radios
+from swarmctl.world import build_world
+
+
+def mission(n_uavs: int = 3, **comm_flight: float | str) -> Mission:
+    comm = {"range_m": 12.0, "max_cost": 10, "obstacle_penalty": 2, "penalty_radius_m": 3}
+    flight = {"altitude_m": 10.0, "layer_spacing_m": 2.0}
+    for k, v in comm_flight.items():
+        (flight if k in ("altitude_m", "layer_spacing_m") else comm)[k] = v
+    data = {
+        "name": "reach", "origin": {"lat_deg": 44.4, "lon_deg": 8.9, "alt_amsl_m": 50.0},
+        "area": {"width_m": 40, "height_m": 40}, "grid": {"spacing_m": 4},
+        "base": {"x_m": 2, "y_m": 2}, "comm": comm, "flight": {**flight, "max_altitude_m": 1000},
+        "uavs": [{"id": f"u{i}", "sysid": i + 1, "url": f"udpin://0.0.0.0:{15000 + i}"} for i in range(n_uavs)],
+    }
+    return parse_mission(yaml.safe_dump(data), "<test>")
+
+
+def heights_m(m: Mission) -> list[float]:
+    f = m.flight
+    return [m.comm.base_antenna_m] + [f.altitude_m + i * f.layer_spacing_m for i in range(len(m.uavs))]
+
+
+def test_horizontal_is_the_chapter_plane() -> None:
+    m = mission(range_m=12.0)
+    assert planning_range_m(radios(m)) == 12.0
+
+
+def test_3d_reach_is_pythagoras_over_the_largest_height_gap() -> None:
+    # layers 10, 12, 14 m; antenna 2 m: the gap is 12 m
+    m = mission(range_m=20.0, link_model="3d", base_antenna_m=2.0)
+    assert vertical_gap_m(radios(m)) == 12.0
+    assert math.isclose(planning_range_m(radios(m)), 16.0)
+    # an antenna above the layers: the gap is to the bottom layer
+    high = mission(range_m=20.0, link_model="3d", base_antenna_m=18.0)
+    assert vertical_gap_m(radios(high)) == 8.0 and math.isclose(planning_range_m(radios(high)), math.sqrt(400 - 64))
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(
+    range_m=st.floats(8.0, 40.0), altitude_m=st.floats(1.0, 20.0), spacing_m=st.floats(0.0, 4.0),
+    antenna_m=st.floats(0.0, 10.0), n_uavs=st.integers(1, 5),
+)
+def test_every_planned_link_holds_in_3d_between_any_two_heights(
+        range_m: float, altitude_m: float, spacing_m: float, antenna_m: float, n_uavs: int) -> None:
+    try:
+        m = mission(n_uavs, range_m=range_m, link_model="3d", base_antenna_m=antenna_m, altitude_m=altitude_m,
+                    layer_spacing_m=spacing_m)
+    except MissionError as exc:  # refused: less reach than one grid step (the oracle agrees)
+        gaps = [abs(a - b) for a, b in itertools.product(
+            [antenna_m] + [altitude_m + i * spacing_m for i in range(n_uavs)], repeat=2)]
+        assert max(gaps) >= range_m or math.sqrt(range_m**2 - max(gaps) ** 2) < 4.0, exc
+        assert "comm.range_m" in str(exc), exc
+        return
+    g = build_world(m).graph
+    xy = g.xy_m
+    longest = max(math.dist(xy[u], xy[v]) for u, v in zip(g.tails, g.indices, strict=True))
+    # brute force over every pair of radio heights the mission can put at the two ends of a link
+    worst = max(math.hypot(longest, a - b) for a, b in itertools.product(heights_m(m), repeat=2))
+    assert worst <= range_m * (1 + 1e-9), (longest, worst)
+
+
+def test_horizontal_plans_links_that_break_in_3d() -> None:
+    # the same radio in the chapter's plane: a 12 m link is planned, and from the antenna on the
+    # ground to the 14 m layer it is 18 m long
+    m = mission(range_m=12.0)
+    g = build_world(m).graph
+    longest = max(math.dist(g.xy_m[u], g.xy_m[v]) for u, v in zip(g.tails, g.indices, strict=True))
+    assert math.hypot(longest, 14.0) > 12.0
+
+
+def test_a_range_too_short_for_the_layers_is_refused(tmp_path, capsys) -> None:
+    good = mission(range_m=12.0)  # layers up to 14 m over a ground antenna: no reach in 3d
+    data = good.model_dump(mode="json", exclude_none=True)
+    data["comm"]["link_model"] = "3d"
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump(data))
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "comm.range_m" in err and "link_model 3d" in err and "raise range_m" in err, err
+
+
+def test_the_bundled_3d_mission_validates(capsys) -> None:
+    assert main(["validate", "missions/relay_3d.yaml"]) == 0
