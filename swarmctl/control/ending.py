@@ -8,7 +8,7 @@ import math
 
 from .commands import goto_point, retrying
 from .context import POLL_WALL_S, FlightContext
-from .decide.homing import Homing, HomingReport, homing_deadline_s
+from .decide.homing import Homing, HomingReport, Layering, homing_deadline_s
 from .link import Telemetry
 
 __all__ = ["return_all"]
@@ -25,7 +25,7 @@ async def return_all(fc: FlightContext) -> HomingReport:
     logged = False
     while True:
         reachable = _reachable(fc)
-        due = homing.due(fc.clock.now_s(), reachable)
+        due = homing.due(fc.clock.now_s(), reachable, layering(fc) if cmd == "return_to_launch" else None)
         if due:
             await asyncio.gather(*(send_home(fc, u, cmd) for u in due))
             homing.commanded(due, fc.clock.now_s())
@@ -52,11 +52,27 @@ async def send_home(fc: FlightContext, uav: str, cmd: str) -> str | None:
     return await retrying(fc, uav, cmd, getattr(fc.links[uav], cmd))
 
 
-def next_leg_home(fc: FlightContext, uav: str) -> tuple[float, float] | None:
-    tel, here = fc.telemetry(uav), fc.local(uav)
-    if tel is None or here is None or tel.home_lat_deg is None or tel.home_lon_deg is None:
+def home_xy(fc: FlightContext, uav: str) -> tuple[float, float] | None:
+    tel = fc.telemetry(uav)
+    if tel is None or tel.home_lat_deg is None or tel.home_lon_deg is None:
         return None
     hx, hy, _ = fc.world.frame.to_local(tel.home_lat_deg, tel.home_lon_deg, fc.world.frame.alt_amsl_m)
+    return hx, hy
+
+
+def layering(fc: FlightContext) -> Layering:
+    here = {u: fc.local(u) for u in fc.table}
+    # over its home: where a goto would count as arrived
+    return Layering({u: fc.table[u].layer_alt_m for u in fc.table}, {u: home_xy(fc, u) for u in fc.table},
+                    {u: (p[0], p[1]) if p is not None else None for u, p in here.items()},
+                    fc.mission.flight.arrive_tolerance_m)
+
+
+def next_leg_home(fc: FlightContext, uav: str) -> tuple[float, float] | None:
+    home, here = home_xy(fc, uav), fc.local(uav)
+    if home is None or here is None:
+        return None
+    hx, hy = home
     try:
         legs = fc.router.route((here[0], here[1]), (hx, hy), fc.table[uav].layer_alt_m)
     except ValueError:

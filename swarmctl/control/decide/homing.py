@@ -5,6 +5,15 @@ The command is sent again to any UAV that is in the air and not returning or lan
 `RESEND_WALL_S`, until the deadline: a goto still in MAVSDK's pipeline may overtake it, a flap
 may swallow it, and a UAV may come back into reach while the others land. The wait is over when
 every UAV that flew and can be heard is on the ground and disarmed, or at the deadline.
+
+Landing goes by layers, bottom up. Each UAV returns at its own layer (preflight sets its return
+altitude), so two returning UAVs never meet in transit; but a UAV coming down through the lower
+layers over its home would meet a lower UAV that is still flying home across that spot (homes
+stand a couple of metres apart). So a UAV is sent home only once every lower UAV that can be
+heard and is in the air is already over its own home (descending there, never crossing another
+home again), or has landed. UAVs that cannot be heard do not hold the others up (their own
+failsafe brings them back), and the gate opens for everyone halfway to the deadline, so a UAV
+that cannot get home keeps nobody in the air for long.
 """
 
 from __future__ import annotations
@@ -15,7 +24,7 @@ from dataclasses import dataclass, field
 from ..link import Telemetry
 from .supervise import HOMING_MODES
 
-__all__ = ["Homing", "HomingReport", "RESEND_WALL_S", "homing_deadline_s"]
+__all__ = ["Homing", "HomingReport", "Layering", "RESEND_WALL_S", "homing_deadline_s"]
 
 RESEND_WALL_S = 2.0
 
@@ -32,23 +41,55 @@ class HomingReport:
     lost: tuple[str, ...]  # airborne when last heard, no usable link at the end
 
 
+@dataclass(frozen=True)
+class Layering:
+    """What the landing order needs: each UAV's layer, where its home is, where it is now
+    (local metres; None when unknown), and how near its home counts as over it."""
+
+    layer_alt_m: dict[str, float]
+    home_xy_m: dict[str, tuple[float, float] | None]
+    here_xy_m: dict[str, tuple[float, float] | None]
+    over_home_m: float
+
+
 @dataclass
 class Homing:
     deadline_s: float
     speed_factor: float
     commanded_s: dict[str, float] = field(default_factory=dict)  # uav -> when last commanded
     flew: set[str] = field(default_factory=set)
+    started_s: float | None = None
 
-    def due(self, now_s: float, reachable: dict[str, Telemetry]) -> list[str]:
-        """UAVs to (re)command home now."""
+    def due(self, now_s: float, reachable: dict[str, Telemetry], layering: Layering | None = None) -> list[str]:
+        """UAVs to (re)command home now (with `layering`: bottom layer first, see the module)."""
+        if self.started_s is None:
+            self.started_s = now_s
         out = []
         for u, tel in reachable.items():
             if tel.in_air or tel.armed:
                 self.flew.add(u)
                 if tel.in_air and tel.flight_mode not in HOMING_MODES and \
-                        now_s - self.commanded_s.get(u, -math.inf) >= RESEND_WALL_S * self.speed_factor:
+                        now_s - self.commanded_s.get(u, -math.inf) >= RESEND_WALL_S * self.speed_factor and \
+                        not self.held_by(u, now_s, reachable, layering):
                     out.append(u)
         return out
+
+    def held_by(self, uav: str, now_s: float, reachable: dict[str, Telemetry],
+                layering: Layering | None) -> list[str]:
+        """The lower UAVs still in the air away from their homes that keep `uav` up for now."""
+        assert self.started_s is not None
+        if layering is None or uav not in layering.layer_alt_m or \
+                now_s >= self.started_s + (self.deadline_s - self.started_s) / 2:
+            return []
+        mine = layering.layer_alt_m[uav]
+        holders = []
+        for v, tel in reachable.items():
+            if v == uav or not tel.in_air or layering.layer_alt_m.get(v, math.inf) >= mine:
+                continue
+            home, here = layering.home_xy_m.get(v), layering.here_xy_m.get(v)
+            if home is None or here is None or math.dist(home, here) > layering.over_home_m:
+                holders.append(v)
+        return sorted(holders)
 
     def commanded(self, uavs: list[str], now_s: float) -> None:
         for u in uavs:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from swarmctl.control.decide.homing import RESEND_WALL_S, Homing
+from swarmctl.control.decide.homing import RESEND_WALL_S, Homing, Layering
 from swarmctl.control.decide.loop import IdleWatch, end_reason
 from swarmctl.control.decide.requests import (
     REJOIN_COOLDOWN_S,
@@ -238,3 +238,28 @@ def test_end_reason_order_and_idle_give_up() -> None:
     assert not idle.nobody(0.0) and not idle.nobody(119.0) and idle.nobody(120.0)
     idle.somebody()
     assert not idle.nobody(200.0)
+
+
+def test_homing_lands_bottom_layer_first_and_never_waits_past_half_the_deadline() -> None:
+    h = Homing(deadline_s=100.0, speed_factor=1.0)
+    up = {"low": FLYING, "mid": FLYING, "top": FLYING}
+    homes: dict[str, tuple[float, float] | None] = {"low": (0.0, 0.0), "mid": (0.0, 2.0), "top": (2.0, 0.0)}
+    away: dict[str, tuple[float, float] | None] = {"low": (0.0, 20.0), "mid": (5.0, 5.0), "top": (9.0, 9.0)}
+    lay = Layering({"low": 10.0, "mid": 12.0, "top": 14.0}, homes, away, 1.0)
+    assert h.due(0.0, up, lay) == ["low"]  # the others wait: low may still cross their homes
+    assert h.held_by("top", 0.0, up, lay) == ["low", "mid"]
+    h.commanded(["low"], 0.0)
+    rtl = Telemetry(**{**FLYING.__dict__, "flight_mode": "return_to_launch"})
+    low_home = Layering(lay.layer_alt_m, homes, {**away, "low": (0.5, 0.5)}, 1.0)
+    assert h.due(3.0, {**up, "low": rtl}, low_home) == ["mid"]  # low is over its home now
+    landed = {"low": GROUND, "mid": rtl, "top": FLYING}
+    assert h.due(4.0, landed, Layering(lay.layer_alt_m, homes, {**away, "low": None}, 1.0)) == []  # mid flying
+    # a lower UAV that cannot be heard holds nobody up
+    assert h.due(5.0, {"mid": rtl, "top": FLYING}, lay) == []  # mid (heard) is still away
+    assert h.due(5.0, {"top": FLYING}, lay) == ["top"]
+    # halfway to the deadline the gate opens for everyone
+    h2 = Homing(deadline_s=100.0, speed_factor=1.0)
+    assert h2.due(0.0, up, lay) == ["low"]
+    assert h2.due(50.0, up, lay) == ["low", "mid", "top"]
+    # without layering (land in place, or no positions) everyone goes at once, as before
+    assert Homing(deadline_s=100.0, speed_factor=1.0).due(0.0, up) == ["low", "mid", "top"]
