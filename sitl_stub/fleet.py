@@ -68,9 +68,11 @@ def grid_specs(
     spacing_m: float = 2.0,
     battery_endurance_s: float = 1200.0,
     ports: Sequence[int] | None = None,
+    params: Mapping[str, float] | None = None,
 ) -> list[VehicleSpec]:
     """PX4's multi-vehicle convention: vehicle i has sysid sysid_start+i, GCS port base_port+i
-    (or ports[i] when given), and stands spacing_m east of vehicle i-1."""
+    (or ports[i] when given), and stands spacing_m east of vehicle i-1. `params` changes PX4
+    parameter defaults on every vehicle."""
     if ports is not None and len(ports) != count:
         raise ValueError(f"{count} vehicles but {len(ports)} ports")
     origin = GeoOrigin(*home)
@@ -78,7 +80,12 @@ def grid_specs(
     for i in range(count):
         lat, lon, alt = origin.to_global(i * spacing_m, 0.0, 0.0)
         port = base_port + i if ports is None else ports[i]
-        specs.append(VehicleSpec(sysid_start + i, port, lat, lon, alt, battery_endurance_s=battery_endurance_s))
+        specs.append(
+            VehicleSpec(
+                sysid_start + i, port, lat, lon, alt,
+                battery_endurance_s=battery_endurance_s, params=dict(params or {}),
+            )
+        )
     return specs
 
 
@@ -138,16 +145,19 @@ class Fleet:
         self._task = asyncio.create_task(self._run(), name="sitl_stub.fleet")
 
     async def stop(self) -> None:
-        if self._task is not None:
-            self._task.cancel()
-            try:
-                await self._task
-            except asyncio.CancelledError:
-                pass
-            self._task = None
-        for endpoint in self._endpoints.values():
-            endpoint.close()
-        self._endpoints.clear()
+        """Stop ticking and close every socket; re-raises what killed the ticker, if it died."""
+        task, self._task = self._task, None
+        try:
+            if task is not None:
+                task.cancel()
+                try:
+                    await task
+                except asyncio.CancelledError:
+                    pass
+        finally:
+            for endpoint in self._endpoints.values():
+                endpoint.close()
+            self._endpoints.clear()
 
     async def __aenter__(self) -> Fleet:
         await self.start()
@@ -160,7 +170,20 @@ class Fleet:
         assert self._task is not None, "start() first"
         await self._task
 
+    @property
+    def running(self) -> bool:
+        """Started, not stopped, and the ticker has not died."""
+        return self._task is not None and not self._task.done()
+
     async def _run(self) -> None:
+        try:
+            await self._tick_forever()
+        except Exception:
+            # Nothing else would tell: the vehicles just fall silent. (pytest_plugin fails the test.)
+            _log.exception("sitl_stub: the fleet's ticker stopped; no vehicle moves or streams any more")
+            raise
+
+    async def _tick_forever(self) -> None:
         loop = asyncio.get_running_loop()
         next_s = loop.time()
         while True:
@@ -200,6 +223,11 @@ class Fleet:
 
     def states(self) -> list[VehicleTruth]:
         return [v.truth() for v in self.vehicles.values()]
+
+    def gcs_heard(self, sysid: int) -> bool:
+        """Has the vehicle heard a ground station's HEARTBEAT yet? PX4 watches only a data link
+        it once had: before that, silence (or a link_loss fault) triggers no failsafe."""
+        return self.vehicles[sysid].commander.datalink.last_heartbeat_wall_s is not None
 
     def local_address(self, sysid: int) -> tuple[str, int]:
         """The vehicle's own UDP address (where a `udpout` client can send)."""

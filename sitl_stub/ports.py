@@ -1,0 +1,119 @@
+"""UDP ports for ground stations to listen on, leased so that parallel runs never share one.
+
+With `udpin` the client listens and the vehicle sends first, so the vehicle must know the port
+before anyone listens there: the port is picked now and bound later by someone else. Three ways
+that goes wrong, and what this module does about each:
+
+- A second bind of a UDP port can succeed (MAVSDK and pymavlink set SO_REUSEADDR) and then the
+  two listeners share, or steal, each other's traffic. Before a port is leased it is bound once
+  without SO_REUSEADDR: that fails if anybody listens there, with or without the option.
+- Between that check and the client's bind, any socket bound to port 0 (this stub's own vehicle
+  sockets, other tests, other programs) may be handed the same number by the kernel. Ports are
+  therefore picked below the kernel's ephemeral range, which port 0 never hands out.
+- Two processes (pytest-xdist workers, two developers' runs) may pick the same number at the same
+  moment. A lease holds a bound TCP socket on each port for as long as it lasts (TCP and UDP
+  numbers are separate spaces, so this costs the client nothing): only one lease in the machine
+  can hold a port, and the kernel frees it when the process dies, however it dies.
+"""
+
+from __future__ import annotations
+
+import random
+import socket
+from dataclasses import dataclass, field
+from pathlib import Path
+
+# Linux's default; macOS and Windows start theirs at 49152, above it.
+_EPHEMERAL_FALLBACK = (32768, 60999)
+_LOWEST_PORT = 20000  # clear of the well-known MAVLink ports (14540.., 14550, 18570..)
+_MIN_POOL = 1000
+_TRIES_PER_PORT = 200
+
+
+def ephemeral_range(path: Path = Path("/proc/sys/net/ipv4/ip_local_port_range")) -> tuple[int, int]:
+    """The ports the kernel hands out for port 0 (inclusive)."""
+    try:
+        low, high = (int(x) for x in path.read_text().split())
+    except (OSError, ValueError):
+        return _EPHEMERAL_FALLBACK
+    return low, high
+
+
+def lease_pool(ephemeral: tuple[int, int] | None = None) -> range:
+    """The ports a lease picks from: below the ephemeral range, or above it if that is larger.
+    A machine whose ephemeral range leaves neither (under 1000 ports) gets every unprivileged
+    port, and the check-before-lease alone (not race-free against port 0 binds)."""
+    low, high = ephemeral if ephemeral is not None else ephemeral_range()
+    below = range(_LOWEST_PORT, max(_LOWEST_PORT, low))
+    above = range(max(high + 1, _LOWEST_PORT), 65536)
+    best = max(below, above, key=len)
+    return best if len(best) >= _MIN_POOL else range(1024, 65536)
+
+
+@dataclass
+class PortLease:
+    """UDP ports nobody listened on when leased and no other lease can take until released."""
+
+    ports: list[int]
+    _tokens: list[socket.socket] = field(default_factory=list, repr=False)
+
+    def release(self) -> None:
+        for token in self._tokens:
+            token.close()
+        self._tokens.clear()
+
+    def __enter__(self) -> PortLease:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
+
+
+def lease_udp_ports(count: int, *, pool: range | None = None, rng: random.Random | None = None) -> PortLease:
+    """Lease `count` distinct UDP ports for clients to bind (`udpin://0.0.0.0:PORT`)."""
+    if count < 0:
+        raise ValueError(f"count must be >= 0, got {count}")
+    pool = lease_pool() if pool is None else pool
+    rng = random.Random() if rng is None else rng  # seeded from the OS: workers pick differently
+    lease = PortLease([])
+    try:
+        for _ in range(count):
+            port, token = _lease_one(pool, rng)
+            lease.ports.append(port)
+            lease._tokens.append(token)
+    except BaseException:
+        lease.release()
+        raise
+    return lease
+
+
+def _lease_one(pool: range, rng: random.Random) -> tuple[int, socket.socket]:
+    for _ in range(_TRIES_PER_PORT):
+        port = rng.choice(pool)
+        token = _tcp_token(port)
+        if token is None:
+            continue  # another lease holds it (or a TCP server: skip it anyway)
+        if _udp_free(port):
+            return port, token
+        token.close()
+    raise RuntimeError(f"no free UDP port found in {pool.start}..{pool.stop - 1} after {_TRIES_PER_PORT} tries")
+
+
+def _tcp_token(port: int) -> socket.socket | None:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    try:
+        sock.bind(("127.0.0.1", port))
+    except OSError:
+        sock.close()
+        return None
+    return sock
+
+
+def _udp_free(port: int) -> bool:
+    # 0.0.0.0 without SO_REUSEADDR conflicts with any listener on the port, on any address.
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+        try:
+            sock.bind(("0.0.0.0", port))
+        except OSError:
+            return False
+    return True
