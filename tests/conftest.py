@@ -4,6 +4,11 @@ UDP ports: a second bind of a UDP port succeeds silently and steals traffic, so 
 that opens sockets takes fresh ports from the kernel's ephemeral range instead of fixed numbers.
 Several test processes (developers, CI) may run on one machine at once; asking the kernel is the
 only allocation that cannot collide with them.
+
+`px4_stub` (sitl_stub/pytest_plugin.py) is the fixture for tests that fly the stub: installed
+(`pip install -e '.[test]'`) its entry point loads it; with `-p no:sitl_stub`, or from an install
+made before the entry point existed, pytest_configure below loads the same module by its module
+name, so the suite runs either way.
 """
 
 from __future__ import annotations
@@ -11,6 +16,8 @@ from __future__ import annotations
 import socket
 
 import pytest
+
+pytest_plugins = ["pytester"]  # tests/plugin run pytest on test files of their own
 
 
 def free_udp_ports(count: int) -> list[int]:
@@ -25,6 +32,11 @@ def free_udp_ports(count: int) -> list[int]:
     finally:
         for sock in sockets:
             sock.close()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    if not config.pluginmanager.has_plugin("sitl_stub"):
+        config.pluginmanager.import_plugin("sitl_stub.pytest_plugin")
 
 
 @pytest.fixture
