@@ -9,9 +9,9 @@ from typing import Any
 
 import pytest
 
-from sitl_stub import DEFAULT_HOME, FaultKind, Fleet
+from sitl_stub import DEFAULT_HOME, FaultKind, Fleet, grid_specs
 from sitl_stub.pytest_plugin import StubFactory
-from tests.stub.mavsdk_helpers import distance_m
+from tests.stub.mavsdk_helpers import distance_m, wait_until
 
 
 def active(f: Fleet) -> Any:
@@ -114,3 +114,18 @@ def test_mistakes_raise_in_the_test_not_in_the_fleet(px4_stub: StubFactory) -> N
     with pytest.raises(ValueError, match="count must be >= 1"):
         px4_stub(count=0)
     assert stub.state(1).armed is False  # the fleet is fine after all that
+
+
+async def test_a_dead_ticker_stops_running_and_stop_still_closes_the_sockets(udp_ports: Any) -> None:
+    fleet = Fleet(grid_specs(1, ports=udp_ports(1)))
+    await fleet.start()
+    assert fleet.running
+
+    def boom() -> None:
+        raise RuntimeError("ticker bug")
+
+    fleet._apply_due_faults = boom  # type: ignore[method-assign]
+    await wait_until(lambda: not fleet.running, 5.0, "the ticker dies")
+    with pytest.raises(RuntimeError, match="ticker bug"):
+        await fleet.stop()
+    assert fleet._endpoints == {} and not fleet.running

@@ -114,6 +114,12 @@ def test_datagram_handler_raises(px4_stub):
     stub.clock.wait(1.0)
 
 
+def test_ticker_dies(px4_stub):
+    stub = px4_stub()
+    stub.call(lambda fleet: setattr(fleet, "_apply_due_faults", boom))
+    stub.clock.wait_until(lambda: not stub.call(lambda fleet: fleet.running), timeout_s=10)
+
+
 def test_healthy(px4_stub):
     stub = px4_stub()
     stub.clock.wait(1.0)
@@ -123,7 +129,7 @@ def test_healthy(px4_stub):
 def test_teardown_fails_the_test_whose_vehicle_code_raised(project: pytest.Pytester) -> None:
     project.makepyfile(test_crash=CRASHING_VEHICLE)
     result = project.runpytest("-q", "-rE")
-    result.assert_outcomes(passed=3, errors=2)
+    result.assert_outcomes(passed=4, errors=3)
     result.stdout.fnmatch_lines(
         [
             "*ERROR at teardown of test_tick_raises*",
@@ -131,6 +137,9 @@ def test_teardown_fails_the_test_whose_vehicle_code_raised(project: pytest.Pytes
             "*RuntimeError: vehicle code exploded*",
             "*ERROR at teardown of test_datagram_handler_raises*",
             "*vehicle 1 failed on a datagram*",
+            "*ERROR at teardown of test_ticker_dies*",
+            "*the fleet's ticker stopped*",
+            "*stopping the fleet raised RuntimeError('vehicle code exploded')*",
         ]
     )
     assert "ERROR at teardown of test_healthy" not in result.stdout.str()
