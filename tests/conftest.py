@@ -1,9 +1,10 @@
 """Shared test fixtures.
 
 UDP ports: a second bind of a UDP port succeeds silently and steals traffic, so every test
-that opens sockets takes fresh ports from the kernel's ephemeral range instead of fixed numbers.
-Several test processes (developers, CI) may run on one machine at once; asking the kernel is the
-only allocation that cannot collide with them.
+that opens sockets takes leased ports instead of fixed numbers (sitl_stub/ports.py: below the
+kernel's ephemeral range, checked free, held by a TCP token): pytest-xdist workers and other
+runs on the machine never get the same port, and no socket bound to port 0 is handed one. The
+leases a test took are released when it ends.
 
 `px4_stub` (sitl_stub/pytest_plugin.py) is the fixture for tests that fly the stub: installed
 (`pip install -e '.[test]'`) its entry point loads it; with `-p no:sitl_stub`, or from an install
@@ -13,25 +14,29 @@ name, so the suite runs either way.
 
 from __future__ import annotations
 
-import socket
+from collections.abc import Iterator
 
 import pytest
 
+from sitl_stub.ports import PortLease, lease_udp_ports
+
 pytest_plugins = ["pytester"]  # tests/plugin run pytest on test files of their own
+
+_leases: list[PortLease] = []
 
 
 def free_udp_ports(count: int) -> list[int]:
-    """Return `count` distinct UDP ports that were free a moment ago on 127.0.0.1."""
-    sockets = []
-    try:
-        for _ in range(count):
-            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            sock.bind(("127.0.0.1", 0))
-            sockets.append(sock)
-        return [s.getsockname()[1] for s in sockets]
-    finally:
-        for sock in sockets:
-            sock.close()
+    """`count` distinct UDP ports nobody listens on, leased until the current test ends."""
+    lease = lease_udp_ports(count)
+    _leases.append(lease)
+    return list(lease.ports)
+
+
+@pytest.fixture(autouse=True)
+def _release_port_leases() -> Iterator[None]:
+    yield
+    while _leases:
+        _leases.pop().release()
 
 
 def pytest_configure(config: pytest.Config) -> None:
