@@ -5,7 +5,9 @@ reached within its acceptance radius (param2, else NAV_ACC_RAD) horizontally and
 vertically, then its hold time (param1 of NAV_WAYPOINT / NAV_LOITER_TIME) runs; an item with
 autocontinue 0 is held after it is reached; NAV_LOITER_UNLIM is held for good; NAV_TAKEOFF climbs
 at the current position; NAV_LAND lands at its position (the vehicle disarms on touchdown);
-NAV_RETURN_TO_LAUNCH switches to RTL; DO_CHANGE_SPEED changes the cruise speed; DO_JUMP repeats.
+NAV_RETURN_TO_LAUNCH switches to RTL with the current item left at the RTL item and no
+MISSION_ITEM_REACHED for it (MAVSDK's mission plugin counts on that: its "mission finished" test
+adds one for an RTL it appended); DO_CHANGE_SPEED changes the cruise speed; DO_JUMP repeats.
 Started on the ground, the vehicle first climbs vertically to the first item's altitude (at least
 MIS_TAKEOFF_ALT). After the last item a multicopter loiters there, still in MISSION mode. Every
 reached item is reported with MISSION_ITEM_REACHED; the current one with MISSION_CURRENT.
@@ -40,6 +42,7 @@ _POSITION_ITEMS = (NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_LOITER_TURNS, NAV_LOITER_
 class MissionState(IntEnum):
     """MISSION_STATE, as MISSION_CURRENT reports it."""
 
+    UNKNOWN = 0
     NO_MISSION = 1
     NOT_STARTED = 2
     ACTIVE = 3
@@ -75,6 +78,7 @@ class MissionRunner:
         self._hold_xyz: tuple[float, float, float] | None = None
         self._last_target: tuple[float, float, float] | None = None
         self._reported = False
+        self.reached_any = False  # PX4's mission_result.seq_reached >= 0
 
     # ----- the list -------------------------------------------------------------------------
 
@@ -87,6 +91,7 @@ class MissionRunner:
         self.current = 0
         self._reset_item()
         self._jumps_done = {}
+        self.reached_any = False
         self.state = MissionState.NOT_STARTED if self.items else MissionState.NO_MISSION
         return True
 
@@ -113,6 +118,7 @@ class MissionRunner:
         if self.state == MissionState.COMPLETE:
             self.current = 0
             self._jumps_done = {}
+            self.reached_any = False
         self._reset_item()
         self._climb_first = on_ground
         self.state = MissionState.ACTIVE
@@ -161,14 +167,16 @@ class MissionRunner:
                 done = self._jumps_done.get(self.current, 0)
                 if 0 <= target < len(self.items) and (repeat < 0 or done < repeat):
                     self._jumps_done[self.current] = done + 1
-                    self._reached.append(self.current)
+                    self._reach(self.current)
                     self.current = target
                     self._reset_item()
                 else:
                     self._done()
                 continue
             if it.command == NAV_RETURN_TO_LAUNCH:
-                self._done()
+                # PX4 hands over to RTL mode and leaves the current item where it is: MISSION_CURRENT
+                # never names a seq past the list (mavlink_mission.cpp refuses "wp index out of bounds").
+                self._reset_item()
                 return Step(*here, rtl=True)
             if it.command not in _POSITION_ITEMS:
                 self._done()
@@ -226,9 +234,13 @@ class MissionRunner:
     def _report_once(self) -> None:
         if not self._reported:
             self._reported = True
-            self._reached.append(self.current)
+            self._reach(self.current)
+
+    def _reach(self, seq: int) -> None:
+        self._reached.append(seq)
+        self.reached_any = True
 
     def _done(self) -> None:
-        self._reached.append(self.current)
+        self._reach(self.current)
         self.current += 1
         self._reset_item()

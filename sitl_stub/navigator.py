@@ -22,6 +22,8 @@ from .modes import FlightMode, Severity
 if TYPE_CHECKING:
     from .commander import Commander
 
+_NO_MISSION_TOTAL = 0xFFFF  # PX4 sends UINT16_MAX as MISSION_CURRENT.total when no mission is stored
+
 GF_REACTIONS: dict[GfAction, Reaction] = {
     GfAction.NONE: Reaction.NONE,
     GfAction.WARN: Reaction.NONE,
@@ -48,14 +50,32 @@ class Navigator:
         new, text = self.geofence.update(breach, sim_s)
         return breach, new, text
 
-    def mission_current(self, in_mission_mode: bool) -> MissionCurrent:
+    def mission_current(self, mode: FlightMode) -> MissionCurrent:
+        """MISSION_CURRENT as PX4 main's MavlinkMissionManager::send_mission_current() fills it:
+        seq always inside the list, total UINT16_MAX without a mission, mission_state from
+        get_mission_state(), mission_mode left 0 (PX4 does not set it)."""
         r = self.runner
         total = len(r.items)
-        state = r.state if total else MissionState.NO_MISSION
-        # MISSION_CURRENT.mission_mode: 1 in mission mode, 2 suspended (not in mission mode).
-        return MissionCurrent(r.current if total else 0, total, int(state), 1 if in_mission_mode else 2,
-                              self.store.opaque_id(MissionType.MISSION), self.store.opaque_id(MissionType.FENCE),
-                              self.store.opaque_id(MissionType.RALLY))
+        return MissionCurrent(min(r.current, max(0, total - 1)), total if total else _NO_MISSION_TOTAL,
+                              int(self._mission_state(mode)), 0, self.store.opaque_id(MissionType.MISSION),
+                              self.store.opaque_id(MissionType.FENCE), self.store.opaque_id(MissionType.RALLY))
+
+    def _mission_state(self, mode: FlightMode) -> MissionState:
+        # get_mission_state(): UNKNOWN without a mission; NOT_STARTED until an item was reached;
+        # COMPLETE once finished; otherwise ACTIVE in MISSION, PAUSED in HOLD (AUTO_LOITER),
+        # UNKNOWN in any other mode (an RTL the mission handed over to, for one).
+        r = self.runner
+        if not r.items:
+            return MissionState.UNKNOWN
+        if not r.reached_any:
+            return MissionState.NOT_STARTED
+        if r.state == MissionState.COMPLETE:
+            return MissionState.COMPLETE
+        if mode == FlightMode.MISSION:
+            return MissionState.ACTIVE
+        if mode == FlightMode.HOLD:
+            return MissionState.PAUSED
+        return MissionState.UNKNOWN
 
 
 def update_mission(c: Commander, dt_s: float) -> None:

@@ -193,7 +193,7 @@ class Vehicle:
         nav.sync()
         if not nav.runner.set_current(seq):
             return [Send(StatusText(int(Severity.ERROR), "WPM: MISSION_SET_CURRENT seq out of bounds"), None)]
-        return [Send(nav.mission_current(self.commander.mode == FlightMode.MISSION), None)]
+        return [Send(nav.mission_current(self.commander.mode), None)]
 
     def _on_offboard_setpoint(self, received: Received, sender: Address) -> list[Send]:
         msg = received.msg
@@ -407,7 +407,7 @@ class Vehicle:
             origin_lon_deg=self.origin.lon_deg,
             origin_alt_amsl_m=self.origin.alt_amsl_m,
             time_unix_usec=int(self._unix_s() * 1e6),
-            mission_current=self.commander.nav.mission_current(c.mode == FlightMode.MISSION),
+            mission_current=self.commander.nav.mission_current(c.mode),
         )
 
     def truth(self) -> VehicleTruth:

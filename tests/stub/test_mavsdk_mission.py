@@ -4,6 +4,7 @@ geofence), and a mission flown in MISSION mode with its progress reported."""
 from __future__ import annotations
 
 import asyncio
+import math
 
 import pytest
 from mavsdk.asyncio.plugins.geofence import GeofenceAsync
@@ -109,9 +110,43 @@ async def test_mission_plugin_upload_start_progress_and_finish(udp_ports) -> Non
             await asyncio.wait_for(progress(), 40.0)
             assert seen[-1] == (3, 3)
             assert await bounded(mission.is_mission_finished())
-            # The last item counts as reached within NAV_ACC_RAD (10 m); the vehicle then flies on to
+            # The last item counts as reached within NAV_ACC_RAD (2 m in SITL); the vehicle then flies on to
             # it and loiters there, still in MISSION mode.
             await wait_until(lambda: abs(fleet.state(1).x_m - 40.0) < 0.5 and abs(fleet.state(1).y_m - 40.0) < 0.5,
                              10.0, "arrival at the last waypoint")
             t = fleet.state(1)
             assert t.mode.name == "MISSION" and t.armed and abs(t.relative_alt_m - 15.0) < 0.5
+
+
+@pytest.mark.slow
+async def test_mission_plugin_progress_reaches_total_when_mavsdk_appends_rtl(udp_ports) -> None:  # type: ignore[no-untyped-def]
+    """set_return_to_launch_after_mission(True): MAVSDK appends NAV_RETURN_TO_LAUNCH and counts the
+    mission finished when the item before it is reached (PX4 sends no MISSION_ITEM_REACHED for the
+    RTL item), so progress ends at current == total while the vehicle flies home."""
+    (port,) = udp_ports(1)
+    async with Fleet(grid_specs(1, base_port=port, home=HOME), speed_factor=10.0) as fleet:
+        async with ground_station([port]) as (_, drones):
+            d = drones[1]
+            mission = MissionAsync(d.system)
+            plan = MissionPlan([plan_item(0, 0, 10), plan_item(30, 0, 10)])
+            await bounded(mission.set_return_to_launch_after_mission(True))
+            await bounded(mission.upload_mission(plan))
+            assert fleet.vehicle(1).commander.nav.store.lists[0][-1].command == 20  # NAV_RETURN_TO_LAUNCH
+            await first(d.telemetry.subscribe_health_all_ok, lambda ok: ok, 5, "armable")
+            await bounded(d.action.arm())
+            await bounded(mission.start_mission())
+            seen: list[tuple[int, int]] = []
+
+            async def progress() -> None:
+                async for p in mission.subscribe_mission_progress():
+                    seen.append((p.current, p.total))
+                    if p.current == p.total:
+                        return
+
+            await asyncio.wait_for(progress(), 40.0)
+            assert seen[-1] == (2, 2) and all(0 <= c <= t for c, t in seen)
+            assert await bounded(mission.is_mission_finished())
+            await wait_until(lambda: fleet.state(1).mode.name == "RTL", 10.0, "RTL after the mission")
+            await wait_until(lambda: not fleet.state(1).armed, 60.0, "landed at home and disarmed")
+            t = fleet.state(1)
+            assert math.hypot(t.x_m, t.y_m) < 1.0

@@ -204,13 +204,46 @@ def test_mission_mode_flies_items_reports_progress_and_lands() -> None:
     assert (current.seq, current.total, current.mission_state) == (3, 4, 5)  # COMPLETE
 
 
-def test_mission_rtl_item_switches_to_rtl() -> None:
+def test_mission_rtl_item_switches_to_rtl_and_mission_current_stays_on_it() -> None:
     h = Harness(speed_factor=5.0)
     upload(h, [wp(0, 20, 0, 10), MissionItem(1, 2, 20, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0)])
     h.takeoff_to(5.0)
     assert h.command(Cmd.DO_SET_MODE, 1, 4, 4) == ACCEPTED
     h.run_until(lambda: h.truth.mode == FlightMode.RTL, 60)
+    h.sent.clear()
+    h.run(1.5 * 5.0)
+    # PX4 (navigator + mavlink_mission.cpp): the current item stays the RTL item, inside the list;
+    # only the waypoint was reached; in RTL mode get_mission_state() has no state to report.
+    assert [m.seq for m in of(h.sent, MissionItemReached)] == []
+    current = of(h.sent, MissionCurrent)[-1]
+    assert (current.seq, current.total, current.mission_state, current.mission_mode) == (1, 2, 0, 0)
     h.run_until(lambda: not h.truth.armed, 200)
+    assert max(m.seq for m in of(h.sent, MissionCurrent)) == 1
+
+
+def test_mission_current_without_a_mission_reports_uint16_max_total_and_unknown_state() -> None:
+    h = Harness()
+    h.run(1.5)
+    current = of(h.sent, MissionCurrent)[-1]
+    assert (current.seq, current.total, current.mission_state) == (0, 0xFFFF, 0)
+
+
+def test_mission_state_not_started_active_paused_as_px4_reports_them() -> None:
+    h = Harness(speed_factor=5.0)
+    upload(h, [wp(0, 40, 0, 10), wp(1, 40, 40, 10)])
+
+    def state() -> int:
+        h.sent.clear()
+        h.run(1.2 * 5.0)
+        return of(h.sent, MissionCurrent)[-1].mission_state
+
+    assert state() == 2  # NOT_STARTED: nothing reached yet
+    h.takeoff_to(5.0)
+    assert h.command(Cmd.DO_SET_MODE, 1, 4, 4) == ACCEPTED
+    h.run_until(lambda: any(m.seq == 0 for m in of(h.sent, MissionItemReached)), 60)
+    assert state() == 3  # ACTIVE
+    assert h.command(Cmd.DO_SET_MODE, 1, 4, 3) == ACCEPTED  # HOLD (AUTO.LOITER)
+    assert state() == 4  # PAUSED
 
 
 def test_local_position_timesync_ping_and_origin() -> None:

@@ -196,3 +196,55 @@ async def test_garbage_datagrams_over_udp_do_not_deafen_the_vehicle(udp_ports) -
             assert fleet.state(1).armed
         finally:
             client.close()
+
+
+def _blocking_mission_with_rtl(port: int, fleet: Fleet) -> tuple[list[tuple[int, int, int]], list[int]]:
+    """Upload [waypoint, NAV_RETURN_TO_LAUNCH] with the mission protocol, fly it, and collect
+    (seq, total, mission_state) of every MISSION_CURRENT and every MISSION_ITEM_REACHED seq until
+    the vehicle is back on the ground."""
+    gcs = MavutilGcs(port)
+    currents: list[tuple[int, int, int]] = []
+    reached: list[int] = []
+    try:
+        gcs.recv("HEARTBEAT", 3.0)
+        gcs.heartbeat()
+        home = fleet.state(1)
+        lat, lon = offset_deg(home.lat_deg, home.lon_deg, 25.0, 0.0)
+        items = [(mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, 16, int(lat * 1e7), int(lon * 1e7), 8.0),
+                 (mavlink.MAV_FRAME_MISSION, 20, 0, 0, 0.0)]
+        gcs.conn.mav.mission_count_send(1, 1, len(items), 0)
+        for _ in items:
+            req = gcs.recv("MISSION_REQUEST_INT", 3.0)
+            frame_, cmd, x, y, z = items[req.seq]
+            gcs.conn.mav.mission_item_int_send(1, 1, req.seq, frame_, cmd, 0, 1, 0, 0, 0, math.nan, x, y, z, 0)
+        assert gcs.recv("MISSION_ACK", 3.0).type == 0
+        assert gcs.command(1, ARM, 1) == 0
+        assert gcs.command(1, SET_MODE, 129, 4, 4) == 0  # AUTO.MISSION
+        end_s = time.monotonic() + 45.0
+        while time.monotonic() < end_s:
+            msg = gcs.conn.recv_match(type=["MISSION_CURRENT", "MISSION_ITEM_REACHED", "HEARTBEAT"], blocking=True,
+                                      timeout=0.2)
+            if msg is None:
+                continue
+            if msg.get_type() == "MISSION_CURRENT":
+                currents.append((msg.seq, msg.total, msg.mission_state))
+            elif msg.get_type() == "MISSION_ITEM_REACHED":
+                reached.append(msg.seq)
+            elif msg.get_srcSystem() == 1 and not msg.base_mode & 128 and reached:
+                gcs.heartbeat()
+                break
+            else:
+                gcs.heartbeat()
+        return currents, reached
+    finally:
+        gcs.close()
+
+
+async def test_mission_current_stays_inside_the_list_when_the_mission_hands_over_to_rtl(udp_ports) -> None:
+    port = udp_ports(1)[0]
+    async with Fleet(grid_specs(1, ports=[port]), speed_factor=10.0) as fleet:
+        currents, reached = await asyncio.wait_for(asyncio.to_thread(_blocking_mission_with_rtl, port, fleet), 60)
+        assert fleet.state(1).mode == FlightMode.RTL and not fleet.state(1).armed
+    assert set(reached) == {0}  # the waypoint; PX4 reports no MISSION_ITEM_REACHED for the RTL item
+    assert currents and all(total == 2 and 0 <= seq < total for seq, total, _ in currents)
+    assert currents[-1] == (1, 2, 0)  # on the RTL item, in RTL mode: MISSION_STATE_UNKNOWN
