@@ -20,7 +20,8 @@ Mode requests (DO_SET_MODE and the NAV_* commands), the rules PX4 applies:
   OFFBOARD   setpoints streaming       fly SET_POSITION_TARGET_LOCAL_NED; loss -> COM_OBL_RC_ACT (offboard.py)
   MANUAL     -                         denied: no RC
 
-Arming: denied in the air, without GPS, or at critical battery (unless forced with 21196).
+Arming: denied in the air, without GPS, at critical battery, or while the GCS link is lost
+(unless forced with 21196).
 Disarming in the air is denied unless forced. Auto-disarm COM_DISARM_LAND s after touchdown,
 and COM_DISARM_PRFLT s after arming when the vehicle never took off.
 """
@@ -34,7 +35,15 @@ from enum import Enum
 
 from .battery import Battery
 from .failsafe import BatteryLevel, DataLinkMonitor, Reaction
-from .failsafe_actions import update_battery, update_datalink, update_gps, update_offboard, update_pending
+from .failsafe_actions import (
+    link_blocks_arming,
+    on_link_lost_and_armed,
+    update_battery,
+    update_datalink,
+    update_gps,
+    update_offboard,
+    update_pending,
+)
 from .geo import GeoOrigin
 from .messages import Command, StatusText
 from .mission_exec import MissionState
@@ -101,6 +110,7 @@ class Commander:
         self.battery_level = BatteryLevel.OK
         self.pending_reaction: Reaction = Reaction.NONE
         self.pending_for_s = 0.0
+        self.pending_on_ground = False  # the pending reaction also runs on the ground (data link)
         self.gps_failsafe = False
         self._texts: list[StatusText] = []
         self.nav = Navigator(origin)
@@ -169,6 +179,10 @@ class Commander:
             if self.battery_level >= BatteryLevel.CRITICAL:
                 self._say(Severity.CRITICAL, "Arming denied: battery level too low")
                 return MavResult.DENIED
+            if link_blocks_arming(self):
+                self._say(Severity.WARNING, "Preflight Fail: No connection to the ground control station")
+                self._say(Severity.CRITICAL, "Arming denied: Resolve system health failures first")
+                return MavResult.DENIED
         self.armed = True
         self.flew_since_arm = False
         self.armed_for_s = 0.0
@@ -180,6 +194,7 @@ class Commander:
         self._say(Severity.INFO, "Armed by external command")
         if self.mode == FlightMode.MISSION:
             self.nav.runner.start(on_ground=True)
+        on_link_lost_and_armed(self)  # forced while the link is lost: PX4 reacts on its first armed update
         return MavResult.ACCEPTED
 
     def disarm(self, forced: bool = False, reason: str = "external command") -> MavResult:

@@ -4,9 +4,14 @@
 framework does (src/modules/commander/failsafe/failsafe.cpp and framework.cpp, PX4 main 2026):
 
 - Data link (NAV_DLL_ACT): 0 disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Disarm; 4 (and
-  any other value) is no action (PX4's switch default). Only while armed; ignored in LAND, and in
-  the modes COM_DLL_EXCEPT names (bit 0 Mission, bit 1 auto modes: Hold / Takeoff / Land / RTL,
-  bit 2 Offboard).
+  any other value) is no action (PX4's switch default). Only while armed, in the air *and on the
+  ground* (failsafe.cpp ignores the loss only when disarmed, in LAND and in the modes
+  COM_DLL_EXCEPT names: bit 0 Mission, bit 1 auto modes: Hold / Takeoff / Land / RTL, bit 2
+  Offboard); on the ground the action is the mode (Hold, Return and Land stay put: PX4's RTL does
+  not climb from the ground either) or the disarm. Armed while the link is already lost (forced),
+  the action follows at once, as the condition holds on PX4's first armed update.
+- Disarmed, a lost link blocks arming (rcAndDataLinkCheck.cpp: "No connection to the ground control
+  station", when NAV_DLL_ACT > 0 or there is no manual control, i.e. always unless COM_RC_IN_MODE 4).
 - Return and Land (data link, battery) first hold for COM_FAIL_ACT_T ("Failsafe activated:
   entering Hold for N seconds"; with COM_FAIL_ACT_T <= 0.1 s at once, "Failsafe activated").
   Hold, Terminate and Disarm are never delayed. Already in RTL, a Return only warns.
@@ -48,9 +53,22 @@ def update_datalink(c: Commander, wall_s: float) -> None:
     if text is None:
         return
     c._texts.append(text)
-    if _dll_ignored(c):
-        return
-    react(c, LINK_LOSS_REACTIONS.get(int(c.params["NAV_DLL_ACT"]), Reaction.NONE))
+    on_link_lost_and_armed(c)
+
+
+def on_link_lost_and_armed(c: Commander) -> None:
+    """The link-loss reaction, unless PX4 ignores the loss in this state."""
+    if c.datalink.lost and not _dll_ignored(c):
+        react(c, LINK_LOSS_REACTIONS.get(int(c.params["NAV_DLL_ACT"]), Reaction.NONE), on_ground=True)
+
+
+def link_blocks_arming(c: Commander) -> bool:
+    """rcAndDataLinkCheck.cpp: without a data link, arming needs manual control (the stub has
+    neither RC nor a joystick, so it never has it unless COM_RC_IN_MODE 4 disables it) and
+    NAV_DLL_ACT disabled."""
+    if not c.datalink.lost:
+        return False
+    return int(c.params["COM_RC_IN_MODE"]) != 4 or int(c.params["NAV_DLL_ACT"]) > 0
 
 
 def update_battery(c: Commander) -> None:
@@ -79,9 +97,10 @@ def update_gps(c: Commander) -> None:
         c._say(Severity.INFO, "Global position regained")
 
 
-def react(c: Commander, reaction: Reaction) -> None:
-    """Start a failsafe reaction (armed, in the air), with PX4's hold delay where it applies."""
-    if reaction == Reaction.NONE or not (c.armed and c.in_air):
+def react(c: Commander, reaction: Reaction, on_ground: bool = False) -> None:
+    """Start a failsafe reaction (armed; in the air unless `on_ground`), with PX4's hold delay
+    where it applies."""
+    if reaction == Reaction.NONE or not c.armed or not (c.in_air or on_ground):
         return
     if c.mode == FlightMode.LAND and reaction in (Reaction.LAND, Reaction.RETURN, Reaction.HOLD):
         return
@@ -100,6 +119,7 @@ def react(c: Commander, reaction: Reaction) -> None:
     c._enter_hold()
     c.pending_reaction = reaction
     c.pending_for_s = 0.0
+    c.pending_on_ground = on_ground
 
 
 def update_pending(c: Commander, dt_s: float) -> None:
@@ -109,7 +129,7 @@ def update_pending(c: Commander, dt_s: float) -> None:
     if c.pending_for_s < c.params["COM_FAIL_ACT_T"]:
         return
     reaction, c.pending_reaction = c.pending_reaction, Reaction.NONE
-    if c.armed and c.in_air:
+    if c.armed and (c.in_air or c.pending_on_ground):
         execute(c, reaction)
 
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from sitl_stub.modes import Cmd, FlightMode
+from sitl_stub.modes import Cmd, FlightMode, MavResult
 from tests.stub.harness import Harness
 
 
@@ -79,3 +79,75 @@ def test_com_fail_act_t_zero_returns_at_once() -> None:
     h.run(0.1)
     assert h.truth.mode == FlightMode.RTL
     assert "Failsafe activated" in h.texts()
+
+
+# ----- on the ground (PX4 failsafe.cpp ignores the loss only when disarmed) ---------------------
+
+
+def lose_link_on_ground(h: Harness, nav_dll_act: int, armed: bool) -> None:
+    h.vehicle.params.set("NAV_DLL_ACT", nav_dll_act)
+    h.vehicle.params.set("COM_DL_LOSS_T", 5)
+    h.vehicle.params.set("COM_DISARM_PRFLT", 60.0)  # keep it armed on the ground for the test
+    h.run(1.0)
+    if armed:
+        assert h.arm() == 0
+    h.gcs_heartbeats = False
+    h.run_until(lambda: h.truth.gcs_link_lost, 8.0)
+
+
+def test_armed_on_the_ground_return_holds_then_switches_to_rtl_without_climbing() -> None:
+    h = Harness()
+    lose_link_on_ground(h, 2, armed=True)
+    assert h.truth.mode == FlightMode.HOLD and h.truth.armed
+    assert "Failsafe activated: entering Hold for 5 seconds" in h.texts()
+    h.run(5.5)
+    t = h.truth
+    assert t.mode == FlightMode.RTL and t.armed and t.relative_alt_m == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize(("action", "mode"), [(1, FlightMode.HOLD), (3, FlightMode.LAND)])
+def test_armed_on_the_ground_hold_and_land_take_the_mode_and_stay_put(action: int, mode: FlightMode) -> None:
+    h = Harness()
+    lose_link_on_ground(h, action, armed=True)
+    h.run(6.0)
+    t = h.truth
+    assert t.mode == mode and t.armed and t.relative_alt_m == pytest.approx(0.0, abs=1e-6)
+    assert any(text.startswith("Failsafe activated") for text in h.texts())
+
+
+def test_armed_on_the_ground_disarm_acts_at_once() -> None:
+    h = Harness()
+    lose_link_on_ground(h, 6, armed=True)
+    h.run(0.1)
+    assert not h.truth.armed
+
+
+def test_disarmed_nothing_happens_but_arming_is_refused_until_the_link_returns() -> None:
+    h = Harness()
+    lose_link_on_ground(h, 2, armed=False)
+    h.run(6.0)
+    assert h.truth.mode == FlightMode.HOLD and not h.truth.armed
+    assert not any(text.startswith("Failsafe activated") for text in h.texts())
+    assert h.arm() == MavResult.DENIED  # rcAndDataLinkCheck.cpp
+    assert "Preflight Fail: No connection to the ground control station" in h.texts()
+    h.gcs_heartbeats = True
+    h.run(1.5)
+    assert not h.truth.gcs_link_lost and h.arm() == 0
+
+
+def test_forced_arming_with_the_link_lost_triggers_the_action_at_once() -> None:
+    h = Harness()
+    lose_link_on_ground(h, 6, armed=False)
+    assert h.command(Cmd.COMPONENT_ARM_DISARM, 1, 21196) == 0
+    h.run(0.1)
+    assert not h.truth.armed  # NAV_DLL_ACT 6: disarmed again on the first armed update
+
+
+def test_without_manual_control_checks_and_nav_dll_act_off_a_lost_link_does_not_block_arming() -> None:
+    h = Harness()
+    h.vehicle.params.set("COM_RC_IN_MODE", 4)  # manual control disabled: no RC check
+    lose_link_on_ground(h, 0, armed=False)
+    assert h.arm() == 0
+    h2 = Harness()
+    lose_link_on_ground(h2, 0, armed=False)  # COM_RC_IN_MODE 1 (SITL): no joystick counts as lost
+    assert h2.arm() == MavResult.DENIED

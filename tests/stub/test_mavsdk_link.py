@@ -137,3 +137,24 @@ async def test_gcs_silence_triggers_vehicle_failsafe_return(udp_ports) -> None:
             await wait_until(lambda: not fleet.state(1).armed, 10.0, "lands and disarms")
             t = fleet.state(1)
             assert abs(t.x_m) < 1.0 and abs(t.y_m) < 1.0 and t.relative_alt_m == 0.0
+
+
+async def test_armed_on_the_ground_a_lost_uplink_triggers_the_return(udp_ports) -> None:
+    """PX4 failsafe.cpp ignores a lost GCS link only while disarmed: armed on the ground,
+    NAV_DLL_ACT 2 holds for COM_FAIL_ACT_T and then switches to RTL (which stays on the ground)."""
+    port = udp_ports(1)[0]
+    async with Fleet(grid_specs(1, ports=[port]), speed_factor=10.0) as fleet:
+        async with ground_station([port]) as gs:
+            d = gs.drones[1]
+            await set_failsafe_params(d, dl_loss_s=5, dll_act=2)
+            await bounded(d.param.set_param_float("COM_DISARM_PRFLT", -1.0))  # stay armed on the ground
+            datalink = fleet.vehicle(1).commander.datalink
+            await wait_until(lambda: datalink.last_heartbeat_wall_s is not None, 3.0, "GCS heard")
+            await first(d.telemetry.subscribe_health_all_ok, lambda ok: ok, 5, "armable")
+            await bounded(d.action.arm())
+            fleet.inject(1, "link_loss", duration_s=80.0, direction="uplink")  # 8 s of wall time
+            await wait_until(lambda: fleet.state(1).gcs_link_lost, 7.5, "vehicle detects GCS loss, armed")
+            await first(d.telemetry.subscribe_flight_mode, lambda m: m == MavsdkMode.RETURN_TO_LAUNCH, 3,
+                        "NAV_DLL_ACT=2 on the ground: RTL after the COM_FAIL_ACT_T hold")
+            t = fleet.state(1)
+            assert t.armed and t.relative_alt_m == 0.0  # PX4's RTL does not climb from the ground

@@ -248,3 +248,39 @@ async def test_mission_current_stays_inside_the_list_when_the_mission_hands_over
     assert set(reached) == {0}  # the waypoint; PX4 reports no MISSION_ITEM_REACHED for the RTL item
     assert currents and all(total == 2 and 0 <= seq < total for seq, total, _ in currents)
     assert currents[-1] == (1, 2, 0)  # on the RTL item, in RTL mode: MISSION_STATE_UNKNOWN
+
+
+def _blocking_arm_after_silence(port: int) -> tuple[int, list[str], int]:
+    """A script GCS that heartbeats once and then only sends commands: after COM_DL_LOSS_T the
+    vehicle counts the link lost and refuses to arm; heartbeating again lets it arm."""
+    gcs = MavutilGcs(port)
+    try:
+        gcs.recv("HEARTBEAT", 3.0)
+        gcs.heartbeat()
+        gcs.conn.mav.param_set_send(1, 1, b"COM_DL_LOSS_T", _int_as_float(5), mavlink.MAV_PARAM_TYPE_INT32)
+        gcs.recv("PARAM_VALUE", 2.0, lambda m: m.param_id == "COM_DL_LOSS_T")
+        gcs.recv("STATUSTEXT", 8.0, lambda m: m.text.startswith("Connection to ground station lost"))
+        denied = gcs.command(1, ARM, 1)
+        texts = [gcs.recv("STATUSTEXT", 2.0).text for _ in range(2)]
+        gcs.heartbeat()
+        gcs.recv("STATUSTEXT", 2.0, lambda m: m.text.startswith("Data link regained"))
+        return denied, texts, gcs.command(1, ARM, 1)
+    finally:
+        gcs.close()
+
+
+def _int_as_float(value: int) -> float:
+    import struct
+    return float(struct.unpack("<f", struct.pack("<i", value))[0])  # PX4's byte-wise PARAM encoding
+
+
+async def test_a_lost_gcs_link_blocks_arming_until_the_gcs_heartbeats_again(udp_ports) -> None:
+    port = udp_ports(1)[0]
+    async with Fleet(grid_specs(1, ports=[port]), speed_factor=10.0) as fleet:
+        denied, texts, accepted = await asyncio.wait_for(asyncio.to_thread(_blocking_arm_after_silence, port), 30)
+        assert fleet.state(1).armed
+    assert denied == mavlink.MAV_RESULT_DENIED and accepted == mavlink.MAV_RESULT_ACCEPTED
+    # PX4's texts; the stub sends one STATUSTEXT of at most 50 characters (PX4 chunks longer ones).
+    wanted = ["Preflight Fail: No connection to the ground control station",
+              "Arming denied: Resolve system health failures first"]
+    assert texts == [text[:50] for text in wanted]
