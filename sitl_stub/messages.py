@@ -71,7 +71,19 @@ class ParamSet:
     param_type: int
 
 
-Incoming = Heartbeat | Command | ParamRequestRead | ParamRequestList | ParamSet | MissionIncoming | LinkIncoming
+@dataclass(frozen=True)
+class FtpIn:
+    """FILE_TRANSFER_PROTOCOL from a client: its 251-byte payload as bytes (ftp.py reads it)."""
+
+    target_network: int
+    target_system: int
+    target_component: int
+    payload: bytes
+
+
+Incoming = (
+    Heartbeat | Command | ParamRequestRead | ParamRequestList | ParamSet | MissionIncoming | LinkIncoming | FtpIn
+)
 
 
 @dataclass(frozen=True)
@@ -188,8 +200,19 @@ class AutopilotVersion:
     uid: int
 
 
+@dataclass(frozen=True)
+class FtpOut:
+    """FILE_TRANSFER_PROTOCOL to a client (an ACK, a NAK or a burst packet)."""
+
+    target_network: int
+    target_system: int
+    target_component: int
+    payload: bytes
+
+
 Outgoing = (
     HeartbeatOut
+    | FtpOut
     | CommandAck
     | ParamValue
     | StatusText

@@ -18,11 +18,13 @@ from .clock import Clock
 from .commander import Commander
 from .failsafe import BatteryLevel
 from .faults import ActiveFaults, Fault, FaultKind
+from .ftp import FtpServer
 from .geo import GeoOrigin
 from .messages import (
     Command,
     CommandAck,
     ExtendedSysState,
+    FtpIn,
     Heartbeat,
     HeartbeatOut,
     ParamRequestList,
@@ -122,6 +124,7 @@ class Vehicle:
         self.param_server = ParamServer(self.params)
         self.mission_server = MissionServer(self.commander.nav.store)
         self.services = TimeServices(config.sysid)
+        self.ftp = FtpServer(self.params, config.sysid)
         self._unix_offset_s = time.time() - clock.wall_s()  # SYSTEM_TIME: unix time = wall clock + offset
         self.codec = Codec(config.sysid, signing_key=config.signing_key, unix_s=self._unix_s())
         self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
@@ -147,6 +150,7 @@ class Vehicle:
             PingIn: self._on_time_service,
             SetPositionTargetLocalNed: self._on_offboard_setpoint,
             SetupSigning: self._on_setup_signing,
+            FtpIn: self._on_ftp,
         }
 
     def sync_clock(self) -> None:
@@ -213,6 +217,11 @@ class Vehicle:
 
     def _unix_s(self) -> float:
         return self._unix_offset_s + self.clock.wall_s()
+
+    def _on_ftp(self, received: Received, sender: Address) -> list[Send]:
+        assert isinstance(received.msg, FtpIn)
+        src = (received.src_system, received.src_component)
+        return [Send(m, sender) for m in self.ftp.on_request(src, received.msg, self.clock.wall_s())]
 
     def _on_time_service(self, received: Received, sender: Address) -> list[Send]:
         return [Send(m, sender) for m in self.services.on_message(received, self.clock.wall_s())]

@@ -9,6 +9,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from .messages import FtpIn, FtpOut
 from .mission_messages import (
     MissionAckIn,
     MissionAckOut,
@@ -92,6 +93,8 @@ EXTRA_DECODERS: dict[str, Callable[[Any], Any]] = {
     "SET_POSITION_TARGET_LOCAL_NED": _set_position_target,
     "SETUP_SIGNING": lambda m: SetupSigning(m.target_system, m.target_component, bytes(m.secret_key),
                                             int(m.initial_timestamp)),
+    "FILE_TRANSFER_PROTOCOL": lambda m: FtpIn(m.target_network, m.target_system, m.target_component,
+                                              bytes(m.payload)),
 }
 
 
@@ -153,6 +156,8 @@ EXTRA_ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     TimesyncOut: lambda mav, m: mav.timesync_encode(m.tc1, m.ts1),
     SystemTime: lambda mav, m: mav.system_time_encode(m.time_unix_usec, _u32(m.time_boot_ms)),
     PingOut: lambda mav, m: mav.ping_encode(m.time_usec, m.seq, m.target_system, m.target_component),
+    FtpOut: lambda mav, m: mav.file_transfer_protocol_encode(
+        m.target_network, m.target_system, m.target_component, list(m.payload)),
 }
 
 EXTRA_MSG_IDS: dict[type, int] = {
@@ -172,4 +177,5 @@ EXTRA_CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | mavlink.MAV_PROTOCOL_CAPABILITY_FTP  # PX4 sets it on links started with FTP (-x), as SITL's are
 )

@@ -129,11 +129,18 @@ async def test_mavproxy_params_modes_arming_and_waypoints(udp_ports, tmp_path: P
             await mp.expect(r"Detected vehicle 1:1", 15.0)
             await mp.expect(r"Mode LOITER", 5.0)  # the stub boots in HOLD (AUTO.LOITER), as PX4 does
 
-            # The whole table: MAVProxy first tries ArduPilot's @PARAM/param.pck over MAVLink FTP
-            # (unanswered: the stub has no FTP), then falls back to PARAM_REQUEST_LIST.
+            # The whole table. MAVProxy first asks for @PARAM/param.pck over MAVLink FTP; PX4 main
+            # (and the stub) serves it, but in its one session, 0, while MAVProxy 1.8.75 picks a
+            # random session of its own (ArduPilot's convention) and drops replies for any other:
+            # its open times out (~11 s) and it falls back to PARAM_REQUEST_LIST, as against PX4.
             await mp.send("param fetch")
             got = await mp.expect(r"Received (\d+) parameters", 40.0)
             assert int(got.group(1)) == len(PX4_PARAMS)
+            # FTP requests without a session: PX4's answers reach MAVProxy.
+            await mp.send("ftp list /")
+            await mp.expect(r"^\s*D log", 10.0)
+            await mp.send("ftp get /fs/microsd/nothing.txt")
+            await mp.expect(r"ftp open failed", 10.0)  # NAK FileNotFound, at once
             await mp.send("param show MIS_TAKEOFF_ALT")
             value = await mp.expect(r"MIS_TAKEOFF_ALT\s+(\S+)", 5.0)
             assert float(value.group(1)) == pytest.approx(2.5)
