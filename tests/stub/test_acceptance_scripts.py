@@ -11,7 +11,7 @@ import pytest
 from sitl_stub import Fleet, grid_specs
 
 SCRIPTS = ["takeoff_and_land", "goto", "telemetry", "params", "offboard_velocity", "mission", "geofence"]
-# The mission script ends with an RTL: the climb to RTL_RETURN_ALT (60 m) and the descent take ~90 simulated s.
+# The mission script ends with an RTL: the climb to RTL_RETURN_ALT (30 m in SITL) and the descent.
 SPEED_FACTOR = {"mission": 10.0}
 
 
