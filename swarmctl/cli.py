@@ -20,7 +20,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNCOVERED
-from .mission import MissionError
+from .link_reach import plane_warning
+from .mission import MissionError, radios
 from .world import MapBuildError, load_world
 
 __all__ = ["main"]
@@ -103,6 +104,9 @@ def cmd_validate(args: argparse.Namespace) -> int:
     g = w.graph
     print(f"{args.mission}: ok: {m.name}: {g.n_nodes} nodes, {g.n_edges} edges, {len(g.boxes)} obstacles, "
           f"{len(m.uavs)} UAVs, max hop {int(g.hop_from_base.max())}, lower bound {w.lower_bound} rounds")
+    warning = plane_warning(radios(m))
+    if warning is not None:
+        print(f"{args.mission}: warning: {warning}", file=sys.stderr)
     if int(g.hop_from_base.max()) > len(m.uavs):
         print(f"{args.mission}: warning: some nodes are more than {len(m.uavs)} hops from the base and can "
               "never be covered", file=sys.stderr)

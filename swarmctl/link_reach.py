@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-__all__ = ["Radios", "vertical_gap_m", "planning_range_m"]
+__all__ = ["Radios", "vertical_gap_m", "planning_range_m", "plane_shortfall_m", "plane_warning"]
 
 
 @dataclass(frozen=True)
@@ -40,3 +40,22 @@ def planning_range_m(r: Radios) -> float:
         return r.range_m
     gap = vertical_gap_m(r)
     return math.sqrt(r.range_m**2 - gap**2) if gap < r.range_m else 0.0
+
+
+def plane_shortfall_m(r: Radios) -> float:
+    """With links drawn on the map plane: how far beyond `range_m` a link the planner may use
+    (range_m long on the plane) reaches in 3D between the two radios farthest apart in height."""
+    if r.link_model != "horizontal":
+        return 0.0
+    return math.hypot(r.range_m, vertical_gap_m(r)) - r.range_m
+
+
+def plane_warning(r: Radios) -> str | None:
+    """One line for a flight whose planned links may be out of range in the air, else None (a
+    shortfall under 1 % of the range is left to the radio's margin)."""
+    short = plane_shortfall_m(r)
+    if short <= 0.01 * r.range_m:
+        return None
+    return (f"comm.link_model horizontal: a planned {r.range_m:g} m link is {r.range_m + short:.1f} m long between "
+            f"radios {vertical_gap_m(r):g} m apart in height (base antenna, layers), beyond range_m; "
+            "comm.link_model: 3d plans links that hold in the air")

@@ -24,7 +24,8 @@ def test_validate_prints_ok(capsys):
     out = capsys.readouterr()
     assert out.out.splitlines() == [
         f"{DEMO}: ok: demo-30x30: 35 nodes, 418 edges, 1 obstacles, 5 UAVs, max hop 4, lower bound 7 rounds"]
-    assert out.err == ""
+    # the one warning: its chapter-plane links are out of range between the layers (test_link_reach)
+    assert [line.split(": warning: ")[1][:20] for line in out.err.splitlines()] == ["comm.link_model hori"]
 
 
 def test_simulate_json_has_exactly_the_issue_keys(capsys):
@@ -175,7 +176,8 @@ def test_validate_warns_about_nodes_beyond_reach(tmp_path, capsys):
     assert main(["validate", str(path)]) == 0
     out = capsys.readouterr()
     assert "8 nodes" in out.out and "max hop 7" in out.out
-    assert out.err.splitlines() == [f"{path}: warning: some nodes are more than 3 hops from the base and can "
+    hops = [e for e in out.err.splitlines() if "link_model" not in e]
+    assert hops == [f"{path}: warning: some nodes are more than 3 hops from the base and can "
                                     "never be covered"]
     # and the simulator covers the 3 reachable targets, not the unreachable 4
     assert main(["simulate", str(path), "--json"]) == 0

@@ -95,3 +95,19 @@ def test_a_range_too_short_for_the_layers_is_refused(tmp_path, capsys) -> None:
 
 def test_the_bundled_3d_mission_validates(capsys) -> None:
     assert main(["validate", "missions/relay_3d.yaml"]) == 0
+
+
+def test_validate_warns_when_planned_links_break_in_the_air(capsys) -> None:
+    assert main(["validate", "missions/demo.yaml"]) == 0  # 12 m radio, ground antenna, layers 10-18 m
+    err = capsys.readouterr().err
+    assert "warning: comm.link_model horizontal: a planned 12 m link is 21.6 m long" in err, err
+    assert main(["validate", "missions/relay_3d.yaml"]) == 0
+    assert "link_model" not in capsys.readouterr().err
+
+
+def test_no_warning_when_the_layers_are_small_beside_the_range() -> None:
+    from swarmctl.link_reach import Radios, plane_shortfall_m, plane_warning
+
+    long_radio = Radios(2000.0, "horizontal", 0.0, 10.0, 2.0, 5)  # 18 m of height on 2 km: 0.08 m
+    assert plane_warning(long_radio) is None and 0 < plane_shortfall_m(long_radio) < 0.1
+    assert plane_shortfall_m(Radios(30.0, "3d", 2.0, 10.0, 2.0, 5)) == 0.0

@@ -12,6 +12,8 @@ from collections.abc import Awaitable, Callable
 from dataclasses import replace
 from functools import partial
 
+from ..link_reach import plane_warning
+from ..mission import radios
 from .commands import bounded
 from .context import POLL_WALL_S, FlightContext
 from .decide.placement import check_placement, frame_for_homes, home_of
@@ -51,6 +53,9 @@ async def place(fc: FlightContext) -> str | None:
         raise SetupError(problems)
     if report.spread_problem is not None:
         _log.warning("%s", report.spread_problem)
+    warning = plane_warning(radios(m))
+    if warning is not None:
+        _log.warning("%s", warning)
     return report.spread_problem
 
 
