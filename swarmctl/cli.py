@@ -101,7 +101,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     w = load_world(args.mission)
     m = w.mission
     g = w.graph
-    print(f"{args.mission}: ok: {m.name}: {g.n_nodes} nodes, {g.n_edges} edges, {len(g.boxes)} obstacles, "
+    n_obstacles = len(g.boxes) + len(g.polygons)
+    print(f"{args.mission}: ok: {m.name}: {g.n_nodes} nodes, {g.n_edges} edges, {n_obstacles} obstacles, "
           f"{len(m.uavs)} UAVs, max hop {int(g.hop_from_base.max())}, lower bound {w.lower_bound} rounds")
     if int(g.hop_from_base.max()) > len(m.uavs):
         print(f"{args.mission}: warning: some nodes are more than {len(m.uavs)} hops from the base and can "

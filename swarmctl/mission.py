@@ -20,6 +20,7 @@ from urllib.parse import urlsplit
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .mission_shapes import MAX_POLYGONS, PolygonSpec, RallyPoint, check_polygon
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
 from .schema_errors import allowed_for, clean_message
 from .yamlsafe import MAX_FILE_BYTES, load_yaml
@@ -105,6 +106,7 @@ class Area(_Model):
             raise ValueError("needs width_m and height_m (or a polygon)")
         if self.polygon is not None and len(self.polygon) < 3:
             raise ValueError("a polygon needs at least 3 [x_m, y_m] vertices")
+        check_polygon(self.polygon)
         return self
 
     @property
@@ -156,6 +158,7 @@ class RandomObstacles(_Model):
 
 class Obstacles(_Model):
     boxes: Annotated[tuple[BoxSpec, ...], Field(max_length=MAX_BOXES)] = ()
+    polygons: Annotated[tuple[PolygonSpec, ...], Field(max_length=MAX_POLYGONS)] = ()
     random: RandomObstacles | None = None
 
 
@@ -234,6 +237,8 @@ class Safety(_Model):
     # to the working directory); the controller then signs everything it sends and drops
     # whatever the vehicles did not sign with it
     signing_key_file: Annotated[str, Field(min_length=1, max_length=4096)] | None = None
+    # safe landing points (a .plan file's rally points, kept for export-plan; not uploaded yet)
+    rally_points: Annotated[tuple[RallyPoint, ...], Field(max_length=MAX_TARGETS)] = ()
 
 
 class Event(_Model):

@@ -47,6 +47,9 @@ def header_record(graph: MapGraph, *, policy: str, solver: str, beta: float, nor
         "edges": [[int(u), int(v), round(float(c), 6)]
                   for u, v, c in zip(tails, graph.indices, graph.c_comm, strict=True)],
         "obstacles": [[b.x_m, b.y_m, b.width_m, b.height_m] for b in graph.boxes],
+        # only maps that have polygon obstacles carry the key, so older logs read as they were
+        **({"obstacle_polygons": [{"vertices": [list(v) for v in p.vertices], "top_m": p.top_m}
+                                  for p in graph.polygons]} if graph.polygons else {}),
         **extra,
     }
 

@@ -45,6 +45,8 @@ def allowed_for(root: Any, error: dict[str, Any], loc: tuple[Any, ...]) -> str:
         return f"one of {ctx.get('expected')}"
     if kind == "string_pattern_mismatch":
         return f"must match {ctx.get('pattern')}"
+    if kind == "too_short" and (ctx.get("min_length") or 0) > 1:
+        return f"at least {ctx['min_length']} items"
     if kind in ("too_short", "string_too_short"):
         return "must not be empty"
     if kind in ("model_type", "model_attributes_type", "dict_type"):

@@ -100,7 +100,7 @@ def simulate(
     base = world.graph.base
     positions = {u: base for u in uavs}
     layers_m = layer_altitudes_m(world)
-    router = Router(world.graph.boxes, mission.flight.obstacle_clearance_m)
+    router = Router(world.graph, mission.flight.obstacle_clearance_m)
     routers = {u: router.layer(alt_m) for u, alt_m in layers_m.items()}
     xy_m = world.graph.xy_m
     flown_m = straight_total_m = 0.0

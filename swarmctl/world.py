@@ -17,6 +17,7 @@ import numpy as np
 
 from .core.geometry import Area, Box, random_boxes
 from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
+from .core.polygons import PolygonObstacle
 from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
 from .mission import Mission, Problem, parse_located, read_mission_text
@@ -78,6 +79,12 @@ def mission_boxes(mission: Mission, seed_offset: int = 0) -> tuple[Box, ...]:
                          for b, top in zip(rand, tops, strict=True))
 
 
+def mission_polygons(mission: Mission) -> tuple[PolygonObstacle, ...]:
+    """The polygon obstacles, in the file's order."""
+    return tuple(PolygonObstacle(tuple((float(x), float(y)) for x, y in p.vertices), p.top_m)
+                 for p in mission.obstacles.polygons)
+
+
 def mission_area(mission: Mission) -> Area:
     """The area as the map builder takes it: (width_m, height_m) or the polygon's vertices."""
     a = mission.area
@@ -106,7 +113,7 @@ def build_world(
     try:
         graph = build_map_graph(
             area, mission.grid.spacing_m, (mission.base.x_m, mission.base.y_m),
-            mission_boxes(mission, seed_offset), model,
+            mission_boxes(mission, seed_offset), model, mission_polygons(mission),
         )
     except ValueError as exc:
         raise MapBuildError(f"seed offset {seed_offset}: {exc}") from exc
@@ -147,7 +154,9 @@ def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
         return [(("grid", "spacing_m"),
                  f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "
                  f"(at most {MAX_GRID_NODES} nodes and {MAX_GRID_EDGES} links: raise spacing_m)")], None
-    n_boxes = len(m.obstacles.boxes) + (m.obstacles.random.count if m.obstacles.random else 0)
+    # a polygon costs about as much as a box per vertex (one edge test each)
+    n_boxes = len(m.obstacles.boxes) + (m.obstacles.random.count if m.obstacles.random else 0) \
+        + sum(len(p.vertices) for p in m.obstacles.polygons)
     links = int(nodes * links_per_node)
     if links * n_boxes > MAX_LINK_BOX_CHECKS:
         return [(("obstacles",),
@@ -160,7 +169,8 @@ def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
         return [], build_world(m)
     except ValueError as exc:
         cause = exc.__cause__ or exc  # the map builder's own words, without the seed prefix
-        return [(("obstacles",) if (m.obstacles.boxes or m.obstacles.random) else ("grid", "spacing_m"),
+        obstacles = m.obstacles.boxes or m.obstacles.random or m.obstacles.polygons
+        return [(("obstacles",) if obstacles else ("grid", "spacing_m"),
                  f"cannot build the map: {cause} (a grid node inside the area and clear of obstacles)")], None
 
 

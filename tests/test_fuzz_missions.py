@@ -103,10 +103,12 @@ def check(text: str) -> str:
         composed.append(loaded.n_nodes)
         return loaded
 
-    def bounded_build(area: Any, spacing_m: float, base: Any, boxes: Sequence[Any], model: Any) -> Any:
-        graph = real_build(area, spacing_m, base, boxes, model)
+    def bounded_build(area: Any, spacing_m: float, base: Any, boxes: Sequence[Any], model: Any,
+                      polygons: Sequence[Any] = ()) -> Any:
+        graph = real_build(area, spacing_m, base, boxes, model, polygons)
         assert graph.n_nodes <= world.MAX_GRID_NODES and graph.n_edges <= 2 * world.MAX_GRID_EDGES
-        assert graph.n_edges * len(boxes) <= 2 * world.MAX_LINK_BOX_CHECKS  # directed: two per link
+        work = len(boxes) + sum(len(p.vertices) for p in polygons)  # a polygon costs a box per vertex
+        assert graph.n_edges * work <= 2 * world.MAX_LINK_BOX_CHECKS  # directed: two per link
         return graph
 
     with mock.patch("swarmctl.mission.load_yaml", counting_load), \

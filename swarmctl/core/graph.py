@@ -30,6 +30,13 @@ from swarmctl.core.geometry import (
     segment_box_distance_m,
     segments_cross_boxes,
 )
+from swarmctl.core.polygons import (
+    PolygonObstacle,
+    point_polygon_distance_m,
+    points_in_polygons,
+    segment_polygon_distance_m,
+    segments_cross_polygons,
+)
 
 # Links up to range_m * (1 + RANGE_REL_EPS) count as in range, so a link of exactly range_m
 # (e.g. 10 m on a 5 m grid) is not lost to rounding in the distance computation.
@@ -43,7 +50,8 @@ class CommModel(Protocol):
     def range_m(self) -> float: ...
 
     def edge_costs(
-        self, p_xy: NDArray[np.float64], q_xy: NDArray[np.float64], boxes: Sequence[Box]
+        self, p_xy: NDArray[np.float64], q_xy: NDArray[np.float64], boxes: Sequence[Box],
+        polygons: Sequence[PolygonObstacle] = (),
     ) -> NDArray[np.float64]:
         """(M,) nonnegative cost per link p[i] -> q[i]; links are in range and unblocked."""
         ...
@@ -51,7 +59,9 @@ class CommModel(Protocol):
 
 @dataclass(frozen=True)
 class LinearCommModel:
-    """c = max_cost * d / range_m + obstacle_penalty * (boxes within penalty_radius_m).
+    """c = max_cost * d / range_m + obstacle_penalty * (obstacles within penalty_radius_m).
+
+    A polygon obstacle counts once, as a box does, whatever its number of vertices.
 
     `penalty_reference` says what "within penalty_radius_m of the link" is measured from:
     "segment" (the whole link, the literal reading of the issue) or "midpoint" (the link's
@@ -73,8 +83,9 @@ class LinearCommModel:
         if self.penalty_reference not in ("segment", "midpoint"):
             raise ValueError("penalty_reference must be 'segment' or 'midpoint'")
 
-    def obstacle_counts(self, p_xy: ArrayLike, q_xy: ArrayLike, boxes: Sequence[Box]) -> NDArray[np.int64]:
-        """(M,) number of boxes within penalty_radius_m of each link."""
+    def obstacle_counts(self, p_xy: ArrayLike, q_xy: ArrayLike, boxes: Sequence[Box],
+                        polygons: Sequence[PolygonObstacle] = ()) -> NDArray[np.int64]:
+        """(M,) number of boxes and polygons within penalty_radius_m of each link."""
         p = np.asarray(p_xy, dtype=np.float64).reshape(-1, 2)
         q = np.asarray(q_xy, dtype=np.float64).reshape(-1, 2)
         counts = np.zeros(len(p), dtype=np.int64)
@@ -96,13 +107,25 @@ class LinearCommModel:
             else:
                 gap_m = segment_box_distance_m(p[cand], q[cand], box)
             counts[cand] += gap_m <= r
+        for poly in polygons:
+            x0, y0, x1, y1 = poly.bounds_m
+            cand = np.flatnonzero((hi[:, 0] >= x0 - r) & (lo[:, 0] <= x1 + r)
+                                  & (hi[:, 1] >= y0 - r) & (lo[:, 1] <= y1 + r))
+            if cand.size == 0:
+                continue
+            if self.penalty_reference == "midpoint":
+                gap_m = point_polygon_distance_m(mid[cand], poly)
+            else:
+                gap_m = segment_polygon_distance_m(p[cand], q[cand], poly)
+            counts[cand] += gap_m <= r
         return counts
 
-    def edge_costs(self, p_xy: ArrayLike, q_xy: ArrayLike, boxes: Sequence[Box]) -> NDArray[np.float64]:
+    def edge_costs(self, p_xy: ArrayLike, q_xy: ArrayLike, boxes: Sequence[Box],
+                   polygons: Sequence[PolygonObstacle] = ()) -> NDArray[np.float64]:
         p = np.asarray(p_xy, dtype=np.float64).reshape(-1, 2)
         q = np.asarray(q_xy, dtype=np.float64).reshape(-1, 2)
         d_m = np.hypot(q[:, 0] - p[:, 0], q[:, 1] - p[:, 1])
-        return self.max_cost * d_m / self.range_m + self.obstacle_penalty * self.obstacle_counts(p, q, boxes)
+        return self.max_cost * d_m / self.range_m + self.obstacle_penalty * self.obstacle_counts(p, q, boxes, polygons)
 
 
 @dataclass(frozen=True, eq=False)
@@ -121,6 +144,7 @@ class MapGraph:
     boxes: tuple[Box, ...]
     spacing_m: float
     range_m: float
+    polygons: tuple[PolygonObstacle, ...] = ()  # polygon obstacles, as the boxes
     hop_from_base: NDArray[np.int64] = field(init=False)  # (N,) BFS hops over the comm graph
     tails: NDArray[np.int64] = field(init=False)  # (E,) edge tails (CSR rows expanded)
     _tree: cKDTree = field(init=False, repr=False)
@@ -233,12 +257,16 @@ def build_map_graph(
     base_xy_m: tuple[float, float],
     boxes: Sequence[Box],
     comm_model: CommModel,
+    polygons: Sequence[PolygonObstacle] = (),
 ) -> MapGraph:
-    """Nodes on the grid inside the area and outside the boxes, links where f_comm = 1, then
-    only the part reachable from the base (snapped to its nearest free node)."""
+    """Nodes on the grid inside the area and outside the obstacles (boxes and polygons), links
+    where f_comm = 1, then only the part reachable from the base (snapped to its nearest free node)."""
     boxes = tuple(boxes)
+    polygons = tuple(polygons)
     xy = grid_points_m(area, spacing_m)
     xy = xy[~points_in_boxes(xy, boxes)]
+    if polygons:
+        xy = xy[~points_in_polygons(xy, polygons)]
     if len(xy) == 0:
         raise ValueError("no free grid node in the area")
     tree = cKDTree(xy)
@@ -248,6 +276,8 @@ def build_map_graph(
     pairs = tree.query_pairs(r=range_m * (1 + RANGE_REL_EPS), output_type="ndarray")
     pairs = pairs.reshape(-1, 2).astype(np.int64)
     pairs = pairs[~segments_cross_boxes(xy[pairs[:, 0]], xy[pairs[:, 1]], boxes)]
+    if polygons:
+        pairs = pairs[~segments_cross_polygons(xy[pairs[:, 0]], xy[pairs[:, 1]], polygons)]
     # Directed edges both ways; a CommModel may be asymmetric, so cost each direction.
     tails = np.concatenate([pairs[:, 0], pairs[:, 1]])
     heads = np.concatenate([pairs[:, 1], pairs[:, 0]])
@@ -262,7 +292,10 @@ def build_map_graph(
     n = len(xy)
     indptr, order = _csr_order(n, tails, heads)
     tails, heads = tails[order], heads[order]
-    c_comm = np.asarray(comm_model.edge_costs(xy[tails], xy[heads], boxes), dtype=np.float64)
+    # a model without polygon support is still called the old way on maps without polygons
+    costs = comm_model.edge_costs(xy[tails], xy[heads], boxes, polygons) if polygons else \
+        comm_model.edge_costs(xy[tails], xy[heads], boxes)
+    c_comm = np.asarray(costs, dtype=np.float64)
     if c_comm.shape != heads.shape or np.any(~np.isfinite(c_comm)) or np.any(c_comm < 0):
         raise ValueError("comm model must return one finite nonnegative cost per edge")
     return MapGraph(
@@ -274,6 +307,7 @@ def build_map_graph(
         boxes=boxes,
         spacing_m=float(spacing_m),
         range_m=range_m,
+        polygons=polygons,
     )
 
 

@@ -44,6 +44,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from swarmctl.core.geometry import DEFAULT_TOL_M, Box, blocking_boxes, boxes_array, segments_cross_boxes
 from swarmctl.core.graph import MapGraph
+from swarmctl.core.polygons import PolygonObstacle, segments_cross_polygons, strictly_inside_polygons
 
 XY = tuple[float, float]
 Route = tuple[XY, ...]
@@ -77,10 +78,14 @@ def _strictly_inside(xy: NDArray[np.float64], arr: NDArray[np.float64], tol_m: f
 
 @dataclass(frozen=True, eq=False)
 class LayerRouter:
-    """Shortest free routes round a fixed set of blocking boxes (one per layer, or per set)."""
+    """Shortest free routes round a fixed set of blocking boxes (one per layer, or per set).
+
+    Polygon obstacles join in the same way: their vertices are corners (the argument above holds
+    for any polygons: a shortest path bends only at convex vertices of the obstacles' union)."""
 
     boxes: tuple[Box, ...]
     tol_m: float = DEFAULT_TOL_M
+    polygons: tuple[PolygonObstacle, ...] = ()
     corners_m: NDArray[np.float64] = field(init=False, repr=False)  # (C, 2) free corners
     _dist_m: NDArray[np.float64] = field(init=False, repr=False)  # (C, C) shortest corner-to-corner
     _pred: NDArray[np.int32] = field(init=False, repr=False)  # (C, C) predecessors (-9999: none)
@@ -90,8 +95,10 @@ class LayerRouter:
         arr = boxes_array(self.boxes)
         object.__setattr__(self, "_arr", arr)
         corners = np.concatenate([arr[:, [0, 1]], arr[:, [2, 1]], arr[:, [0, 3]], arr[:, [2, 3]]])
+        if self.polygons:
+            corners = np.concatenate([corners, *(p.array for p in self.polygons)])
         corners = np.unique(corners, axis=0)  # abutting boxes share corners
-        corners = corners[~_strictly_inside(corners, arr, self.tol_m)]
+        corners = corners[~self._inside(corners)]
         object.__setattr__(self, "corners_m", corners)
         c = len(corners)
         if c == 0:  # no box: every route is straight and the tables are never read
@@ -99,13 +106,25 @@ class LayerRouter:
             object.__setattr__(self, "_pred", np.zeros((0, 0), dtype=np.int32))
             return
         i, j = np.triu_indices(c, k=1)
-        free = ~segments_cross_boxes(corners[i], corners[j], self.boxes, self.tol_m)
+        free = ~self._blocked(corners[i], corners[j])
         i, j = i[free], j[free]
         w = np.hypot(*(corners[i] - corners[j]).T)
         g = sp.csr_matrix((w, (i, j)), shape=(c, c))
         dist, pred = dijkstra(g, directed=False, return_predecessors=True)
         object.__setattr__(self, "_dist_m", np.asarray(dist, dtype=np.float64).reshape(c, c))
         object.__setattr__(self, "_pred", np.asarray(pred, dtype=np.int32).reshape(c, c))
+
+    def _blocked(self, p: NDArray[np.float64], q: NDArray[np.float64]) -> NDArray[np.bool_]:
+        blocked = segments_cross_boxes(p, q, self.boxes, self.tol_m)
+        if self.polygons:
+            blocked |= segments_cross_polygons(p, q, self.polygons, self.tol_m)
+        return blocked
+
+    def _inside(self, xy: NDArray[np.float64]) -> NDArray[np.bool_]:
+        inside = _strictly_inside(xy, self._arr, self.tol_m)
+        if self.polygons:
+            inside |= strictly_inside_polygons(xy, self.polygons, self.tol_m)
+        return inside
 
     def route(self, start_xy: ArrayLike, goal_xy: ArrayLike) -> Route:
         """The waypoints after the start, ending at the goal, of a shortest free route."""
@@ -118,7 +137,7 @@ class LayerRouter:
         s = np.asarray(starts_xy, dtype=np.float64).reshape(-1, 2)
         g = np.asarray(goals_xy, dtype=np.float64).reshape(-1, 2)
         out: list[Route] = [((float(b[0]), float(b[1])),) for b in g]
-        blocked = np.flatnonzero(segments_cross_boxes(s, g, self.boxes, self.tol_m))
+        blocked = np.flatnonzero(self._blocked(s, g))
         # Only blocked pairs get here, so there is at least one box and one corner. Chunks keep
         # the (queries, C, C) table of candidate routes to about 4 million entries.
         chunk = max(1, 4_000_000 // max(1, len(self.corners_m)) ** 2)
@@ -130,7 +149,7 @@ class LayerRouter:
 
     def _detours(self, s: NDArray[np.float64], g: NDArray[np.float64]) -> list[Route]:
         for pts, what in ((s, "start"), (g, "goal")):
-            bad = np.flatnonzero(_strictly_inside(pts, self._arr, self.tol_m))
+            bad = np.flatnonzero(self._inside(pts))
             if bad.size:
                 x, y = pts[bad[0]]
                 raise InsideBoxError(
@@ -140,7 +159,7 @@ class LayerRouter:
         m, n = len(s), len(c)
         # (m, n): which corners each start (goal) sees, and how far they are
         ends = np.repeat(np.concatenate([s, g]), n, axis=0)
-        seen = ~segments_cross_boxes(ends, np.tile(c, (2 * m, 1)), self.boxes, self.tol_m).reshape(2 * m, n)
+        seen = ~self._blocked(ends, np.tile(c, (2 * m, 1))).reshape(2 * m, n)
         far = np.hypot(*(ends - np.tile(c, (2 * m, 1))).T).reshape(2 * m, n)
         d_s = np.where(seen[:m], far[:m], np.inf)
         d_g = np.where(seen[m:], far[m:], np.inf)
@@ -176,7 +195,7 @@ class LayerRouter:
                 kept.append(i)
         kept.append(len(pts) - 1)
         out = pts[kept]
-        if len(kept) < len(pts) and segments_cross_boxes(out[:-1], out[1:], self.boxes, self.tol_m).any():
+        if len(kept) < len(pts) and self._blocked(out[:-1], out[1:]).any():
             out = pts
         return tuple((float(x), float(y)) for x, y in out[1:])
 
@@ -185,19 +204,24 @@ class Router:
     """Routes for every layer over one map's boxes; one LayerRouter per distinct blocking set,
     built on first use (layers that block the same boxes share it)."""
 
-    def __init__(self, boxes: Sequence[Box] | MapGraph, clearance_m: float, tol_m: float = DEFAULT_TOL_M) -> None:
+    def __init__(self, boxes: Sequence[Box] | MapGraph, clearance_m: float, tol_m: float = DEFAULT_TOL_M,
+                 polygons: Sequence[PolygonObstacle] = ()) -> None:
         if not clearance_m >= 0:
             raise ValueError(f"clearance_m must be >= 0, got {clearance_m}")
         self.boxes: tuple[Box, ...] = tuple(boxes.boxes if isinstance(boxes, MapGraph) else boxes)
+        self.polygons: tuple[PolygonObstacle, ...] = tuple(boxes.polygons if isinstance(boxes, MapGraph) else polygons)
         self.clearance_m = float(clearance_m)
         self.tol_m = tol_m
-        self._layers: dict[tuple[Box, ...], LayerRouter] = {}
+        self._layers: dict[tuple[tuple[Box, ...], tuple[PolygonObstacle, ...]], LayerRouter] = {}
 
     def layer(self, layer_alt_m: float) -> LayerRouter:
         blocking = blocking_boxes(self.boxes, layer_alt_m, self.clearance_m)
-        lr = self._layers.get(blocking)
+        # a polygon blocks a layer by the same rule as a box (`geometry.blocks_layer`)
+        polys = tuple(p for p in self.polygons
+                      if p.top_m is None or p.top_m > layer_alt_m - self.clearance_m)
+        lr = self._layers.get((blocking, polys))
         if lr is None:
-            lr = self._layers[blocking] = LayerRouter(blocking, self.tol_m)
+            lr = self._layers[(blocking, polys)] = LayerRouter(blocking, self.tol_m, polys)
         return lr
 
     def route(self, start_xy: ArrayLike, goal_xy: ArrayLike, layer_alt_m: float) -> Route:

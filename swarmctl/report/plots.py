@@ -11,7 +11,7 @@ matplotlib.use("Agg")  # files only; never needs a display
 
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Rectangle  # noqa: E402
+from matplotlib.patches import Polygon, Rectangle  # noqa: E402
 
 from ..core.graph import MapGraph  # noqa: E402
 
@@ -23,6 +23,8 @@ def visit_heatmap(graph: MapGraph, counts: Sequence[int], path: Path, title: str
     fig, ax = plt.subplots(figsize=(6, 5.4), dpi=110)
     for b in graph.boxes:
         ax.add_patch(Rectangle((b.x_m, b.y_m), b.width_m, b.height_m, color="#8b5a2b", alpha=0.85, zorder=1))
+    for p in graph.polygons:
+        ax.add_patch(Polygon(p.array, closed=True, color="#8b5a2b", alpha=0.85, zorder=1))
     s = graph.spacing_m
     sc = ax.scatter(graph.xy_m[:, 0], graph.xy_m[:, 1], c=counts_a, cmap="viridis", marker="s",
                     s=(s * 6.5) ** 2 / 25, zorder=2)
