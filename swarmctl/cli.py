@@ -92,8 +92,10 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--speed-factor", type=float)
 
     from .bench import add_parser as add_bench_parser
+    from .doors_cli import add_parsers as add_door_parsers
 
     add_bench_parser(sub)
+    add_door_parsers(sub)
     return p
 
 
@@ -163,6 +165,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"validate": cmd_validate, "simulate": cmd_simulate, "run": cmd_run, "sitl": cmd_sitl, "bench": cmd_bench}
+
+
+def _door(args: argparse.Namespace) -> int:
+    from .doors_cli import COMMANDS as DOORS
+
+    return DOORS[args.command](args)
+
+
+COMMANDS.update(dict.fromkeys(("import-plan", "export-plan", "report", "export-geojson", "export-mcap"), _door))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -19,6 +19,7 @@ from .core.plan_events import PlanEvent
 from .core.rounds import RoundPlan
 
 __all__ = [
+    "area_record",
     "header_record",
     "round_record",
     "visit_stats",
@@ -52,6 +53,15 @@ def header_record(graph: MapGraph, *, policy: str, solver: str, beta: float, nor
                                   for p in graph.polygons]} if graph.polygons else {}),
         **extra,
     }
+
+
+def area_record(bounds_m: tuple[float, float, float, float],
+                polygon: Sequence[Sequence[float]] | None) -> list[list[float]]:
+    """The area's outline for the header (`area`): the polygon, or the rectangle's four corners."""
+    if polygon is not None:
+        return [[float(x), float(y)] for x, y in polygon]
+    x0, y0, x1, y1 = bounds_m
+    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
 
 
 def round_record(plan: RoundPlan, visits: tuple[int, ...], events: Sequence[PlanEvent], *,

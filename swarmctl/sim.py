@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from .core.rounds import RoundPlanner
 from .core.route import LayerRouter, Router, path_length_m
 from .mission import Event
-from .records import header_record, round_record, sim_summary_record, visit_stats
+from .records import area_record, header_record, round_record, sim_summary_record, visit_stats
 from .runlog import RunLog
 from .world import World
 
@@ -114,6 +114,10 @@ def simulate(
             min_visits=cfg.min_visits, lower_bound=world.lower_bound, mode="simulate",
             obstacle_tops_m=[b.top_m for b in world.graph.boxes], layers_m=layers_m,
             obstacle_clearance_m=mission.flight.obstacle_clearance_m,
+            area=area_record(mission.area.bounds_m, mission.area.polygon),
+            targets=sorted({t.node for t in cfg.targets}),
+            origin={"lat_deg": world.frame.lat_deg, "lon_deg": world.frame.lon_deg,
+                    "alt_amsl_m": world.frame.alt_amsl_m},
         ))
     costs: list[float] = []
     bottlenecks: list[float] = []

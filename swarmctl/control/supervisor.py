@@ -101,5 +101,7 @@ async def sample_positions(fc: FlightContext) -> None:
         for uav in fc.links:
             pos = fc.position_record(uav)
             if pos is not None:
+                tel = fc.telemetry(uav)
+                battery = None if tel is None or tel.battery_percent is None else round(tel.battery_percent, 1)
                 fc.recorder.write({"type": "sample", "t_s": t, "uav": uav, "x_m": pos[0], "y_m": pos[1],
-                                   "alt_m": pos[2]})
+                                   "alt_m": pos[2], "battery_percent": battery})

@@ -29,7 +29,7 @@ from typing import Any
 from ..core.roles import UavState
 from ..core.rounds import RoundPlanner
 from ..mission import Mission
-from ..records import counts_record, flight_summary_record, header_record, visit_stats
+from ..records import area_record, counts_record, flight_summary_record, header_record, visit_stats
 from ..world import World, build_world, load_world
 from . import events as ev
 from .bus import EventBus
@@ -253,7 +253,8 @@ class Swarm:
             seed=cfg.seed, min_visits=cfg.min_visits, lower_bound=self.world.lower_bound, mode="flight",
             speed_factor=self.clock.speed_factor, origin=self._origin_record(),
             geofence=[gf.min_x_m, gf.min_y_m, gf.max_x_m, gf.max_y_m, gf.min_alt_m, gf.max_alt_m],
-            **resumed,
+            area=area_record(self.mission.area.bounds_m, self.mission.area.polygon),
+            targets=sorted({t.node for t in cfg.targets}), **resumed,
         ))
 
     def _origin_record(self) -> dict[str, Any]:

@@ -1,0 +1,168 @@
+"""Subcommands that open swarmctl to the tools operators already use: QGC `.plan` files in and
+out, a run report for the browser, GeoJSON for GIS tools and MCAP for Foxglove.
+
+Each command is a thin shell: read, call the module that does the work, write, say what was
+written. Bad input (a file that is not what it claims, an unknown UAV) is one line on stderr
+and exit code 2, as everywhere in swarmctl.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from .exitcodes import EXIT_INPUT, EXIT_OK
+
+__all__ = ["add_parsers", "COMMANDS"]
+
+
+def add_parsers(sub: Any) -> None:
+    i = sub.add_parser("import-plan", help="make a mission file from a QGroundControl .plan file")
+    i.add_argument("plan", type=Path)
+    i.add_argument("--out", type=Path, required=True, help="the mission YAML to write")
+    i.add_argument("--uavs", type=int, default=5, help="how many UAVs (sysid i+1 on UDP 14540+i; default 5)")
+    i.add_argument("--spacing-m", type=float, default=5.0, help="grid spacing in metres (default 5)")
+
+    e = sub.add_parser("export-plan", help="write a mission's area, obstacles and base as a QGroundControl .plan")
+    e.add_argument("mission")
+    e.add_argument("--out", type=Path, required=True, help="the .plan file to write")
+    e.add_argument("--uav", help="also write this UAV's first rounds (offline plan) as the plan's mission")
+    e.add_argument("--rounds", type=int, default=10, help="how many rounds for --uav (default 10)")
+
+    r = sub.add_parser("report", help="a self-contained HTML report (and PNG figures) of a run log")
+    r.add_argument("log", type=Path)
+    r.add_argument("--out", type=Path, required=True, help="folder for index.html, the PNGs and map.geojson")
+
+    g = sub.add_parser("export-geojson", help="a run log's nodes (with visits), obstacles and chains as GeoJSON")
+    g.add_argument("log", type=Path)
+    g.add_argument("--out", type=Path, required=True)
+
+    m = sub.add_parser("export-mcap", help="a run log as MCAP (JSON messages) for Foxglove")
+    m.add_argument("log", type=Path)
+    m.add_argument("--out", type=Path, required=True)
+
+
+def _fail(command: str, message: str) -> int:
+    print(f"swarmctl {command}: {message}", file=sys.stderr)
+    return EXIT_INPUT
+
+
+def cmd_import_plan(args: argparse.Namespace) -> int:
+    from .planfile import PlanError, import_plan, mission_yaml, read_plan
+    from .world import parse_world
+
+    if not 0.1 <= args.spacing_m <= 100_000:
+        return _fail("import-plan", f"--spacing-m: {args.spacing_m} (0.1 to 100000 m)")
+    try:
+        data = import_plan(read_plan(args.plan), file=str(args.plan), name=args.plan.stem or "plan",
+                           uavs=args.uavs, spacing_m=args.spacing_m)
+    except PlanError as exc:
+        print(exc, file=sys.stderr)
+        return EXIT_INPUT
+    text = mission_yaml(data, args.plan.name)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(text, encoding="utf-8")
+    # checked as any mission file: a problem names the line of the file just written
+    w = parse_world(text, str(args.out))
+    print(f"{args.out}: {w.mission.name}: area of {len(data['area']['polygon'])} vertices, "
+          f"{len(w.graph.polygons)} obstacles, {len(w.mission.safety.rally_points)} rally points, "
+          f"{w.graph.n_nodes} nodes, {len(w.mission.uavs)} UAVs")
+    return EXIT_OK
+
+
+def _rounds_of(world: Any, uav: str, rounds: int) -> list[int]:
+    """The nodes `uav` flies to in the first `rounds` offline rounds (repeats dropped)."""
+    from .runlog import RunLog, read_log
+    from .sim import simulate
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "plan.jsonl"
+        with RunLog(path) as log:
+            simulate(world, max_rounds=rounds, log=log)
+        nodes: list[int] = []
+        for rec in read_log(path):
+            node = rec.get("assignment", {}).get(uav) if rec.get("type") == "round" else None
+            if node is not None and (not nodes or nodes[-1] != node):
+                nodes.append(int(node))
+    return nodes
+
+
+def cmd_export_plan(args: argparse.Namespace) -> int:
+    from .planfile import export_plan, mission_items
+    from .sim import layer_altitudes_m
+    from .world import load_world
+
+    world = load_world(args.mission)
+    m = world.mission
+    if m.origin.auto:
+        return _fail("export-plan", f"{args.mission}: origin: auto has no position on the map until the vehicles "
+                     "report their homes (give origin.lat_deg / lon_deg)")
+    items: list[dict[str, Any]] = []
+    if args.uav is not None:
+        if args.uav not in m.uav_ids:
+            return _fail("export-plan", f"--uav: unknown UAV {args.uav!r} (one of {', '.join(m.uav_ids)})")
+        if not 1 <= args.rounds <= 10_000:
+            return _fail("export-plan", f"--rounds: {args.rounds} (1 to 10000)")
+        nodes = _rounds_of(world, args.uav, args.rounds)
+        items = mission_items(world, nodes, layer_altitudes_m(world)[args.uav])
+    plan = export_plan(world, items=items)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(plan, indent=4) + "\n", encoding="utf-8")
+    fence = plan["geoFence"]["polygons"]
+    print(f"{args.out}: {m.name}: 1 inclusion polygon, {len(fence) - 1} exclusion polygons, "
+          f"{len(plan['rallyPoints']['points'])} rally points, {len(items)} mission items")
+    return EXIT_OK
+
+
+def _read_run(command: str, path: Path) -> Any:
+    from .report.runfile import RunFileError, load_run
+
+    try:
+        return load_run(path)
+    except RunFileError as exc:
+        _fail(command, str(exc))
+        return None
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    from .report.html import write_report
+
+    run = _read_run("report", args.log)
+    if run is None:
+        return EXIT_INPUT
+    index = write_report(run, args.out)
+    print(f"{index}: report of {args.log} ({len(run.rounds)} rounds)")
+    return EXIT_OK
+
+
+def cmd_export_geojson(args: argparse.Namespace) -> int:
+    from .geojson import run_geojson
+
+    run = _read_run("export-geojson", args.log)
+    if run is None:
+        return EXIT_INPUT
+    if run.frame is None:
+        return _fail("export-geojson", f"{args.log}: the log has no origin (logs of this version have one)")
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(run_geojson(run)), encoding="utf-8")
+    print(f"{args.out}: GeoJSON of {args.log}")
+    return EXIT_OK
+
+
+def cmd_export_mcap(args: argparse.Namespace) -> int:
+    from .mcap_export import write_mcap
+
+    run = _read_run("export-mcap", args.log)
+    if run is None:
+        return EXIT_INPUT
+    counts = write_mcap(run, args.out)
+    print(f"{args.out}: " + ", ".join(f"{n} on {topic}" for topic, n in counts.items()))
+    return EXIT_OK
+
+
+COMMANDS = {"import-plan": cmd_import_plan, "export-plan": cmd_export_plan, "report": cmd_report,
+            "export-geojson": cmd_export_geojson, "export-mcap": cmd_export_mcap}
