@@ -61,18 +61,22 @@ def map_figure(run: Run, path: Path) -> Path:
             ax.text(x, y, str(int(c)), ha="center", va="center", fontsize=min(7.0, side_pt * 0.45), color="white",
                     zorder=3)
     bx, by = xy[run.base]
-    ax.plot([bx], [by], marker="*", color="red", markersize=15, zorder=4, ls="none", label="base")
+    ax.plot([bx], [by], marker="*", color="red", markersize=15, zorder=4, ls="none")
     if run.targets:
         t = xy[run.targets]
         ax.plot(t[:, 0], t[:, 1], marker="o", mfc="none", mec="#ff00ff", mew=2, markersize=side_pt * 1.2, ls="none",
-                zorder=4, label="targets")
+                zorder=4)
     ax.set_aspect("equal")
     ax.set_xlabel("x_m (east)")
     ax.set_ylabel("y_m (north)")
     ax.set_title(f"{run.name}: visits per node after {len(run.rounds)} rounds", fontsize=9)
     fig.colorbar(sc, ax=ax, label="visits", shrink=0.85)
-    ax.legend(handles=[*ax.get_legend_handles_labels()[0], Patch(color=OBSTACLE, label="obstacle")],
-              loc="lower left", bbox_to_anchor=(0.0, 1.05), ncol=3, fontsize=7, frameon=False)
+    handles: list[Artist] = [Line2D([], [], marker="*", color="red", markersize=10, ls="none", label="base"),
+                             Patch(color=OBSTACLE, label="obstacle")]
+    if run.targets:
+        handles.insert(1, Line2D([], [], marker="o", mfc="none", mec="#ff00ff", mew=2, markersize=8, ls="none",
+                                 label="targets"))
+    ax.legend(handles=handles, loc="lower left", bbox_to_anchor=(0.0, 1.05), ncol=3, fontsize=7, frameon=False)
     return _save(fig, path)
 
 

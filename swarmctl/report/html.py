@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from . import figures
-from .runfile import ROLES, Run
+from .runfile import Run
 
 __all__ = ["write_report", "page", "STYLE", "png_tag"]
 
@@ -212,7 +212,6 @@ def write_report(run: Run, out_dir: str | Path) -> Path:
 
         (out / "map.geojson").write_text(json.dumps(run_geojson(run)), encoding="utf-8")
     data = json.dumps(_data(run), separators=(",", ":")).replace("</", "<\\/")
-    legend = " ".join(f"<span style=\"color:{figures.ROLE_COLOURS[r]}\">\u25a0</span> {r}" for r in ROLES)
     interactive = (
         "<div class=\"row\"><div id=\"mapbox\"><div id=\"controls\"><button id=\"play\">play</button>"
         "<input type=\"range\" id=\"round\" min=\"0\" value=\"0\" step=\"1\" aria-label=\"round\"></div>"
@@ -225,7 +224,7 @@ def write_report(run: Run, out_dir: str | Path) -> Path:
         ("Final visits", png_tag(pngs["map"], "map with visit heatmap")),
         ("Chain cost and worst link per round", png_tag(pngs["cost"], "chain cost per round")),
         ("Coverage against the lower bound", png_tag(pngs["coverage"], "coverage over rounds")),
-        ("Roles and events per UAV", f"<p class=\"muted\">{legend}</p>" + png_tag(pngs["timeline"], "timeline")),
+        ("Roles and events per UAV", png_tag(pngs["timeline"], "timeline")),
     ]
     if battery is not None:
         sections.append(("Battery", png_tag(battery, "battery per UAV")))
