@@ -48,34 +48,27 @@ def _one(mission: Mission, spec: SweepSpec, beta: float, seed: int) -> SimResult
         return simulate(world, max_rounds=spec.max_rounds, log=log)
 
 
-class _Progress:
-    def __init__(self, total: int, enabled: bool, out: TextIO = sys.stderr):
-        self.total, self.done, self.enabled, self.out = total, 0, enabled and total > 1, out
+def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, progress: bool = False,
+              out: TextIO = sys.stderr) -> list[SimResult]:
+    """`progress`: rich's bar on `out` (the CLI asks for it only when stderr is a terminal)."""
+    from .live import SweepProgress
 
-    def step(self) -> None:
-        self.done += 1
-        if self.enabled:
-            filled = int(30 * self.done / self.total)
-            self.out.write(f"\r[{'#' * filled}{' ' * (30 - filled)}] {self.done}/{self.total} runs")
-            if self.done == self.total:
-                self.out.write("\n")
-            self.out.flush()
-
-
-def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, progress: bool = False) -> list[SimResult]:
     tasks = [(b, s) for b in spec.betas for s in spec.seeds]
-    bar = _Progress(len(tasks), progress)
+    bar = SweepProgress(len(tasks), progress, out)
     results: list[SimResult] = []
-    if jobs <= 1 or len(tasks) == 1:
-        for b, s in tasks:
-            results.append(_one(mission, spec, b, s))
-            bar.step()
-    else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(_one, mission, spec, b, s) for b, s in tasks]
-            for f in futures:
-                results.append(f.result())
+    try:
+        if jobs <= 1 or len(tasks) == 1:
+            for b, s in tasks:
+                results.append(_one(mission, spec, b, s))
                 bar.step()
+        else:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                futures = [pool.submit(_one, mission, spec, b, s) for b, s in tasks]
+                for f in futures:
+                    results.append(f.result())
+                    bar.step()
+    finally:
+        bar.close()
     if spec.plots is not None:
         write_plots(mission, spec, results)
     return results

@@ -47,20 +47,53 @@ def format_status(swarm: Swarm) -> str:
     return "\n".join(rows)
 
 
+def event_line(e: ev.SwarmEvent) -> str | None:
+    """The one line an event prints (None: an event the status view does not show)."""
+    if isinstance(e, ev.RoundCompleted):
+        note = " (interrupted)" if e.interrupted else ""
+        return f"[t={e.t_s:7.1f}s] round {e.round}: visited {list(e.visits)}{note}"
+    if isinstance(e, ev.UavStateChanged):
+        return f"[t={e.t_s:7.1f}s] {e.uav}: {e.old} -> {e.new} ({e.reason})"
+    if isinstance(e, ev.MasterChanged):
+        return f"[t={e.t_s:7.1f}s] master {e.old} -> {e.new} ({e.reason})"
+    if isinstance(e, ev.TargetFound):
+        return f"[t={e.t_s:7.1f}s] target found at node {e.node} by {e.uav}"
+    if isinstance(e, ev.CoverageReached):
+        return f"[t={e.t_s:7.1f}s] coverage reached after {e.round} rounds"
+    return None
+
+
 async def _print_events(swarm: Swarm, out: TextIO) -> None:
+    """A live table on a terminal; plain lines (the table after every round) anywhere else."""
+    isatty = getattr(out, "isatty", None)
+    if callable(isatty) and isatty():
+        await _live_events(swarm, out)
+        return
     async for e in swarm.events():
-        if isinstance(e, ev.RoundCompleted):
-            note = " (interrupted)" if e.interrupted else ""
-            out.write(f"[t={e.t_s:7.1f}s] round {e.round}: visited {list(e.visits)}{note}\n{format_status(swarm)}\n")
-        elif isinstance(e, ev.UavStateChanged):
-            out.write(f"[t={e.t_s:7.1f}s] {e.uav}: {e.old} -> {e.new} ({e.reason})\n")
-        elif isinstance(e, ev.MasterChanged):
-            out.write(f"[t={e.t_s:7.1f}s] master {e.old} -> {e.new} ({e.reason})\n")
-        elif isinstance(e, ev.TargetFound):
-            out.write(f"[t={e.t_s:7.1f}s] target found at node {e.node} by {e.uav}\n")
-        elif isinstance(e, ev.CoverageReached):
-            out.write(f"[t={e.t_s:7.1f}s] coverage reached after {e.round} rounds\n")
-        out.flush()
+        line = event_line(e)
+        if line is not None:
+            out.write(f"{line}\n{format_status(swarm)}\n" if isinstance(e, ev.RoundCompleted) else f"{line}\n")
+            out.flush()
+
+
+async def _live_events(swarm: Swarm, out: TextIO, refresh_s: float = 0.5) -> None:
+    from ..live import LiveStatus
+
+    async def refresh(view: LiveStatus) -> None:  # battery and distances move between rounds too
+        while True:
+            view.update(swarm.status())
+            await asyncio.sleep(refresh_s)
+
+    with LiveStatus(out) as view:
+        async with asyncio.TaskGroup() as tg:
+            ticker = tg.create_task(refresh(view))
+            async for e in swarm.events():
+                line = event_line(e)
+                if line is not None:
+                    view.note(line)
+                if isinstance(e, ev.RoundCompleted):
+                    view.update(swarm.status(), f"round {e.round}, t={e.t_s:.1f} s")
+            ticker.cancel()
 
 
 def _summary_text(s: RunSummary) -> str:
