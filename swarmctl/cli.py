@@ -71,6 +71,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--max-rounds", type=int, help="round cap (default: planner.max_rounds)")
     s.add_argument("--log", type=Path, help="JSONL run log (FILE-b<beta>-s<seed>.jsonl for several runs)")
     s.add_argument("--plots", type=Path, help="write PNG figures to this folder")
+    s.add_argument("--report", type=Path, help="write a sweep report (index.html: every run, medians) to this folder")
     s.add_argument("--json", action="store_true", help="print results as JSON")
     s.add_argument("--jobs", type=int, default=1, help="parallel worker processes for sweeps")
     s.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -139,6 +140,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plots=args.plots,
     )
     results = run_sweep(m, spec, jobs=args.jobs, progress=not args.no_progress and sys.stderr.isatty())
+    if args.report is not None:
+        from .report.sweep import write_sweep_report
+        from .sweep import summarise
+
+        index = write_sweep_report(m.name, spec.policy, spec.solver, results, summarise(results), args.report)
+        print(f"swarmctl simulate: sweep report in {index}", file=sys.stderr)
     if args.json:
         print(json.dumps({"results": [r.row() for r in results]}, indent=1))
     else:

@@ -147,3 +147,33 @@ def test_reports_of_logs_that_are_not_logs_exit_2(tmp_path, capsys):
     assert "the first line is not a run log header" in capsys.readouterr().err
     assert main(["export-mcap", str(tmp_path / "missing.jsonl"), "--out", str(tmp_path / "x.mcap")]) == 2
     assert "cannot read" in capsys.readouterr().err
+
+
+# --- the sweep report ------------------------------------------------------------------------
+
+
+def test_simulate_report_is_a_page_of_every_run_and_the_medians(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    args = ["simulate", str(REPO / "missions" / "demo.yaml"), "--beta", "0", "1", "--seeds", "0-2", "--json"]
+    assert main([*args, "--report", str(out)]) == 0
+    results = json.loads(capsys.readouterr().out)["results"]
+    page = (out / "index.html").read_text()
+    assert (out / "sweep-rounds.png").exists() and (out / "sweep-chain-cost.png").exists()
+    medians, runs = re.findall(r"<table>(.*?)</table>", page)
+    assert medians.count("<tr>") == 1 + 2 and runs.count("<tr>") == 1 + len(results) == 7
+    for r in results:  # each run's row, in order
+        assert f"<td>{r['beta']:.4g}</td><td>{r['seed']}</td><td>{r['policy']}</td>" in runs
+    rounds_med = sorted(r["rounds"] for r in results if r["beta"] == 0)[1]
+    assert f"<tr><td>0</td><td>3</td><td>{rounds_med}</td>" in medians
+    assert len(re.findall(r'src="data:image/png;base64,', page)) == 2
+    assert not re.search(r"""(src|href)\s*=\s*["'](?!data:)""", page)
+
+
+@needs_chromium
+def test_the_sweep_page_in_a_real_browser(tmp_path):
+    out = tmp_path / "sweep"
+    assert main(["simulate", str(REPO / "missions" / "demo.yaml"), "--beta", "0", "1", "--report", str(out)]) == 0
+    shot = tmp_path / "sweep.png"
+    run = chromium(out / "index.html", f"--screenshot={shot}", "--window-size=1200,1200")
+    assert run.returncode == 0 and console_lines(run.stderr) == []
+    assert_not_blank(shot, min_inked=0.05)
