@@ -10,6 +10,7 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
@@ -127,3 +128,30 @@ def test_mcap_reads_back_with_a_topic_per_record_type_and_foxglove_schemas(fligh
     assert sizes == sorted(sizes) and len(set(sizes)) == len(sizes)  # sent only when the set grows
     final = {f["properties"]["node"]: f["properties"]["visits"] for f in visited[-1]}
     assert final == {int(k): v for k, v in recs[-1]["counts"].items() if v > 0}
+
+
+async def test_a_flight_round_a_polygon_obstacle_never_enters_it(tmp_path):
+    from swarmctl.core.polygons import PolygonObstacle, segments_cross_polygons, strictly_inside_polygons
+
+    tri = [[7.0, 6.0], [14.0, 8.0], [9.0, 14.0]]  # taller than every layer: every move goes round it
+    mission = make_mission(3, obstacles={"polygons": [{"vertices": tri}]})
+    async with flight(mission, tmp_path) as (_fleet, swarm):
+        summary = await asyncio.wait_for(swarm.run(), 200)
+    assert summary.covered and set(summary.landed) == set(mission.uav_ids)
+    recs = check_log(tmp_path / "run.jsonl", mission)
+    poly = PolygonObstacle(tuple(map(tuple, tri)))
+    assert recs[0]["obstacle_polygons"] == [{"vertices": tri, "top_m": None}]
+    routes = [r for r in recs if r["type"] == "event" and r["kind"] == "route"]
+    assert routes  # some moves had to go round it
+    gotos: dict[str, list[tuple[float, float]]] = {}
+    for r in recs:
+        if r["type"] == "command":
+            gotos.setdefault(r["uav"], []).append((r["x_m"], r["y_m"]))
+    for legs in gotos.values():  # every commanded leg between consecutive gotos stays out of it
+        a = np.array(legs[:-1])
+        b = np.array(legs[1:])
+        assert not segments_cross_polygons(a, b, [poly]).any()
+    xy = np.array([[s["x_m"], s["y_m"]] for s in recs if s["type"] == "sample" and s["alt_m"] > 1.0])
+    # flown positions: never deeper inside than the arrival tolerance a waypoint on a vertex allows
+    inside = strictly_inside_polygons(xy, [poly], tol_m=mission.flight.arrive_tolerance_m)
+    assert not inside.any(), xy[inside]
