@@ -177,3 +177,15 @@ def test_the_sweep_page_in_a_real_browser(tmp_path):
     run = chromium(out / "index.html", f"--screenshot={shot}", "--window-size=1200,1200")
     assert run.returncode == 0 and console_lines(run.stderr) == []
     assert_not_blank(shot, min_inked=0.05)
+
+
+@needs_chromium
+def test_a_log_cut_after_its_header_still_makes_a_page(sim_log, tmp_path):
+    cut = tmp_path / "cut.jsonl"
+    cut.write_text(sim_log.read_text().splitlines()[0] + "\n")  # a run killed before its first round
+    out = tmp_path / "r"
+    assert main(["report", str(cut), "--out", str(out)]) == 0
+    assert "none: the log ends before the run did" in (out / "index.html").read_text()
+    dom = chromium(out / "index.html", "--dump-dom")
+    assert dom.returncode == 0 and console_lines(dom.stderr) == []
+    assert "no rounds in this log" in dom.stdout
