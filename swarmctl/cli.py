@@ -72,6 +72,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--max-rounds", type=int, help="round cap (default: planner.max_rounds)")
     s.add_argument("--log", type=Path, help="JSONL run log (FILE-b<beta>-s<seed>.jsonl for several runs)")
     s.add_argument("--plots", type=Path, help="write PNG figures to this folder")
+    s.add_argument("--report", type=Path, help="write a sweep report (index.html: every run, medians) to this folder")
     s.add_argument("--json", action="store_true", help="print results as JSON")
     s.add_argument("--jobs", type=int, default=1, help="parallel worker processes for sweeps")
     s.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
@@ -93,8 +94,10 @@ def _parser() -> argparse.ArgumentParser:
     t.add_argument("--speed-factor", type=float)
 
     from .bench import add_parser as add_bench_parser
+    from .doors_cli import add_parsers as add_door_parsers
 
     add_bench_parser(sub)
+    add_door_parsers(sub)
     return p
 
 
@@ -102,7 +105,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     w = load_world(args.mission)
     m = w.mission
     g = w.graph
-    print(f"{args.mission}: ok: {m.name}: {g.n_nodes} nodes, {g.n_edges} edges, {len(g.boxes)} obstacles, "
+    n_obstacles = len(g.boxes) + len(g.polygons)
+    print(f"{args.mission}: ok: {m.name}: {g.n_nodes} nodes, {g.n_edges} edges, {n_obstacles} obstacles, "
           f"{len(m.uavs)} UAVs, max hop {int(g.hop_from_base.max())}, lower bound {w.lower_bound} rounds")
     warning = plane_warning(radios(m))
     if warning is not None:
@@ -140,6 +144,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plots=args.plots,
     )
     results = run_sweep(m, spec, jobs=args.jobs, progress=not args.no_progress and sys.stderr.isatty())
+    if args.report is not None:
+        from .report.sweep import write_sweep_report
+        from .sweep import summarise
+
+        index = write_sweep_report(m.name, spec.policy, spec.solver, results, summarise(results), args.report)
+        print(f"swarmctl simulate: sweep report in {index}", file=sys.stderr)
     if args.json:
         print(json.dumps({"results": [r.row() for r in results]}, indent=1))
     else:
@@ -166,6 +176,15 @@ def cmd_bench(args: argparse.Namespace) -> int:
 
 
 COMMANDS = {"validate": cmd_validate, "simulate": cmd_simulate, "run": cmd_run, "sitl": cmd_sitl, "bench": cmd_bench}
+
+
+def _door(args: argparse.Namespace) -> int:
+    from .doors_cli import COMMANDS as DOORS
+
+    return DOORS[args.command](args)
+
+
+COMMANDS.update(dict.fromkeys(("import-plan", "export-plan", "report", "export-geojson", "export-mcap"), _door))
 
 
 def main(argv: Sequence[str] | None = None) -> int:

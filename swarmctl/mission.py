@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .field_checks import read_signing_key, signing_key_problem, url_port
 from .link_reach import Radios, planning_range_m, vertical_gap_m
+from .mission_shapes import MAX_POLYGONS, PolygonSpec, RallyPoint, check_polygon
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
 from .schema_errors import allowed_for, clean_message
 from .yamlsafe import MAX_FILE_BYTES, load_yaml
@@ -109,6 +110,7 @@ class Area(_Model):
             raise ValueError("needs width_m and height_m (or a polygon)")
         if self.polygon is not None and len(self.polygon) < 3:
             raise ValueError("a polygon needs at least 3 [x_m, y_m] vertices")
+        check_polygon(self.polygon)
         return self
 
     @property
@@ -160,6 +162,7 @@ class RandomObstacles(_Model):
 
 class Obstacles(_Model):
     boxes: Annotated[tuple[BoxSpec, ...], Field(max_length=MAX_BOXES)] = ()
+    polygons: Annotated[tuple[PolygonSpec, ...], Field(max_length=MAX_POLYGONS)] = ()
     random: RandomObstacles | None = None
 
 
@@ -243,6 +246,8 @@ class Safety(_Model):
     # to the working directory); the controller then signs everything it sends and drops
     # whatever the vehicles did not sign with it
     signing_key_file: Annotated[str, Field(min_length=1, max_length=4096)] | None = None
+    # safe landing points (a .plan file's rally points, kept for export-plan; not uploaded yet)
+    rally_points: Annotated[tuple[RallyPoint, ...], Field(max_length=MAX_TARGETS)] = ()
 
 
 class Event(_Model):

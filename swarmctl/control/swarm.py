@@ -29,7 +29,7 @@ from typing import Any
 from ..core.roles import UavState
 from ..core.rounds import RoundPlanner
 from ..mission import Mission
-from ..records import counts_record, flight_summary_record, header_record, visit_stats
+from ..records import area_record, counts_record, flight_summary_record, header_record, visit_stats
 from ..world import World, build_world, load_world
 from . import events as ev
 from .bus import EventBus
@@ -255,7 +255,8 @@ class Swarm:
             geofence=[gf.min_x_m, gf.min_y_m, gf.max_x_m, gf.max_y_m, gf.min_alt_m, gf.max_alt_m],
             link_model=self.mission.comm.link_model, radio_range_m=self.mission.comm.range_m,
             base_antenna_m=self.mission.comm.base_antenna_m,
-            **resumed,
+            area=area_record(self.mission.area.bounds_m, self.mission.area.polygon),
+            targets=sorted({t.node for t in cfg.targets}), **resumed,
         ))
 
     def _origin_record(self) -> dict[str, Any]:
