@@ -87,6 +87,31 @@ def lease_udp_ports(count: int, *, pool: range | None = None, rng: random.Random
     return lease
 
 
+def lease_consecutive_udp_ports(count: int, *, pool: range | None = None, rng: random.Random | None = None,
+                                tries: int = _TRIES_PER_PORT) -> PortLease:
+    """Lease a run of `count` consecutive UDP ports (a CLI's `--base-port`: vehicle i on base+i),
+    every one of them held as `lease_udp_ports` holds one."""
+    if count < 1:
+        raise ValueError(f"count must be >= 1, got {count}")
+    pool = lease_pool() if pool is None else pool
+    rng = random.Random() if rng is None else rng
+    for _ in range(tries if len(pool) >= count else 0):
+        base = rng.randrange(pool.start, pool.stop - count + 1)
+        lease = PortLease([])
+        for port in range(base, base + count):
+            token = _tcp_token(port)
+            if token is None or not _udp_free(port):
+                if token is not None:
+                    token.close()
+                break
+            lease.ports.append(port)
+            lease._tokens.append(token)
+        if len(lease.ports) == count:
+            return lease
+        lease.release()
+    raise RuntimeError(f"no run of {count} free UDP ports in {pool.start}..{pool.stop - 1} after {tries} tries")
+
+
 def _lease_one(pool: range, rng: random.Random) -> tuple[int, socket.socket]:
     for _ in range(_TRIES_PER_PORT):
         port = rng.choice(pool)

@@ -78,9 +78,11 @@ async def test_an_impostor_and_a_flood_take_nobody_out_and_are_reported(tmp_path
             await _rounds_done(seen, 1)
             tasks = [asyncio.ensure_future(impersonate(spoofer, port["uav1"], 1, stop)),
                      asyncio.ensure_future(flood(flooder, port["uav3"], stop))]
-            await _rounds_done(seen, len([e for e in seen if isinstance(e, ev.RoundCompleted)]) + 3)
-            stop.set()
-            _, n = await asyncio.gather(*tasks)
+            try:
+                await _rounds_done(seen, len([e for e in seen if isinstance(e, ev.RoundCompleted)]) + 3)
+            finally:  # also when the run ends first and this operator is cancelled: a flood left
+                stop.set()  # running would hit whichever test leases uav3's port next
+                _, n = await asyncio.gather(*tasks)
             sent["flood"] = n
 
         summary, seen = await _run_with(swarm, operator)
@@ -112,9 +114,11 @@ async def test_a_signed_swarm_flies_and_drops_what_the_key_did_not_sign(tmp_path
         async def operator(seen):  # type: ignore[no-untyped-def]
             await _rounds_done(seen, 1)
             task = asyncio.ensure_future(impersonate(impostor, port["uav2"], 2, stop))
-            await _rounds_done(seen, 3)
-            stop.set()
-            await task
+            try:
+                await _rounds_done(seen, 3)
+            finally:
+                stop.set()
+                await task
 
         summary, seen = await _run_with(swarm, operator)
     assert impostor.transport is not None

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from sitl_stub.ports import ephemeral_range, lease_pool, lease_udp_ports
+from sitl_stub.ports import ephemeral_range, lease_consecutive_udp_ports, lease_pool, lease_udp_ports
 from tests.plugin.setup_plugin import REPO
 
 
@@ -109,3 +109,19 @@ def test_a_client_can_bind_the_leased_port_while_the_lease_holds_it() -> None:
         for port in lease.ports:
             with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as client:
                 client.bind(("0.0.0.0", port))
+
+
+def test_a_consecutive_run_is_leased_whole() -> None:
+    pool = free_run(6)
+    run = lease_consecutive_udp_ports(3, pool=pool)
+    try:
+        assert run.ports == list(range(run.ports[0], run.ports[0] + 3))
+        # every port of the run is held: what is left of the pool has no room for another run
+        # that overlaps it, and a single lease never gets one of its ports
+        single = lease_udp_ports(3, pool=pool)
+        assert not set(single.ports) & set(run.ports)
+        single.release()
+    finally:
+        run.release()
+    with pytest.raises(RuntimeError, match="no run of 7"):
+        lease_consecutive_udp_ports(7, pool=pool, tries=20)

@@ -35,7 +35,7 @@ async def main() -> None:
     parser.add_argument("--speed-factor", type=float, default=1.0)
     parser.add_argument("--seconds", type=float, default=20.0)
     args = parser.parse_args()
-    base = consecutive_free_ports(free_udp_ports, args.count, tries=500)
+    base = consecutive_free_ports(free_udp_ports, args.count)
     stub = subprocess.Popen(
         [sys.executable, "-m", "sitl_stub", "--count", str(args.count), "--base-port", str(base),
          "--speed-factor", str(args.speed_factor)],

@@ -2,27 +2,11 @@
 
 from __future__ import annotations
 
-import socket
 from collections.abc import Callable
 
 
-def consecutive_free_ports(free_ports: Callable[[int], list[int]], count: int, tries: int = 50) -> int:
-    """A base port from the kernel (via `free_ports`, the conftest helper) whose next count-1
-    neighbours were free a moment ago too."""
-    for _ in range(tries):
-        base = free_ports(1)[0]
-        if base + count > 65535:
-            continue
-        sockets = []
-        try:
-            for port in range(base, base + count):
-                sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                sockets.append(sock)
-                sock.bind(("0.0.0.0", port))
-            return base
-        except OSError:
-            continue
-        finally:
-            for sock in sockets:
-                sock.close()
-    raise RuntimeError(f"no run of {count} free UDP ports after {tries} tries")
+def consecutive_free_ports(free_ports: Callable[..., list[int]], count: int) -> int:
+    """The base of `count` consecutive ports from `free_ports` (the conftest helper), every one
+    of them leased: a neighbour that was only free a moment ago can be leased by another test
+    (an xdist worker) and then two tests share it."""
+    return free_ports(count, consecutive=True)[0]
