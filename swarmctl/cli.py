@@ -1,7 +1,7 @@
 """The `swarmctl` command: parse arguments, call one function per subcommand, map errors to exit codes.
 
 Exit codes (swarmctl.exitcodes; a test keeps this table equal to it):
-  0  done (validate: the file is good; simulate / run: coverage reached)
+  0  done (validate: the file is good; simulate / run: coverage reached, or a patrol ran to its end)
   1  the run failed at run time (a link, a vehicle, an internal error)
   2  bad input: the mission file or the command line (one line per problem on stderr)
   3  the run ended without coverage (round or time limit reached)
@@ -20,7 +20,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from .exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNCOVERED
-from .mission import MissionError
+from .mission import DAY_S, MissionError
 from .world import MapBuildError, load_world
 
 __all__ = ["main"]
@@ -69,6 +69,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--policy", choices=["default", "chapter"])
     s.add_argument("--solver", choices=["dual-ascent", "exact"])
     s.add_argument("--max-rounds", type=int, help="round cap (default: planner.max_rounds)")
+    s.add_argument("--duration", type=float, metavar="S",
+                   help="mission seconds to run for (default: coverage.duration_s); a patrol's length")
     s.add_argument("--log", type=Path, help="JSONL run log (FILE-b<beta>-s<seed>.jsonl for several runs)")
     s.add_argument("--plots", type=Path, help="write PNG figures to this folder")
     s.add_argument("--json", action="store_true", help="print results as JSON")
@@ -81,6 +83,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--speed-factor", type=float,
                    help="simulation speed factor: the stub's with --sitl, else that of the PX4 SITL you run")
     r.add_argument("--max-rounds", type=int)
+    r.add_argument("--duration", type=float, metavar="S",
+                   help="mission seconds to fly for (default: coverage.duration_s); a patrol's length")
     r.add_argument("--log", type=Path)
     r.add_argument("--checkpoint", type=Path)
     r.add_argument("--resume", action="store_true")
@@ -110,7 +114,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .sweep import SweepSpec, print_table, run_sweep
+    from .sweep import SweepSpec, print_patrol_table, print_table, run_sweep
 
     m = load_world(args.mission).mission  # the sweep builds a world per beta and seed
     if args.max_rounds is not None and args.max_rounds < 1:
@@ -119,6 +123,7 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise UsageError("--min-visits: must be >= 1")
     if args.jobs < 1:
         raise UsageError("--jobs: must be >= 1")
+    check_duration(args.duration)
     betas = args.beta if args.beta else [m.coverage.beta]
     if any(not b >= 0 or b == float("inf") for b in betas):
         raise UsageError("--beta: values must be finite and >= 0")
@@ -134,18 +139,27 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         max_rounds=args.max_rounds,
         log=args.log,
         plots=args.plots,
+        duration_s=args.duration,
     )
     results = run_sweep(m, spec, jobs=args.jobs, progress=not args.no_progress and sys.stderr.isatty())
     if args.json:
         print(json.dumps({"results": [r.row() for r in results]}, indent=1))
+    elif m.coverage.mode == "patrol":
+        print_patrol_table(results, sys.stdout)
     else:
         print_table(results, sys.stdout)
-    return EXIT_OK if all(r.covered for r in results) else EXIT_UNCOVERED
+    return EXIT_OK if all(r.ended_well for r in results) else EXIT_UNCOVERED
+
+
+def check_duration(duration_s: float | None) -> None:
+    if duration_s is not None and not 0 < duration_s <= DAY_S:
+        raise UsageError(f"--duration: {duration_s:g} is no mission time (seconds > 0 and <= {DAY_S:g})")
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from .control.runner import run_from_cli
 
+    check_duration(args.duration)
     return run_from_cli(args)
 
 

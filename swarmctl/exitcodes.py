@@ -30,7 +30,7 @@ class ExitCode(IntEnum):
         member.__doc__ = doc
         return member
 
-    OK = 0, "done (validate: the file is good; simulate / run: coverage reached)"
+    OK = 0, "done (validate: the file is good; simulate / run: coverage reached, or a patrol ran to its end)"
     RUNTIME = 1, "the run failed at run time (a link, a vehicle, an internal error)"
     INPUT = 2, "bad input: the mission file or the command line (one line per problem on stderr)"
     UNCOVERED = 3, "the run ended without coverage (round or time limit reached)"

@@ -20,6 +20,7 @@ from urllib.parse import urlsplit
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .mission_patrol import Coverage, Fleet
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
 from .schema_errors import allowed_for, clean_message
 from .yamlsafe import MAX_FILE_BYTES, load_yaml
@@ -174,13 +175,6 @@ class Comm(_Model):
     penalty_reference: Literal["segment", "midpoint"] = "segment"
 
 
-class Coverage(_Model):
-    beta: Cost = 1.0
-    min_visits: Annotated[int, Field(strict=True, ge=1, le=1_000_000)] = 1
-    normalise: StrictBool = False
-    window_rounds: Rounds | None = None
-
-
 class Planner(_Model):
     policy: Literal["default", "chapter"] = "default"
     solver: Literal["dual-ascent", "exact"] = "dual-ascent"
@@ -197,6 +191,7 @@ class Uav(_Model):
     id: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
     sysid: Annotated[int, Field(strict=True, ge=1, le=250)]  # PX4's MAV_SYS_ID range
     url: Annotated[str, Field(pattern=_URL_RE.pattern)]
+    endurance_s: PositiveDuration | None = None  # this UAV's hover time on a full battery (fleet.endurance_s)
 
 
 class Flight(_Model):
@@ -277,6 +272,7 @@ class Mission(_Model):
     coverage: Coverage = Coverage()
     planner: Planner = Planner()
     uavs: Annotated[tuple[Uav, ...], Field(min_length=1, max_length=MAX_UAVS)]
+    fleet: Fleet = Fleet()
     flight: Flight = Flight()
     safety: Safety = Safety()
     events: Annotated[tuple[Event, ...], Field(max_length=MAX_EVENTS)] = ()

@@ -16,7 +16,7 @@ import numpy.typing as npt
 
 from .core.graph import MapGraph
 from .core.plan_events import PlanEvent
-from .core.rounds import RoundPlan
+from .core.rounds import RoundPlan, RoundPlanner
 
 __all__ = [
     "header_record",
@@ -25,6 +25,7 @@ __all__ = [
     "counts_record",
     "sim_summary_record",
     "flight_summary_record",
+    "patrol_record",
     "FlightOutcome",
 ]
 
@@ -52,9 +53,10 @@ def header_record(graph: MapGraph, *, policy: str, solver: str, beta: float, nor
 
 
 def round_record(plan: RoundPlan, visits: tuple[int, ...], events: Sequence[PlanEvent], *,
-                 distance_m: float | None = None) -> dict[str, Any]:
+                 distance_m: float | None = None, extra: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """One round as planned, with the nodes it counted and the planner's events (their records);
-    the simulator adds the distance its UAVs flew this round (`distance_m`, last)."""
+    the simulator adds the distance its UAVs flew this round (`distance_m`), then `extra` (its
+    clock, the worst idleness after the round, the batteries)."""
     rec = {
         "type": "round",
         "round": plan.round,
@@ -74,6 +76,7 @@ def round_record(plan: RoundPlan, visits: tuple[int, ...], events: Sequence[Plan
     }
     if distance_m is not None:
         rec["distance_m"] = round(distance_m, 3)
+    rec.update(extra or {})
     return rec
 
 
@@ -122,11 +125,24 @@ class FlightOutcome(Protocol):
     def records_lost(self) -> Sequence[str]: ...
 
 
+def patrol_record(planner: RoundPlanner) -> dict[str, Any]:
+    """The idleness figures of a run (steady state in patrol mode, else the whole run), keyed as
+    the simulator's `--json` rows and summary name them."""
+    patrol = planner.config.mode == "patrol"
+    s = planner.idleness.stats(steady=patrol)
+    return {"mode": planner.config.mode, "idleness_mean_rounds": s.mean_rounds, "idleness_max_rounds": s.max_rounds,
+            "idleness_max_s": s.max_s, "idleness_mean_s": s.mean_s, "revisit_ok_fraction": s.revisit_ok_fraction,
+            "steady_from_round": s.from_round if s.steady else None, "steady_from_s": s.from_s if s.steady else None,
+            "leaves": planner.leaves, "rejoins": planner.rejoins}
+
+
 def flight_summary_record(outcome: FlightOutcome, *, lower_bound: int,
-                          counts: npt.NDArray[np.integer[Any]]) -> dict[str, Any]:
-    """A flight's last line: how and when it ended, who is down, and the final counts."""
+                          counts: npt.NDArray[np.integer[Any]],
+                          patrol: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """A flight's last line: how and when it ended, who is down, the final counts, then (keys
+    added later come last) the idleness figures (`patrol_record`)."""
     return {"type": "summary", "reason": outcome.reason, "rounds": outcome.rounds, "covered": outcome.covered,
             "max_visits": outcome.max_visits, "avg_visits": outcome.avg_visits, "t_s": round(outcome.t_s, 3),
             "landed": list(outcome.landed), "not_landed": list(outcome.not_landed), "lost": list(outcome.lost),
             "lower_bound": lower_bound, "counts": counts_record(counts)} | (
-        {"records_lost": list(outcome.records_lost)} if outcome.records_lost else {})
+        {"records_lost": list(outcome.records_lost)} if outcome.records_lost else {}) | dict(patrol or {})

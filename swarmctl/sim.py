@@ -1,9 +1,18 @@
-"""The offline twin of the flight controller: the same planner, UAVs that arrive instantly.
+"""The offline twin of the flight controller: the same planner, UAVs that fly on a model clock.
 
 Scheduled mission `events` are applied at the start of their round. A UAV that rejoins (or
 comes back from a planned leave) reappears at the base station, where it would land and
 recharge. Runs end when every node has `min_visits` visits or at the round cap, and then say
-`covered: false` — never a silent hang.
+`covered: false` — never a silent hang; a patrol (`coverage.mode: patrol`) runs on to its
+duration or the round cap (the flight's own `end_reason` decides, in both).
+
+Time and energy (`core.energy`, `core.rotation`): a round lasts as long as its slowest move
+(each leg of its route at `flight.speed_m_s`, PX4's acceleration at both ends), and at least
+until a target task that ends in it has run its `task_s`. Every UAV in the air drains its battery
+for the round's length; one that reads below `battery_leave_percent` at the start of a round
+leaves, flies home, lands, gets its battery swapped or charged, climbs back and rejoins at the
+base. Without an endurance a UAV has no battery here and the rounds are exactly those of the
+planner alone: the clock only measures.
 
 Each move is flown along `core.route` at the UAV's own layer, round the boxes too tall for it,
 and its length is counted (`distance_m` per round, `flight_distance_m` and `detour_m`, the part
@@ -21,19 +30,30 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .control.decide.loop import NO_UAV_GIVE_UP_S, end_reason
+from .core.energy import PX4_DEFAULTS, Recharge
+from .core.plan_events import TargetDiscovery
+from .core.roles import UavState
+from .core.rotation import Rotation
 from .core.rounds import RoundPlanner
 from .core.route import LayerRouter, Router, path_length_m
 from .mission import Event
 from .records import header_record, round_record, sim_summary_record, visit_stats
 from .runlog import RunLog
-from .world import World
+from .world import World, uav_endurance_s
 
 # round_record moved to records.py; listed here so `from swarmctl.sim import round_record` keeps working
 __all__ = ["SimResult", "simulate", "round_record"]
 
 
 JSON_KEYS = ("beta", "seed", "policy", "solver", "rounds", "covered", "max_visits", "avg_visits",
-             "comm_cost_mean", "comm_cost_max", "bottleneck_max", "lower_bound")
+             "comm_cost_mean", "comm_cost_max", "bottleneck_max", "lower_bound",
+             # time, idleness and battery rotation (issue #13): after the keys scripts read first
+             "mission_s", "idleness_mean_rounds", "idleness_max_rounds", "idleness_max_s", "revisit_ok_fraction",
+             "leaves", "rejoins")
+# the summary's keys after the distances: the run's end, its steady state and its energy
+PATROL_KEYS = ("mode", "reason", "coverage_s", "idleness_mean_s", "steady_from_round", "steady_from_s",
+               "airborne_s", "battery_swaps", "min_landing_percent")
 
 
 @dataclass
@@ -50,6 +70,22 @@ class SimResult:
     comm_cost_max: float
     bottleneck_max: float
     lower_bound: int
+    mission_s: float = 0.0  # the model clock at the end (core.energy)
+    idleness_mean_rounds: float = 0.0  # over the steady state in patrol mode, else the whole run
+    idleness_max_rounds: int = 0
+    idleness_max_s: float = 0.0
+    revisit_ok_fraction: float | None = None  # None: no revisit_s
+    leaves: int = 0  # applied leave and rejoin events (battery and scheduled)
+    rejoins: int = 0
+    mode: str = "visits"
+    reason: str = ""  # why the run ended: covered, round_limit, time_limit, no_uav
+    coverage_s: float | None = None  # mission seconds to the first full coverage (every target once)
+    idleness_mean_s: float = 0.0
+    steady_from_round: int | None = None
+    steady_from_s: float | None = None
+    airborne_s: float = 0.0  # UAV-seconds in the air (with battery trips)
+    battery_swaps: int = 0  # battery trips through the base completed
+    min_landing_percent: float | None = None  # the lowest battery any UAV landed with
     solver_fallbacks: int = 0
     flight_distance_m: float = 0.0  # every UAV's routed moves, all rounds
     detour_m: float = 0.0  # flight_distance_m minus the straight lines of the same moves
@@ -61,6 +97,17 @@ class SimResult:
         d = asdict(self)
         return {k: d[k] for k in JSON_KEYS}
 
+    def patrol_extra(self) -> dict[str, Any]:
+        d = asdict(self)
+        return {k: d[k] for k in PATROL_KEYS}
+
+    @property
+    def ended_well(self) -> bool:
+        """Exit 0: a visits run reached its goal; a patrol ran to its duration or round cap."""
+        if self.mode == "patrol":
+            return self.reason in ("time_limit", "round_limit", "covered")
+        return self.covered
+
 
 def layer_altitudes_m(world: World) -> dict[str, float]:
     """Each UAV's layer above its home: the i-th UAV (mission order) flies altitude_m + i * spacing."""
@@ -68,27 +115,52 @@ def layer_altitudes_m(world: World) -> dict[str, float]:
     return {u: f.altitude_m + i * f.layer_spacing_m for i, u in enumerate(world.mission.uav_ids)}
 
 
-def _move_distances_m(routers: dict[str, LayerRouter], xy_m: NDArray[np.float64],
-                      moves: list[tuple[str, int, int]]) -> tuple[float, float]:
-    """(routed, straight) metres of the moves (uav, from node, to node), routed in one batch per
-    layer router (layers that block the same boxes share one)."""
+def _moves(routers: dict[str, LayerRouter], xy_m: NDArray[np.float64], moves: list[tuple[str, int, int]],
+           speed_m_s: float) -> tuple[float, float, float]:
+    """(routed metres, straight metres, the slowest move's seconds) of the moves (uav, from node,
+    to node), routed in one batch per layer router (layers that block the same boxes share one).
+    A routed move stops at each waypoint, as the flight flies it (one goto per leg)."""
     groups: dict[int, tuple[LayerRouter, list[tuple[int, int]]]] = {}
     for u, a, b in moves:
         lr = routers[u]
         groups.setdefault(id(lr), (lr, []))[1].append((a, b))
-    routed_m = straight_m = 0.0
+    routed_m = straight_m = slowest_s = 0.0
     for lr, pairs in groups.values():
         starts, goals = xy_m[[a for a, _ in pairs]], xy_m[[b for _, b in pairs]]
         for start, r in zip(starts, lr.routes(starts, goals), strict=True):
             routed_m += path_length_m(start.tolist(), r)
+            slowest_s = max(slowest_s, _legs_s(start.tolist(), r, speed_m_s))
         straight_m += float(np.hypot(*(goals - starts).T).sum())
-    return routed_m, straight_m
+    return routed_m, straight_m, slowest_s
+
+
+def _legs_s(start: list[float], route: tuple[tuple[float, float], ...], speed_m_s: float) -> float:
+    pts = [tuple(start), *route]
+    return sum(PX4_DEFAULTS.move_s(float(np.hypot(b[0] - a[0], b[1] - a[1])), speed_m_s)
+               for a, b in zip(pts, pts[1:], strict=False))
+
+
+def _home_m(router: LayerRouter, xy_m: NDArray[np.float64], node: int, base: int) -> float:
+    return path_length_m(xy_m[node].tolist(), router.route(xy_m[node], xy_m[base]))
+
+
+def _rotation(world: World) -> Rotation:
+    m = world.mission
+    f, fl = m.flight, m.fleet
+    endurance = {u: e for u, e in uav_endurance_s(m).items() if e is not None}
+    return Rotation(endurance, f.battery_leave_percent, f.battery_rejoin_percent, Recharge(fl.swap_s, fl.charge_s))
+
+
+def _task_end_s(planner: RoundPlanner, task_until_s: dict[str, float]) -> float:
+    """The latest end of a target task the coming commit frees (0 if none)."""
+    return max((task_until_s.get(u, 0.0) for u, b in planner.busy.items() if b.rounds_left == 1), default=0.0)
 
 
 def simulate(
     world: World,
     *,
     max_rounds: int | None = None,
+    duration_s: float | None = None,
     log: RunLog | None = None,
     on_round: Callable[[int], None] | None = None,
 ) -> SimResult:
@@ -97,12 +169,16 @@ def simulate(
     uavs = mission.uav_ids
     planner = RoundPlanner(world.graph, uavs, cfg)
     cap = max_rounds if max_rounds is not None else mission.planner.max_rounds
+    limit_s = duration_s if duration_s is not None else mission.coverage.duration_s
+    patrol = cfg.mode == "patrol"
     base = world.graph.base
     positions = {u: base for u in uavs}
     layers_m = layer_altitudes_m(world)
     router = Router(world.graph.boxes, mission.flight.obstacle_clearance_m)
     routers = {u: router.layer(alt_m) for u, alt_m in layers_m.items()}
     xy_m = world.graph.xy_m
+    speed_m_s = mission.flight.speed_m_s
+    rot = _rotation(world)
     flown_m = straight_total_m = 0.0
     schedule: dict[int, list[Event]] = {}
     for e in mission.events:
@@ -114,20 +190,64 @@ def simulate(
             min_visits=cfg.min_visits, lower_bound=world.lower_bound, mode="simulate",
             obstacle_tops_m=[b.top_m for b in world.graph.boxes], layers_m=layers_m,
             obstacle_clearance_m=mission.flight.obstacle_clearance_m,
+            coverage_mode=cfg.mode, revisit_s=list(cfg.revisit_s) or None, duration_s=limit_s,
+            endurance_s=rot.endurance_s or None,
         ))
     costs: list[float] = []
     bottlenecks: list[float] = []
     fallbacks = 0
-    covered = planner.covered()
-    while not covered and planner.round < cap:
-        for e in schedule.get(planner.round, []):
-            if planner.apply_event(e.uav, e.kind, e.rounds, reason="scheduled") and e.kind in ("rejoin",):
-                positions[e.uav] = base
-        flying = {u: positions[u] for u in uavs if planner.states[u].value in ("active", "busy")}
+    t_s = airborne_s = 0.0
+    coverage_s: float | None = 0.0 if planner.covered() else None
+    task_until_s: dict[str, float] = {}
+    applied_round = -1
+    idle_since_s: float | None = None
+    reason = ""
+    while True:
+        if applied_round != planner.round:  # a round waited for (nobody up) applies its events once
+            applied_round = planner.round
+            for e in schedule.get(planner.round, []):
+                if planner.apply_event(e.uav, e.kind, e.rounds, reason="scheduled") and e.kind == "rejoin":
+                    positions[e.uav] = base
+                    rot.refill(e.uav)
+        for u in rot.back(t_s):
+            if planner.apply_event(u, "rejoin", reason="battery swapped"):
+                positions[u] = base
+        for u in rot.due_home([u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]):
+            pct = rot.percent(u)
+            if planner.apply_event(u, "leave", reason=f"battery {pct:.0f}%"):
+                trip = rot.send_home(u, t_s, _home_m(routers[u], xy_m, positions[u], base), speed_m_s, layers_m[u])
+                airborne_s += trip.landed_s - t_s - PX4_DEFAULTS.disarm_s
+                airborne_s += PX4_DEFAULTS.takeoff_s(layers_m[u])
+                positions[u] = base
+        why = end_reason(aborted=False, covered=planner.covered() and not patrol, rounds=planner.round,
+                         max_rounds=cap, now_s=t_s, max_time_s=limit_s)
+        if why is not None:
+            reason = why
+            break
+        pool = [u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
+        if not pool and rot.trips:
+            # nobody can fly until a battery trip is over: the flight waits, spending no round
+            idle_since_s = t_s if idle_since_s is None else idle_since_s
+            nxt = rot.next_ready_s()
+            assert nxt is not None  # trips are pending
+            if nxt - idle_since_s >= NO_UAV_GIVE_UP_S:
+                t_s, reason = idle_since_s + NO_UAV_GIVE_UP_S, "no_uav"
+                break
+            t_s = max(t_s, nxt)
+            continue
+        idle_since_s = None
+        flying = {u: positions[u] for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)}
         plan = planner.plan(flying)
-        outcome = planner.commit(plan, dict(plan.assignment))
         moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
-        round_m, straight_m = _move_distances_m(routers, xy_m, moves)
+        round_m, straight_m, slowest_s = _moves(routers, xy_m, moves, speed_m_s)
+        end_s = max(t_s + slowest_s, _task_end_s(planner, task_until_s))
+        up = [u for u in plan.assignment if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
+        rot.fly(up, end_s - t_s)
+        airborne_s += (end_s - t_s) * len(up)
+        outcome = planner.commit(plan, dict(plan.assignment), t_s=end_s)
+        for found in outcome.events:
+            if isinstance(found, TargetDiscovery) and found.uav is not None:
+                task_until_s[found.uav] = end_s + found.task_s
         flown_m += round_m
         straight_total_m += straight_m
         positions.update(plan.assignment)
@@ -135,27 +255,53 @@ def simulate(
             costs.append(plan.comm_cost)
             bottlenecks.append(plan.bottleneck_cost)
         fallbacks += plan.solver == "exact-fallback"
-        covered = outcome.covered
+        if coverage_s is None and planner.counts.covered(1):
+            coverage_s = end_s
         if log is not None:
+            idle_r, idle_s = planner.idleness.current()
             log.write(round_record(plan, outcome.visits, list(plan.events) + list(outcome.events),
-                                   distance_m=round_m))
+                                   distance_m=round_m, extra={
+                                       "t_s": round(t_s, 3), "arrived_t_s": round(end_s, 3),
+                                       "idleness_max_rounds": idle_r, "idleness_max_s": round(idle_s, 3),
+                                       **({"battery": {u: round(p, 2) for u in uavs
+                                                       if (p := rot.percent(u)) is not None}}
+                                          if rot.batteries else {})}))
+        t_s = end_s
         if on_round is not None:
             on_round(planner.round)
     counts = planner.counts.total
     max_visits, avg_visits = visit_stats(counts, planner.counts.targets())
+    idle = planner.idleness.stats(steady=patrol)
+    landed = [t.landed_percent for t in rot.done] + [t.landed_percent for t in rot.trips.values()]
     result = SimResult(
         beta=cfg.beta,
         seed=world.seed_offset,
         policy=cfg.policy,
         solver=cfg.solver,
         rounds=planner.round,
-        covered=bool(covered),
+        covered=bool(planner.covered()),
         max_visits=max_visits,
         avg_visits=avg_visits,
         comm_cost_mean=round(float(np.mean(costs)), 4) if costs else 0.0,
         comm_cost_max=round(float(np.max(costs)), 4) if costs else 0.0,
         bottleneck_max=round(float(np.max(bottlenecks)), 4) if bottlenecks else 0.0,
         lower_bound=world.lower_bound,
+        mission_s=round(t_s, 3),
+        idleness_mean_rounds=idle.mean_rounds,
+        idleness_max_rounds=idle.max_rounds,
+        idleness_max_s=idle.max_s,
+        revisit_ok_fraction=idle.revisit_ok_fraction,
+        leaves=planner.leaves,
+        rejoins=planner.rejoins,
+        mode=cfg.mode,
+        reason=reason,
+        coverage_s=None if coverage_s is None else round(coverage_s, 3),
+        idleness_mean_s=idle.mean_s,
+        steady_from_round=idle.from_round if idle.steady else None,
+        steady_from_s=idle.from_s if idle.steady else None,
+        airborne_s=round(airborne_s, 3),
+        battery_swaps=len(rot.done),
+        min_landing_percent=round(min(landed), 3) if landed else None,
         solver_fallbacks=fallbacks,
         flight_distance_m=round(flown_m, 3),
         detour_m=round(max(flown_m - straight_total_m, 0.0), 3),  # never negative from rounding
@@ -164,5 +310,6 @@ def simulate(
     )
     if log is not None:
         log.write(sim_summary_record(result.row(), result.solver_fallbacks, counts, {
-            "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m}))
+            "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m,
+            **result.patrol_extra()}))
     return result

@@ -15,7 +15,7 @@ from .runlog import RunLog
 from .sim import SimResult, simulate
 from .world import build_world
 
-__all__ = ["SweepSpec", "run_sweep", "print_table", "summarise"]
+__all__ = ["SweepSpec", "run_sweep", "print_table", "print_patrol_table", "summarise"]
 
 
 @dataclass(frozen=True)
@@ -29,6 +29,7 @@ class SweepSpec:
     max_rounds: int | None = None
     log: Path | None = None
     plots: Path | None = None
+    duration_s: float | None = None  # --duration: the mission time limit (a patrol's length)
 
     def log_path(self, beta: float, seed: int) -> Path | None:
         if self.log is None:
@@ -43,9 +44,9 @@ def _one(mission: Mission, spec: SweepSpec, beta: float, seed: int) -> SimResult
                         min_visits=spec.min_visits)
     path = spec.log_path(beta, seed)
     if path is None:
-        return simulate(world, max_rounds=spec.max_rounds)
+        return simulate(world, max_rounds=spec.max_rounds, duration_s=spec.duration_s)
     with RunLog(path) as log:
-        return simulate(world, max_rounds=spec.max_rounds, log=log)
+        return simulate(world, max_rounds=spec.max_rounds, duration_s=spec.duration_s, log=log)
 
 
 class _Progress:
@@ -135,3 +136,20 @@ def print_table(results: list[SimResult], out: TextIO) -> None:
                  f"{row['max_visits']:g}", f"{row['avg_visits']:.2f}", f"{row['comm_cost_mean']:.2f}",
                  f"{row['comm_cost_max']:.2f}", f"{row['bottleneck_max']:.2f}", f"{row['lower_bound']:g}"]
         out.write("  ".join(f"{c:>9}" for c in cells) + "\n")
+
+
+def print_patrol_table(results: list[SimResult], out: TextIO) -> None:
+    """A patrol sweep: medians over seeds per beta of its time, idleness and battery figures."""
+    header = ("beta", "runs", "rounds", "mission_s", "idle_mean", "idle_max", "idle_max_s", "revisit_ok",
+              "leaves", "rejoins", "min_land%")
+    out.write("  ".join(f"{h:>10}" for h in header) + "\n")
+    for beta in dict.fromkeys(r.beta for r in results):
+        rs = [r for r in results if r.beta == beta]
+        med = partial(_median, rs)
+        ok = [r.revisit_ok_fraction for r in rs if r.revisit_ok_fraction is not None]
+        land = [r.min_landing_percent for r in rs if r.min_landing_percent is not None]
+        cells = [f"{beta:g}", str(len(rs)), f"{med('rounds'):g}", f"{med('mission_s'):.0f}",
+                 f"{med('idleness_mean_rounds'):.2f}", f"{med('idleness_max_rounds'):g}",
+                 f"{med('idleness_max_s'):.0f}", f"{statistics.median(ok):.1%}" if ok else "-",
+                 f"{med('leaves'):g}", f"{med('rejoins'):g}", f"{min(land):.1f}" if land else "-"]
+        out.write("  ".join(f"{c:>10}" for c in cells) + "\n")

@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .core.geometry import Area, Box, random_boxes
+from .core.energy import PX4_DEFAULTS, RESERVE_PERCENT, landing_percent
+from .core.geometry import Area, Box, points_in_polygon, random_boxes
 from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
 from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
@@ -131,9 +132,58 @@ def build_world(
         normalise=mission.coverage.normalise,
         window_rounds=mission.coverage.window_rounds,
         targets=targets,
+        mode=mission.coverage.mode,
+        revisit_s=node_revisit_s(mission, graph),
     )
     o = mission.origin  # with `origin: auto` a stand-in: the flight sets the frame from the homes
     return World(mission, graph, LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m), cfg, seed_offset)
+
+
+def node_revisit_s(mission: Mission, graph: MapGraph) -> tuple[float, ...]:
+    """Each node's revisit period (`coverage.revisit_s`): the shortest of the polygons it lies in,
+    else the region without a polygon, else inf (none); empty when the mission gives none."""
+    regions = mission.coverage.revisit_s
+    if not regions:
+        return ()
+    rest = next((r.revisit_s for r in regions if r.polygon is None), math.inf)
+    out = np.full(graph.n_nodes, math.inf)
+    for r in regions:
+        if r.polygon is not None:
+            inside = points_in_polygon(graph.xy_m, r.polygon)
+            out[inside] = np.minimum(out[inside], r.revisit_s)
+    out[np.isinf(out)] = rest
+    return tuple(float(v) for v in out)
+
+
+def uav_endurance_s(mission: Mission) -> dict[str, float | None]:
+    """Each UAV's hover time on a full battery (its own, else the fleet's; None: not modelled)."""
+    return {u.id: u.endurance_s if u.endurance_s is not None else mission.fleet.endurance_s for u in mission.uavs}
+
+
+def _patrol_problems(m: Mission, graph: MapGraph) -> list[Problem]:
+    """Revisit polygons must hold a node, and a UAV sent home at the battery threshold must land
+    above the reserve (from the farthest node, after a whole round: the leave waits for it)."""
+    problems: list[Problem] = []
+    for i, r in enumerate(m.coverage.revisit_s or ()):
+        if r.polygon is not None and not points_in_polygon(graph.xy_m, r.polygon).any():
+            problems.append((("coverage", "revisit_s", i, "polygon"),
+                             "holds no node of the map (a polygon round at least one grid node)"))
+    f = m.flight
+    far_m = float(np.hypot(*(graph.xy_m - graph.xy_m[graph.base]).T).max())
+    for i, (uid, endurance) in enumerate(uav_endurance_s(m).items()):
+        if endurance is None:
+            continue
+        alt_m = f.altitude_m + i * f.layer_spacing_m
+        home_s = PX4_DEFAULTS.move_s(far_m, f.speed_m_s) + PX4_DEFAULTS.landing_s(alt_m)
+        lands = landing_percent(f.battery_leave_percent, endurance, f.round_timeout_s, home_s)
+        if lands < RESERVE_PERCENT:
+            need = f.battery_leave_percent + RESERVE_PERCENT - lands
+            where = ("uavs", i, "endurance_s") if m.uavs[i].endurance_s is not None else ("fleet", "endurance_s")
+            problems.append((where, f"{uid} sent home at flight.battery_leave_percent {f.battery_leave_percent:g}% "
+                             f"may land at {lands:.0f}%, below the {RESERVE_PERCENT:g}% reserve (PX4's BAT_LOW_THR): "
+                             f"{home_s:.0f} s home from {far_m:.0f} m plus a round of up to {f.round_timeout_s:g} s "
+                             f"(raise battery_leave_percent to {math.ceil(need)} or more, or the endurance)"))
+    return problems
 
 
 def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
@@ -157,7 +207,9 @@ def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
         return [(("grid", "spacing_m"), "no grid node (at spacing_m/2 + i * spacing_m) lies inside the area "
                  "(a spacing_m that fits the area)")], None
     try:
-        return [], build_world(m)
+        w = build_world(m)
+        problems = _patrol_problems(m, w.graph)
+        return problems, (None if problems else w)
     except ValueError as exc:
         cause = exc.__cause__ or exc  # the map builder's own words, without the seed prefix
         return [(("obstacles",) if (m.obstacles.boxes or m.obstacles.random) else ("grid", "spacing_m"),

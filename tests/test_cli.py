@@ -16,7 +16,10 @@ DEMO = REPO / "missions" / "demo.yaml"
 PAPER = REPO / "missions" / "paper_70x70.yaml"
 
 JSON_KEYS = ["beta", "seed", "policy", "solver", "rounds", "covered", "max_visits", "avg_visits",
-             "comm_cost_mean", "comm_cost_max", "bottleneck_max", "lower_bound"]
+             "comm_cost_mean", "comm_cost_max", "bottleneck_max", "lower_bound",
+             # issue #13: time, idleness and battery rotation, after the original keys
+             "mission_s", "idleness_mean_rounds", "idleness_max_rounds", "idleness_max_s", "revisit_ok_fraction",
+             "leaves", "rejoins"]
 
 
 def test_validate_prints_ok(capsys):

@@ -134,7 +134,7 @@ def test_alias_bombs_stop_at_the_node_cap(text, monkeypatch):
 def test_moderate_aliases_and_merge_keys_still_work():
     text = edit("uavs:\n", "defaults: &d {sysid: 9}\nuavs:\n")  # a stray key is still an unknown key
     assert problems(text)[0].endswith("defaults: Extra inputs are not permitted (allowed keys: name, origin, area, "
-                                      "grid, base, obstacles, targets, comm, coverage, planner, uavs, flight, "
+                                      "grid, base, obstacles, targets, comm, coverage, planner, uavs, fleet, flight, "
                                       "safety, events, sitl)")
     text = edit('  - {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}',
                 '  - &five {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}\n'

@@ -11,7 +11,7 @@ import numpy as np
 from swarmctl.mission import load_mission
 from swarmctl.records import counts_record, flight_summary_record, sim_summary_record, visit_stats
 from swarmctl.runlog import RunLog, read_log
-from swarmctl.sim import JSON_KEYS, simulate
+from swarmctl.sim import JSON_KEYS, PATROL_KEYS, simulate
 from swarmctl.world import build_world
 
 DEMO = Path(__file__).resolve().parents[1] / "missions" / "demo.yaml"
@@ -52,7 +52,8 @@ def test_sim_summary_is_the_result_row_then_fallbacks_and_counts(tmp_path):
     with RunLog(tmp_path / "s.jsonl") as log:
         result = simulate(world, log=log)
     summary = list(read_log(tmp_path / "s.jsonl"))[-1]
-    assert list(summary) == ["type", *JSON_KEYS, "solver_fallbacks", "counts", "flight_distance_m", "detour_m"]
+    assert list(summary) == ["type", *JSON_KEYS, "solver_fallbacks", "counts", "flight_distance_m", "detour_m",
+                             *PATROL_KEYS]
     assert summary == sim_summary_record(result.row(), result.solver_fallbacks, np.array(result.counts), {
-        "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m})
+        "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m, **result.patrol_extra()})
     assert (summary["max_visits"], summary["avg_visits"]) == (result.max_visits, result.avg_visits)

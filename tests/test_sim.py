@@ -296,7 +296,8 @@ def check_distances(log: Path) -> tuple[float, float]:
         flown += round_m
     assert summary["flight_distance_m"] == pytest.approx(flown, abs=1e-2)
     assert summary["detour_m"] == pytest.approx(flown - straight, abs=1e-2)
-    assert list(summary)[-2:] == ["flight_distance_m", "detour_m"]
+    keys = list(summary)
+    assert keys[keys.index("counts") + 1:][:2] == ["flight_distance_m", "detour_m"]  # the patrol keys follow
     return flown, straight
 
 
@@ -325,7 +326,9 @@ def test_low_boxes_are_flown_over_and_only_distances_change(tmp_path, capsys):
     assert flown == pytest.approx(straight, abs=1e-6)
     assert list(read_log(logs["low"]))[-1]["detour_m"] == 0.0
     tall, low_recs = list(read_log(logs["tall"])), list(read_log(logs["low"]))
-    strip = ("distance_m", "flight_distance_m", "detour_m", "obstacle_tops_m")
+    # a detour takes time too: the clock and what is measured on it differ, the rounds do not
+    strip = ("distance_m", "flight_distance_m", "detour_m", "obstacle_tops_m", "t_s", "arrived_t_s", "mission_s",
+             "idleness_max_s", "idleness_mean_s", "coverage_s", "steady_from_s", "airborne_s")
     assert [{k: v for k, v in r.items() if k not in strip} for r in tall] == \
         [{k: v for k, v in r.items() if k not in strip} for r in low_recs]
     assert check_distances(logs["tall"])[0] > flown

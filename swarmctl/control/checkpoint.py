@@ -84,6 +84,16 @@ class _Counts(_Strict):
     recent: list[list[int]]
 
 
+class _Idleness(_Strict):
+    last_round: list[int]
+    last_s: list[float]
+    rounds: int = Field(ge=0)
+    now_s: float = Field(ge=0, allow_inf_nan=False)
+    seen: list[bool]
+    whole: list[float] = Field(min_length=8, max_length=8)
+    steady: list[float] | None = Field(min_length=8, max_length=8)
+
+
 class _Planner(_Strict):
     round: int = Field(ge=0)
     states: dict[str, UavState]
@@ -94,6 +104,8 @@ class _Planner(_Strict):
     targets_done: list[Node]
     operator_target: Node | None
     counts: _Counts
+    idleness: _Idleness | None = None  # written since patrol mode
+    leaves_rejoins: tuple[int, int] | None = None
     rng: dict[str, Any]
     pending: list[dict[str, Any]]
 
@@ -194,6 +206,12 @@ def _semantic_problems(ck: _Checkpoint, world: World) -> list[str]:
         node("planner.operator_target", p.operator_target, coverage=True)
     if len(p.counts.total) != n or any(c < 0 for c in p.counts.total):
         out.append(f"planner.counts.total: {len(p.counts.total)} non-negative counts expected {n}")
+    if p.idleness is not None:
+        i_ = p.idleness
+        if not len(i_.last_round) == len(i_.last_s) == len(i_.seen) == n:
+            out.append(f"planner.idleness: {n} nodes expected in last_round, last_s and seen")
+        if any(not math.isfinite(v) for v in [*i_.last_s, *i_.whole, *(i_.steady or [])]):
+            out.append("planner.idleness: times must be finite")
     for i, r in enumerate(p.counts.recent):
         for v in r:
             node(f"planner.counts.recent[{i}]", v)

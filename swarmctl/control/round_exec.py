@@ -55,8 +55,10 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
                 return "aborted"
             fc.log_event("resumed")
         fc.drain_requests()
-        why = end_reason(aborted=fc.abort.is_set(), covered=fc.planner.covered(), rounds=fc.planner.round,
-                         max_rounds=max_rounds, now_s=fc.now_s(), max_time_s=max_time_s)
+        await send_leavers_home(fc)  # a battery leave applied now flies home now, not after a round
+        patrol = fc.world.planner.mode == "patrol"  # no coverage goal: the time or round limit ends it
+        why = end_reason(aborted=fc.abort.is_set(), covered=fc.planner.covered() and not patrol,
+                         rounds=fc.planner.round, max_rounds=max_rounds, now_s=fc.now_s(), max_time_s=max_time_s)
         if why == "covered":
             fc.bus.emit(ev.CoverageReached(fc.now_s(), fc.planner.round))
         if why is not None:
@@ -120,7 +122,7 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
     reached = {u: plan.assignment[u] for u in watch.arrived_s}
     positions = {u: fc.position_record(u) for u in reached}
     before = dict(fc.planner.states)
-    outcome = fc.planner.commit(plan, reached)
+    outcome = fc.planner.commit(plan, reached, t_s=fc.now_s())
     for u, state in fc.planner.states.items():  # commit's own moves (target tasks, timers)
         if state is not before[u]:
             fc.log_event("uav_state", uav=u, old=before[u].value, new=state.value, reason="round")
@@ -128,9 +130,12 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
     arrived_t = max(watch.arrived_s.values()) if watch.arrived_s else None
     if fc.recorder.logging:
         rec = round_record(plan, outcome.visits, [*plan.events, *outcome.events])
+        idle_r, idle_s = fc.planner.idleness.current()
         rec.update({"t_s": round(t_sent, 3), "arrived_t_s": None if arrived_t is None else round(arrived_t, 3),
                     "positions": positions, "interrupted": watch.interrupted,
-                    "link_margin_m": link_margin(fc, plan, positions)})
+                    "link_margin_m": link_margin(fc, plan, positions),
+                    "idleness_max_rounds": idle_r, "idleness_max_s": round(idle_s, 3),
+                    "battery": {u: t.battery_percent for u in fc.links if (t := fc.telemetry(u)) is not None}})
         fc.recorder.write(rec)
     fc.bus.emit(ev.RoundCompleted(fc.now_s(), plan.round, outcome.visits, tuple(reached), watch.interrupted))
     for e in outcome.events:

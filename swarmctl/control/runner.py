@@ -133,7 +133,8 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
             print(f"swarmctl: sitl_stub started: {len(mission.uavs)} vehicles at speed factor {speed_factor:g}",
                   file=sys.stderr)
         swarm = Swarm(world, clock=ScaledClock(speed_factor), log_path=args.log, checkpoint_path=args.checkpoint,
-                      resume=args.resume, max_rounds=args.max_rounds, policy=args.policy)
+                      resume=args.resume, max_rounds=args.max_rounds, policy=args.policy,
+                      max_time_s=getattr(args, "duration", None))
         try:
             await stack.enter_async_context(swarm)
         except SetupError as exc:
@@ -164,6 +165,8 @@ def exit_code(summary: RunSummary, *, interrupted: bool) -> ExitCode:
         return EXIT_DATA_LOST
     if summary.reason == "unreachable":
         return EXIT_UNREACHABLE
+    if summary.patrol:  # a patrol has no coverage goal: it is done when it has run its time
+        return EXIT_OK if summary.reason in ("time_limit", "round_limit") else EXIT_UNCOVERED
     return EXIT_OK if summary.covered else EXIT_UNCOVERED
 
 

@@ -29,7 +29,7 @@ from typing import Any
 from ..core.roles import UavState
 from ..core.rounds import RoundPlanner
 from ..mission import Mission
-from ..records import counts_record, flight_summary_record, header_record, visit_stats
+from ..records import counts_record, flight_summary_record, header_record, patrol_record, visit_stats
 from ..world import World, build_world, load_world
 from . import events as ev
 from .bus import EventBus
@@ -64,6 +64,7 @@ class RunSummary:
     not_landed: tuple[str, ...]  # reachable but not confirmed on the ground in time
     lost: tuple[str, ...]  # airborne when last heard, no link at the end
     records_lost: tuple[str, ...] = ()  # "log" / "checkpoint": could not be written to the end
+    patrol: bool = False  # coverage.mode: patrol (no coverage goal; judged by idleness)
 
 
 @dataclass(frozen=True)
@@ -112,7 +113,7 @@ class Swarm:
         self.world: World = flight_world(world, policy)
         self.graph = self.world.graph
         self.max_rounds = max_rounds if max_rounds is not None else m.planner.max_rounds
-        self.max_time_s = max_time_s
+        self.max_time_s = max_time_s if max_time_s is not None else m.coverage.duration_s
         self._hub_factory = hub_factory or _mavsdk_hub
         self._resume = resume
         f = m.flight
@@ -347,11 +348,13 @@ class Swarm:
             summary = self._summary(reason, report.landed, report.not_landed, report.lost)
             fc.bus.emit(ev.MissionEnded(self.now_s(), reason, self.planner.round))
             fc.recorder.summary(flight_summary_record(summary, lower_bound=self.world.lower_bound,
-                                                      counts=self.planner.counts.total))
+                                                      counts=self.planner.counts.total,
+                                                      patrol=patrol_record(self.planner)))
         return summary
 
     def _summary(self, reason: str, landed: tuple[str, ...], not_landed: tuple[str, ...],
                  lost: tuple[str, ...]) -> RunSummary:
         max_visits, avg_visits = visit_stats(self.planner.counts.total, self.planner.counts.targets())
         return RunSummary(reason, self.planner.round, self.planner.covered(), max_visits, avg_visits,
-                          self.now_s(), landed, not_landed, lost, tuple(self._fc.recorder.lost))
+                          self.now_s(), landed, not_landed, lost, tuple(self._fc.recorder.lost),
+                          self.world.planner.mode == "patrol")

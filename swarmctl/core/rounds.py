@@ -24,9 +24,11 @@ from typing import Any
 import numpy as np
 
 from . import chain as chain_mod
+from . import patrol
 from .assign import assign_nodes
 from .coverage import VisitCounts
 from .graph import MapGraph
+from .idleness import Idleness
 from .plan_events import (
     EmptyPool,
     MasterAssignment,
@@ -61,6 +63,12 @@ class PlannerConfig:
     normalise: bool = False
     window_rounds: int | None = None
     targets: tuple[TargetSpec, ...] = ()
+    # long-term patrol (core.patrol): the mode, each node's revisit period (empty: none; inf: that
+    # node has none) and what the policy and c_cov read in patrol mode ("idleness" levels, or the
+    # visit "counts" as in visits mode)
+    mode: str = "visits"
+    revisit_s: tuple[float, ...] = ()
+    patrol_term: str = "idleness"
 
 
 @dataclass(frozen=True)
@@ -118,10 +126,13 @@ class RoundPlanner:
         self.busy = {}
         self.targets_done = set()
         self.operator_target = None
+        self.leaves = self.rejoins = 0  # applied leave and rejoin events (battery rotation)
         self.counts = VisitCounts(
             self.graph.n_nodes, self.graph.base, self.config.normalise, self.config.window_rounds,
             self.graph.hop_from_base <= len(self.uav_ids),
         )
+        periods_s = patrol.node_periods_s(self.config.revisit_s, self.graph.n_nodes)
+        self.idleness = Idleness(self.counts.targets(), periods_s)
         self.rng = np.random.default_rng(self.config.seed)
         self.policy = make_policy(self.config.policy)
         self._pending: list[PlanEvent] = []
@@ -138,6 +149,8 @@ class RoundPlanner:
             return False
         old = self.states[uav]
         self.states[uav] = new
+        self.leaves += kind == "leave"
+        self.rejoins += kind == "rejoin"
         if new is UavState.BUSY:
             self.busy[uav] = _Busy(self.last_nodes[uav], rounds)
             self._pending.append(UavEvent(uav, kind, True, reason, self.last_nodes[uav], rounds))
@@ -194,9 +207,18 @@ class RoundPlanner:
         self.master = new
         return new
 
-    def _weights(self) -> np.ndarray:
+    def _weights(self, levels: np.ndarray | None = None) -> np.ndarray:
         g = self.graph
+        if levels is not None:
+            return g.c_comm + self.config.beta * levels[g.indices] if self.config.beta else g.c_comm.copy()
         return self.counts.edge_weights(g.c_comm, g.indices, self.config.beta)
+
+    def _patrol_levels(self) -> np.ndarray | None:
+        """Staleness levels in place of counts (core.patrol), when patrolling on idleness."""
+        if self.config.mode != "patrol" or self.config.patrol_term != "idleness":
+            return None
+        i = self.idleness
+        return patrol.staleness_levels(i.idle_s(), i.period_s, i.targets)
 
     def _solve(self, w: np.ndarray, target: int, max_hops: int) -> tuple[chain_mod.Chain | None, str]:
         g = self.graph
@@ -229,7 +251,9 @@ class RoundPlanner:
             self.master = master
         chain_pool = pool + ([master] if master_busy else [])
         k = len(chain_pool)
-        w = self._weights()
+        levels = self._patrol_levels()
+        counts = self.counts.total if levels is None else levels
+        w = self._weights(levels)
         here = self.last_nodes[master]
 
         if master_busy:
@@ -251,7 +275,7 @@ class RoundPlanner:
                 return None if c is None else c.nodes
 
             others = tuple(self.last_nodes[u] for u in pool if u != master)
-            ctx = StepContext(g, self.counts.total, self.counts.targets(), here, k, self.rng, chain_to, others)
+            ctx = StepContext(g, counts, self.counts.targets(), here, k, self.rng, chain_to, others)
             master_node = int(self.policy.master_step(ctx))
             if getattr(self.policy, "hands_on_master", False):
                 master = self._nearest_uav(pool, master_node, prefer=master, events=events)
@@ -266,7 +290,7 @@ class RoundPlanner:
         nodes = found.nodes
         relays = list(nodes[1:-1])
         n_spares = k - (len(nodes) - 1)
-        ctx = StepContext(g, self.counts.total, self.counts.targets(), master_node, k, self.rng, lambda n: None)
+        ctx = StepContext(g, counts, self.counts.targets(), master_node, k, self.rng, lambda n: None)
         spares = list(self.policy.spares(ctx, list(nodes[1:]), n_spares)) if n_spares > 0 else []
         positions = {u: self.last_nodes[u] for u in chain_pool}
         assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)
@@ -290,11 +314,13 @@ class RoundPlanner:
             events=tuple(events),
         )
 
-    def commit(self, plan: RoundPlan, reached: dict[str, int]) -> RoundOutcome:
-        """Record the round: `reached` maps each UAV that got to a node to that node."""
+    def commit(self, plan: RoundPlan, reached: dict[str, int], t_s: float | None = None) -> RoundOutcome:
+        """Record the round: `reached` maps each UAV that got to a node to that node; `t_s` is the
+        mission time the round ended at (idleness; without it a round counts as one second)."""
         for u, n in reached.items():
             self.note_position(u, n)
         visits = self.counts.add_round(list(reached.values()))
+        self.idleness.visit(visits, float(self.round + 1) if t_s is None else t_s)
         events: list[PlanEvent] = []
         for u in list(self.busy):
             b = self.busy[u]
@@ -329,6 +355,8 @@ class RoundPlanner:
             "targets_done": sorted(self.targets_done),
             "operator_target": self.operator_target,
             "counts": self.counts.snapshot(),
+            "idleness": self.idleness.snapshot(),
+            "leaves_rejoins": [self.leaves, self.rejoins],
             "rng": self.rng.bit_generator.state,
             "pending": [e.record() for e in self._pending],  # the checkpoint keeps the log's form
         }
@@ -347,5 +375,8 @@ class RoundPlanner:
         self.targets_done = set(int(n) for n in snap["targets_done"])
         self.operator_target = snap["operator_target"]
         self.counts.restore(snap["counts"])
+        if snap.get("idleness") is not None:  # checkpoints from before patrol mode have none
+            self.idleness.restore(snap["idleness"])
+        self.leaves, self.rejoins = (int(v) for v in snap.get("leaves_rejoins") or (0, 0))
         self.rng.bit_generator.state = snap["rng"]
         self._pending = [PlanEvent.from_record(d) for d in snap["pending"]]

@@ -4,7 +4,8 @@ A supervisor looks at its UAV every few hundred milliseconds. In the pool (activ
 reports a bad link (missing) or a low battery (a planned leave). Out of the pool (missing or
 left) with a good link, and not released, it brings the UAV back once it is fit: in the air it
 first holds, on the ground it waits for charge and health and takes off again; then it asks the
-round loop to put it back in the pool.
+round loop to put it back in the pool. The battery thresholds are `core.energy`'s rule, the one
+the simulator applies too.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
+from ...core.energy import may_rejoin, must_leave
 from ...core.roles import UavState
 from ..link import Telemetry
 from .table import UavRow
@@ -57,7 +59,7 @@ def supervise(role: UavState, row: UavRow, tel: Telemetry, verdict: str | None, 
     if role in (UavState.ACTIVE, UavState.BUSY):
         if verdict is not None:
             return Post("missing", verdict)
-        if battery is not None and battery < leave_percent:
+        if must_leave(battery, leave_percent):
             return Post("leave", f"battery {battery:.0f}%")
         return Idle()
     if verdict is not None:
@@ -73,13 +75,13 @@ def supervise(role: UavState, row: UavRow, tel: Telemetry, verdict: str | None, 
     if tel.in_air:
         if role is UavState.LEFT:
             return Idle("a planned return is landing")  # let it land before it flies again
-        if battery is not None and battery < leave_percent:
+        if must_leave(battery, leave_percent):
             # back in reach but too low to go on: a planned leave sends it home
             if role is UavState.MISSING:
                 return Post("leave", f"battery {battery:.0f}% after being missing")
             return Idle("battery low")
         return BringBack("hold", "link back, checked")
-    if battery is not None and battery < rejoin_percent:
+    if not may_rejoin(battery, rejoin_percent):
         return Idle("charging")
     if tel.landed_state not in ("on_ground", "unknown") or not tel.health_ok:
         return Idle("landing or not armable")

@@ -1,0 +1,145 @@
+"""The simulator's clock, batteries and patrol mode (issue #13), checked from its own log."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from swarmctl.cli import main
+from swarmctl.core.energy import PX4_DEFAULTS, RESERVE_PERCENT
+from swarmctl.core.geometry import Box
+from swarmctl.core.rounds import RoundPlanner
+from swarmctl.core.route import Router
+from swarmctl.mission import load_mission
+from swarmctl.runlog import RunLog, read_log
+from swarmctl.sim import JSON_KEYS, simulate
+from swarmctl.world import build_world
+
+REPO = Path(__file__).resolve().parents[1]
+DEMO = REPO / "missions" / "demo.yaml"
+PAPER = REPO / "missions" / "paper_70x70.yaml"
+
+
+def patrol_mission(tmp_path: Path, coverage: str, fleet: str = "", flight: str = "", src: Path = DEMO) -> Path:
+    text = src.read_text()
+    old = "coverage: {beta: 1.0, min_visits: 1}"
+    assert old in text
+    text = text.replace(old, "coverage: {beta: 1.0, min_visits: 1, " + coverage + "}")
+    if flight:
+        text = text.replace("round_timeout_s: 30}", "round_timeout_s: 30, " + flight + "}")
+    path = tmp_path / "patrol.yaml"
+    path.write_text(text + (f"fleet: {{{fleet}}}\n" if fleet else ""))
+    return path
+
+
+def test_without_batteries_the_rounds_are_the_planners_alone(tmp_path):
+    """The clock only measures: chains, assignments and visits are those of a bare plan/commit
+    loop, and each round starts when the one before it ended."""
+    world = build_world(load_mission(PAPER), 0, policy="default")
+    with RunLog(tmp_path / "s.jsonl") as log:
+        result = simulate(world, log=log)
+    rounds = [r for r in read_log(tmp_path / "s.jsonl") if r["type"] == "round"]
+    bare = RoundPlanner(world.graph, world.mission.uav_ids, world.planner)
+    at = {u: world.graph.base for u in world.mission.uav_ids}
+    for r in rounds:
+        plan = bare.plan(dict(at))
+        bare.commit(plan, dict(plan.assignment))
+        at.update(plan.assignment)
+        assert (list(plan.chain), plan.assignment) == (r["chain"], r["assignment"])
+    assert len(rounds) == result.rounds and bare.covered()
+    for a, b in zip(rounds, rounds[1:], strict=False):
+        assert b["t_s"] == a["arrived_t_s"]
+    assert result.mission_s == pytest.approx(rounds[-1]["arrived_t_s"], abs=1e-3)
+    assert (result.leaves, result.rejoins, result.revisit_ok_fraction) == (0, 0, None)
+
+
+def test_a_round_lasts_its_slowest_move(tmp_path):
+    """Re-fly every move from the log: each leg of its route at cruise speed, rest to rest."""
+    log = tmp_path / "d.jsonl"
+    main(["simulate", str(DEMO), "--log", str(log)])
+    recs = list(read_log(log))
+    header, rounds = recs[0], [r for r in recs if r["type"] == "round"]
+    xy = {n: (x, y) for n, x, y in header["nodes"]}
+    boxes = [Box(*o, top) for o, top in zip(header["obstacles"], header["obstacle_tops_m"], strict=True)]
+    boxes_router = Router(boxes, header["obstacle_clearance_m"])
+    at = {u: header["base"] for u in header["uavs"]}
+    # a task freed by a commit shows in the next round's events: the round before may be stretched
+    stretched = {r["round"] - 1 for r in rounds if any(e.get("kind") == "free" for e in r["events"])}
+    assert stretched
+    for r in rounds:
+        slowest = 0.0
+        for u, n in r["assignment"].items():
+            pts = [xy[at[u]], *boxes_router.route(xy[at[u]], xy[n], header["layers_m"][u])]
+            legs = sum(PX4_DEFAULTS.move_s(math.dist(a, b), 5.0) for a, b in zip(pts, pts[1:], strict=False))
+            slowest = max(slowest, legs)
+            at[u] = n
+        if r["round"] in stretched:
+            assert r["arrived_t_s"] - r["t_s"] >= slowest - 2e-3
+        else:
+            assert r["arrived_t_s"] - r["t_s"] == pytest.approx(slowest, abs=2e-3)
+
+
+def test_a_task_round_lasts_at_least_the_task(tmp_path):
+    """The demo's target holds its finder busy: the round that frees it ends task_s after it was found."""
+    log = tmp_path / "t.jsonl"
+    main(["simulate", str(DEMO), "--log", str(log)])
+    rounds = [r for r in read_log(log) if r["type"] == "round"]
+    found = next(r for r in rounds if any(e.get("kind") == "target_found" for e in r["events"]))
+    freed = next(r for r in rounds if r["round"] > found["round"] and
+                 any(e.get("kind") == "free" and e.get("applied") for e in r["events"]))
+    before = next(r for r in rounds if r["round"] == freed["round"] - 1)
+    assert before["arrived_t_s"] >= found["arrived_t_s"] + 10.0 - 1e-3  # task_s: 10
+
+
+def test_patrol_runs_to_its_duration_with_batteries_rotating(tmp_path, capsys):
+    path = patrol_mission(tmp_path, "mode: patrol, duration_s: 1800, revisit_s: 120", "endurance_s: 400, swap_s: 30",
+                          "battery_leave_percent: 40")
+    log = tmp_path / "p.jsonl"
+    assert main(["simulate", str(path), "--json", "--log", str(log)]) == 0  # a patrol that ran its time
+    row = json.loads(capsys.readouterr().out)["results"][0]
+    assert list(row) == list(JSON_KEYS)
+    recs = list(read_log(log))
+    rounds, summary = [r for r in recs if r["type"] == "round"], recs[-1]
+    assert summary["reason"] == "time_limit" and row["mission_s"] >= 1800
+    assert all(r["chain"] and r["chain"][0] == recs[0]["base"] for r in rounds)  # base -> master, every round
+    left = {e["uav"] for r in rounds for e in r["events"] if e.get("kind") == "leave" and e["applied"]}
+    assert left == set(recs[0]["uavs"])  # every battery went through the base
+    assert row["rejoins"] >= row["leaves"] - len(left) and row["leaves"] >= 5
+    assert summary["min_landing_percent"] >= RESERVE_PERCENT
+    prev: dict[str, float] = {}
+    for r in rounds:
+        for e in r["events"]:
+            if e.get("kind") == "leave" and e["applied"]:
+                assert prev[e["uav"]] < 40.0  # the shared rule: below battery_leave_percent, not before
+        prev.update(r["battery"])
+    # the worst idleness from the log's own visits and clock (steady state: after full coverage)
+    steady_s = summary["steady_from_s"]
+    last: dict[int, float] = {}
+    worst = 0.0
+    targets = {int(n) for n, c in summary["counts"].items() if c > 0}
+    for r in rounds:
+        for n in r["visits"]:
+            if r["arrived_t_s"] > steady_s and n in last:
+                worst = max(worst, r["arrived_t_s"] - last[n])
+            last[n] = r["arrived_t_s"]
+    worst = max(worst, *(row["mission_s"] - last[n] for n in targets))
+    assert row["idleness_max_s"] == pytest.approx(worst, abs=1e-3)
+    assert 0.0 < row["revisit_ok_fraction"] <= 1.0
+
+
+def test_patrol_round_cap_exits_0_and_visits_time_limit_exits_3(tmp_path, capsys):
+    path = patrol_mission(tmp_path, "mode: patrol")
+    assert main(["simulate", str(path), "--max-rounds", "60"]) == 0
+    assert "idle_max" in capsys.readouterr().out  # the patrol table
+    assert main(["simulate", str(DEMO), "--duration", "20", "--json"]) == 3
+    row = json.loads(capsys.readouterr().out)["results"][0]
+    assert not row["covered"] and row["mission_s"] >= 20
+
+
+@pytest.mark.parametrize("value", ["0", "-5", "1e9"])
+def test_bad_duration_is_a_usage_error(value, capsys):
+    assert main(["simulate", str(DEMO), "--duration", value]) == 2
+    assert "--duration" in capsys.readouterr().err
