@@ -8,7 +8,9 @@ duration or the round cap (the flight's own `end_reason` decides, in both).
 
 Time and energy (`core.energy`, `core.rotation`): a round lasts as long as its slowest move
 (each leg of its route at `flight.speed_m_s`, PX4's acceleration at both ends), and at least
-until a target task that ends in it has run its `task_s`. Every UAV in the air drains its battery
+until a target task that ends in it has run its `task_s`; patrols and runs with batteries fly
+the flight's transitions (hop order kept, certified stages one after the other, `core.transition`)
+and last as long as those stages. Every UAV in the air drains its battery
 for the round's length; one that reads below `battery_leave_percent` at the start of a round
 leaves, flies home, lands, gets its battery swapped or charged, climbs back and rejoins at the
 base. Without an endurance a UAV has no battery here and the rounds are exactly those of the
@@ -31,11 +33,12 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .control.decide.loop import NO_UAV_GIVE_UP_S, end_reason
+from .core import transition as tr
 from .core.energy import PX4_DEFAULTS, Recharge
 from .core.plan_events import TargetDiscovery
 from .core.roles import UavState
 from .core.rotation import Rotation
-from .core.rounds import RoundPlanner
+from .core.rounds import RoundPlan, RoundPlanner
 from .core.route import LayerRouter, Router, path_length_m
 from .mission import Event
 from .records import header_record, round_record, sim_summary_record, visit_stats
@@ -144,6 +147,20 @@ def _home_m(router: LayerRouter, xy_m: NDArray[np.float64], node: int, base: int
     return path_length_m(xy_m[node].tolist(), router.route(xy_m[node], xy_m[base]))
 
 
+def _staged_s(world: World, plan: RoundPlan, positions: dict[str, int], layers_m: dict[str, float]) -> float:
+    """The round's length as the flight's transition rule flies it: its stages one after the other."""
+    if plan.master is None or not plan.assignment:
+        return 0.0
+    xy, f = world.graph.xy_m, world.mission.flight
+    pool = [u for u in world.mission.uav_ids if u in plan.assignment]
+    start = {u: (float(xy[positions[u]][0]), float(xy[positions[u]][1]), layers_m[u]) for u in pool}
+    goals = {u: (float(xy[n][0]), float(xy[n][1]), layers_m[u]) for u, n in plan.assignment.items()}
+    bx, by = (float(v) for v in xy[world.graph.base])
+    staged = tr.plan_transition(start, goals, plan.master, (bx, by, 0.0), world.graph.range_m, f.speed_m_s,
+                                accel_m_s2=PX4_DEFAULTS.accel_m_s2, min_separation_m=f.min_separation_m)
+    return sum(st.duration_s for st in staged.stages)
+
+
 def _rotation(world: World) -> Rotation:
     m = world.mission
     f, fl = m.flight, m.fleet
@@ -202,6 +219,23 @@ def simulate(
     applied_round = -1
     idle_since_s: float | None = None
     reason = ""
+    leavers: list[str] = []
+    # patrols and battery runs fly as the flight does: each relay hop kept by its holder, the
+    # moves in certified stages (core.transition); visits runs keep the planner's own
+    # assignment, so that the chapter's figures stand as they were
+    as_flown = patrol or bool(rot.batteries)
+    prev_plan: RoundPlan | None = None
+
+    def send_home(us: list[str], at_s: float) -> float:
+        """Start the leavers' trips through the base at `at_s`; their airborne seconds."""
+        air_s = 0.0
+        for u in us:
+            trip = rot.send_home(u, at_s, _home_m(routers[u], xy_m, positions[u], base), speed_m_s, layers_m[u])
+            air_s += trip.landed_s - at_s - PX4_DEFAULTS.disarm_s + PX4_DEFAULTS.takeoff_s(layers_m[u])
+            positions[u] = base
+        us.clear()
+        return air_s
+
     while True:
         if applied_round != planner.round:  # a round waited for (nobody up) applies its events once
             applied_round = planner.round
@@ -213,18 +247,16 @@ def simulate(
             if planner.apply_event(u, "rejoin", reason="battery swapped"):
                 positions[u] = base
         for u in rot.due_home([u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]):
-            pct = rot.percent(u)
-            if planner.apply_event(u, "leave", reason=f"battery {pct:.0f}%"):
-                trip = rot.send_home(u, t_s, _home_m(routers[u], xy_m, positions[u], base), speed_m_s, layers_m[u])
-                airborne_s += trip.landed_s - t_s - PX4_DEFAULTS.disarm_s
-                airborne_s += PX4_DEFAULTS.takeoff_s(layers_m[u])
-                positions[u] = base
+            if planner.apply_event(u, "leave", reason=f"battery {rot.percent(u):.0f}%"):
+                leavers.append(u)
         why = end_reason(aborted=False, covered=planner.covered() and not patrol, rounds=planner.round,
                          max_rounds=cap, now_s=t_s, max_time_s=limit_s)
         if why is not None:
             reason = why
             break
         pool = [u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
+        if not pool and leavers:
+            airborne_s += send_home(leavers, t_s)  # no round to hold them through: home at once
         if not pool and rot.trips:
             # nobody can fly until a battery trip is over: the flight waits, spending no round
             idle_since_s = t_s if idle_since_s is None else idle_since_s
@@ -238,12 +270,19 @@ def simulate(
         idle_since_s = None
         flying = {u: positions[u] for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)}
         plan = planner.plan(flying)
+        if as_flown:
+            plan = tr.chain_ordered(plan, prev_plan, planner.last_nodes, xy_m)
         moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
         round_m, straight_m, slowest_s = _moves(routers, xy_m, moves, speed_m_s)
+        if as_flown:
+            slowest_s = max(slowest_s, _staged_s(world, plan, positions, layers_m))
         end_s = max(t_s + slowest_s, _task_end_s(planner, task_until_s))
+        prev_plan = plan
         up = [u for u in plan.assignment if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
-        rot.fly(up, end_s - t_s)
-        airborne_s += (end_s - t_s) * len(up)
+        # the round is planned without the leavers, and they hold where they are while it flies
+        # (a relay among them keeps the chain up): home once it is over, as the flight does
+        rot.fly(up + leavers, end_s - t_s)
+        airborne_s += (end_s - t_s) * len(up + leavers) + send_home(leavers, end_s)
         outcome = planner.commit(plan, dict(plan.assignment), t_s=end_s)
         for found in outcome.events:
             if isinstance(found, TargetDiscovery) and found.uav is not None:

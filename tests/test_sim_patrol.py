@@ -114,6 +114,7 @@ def test_patrol_runs_to_its_duration_with_batteries_rotating(tmp_path, capsys):
         for e in r["events"]:
             if e.get("kind") == "leave" and e["applied"]:
                 assert prev[e["uav"]] < 40.0  # the shared rule: below battery_leave_percent, not before
+                assert e["uav"] not in r["assignment"]  # planned out; it holds, then goes home
         prev.update(r["battery"])
     # the worst idleness from the log's own visits and clock (steady state: after full coverage)
     steady_s = summary["steady_from_s"]
@@ -126,7 +127,7 @@ def test_patrol_runs_to_its_duration_with_batteries_rotating(tmp_path, capsys):
                 worst = max(worst, r["arrived_t_s"] - last[n])
             last[n] = r["arrived_t_s"]
     worst = max(worst, *(row["mission_s"] - last[n] for n in targets))
-    assert row["idleness_max_s"] == pytest.approx(worst, abs=1e-3)
+    assert row["idleness_max_s"] == pytest.approx(worst, abs=2e-3)  # two rounded times
     assert 0.0 < row["revisit_ok_fraction"] <= 1.0
 
 

@@ -55,7 +55,6 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
                 return "aborted"
             fc.log_event("resumed")
         fc.drain_requests()
-        await send_leavers_home(fc)  # a battery leave applied now flies home now, not after a round
         patrol = fc.world.planner.mode == "patrol"  # no coverage goal: the time or round limit ends it
         why = end_reason(aborted=fc.abort.is_set(), covered=fc.planner.covered() and not patrol,
                          rounds=fc.planner.round, max_rounds=max_rounds, now_s=fc.now_s(), max_time_s=max_time_s)

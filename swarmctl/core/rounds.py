@@ -69,6 +69,7 @@ class PlannerConfig:
     mode: str = "visits"
     revisit_s: tuple[float, ...] = ()
     patrol_term: str = "idleness"
+    patrol_levels: int = patrol.LEVELS
 
 
 @dataclass(frozen=True)
@@ -215,10 +216,10 @@ class RoundPlanner:
 
     def _patrol_levels(self) -> np.ndarray | None:
         """Staleness levels in place of counts (core.patrol), when patrolling on idleness."""
-        if self.config.mode != "patrol" or self.config.patrol_term != "idleness":
-            return None
+        if self.config.mode != "patrol" or self.config.patrol_term != "idleness" or self.config.policy == "chapter":
+            return None  # the chapter's loop reads counts (its own long-term remedies: normalise, window)
         i = self.idleness
-        return patrol.staleness_levels(i.idle_s(), i.period_s, i.targets)
+        return patrol.staleness_levels(i.idle_s(), i.period_s, i.targets, self.config.patrol_levels)
 
     def _solve(self, w: np.ndarray, target: int, max_hops: int) -> tuple[chain_mod.Chain | None, str]:
         g = self.graph

@@ -1,0 +1,29 @@
+# Long-term patrol of the reference map (issue #13): the chapter's 70 x 70 m area, 5 UAVs, the
+# default policy chasing the worst period-weighted idleness for two hours of mission time, a
+# hot spot (the north-east quarter) to be seen every 3 minutes and the rest every 10, and
+# batteries of 20 minutes that are swapped at the base in a minute.
+name: patrol-70x70
+origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
+area: {width_m: 70, height_m: 70}
+grid: {spacing_m: 5}
+base: {x_m: 32.5, y_m: 32.5}
+obstacles:
+  random: {count: 6, min_size_m: 5, max_size_m: 15, seed: 0}
+comm: {range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+coverage:
+  beta: 1.0
+  mode: patrol
+  duration_s: 7200
+  revisit_s:
+    - {polygon: [[35, 35], [70, 35], [70, 70], [35, 70]], revisit_s: 180}
+    - {revisit_s: 600}
+planner: {policy: default, solver: dual-ascent, seed: 0}
+uavs:
+  - {id: uav1, sysid: 1, url: "udpin://0.0.0.0:14540"}
+  - {id: uav2, sysid: 2, url: "udpin://0.0.0.0:14541"}
+  - {id: uav3, sysid: 3, url: "udpin://0.0.0.0:14542"}
+  - {id: uav4, sysid: 4, url: "udpin://0.0.0.0:14543"}
+  - {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}
+fleet: {endurance_s: 1200, swap_s: 60}
+flight: {altitude_m: 10, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30}
+sitl: {speed_factor: 20}
