@@ -114,7 +114,10 @@ def test_patrol_runs_to_its_duration_with_batteries_rotating(tmp_path, capsys):
         for e in r["events"]:
             if e.get("kind") == "leave" and e["applied"]:
                 assert prev[e["uav"]] < 40.0  # the shared rule: below battery_leave_percent, not before
-                assert e["uav"] not in r["assignment"]  # planned out; it holds, then goes home
+                back = any(x.get("kind") == "rejoin" and x["uav"] == e["uav"] for x in r["events"])
+                # planned out; it holds, then goes home (unless nobody was up: it went at once and
+                # is back before the round, the whole swarm having waited for it)
+                assert back or e["uav"] not in r["assignment"]
         prev.update(r["battery"])
     # the worst idleness from the log's own visits and clock (steady state: after full coverage)
     steady_s = summary["steady_from_s"]
