@@ -26,7 +26,7 @@ from numpy.typing import NDArray
 
 __all__ = ["LEVELS", "staleness_levels", "weighted_idleness", "node_periods_s"]
 
-LEVELS = 4
+LEVELS = 32  # measured: bench/patrol_terms.py (2 .. 256 levels; 32 has the lowest worst case)
 
 
 def node_periods_s(revisit_s: tuple[float, ...], n_nodes: int) -> NDArray[np.float64]:
