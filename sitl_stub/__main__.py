@@ -50,6 +50,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="physics and battery run this much faster than wall time")
     parser.add_argument("--battery-endurance-s", type=float, default=1200.0,
                         help="hover time on a full battery (simulated s)")
+    service = parser.add_mutually_exclusive_group()
+    service.add_argument("--battery-swap-s", type=float, default=None,
+                         help="a vehicle disarmed at home gets a fresh battery after this long (simulated s)")
+    service.add_argument("--battery-charge-s", type=float, default=None,
+                         help="a vehicle disarmed at home charges from empty to full in this long (simulated s)")
     parser.add_argument("--gps-noise-m", type=float, default=0.0,
                         help="1-sigma GPS position noise in metres (0: exact)")
     parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise")
@@ -83,6 +88,8 @@ async def run(args: argparse.Namespace) -> int:
     specs = grid_specs(
         args.count, args.base_port, args.sysid_start, args.home, args.spacing_m, args.battery_endurance_s
     )
+    specs = [dataclasses.replace(s, battery_swap_s=args.battery_swap_s, battery_charge_s=args.battery_charge_s)
+             for s in specs]
     if args.param:
         overrides = dict(args.param)
         specs = [dataclasses.replace(s, params=overrides) for s in specs]

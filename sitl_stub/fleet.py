@@ -43,6 +43,8 @@ class VehicleSpec:
     uav: Any = None  # the mission's name for this vehicle, so faults can say {uav: ...}
     gcs_host: str = "127.0.0.1"
     battery_endurance_s: float = 1200.0
+    battery_swap_s: float | None = None  # base service at home (battery.py): a swap, or
+    battery_charge_s: float | None = None  # a charger; neither: the battery stays as it landed
     params: Mapping[str, float] = field(default_factory=dict)
     # MAVLink 2 signing key (32 bytes; None: no signing), as PX4 with a key provisioned: signs
     # every frame it sends, drops unsigned / wrongly signed / replayed ones (see signing.py).
@@ -109,6 +111,8 @@ class Fleet:
                     sysid=s.sysid,
                     origin=GeoOrigin(s.home_lat_deg, s.home_lon_deg, s.home_alt_amsl_m),
                     battery_endurance_s=s.battery_endurance_s,
+                    battery_swap_s=s.battery_swap_s,
+                    battery_charge_s=s.battery_charge_s,
                     gps_noise_m=gps_noise_m,
                     seed=seed,
                     params=dict(s.params),

@@ -13,7 +13,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .battery import Battery
+from .battery import HOME_RADIUS_M, Battery
 from .clock import Clock
 from .commander import Commander
 from .failsafe import BatteryLevel
@@ -61,6 +61,7 @@ RETRANSMIT_WINDOW_S = 1.2
 _LINK_COMMANDS = (Cmd.SET_MESSAGE_INTERVAL, Cmd.REQUEST_MESSAGE, Cmd.REQUEST_AUTOPILOT_CAPABILITIES)
 DO_SET_MISSION_CURRENT = 224
 _CHARGE_STATE = {BatteryLevel.OK: 1, BatteryLevel.LOW: 2, BatteryLevel.CRITICAL: 3, BatteryLevel.EMERGENCY: 4}
+_CHARGING = 7  # MAV_BATTERY_CHARGE_STATE_CHARGING
 
 Address = tuple[str, int]
 _HEARTBEAT_ID = MSG_ID[HeartbeatOut]
@@ -83,6 +84,7 @@ class VehicleTruth:
     armed: bool
     landed_state: LandedState
     battery_percent: float
+    battery_swaps: int  # fresh batteries the base service put in (battery.py)
     crashed: bool
     gcs_link_lost: bool
     home_lat_deg: float
@@ -102,6 +104,8 @@ class VehicleConfig:
     sysid: int
     origin: GeoOrigin
     battery_endurance_s: float = 1200.0
+    battery_swap_s: float | None = None  # base service (battery.py): a swap or a charger at home
+    battery_charge_s: float | None = None
     gps_noise_m: float = 0.0
     seed: int = 0
     params: dict[str, float] = field(default_factory=dict)
@@ -116,7 +120,8 @@ class Vehicle:
         self.origin = config.origin
         self.params = ParamStore({"MAV_SYS_ID": config.sysid, **config.params})
         self.kin = Kinematics()
-        self.battery = Battery(endurance_s=config.battery_endurance_s)
+        self.battery = Battery(endurance_s=config.battery_endurance_s, swap_s=config.battery_swap_s,
+                               charge_s=config.battery_charge_s)
         self.faults = ActiveFaults()
         self.commander = Commander(self.params, self.kin, self.battery, self.origin)
         self.param_server = ParamServer(self.params)
@@ -307,6 +312,7 @@ class Vehicle:
         else:
             self.kin.advance(0.0, None)
         self.battery.drain(dt_s, self.commander.armed, self.commander.in_air)
+        self.battery.service(dt_s, self._disarmed_at_home())
         self.commander.update(dt_s, self.clock.wall_s())
         sends = [Send(t, None) for t in self.commander.take_texts()]
         sends.extend(self.mission_server.tick(self.clock.wall_s()))
@@ -344,6 +350,10 @@ class Vehicle:
         if self.faults.downlink_lost(self.clock.sim_s()):
             return []
         return sends
+
+    def _disarmed_at_home(self) -> bool:
+        c, s = self.commander, self.kin.state
+        return not c.armed and s.on_ground and math.hypot(s.x_m - c.home.x_m, s.y_m - c.home.y_m) <= HOME_RADIUS_M
 
     # ----- faults ---------------------------------------------------------------------------
 
@@ -391,7 +401,7 @@ class Vehicle:
             battery_voltage_v=self.battery.voltage_v,
             battery_current_a=self.battery.current_a(c.armed, c.in_air),
             battery_consumed_mah=self.battery.consumed_mah,
-            battery_charge_state=_CHARGE_STATE[c.battery_level],
+            battery_charge_state=_CHARGING if self.battery.charging else _CHARGE_STATE[c.battery_level],
             gps_ok=gps_ok,
             armable=gps_ok and c.battery_level < BatteryLevel.CRITICAL,
             home_lat_deg=home_lat,
@@ -428,6 +438,7 @@ class Vehicle:
             armed=c.armed,
             landed_state=c.landed_state,
             battery_percent=self.battery.remaining * 100.0,
+            battery_swaps=self.battery.swaps,
             crashed=self.faults.crashed,
             gcs_link_lost=c.datalink.lost,
             home_lat_deg=home_lat,

@@ -13,6 +13,7 @@ from sitl_stub import Fleet, VehicleSpec
 
 from ..geo import LocalFrame
 from ..mission import Mission, read_signing_key
+from ..world import uav_endurance_s
 from .census import udp_listen_address
 
 __all__ = ["fleet_for_mission", "stand_offsets_m"]
@@ -36,6 +37,8 @@ def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
     specs = []
     # never closer than the mission's separation, and 1 m at least (the stub's spots are points)
     spacing_m = max(1.0, mission.flight.min_separation_m)
+    endurance_s = uav_endurance_s(mission)
+    modelled = any(e is not None for e in endurance_s.values())
     for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs), spacing_m), strict=True):
         addr = udp_listen_address(u.url)
         if addr is None:
@@ -44,8 +47,14 @@ def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
         if home_alt_amsl_m is not None:
             alt = home_alt_amsl_m
         key = read_signing_key(mission.safety.signing_key_file) if mission.safety.signing_key_file else None
-        specs.append(VehicleSpec(u.sysid, addr[1], lat, lon, alt, uav=u.id, battery_endurance_s=battery_endurance_s,
-                                 signing_key=key))
+        # a mission that models batteries (fleet.endurance_s, uavs[].endurance_s) gets them, and the
+        # base's swap or charger (fleet.swap_s / charge_s); else the stub's own battery, no service
+        endurance = endurance_s[u.id]
+        charge_s = mission.fleet.charge_s if modelled else None
+        swap_s = mission.fleet.swap_s if modelled and charge_s is None else None
+        specs.append(VehicleSpec(u.sysid, addr[1], lat, lon, alt, uav=u.id,
+                                 battery_endurance_s=battery_endurance_s if endurance is None else endurance,
+                                 battery_swap_s=swap_s, battery_charge_s=charge_s, signing_key=key))
     faults = [f.model_dump() for f in mission.sitl.faults]
     return Fleet(specs, speed_factor=speed_factor or mission.sitl.speed_factor, faults=faults,
                  gps_noise_m=mission.sitl.gps_noise_m)
