@@ -62,8 +62,8 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
             fc.bus.emit(ev.CoverageReached(fc.now_s(), fc.planner.round))
         if why is not None:
             return why
-        if goal_out_of_reach(fc, reach):
-            return "unreachable"
+        if not patrol and goal_out_of_reach(fc, reach):
+            return "unreachable"  # a patrol patrols what it can reach until its time is up
         plan = fc.planner.plan(uav_nodes(fc))
         if TRANSITION == "chain":
             plan = tr.chain_ordered(plan, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
