@@ -66,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--beta", type=float, nargs="+", help="one or more beta values (default: the mission's)")
     s.add_argument("--seeds", default="0", help="seed offsets: 3, 0-9 or 0,2,5 (default 0)")
     s.add_argument("--min-visits", type=int, help="coverage goal (default: the mission's)")
-    s.add_argument("--policy", choices=["default", "chapter"])
+    s.add_argument("--policy", choices=["default", "chapter", "reach"])
     s.add_argument("--solver", choices=["dual-ascent", "exact"])
     s.add_argument("--max-rounds", type=int, help="round cap (default: planner.max_rounds)")
     s.add_argument("--duration", type=float, metavar="S",
@@ -88,7 +88,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--log", type=Path)
     r.add_argument("--checkpoint", type=Path)
     r.add_argument("--resume", action="store_true")
-    r.add_argument("--policy", choices=["default", "chapter"])
+    r.add_argument("--policy", choices=["default", "chapter", "reach"])
     r.add_argument("--quiet", action="store_true", help="no live status")
 
     t = sub.add_parser("sitl", help="run the bundled sitl_stub: one vehicle per mission UAV, at the base")

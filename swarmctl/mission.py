@@ -176,7 +176,7 @@ class Comm(_Model):
 
 
 class Planner(_Model):
-    policy: Literal["default", "chapter"] = "default"
+    policy: Literal["default", "chapter", "reach"] = "default"
     solver: Literal["dual-ascent", "exact"] = "dual-ascent"
     seed: Seed = 0
     max_rounds: Rounds = 5000

@@ -40,7 +40,8 @@ from .plan_events import (
     UavEvent,
     UnreachableOperatorTarget,
 )
-from .policy import StepContext, make_policy
+from .policy import Policy, StepContext, make_policy
+from .policy_reach import ReachPolicy
 from .roles import UavState, next_state
 
 __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "TargetSpec"]
@@ -135,7 +136,7 @@ class RoundPlanner:
         periods_s = patrol.node_periods_s(self.config.revisit_s, self.graph.n_nodes)
         self.idleness = Idleness(self.counts.targets(), periods_s)
         self.rng = np.random.default_rng(self.config.seed)
-        self.policy = make_policy(self.config.policy)
+        self.policy: Policy = ReachPolicy() if self.config.policy == "reach" else make_policy(self.config.policy)
         self._pending: list[PlanEvent] = []
         self._target_nodes = {t.node: t for t in self.config.targets}
 

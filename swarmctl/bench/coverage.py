@@ -1,0 +1,180 @@
+"""`swarmctl bench coverage`: rounds to single coverage against the tether bound, over a map family.
+
+Every (family, seed) of the family file (default: the repository's tests/data/families) is a
+map; each policy asked for covers it once (visits mode, min_visits 1) and the case reports its
+rounds, the tether lower bound of the map, their ratio, and the same in mission seconds against
+a time bound (the tether bound's rounds, each at least one move of one grid spacing). With
+`--patrol R` each case also patrols for R rounds and reports its steady-state worst idleness
+against the same single-coverage bound.
+
+    swarmctl bench coverage [--families FILE] [--seeds 0-4] [--policies default chapter]
+                            [--only NAME ...] [--patrol 400] [--jobs 2] [--json]
+
+`--json` prints {"cases": [{"family", "seed", "uavs", "policy", "rounds", "lower_bound",
+"ratio", ...}], "families": [per family and policy: median and worst ratio, ...]}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..cli import parse_seeds
+from ..core.energy import PX4_DEFAULTS
+from ..mission import Mission, parse_mission
+from ..sim import simulate
+from ..world import build_world
+from ..yamlsafe import load_yaml
+
+__all__ = ["add_arguments", "main", "family_mission", "FAMILIES", "run_case"]
+
+FAMILIES = Path(__file__).resolve().parents[2] / "tests" / "data" / "families" / "families.yaml"
+POLICIES = ("default", "chapter", "reach")
+WALL_M = 1.0  # a corridor wall's thickness: between two node rows, it cuts the links across
+
+
+def _node_xy(i: int, spacing_m: float) -> float:
+    return spacing_m / 2 + i * spacing_m
+
+
+def _walls(width_m: float, height_m: float, spacing_m: float, walls: int,
+           rng: np.random.Generator) -> list[dict[str, float]]:
+    """Walls across the area between node rows, each with one gap two nodes wide, the gaps
+    alternating between the west and the east half (a serpentine) at seeded places."""
+    rows = int(height_m // spacing_m)
+    out = []
+    for k in range(walls):
+        y = round((k + 1) * rows / (walls + 1)) * spacing_m  # between rows: no node is lost
+        cols = int(width_m // spacing_m)
+        half = range(0, cols // 2 - 1) if k % 2 == 0 else range(cols // 2, cols - 2)
+        gap = int(rng.choice(list(half)))
+        x0, x1 = gap * spacing_m, (gap + 2) * spacing_m
+        for a, b in ((0.0, x0), (x1, width_m)):
+            if b - a > 0:
+                out.append({"x_m": a, "y_m": y - WALL_M / 2, "width_m": b - a, "height_m": WALL_M})
+    return out
+
+
+def family_mission(fam: dict[str, Any], seed: int) -> Mission:
+    """The mission of one family member (the seed draws its boxes or gaps)."""
+    width_m, height_m = (float(v) for v in fam["area"])
+    s = float(fam["spacing_m"])
+    cx, cy = _node_xy(int(width_m / s / 2), s), _node_xy(int(height_m / s / 2), s)
+    base = {"centre": (cx, cy), "edge": (cx, s / 2), "corner": (s / 2, s / 2)}[fam["base"]]
+    obstacles: dict[str, Any] = {}
+    if fam["clutter"] == "cluttered":
+        obstacles = {"random": {"count": int(fam["boxes"]), "min_size_m": 5, "max_size_m": 15, "seed": seed}}
+    elif fam["clutter"] == "corridor":
+        obstacles = {"boxes": _walls(width_m, height_m, s, int(fam["walls"]), np.random.default_rng(seed))}
+    data = {
+        "name": f"{fam['name']}-s{seed}",
+        "origin": {"lat_deg": 44.4056, "lon_deg": 8.9463, "alt_amsl_m": 50.0},
+        "area": {"width_m": width_m, "height_m": height_m},
+        "grid": {"spacing_m": s},
+        "base": {"x_m": base[0], "y_m": base[1]},
+        "obstacles": obstacles,
+        "comm": {"range_m": float(fam["range_ratio"]) * s, "max_cost": 10, "obstacle_penalty": 2,
+                 "penalty_radius_m": 3},
+        "coverage": {"beta": 1.0, "min_visits": 1},
+        "planner": {"seed": 0, "max_rounds": 5000},
+        "uavs": [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://0.0.0.0:{14540 + i}"}
+                 for i in range(int(fam["uavs"]))],
+        "flight": {"altitude_m": 10, "layer_spacing_m": 2, "speed_m_s": 5, "max_altitude_m": 120},
+    }
+    return parse_mission(json.dumps(data), f"{fam['name']} (seed {seed})")
+
+
+def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | None) -> dict[str, Any]:
+    m = family_mission(fam, seed)
+    # the map seed is the family's (boxes, gaps); the planner's seed follows it too
+    w = build_world(m, 0, policy=policy)
+    w = replace(w, planner=replace(w.planner, seed=seed))
+    r = simulate(w)
+    spacing_s = PX4_DEFAULTS.move_s(m.grid.spacing_m, m.flight.speed_m_s)
+    time_bound_s = r.lower_bound * spacing_s
+    case: dict[str, Any] = {
+        "family": fam["name"], "seed": seed, "uavs": len(m.uavs), "policy": policy, "rounds": r.rounds,
+        "lower_bound": r.lower_bound, "ratio": round(r.rounds / r.lower_bound, 4), "covered": r.covered,
+        "mission_s": r.mission_s, "time_bound_s": round(time_bound_s, 3),
+        "time_ratio": round(r.mission_s / time_bound_s, 4) if time_bound_s else None,
+        "nodes": w.graph.n_nodes, "range_ratio": fam["range_ratio"],
+    }
+    if patrol_rounds:
+        pw = replace(w, planner=replace(w.planner, mode="patrol"))
+        p = simulate(pw, max_rounds=patrol_rounds)
+        case["patrol_idleness_max_rounds"] = p.idleness_max_rounds
+        case["patrol_ratio"] = round(p.idleness_max_rounds / r.lower_bound, 4)
+        case["patrol_steady"] = p.steady_from_round is not None
+    return case
+
+
+def load_families(path: Path) -> list[dict[str, Any]]:
+    data = load_yaml(path.read_text(), str(path)).data
+    fams = data["families"] if isinstance(data, dict) else None
+    if not isinstance(fams, list):
+        raise ValueError(f"{path}: no `families:` list")
+    return fams
+
+
+def summarise(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    out = []
+    for fam in dict.fromkeys(c["family"] for c in cases):
+        for pol in dict.fromkeys(c["policy"] for c in cases):
+            cs = [c for c in cases if c["family"] == fam and c["policy"] == pol]
+            if not cs:
+                continue
+            ratios = [c["ratio"] for c in cs]
+            row = {"family": fam, "policy": pol, "maps": len(cs), "uavs": cs[0]["uavs"],
+                   "covered": sum(c["covered"] for c in cs), "ratio_median": round(statistics.median(ratios), 3),
+                   "ratio_max": round(max(ratios), 3),
+                   "time_ratio_median": round(statistics.median(c["time_ratio"] for c in cs), 3)}
+            if "patrol_ratio" in cs[0]:
+                row["patrol_ratio_median"] = round(statistics.median(c["patrol_ratio"] for c in cs), 3)
+                row["patrol_ratio_max"] = round(max(c["patrol_ratio"] for c in cs), 3)
+            out.append(row)
+    return out
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--families", type=Path, default=FAMILIES, help="the family file (YAML)")
+    p.add_argument("--seeds", default="0-4", help="maps per family: 0-4, 3, 0,2,5")
+    p.add_argument("--policies", nargs="+", default=["default"], choices=POLICIES)
+    p.add_argument("--only", nargs="+", default=None, metavar="NAME", help="only these families")
+    p.add_argument("--patrol", type=int, default=None, metavar="ROUNDS",
+                   help="also patrol each map this many rounds (steady-state worst idleness / bound)")
+    p.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        fams = load_families(args.families)
+    except (OSError, ValueError) as exc:
+        print(f"swarmctl bench coverage: {exc}", file=sys.stderr)
+        return 2
+    if args.only:
+        fams = [f for f in fams if f["name"] in set(args.only)]
+    tasks = [(f, s, pol, args.patrol) for f in fams for s in parse_seeds(args.seeds) for pol in args.policies]
+    if args.jobs > 1 and len(tasks) > 1:
+        with ProcessPoolExecutor(args.jobs) as pool:
+            cases = list(pool.map(run_case, *zip(*tasks, strict=True)))
+    else:
+        cases = [run_case(*t) for t in tasks]
+    table = summarise(cases)
+    if args.json:
+        print(json.dumps({"cases": cases, "families": table}, indent=1))
+        return 0
+    cols = ["family", "policy", "maps", "uavs", "covered", "ratio_median", "ratio_max", "time_ratio_median"]
+    if args.patrol:
+        cols += ["patrol_ratio_median", "patrol_ratio_max"]
+    print("  ".join(f"{c:>17}" for c in cols))
+    for row in table:
+        print("  ".join(f"{row[c]!s:>17}" for c in cols))
+    return 0

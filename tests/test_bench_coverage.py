@@ -1,0 +1,68 @@
+"""`swarmctl bench coverage`: the map family is what its file says, and a tiny sweep prints the
+issue's keys with ratios that follow from the rounds and the bound (never timed)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
+from swarmctl.cli import main
+from swarmctl.core.geometry import segments_cross_boxes
+from swarmctl.world import build_world
+
+FAMS = {f["name"]: f for f in load_families(FAMILIES)}
+
+
+def test_the_family_spans_base_clutter_swarm_size_and_range():
+    fams = list(FAMS.values())
+    assert {f["base"] for f in fams} == {"centre", "edge", "corner"}
+    assert {f["clutter"] for f in fams} == {"open", "cluttered", "corridor"}
+    assert {(f["base"], f["clutter"]) for f in fams} == {(b, c) for b in ("centre", "edge", "corner")
+                                                         for c in ("open", "cluttered", "corridor")}
+    assert min(f["uavs"] for f in fams) == 3 and max(f["uavs"] for f in fams) == 10
+    assert min(f["range_ratio"] for f in fams) == 2 and max(f["range_ratio"] for f in fams) == 5
+
+
+@pytest.mark.parametrize("name", sorted(FAMS))
+def test_each_member_is_a_valid_map_with_its_base_and_range(name):
+    fam = FAMS[name]
+    m = family_mission(fam, 3)
+    w = build_world(m)
+    g = w.graph
+    bx, by = g.xy_m[g.base]
+    width, height = fam["area"]
+    s = fam["spacing_m"]
+    want = {"centre": (abs(bx - width / 2) <= s and abs(by - height / 2) <= s),
+            "edge": (abs(bx - width / 2) <= s and by == s / 2), "corner": (bx, by) == (s / 2, s / 2)}
+    assert want[fam["base"]], (bx, by)
+    assert m.comm.range_m == pytest.approx(fam["range_ratio"] * s)
+    assert len(m.uavs) == fam["uavs"] and w.lower_bound > 0
+
+
+def test_corridor_walls_cut_every_link_across_them_but_the_gap():
+    m = family_mission(FAMS["centre-corridor"], 0)
+    g = build_world(m).graph
+    walls = [b for b in build_world(m).graph.boxes]
+    assert walls and all(b.height_m == 1.0 for b in walls)
+    crossing = segments_cross_boxes(g.xy_m[g.tails], g.xy_m[g.indices], walls)
+    assert not crossing.any()  # no radio link goes through a wall
+    other = family_mission(FAMS["centre-corridor"], 1)
+    assert [b.x_m for b in m.obstacles.boxes] != [b.x_m for b in other.obstacles.boxes]  # the seed moves gaps
+
+
+def test_bench_coverage_json_has_the_issue_keys_and_ratios(capsys):
+    code = main(["bench", "coverage", "--only", "centre-open", "corner-corridor", "--seeds", "0", "--json",
+                 "--policies", "default", "chapter"])
+    assert code == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert len(doc["cases"]) == 4
+    for c in doc["cases"]:
+        assert {"family", "seed", "uavs", "policy", "rounds", "lower_bound", "ratio"} <= set(c)
+        assert c["ratio"] == pytest.approx(c["rounds"] / c["lower_bound"], abs=1e-4)
+        assert c["rounds"] >= c["lower_bound"]  # a lower bound
+        assert c["time_ratio"] == pytest.approx(c["mission_s"] / c["time_bound_s"], abs=1e-3)
+    assert {r["policy"] for r in doc["families"]} == {"default", "chapter"}
+    assert np.isfinite([r["ratio_median"] for r in doc["families"]]).all()
