@@ -143,7 +143,8 @@ def test_patrol_round_cap_exits_0_and_visits_time_limit_exits_3(tmp_path, capsys
     assert not row["covered"] and row["mission_s"] >= 20
 
 
+@pytest.mark.parametrize("command", ["simulate", "run"])
 @pytest.mark.parametrize("value", ["0", "-5", "1e9"])
-def test_bad_duration_is_a_usage_error(value, capsys):
-    assert main(["simulate", str(DEMO), "--duration", value]) == 2
+def test_bad_duration_is_a_usage_error(command, value, capsys):
+    assert main([command, str(DEMO), "--duration", value]) == 2  # run: refused before anything connects
     assert "--duration" in capsys.readouterr().err

@@ -1,0 +1,49 @@
+"""A patrol through the real Swarm shell against fake vehicles (issue #13): it does not stop at
+coverage, ends at its duration with exit 0, and its log carries the idleness series and figures.
+Its twin over MAVSDK and the stub is tests/control/test_patrol_flight.py."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from swarmctl.control.runner import exit_code
+
+from ..harness import make_mission
+from .fakeflight import run_fake
+
+pytestmark = pytest.mark.timeout(120)
+
+
+async def test_a_patrol_flies_past_coverage_to_its_duration_and_exits_0(tmp_path: Path) -> None:
+    m = make_mission(3, ports=[20301, 20302, 20303],
+                     coverage={"beta": 1.0, "mode": "patrol", "duration_s": 300, "revisit_s": 60})
+    ff = await run_fake(m, tmp_path)
+    s = ff.summary
+    assert s is not None and s.reason == "time_limit" and s.patrol and s.t_s >= 300
+    assert int(exit_code(s, interrupted=False)) == 0
+    rounds = ff.records("round")
+    summary = ff.records("summary")[0]
+    assert s.covered and len(rounds) > 2 * summary["lower_bound"]  # it went on after covering
+    assert all(r["idleness_max_s"] >= 0 for r in rounds) and all("battery" in r for r in rounds)
+    assert summary["mode"] == "patrol" and summary["steady_from_s"] is not None
+    assert 0 < summary["revisit_ok_fraction"] <= 1 and summary["idleness_max_s"] > 0
+    # the worst idleness from the log's own visits and arrival times, from the steady state on
+    last: dict[int, float] = {}
+    worst = 0.0
+    for r in rounds:
+        for n in r["visits"]:
+            if n in last and r["round"] >= summary["steady_from_round"]:
+                worst = max(worst, r["arrived_t_s"] - last[n])
+            last[n] = r["arrived_t_s"]
+    # the summary counts visits at the commit, a moment after the last arrival of the round
+    assert summary["idleness_max_s"] == pytest.approx(worst, abs=1.0), (summary["idleness_max_s"], worst)
+
+
+async def test_a_visits_run_with_a_duration_stops_there_uncovered(tmp_path: Path) -> None:
+    m = make_mission(2, ports=[20311, 20312], coverage={"beta": 1.0, "min_visits": 50, "duration_s": 60})
+    ff = await run_fake(m, tmp_path)
+    s = ff.summary
+    assert s is not None and s.reason == "time_limit" and not s.covered and not s.patrol
+    assert int(exit_code(s, interrupted=False)) == 3
