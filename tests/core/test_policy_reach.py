@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from unittest import mock
 
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from swarmctl.core import policy as policy_mod
 from swarmctl.core.graph import LinearCommModel, build_map_graph
 from swarmctl.core.policy import DefaultPolicy
 from swarmctl.core.policy_reach import ReachPolicy
@@ -44,17 +46,25 @@ def test_the_step_maximises_the_hop_weighted_gain_over_every_reachable_node(coun
     counts[0] = 0
     master = master if g.hop_from_base[master] <= k else 1
     ctx = ctx_for(g, counts, master, k, seed=seed)
-    step = ReachPolicy().master_step(ctx)
-    assert step != g.base and g.hop_from_base[step] <= k
-    gains = {n: brute_gain(g, ctx, n) for n in range(g.n_nodes)
-             if n != g.base and g.hop_from_base[n] <= k}
-    assert brute_gain(g, ctx, step) == max(v for v in gains.values() if v is not None)
+    # spares break their ties with the generator: draw the first option, so that the policy's
+    # configurations and the brute force's are the same ones
+    with mock.patch.object(policy_mod, "_draw", lambda rng, options: int(options[0])):
+        step = ReachPolicy().master_step(ctx)
+        gains = {n: brute_gain(g, ctx, n) for n in range(g.n_nodes)
+                 if n != g.base and g.hop_from_base[n] <= k}
+        assert step != g.base and g.hop_from_base[step] <= k
+        assert brute_gain(g, ctx, step) == max(v for v in gains.values() if v is not None)
 
 
 def test_its_choice_is_never_worse_than_defaults_by_the_same_measure():
     """Default's candidates (neighbours of pool UAVs) are a subset of reach's."""
     rng = np.random.default_rng(4)
-    for trial in range(20):
+    with mock.patch.object(policy_mod, "_draw", lambda rng, options: int(options[0])):
+        _never_worse(rng)
+
+
+def _never_worse(rng):
+    for trial in range(40):
         counts = rng.integers(0, 2, 36)
         counts[0] = 0
         ctx = ctx_for(GRID6, counts, master_node=int(rng.integers(1, 8)), k=4, seed=trial)
