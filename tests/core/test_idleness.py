@@ -88,3 +88,24 @@ def test_non_targets_are_not_counted_and_snapshot_round_trips():
     again.visit((0,), 9.0)
     assert idl.stats(steady=True) == again.stats(steady=True)
     assert idl.stats(steady=True).revisit_ok_fraction is None
+
+
+def test_a_planner_checkpoint_keeps_idleness_and_the_leave_counts():
+    import json
+
+    from swarmctl.core.graph import LinearCommModel, build_map_graph
+    from swarmctl.core.rounds import PlannerConfig, RoundPlanner
+
+    g = build_map_graph((20, 20), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5))
+    cfg = PlannerConfig(mode="patrol", seed=2)
+    a = RoundPlanner(g, ("u1", "u2", "u3"), cfg)
+    for i in range(12):
+        plan = a.plan()
+        a.commit(plan, dict(plan.assignment), t_s=3.0 * (i + 1))
+    a.apply_event("u2", "leave")
+    b = RoundPlanner(g, ("u1", "u2", "u3"), cfg)
+    b.restore(json.loads(json.dumps(a.snapshot())))
+    assert b.idleness.stats(steady=True) == a.idleness.stats(steady=True)
+    assert (b.leaves, b.rejoins) == (a.leaves, a.rejoins) == (1, 0)
+    pa, pb = a.plan(), b.plan()  # the staleness levels the next plan reads are the same too
+    assert (pa.chain, pa.assignment) == (pb.chain, pb.assignment)
