@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .field_checks import read_signing_key, signing_key_problem, url_port
 from .link_reach import Radios, planning_range_m, vertical_gap_m
+from .mission_patrol import Coverage, Fleet
 from .mission_shapes import MAX_POLYGONS, PolygonSpec, RallyPoint, check_polygon
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
 from .schema_errors import allowed_for, clean_message
@@ -186,15 +187,8 @@ class Comm(_Model):
     base_antenna_m: Annotated[float, _f(ge=0, le=1_000.0)] = 0.0  # above the launch ground
 
 
-class Coverage(_Model):
-    beta: Cost = 1.0
-    min_visits: Annotated[int, Field(strict=True, ge=1, le=1_000_000)] = 1
-    normalise: StrictBool = False
-    window_rounds: Rounds | None = None
-
-
 class Planner(_Model):
-    policy: Literal["default", "chapter"] = "default"
+    policy: Literal["default", "chapter", "reach"] = "default"
     solver: Literal["dual-ascent", "exact"] = "dual-ascent"
     seed: Seed = 0
     max_rounds: Rounds = 5000
@@ -209,6 +203,7 @@ class Uav(_Model):
     id: Annotated[str, Field(min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")]
     sysid: Annotated[int, Field(strict=True, ge=1, le=250)]  # PX4's MAV_SYS_ID range
     url: Annotated[str, Field(pattern=_URL_RE.pattern)]
+    endurance_s: PositiveDuration | None = None  # this UAV's hover time on a full battery (fleet.endurance_s)
 
 
 class Flight(_Model):
@@ -291,6 +286,7 @@ class Mission(_Model):
     coverage: Coverage = Coverage()
     planner: Planner = Planner()
     uavs: Annotated[tuple[Uav, ...], Field(min_length=1, max_length=MAX_UAVS)]
+    fleet: Fleet = Fleet()
     flight: Flight = Flight()
     safety: Safety = Safety()
     events: Annotated[tuple[Event, ...], Field(max_length=MAX_EVENTS)] = ()

@@ -144,7 +144,7 @@ BAD = [
      [("spaceing_m", "grid.spaceing_m: Extra inputs are not permitted (allowed keys: spacing_m)")]),
     ("unknown-top-key", "name: t\n", "name: t\nnmae: u\n",
      [("nmae", "nmae: Extra inputs are not permitted (allowed keys: name, origin, area, grid, base, "
-               "obstacles, targets, comm, coverage, planner, uavs, flight, safety, events, sitl)")]),
+               "obstacles, targets, comm, coverage, planner, uavs, fleet, flight, safety, events, sitl)")]),
     ("missing-required-nested", "  lon_deg: 8.9\n", "",
      [("origin:", "origin.lon_deg: Field required (required)")]),
     ("missing-uav-url", '{id: uav3, sysid: 3, url: "udpin://0.0.0.0:14542"}', "{id: uav3, sysid: 3}",
@@ -158,7 +158,8 @@ BAD = [
     ("infinite", "beta: 1.0", "beta: .inf",
      [("beta: .inf", "coverage.beta: Input should be a finite number (a finite number)")]),
     ("bad-literal", "policy: chapter", "policy: greedy",
-     [("policy: greedy", "planner.policy: Input should be 'default' or 'chapter' (one of 'default' or 'chapter')")]),
+     [("policy: greedy", "planner.policy: Input should be 'default', 'chapter' or 'reach' "
+                         "(one of 'default', 'chapter' or 'reach')")]),
     ("negative-seed", "  seed: 0\nuavs", "  seed: -1\nuavs",
      [("seed: -1\nuavs", "planner.seed: Input should be greater than or equal to 0 (>= 0 and <= 4294967295)")]),
     ("min-above-max", "min_size_m: 2", "min_size_m: 4",
