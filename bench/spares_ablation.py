@@ -4,8 +4,9 @@ the same policy with spares parked at the base (its lookahead told they add noth
     python3 bench/spares_ablation.py
 
 Prints median rounds to single coverage and mean chain cost over the reference maps (seeds
-0-9, beta 1). The parked variant is made by replacing the two spare methods in this process
-only; nothing in the package changes.
+0-9, beta 1). The parked variant is made by replacing the spare tree's growth in this process
+only (no spare is ever grown, so the lookahead counts none and spares() parks them all at the
+base); nothing in the package changes.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from __future__ import annotations
 import statistics
 from pathlib import Path
 
-import swarmctl.core.policy as policy
+import swarmctl.core.spares as spares
 from swarmctl.mission import load_mission
 from swarmctl.sim import simulate
 from swarmctl.world import build_world
@@ -33,7 +34,6 @@ def sweep(label: str) -> float:
 
 if __name__ == "__main__":
     covering = sweep("spares cover (shipped)")
-    policy.DefaultPolicy.spares = lambda self, ctx, occupied, n: [ctx.graph.base] * n  # type: ignore[method-assign]
-    policy.DefaultPolicy._grow = lambda self, ctx, occupied, n, far_cm: []  # type: ignore[method-assign]
+    spares.SpareGrower.grow = lambda self, occupied, n: []  # type: ignore[method-assign]
     parked = sweep("spares park at the base")
     print(f"parked / covering rounds: {parked / covering:.2f}x")

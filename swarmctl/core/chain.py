@@ -6,8 +6,8 @@ source ... target; its hops are len(nodes) - 1, one UAV per non-source node.
 
 - `dual_ascent`: the chapter's Algorithm 1 (Dijkstra MLMC tree + dual ascent on alpha). It
   can return a suboptimal chain or fail while a feasible one exists (see bench/dual_ascent_gap.py).
-- `exact` / `exact_all`: layered Bellman-Ford, exact, vectorised; `exact_all` gives the best
-  chain with <= k hops to every node for every k <= K in one pass.
+- `exact` / `exact_all`: layered Bellman-Ford, exact, vectorised and windowed (exact.py);
+  `exact_all` gives the best chain with <= k hops to every node for every k <= K in one pass.
 - `reference_networkx`: slow and plain, for tests.
 
 Tie-breaking everywhere: among chains of equal cost, the one with fewer hops wins; this is
@@ -19,10 +19,16 @@ from __future__ import annotations
 import heapq
 import math
 from dataclasses import dataclass
+from functools import partial
 
 import networkx as nx
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from .exact import Chain, ChainTable, EdgeArrayWeights, chain_cost, in_edges, layered_table
+
+__all__ = ["Chain", "ChainTable", "DualAscentOutcome", "chain_cost", "csr_to_networkx", "dual_ascent",
+           "dual_ascent_detailed", "exact", "exact_all", "mlmc_tree", "reference_networkx"]
 
 # Dual ascent makes progress only through ties (after alpha += eps, the new shorter chain costs
 # exactly as much as the old one in real arithmetic), so label costs a, b are treated as equal
@@ -31,18 +37,6 @@ from numpy.typing import ArrayLike, NDArray
 # different chain costs on our maps differ by far more than 1e-9 relative.
 TIE_REL_TOL = 1e-9
 TIE_ABS_TOL = 1e-12
-
-
-@dataclass(frozen=True)
-class Chain:
-    """A relay chain: nodes[0] is the source (base), nodes[-1] the target (master's node)."""
-
-    nodes: tuple[int, ...]
-    cost: float  # sum of the solver's edge weights w along the chain
-
-    @property
-    def hops(self) -> int:
-        return len(self.nodes) - 1
 
 
 def _check_inputs(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int,
@@ -60,19 +54,6 @@ def _check_inputs(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: i
     if max_hops < 0:
         raise ValueError("max_hops must be >= 0")
     return indptr, indices, w
-
-
-def chain_cost(indptr: NDArray[np.int64], indices: NDArray[np.int64], w: NDArray[np.float64],
-               nodes: tuple[int, ...]) -> float:
-    """Sum of w over the chain's edges, in chain order; ValueError if a hop is not an edge."""
-    total = 0.0
-    for u, v in zip(nodes, nodes[1:], strict=False):
-        row = indices[indptr[u]:indptr[u + 1]]
-        hits = np.flatnonzero(row == v)
-        if hits.size == 0:
-            raise ValueError(f"({u}, {v}) is not an edge")
-        total += float(np.min(w[indptr[u] + hits]))
-    return total
 
 
 # ---------------------------------------------------------------------------------------------
@@ -212,90 +193,17 @@ def dual_ascent(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int
 
 
 # ---------------------------------------------------------------------------------------------
-# Exact: layered Bellman-Ford
-
-
-@dataclass(frozen=True, eq=False)
-class ChainTable:
-    """Best chains from `source` with at most k hops, for every k = 0..max_hops.
-
-    cost[k, v]: minimum cost of a chain source -> v with <= k hops (inf if none).
-    pred[k, v]: predecessor of v on that chain, reached with <= k-1 hops; -1 when the <= k-1
-    chain is kept (no strict improvement at layer k) and at the source.
-    """
-
-    source: int
-    max_hops: int
-    cost: NDArray[np.float64]  # (K+1, N)
-    pred: NDArray[np.int64]  # (K+1, N)
-    w_indptr: NDArray[np.int64]
-    w_indices: NDArray[np.int64]
-    w: NDArray[np.float64]
-
-    def best_cost(self, target: int, k: int | None = None) -> float:
-        return float(self.cost[self.max_hops if k is None else k, target])
-
-    def chain_to(self, target: int, k: int | None = None) -> Chain | None:
-        """The best chain to `target` with <= k (default max_hops) hops, or None."""
-        k = self.max_hops if k is None else k
-        if not 0 <= k <= self.max_hops:
-            raise ValueError(f"k must be in 0..{self.max_hops}")
-        if not math.isfinite(self.cost[k, target]):
-            return None
-        nodes = [target]
-        v = target
-        while v != self.source:
-            while self.pred[k, v] < 0:  # value unchanged from layer k-1: step down
-                k -= 1
-            v = int(self.pred[k, v])
-            k -= 1
-            nodes.append(v)
-        path = tuple(reversed(nodes))
-        return Chain(path, chain_cost(self.w_indptr, self.w_indices, self.w, path))
+# Exact: layered Bellman-Ford (exact.py)
 
 
 def exact_all(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int,
               max_hops: int) -> ChainTable:
-    """Layered Bellman-Ford: K rounds, round k reading only layer k-1.
-
-    cost[k] = min(cost[k-1], segment-min over in-edges (u, v) of cost[k-1][u] + w). Only a
-    strict improvement replaces the <= k-1 chain, and among equal candidates the lowest tail id
-    wins, so the result is deterministic and, among minimum-cost chains, has the fewest hops.
-    That makes it a simple path: a repeated node would close a cycle of weight >= 0 whose
-    removal keeps the (floating-point, monotone) cost and saves hops. Vectorised over edges;
-    edges are grouped by head once so each layer is one np.minimum.reduceat.
-    """
+    """Layered Bellman-Ford: K rounds, round k reading only layer k-1 (exact.py: the rule, the
+    tie-break, why the chains are simple paths, and the windowing)."""
     indptr, indices, w = _check_inputs(indptr, indices, w, source, max_hops)
-    n = len(indptr) - 1
-    tails = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
-    by_head = np.argsort(indices, kind="stable")  # within a head, tails stay ascending
-    heads_s, tails_s, w_s = indices[by_head], tails[by_head], w[by_head]
-    seg_heads, seg_starts = np.unique(heads_s, return_index=True)
-    seg_len = np.diff(np.append(seg_starts, len(heads_s)))
-    position = np.arange(len(heads_s))
-
-    cost = np.full((max_hops + 1, n), np.inf)
-    pred = np.full((max_hops + 1, n), -1, dtype=np.int64)
-    cost[0, source] = 0.0
-    for k in range(1, max_hops + 1):
-        prev = cost[k - 1]
-        cost[k] = prev
-        if len(heads_s) == 0:
-            continue
-        cand = prev[tails_s] + w_s
-        seg_min = np.minimum.reduceat(cand, seg_starts)
-        better = seg_min < prev[seg_heads]
-        better &= seg_heads != source  # the source stays at cost 0 with no predecessor
-        if not better.any():
-            cost[k + 1:] = prev  # nothing changes any more
-            break
-        # First edge (lowest tail) in each head's segment that attains the minimum.
-        hit = np.where(cand == np.repeat(seg_min, seg_len), position, len(heads_s))
-        first = np.minimum.reduceat(hit, seg_starts)
-        v = seg_heads[better]
-        cost[k, v] = seg_min[better]
-        pred[k, v] = tails_s[first[better]]
-    return ChainTable(source, max_hops, cost, pred, indptr, indices, w)
+    edges = in_edges(indptr, indices)
+    return layered_table(edges, EdgeArrayWeights(w, edges.order), source, max_hops,
+                         partial(chain_cost, indptr, indices, w))
 
 
 def exact(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int, target: int,

@@ -72,9 +72,21 @@ class VisitCounts:
 
     def edge_weights(self, c_comm: NDArray[np.float64], dest: NDArray[np.int64], beta: float) -> NDArray[np.float64]:
         """c_tot per edge = c_comm + beta * count(destination)."""
-        if beta == 0.0:
+        term = self.node_term(beta)
+        if term is None:
             return c_comm.astype(np.float64, copy=True)
-        return c_comm + beta * self.cost_counts()[dest]
+        return c_comm + term[dest]
+
+    def node_term(self, beta: float) -> NDArray[np.float64] | None:
+        """c_cov per destination node, beta * count (None when beta is 0: c_tot = c_comm).
+
+        c_tot of an edge is c_comm + node_term[head], the same float as in `edge_weights`; a
+        solver that reads only the edges it visits takes it from here instead of from a
+        whole-map edge array built every round."""
+        if beta == 0.0:
+            return None
+        term: NDArray[np.float64] = beta * self.cost_counts()
+        return term
 
     def targets(self) -> NDArray[np.bool_]:
         """Boolean mask of coverage targets."""

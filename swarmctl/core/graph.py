@@ -152,18 +152,19 @@ class MapGraph:
         """Heads of the edges leaving n, ascending."""
         return self.indices[self.edge_slice(n)]
 
-    def _edge_position(self, u: int, v: int) -> int:
+    def edge_index(self, u: int, v: int) -> int:
+        """Position of edge u -> v in indices/c_comm, or -1 when there is no such edge."""
         sl = self.edge_slice(u)
         row = self.indices[sl]
         k = int(np.searchsorted(row, v))
         return sl.start + k if k < len(row) and row[k] == v else -1
 
     def has_edge(self, u: int, v: int) -> bool:
-        return self._edge_position(u, v) >= 0
+        return self.edge_index(u, v) >= 0
 
     def edge_cost(self, u: int, v: int) -> float:
         """c_comm of edge u -> v; KeyError when there is no such edge."""
-        e = self._edge_position(u, v)
+        e = self.edge_index(u, v)
         if e < 0:
             raise KeyError((u, v))
         return float(self.c_comm[e])
@@ -206,6 +207,33 @@ def bfs_hops(indptr: NDArray[np.int64], indices: NDArray[np.int64], source: int)
         frontier = heads[hops[heads] < 0]
         hops[frontier] = level
     return hops
+
+
+def hops_to_nearest(indptr: NDArray[np.int64], indices: NDArray[np.int64], sources: NDArray[np.int64],
+                    allowed: NDArray[np.bool_], at: NDArray[np.int64]) -> NDArray[np.int64]:
+    """(len(at),) hops from the nearest of `sources` to each node of `at`, moving along edges
+    between `allowed` nodes only (sources must be allowed); -1 where none is reached.
+
+    Level-synchronous multi-source BFS that stops as soon as every node of `at` has its
+    distance: BFS levels are final when assigned, so stopping early changes no answer, and the
+    nodes asked about usually lie a few hops from the sources.
+    """
+    hops = np.where(allowed, -1, -2)  # -2: never entered
+    hops[sources] = 0
+    frontier = np.unique(sources)
+    need = at[hops[at] < 0]
+    level = 0
+    while need.size and frontier.size:
+        level += 1
+        starts = indptr[frontier]
+        counts = indptr[frontier + 1] - starts
+        offsets = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
+        heads = indices[offsets]
+        frontier = np.unique(heads[hops[heads] == -1])
+        hops[frontier] = level
+        need = need[hops[need] < 0]
+    out: NDArray[np.int64] = np.maximum(hops[at], -1)
+    return out
 
 
 def grid_points_m(area: Area, spacing_m: float) -> NDArray[np.float64]:

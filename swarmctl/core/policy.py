@@ -29,11 +29,10 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import dijkstra
 
-from .graph import MapGraph
+from .graph import MapGraph, hops_to_nearest
+from .spares import SpareGrower, draw, far_cm
 
 __all__ = ["StepContext", "Policy", "ChapterPolicy", "DefaultPolicy", "make_policy", "POLICIES"]
 
@@ -80,11 +79,8 @@ def reachable_candidates(ctx: StepContext, origins: tuple[int, ...] = ()) -> NDA
     return nearest
 
 
-_FAR_SCALE = 10**9  # > any distance in cm on maps up to 10,000 km: count dominates the key
-
-
 def _draw(rng: np.random.Generator, options: NDArray[np.int64]) -> int:
-    return int(options[0]) if options.size == 1 else int(rng.choice(options))
+    return draw(rng, options.tolist())
 
 
 class ChapterPolicy:
@@ -101,9 +97,17 @@ class ChapterPolicy:
 
 
 class DefaultPolicy:
+    """See the module docstring. The lookahead's inner loop runs once per candidate master node;
+    what it costs is kept out of this class: the spare trees are grown by `spares.SpareGrower`,
+    the frontier distance by `graph.hops_to_nearest`, the chains come from one shared table
+    (rounds.py / round_chains.py)."""
+
     name = "default"
     # the master role passes to the UAV nearest the chosen node (the role is only logical)
     hands_on_master = True
+
+    def __init__(self) -> None:
+        self._far: tuple[MapGraph, NDArray[np.int64]] | None = None
 
     def _wanted(self, ctx: StepContext) -> NDArray[np.bool_]:
         """Nodes at the lowest visit level among coverage targets (the ones worth a visit now)."""
@@ -114,77 +118,56 @@ class DefaultPolicy:
         lowest: NDArray[np.bool_] = mask & (ctx.counts == ctx.counts[mask].min())
         return lowest
 
-    @staticmethod
-    def _far_cm(g: MapGraph) -> NDArray[np.int64]:
-        """Whole centimetres from the base: an integer key, so ties are exact, not float noise."""
-        far_cm: NDArray[np.int64] = np.round(np.linalg.norm(g.xy_m - g.xy_m[g.base], axis=1) * 100).astype(np.int64)
-        return far_cm
+    def _far_cm(self, g: MapGraph) -> NDArray[np.int64]:
+        """Whole centimetres from the base (spares.far_cm), computed once per map."""
+        if self._far is None or self._far[0] is not g:
+            self._far = (g, far_cm(g))
+        return self._far[1]
 
-    def _grow(self, ctx: StepContext, occupied: list[int], n_spares: int, far_cm: NDArray[np.int64]) -> list[int]:
-        g = ctx.graph
-        taken = set(occupied)
-        taken.add(g.base)
-        frontier: set[int] = set(int(m) for m in g.neighbors(g.base))
-        for n in occupied:
-            frontier.update(int(m) for m in g.neighbors(n))
-        picks: list[int] = []
-        for _ in range(n_spares):
-            options = np.asarray(sorted(frontier - taken), dtype=np.int64)
-            if options.size == 0:
-                break
-            # least visited first; among equals the farthest from the base: far nodes are the
-            # costliest to reach later (they need the longest chains), near ones get covered by
-            # relays passing through anyway
-            key = ctx.counts[options] * _FAR_SCALE - far_cm[options]
-            best = options[key == key.min()]
-            pick = _draw(ctx.rng, best)
-            picks.append(pick)
-            taken.add(pick)
-            frontier.update(int(m) for m in g.neighbors(pick))
-        return picks
+    def _grower(self, ctx: StepContext) -> SpareGrower:
+        return SpareGrower(ctx.graph, ctx.counts, self._far_cm(ctx.graph), ctx.rng)
 
     def master_step(self, ctx: StepContext) -> int:
-        g = ctx.graph
         cands = reachable_candidates(ctx, ctx.pool_nodes)
         wanted = self._wanted(ctx)
-        far_cm = self._far_cm(g)
-        dist = self._frontier_distance(ctx, wanted)
+        dist = self._frontier_distance(ctx, wanted, cands)
+        grower = self._grower(ctx)
+        is_wanted = wanted.tobytes()  # one byte (0 or 1) per node: cheap lookups in the loop
         best_key: tuple[int, float, int] | None = None
         best: list[int] = []
-        for c in cands.tolist():
+        for c, d, count in zip(cands.tolist(), dist.tolist(), ctx.counts[cands].tolist(), strict=True):
             chain = ctx.chain_to(c)
             if chain is None:
                 continue
             nodes = list(chain[1:])
-            spares = self._grow(ctx, nodes, ctx.max_hops - len(nodes), far_cm)
+            spares = grower.grow(nodes, ctx.max_hops - len(nodes))
             config = set(nodes) | set(spares)
-            gain = int(wanted[list(config)].sum()) if config else 0
-            key = (gain, -float(dist[c]), -int(ctx.counts[c]))
+            gain = sum(is_wanted[n] for n in config)
+            key = (gain, -d, -count)
             if best_key is None or key > best_key:
                 best_key, best = key, [c]
             elif key == best_key:
                 best.append(c)
         if not best:
             return int(cands[0])
-        return _draw(ctx.rng, np.asarray(best, dtype=np.int64))
+        return draw(ctx.rng, best)
 
-    def _frontier_distance(self, ctx: StepContext, wanted: NDArray[np.bool_]) -> NDArray[np.float64]:
-        """Hops from each node to the nearest wanted node, moving only where the master may go
-        (within the pool's reach, never through the base); elsewhere n_nodes."""
+    def _frontier_distance(self, ctx: StepContext, wanted: NDArray[np.bool_],
+                           at: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Hops from each node of `at` to the nearest wanted node, moving only where the master
+        may go (within the pool's reach, never through the base); n_nodes where none is reached,
+        0 everywhere when nothing is wanted."""
         g = ctx.graph
         src = np.flatnonzero(wanted)
         if src.size == 0:
-            return np.zeros(g.n_nodes)
-        allowed = (g.hop_from_base <= ctx.max_hops)
+            return np.zeros(len(at))
+        allowed = g.hop_from_base <= ctx.max_hops
         allowed[g.base] = False
-        keep = allowed[g.tails] & allowed[g.indices]
-        sub = sp.csr_matrix((np.ones(int(keep.sum())), (g.tails[keep], g.indices[keep])),
-                            shape=(g.n_nodes, g.n_nodes))
-        d = dijkstra(sub, directed=True, indices=src, unweighted=True, min_only=True)
-        return np.where(np.isfinite(d), d, g.n_nodes)
+        hops = hops_to_nearest(g.indptr, g.indices, src, allowed, at)
+        return np.where(hops >= 0, hops, g.n_nodes).astype(np.float64)
 
     def spares(self, ctx: StepContext, occupied: list[int], n_spares: int) -> list[int]:
-        picks = self._grow(ctx, occupied, n_spares, self._far_cm(ctx.graph))
+        picks = self._grower(ctx).grow(occupied, n_spares)
         # nothing connected left to take (tiny maps): the rest hold at the base
         return picks + [ctx.graph.base] * (n_spares - len(picks))
 

@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 
-from . import chain as chain_mod
 from .assign import assign_nodes
 from .coverage import VisitCounts
 from .graph import MapGraph
@@ -40,6 +39,7 @@ from .plan_events import (
 )
 from .policy import StepContext, make_policy
 from .roles import UavState, next_state
+from .round_chains import ChainKernel, RoundChains
 
 __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "TargetSpec"]
 
@@ -126,6 +126,7 @@ class RoundPlanner:
         self.policy = make_policy(self.config.policy)
         self._pending: list[PlanEvent] = []
         self._target_nodes = {t.node: t for t in self.config.targets}
+        self._kernel: ChainKernel | None = None
 
     # --- events and operator calls -----------------------------------------------------------
     def apply_event(self, uav: str, kind: str, rounds: int | None = None, reason: str = "") -> bool:
@@ -194,20 +195,11 @@ class RoundPlanner:
         self.master = new
         return new
 
-    def _weights(self) -> np.ndarray:
-        g = self.graph
-        return self.counts.edge_weights(g.c_comm, g.indices, self.config.beta)
-
-    def _solve(self, w: np.ndarray, target: int, max_hops: int) -> tuple[chain_mod.Chain | None, str]:
-        g = self.graph
-        if self.config.solver == "dual-ascent":
-            found = chain_mod.dual_ascent(g.indptr, g.indices, w, g.base, target, max_hops)
-            if found is not None:
-                return found, "dual-ascent"
-            # Algorithm 1 fails when S empties before a short enough chain appears although one
-            # exists (ties, duality gap); the exact solver keeps the swarm flying.
-            return chain_mod.exact(g.indptr, g.indices, w, g.base, target, max_hops), "exact-fallback"
-        return chain_mod.exact(g.indptr, g.indices, w, g.base, target, max_hops), "exact"
+    def _chains(self, max_hops: int) -> RoundChains:
+        """This round's chains (weights from the counts before the round); see round_chains."""
+        if self._kernel is None:
+            self._kernel = ChainKernel(self.graph)  # once per planner: the graph never changes
+        return RoundChains(self._kernel, self.counts.node_term(self.config.beta), max_hops)
 
     def plan(self, uav_nodes: dict[str, int] | None = None) -> RoundPlan:
         """Plan the next round. `uav_nodes` gives observed nodes (missing entries: last known)."""
@@ -229,7 +221,7 @@ class RoundPlanner:
             self.master = master
         chain_pool = pool + ([master] if master_busy else [])
         k = len(chain_pool)
-        w = self._weights()
+        chains = self._chains(k)
         here = self.last_nodes[master]
 
         if master_busy:
@@ -242,28 +234,20 @@ class RoundPlanner:
             if self.operator_target is not None:
                 events.append(UnreachableOperatorTarget(self.operator_target))
                 self.operator_target = None
-            table: list[chain_mod.ChainTable] = []  # one layered pass serves every candidate
-
-            def chain_to(node: int) -> tuple[int, ...] | None:
-                if not table:
-                    table.append(chain_mod.exact_all(g.indptr, g.indices, w, g.base, k))
-                c = table[0].chain_to(node)
-                return None if c is None else c.nodes
-
+            # one layered pass serves every candidate (and the solve below)
             others = tuple(self.last_nodes[u] for u in pool if u != master)
-            ctx = StepContext(g, self.counts.total, self.counts.targets(), here, k, self.rng, chain_to, others)
+            ctx = StepContext(g, self.counts.total, self.counts.targets(), here, k, self.rng, chains.nodes_to, others)
             master_node = int(self.policy.master_step(ctx))
             if getattr(self.policy, "hands_on_master", False):
                 master = self._nearest_uav(pool, master_node, prefer=master, events=events)
                 here = self.last_nodes[master]
 
-        found, solver_used = self._solve(w, master_node, k)
-        if found is None:
+        nodes, solver_used = chains.solve(self.config.solver, master_node)
+        if nodes is None:
             # cannot happen for reachable nodes; hold everyone where they are rather than guess
             events.append(NoChain(master_node))
             return RoundPlan(self.round, master, here, (), {u: self.last_nodes[u] for u in chain_pool} | holders,
                              (), (), tuple(chain_pool), 0.0, 0.0, 0.0, solver_used, tuple(events))
-        nodes = found.nodes
         relays = list(nodes[1:-1])
         n_spares = k - (len(nodes) - 1)
         ctx = StepContext(g, self.counts.total, self.counts.targets(), master_node, k, self.rng, lambda n: None)
@@ -272,7 +256,7 @@ class RoundPlanner:
         assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)
         assignment.update(holders)
         hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
-        total = chain_mod.chain_cost(g.indptr, g.indices, w, nodes)
+        total = chains.path_cost(nodes)
         self.last_master_node = master_node
         return RoundPlan(
             round=self.round,

@@ -9,6 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from swarmctl.core import exact as exact_module
 from swarmctl.core.chain import (
     Chain,
     chain_cost,
@@ -191,3 +192,50 @@ def test_input_validation():
         dual_ascent(indptr, indices, np.array([np.nan]), 0, 1, 1)
     with pytest.raises(ValueError):
         exact_all(indptr, indices, np.ones(3), 0, 1)
+
+
+def full_layered_pass(indptr, indices, w, source, max_hops):
+    """The layered pass as it was before the windowing of issue 12: every edge at every layer."""
+    n = len(indptr) - 1
+    tails = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
+    by_head = np.argsort(indices, kind="stable")
+    heads_s, tails_s, w_s = indices[by_head], tails[by_head], w[by_head]
+    seg_heads, seg_starts = np.unique(heads_s, return_index=True)
+    seg_len = np.diff(np.append(seg_starts, len(heads_s)))
+    position = np.arange(len(heads_s))
+    cost = np.full((max_hops + 1, n), np.inf)
+    pred = np.full((max_hops + 1, n), -1, dtype=np.int64)
+    cost[0, source] = 0.0
+    for k in range(1, max_hops + 1):
+        prev = cost[k - 1]
+        cost[k] = prev
+        if len(heads_s) == 0:
+            continue
+        cand = prev[tails_s] + w_s
+        seg_min = np.minimum.reduceat(cand, seg_starts)
+        better = (seg_min < prev[seg_heads]) & (seg_heads != source)
+        if not better.any():
+            cost[k + 1:] = prev
+            break
+        hit = np.where(cand == np.repeat(seg_min, seg_len), position, len(heads_s))
+        first = np.minimum.reduceat(hit, seg_starts)
+        v = seg_heads[better]
+        cost[k, v] = seg_min[better]
+        pred[k, v] = tails_s[first[better]]
+    return cost, pred
+
+
+@pytest.mark.parametrize("share", [0, 8, 10**9])  # layers windowed always, as shipped, never
+@SETTINGS
+@given(graphs(min_n=1, max_n=12, self_loops=True), st.integers(1, 12))
+def test_windowed_pass_is_the_full_pass_bit_for_bit(share, case, k):
+    """Windowing skips only work whose result is known: the same costs (exact floats) and the
+    same predecessors as visiting every edge at every layer."""
+    n, edges, source, _ = case
+    indptr, indices, w = csr(n, edges)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(exact_module, "WHOLE_LAYER_SHARE", share)
+        table = exact_all(indptr, indices, w, source, k)
+    cost, pred = full_layered_pass(indptr, indices, w, source, k)
+    assert np.array_equal(table.cost, cost)
+    assert np.array_equal(table.pred, pred)

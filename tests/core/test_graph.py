@@ -7,6 +7,8 @@ import math
 import networkx as nx
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from swarmctl.core.geometry import Box, points_in_boxes, random_boxes, segments_cross_boxes
 from swarmctl.core.graph import (
@@ -15,6 +17,7 @@ from swarmctl.core.graph import (
     bfs_hops,
     build_map_graph,
     grid_points_m,
+    hops_to_nearest,
     tether_lower_bound,
 )
 
@@ -160,3 +163,23 @@ def test_tether_lower_bound():
     assert tether_lower_bound(hops, 5) == math.ceil(11 / 5)
     g = paper_graph(0)
     assert tether_lower_bound(g.hop_from_base, 5) >= math.ceil((g.n_nodes - 1) / 5)
+
+
+@settings(max_examples=200, deadline=None)
+@given(data=st.data())
+def test_hops_to_nearest_is_bfs_over_the_allowed_subgraph(data):
+    """Against scipy's unweighted multi-source Dijkstra on the subgraph of allowed nodes."""
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    g = build_map_graph((40, 40), 5, (2.5, 2.5), (Box(12, 12, 9, 9),), LinearCommModel(range_m=7.5))
+    allowed = np.asarray(data.draw(st.lists(st.booleans(), min_size=g.n_nodes, max_size=g.n_nodes)))
+    nodes = np.flatnonzero(allowed)
+    assume(nodes.size > 0)
+    sources = np.asarray(data.draw(st.lists(st.sampled_from(nodes.tolist()), min_size=1, max_size=5)))
+    at = np.asarray(data.draw(st.lists(st.integers(0, g.n_nodes - 1), min_size=1, max_size=20)))
+    got = hops_to_nearest(g.indptr, g.indices, sources, allowed, at)
+    keep = allowed[g.tails] & allowed[g.indices]
+    sub = sp.csr_matrix((np.ones(int(keep.sum())), (g.tails[keep], g.indices[keep])), shape=(g.n_nodes,) * 2)
+    d = dijkstra(sub, directed=True, indices=np.unique(sources), unweighted=True, min_only=True)[at]
+    assert got.tolist() == np.where(np.isfinite(d), d, -1).astype(int).tolist()

@@ -8,8 +8,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmctl.core import chain as chain_mod
+from swarmctl.core.geometry import Box
 from swarmctl.core.graph import LinearCommModel, build_map_graph
 from swarmctl.core.policy import ChapterPolicy, DefaultPolicy, StepContext, make_policy, reachable_candidates
+from swarmctl.core.spares import SpareGrower, far_cm
 
 # 4 x 4 grid, 5 m apart, range 7.5 m: 8-neighbourhood; base at the south-west corner (node 0)
 GRID = build_map_graph((20, 20), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5))
@@ -114,3 +116,44 @@ def test_default_step_brings_the_most_unvisited_nodes():
     counts = np.array([0, 1, 1, 0, 0, 0, 0, 0])
     ctx = ctx_for(LINE, counts, master_node=2, k=3)
     assert DefaultPolicy().master_step(ctx) == 3
+
+
+def plain_grow(g, counts, rng, occupied, n_spares):
+    """The spare tree as policy.py grew it before issue 12: the whole frontier sorted per spare."""
+    far = np.round(np.linalg.norm(g.xy_m - g.xy_m[g.base], axis=1) * 100).astype(np.int64)
+    taken = set(occupied) | {g.base}
+    frontier = {int(m) for m in g.neighbors(g.base)}
+    for n in occupied:
+        frontier.update(int(m) for m in g.neighbors(n))
+    picks = []
+    for _ in range(n_spares):
+        options = np.asarray(sorted(frontier - taken), dtype=np.int64)
+        if options.size == 0:
+            break
+        key = counts[options] * 10**9 - far[options]
+        best = options[key == key.min()]
+        pick = int(best[0]) if best.size == 1 else int(rng.choice(best))
+        picks.append(pick)
+        taken.add(pick)
+        frontier.update(int(m) for m in g.neighbors(pick))
+    return picks
+
+
+# 12 x 12 grid with two boxes, range 12 m: many equal distances from the base, so many ties
+BOXED = build_map_graph((60, 60), 5, (27.5, 27.5), (Box(5, 40, 12, 8), Box(38, 8, 6, 14)),
+                        LinearCommModel(range_m=12))
+
+
+@settings(max_examples=300, deadline=None)
+@given(data=st.data(), seed=st.integers(0, 10**6), n_spares=st.integers(0, 30))
+def test_spare_grower_grows_the_plain_tree_with_the_same_draws(data, seed, n_spares):
+    g = BOXED
+    counts = np.asarray(data.draw(st.lists(st.integers(0, 2), min_size=g.n_nodes, max_size=g.n_nodes)))
+    counts[g.base] = 0
+    occupied = data.draw(st.lists(st.integers(0, g.n_nodes - 1).filter(lambda n: n != g.base), unique=True,
+                                  max_size=6))
+    a, b = np.random.default_rng(seed), np.random.default_rng(seed)
+    want = plain_grow(g, counts, a, occupied, n_spares)
+    got = SpareGrower(g, counts, far_cm(g), b).grow(occupied, n_spares)
+    assert got == want
+    assert b.bit_generator.state == a.bit_generator.state  # the same draws, so later rounds agree
