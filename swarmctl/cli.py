@@ -19,7 +19,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from .exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNCOVERED
+from .exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_UNCOVERED
 from .mission import MissionError
 from .world import MapBuildError, load_world
 
@@ -73,6 +73,8 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--plots", type=Path, help="write PNG figures to this folder")
     s.add_argument("--json", action="store_true", help="print results as JSON")
     s.add_argument("--jobs", type=int, default=1, help="parallel worker processes for sweeps")
+    s.add_argument("--cluster", metavar="tcp://HOST:8786",
+                   help="run the sweep on this Dask distributed scheduler (pip install 'swarmctl[cluster]')")
     s.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
     r = sub.add_parser("run", help="fly the mission over MAVLink")
@@ -110,7 +112,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .sweep import SweepSpec, print_table, run_sweep
+    from .sweep import ClusterError, SweepSpec, print_table, run_sweep
 
     m = load_world(args.mission).mission  # the sweep builds a world per beta and seed
     if args.max_rounds is not None and args.max_rounds < 1:
@@ -119,6 +121,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         raise UsageError("--min-visits: must be >= 1")
     if args.jobs < 1:
         raise UsageError("--jobs: must be >= 1")
+    if args.cluster is not None and args.jobs != 1:
+        raise UsageError("--cluster: runs on the cluster's workers; leave out --jobs")
     betas = args.beta if args.beta else [m.coverage.beta]
     if any(not b >= 0 or b == float("inf") for b in betas):
         raise UsageError("--beta: values must be finite and >= 0")
@@ -135,7 +139,12 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         log=args.log,
         plots=args.plots,
     )
-    results = run_sweep(m, spec, jobs=args.jobs, progress=not args.no_progress and sys.stderr.isatty())
+    try:
+        results = run_sweep(m, spec, jobs=args.jobs, cluster=args.cluster,
+                            progress=not args.no_progress and sys.stderr.isatty())
+    except ClusterError as exc:
+        print(f"swarmctl simulate: --cluster: {exc}", file=sys.stderr)
+        return EXIT_RUNTIME
     if args.json:
         print(json.dumps({"results": [r.row() for r in results]}, indent=1))
     else:

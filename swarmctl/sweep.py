@@ -1,21 +1,38 @@
-"""Sweeps of offline runs over betas and seeds, their table of medians, logs and figures."""
+"""Sweeps of offline runs over betas and seeds, their table of medians, logs and figures.
+
+Runs go one after the other, or to an executor: a local process pool (`jobs`) or an existing
+Dask distributed scheduler (`cluster`, through `Client.get_executor()`, which is a
+concurrent.futures.Executor too, so both take the same path). On that path a worker, which may
+be another machine, writes its run's log to a file of its own and sends the text back with the
+result; the sweep writes it where a local run would have, byte for byte the same.
+"""
 
 from __future__ import annotations
 
+import importlib
 import statistics
 import sys
-from concurrent.futures import ProcessPoolExecutor
+import tempfile
+from collections.abc import Iterator
+from concurrent.futures import Executor, ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import partial
 from pathlib import Path
-from typing import TextIO
+from typing import Any, TextIO
 
 from .mission import Mission
 from .runlog import RunLog
 from .sim import SimResult, simulate
 from .world import build_world
 
-__all__ = ["SweepSpec", "run_sweep", "print_table", "summarise"]
+__all__ = ["ClusterError", "SweepSpec", "run_sweep", "print_table", "summarise"]
+
+CLUSTER_TIMEOUT_S = 30.0  # connecting to the scheduler
+
+
+class ClusterError(RuntimeError):
+    """The Dask scheduler could not be used (not installed, unreachable, wrong address)."""
 
 
 @dataclass(frozen=True)
@@ -38,14 +55,45 @@ class SweepSpec:
         return self.log.with_name(f"{self.log.stem}-b{beta:g}-s{seed}{self.log.suffix or '.jsonl'}")
 
 
-def _one(mission: Mission, spec: SweepSpec, beta: float, seed: int) -> SimResult:
+def _one(mission: Mission, spec: SweepSpec, beta: float, seed: int, path: Path | None = None) -> SimResult:
     world = build_world(mission, seed, beta=beta, policy=spec.policy, solver=spec.solver,
                         min_visits=spec.min_visits)
-    path = spec.log_path(beta, seed)
     if path is None:
         return simulate(world, max_rounds=spec.max_rounds)
     with RunLog(path) as log:
         return simulate(world, max_rounds=spec.max_rounds, log=log)
+
+
+def _one_sent(mission: Mission, spec: SweepSpec, beta: float, seed: int) -> tuple[SimResult, str | None]:
+    """A run on an executor's worker: the result and, when the sweep keeps logs, the log's text."""
+    if spec.log_path(beta, seed) is None:
+        return _one(mission, spec, beta, seed), None
+    with tempfile.TemporaryDirectory(prefix="swarmctl-run-") as tmp:
+        path = Path(tmp) / "run.jsonl"
+        result = _one(mission, spec, beta, seed, path)
+        return result, path.read_text(encoding="utf-8")
+
+
+@contextmanager
+def _executor(jobs: int, cluster: str | None) -> Iterator[Executor]:
+    if cluster is None:
+        with ProcessPoolExecutor(max_workers=jobs) as pool:
+            yield pool
+        return
+    try:
+        # untyped (no stubs); an optional extra, imported only when a cluster is asked for
+        distributed: Any = importlib.import_module("distributed")
+    except ImportError:
+        raise ClusterError("needs Dask distributed: pip install 'swarmctl[cluster]'") from None
+    try:
+        client = distributed.Client(cluster, timeout=CLUSTER_TIMEOUT_S)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise ClusterError(f"cannot reach the scheduler at {cluster}: {exc}") from None
+    try:
+        with client.get_executor(pure=False) as pool:  # each run is a task of its own
+            yield pool
+    finally:
+        client.close()
 
 
 class _Progress:
@@ -62,19 +110,28 @@ class _Progress:
             self.out.flush()
 
 
-def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, progress: bool = False) -> list[SimResult]:
+def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, cluster: str | None = None,
+              progress: bool = False) -> list[SimResult]:
+    """Every (beta, seed) run, in that order. `cluster`: a Dask scheduler address
+    (tcp://HOST:8786) to run them on instead of `jobs` local processes."""
     tasks = [(b, s) for b in spec.betas for s in spec.seeds]
     bar = _Progress(len(tasks), progress)
     results: list[SimResult] = []
-    if jobs <= 1 or len(tasks) == 1:
+    if cluster is None and (jobs <= 1 or len(tasks) == 1):
         for b, s in tasks:
-            results.append(_one(mission, spec, b, s))
+            results.append(_one(mission, spec, b, s, spec.log_path(b, s)))
             bar.step()
     else:
-        with ProcessPoolExecutor(max_workers=jobs) as pool:
-            futures = [pool.submit(_one, mission, spec, b, s) for b, s in tasks]
-            for f in futures:
-                results.append(f.result())
+        with _executor(jobs, cluster) as pool:
+            futures = [pool.submit(_one_sent, mission, spec, b, s) for b, s in tasks]
+            for (b, s), f in zip(tasks, futures, strict=True):
+                result, text = f.result()
+                path = spec.log_path(b, s)
+                if path is not None and text is not None:
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    with open(path, "w", encoding="utf-8") as out:  # the worker's bytes, as written
+                        out.write(text)
+                results.append(result)
                 bar.step()
     if spec.plots is not None:
         write_plots(mission, spec, results)
