@@ -128,16 +128,40 @@ def segments_cross_boxes(
     blocked = np.zeros(len(p), dtype=bool)
     lo = np.minimum(p, q)
     hi = np.maximum(p, q)
+    window = XWindow(lo[:, 0], hi[:, 0]) if len(boxes) > 1 else None
     for box in boxes:
         # Cheap bounding-box rejection first; the slab test runs only on candidates.
-        cand = np.flatnonzero(
-            (hi[:, 0] > box.x_m) & (lo[:, 0] < box.x_max_m)
-            & (hi[:, 1] > box.y_m) & (lo[:, 1] < box.y_max_m)
-            & ~blocked
+        sub = window.overlapping(box.x_m, box.x_max_m) if window is not None else np.arange(len(lo))
+        sel = (
+            (hi[sub, 0] > box.x_m) & (lo[sub, 0] < box.x_max_m)
+            & (hi[sub, 1] > box.y_m) & (lo[sub, 1] < box.y_max_m)
         )
+        cand = sub[sel]
+        cand = cand[~blocked[cand]]
         if cand.size:
             blocked[cand] = segments_cross_box(p[cand], q[cand], box, tol_m)
     return blocked
+
+
+class XWindow:
+    """Intervals [lo, hi] on the x axis, sorted by lo once, so that the ones a box's x range can
+    touch are read as one slice instead of testing all of them for every box (a 1 km map has
+    750,000 links and 100 boxes). The slice is a superset; callers keep their exact test on it."""
+
+    def __init__(self, lo: NDArray[np.float64], hi: NDArray[np.float64]):
+        self.order = np.argsort(lo, kind="stable")
+        self.lo_sorted = lo[self.order]
+        self.max_len = float((hi - lo).max()) if len(lo) else 0.0
+
+    def overlapping(self, x0: float, x1: float) -> NDArray[np.intp]:
+        """Indices of every interval that may meet [x0, x1]: lo <= x1 and hi >= x0, and
+        hi <= lo + max_len, so lo >= x0 - max_len."""
+        # widened a little: max_len is a rounded difference, and a superset costs nothing
+        a = int(np.searchsorted(self.lo_sorted, x0 - self.max_len - 1e-6 * (1.0 + abs(x0) + self.max_len),
+                                side="left"))
+        b = int(np.searchsorted(self.lo_sorted, x1, side="right"))
+        picked: NDArray[np.intp] = self.order[a:max(a, b)]
+        return picked
 
 
 def point_box_distance_m(xy_m: ArrayLike, box: Box) -> NDArray[np.float64]:

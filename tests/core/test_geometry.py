@@ -182,3 +182,23 @@ def test_blocking_boxes_keeps_order_and_applies_the_rule(tops, layer_alt_m, clea
     # the rule exactly as documented (its rearrangement alt - top < clearance rounds differently)
     assert list(kept) == [b for b in boxes if b.top_m is None or b.top_m > layer_alt_m - clearance_m]
     assert all(blocks_layer(b, layer_alt_m, clearance_m) == (b in kept) for b in boxes)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 10**6), n_boxes=st.integers(2, 12))
+def test_many_boxes_find_the_links_one_box_at_a_time_finds(seed, n_boxes):
+    """The x window over the links (XWindow) narrows the search only: blocking and the obstacle
+    penalty count come out as testing every link against every box."""
+    from swarmctl.core.graph import LinearCommModel
+
+    rng = np.random.default_rng(seed)
+    p = rng.uniform(0, 60, (300, 2)).round(1)
+    q = p + rng.uniform(-12, 12, (300, 2)).round(1)
+    boxes = random_boxes(60, 60, n_boxes, 2, 15, seed)
+    want = np.zeros(len(p), dtype=bool)
+    for b in boxes:
+        want |= segments_cross_box(p, q, b)
+    assert np.array_equal(segments_cross_boxes(p, q, boxes), want)
+    model = LinearCommModel(range_m=12, penalty_radius_m=3)
+    counts = sum((segment_box_distance_m(p, q, b) <= 3).astype(np.int64) for b in boxes)
+    assert np.array_equal(model.obstacle_counts(p, q, boxes), counts)
