@@ -5,7 +5,8 @@ Maps: squares of 196, 2,500, 10,000 and 40,000 grid nodes 5 m apart (70 m to 1 k
 base near the centre, seeded random boxes (6 of 5-15 m on the smallest, one per hectare of
 5-30 m on the others), comm range 12 m or 25 m: at 12 m the smallest is missions/paper_70x70.yaml's
 map and the largest bench/city_round.py's. Swarms of 5, 20 and 50 UAVs, both policies,
-both solvers. Per map: build time and peak traced memory of `build_map_graph`. Per case: a live
+both solvers. Per map: build time of `build_map_graph` and its peak memory (tracemalloc, which
+numpy reports its arrays to; measured on a second build, as tracing slows building down). Per case: a live
 coverage run (every UAV arrives, the counts change every round); the first round (which also
 builds the planner's per-map tables) is left out, and the median of the next `--rounds` rounds
 is reported, with the reference's median over the first `--reference-rounds` of them. Each
@@ -65,10 +66,12 @@ def build_map(nodes: int, range_m: float, seed: int = 0) -> BuiltMap:
     count = 6 if small else max(6, round(side_m * side_m / 10_000))
     boxes = random_boxes(side_m, side_m, count, 5.0, 15.0 if small else 30.0, seed, (centre, centre),
                          clear_radius_m=SPACING_M / 2)
-    tracemalloc.start()
+    model = LinearCommModel(range_m, 10.0, 2.0, 3.0)
     t0 = time.perf_counter()
-    g = build_map_graph((side_m, side_m), SPACING_M, (centre, centre), boxes, LinearCommModel(range_m, 10.0, 2.0, 3.0))
+    g = build_map_graph((side_m, side_m), SPACING_M, (centre, centre), boxes, model)
     build_s = time.perf_counter() - t0
+    tracemalloc.start()  # a second build for the memory: tracing slows the first one down
+    build_map_graph((side_m, side_m), SPACING_M, (centre, centre), boxes, model)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return BuiltMap(g, build_s, peak / 2**20)

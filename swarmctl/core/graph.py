@@ -234,8 +234,10 @@ def hops_to_nearest(indptr: NDArray[np.int64], indices: NDArray[np.int64], sourc
         counts = indptr[frontier + 1] - starts
         offsets = np.repeat(starts - np.cumsum(counts) + counts, counts) + np.arange(counts.sum())
         heads = indices[offsets]
-        frontier = np.unique(heads[hops[heads] == -1])
-        hops[frontier] = level
+        new = heads[hops[heads] == -1]
+        hops[new] = level
+        # each node once: np.unique for a small front, a scan of the map for a wide one
+        frontier = np.unique(new) if new.size * 64 < len(hops) else np.flatnonzero(hops == level)
         need = need[hops[need] < 0]
     out: NDArray[np.int64] = np.maximum(hops[at], -1)
     return out

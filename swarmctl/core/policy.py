@@ -32,7 +32,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .graph import MapGraph, hops_to_nearest
-from .spares import SpareGrower, draw, far_cm
+from .spares import NeighbourLists, SpareGrower, draw, far_cm
 
 __all__ = ["StepContext", "Policy", "ChapterPolicy", "DefaultPolicy", "make_policy", "POLICIES"]
 
@@ -107,7 +107,7 @@ class DefaultPolicy:
     hands_on_master = True
 
     def __init__(self) -> None:
-        self._far: tuple[MapGraph, NDArray[np.int64]] | None = None
+        self._far: tuple[MapGraph, NDArray[np.int64], NeighbourLists] | None = None
 
     def _wanted(self, ctx: StepContext) -> NDArray[np.bool_]:
         """Nodes at the lowest visit level among coverage targets (the ones worth a visit now)."""
@@ -118,14 +118,16 @@ class DefaultPolicy:
         lowest: NDArray[np.bool_] = mask & (ctx.counts == ctx.counts[mask].min())
         return lowest
 
-    def _far_cm(self, g: MapGraph) -> NDArray[np.int64]:
-        """Whole centimetres from the base (spares.far_cm), computed once per map."""
+    def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
+        """What the spare trees read that depends on the map only: whole centimetres from the
+        base (spares.far_cm) and the neighbour lists, made once per map."""
         if self._far is None or self._far[0] is not g:
-            self._far = (g, far_cm(g))
-        return self._far[1]
+            self._far = (g, far_cm(g), NeighbourLists(g))
+        return self._far
 
     def _grower(self, ctx: StepContext) -> SpareGrower:
-        return SpareGrower(ctx.graph, ctx.counts, self._far_cm(ctx.graph), ctx.rng)
+        _, far, neighbours = self._per_map(ctx.graph)
+        return SpareGrower(ctx.graph, ctx.counts, far, ctx.rng, neighbours)
 
     def master_step(self, ctx: StepContext) -> int:
         cands = reachable_candidates(ctx, ctx.pool_nodes)
