@@ -88,7 +88,7 @@ def _round_inputs(p: RoundPlanner) -> tuple[list[int], np.ndarray, int]:
 
 
 def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, solver: str, rounds: int,
-             reference_rounds: int, seed: int = 0) -> dict[str, Any]:
+             reference_rounds: int, seed: int = 0, budget_s: float = math.inf) -> dict[str, Any]:
     g = built.graph
     row: dict[str, Any] = {"nodes": g.n_nodes, "range_m": g.range_m, "uavs": uavs, "policy": policy, "solver": solver,
                            "build_s": round(built.build_s, 3), "build_mb": round(built.build_mb, 1),
@@ -102,8 +102,9 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
     ref_ms: list[float] = []
     mismatches = 0
     first_ms = 0.0
+    started = time.perf_counter()
     for r in range(rounds + 1):
-        if p.covered():
+        if p.covered() or (times_ms and time.perf_counter() - started > budget_s):
             break
         inputs = _round_inputs(p) if ref is not None and 1 <= r <= reference_rounds else None
         cost_counts, counts = p.counts.cost_counts(), p.counts.total.copy()
@@ -125,6 +126,8 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
                 mismatches += 1
     row["first_round_ms"] = round(first_ms, 3)
     row["rounds_measured"] = len(times_ms)
+    if len(times_ms) < rounds and not p.covered():
+        row["note"] = f"{len(times_ms)} rounds within the {budget_s:g} s budget of a case"
     if times_ms:
         row["round_ms_median"] = round(statistics.median(times_ms), 3)
     if ref_ms:
@@ -147,6 +150,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--solver", nargs="+", choices=SOLVERS, help="solvers (default: both)")
     p.add_argument("--rounds", type=int, default=20, help="rounds timed per case after the first (default 20)")
     p.add_argument("--reference-rounds", type=int, default=5, help="of those, rounds the reference also does")
+    p.add_argument("--budget-s", type=float, default=300.0,
+                   help="stop timing a case after this long (it reports how many rounds it did; default 300)")
 
 
 def _print_row(row: dict[str, Any], out: Any) -> None:
@@ -179,7 +184,8 @@ def main(args: argparse.Namespace) -> int:
                 for policy in tuple(args.policy or POLICIES):
                     use_ref = ref if policy == "chapter" or n <= DEFAULT_REFERENCE_MAX_NODES else None
                     for solver in tuple(args.solver or SOLVERS):
-                        row = run_case(built, use_ref, u, policy, solver, args.rounds, args.reference_rounds)
+                        row = run_case(built, use_ref, u, policy, solver, args.rounds, args.reference_rounds,
+                                       budget_s=args.budget_s)
                         rows.append(row)
                         _print_row(row, out)
     if args.json:
