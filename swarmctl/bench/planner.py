@@ -14,8 +14,10 @@ reference round is checked: its best chain to the node the planner chose costs w
 planner's chain costs (exact solver; dual ascent may be dearer by design).
 
 Null where it would take minutes: dual ascent beyond 2,500 nodes (one solve steps through
-thousands of Dijkstra trees there, bench/bench_chain.py), and the reference of the default
-policy beyond 2,500 nodes (a state Dijkstra per candidate). `--quick` is the smallest map only.
+thousands of Dijkstra trees there, bench/bench_chain.py), the reference of the default policy
+beyond 2,500 nodes (a state Dijkstra per candidate), and any reference round estimated at more
+than a minute (REFERENCE_MAX_WORK); a case also stops its reference rounds after a minute in
+all, and its own rounds after `--budget-s`. `--quick` is the smallest map only.
 """
 
 from __future__ import annotations
@@ -48,6 +50,11 @@ SOLVERS = ("exact", "dual-ascent")
 SPACING_M = 5.0
 DUAL_ASCENT_MAX_NODES = 2_500
 DEFAULT_REFERENCE_MAX_NODES = 2_500
+# The reference's state Dijkstra relaxes up to nodes * (K + 1) * degree edges per chain, about
+# 4 million a second here: a round estimated beyond this (about a minute) is not run, and a case
+# stops running reference rounds once they have taken REFERENCE_BUDGET_S.
+REFERENCE_MAX_WORK = 2.5e8
+REFERENCE_BUDGET_S = 60.0
 
 
 @dataclass(frozen=True)
@@ -101,6 +108,7 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
     times_ms: list[float] = []
     ref_ms: list[float] = []
     mismatches = 0
+    ref_skipped = 0.0  # the estimated work of a reference round not run
     first_ms = 0.0
     started = time.perf_counter()
     for r in range(rounds + 1):
@@ -118,6 +126,10 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
         times_ms.append(elapsed_ms)
         if inputs is not None and ref is not None and plan.master_node is not None:
             cands, wanted, k = inputs
+            work = (len(cands) + 1 if policy == "default" else 1) * g.n_nodes * (k + 1) * g.n_edges / g.n_nodes
+            if work > REFERENCE_MAX_WORK or sum(ref_ms) > 1e3 * REFERENCE_BUDGET_S:
+                ref_skipped = max(ref_skipped, work)
+                continue
             t0 = time.perf_counter()
             cost = reference_round(ref, policy=policy, beta=1.0, cost_counts=cost_counts, counts=counts,
                                    wanted=wanted, candidates=cands, max_hops=k, chosen=plan.master_node)
@@ -136,6 +148,8 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
         row["ratio"] = round(row["round_ms_median"] / row["reference_round_ms_median"], 5)
         if solver == "exact":
             row["chain_cost_mismatches"] = mismatches
+    elif ref_skipped > REFERENCE_MAX_WORK:
+        row["note"] = f"reference skipped: about {ref_skipped / 4e6 / 60:.0f} min a round"
     elif ref is None and policy == "default" and g.n_nodes > DEFAULT_REFERENCE_MAX_NODES:
         row["note"] = f"reference skipped beyond {DEFAULT_REFERENCE_MAX_NODES} nodes for the default policy (minutes)"
     return row

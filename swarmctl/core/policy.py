@@ -107,7 +107,7 @@ class DefaultPolicy:
     hands_on_master = True
 
     def __init__(self) -> None:
-        self._far: tuple[MapGraph, NDArray[np.int64], NeighbourLists] | None = None
+        self._per_map_cache: tuple[MapGraph, NDArray[np.int64], NeighbourLists] | None = None
 
     def _wanted(self, ctx: StepContext) -> NDArray[np.bool_]:
         """Nodes at the lowest visit level among coverage targets (the ones worth a visit now)."""
@@ -121,9 +121,9 @@ class DefaultPolicy:
     def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
         """What the spare trees read that depends on the map only: whole centimetres from the
         base (spares.far_cm) and the neighbour lists, made once per map."""
-        if self._far is None or self._far[0] is not g:
-            self._far = (g, far_cm(g), NeighbourLists(g))
-        return self._far
+        if self._per_map_cache is None or self._per_map_cache[0] is not g:
+            self._per_map_cache = (g, far_cm(g), NeighbourLists(g))
+        return self._per_map_cache
 
     def _grower(self, ctx: StepContext) -> SpareGrower:
         _, far, neighbours = self._per_map(ctx.graph)

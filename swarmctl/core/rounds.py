@@ -13,6 +13,12 @@ One round (the chapter's interleaved rounds):
 The planner is pure and deterministic for a given seed, holds no I/O, and its whole state
 round-trips through `snapshot()` / `restore()` as plain JSON data, so the controller can
 checkpoint it every round.
+
+Speed (issue 12) lives behind three boundaries, each giving the plain code's results bit for
+bit: a round's chains (round_chains.py: weights read per visited edge, one windowed layered
+pass shared by the lookahead and the solve, per-map tables built once), the spare trees
+(spares.py) and the frontier distance (graph.hops_to_nearest). tests/core/test_planner_golden.py
+replays rounds recorded before them.
 """
 
 from __future__ import annotations

@@ -72,7 +72,9 @@ class SpareGrower:
         self.n = g.n_nodes
         self.rng = rng
         self._neighbours = neighbours or NeighbourLists(g)
-        # least visited first, then the farthest from the base: key = count * FAR_SCALE - far_cm;
+        # least visited first; among equals the farthest from the base: far nodes are the
+        # costliest to reach later (they need the longest chains), near ones get covered by
+        # relays passing through anyway. key = count * FAR_SCALE - far_cm;
         # as a Python list on maps small enough to convert whole (the loops below read single
         # entries, which numpy serves slowly), else read per node from the arrays
         self._counts, self._far = counts, far
