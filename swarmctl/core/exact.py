@@ -25,7 +25,7 @@ Performance (issue 12), each with the results of the plain pass bit for bit:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Protocol
@@ -177,6 +177,7 @@ class ChainTable:
     pred[k, v]: predecessor of v on that chain, reached with <= k-1 hops; -1 when the <= k-1
     chain is kept (no strict improvement at layer k) and at the source.
     `path_cost` gives a chain's cost in the weights the table was solved on.
+    A table solved for `targets` (see `layered_table`) answers only for those, with max_hops.
     """
 
     source: int
@@ -187,6 +188,7 @@ class ChainTable:
     path_cost: Callable[[tuple[int, ...]], float]
     workspace: Workspace | None = field(default=None, repr=False)
     generation: int = 0
+    targets: frozenset[int] | None = None
 
     @cached_property
     def cost(self) -> NDArray[np.float64]:
@@ -210,6 +212,8 @@ class ChainTable:
         k = self.max_hops if k is None else k
         if not 0 <= k <= self.max_hops:
             raise ValueError(f"k must be in 0..{self.max_hops}")
+        if self.targets is not None and (target not in self.targets or k != self.max_hops):
+            raise ValueError(f"this table was solved for chains of <= {self.max_hops} hops to {sorted(self.targets)}")
         if not math.isfinite(self.best_cost(target, k)):
             return None
         nodes = [target]
@@ -265,9 +269,17 @@ def _front_layer(edges: InEdges, weights: InEdgeWeights, source: int, changed: N
 
 
 def layered_table(edges: InEdges, weights: InEdgeWeights, source: int, max_hops: int,
-                  path_cost: Callable[[tuple[int, ...]], float], workspace: Workspace | None = None) -> ChainTable:
+                  path_cost: Callable[[tuple[int, ...]], float], workspace: Workspace | None = None,
+                  targets: Collection[int] | None = None) -> ChainTable:
     """The layered pass from `source`, windowed (module docstring). With a `workspace`, the
-    table's predecessors live there and are valid until the workspace's next pass."""
+    table's predecessors live there and are valid until the workspace's next pass.
+
+    With `targets`, only the best chains (<= max_hops) to those are wanted, and a node whose
+    cost after layer k exceeds every target's so far does not pass its layer-k value on: a chain
+    through it would cost more than that target's chain (weights are >= 0), so it can neither win
+    nor tie. Every node whose final cost is at most the dearest target's is still computed
+    exactly, with its predecessors and ties, and so are the targets' chains; other nodes may be
+    left dearer than they are, and the table answers only for the targets."""
     n = edges.n_nodes
     cur = np.full(n, np.inf)  # cost with <= k-1 hops while layer k is computed, then <= k
     cur[source] = 0.0
@@ -276,6 +288,7 @@ def layered_table(edges: InEdges, weights: InEdgeWeights, source: int, max_hops:
     changed = np.array([source], dtype=np.int64)
     mark = np.zeros(n, dtype=bool)
     whole: _Layer | None = None
+    goal = None if targets is None else np.unique(np.asarray(list(targets), dtype=np.int64))
     for k in range(1, max_hops + 1):
         layer: _Layer | None
         if changed.size * WHOLE_LAYER_SHARE >= n:
@@ -303,5 +316,9 @@ def layered_table(edges: InEdges, weights: InEdgeWeights, source: int, max_hops:
         changes.append((changed, values))
         if workspace is not None:
             workspace.wrote(k, changed)
+        if goal is not None:
+            dearest = cur[goal].max(initial=-np.inf)  # inf while a target is unreached: nothing is cut
+            changed = changed[values <= dearest]
     return ChainTable(source, max_hops, cur, tuple(changes), pred, path_cost, workspace,
-                      0 if workspace is None else workspace.generation)
+                      0 if workspace is None else workspace.generation,
+                      None if goal is None else frozenset(goal.tolist()))

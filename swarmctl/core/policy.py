@@ -24,7 +24,7 @@ chain of the available UAVs can reach (hop distance from the base <= pool size).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -49,6 +49,9 @@ class StepContext:
     chain_to: Callable[[int], tuple[int, ...] | None]
     # nodes of the other pool UAVs (a policy that hands the master role on steps from these too)
     pool_nodes: tuple[int, ...] = ()
+    # a hint, before asking chain_to: the nodes whose chains will be asked for (the planner
+    # then solves for those only, exactly; asking for another node costs a second pass)
+    chains_wanted: Callable[[Iterable[int]], None] = lambda nodes: None
 
 
 class Policy(Protocol):
@@ -134,6 +137,7 @@ class DefaultPolicy:
         wanted = self._wanted(ctx)
         dist = self._frontier_distance(ctx, wanted, cands)
         grower = self._grower(ctx)
+        ctx.chains_wanted(cands.tolist())
         is_wanted = wanted.tobytes()  # one byte (0 or 1) per node: cheap lookups in the loop
         best_key: tuple[int, float, int] | None = None
         best: list[int] = []

@@ -13,11 +13,16 @@ Why a module of its own (performance, issue 12; no change of behaviour):
 - The default policy asks for the best chain to every candidate node and the round then solves
   the chain to the chosen one with the same weights and hop limit: that is one table, computed
   once, and with the exact solver the round's chain is read from it.
+- The pass knows which chains are wanted (`want`, the policy's candidates; else the round's
+  target), and stops carrying costs dearer than the dearest of them: far nodes that no wanted
+  chain can go through cost nothing (exact.layered_table's `targets`).
 Each of these gives the floats, predecessors and ties of the plain code (tests/core/
 test_planner_golden.py replays rounds recorded before the change).
 """
 
 from __future__ import annotations
+
+from collections.abc import Iterable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -54,18 +59,30 @@ class RoundChains:
         self.term = term
         self.max_hops = max_hops
         self._table: ChainTable | None = None
+        self._targets: set[int] = set()
         self._full: NDArray[np.float64] | None = None
 
+    def want(self, nodes: Iterable[int]) -> None:
+        """Say which nodes' chains will be asked for (before asking): the pass then stops
+        carrying costs dearer than the dearest of them (exact.layered_table's `targets`)."""
+        self._targets.update(int(n) for n in nodes)
+
     def table(self) -> ChainTable:
+        """The layered pass for every node wanted so far; a node asked for later that it was
+        not solved for gets a new pass (for it and the others)."""
         if self._table is None:
             k = self.kernel
             weights = HeadTermWeights(k.c_comm_in, self.term)
             self._table = layered_table(k.edges, weights, self.graph.base, self.max_hops, self.path_cost,
-                                        k.workspace)
+                                        k.workspace, self._targets)
         return self._table
 
     def nodes_to(self, node: int) -> tuple[int, ...] | None:
         """The best chain (base first) to `node`, or None when none has <= max_hops hops."""
+        self._targets.add(int(node))
+        solved = self._table
+        if solved is not None and solved.targets is not None and node not in solved.targets:
+            self._table = None  # solved for other nodes only: pass again, for this one too
         return self.table().nodes_to(node)
 
     def full_weights(self) -> NDArray[np.float64]:

@@ -242,7 +242,8 @@ class RoundPlanner:
                 self.operator_target = None
             # one layered pass serves every candidate (and the solve below)
             others = tuple(self.last_nodes[u] for u in pool if u != master)
-            ctx = StepContext(g, self.counts.total, self.counts.targets(), here, k, self.rng, chains.nodes_to, others)
+            ctx = StepContext(g, self.counts.total, self.counts.targets(), here, k, self.rng, chains.nodes_to, others,
+                              chains.want)
             master_node = int(self.policy.master_step(ctx))
             if getattr(self.policy, "hands_on_master", False):
                 master = self._nearest_uav(pool, master_node, prefer=master, events=events)

@@ -239,3 +239,26 @@ def test_windowed_pass_is_the_full_pass_bit_for_bit(share, case, k):
     cost, pred = full_layered_pass(indptr, indices, w, source, k)
     assert np.array_equal(table.cost, cost)
     assert np.array_equal(table.pred, pred)
+
+
+@SETTINGS
+@given(graphs(min_n=1, max_n=12, self_loops=True), st.integers(1, 12), st.data())
+def test_a_pass_for_some_targets_finds_their_chains_exactly(case, k, data):
+    """Cutting the costs dearer than every target's changes none of the targets' chains: the
+    same nodes and the same cost as the whole pass, and the table refuses other nodes."""
+    from swarmctl.core.exact import EdgeArrayWeights, in_edges, layered_table
+
+    n, edges, source, _ = case
+    indptr, indices, w = csr(n, edges)
+    targets = data.draw(st.sets(st.integers(0, n - 1), min_size=1, max_size=4))
+    full = exact_all(indptr, indices, w, source, k)
+    ie = in_edges(indptr, indices)
+    cut = layered_table(ie, EdgeArrayWeights(w, ie.order), source, k, lambda p: chain_cost(indptr, indices, w, p),
+                        targets=targets)
+    for t in targets:
+        assert cut.nodes_to(t) == full.nodes_to(t)
+        assert cut.best_cost(t) == full.best_cost(t)
+    others = set(range(n)) - targets
+    if others:
+        with pytest.raises(ValueError, match="this table was solved for"):
+            cut.nodes_to(min(others))
