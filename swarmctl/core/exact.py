@@ -19,7 +19,11 @@ Performance (issue 12), each with the results of the plain pass bit for bit:
 - no whole-map table per call: one cost vector updated in place (a layer reads all its
   candidates before it writes), the improvements of each layer kept sparse (`ChainTable.cost`
   is built from them only when read), and the predecessor table can live in a reused
-  `Workspace` (reset entry by entry) instead of being allocated every round.
+  `Workspace` (reset entry by entry) instead of being allocated every round;
+- for a few targets (`layered_table`'s `targets`), costs dearer than every target's are not
+  carried on;
+- compiled: with numba, the pass runs as kernels.layered_pass, the same pass in loops (the
+  numpy one, `_numpy_pass`, stays as its twin and as the path without numba).
 """
 
 from __future__ import annotations
@@ -32,6 +36,8 @@ from typing import Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from . import kernels
 
 __all__ = ["Chain", "ChainTable", "EdgeArrayWeights", "HeadTermWeights", "InEdgeWeights", "InEdges",
            "Workspace", "chain_cost", "in_edges", "layered_table", "ranges"]
@@ -104,6 +110,10 @@ class InEdgeWeights(Protocol):
         (counts[0] of them), then those of heads[1], ..."""
         ...
 
+    def base_and_term(self) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        """w of in-edge e (by-head order) as base[e] + term[head] (term None: base[e])."""
+        ...
+
 
 @dataclass(frozen=True)
 class EdgeArrayWeights:
@@ -116,6 +126,9 @@ class EdgeArrayWeights:
              counts: NDArray[np.int64]) -> NDArray[np.float64]:
         taken: NDArray[np.float64] = self.w[self.order[positions]]
         return taken
+
+    def base_and_term(self) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        return self.w[self.order], None
 
 
 @dataclass(frozen=True)
@@ -130,6 +143,9 @@ class HeadTermWeights:
              counts: NDArray[np.int64]) -> NDArray[np.float64]:
         base: NDArray[np.float64] = self.base_in[positions]
         return base if self.term is None else base + np.repeat(self.term[heads], counts)
+
+    def base_and_term(self) -> tuple[NDArray[np.float64], NDArray[np.float64] | None]:
+        return self.base_in, self.term
 
 
 def ranges(starts: NDArray[np.int64], lengths: NDArray[np.int64]) -> NDArray[np.int64]:
@@ -281,14 +297,35 @@ def layered_table(edges: InEdges, weights: InEdgeWeights, source: int, max_hops:
     exactly, with its predecessors and ties, and so are the targets' chains; other nodes may be
     left dearer than they are, and the table answers only for the targets."""
     n = edges.n_nodes
+    pred = np.full((max_hops + 1, n), -1, dtype=np.int64) if workspace is None else workspace.take(max_hops)
+    goal = None if targets is None else np.unique(np.asarray(list(targets), dtype=np.int64))
+    if kernels.ENABLED:  # the same pass, compiled (kernels.py)
+        base_in, term = weights.base_and_term()
+        cur, changes = kernels.layered_pass(edges.out_indptr, edges.out_indices, edges.indptr, edges.tails, base_in,
+                                            term, source, max_hops, goal, pred)
+    else:
+        cur, changes = _numpy_pass(edges, weights, source, max_hops, goal, pred)
+    if workspace is not None:
+        for k, (nodes, _) in enumerate(changes, start=1):
+            workspace.wrote(k, nodes)
+    return ChainTable(source, max_hops, cur, tuple(changes), pred, path_cost, workspace,
+                      0 if workspace is None else workspace.generation,
+                      None if goal is None else frozenset(goal.tolist()))
+
+
+Changes = list[tuple[NDArray[np.int64], NDArray[np.float64]]]  # per layer: (nodes, new costs)
+
+
+def _numpy_pass(edges: InEdges, weights: InEdgeWeights, source: int, max_hops: int, goal: NDArray[np.int64] | None,
+                pred: NDArray[np.int64]) -> tuple[NDArray[np.float64], Changes]:
+    """The pass in numpy (the twin of kernels.layered_pass): final costs and each layer's changes."""
+    n = edges.n_nodes
     cur = np.full(n, np.inf)  # cost with <= k-1 hops while layer k is computed, then <= k
     cur[source] = 0.0
-    pred = np.full((max_hops + 1, n), -1, dtype=np.int64) if workspace is None else workspace.take(max_hops)
-    changes: list[tuple[NDArray[np.int64], NDArray[np.float64]]] = []
+    changes: Changes = []
     changed = np.array([source], dtype=np.int64)
     mark = np.zeros(n, dtype=bool)
     whole: _Layer | None = None
-    goal = None if targets is None else np.unique(np.asarray(list(targets), dtype=np.int64))
     for k in range(1, max_hops + 1):
         layer: _Layer | None
         if changed.size * WHOLE_LAYER_SHARE >= n:
@@ -314,11 +351,7 @@ def layered_table(edges: InEdges, weights: InEdgeWeights, source: int, max_hops:
         cur[changed] = values
         pred[k, changed] = layer.tails[first[better]]
         changes.append((changed, values))
-        if workspace is not None:
-            workspace.wrote(k, changed)
         if goal is not None:
             dearest = cur[goal].max(initial=-np.inf)  # inf while a target is unreached: nothing is cut
             changed = changed[values <= dearest]
-    return ChainTable(source, max_hops, cur, tuple(changes), pred, path_cost, workspace,
-                      0 if workspace is None else workspace.generation,
-                      None if goal is None else frozenset(goal.tolist()))
+    return cur, changes

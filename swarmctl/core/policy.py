@@ -31,6 +31,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from . import kernels
 from .graph import MapGraph, hops_to_nearest
 from .spares import NeighbourLists, SpareGrower, draw, far_cm
 
@@ -101,9 +102,9 @@ class ChapterPolicy:
 
 class DefaultPolicy:
     """See the module docstring. The lookahead's inner loop runs once per candidate master node;
-    what it costs is kept out of this class: the spare trees are grown by `spares.SpareGrower`,
-    the frontier distance by `graph.hops_to_nearest`, the chains come from one shared table
-    (rounds.py / round_chains.py)."""
+    what it costs is kept out of this class: the spare trees are grown by `spares.SpareGrower`
+    and, batched and compiled, `kernels.grow_untied` (`_spare_trees`), the frontier distance by
+    `graph.hops_to_nearest`, the chains come from one shared table (round_chains.py)."""
 
     name = "default"
     # the master role passes to the UAV nearest the chosen node (the role is only logical)
@@ -136,17 +137,17 @@ class DefaultPolicy:
         cands = reachable_candidates(ctx, ctx.pool_nodes)
         wanted = self._wanted(ctx)
         dist = self._frontier_distance(ctx, wanted, cands)
-        grower = self._grower(ctx)
         ctx.chains_wanted(cands.tolist())
+        chains = [ctx.chain_to(c) for c in cands.tolist()]
+        trees = self._spare_trees(ctx, chains)
         is_wanted = wanted.tobytes()  # one byte (0 or 1) per node: cheap lookups in the loop
         best_key: tuple[int, float, int] | None = None
         best: list[int] = []
-        for c, d, count in zip(cands.tolist(), dist.tolist(), ctx.counts[cands].tolist(), strict=True):
-            chain = ctx.chain_to(c)
-            if chain is None:
+        for c, d, count, chain, spares in zip(cands.tolist(), dist.tolist(), ctx.counts[cands].tolist(), chains,
+                                              trees, strict=True):
+            if chain is None or spares is None:
                 continue
-            nodes = list(chain[1:])
-            spares = grower.grow(nodes, ctx.max_hops - len(nodes))
+            nodes = chain[1:]
             config = set(nodes) | set(spares)
             gain = sum(is_wanted[n] for n in config)
             key = (gain, -d, -count)
@@ -157,6 +158,29 @@ class DefaultPolicy:
         if not best:
             return int(cands[0])
         return draw(ctx.rng, best)
+
+    def _spare_trees(self, ctx: StepContext, chains: list[tuple[int, ...] | None]) -> list[list[int] | None]:
+        """Each candidate's spare tree (None where it has no chain), grown as `spares` would grow
+        it, the seeded draws included and in candidate order: the compiled batch
+        (kernels.grow_untied) grows every tree up to its first tie, and the trees that meet one
+        are grown again here, in order, with the draws."""
+        g = ctx.graph
+        grower = self._grower(ctx)
+        occupied = [list(ch[1:]) for ch in chains if ch is not None]
+        n_spares = [ctx.max_hops - len(nodes) for nodes in occupied]
+        if kernels.ENABLED:
+            picks, tied = kernels.grow_untied(g.indptr, g.indices, grower.key_array, g.base, occupied, n_spares)
+        else:
+            picks, tied = [[] for _ in occupied], [True] * len(occupied)
+        trees: list[list[int] | None] = []
+        i = 0
+        for ch in chains:
+            if ch is None:
+                trees.append(None)
+                continue
+            trees.append(grower.grow(occupied[i], n_spares[i]) if tied[i] else picks[i])
+            i += 1
+        return trees
 
     def _frontier_distance(self, ctx: StepContext, wanted: NDArray[np.bool_],
                            at: NDArray[np.int64]) -> NDArray[np.float64]:

@@ -78,7 +78,8 @@ class SpareGrower:
         # as a Python list on maps small enough to convert whole (the loops below read single
         # entries, which numpy serves slowly), else read per node from the arrays
         self._counts, self._far = counts, far
-        self._key: list[int] | None = (counts * FAR_SCALE - far).tolist() if self.n <= WHOLE_KEY_NODES else None
+        self.key_array: NDArray[np.int64] = counts * FAR_SCALE - far
+        self._key: list[int] | None = self.key_array.tolist() if self.n <= WHOLE_KEY_NODES else None
         self._entries: dict[int, list[int]] = {}
 
     def entries(self, node: int) -> list[int]:
