@@ -20,27 +20,28 @@ cur[tail] + (c_comm[edge] + term[head]), minima and comparisons are exact, and n
 from __future__ import annotations
 
 import importlib
+import importlib.util
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ENABLED", "layered_pass", "grow_untied"]
+__all__ = ["ENABLED", "layered_pass", "grow_untied", "warm"]
 
-numba: Any = None
-try:  # without it the numpy twins run
-    numba = importlib.import_module("numba")
-except ImportError:
-    pass
-
-ENABLED = numba is not None
+# numba is imported, and the kernels compiled (or loaded from numba's cache on disk), when a
+# kernel is first called: a process that never plans never pays for it. warm() does it now.
+ENABLED = importlib.util.find_spec("numba") is not None
+_COMPILED: dict[Any, Any] = {}
 
 
-def _jit(fn: Any) -> Any:
-    return numba.njit(cache=True, nogil=True)(fn) if numba is not None else fn
+def _compiled(fn: Any) -> Any:
+    got = _COMPILED.get(fn)
+    if got is None:
+        numba = importlib.import_module("numba")
+        got = _COMPILED[fn] = numba.njit(cache=True, nogil=True)(fn)
+    return got
 
 
-@_jit
 def _layered_pass(out_indptr: Any, out_indices: Any, in_indptr: Any, in_tails: Any, base_in: Any, term: Any,
                   has_term: bool, source: int, max_hops: int, has_goal: bool, goal: Any, cur: Any, pred: Any,
                   ch_nodes: Any, ch_values: Any, ch_ptr: Any) -> int:  # pragma: no cover - compiled
@@ -125,7 +126,7 @@ def layered_pass(out_indptr: NDArray[np.int64], out_indices: NDArray[np.int64], 
     ch_nodes = np.empty(n * max_hops, dtype=np.int64)  # each layer changes each node at most once
     ch_values = np.empty(len(ch_nodes), dtype=np.float64)
     ch_ptr = np.zeros(max_hops + 1, dtype=np.int64)
-    layers = _layered_pass(out_indptr, out_indices, in_indptr, in_tails, base_in,
+    layers = _compiled(_layered_pass)(out_indptr, out_indices, in_indptr, in_tails, base_in,
                            term if term is not None else np.zeros(0), term is not None, source, max_hops,
                            goal is not None, goal if goal is not None else np.zeros(0, dtype=np.int64), cur, pred,
                            ch_nodes, ch_values, ch_ptr)
@@ -133,7 +134,6 @@ def layered_pass(out_indptr: NDArray[np.int64], out_indices: NDArray[np.int64], 
     return cur, changes
 
 
-@_jit
 def _grow_untied(indptr: Any, indices: Any, key: Any, base: int, occ_ptr: Any, occ: Any, n_spares: Any,
                  picks: Any, n_picks: Any, tied: Any) -> None:  # pragma: no cover - compiled
     n = len(key)
@@ -200,6 +200,22 @@ def grow_untied(indptr: NDArray[np.int64], indices: NDArray[np.int64], key: NDAr
     n_picks = np.zeros(count, dtype=np.int64)
     tied = np.zeros(count, dtype=np.bool_)
     spares = np.asarray(n_spares, dtype=np.int64)
-    _grow_untied(indptr, indices, key, base, occ_ptr, occ, spares, picks, n_picks, tied)
+    _compiled(_grow_untied)(indptr, indices, key, base, occ_ptr, occ, spares, picks, n_picks, tied)
     rows = picks.tolist()
     return [row[:k] for row, k in zip(rows, n_picks.tolist(), strict=True)], tied.tolist()
+
+
+def warm() -> bool:
+    """Compile (or load from numba's on-disk cache) both kernels now, on a three-node line, so
+    that the first planning round does not pay for it; False when numba is not there. The first
+    compile on a machine takes seconds (measured 1-9 s here, by load); later processes load the
+    cache (swarmctl/core/__pycache__) in a fraction of a second."""
+    if not ENABLED:
+        return False
+    indptr = np.array([0, 1, 3, 4], dtype=np.int64)
+    indices = np.array([1, 0, 2, 1], dtype=np.int64)
+    layered_pass(indptr, indices, indptr, indices, np.ones(4), np.zeros(3), 0, 2, np.array([2], dtype=np.int64),
+                 np.full((3, 3), -1, dtype=np.int64))
+    layered_pass(indptr, indices, indptr, indices, np.ones(4), None, 0, 2, None, np.full((3, 3), -1, dtype=np.int64))
+    grow_untied(indptr, indices, np.zeros(3, dtype=np.int64), 0, [[1]], [1])
+    return True
