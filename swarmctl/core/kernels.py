@@ -4,8 +4,8 @@ numpy / Python twin does, so either can run (tests/core/test_kernels.py compares
 - `layered_pass`: exact.layered_table's windowed layered pass (with its cut for wanted targets);
 - `grow_untied`: spares.SpareGrower.grow for a whole batch of candidate chains at once, up to
   the first tie of each. A tie is where the plain code draws from the seeded generator; a
-  candidate that reaches one is reported, and the caller grows it again in Python, in candidate
-  order, so the generator sees the same draws in the same order. Ties are rare (about one spare
+  candidate that reaches one is reported with its picks so far, and the caller grows it on in
+  Python, in candidate order, so the generator sees the same draws in the same order. Ties are rare (about one spare
   in twenty on the reference map), so nearly every tree is grown here.
 
 Why compiled: on the reference map a round is ~40 candidate trees of a few spares each and a
@@ -189,8 +189,9 @@ def _grow_untied(indptr: Any, indices: Any, key: Any, base: int, occ_ptr: Any, o
 
 def grow_untied(indptr: NDArray[np.int64], indices: NDArray[np.int64], key: NDArray[np.int64], base: int,
                 occupied: list[list[int]], n_spares: list[int]) -> tuple[list[list[int]], list[bool]]:
-    """Each candidate's spare tree (occupied[i] its chain nodes, n_spares[i] its spares), or,
-    for a candidate whose tree meets a tie, True in the second list (its picks then mean nothing)."""
+    """Each candidate's spare tree (occupied[i] its chain nodes, n_spares[i] its spares), and
+    whether it met a tie (True: its picks are those made before the tie, the rest is the
+    caller's)."""
     count = len(occupied)
     occ_ptr = np.zeros(count + 1, dtype=np.int64)
     np.cumsum([len(o) for o in occupied], out=occ_ptr[1:])

@@ -163,7 +163,7 @@ class DefaultPolicy:
         """Each candidate's spare tree (None where it has no chain), grown as `spares` would grow
         it, the seeded draws included and in candidate order: the compiled batch
         (kernels.grow_untied) grows every tree up to its first tie, and the trees that meet one
-        are grown again here, in order, with the draws."""
+        are grown on from there here, in order, with the draws."""
         g = ctx.graph
         grower = self._grower(ctx)
         occupied = [list(ch[1:]) for ch in chains if ch is not None]
@@ -178,7 +178,7 @@ class DefaultPolicy:
             if ch is None:
                 trees.append(None)
                 continue
-            trees.append(grower.grow(occupied[i], n_spares[i]) if tied[i] else picks[i])
+            trees.append(grower.grow(occupied[i], n_spares[i], picks[i]) if tied[i] else picks[i])
             i += 1
         return trees
 

@@ -96,8 +96,12 @@ class SpareGrower:
             self._entries[node] = got
         return got
 
-    def grow(self, occupied: list[int], n_spares: int) -> list[int]:
-        """Up to `n_spares` spare nodes for a round whose chain occupies `occupied`."""
+    def grow(self, occupied: list[int], n_spares: int, done: list[int] | None = None) -> list[int]:
+        """Up to `n_spares` spare nodes for a round whose chain occupies `occupied`. `done`: the
+        first picks, known already (kernels.grow_untied's up to a tie); after them the tree is
+        the one grown from the chain plus them, so they are taken and searched from like it."""
+        if done:
+            return list(done) + self.grow(occupied + list(done), n_spares - len(done))
         if n_spares <= 0:
             return []
         n = self.n

@@ -74,6 +74,8 @@ def test_untied_trees_are_the_plain_trees_and_ties_are_where_the_plain_code_draw
         want = plain_grow(g, counts, rng, occ, n)
         if tie:
             assert rng.bit_generator.state != before  # the plain code drew on the way
+            assert want[:len(got)] == got  # and picked these first
+            assert len(got) < n
         else:
             assert got == want and rng.bit_generator.state == before  # and drew nothing
 
