@@ -24,16 +24,16 @@ chain of the available UAVs can reach (hop distance from the base <= pool size).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.sparse.csgraph import dijkstra
 
-from .graph import MapGraph
+from . import kernels
+from .graph import MapGraph, hops_to_nearest
+from .spares import NeighbourLists, SpareGrower, draw, far_cm
 
 __all__ = ["StepContext", "Policy", "ChapterPolicy", "DefaultPolicy", "make_policy", "POLICIES"]
 
@@ -50,6 +50,9 @@ class StepContext:
     chain_to: Callable[[int], tuple[int, ...] | None]
     # nodes of the other pool UAVs (a policy that hands the master role on steps from these too)
     pool_nodes: tuple[int, ...] = ()
+    # a hint, before asking chain_to: the nodes whose chains will be asked for (the planner
+    # then solves for those only, exactly; asking for another node costs a second pass)
+    chains_wanted: Callable[[Iterable[int]], None] = lambda nodes: None
 
 
 class Policy(Protocol):
@@ -80,11 +83,8 @@ def reachable_candidates(ctx: StepContext, origins: tuple[int, ...] = ()) -> NDA
     return nearest
 
 
-_FAR_SCALE = 10**9  # > any distance in cm on maps up to 10,000 km: count dominates the key
-
-
 def _draw(rng: np.random.Generator, options: NDArray[np.int64]) -> int:
-    return int(options[0]) if options.size == 1 else int(rng.choice(options))
+    return draw(rng, options.tolist())
 
 
 class ChapterPolicy:
@@ -101,9 +101,17 @@ class ChapterPolicy:
 
 
 class DefaultPolicy:
+    """See the module docstring. The lookahead's inner loop runs once per candidate master node;
+    what it costs is kept out of this class: the spare trees are grown by `spares.SpareGrower`
+    and, batched and compiled, `kernels.grow_untied` (`_spare_trees`), the frontier distance by
+    `graph.hops_to_nearest`, the chains come from one shared table (round_chains.py)."""
+
     name = "default"
     # the master role passes to the UAV nearest the chosen node (the role is only logical)
     hands_on_master = True
+
+    def __init__(self) -> None:
+        self._per_map_cache: tuple[MapGraph, NDArray[np.int64], NeighbourLists] | None = None
 
     def _wanted(self, ctx: StepContext) -> NDArray[np.bool_]:
         """Nodes at the lowest visit level among coverage targets (the ones worth a visit now)."""
@@ -114,77 +122,82 @@ class DefaultPolicy:
         lowest: NDArray[np.bool_] = mask & (ctx.counts == ctx.counts[mask].min())
         return lowest
 
-    @staticmethod
-    def _far_cm(g: MapGraph) -> NDArray[np.int64]:
-        """Whole centimetres from the base: an integer key, so ties are exact, not float noise."""
-        far_cm: NDArray[np.int64] = np.round(np.linalg.norm(g.xy_m - g.xy_m[g.base], axis=1) * 100).astype(np.int64)
-        return far_cm
+    def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
+        """What the spare trees read that depends on the map only: whole centimetres from the
+        base (spares.far_cm) and the neighbour lists, made once per map."""
+        if self._per_map_cache is None or self._per_map_cache[0] is not g:
+            self._per_map_cache = (g, far_cm(g), NeighbourLists(g))
+        return self._per_map_cache
 
-    def _grow(self, ctx: StepContext, occupied: list[int], n_spares: int, far_cm: NDArray[np.int64]) -> list[int]:
-        g = ctx.graph
-        taken = set(occupied)
-        taken.add(g.base)
-        frontier: set[int] = set(int(m) for m in g.neighbors(g.base))
-        for n in occupied:
-            frontier.update(int(m) for m in g.neighbors(n))
-        picks: list[int] = []
-        for _ in range(n_spares):
-            options = np.asarray(sorted(frontier - taken), dtype=np.int64)
-            if options.size == 0:
-                break
-            # least visited first; among equals the farthest from the base: far nodes are the
-            # costliest to reach later (they need the longest chains), near ones get covered by
-            # relays passing through anyway
-            key = ctx.counts[options] * _FAR_SCALE - far_cm[options]
-            best = options[key == key.min()]
-            pick = _draw(ctx.rng, best)
-            picks.append(pick)
-            taken.add(pick)
-            frontier.update(int(m) for m in g.neighbors(pick))
-        return picks
+    def _grower(self, ctx: StepContext) -> SpareGrower:
+        _, far, neighbours = self._per_map(ctx.graph)
+        return SpareGrower(ctx.graph, ctx.counts, far, ctx.rng, neighbours)
 
     def master_step(self, ctx: StepContext) -> int:
-        g = ctx.graph
         cands = reachable_candidates(ctx, ctx.pool_nodes)
         wanted = self._wanted(ctx)
-        far_cm = self._far_cm(g)
-        dist = self._frontier_distance(ctx, wanted)
+        dist = self._frontier_distance(ctx, wanted, cands)
+        ctx.chains_wanted(cands.tolist())
+        chains = [ctx.chain_to(c) for c in cands.tolist()]
+        trees = self._spare_trees(ctx, chains)
+        is_wanted = wanted.tobytes()  # one byte (0 or 1) per node: cheap lookups in the loop
         best_key: tuple[int, float, int] | None = None
         best: list[int] = []
-        for c in cands.tolist():
-            chain = ctx.chain_to(c)
-            if chain is None:
+        for c, d, count, chain, spares in zip(cands.tolist(), dist.tolist(), ctx.counts[cands].tolist(), chains,
+                                              trees, strict=True):
+            if chain is None or spares is None:
                 continue
-            nodes = list(chain[1:])
-            spares = self._grow(ctx, nodes, ctx.max_hops - len(nodes), far_cm)
+            nodes = chain[1:]
             config = set(nodes) | set(spares)
-            gain = int(wanted[list(config)].sum()) if config else 0
-            key = (gain, -float(dist[c]), -int(ctx.counts[c]))
+            gain = sum(is_wanted[n] for n in config)
+            key = (gain, -d, -count)
             if best_key is None or key > best_key:
                 best_key, best = key, [c]
             elif key == best_key:
                 best.append(c)
         if not best:
             return int(cands[0])
-        return _draw(ctx.rng, np.asarray(best, dtype=np.int64))
+        return draw(ctx.rng, best)
 
-    def _frontier_distance(self, ctx: StepContext, wanted: NDArray[np.bool_]) -> NDArray[np.float64]:
-        """Hops from each node to the nearest wanted node, moving only where the master may go
-        (within the pool's reach, never through the base); elsewhere n_nodes."""
+    def _spare_trees(self, ctx: StepContext, chains: list[tuple[int, ...] | None]) -> list[list[int] | None]:
+        """Each candidate's spare tree (None where it has no chain), grown as `spares` would grow
+        it, the seeded draws included and in candidate order: the compiled batch
+        (kernels.grow_untied) grows every tree up to its first tie, and the trees that meet one
+        are grown on from there here, in order, with the draws."""
+        g = ctx.graph
+        grower = self._grower(ctx)
+        occupied = [list(ch[1:]) for ch in chains if ch is not None]
+        n_spares = [ctx.max_hops - len(nodes) for nodes in occupied]
+        if kernels.ENABLED:
+            picks, tied = kernels.grow_untied(g.indptr, g.indices, grower.key_array, g.base, occupied, n_spares)
+        else:
+            picks, tied = [[] for _ in occupied], [True] * len(occupied)
+        trees: list[list[int] | None] = []
+        i = 0
+        for ch in chains:
+            if ch is None:
+                trees.append(None)
+                continue
+            trees.append(grower.grow(occupied[i], n_spares[i], picks[i]) if tied[i] else picks[i])
+            i += 1
+        return trees
+
+    def _frontier_distance(self, ctx: StepContext, wanted: NDArray[np.bool_],
+                           at: NDArray[np.int64]) -> NDArray[np.float64]:
+        """Hops from each node of `at` to the nearest wanted node, moving only where the master
+        may go (within the pool's reach, never through the base); n_nodes where none is reached,
+        0 everywhere when nothing is wanted."""
         g = ctx.graph
         src = np.flatnonzero(wanted)
         if src.size == 0:
-            return np.zeros(g.n_nodes)
-        allowed = (g.hop_from_base <= ctx.max_hops)
+            return np.zeros(len(at))
+        allowed = g.hop_from_base <= ctx.max_hops
         allowed[g.base] = False
-        keep = allowed[g.tails] & allowed[g.indices]
-        sub = sp.csr_matrix((np.ones(int(keep.sum())), (g.tails[keep], g.indices[keep])),
-                            shape=(g.n_nodes, g.n_nodes))
-        d = dijkstra(sub, directed=True, indices=src, unweighted=True, min_only=True)
-        return np.where(np.isfinite(d), d, g.n_nodes)
+        hops = hops_to_nearest(g.indptr, g.indices, src, allowed, at)
+        return np.where(hops >= 0, hops, g.n_nodes).astype(np.float64)
 
     def spares(self, ctx: StepContext, occupied: list[int], n_spares: int) -> list[int]:
-        picks = self._grow(ctx, occupied, n_spares, self._far_cm(ctx.graph))
+        picks = self._grower(ctx).grow(occupied, n_spares)
         # nothing connected left to take (tiny maps): the rest hold at the base
         return picks + [ctx.graph.base] * (n_spares - len(picks))
 

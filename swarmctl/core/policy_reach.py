@@ -24,20 +24,30 @@ from numpy.typing import NDArray
 
 from .graph import MapGraph
 from .policy import DefaultPolicy, StepContext, _draw
+from .spares import NeighbourLists, far_cm
 
 __all__ = ["ReachPolicy"]
 
-_HOP_SCALE = 10**7  # cm: beyond any map a tether spans, so the hop ring decides first
+
+def hop_major_far(g: MapGraph) -> NDArray[np.int64]:
+    """A far-from-the-base key ordered by hop ring first, then by whole centimetres: the dense
+    rank of (hops, cm), so equal pairs tie exactly and the key stays below spares.FAR_SCALE
+    (the count must still dominate the spare key) on any map."""
+    hops, cm = g.hop_from_base.astype(np.int64), far_cm(g)
+    _, rank = np.unique(np.stack([hops, cm], axis=1), axis=0, return_inverse=True)
+    out: NDArray[np.int64] = rank.reshape(-1).astype(np.int64)
+    return out
 
 
 class ReachPolicy(DefaultPolicy):
     name = "reach"
     hands_on_master = True
 
-    @staticmethod
-    def _far_cm(g: MapGraph) -> NDArray[np.int64]:
-        far: NDArray[np.int64] = DefaultPolicy._far_cm(g) + g.hop_from_base.astype(np.int64) * _HOP_SCALE
-        return far
+    def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
+        """The default's per-map keys, with the spares' far key hop-major (see the module)."""
+        if self._per_map_cache is None or self._per_map_cache[0] is not g:
+            self._per_map_cache = (g, hop_major_far(g), NeighbourLists(g))
+        return self._per_map_cache
 
     def master_step(self, ctx: StepContext) -> int:
         g = ctx.graph
@@ -46,7 +56,8 @@ class ReachPolicy(DefaultPolicy):
             return int(ctx.master_node)
         wanted = self._wanted(ctx)
         weight = np.where(wanted, g.hop_from_base, 0).astype(np.int64)
-        far_cm = self._far_cm(g)
+        ctx.chains_wanted(cands.tolist())
+        grower = self._grower(ctx)
         here = g.xy_m[ctx.master_node]
         near = -np.linalg.norm(g.xy_m[cands] - here, axis=1)
         best_key: tuple[int, float, int] | None = None
@@ -56,7 +67,7 @@ class ReachPolicy(DefaultPolicy):
             if chain is None:
                 continue
             nodes = list(chain[1:])
-            spares = self._grow(ctx, nodes, ctx.max_hops - len(nodes), far_cm)
+            spares = grower.grow(nodes, ctx.max_hops - len(nodes))
             config = list(set(nodes) | set(spares))
             key = (int(weight[config].sum()), round(nr, 6), -int(ctx.counts[c]))
             if best_key is None or key > best_key:

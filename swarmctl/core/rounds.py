@@ -13,6 +13,12 @@ One round (the chapter's interleaved rounds):
 The planner is pure and deterministic for a given seed, holds no I/O, and its whole state
 round-trips through `snapshot()` / `restore()` as plain JSON data, so the controller can
 checkpoint it every round.
+
+Speed (issue 12) lives behind three boundaries, each giving the plain code's results bit for
+bit: a round's chains (round_chains.py: weights read per visited edge, one windowed layered
+pass shared by the lookahead and the solve, per-map tables built once), the spare trees
+(spares.py) and the frontier distance (graph.hops_to_nearest). tests/core/test_planner_golden.py
+replays rounds recorded before them.
 """
 
 from __future__ import annotations
@@ -23,7 +29,6 @@ from typing import Any
 
 import numpy as np
 
-from . import chain as chain_mod
 from . import patrol
 from .assign import assign_nodes
 from .coverage import VisitCounts
@@ -43,6 +48,7 @@ from .plan_events import (
 from .policy import Policy, StepContext, make_policy
 from .policy_reach import ReachPolicy
 from .roles import UavState, next_state
+from .round_chains import ChainKernel, RoundChains
 
 __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "TargetSpec"]
 
@@ -139,6 +145,7 @@ class RoundPlanner:
         self.policy: Policy = ReachPolicy() if self.config.policy == "reach" else make_policy(self.config.policy)
         self._pending: list[PlanEvent] = []
         self._target_nodes = {t.node: t for t in self.config.targets}
+        self._kernel: ChainKernel | None = None
 
     # --- events and operator calls -----------------------------------------------------------
     def apply_event(self, uav: str, kind: str, rounds: int | None = None, reason: str = "") -> bool:
@@ -209,12 +216,6 @@ class RoundPlanner:
         self.master = new
         return new
 
-    def _weights(self, levels: np.ndarray | None = None) -> np.ndarray:
-        g = self.graph
-        if levels is not None:
-            return g.c_comm + self.config.beta * levels[g.indices] if self.config.beta else g.c_comm.copy()
-        return self.counts.edge_weights(g.c_comm, g.indices, self.config.beta)
-
     def _patrol_levels(self) -> np.ndarray | None:
         """Staleness levels in place of counts (core.patrol), when patrolling on idleness."""
         if self.config.mode != "patrol" or self.config.patrol_term != "idleness" or self.config.policy == "chapter":
@@ -222,16 +223,17 @@ class RoundPlanner:
         i = self.idleness
         return patrol.staleness_levels(i.idle_s(), i.period_s, i.targets, self.config.patrol_levels)
 
-    def _solve(self, w: np.ndarray, target: int, max_hops: int) -> tuple[chain_mod.Chain | None, str]:
-        g = self.graph
-        if self.config.solver == "dual-ascent":
-            found = chain_mod.dual_ascent(g.indptr, g.indices, w, g.base, target, max_hops)
-            if found is not None:
-                return found, "dual-ascent"
-            # Algorithm 1 fails when S empties before a short enough chain appears although one
-            # exists (ties, duality gap); the exact solver keeps the swarm flying.
-            return chain_mod.exact(g.indptr, g.indices, w, g.base, target, max_hops), "exact-fallback"
-        return chain_mod.exact(g.indptr, g.indices, w, g.base, target, max_hops), "exact"
+    def _chains(self, max_hops: int, levels: np.ndarray | None) -> RoundChains:
+        """This round's chains (weights from the counts before the round, or from the patrol's
+        staleness levels); see round_chains. c_tot = c_comm + beta * (count or level) of the head."""
+        if self._kernel is None:
+            self._kernel = ChainKernel(self.graph)  # once per planner: the graph never changes
+        beta = self.config.beta
+        if levels is None:
+            term = self.counts.node_term(beta)
+        else:
+            term = beta * np.asarray(levels, dtype=np.float64) if beta else None
+        return RoundChains(self._kernel, term, max_hops)
 
     def plan(self, uav_nodes: dict[str, int] | None = None) -> RoundPlan:
         """Plan the next round. `uav_nodes` gives observed nodes (missing entries: last known)."""
@@ -255,7 +257,7 @@ class RoundPlanner:
         k = len(chain_pool)
         levels = self._patrol_levels()
         counts = self.counts.total if levels is None else levels
-        w = self._weights(levels)
+        chains = self._chains(k, levels)
         here = self.last_nodes[master]
 
         if master_busy:
@@ -268,28 +270,21 @@ class RoundPlanner:
             if self.operator_target is not None:
                 events.append(UnreachableOperatorTarget(self.operator_target))
                 self.operator_target = None
-            table: list[chain_mod.ChainTable] = []  # one layered pass serves every candidate
-
-            def chain_to(node: int) -> tuple[int, ...] | None:
-                if not table:
-                    table.append(chain_mod.exact_all(g.indptr, g.indices, w, g.base, k))
-                c = table[0].chain_to(node)
-                return None if c is None else c.nodes
-
+            # one layered pass serves every candidate (and the solve below)
             others = tuple(self.last_nodes[u] for u in pool if u != master)
-            ctx = StepContext(g, counts, self.counts.targets(), here, k, self.rng, chain_to, others)
+            ctx = StepContext(g, counts, self.counts.targets(), here, k, self.rng, chains.nodes_to, others,
+                              chains.want)
             master_node = int(self.policy.master_step(ctx))
             if getattr(self.policy, "hands_on_master", False):
                 master = self._nearest_uav(pool, master_node, prefer=master, events=events)
                 here = self.last_nodes[master]
 
-        found, solver_used = self._solve(w, master_node, k)
-        if found is None:
+        nodes, solver_used = chains.solve(self.config.solver, master_node)
+        if nodes is None:
             # cannot happen for reachable nodes; hold everyone where they are rather than guess
             events.append(NoChain(master_node))
             return RoundPlan(self.round, master, here, (), {u: self.last_nodes[u] for u in chain_pool} | holders,
                              (), (), tuple(chain_pool), 0.0, 0.0, 0.0, solver_used, tuple(events))
-        nodes = found.nodes
         relays = list(nodes[1:-1])
         n_spares = k - (len(nodes) - 1)
         ctx = StepContext(g, counts, self.counts.targets(), master_node, k, self.rng, lambda n: None)
@@ -298,7 +293,7 @@ class RoundPlanner:
         assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)
         assignment.update(holders)
         hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
-        total = chain_mod.chain_cost(g.indptr, g.indices, w, nodes)
+        total = chains.path_cost(nodes)
         self.last_master_node = master_node
         return RoundPlan(
             round=self.round,
