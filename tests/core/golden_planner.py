@@ -129,6 +129,9 @@ def cases() -> list[Case]:
     return out
 
 
+PATROL_KEYS = ("idleness", "leaves_rejoins")
+
+
 def _digest(obj: Any) -> str:
     return hashlib.sha256(json.dumps(obj, sort_keys=True, separators=(",", ":")).encode()).hexdigest()[:16]
 
@@ -179,7 +182,9 @@ def run_case(case: Case, graph: MapGraph | None = None) -> dict[str, Any]:
         "chains": [r["chain"] for r in rounds],
         "digests": [_digest(r) for r in rounds],
         "first_rounds": rounds[:FULL_ROUNDS],
-        "final": _digest({"snapshot": p.snapshot()}),
+        # the snapshot as the golden run's planner had it: the patrol work (issue 13) added the
+        # idleness and the leave / rejoin counts to it, which the golden planner did not keep
+        "final": _digest({"snapshot": {k: v for k, v in p.snapshot().items() if k not in PATROL_KEYS}}),
     }
 
 
