@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmctl.core import policy as policy_mod
+from swarmctl.core import spares as spares_mod
 from swarmctl.core.graph import LinearCommModel, build_map_graph
 from swarmctl.core.policy import DefaultPolicy
 from swarmctl.core.policy_reach import ReachPolicy
@@ -48,7 +49,8 @@ def test_the_step_maximises_the_hop_weighted_gain_over_every_reachable_node(coun
     ctx = ctx_for(g, counts, master, k, seed=seed)
     # spares break their ties with the generator: draw the first option, so that the policy's
     # configurations and the brute force's are the same ones
-    with mock.patch.object(policy_mod, "_draw", lambda rng, options: int(options[0])):
+    first = lambda rng, options: int(options[0])  # noqa: E731
+    with mock.patch.object(policy_mod, "_draw", first), mock.patch.object(spares_mod, "draw", first):
         step = ReachPolicy().master_step(ctx)
         gains = {n: brute_gain(g, ctx, n) for n in range(g.n_nodes)
                  if n != g.base and g.hop_from_base[n] <= k}
@@ -59,7 +61,8 @@ def test_the_step_maximises_the_hop_weighted_gain_over_every_reachable_node(coun
 def test_its_choice_is_never_worse_than_defaults_by_the_same_measure():
     """Default's candidates (neighbours of pool UAVs) are a subset of reach's."""
     rng = np.random.default_rng(4)
-    with mock.patch.object(policy_mod, "_draw", lambda rng, options: int(options[0])):
+    first = lambda rng, options: int(options[0])  # noqa: E731
+    with mock.patch.object(policy_mod, "_draw", first), mock.patch.object(spares_mod, "draw", first):
         _never_worse(rng)
 
 
