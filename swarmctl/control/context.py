@@ -9,7 +9,9 @@ runtime table; everyone else posts `Request`s to `requests`.
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan, RoundPlanner
@@ -49,6 +51,7 @@ def height_above_home_m(tel: Telemetry) -> float | None:
         return tel.alt_amsl_m - tel.home_alt_amsl_m
     return None
 
+T = TypeVar("T")
 REQUEST_QUEUE_SIZE = 256
 POLL_WALL_S = 0.1  # how often the shell's loops look at telemetry again (wall seconds)
 
@@ -72,6 +75,7 @@ class FlightContext:
     plan: RoundPlan | None = None
     pending_home: list[str] = field(default_factory=list)
     fingerprint: dict[str, str] = field(default_factory=dict)  # of the world; checkpoints carry it
+    think_in_thread: bool = False  # see think()
 
     def __post_init__(self) -> None:
         self.running.set()
@@ -86,6 +90,17 @@ class FlightContext:
                            margin_m=m.flight.geofence_margin_m, max_altitude_m=m.flight.max_altitude_m,
                            fence=s.fence, fence_action=s.fence_action, link_loss_action=s.link_loss_action,
                            link_loss_timeout_s=s.link_loss_timeout_s)
+
+    async def think(self, fn: Callable[..., T], *args: Any) -> T:
+        """Run a pure computation of the round loop (planning). With real links it runs in a
+        worker thread, so the loop goes on serving the guards and MAVSDK meanwhile: at 100 UAVs
+        a plan and its transition took seconds, and a loop stopped for 3 s loses every link
+        (MAVSDK hears no HEARTBEAT). Under a fake hub it runs inline: simulated time must not
+        move while it computes. Only the round loop writes the planner, so nobody else changes
+        what the thread reads."""
+        if self.think_in_thread:
+            return await asyncio.to_thread(fn, *args)
+        return fn(*args)
 
     # --- time and observations -------------------------------------------------------------------
     def now_s(self) -> float:

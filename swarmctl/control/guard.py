@@ -5,6 +5,15 @@ SO_REUSEADDR: a port someone else holds fails loudly) and a private loopback por
 connects to with `udpout://`. Datagrams from the vehicle are screened by the UAV's `PortPin` and
 only its own frames go on to MAVSDK; MAVSDK's datagrams go back to the pinned vehicle only.
 Each datagram is cut into frames on its own, so a torn frame never swallows the next one.
+
+MAVSDK pings "to all" once per 5 s from every System it knows, on every connection: with N
+vehicles each one is pinged N times per 5 s and answers each (2,000 PINGs a second each way at
+100 UAVs, more than all their telemetry). Pings only measure latency (liveness is the
+HEARTBEAT's), so the guard passes one ping request per `PING_EVERY_WALL_S` to its vehicle.
+
+The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
+went: MAVSDK's latest value says where the UAV is, this says whether that is news
+(mavsdk_telemetry.py reads the two together).
 """
 
 from __future__ import annotations
@@ -18,10 +27,31 @@ from .clock import Clock
 from .decide.pinning import Alert, PortPin, split_frames
 from .signing import LinkSigner
 
-__all__ = ["LinkGuard"]
+__all__ = ["LinkGuard", "is_ping_request", "PING_EVERY_WALL_S"]
 
 _log = logging.getLogger(__name__)
 Address = tuple[str, int]
+PING_EVERY_WALL_S = 4.0  # a little less than one System's 5 s, so the vehicle is still pinged that often
+_PING = 4
+_GLOBAL_POSITION_INT = 33
+
+
+def _msgid(raw: bytes) -> int:
+    return raw[7] | raw[8] << 8 | raw[9] << 16 if raw[0] == 0xFD else raw[5]
+
+
+def is_ping_request(data: bytes) -> bool:
+    """One MAVLink 2 PING addressed to everyone (target 0/0), alone in its datagram (as MAVSDK
+    sends every message). A reply (a target set) is not a request."""
+    if len(data) < 12 or data[0] != 0xFD:
+        return False
+    length = data[1]
+    if len(data) != 12 + length + (13 if data[2] & 0x01 else 0):
+        return False
+    if data[7] | data[8] << 8 | data[9] << 16 != _PING:
+        return False
+    target = data[10 + 12:10 + min(length, 14)]  # after time_usec (8) and seq (4); trailing zeros trimmed
+    return not any(target)
 
 
 class _Outer(asyncio.DatagramProtocol):
@@ -51,6 +81,10 @@ class LinkGuard:
         self._inner: asyncio.DatagramTransport | None = None
         self._mavsdk: Address | None = None
         self.inner_port = 0
+        self._ping_wall_s = -1e18
+        self.pings_held = 0  # ping requests from MAVSDK not passed on (see the module's docstring)
+        self.positions = 0  # position fixes passed to MAVSDK, and when the last went (mission s)
+        self.position_t_s: float | None = None
 
     async def start(self) -> str:
         """Bind both ends; returns the URL MAVSDK should connect with. OSError when the UAV's
@@ -97,17 +131,33 @@ class LinkGuard:
                     self.pin.count(why, source, f.sysid, 1)
             frames = kept
         passed, alerts = self.pin.admit(source, frames, now)
-        self._alert(alerts)
+        if alerts:
+            self._alert(alerts)
         if passed and self._inner is not None and self._mavsdk is not None:
+            fixes = sum(1 for f in frames if f.sysid == self.pin.sysid and _msgid(f.raw) == _GLOBAL_POSITION_INT)
+            if fixes:
+                self.positions += fixes
+                self.position_t_s = self.clock.now_s()
             self._inner.sendto(passed, self._mavsdk)
+
+    def to_vehicle(self, data: bytes) -> None:
+        """Frames of an allowed ground station (gcs.py), sent as MAVSDK's are: signed if the swarm
+        signs, to the pinned vehicle only."""
+        if self.signer is not None:
+            signed = [self.signer.sign(f.raw) for f in split_frames(data)]
+            data = b"".join(s for s in signed if s is not None)
+        if data and self.pin.pinned is not None and self._outer is not None:
+            self._outer.sendto(data, self.pin.pinned)
 
     def from_mavsdk(self, data: bytes, source: Address) -> None:
         if self._mavsdk is None:
             self._mavsdk = source  # MAVSDK's own socket: the first to speak on our private port
         elif source != self._mavsdk:
             return
-        if self.signer is not None:
-            signed = [self.signer.sign(f.raw) for f in split_frames(data)]
-            data = b"".join(s for s in signed if s is not None)
-        if data and self.pin.pinned is not None and self._outer is not None:
-            self._outer.sendto(data, self.pin.pinned)
+        if is_ping_request(data):
+            now = self.clock.wall_s()
+            if now - self._ping_wall_s < PING_EVERY_WALL_S:
+                self.pings_held += 1
+                return
+            self._ping_wall_s = now
+        self.to_vehicle(data)

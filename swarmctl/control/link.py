@@ -52,6 +52,7 @@ class Telemetry:
     health_ok: bool = False
     connected_t_s: float | None = None  # when `connected` last changed
     refused_fixes: int = 0  # position fixes not believed (out of range, impossible jumps)
+    position_fixes: int = 0  # position fixes believed: their count over time is the stream's rate
 
 
 class UavLink(Protocol):

@@ -1,10 +1,12 @@
 """The production link: one `Mavsdk` instance, one `udpin` connection per mission UAV.
 
-MAVSDK is confined to this file. `MavsdkHub.connect()` checks the port census (census.py),
-adds the connections, waits for the expected systems (quorum and timeout), and returns one
-`MavsdkUavLink` per UAV found. Each link keeps a Telemetry snapshot fresh from MAVSDK's
-streams; `streams()` returns the coroutines that do so, for the swarm's task group to run:
-the hub starts no task of its own.
+MAVSDK is imported in this file only. `MavsdkHub.connect()` checks the port census
+(census.py), adds the connections, waits for the expected
+systems (quorum and timeout), and returns one `MavsdkUavLink` per UAV found. Each link reads its
+Telemetry snapshot from MAVSDK's latest values (mavsdk_telemetry.py, handed MAVSDK's objects
+from here); `streams()` returns the coroutine that keeps the vehicle's stream rates set, for
+the swarm's task group to run: the hub starts no task of its own. `plain_ground_station` is the
+benchmark's reference: MAVSDK used plainly, with its asyncio subscriptions.
 
 Why one instance: 20+ `Mavsdk` instances in one process crashed at exit after destroy(); one
 instance with 40 connections did not (mavsdk-px4-notes.md). MAVSDK's blocking calls run in the
@@ -17,9 +19,10 @@ import asyncio
 import concurrent.futures
 import logging
 import math
-from collections.abc import Awaitable, Callable, Coroutine
-from dataclasses import dataclass, field, replace
-from functools import partial
+import re
+from collections.abc import AsyncIterator, Awaitable, Callable, Coroutine
+from contextlib import asynccontextmanager
+from dataclasses import dataclass, field
 from typing import Any
 
 from mavsdk import logging as mavsdk_logging
@@ -29,28 +32,49 @@ from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceDa
 from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from mavsdk.exceptions import MavsdkError
+from mavsdk.plugins.telemetry import Telemetry as SyncTelemetry
+from mavsdk.plugins.telemetry import TelemetryError
 
 from ..mission import Mission, read_signing_key
 from .census import PortCensus, take_census, udp_listen_address
 from .clock import Clock
 from .decide.pinning import Alert
-from .decide.verdicts import implausible_fix
 from .guard import LinkGuard
 from .link import LinkError, SetupError, Telemetry, UavLink
+from .mavsdk_telemetry import PositionSource, Reader
 from .signing import LinkSigner
 
-__all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError"]
+__all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError", "dropped_callbacks", "plain_ground_station"]
 
 _log = logging.getLogger(__name__)
 _mavsdk_log = logging.getLogger("mavsdk")
 _LEVELS = {0: logging.DEBUG, 1: logging.INFO, 2: logging.WARNING, 3: logging.ERROR}
 
 
-def _route_mavsdk_log(level: Any, message: str, file: str | None, line: int) -> bool:
-    # MAVSDK prints to stdout by default; our status display owns the terminal, so its
-    # messages (vehicle STATUSTEXT included) go to Python logging instead
-    _mavsdk_log.log(_LEVELS.get(int(level), logging.INFO), "%s", message)
-    return True
+_DROPPED = re.compile(r"Dropping subscription callbacks \((\d+) so far\)")
+
+
+class _MavsdkLog:
+    """Where MAVSDK's log goes (one subscription per process: MAVSDK has one log).
+
+    MAVSDK prints to stdout by default; our status display owns the terminal, so its messages
+    (vehicle STATUSTEXT included) go to Python logging instead. MAVSDK keeps no counter of the
+    subscription callbacks it drops that Python can read: the count is taken from its message."""
+
+    dropped_callbacks = 0
+
+    @classmethod
+    def route(cls, level: Any, message: str, file: str | None, line: int) -> bool:
+        m = _DROPPED.match(message)
+        if m is not None:
+            cls.dropped_callbacks = max(cls.dropped_callbacks, int(m.group(1)))
+        _mavsdk_log.log(_LEVELS.get(int(level), logging.INFO), "%s", message)
+        return True
+
+
+def dropped_callbacks() -> int:
+    """Subscription callbacks MAVSDK dropped in this process so far (0: none)."""
+    return _MavsdkLog.dropped_callbacks
 COMMAND_TIMEOUT_S = 6.0  # wall: MAVSDK gives up after 2 s (4 sends); DO_SET_MODE + REPOSITION is two
 
 
@@ -59,75 +83,26 @@ def _finite(*values: float) -> bool:
 
 
 class MavsdkUavLink:
-    def __init__(self, uav: str, sysid: int, system: Any, clock: Clock):
+    def __init__(self, uav: str, sysid: int, system: Any, clock: Clock, *, positions: PositionSource | None = None,
+                 mirrored: bool = False):
         self.uav, self.sysid = uav, sysid
         self._system = system
         self._action = ActionAsync(system)
         self._param = ParamAsync(system)
         self._geofence = GeofenceAsync(system)
-        self._telemetry = TelemetryAsync(system)
-        self._clock = clock
-        self._state = Telemetry(connected=True, connected_t_s=clock.now_s())
+        # telemetry is read from the synchronous System's getters (mavsdk_telemetry.py says why);
+        # mavsdk.asyncio has no public accessor for the System it wraps
+        raw = system._system
+        self._reader = Reader(uav, raw, SyncTelemetry(raw), TelemetryError, clock, positions, mirrored=mirrored)
 
     # --- telemetry ---------------------------------------------------------------------------
     def telemetry(self) -> Telemetry:
-        return self._state
-
-    def _update(self, **fields: Any) -> None:
-        self._state = replace(self._state, **fields)
+        return self._reader.telemetry()
 
     def streams(self) -> list[Callable[[], Coroutine[Any, Any, None]]]:
-        """Factories of coroutines that follow MAVSDK's streams until cancelled; the caller runs
-        them in its task group and calls a factory again should its stream ever fail."""
-        tel = self._telemetry
-
-        def position(p: Any) -> None:
-            now = self._clock.now_s()
-            s = self._state
-            last = None if s.lat_deg is None or s.lon_deg is None or s.alt_amsl_m is None or s.position_t_s is None \
-                else (s.lat_deg, s.lon_deg, s.alt_amsl_m, s.position_t_s)
-            if implausible_fix(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m, now, last) is not None:
-                self._update(refused_fixes=s.refused_fixes + 1)  # never reaches a decision
-                return
-            self._update(lat_deg=p.latitude_deg, lon_deg=p.longitude_deg, alt_amsl_m=p.absolute_altitude_m,
-                         rel_alt_m=p.relative_altitude_m, position_t_s=now)
-
-        def home(h: Any) -> None:
-            if _finite(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m) and \
-                    implausible_fix(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m, 0.0, None) is None:
-                self._update(home_lat_deg=h.latitude_deg, home_lon_deg=h.longitude_deg,
-                             home_alt_amsl_m=h.absolute_altitude_m)
-
-        def battery(b: Any) -> None:
-            if _finite(b.remaining_percent):
-                self._update(battery_percent=float(b.remaining_percent))
-
-        def connected(c: bool) -> None:
-            if c != self._state.connected:
-                self._update(connected=c, connected_t_s=self._clock.now_s())
-
-        pairs: list[tuple[Callable[[], Any], Callable[[Any], None]]] = [
-            (self._connection_state, connected),
-            (tel.subscribe_position, position),
-            (tel.subscribe_home, home),
-            (tel.subscribe_armed, lambda v: self._update(armed=bool(v))),
-            (tel.subscribe_in_air, lambda v: self._update(in_air=bool(v))),
-            (tel.subscribe_landed_state, lambda v: self._update(landed_state=v.name.lower())),
-            (tel.subscribe_flight_mode, lambda v: self._update(flight_mode=v.name.lower())),
-            (tel.subscribe_battery, battery),
-            (tel.subscribe_health_all_ok, lambda v: self._update(health_ok=bool(v))),
-        ]
-        return [partial(self._follow, sub, apply) for sub, apply in pairs]
-
-    async def _connection_state(self) -> Any:
-        # is_connected_state() yields only on change: read the current value first
-        yield await self._system.is_connected()
-        async for c in self._system.is_connected_state():
-            yield c
-
-    async def _follow(self, subscribe: Callable[[], Any], apply: Callable[[Any], None]) -> None:
-        async for item in subscribe():
-            apply(item)
+        """One coroutine factory: it keeps the vehicle's stream rates set until cancelled; the
+        caller runs it in its task group and calls it again should it ever fail."""
+        return [self._reader.follow]
 
     # --- commands ----------------------------------------------------------------------------
     async def _command(self, name: str, call: Callable[[], Awaitable[Any]]) -> None:
@@ -207,7 +182,7 @@ class MavsdkHub:
     mission: Mission
     clock: Clock
     _mavsdk: Mavsdk | None = None
-    _guards: list[LinkGuard] = field(default_factory=list)
+    _guards: dict[str, LinkGuard] = field(default_factory=dict)  # by UAV id
     _alert: Callable[[str, str, dict[str, Any]], None] | None = None
 
     def set_alert_handler(self, handler: Callable[[str, str, dict[str, Any]], None]) -> None:
@@ -219,12 +194,8 @@ class MavsdkHub:
                                                      "sysid": alert.sysid, "dropped": alert.dropped})
 
     async def __aenter__(self) -> MavsdkHub:
-        loop = asyncio.get_running_loop()
-        loop.set_default_executor(
-            concurrent.futures.ThreadPoolExecutor(max_workers=max(16, 4 * len(self.mission.uavs)),
-                                                  thread_name_prefix="mavsdk")
-        )
-        mavsdk_logging.log_subscribe(_route_mavsdk_log)
+        _size_executor(len(self.mission.uavs))
+        mavsdk_logging.log_subscribe(_MavsdkLog.route)
         self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
         return self
 
@@ -232,7 +203,7 @@ class MavsdkHub:
         if self._mavsdk is not None:
             self._mavsdk.destroy()
             self._mavsdk = None
-        for g in self._guards:
+        for g in self._guards.values():
             g.close()
         self._guards.clear()
 
@@ -262,7 +233,7 @@ class MavsdkHub:
                 except OSError as exc:
                     raise SetupError([f"{u.id} ({u.url}): cannot listen on port {listen[1]}: {exc.strerror} "
                                       "(another program holds it; stop it or change the port)"]) from None
-                self._guards.append(guard)
+                self._guards[u.id] = guard
             try:
                 await asyncio.wait_for(self._mavsdk.add_any_connection(url), 10.0)
             except Exception as exc:  # noqa: BLE001 - MavsdkConnectionError and friends
@@ -277,8 +248,7 @@ class MavsdkHub:
                                 f"(expected sysids {sorted(expected)})")
         if problems:
             raise SetupError(problems)
-        links: dict[str, UavLink] = {expected[s]: MavsdkUavLink(expected[s], s, sys, self.clock)
-                                     for s, sys in systems.items()}
+        links: dict[str, UavLink] = {expected[s]: self._link(expected[s], s, sys) for s, sys in systems.items()}
         missing = [u.id for u in m.uavs if u.id not in links]
         if len(links) < quorum:
             raise SetupError(
@@ -312,13 +282,16 @@ class MavsdkHub:
                 seen.setdefault(s, where)
         return problems
 
+    def _link(self, uav: str, sysid: int, system: Any) -> MavsdkUavLink:
+        return MavsdkUavLink(uav, sysid, system, self.clock, positions=self._guards.get(uav))
+
     async def find(self, uav_id: str) -> UavLink | None:
         """A UAV that was missing at start and has appeared since (its sysid now connected)."""
         assert self._mavsdk is not None
         sysid = self.mission.uav(uav_id).sysid
         for system in await self._mavsdk.get_systems():
             if await system.get_system_id() == sysid and await system.is_connected() and await system.has_autopilot():
-                return MavsdkUavLink(uav_id, sysid, system, self.clock)
+                return self._link(uav_id, sysid, system)
         return None
 
     async def _wait_systems(self, sysids: set[int], timeout_s: float) -> dict[int, Any]:
@@ -335,3 +308,54 @@ class MavsdkHub:
             if sysids <= set(found) or loop.time() > deadline:
                 return found
             await asyncio.sleep(0.1)
+
+
+def _size_executor(vehicles: int) -> None:
+    # MAVSDK's blocking calls run in the loop's default executor: 6 workers would queue 20 arms
+    asyncio.get_running_loop().set_default_executor(
+        concurrent.futures.ThreadPoolExecutor(max_workers=max(16, 4 * vehicles), thread_name_prefix="mavsdk"))
+
+
+@asynccontextmanager
+async def plain_ground_station(urls: list[str], timeout_s: float = 30.0) -> AsyncIterator[dict[int, int]]:
+    """MAVSDK used plainly, the reference `swarmctl bench controller` measures the shell against:
+    one Mavsdk, one connection per URL, MAVSDK's asyncio subscriptions to the values the shell
+    reads (position, home, armed, in air, landed state, mode, battery, health, connection).
+    Yields the position fixes received so far, by sysid (kept up to date)."""
+    _size_executor(len(urls))
+    mavsdk_logging.log_subscribe(_MavsdkLog.route)
+    drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    fixes: dict[int, int] = {}
+
+    async def follow(sysid: int, stream: Any, count: bool) -> None:
+        async for _ in stream:
+            if count:
+                fixes[sysid] = fixes.get(sysid, 0) + 1
+
+    try:
+        for url in urls:
+            await drone.add_any_connection(url)
+        systems: dict[int, Any] = {}
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout_s
+        while len(systems) < len(urls) and loop.time() < deadline:
+            for system in await drone.get_systems():
+                if await system.is_connected() and await system.has_autopilot():
+                    systems[await system.get_system_id()] = system
+            await asyncio.sleep(0.2)
+        async with asyncio.TaskGroup() as tg:
+            tasks = []
+            for sysid, system in systems.items():
+                tel = TelemetryAsync(system)
+                streams = [tel.subscribe_position(), tel.subscribe_home(), tel.subscribe_armed(),
+                           tel.subscribe_in_air(), tel.subscribe_landed_state(), tel.subscribe_flight_mode(),
+                           tel.subscribe_battery(), tel.subscribe_health_all_ok(), system.is_connected_state()]
+                tasks += [tg.create_task(follow(sysid, st, i == 0)) for i, st in enumerate(streams)]
+            fixes.update({sysid: 0 for sysid in systems})
+            try:
+                yield fixes
+            finally:
+                for t in tasks:
+                    t.cancel()
+    finally:
+        drone.destroy()

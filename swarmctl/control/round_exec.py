@@ -16,6 +16,7 @@ once (the behaviour before issue #9; the bench compares the two). Each goto foll
 from __future__ import annotations
 
 import asyncio
+from functools import partial
 from typing import Literal
 
 from ..core import transition as tr
@@ -63,7 +64,7 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
             return why
         if goal_out_of_reach(fc, reach):
             return "unreachable"
-        plan = fc.planner.plan(uav_nodes(fc))
+        plan = await fc.think(fc.planner.plan, uav_nodes(fc))
         if TRANSITION == "chain":
             plan = tr.chain_ordered(plan, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
         fc.plan = plan
@@ -173,8 +174,8 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
     start = {u: p for u, p in here.items() if p is not None}
     goals = {u: p for u, p in targets_of(fc, movers).items() if u in start}
     f = fc.mission.flight
-    plan = tr.plan_transition(start, goals, fc.plan.master, base_point(fc), fc.world.graph.range_m, f.speed_m_s,
-                              accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m)
+    plan = await fc.think(partial(tr.plan_transition, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m),
+                          start, goals, fc.plan.master, base_point(fc), fc.world.graph.range_m, f.speed_m_s)
     fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links,
                  stages=[list(s.movers) for s in plan.stages])
     unplanned = {u: n for u, n in movers.items() if u not in goals}  # no position: fly with the first stage

@@ -104,6 +104,7 @@ class Swarm:
         max_rounds: int | None = None,
         max_time_s: float | None = None,
         policy: str | None = None,
+        plan_in_thread: bool | None = None,
     ):
         world = mission if isinstance(mission, World) else build_world(mission)
         m = world.mission
@@ -123,6 +124,8 @@ class Swarm:
             Geofence.for_mission(m), Recorder(log_path, checkpoint_path, self._records_lost),
             EventBus(lambda: self.now_s()),
         )
+        # real links: planning beside the loop (FlightContext.think); a fake hub: inline
+        self._fc.think_in_thread = hub_factory is None if plan_in_thread is None else plan_in_thread
         self._tg: asyncio.TaskGroup | None = None
         self._background: list[asyncio.Task[None]] = []
         self._hub: Hub | None = None

@@ -1,0 +1,107 @@
+"""The guard's ping throttle and count of position fixes, the stream rates asked for, and where
+planning runs: the pieces that keep the controller light at 100 UAVs."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+
+from pymavlink.dialects.v20 import common as mavlink2
+
+from swarmctl.control.clock import ManualClock
+from swarmctl.control.context import FlightContext
+from swarmctl.control.guard import LinkGuard, is_ping_request
+from swarmctl.control.mavsdk_telemetry import UNUSED_STREAMS, USED_RATES_HZ, rate_plan
+
+MAVSDK = mavlink2.MAVLink(None, srcSystem=245, srcComponent=190)
+
+
+def _pack(mav: mavlink2.MAVLink, msg: object) -> bytes:
+    return bytes(msg.pack(mav))  # type: ignore[attr-defined]
+
+
+def _heartbeat(sysid: int, compid: int, mav_type: int) -> bytes:
+    mav = mavlink2.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+    return _pack(mav, mav.heartbeat_encode(mav_type, 8 if mav_type == 6 else 12, 0, 0, 4))
+
+
+def test_a_ping_request_is_told_from_a_reply_and_from_other_messages():
+    request = _pack(MAVSDK, MAVSDK.ping_encode(123, 7, 0, 0))
+    reply = _pack(MAVSDK, MAVSDK.ping_encode(123, 7, 3, 1))
+    hb = _pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4))
+    assert is_ping_request(request)
+    assert not is_ping_request(reply) and not is_ping_request(hb) and not is_ping_request(request + hb)
+    assert not is_ping_request(request[:-1])
+
+
+def test_rates_ask_for_what_is_read_and_switch_off_the_rest_unless_mirrored():
+    plan = dict(rate_plan(mirrored=False))
+    assert plan["position"] == 10.0 and plan["home"] == 0.5
+    assert all(plan[name] == -1.0 for name in UNUSED_STREAMS)
+    assert rate_plan(mirrored=True) == USED_RATES_HZ  # a ground station wants attitude, GPS...
+
+
+class _Sink(asyncio.DatagramProtocol):
+    def __init__(self) -> None:
+        self.got: list[bytes] = []
+
+    def datagram_received(self, data: bytes, addr: tuple[str | bytes | int, ...]) -> None:
+        self.got.append(data)
+
+
+async def _until(check, timeout_s: float = 5.0) -> None:  # type: ignore[no-untyped-def]
+    async def poll() -> None:
+        while not check():
+            await asyncio.sleep(0.01)
+
+    await asyncio.wait_for(poll(), timeout_s)
+
+
+async def test_guard_passes_one_ping_request_per_interval_and_counts_positions(udp_ports):
+    (port,) = udp_ports(1)
+    clock = ManualClock()
+    guard = LinkGuard("uav1", 1, ("127.0.0.1", port), clock)
+    inner = await guard.start()
+    loop = asyncio.get_running_loop()
+    vt, vehicle = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))
+    mt, mavsdk = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))
+    px4 = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    other = mavlink2.MAVLink(None, srcSystem=2, srcComponent=1)
+    try:
+        to_inner = ("127.0.0.1", int(inner.rsplit(":", 1)[1]))
+        mt.sendto(_pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4)), to_inner)  # MAVSDK's socket, learnt
+        await asyncio.sleep(0.1)
+        vt.sendto(_heartbeat(1, 1, 2), ("127.0.0.1", port))  # pins the vehicle
+        await _until(lambda: len(mavsdk.got) == 1)
+        mt.sendto(_pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4)), to_inner)
+        await _until(lambda: len(vehicle.got) == 1)
+        gpi = _pack(px4, px4.global_position_int_encode(0, 444056000, 89463000, 50000, 0, 0, 0, 0, 0))
+        foreign = _pack(other, other.global_position_int_encode(0, 444056000, 89463000, 50000, 0, 0, 0, 0, 0))
+        for _ in range(3):
+            vt.sendto(gpi, ("127.0.0.1", port))
+            vt.sendto(foreign, ("127.0.0.1", port))  # another sysid: dropped, never counted
+        await _until(lambda: len(mavsdk.got) == 4)
+        assert guard.positions == 3 and guard.position_t_s == clock.now_s()
+        request = _pack(MAVSDK, MAVSDK.ping_encode(1, 1, 0, 0))
+        for _ in range(5):  # MAVSDK pings from every System it knows, on every connection
+            mt.sendto(request, to_inner)
+        mt.sendto(_pack(MAVSDK, MAVSDK.ping_encode(9, 9, 1, 1)), to_inner)  # a reply to the vehicle's ping
+        mt.sendto(_pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4)), to_inner)
+        await _until(lambda: len(vehicle.got) == 4)
+        await asyncio.sleep(0.2)
+        assert len(vehicle.got) == 4 and guard.pings_held == 4  # heartbeat, one request, the reply, heartbeat
+        clock.advance(5.0)
+        mt.sendto(request, to_inner)
+        await _until(lambda: len(vehicle.got) == 5)  # the next interval's request goes through
+    finally:
+        vt.close()
+        mt.close()
+        guard.close()
+
+
+async def test_planning_runs_beside_the_loop_with_real_links_and_inline_under_a_fake_hub():
+    fc = FlightContext.__new__(FlightContext)  # think() reads only its flag
+    for threaded in (True, False):
+        fc.think_in_thread = threaded
+        ident = await fc.think(threading.get_ident)
+        assert (ident != threading.get_ident()) is threaded
