@@ -282,8 +282,10 @@ class MavsdkHub:
                 seen.setdefault(s, where)
         return problems
 
+    link_type = MavsdkUavLink  # what _link makes (a benchmark times its commands in a subclass)
+
     def _link(self, uav: str, sysid: int, system: Any) -> MavsdkUavLink:
-        return MavsdkUavLink(uav, sysid, system, self.clock, positions=self._guards.get(uav))
+        return self.link_type(uav, sysid, system, self.clock, positions=self._guards.get(uav))
 
     async def find(self, uav_id: str) -> UavLink | None:
         """A UAV that was missing at start and has appeared since (its sysid now connected)."""

@@ -1,0 +1,183 @@
+"""`swarmctl bench controller`: the flight controller's shell at 5 to 100 stub UAVs.
+
+Per case (`--uavs`), three processes, one after the other against one stub process
+(controller_case.py says what each measures and how):
+
+1. the stub: the mission's vehicles at the base, its fault channel open;
+2. the reference: plain MAVSDK following the same streams (idle window only);
+3. the controller: `Swarm` with its guards and MAVSDK, idle window, `--rounds` rounds, a cut link.
+
+The map is the issue's: 200 x 200 m at 5 m (1,600 nodes), base in a corner, range 12 m; layers
+0.5 m apart from 5 m (100 UAVs reach 54.5 m). Ports are a free run below the kernel's ephemeral
+range (32768 up), where the stub's own sockets and other programs' could take one meanwhile.
+Measures and prints; asserts nothing about time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+__all__ = ["add_arguments", "main", "bench_mission", "free_port_run", "run_case", "KEYS"]
+
+UAVS = (5, 20, 50, 100)
+KEYS = ("uavs", "dispatch_ms_median", "link_loss_detect_s", "cpu_pct", "rss_mb", "telemetry_hz_min",
+        "dropped_callbacks")
+PORT_LOW, PORT_HIGH = 20000, 32000
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--uavs", default=",".join(map(str, UAVS)),
+                   help="swarm sizes to run, comma-separated (default: %(default)s)")
+    p.add_argument("--rounds", type=int, default=3, help="rounds per case (default: %(default)s)")
+    p.add_argument("--speed-factor", type=float, default=1.0,
+                   help="stub and mission clock speed (telemetry rates are wall-clock; default: %(default)s)")
+    p.add_argument("--no-reference", action="store_true", help="skip the plain-MAVSDK reference")
+
+
+def bench_mission(n: int, base_port: int, speed_factor: float) -> str:
+    uavs = "\n".join(f"  - {{id: uav{i + 1}, sysid: {i + 1}, url: \"udpin://127.0.0.1:{base_port + i}\"}}"
+                     for i in range(n))
+    return f"""# swarmctl bench controller: {n} UAVs
+name: bench-controller-{n}
+origin: {{lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}}
+area: {{width_m: 200, height_m: 200}}
+grid: {{spacing_m: 5}}
+base: {{x_m: 2.5, y_m: 2.5}}
+comm: {{range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}}
+coverage: {{beta: 1.0, min_visits: 1}}
+planner: {{solver: dual-ascent, seed: 0}}
+flight: {{altitude_m: 5, layer_spacing_m: 0.5, min_separation_m: 0.5, speed_m_s: 5, arrive_tolerance_m: 1.0,
+         round_timeout_s: 30, max_altitude_m: 120, connect_timeout_s: 30}}
+sitl: {{speed_factor: {speed_factor}}}
+uavs:
+{uavs}
+"""
+
+
+def free_port_run(count: int, rng: random.Random, tries: int = 200) -> int:
+    """A base port whose `count` ports (and one more, for the fault channel) are free now."""
+    for _ in range(tries):
+        base = rng.randrange(PORT_LOW, PORT_HIGH - count - 1)
+        socks: list[socket.socket] = []
+        try:
+            for port in range(base, base + count + 1):
+                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+                socks.append(s)
+                s.bind(("127.0.0.1", port))
+            return base
+        except OSError:
+            continue
+        finally:
+            for s in socks:
+                s.close()
+    raise RuntimeError(f"no run of {count + 1} free UDP ports in {PORT_LOW}..{PORT_HIGH}")
+
+
+def _env() -> dict[str, str]:
+    # the children import the same swarmctl and sitl_stub as this process
+    root = str(Path(__file__).resolve().parents[2])
+    return {**os.environ, "PYTHONPATH": os.pathsep.join([root, os.environ.get("PYTHONPATH", "")])}
+
+
+def _part(part: str, mission: Path, *extra: str, timeout_s: float) -> dict[str, Any]:
+    cmd = [sys.executable, "-m", "swarmctl.bench.controller_case", part, str(mission), *extra]
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout_s, env=_env())
+    lines = [ln for ln in done.stdout.splitlines() if ln.startswith("{")]
+    if done.returncode != 0 or not lines:
+        tail = " | ".join(done.stderr.strip().splitlines()[-3:])
+        raise RuntimeError(f"{part} exited {done.returncode}: {tail}")
+    out: dict[str, Any] = json.loads(lines[-1])
+    return out
+
+
+def run_case(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
+             rng: random.Random, attempts: int = 3) -> dict[str, Any]:
+    """One case; again on fresh ports when another program took one of them meanwhile (on a
+    shared machine, test runs bind ports in this range too)."""
+    case: dict[str, Any] = {}
+    for _ in range(attempts):
+        case = _attempt(n, rounds=rounds, speed_factor=speed_factor, reference=reference, workdir=workdir, rng=rng)
+        if "cannot listen on port" not in case.get("error", ""):
+            break
+    return case
+
+
+def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
+             rng: random.Random) -> dict[str, Any]:
+    base = free_port_run(n, rng)
+    control = base + n
+    mission = workdir / f"bench-{n}.yaml"
+    mission.write_text(bench_mission(n, base, speed_factor))
+    stub = subprocess.Popen([sys.executable, "-m", "swarmctl.bench.controller_case", "stub", str(mission),
+                             "--control-port", str(control), "--speed-factor", str(speed_factor)],
+                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env())
+    case: dict[str, Any] = {"uavs": n}
+    try:
+        assert stub.stdout is not None
+        if stub.stdout.readline().strip() != "ready":
+            raise RuntimeError(f"the stub did not start (exit code {stub.poll()})")
+        budget_s = 300.0 + 6.0 * n + 120.0 * rounds / speed_factor
+        if reference:
+            case.update(_part("reference", mission, "--stub-pid", str(stub.pid), timeout_s=120.0 + n))
+            time.sleep(2.0)  # the reference's ports are closed before the controller takes them
+        case.update(_part("fly", mission, "--control-port", str(control), "--stub-pid", str(stub.pid),
+                          "--rounds", str(rounds), "--speed-factor", str(speed_factor), timeout_s=budget_s))
+        if reference and case.get("reference_cpu_pct_idle"):
+            case["cpu_idle_ratio"] = round(case["cpu_pct_idle"] / case["reference_cpu_pct_idle"], 2)
+    except (RuntimeError, subprocess.TimeoutExpired) as exc:
+        case["error"] = str(exc)
+    finally:
+        stub.send_signal(signal.SIGINT)
+        try:
+            stub.wait(20)
+        except subprocess.TimeoutExpired:
+            stub.kill()
+            stub.wait()
+    return {**{k: case.get(k) for k in KEYS}, **case}
+
+
+def _table(cases: list[dict[str, Any]]) -> str:
+    cols = [("uavs", "UAVs"), ("dispatch_ms_median", "dispatch ms"), ("link_loss_detect_s", "loss s"),
+            ("cpu_pct", "CPU %"), ("cpu_pct_idle", "idle CPU %"), ("reference_cpu_pct_idle", "MAVSDK ref %"),
+            ("rss_mb", "RSS MB"), ("telemetry_hz_min", "min Hz"), ("dropped_callbacks", "dropped"),
+            ("false_verdicts", "false"), ("stub_cpu_pct", "stub CPU %")]
+    rows = [" | ".join(h for _, h in cols)]
+    for c in cases:
+        rows.append(" | ".join("-" if c.get(k) is None else str(c[k]) for k, _ in cols)
+                    + (f"  ({c['error']})" if "error" in c else ""))
+    return "\n".join(rows)
+
+
+def main(args: argparse.Namespace) -> int:
+    try:
+        sizes = [int(v) for v in str(args.uavs).split(",") if v.strip()]
+    except ValueError:
+        print(f"swarmctl bench controller: --uavs {args.uavs}: expected numbers like 5,20", file=sys.stderr)
+        return 2
+    if not sizes or any(not 1 <= n <= 250 for n in sizes) or args.rounds < 1 or not args.speed_factor > 0:
+        print("swarmctl bench controller: --uavs 1..250 each, --rounds >= 1, --speed-factor > 0", file=sys.stderr)
+        return 2
+    rng = random.Random()
+    cases = []
+    with tempfile.TemporaryDirectory(prefix="swarmctl-bench-") as tmp:
+        for n in sizes:
+            if not args.json:
+                print(f"swarmctl bench controller: {n} UAVs ...", file=sys.stderr, flush=True)
+            cases.append(run_case(n, rounds=args.rounds, speed_factor=args.speed_factor,
+                                  reference=not args.no_reference, workdir=Path(tmp), rng=rng))
+    if args.json:
+        print(json.dumps({"cases": cases}, indent=1))
+    else:
+        print(_table(cases))
+    return 1 if any("error" in c for c in cases) else 0

@@ -1,0 +1,300 @@
+"""One case of `swarmctl bench controller`, each part in its own process (controller.py runs them).
+
+    python -m swarmctl.bench.controller_case stub MISSION --control-port P [--speed-factor F]
+    python -m swarmctl.bench.controller_case fly MISSION --control-port P --stub-pid PID [--rounds R]
+    python -m swarmctl.bench.controller_case reference MISSION --stub-pid PID
+
+`stub` runs the bundled stub for the mission (as `swarmctl sitl` does) with its fault channel on
+`P`, and prints `ready` once its sockets are open. `fly` flies the real controller (Swarm, its
+guards and MAVSDK) against it and prints one JSON line of measurements:
+
+- idle: connected, on the ground, supervisors running, no round: the shell's cost of 10 Hz
+  telemetry alone (`IDLE_WALL_S`);
+- rounds: `--rounds` rounds with every goto of a round sent at once (`round_exec.TRANSITION =
+  "legacy"`: the chain rule flies moves in stages, so its gotos are not one burst); dispatch is
+  plan ready (RoundPlanned) -> every goto of that round acknowledged (a goto is DO_REPOSITION,
+  after a DO_SET_MODE to hold when the vehicle is not holding), its spread the first goto sent
+  -> the last;
+- link loss: once the last round is done, one UAV's link is cut at the stub (both directions,
+  `LINK_CUT_WALL_S`) while the swarm flies home; the time until the controller's verdict for
+  it is not "ok" (MAVSDK's 3 s without HEARTBEAT plus the shell's 2 s grace, by design).
+  A UAV taken out before that cut is a false verdict.
+
+CPU is utime + stime from /proc over a window divided by its wall time (100 = one core), for
+the controller process (its loop thread and its other threads: MAVSDK's, the blocking calls',
+the planner's) and for the stub process. `reference` is plain MAVSDK (one `Mavsdk`, one
+`udpin` connection per vehicle, `TelemetryAsync.subscribe_*` for the same values the shell
+reads) over the same idle window: the reference the shell is measured against in the same run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import os
+import socket
+import statistics
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+IDLE_SETTLE_WALL_S = 4.0  # rates set, guards pinned, before the idle window opens
+IDLE_WALL_S = 10.0
+POLL_WALL_S = 0.05
+LINK_CUT_WALL_S = 15.0
+BURST_WALL_S = 2.0  # gotos started this soon after their plan belong to its burst
+
+
+def cpu_s(stat: Path) -> float:
+    fields = stat.read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def status_kb(pid: int, key: str) -> int:
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith(key + ":"):
+            return int(line.split()[1])
+    return 0
+
+
+@dataclass
+class CpuWindow:
+    """CPU of this process (its main thread apart) and of the stub over one wall window."""
+
+    stub_pid: int
+    t0: float = 0.0
+    own0: float = 0.0
+    main0: float = 0.0
+    stub0: float = 0.0
+
+    def start(self) -> CpuWindow:
+        self.t0 = time.monotonic()
+        self.own0, self.main0 = cpu_s(Path("/proc/self/stat")), cpu_s(Path(f"/proc/self/task/{os.getpid()}/stat"))
+        self.stub0 = cpu_s(Path(f"/proc/{self.stub_pid}/stat"))
+        return self
+
+    def stop(self) -> dict[str, float]:
+        wall = time.monotonic() - self.t0
+        own = cpu_s(Path("/proc/self/stat")) - self.own0
+        main = cpu_s(Path(f"/proc/self/task/{os.getpid()}/stat")) - self.main0
+        stub = cpu_s(Path(f"/proc/{self.stub_pid}/stat")) - self.stub0
+
+        def pct(v: float) -> float:
+            return round(100 * v / wall, 1) if wall > 0 else 0.0
+
+        return {"cpu_pct": pct(own), "cpu_pct_loop": pct(main), "cpu_pct_threads": pct(own - main),
+                "stub_cpu_pct": pct(stub), "wall_s": round(wall, 1)}
+
+
+def min_rate_hz(before: dict[str, int], after: dict[str, int], wall_s: float) -> float | None:
+    rates = [(after[u] - before[u]) / wall_s for u in before if u in after]
+    return round(min(rates), 2) if rates and wall_s > 0 else None
+
+
+# --- the stub ---------------------------------------------------------------------------------
+async def run_stub(mission_path: str, control_port: int, speed_factor: float | None) -> int:
+    import signal
+
+    from sitl_stub.control import ControlChannel
+
+    from ..control.sitl import fleet_for_mission
+    from ..world import load_world
+
+    mission = load_world(mission_path).mission
+    stop = asyncio.Event()
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        loop.add_signal_handler(sig, stop.set)
+    async with fleet_for_mission(mission, speed_factor=speed_factor) as fleet:
+        channel = await ControlChannel.open(fleet, control_port)
+        print("ready", flush=True)
+        try:
+            await stop.wait()
+        finally:
+            channel.close()
+    return 0
+
+
+async def stub_request(port: int, request: dict[str, Any], timeout_s: float = 5.0) -> dict[str, Any]:
+    loop = asyncio.get_running_loop()
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.setblocking(False)
+        s.connect(("127.0.0.1", port))
+        await loop.sock_sendall(s, json.dumps(request).encode())
+        reply = await asyncio.wait_for(loop.sock_recv(s, 65536), timeout_s)
+    out: dict[str, Any] = json.loads(reply)
+    return out
+
+
+# --- the controller -----------------------------------------------------------------------------
+@dataclass
+class Timings:
+    gotos: list[tuple[float, float, bool]] = field(default_factory=list)  # (start, end) wall s, accepted
+
+
+def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
+    from ..control.mavsdk_link import MavsdkHub, MavsdkUavLink
+
+    class TimedLink(MavsdkUavLink):
+        async def goto(self, lat_deg: float, lon_deg: float, alt_amsl_m: float, yaw_deg: float) -> None:
+            t0 = time.monotonic()
+            ok = False
+            try:
+                await super().goto(lat_deg, lon_deg, alt_amsl_m, yaw_deg)
+                ok = True
+            finally:
+                timings.gotos.append((t0, time.monotonic(), ok))
+
+    @dataclass
+    class TimingHub(MavsdkHub):
+        link_type = TimedLink
+
+        def _link(self, uav: str, sysid: int, system: Any) -> MavsdkUavLink:
+            link = super()._link(uav, sysid, system)
+            links[uav] = link
+            return link
+
+    return TimingHub
+
+
+def dispatch_ms(plans_wall: list[float], gotos: list[tuple[float, float, bool]]) -> list[tuple[float, float]]:
+    """Per round (ms): plan ready -> the last goto of its burst acknowledged, and the spread of
+    the burst's sends (first goto sent -> last goto sent)."""
+    out = []
+    for t in plans_wall:
+        burst = [g for g in gotos if t <= g[0] <= t + BURST_WALL_S]
+        if burst:
+            starts = [start for start, _, _ in burst]
+            out.append((round(1000 * (max(end for _, end, _ in burst) - t), 1),
+                        round(1000 * (max(starts) - min(starts)), 1)))
+    return out
+
+
+async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, speed_factor: float) -> dict[str, Any]:
+    from ..control import events as ev
+    from ..control import mavsdk_link, round_exec
+    from ..control.clock import ScaledClock
+    from ..control.swarm import Swarm
+    from ..world import load_world
+
+    round_exec.TRANSITION = "legacy"  # every goto of a round at once (see the module's docstring)
+    world = load_world(mission_path)
+    n = len(world.mission.uavs)
+    victim = world.mission.uavs[-1]
+    timings, links = Timings(), dict[str, Any]()
+    clock = ScaledClock(speed_factor)
+    swarm = Swarm(world, clock=clock, hub_factory=timing_hub_factory(timings, links), max_rounds=rounds,
+                  plan_in_thread=True)
+    result: dict[str, Any] = {"uavs": n}
+    t_connect = time.monotonic()
+    async with swarm:
+        result["connect_s"] = round(time.monotonic() - t_connect, 1)
+        await asyncio.sleep(IDLE_SETTLE_WALL_S)
+        fixes0 = {u: link.telemetry().position_fixes for u, link in links.items()}
+        win = CpuWindow(stub_pid).start()
+        await asyncio.sleep(IDLE_WALL_S)
+        idle = win.stop()
+        fixes1 = {u: link.telemetry().position_fixes for u, link in links.items()}
+        result.update({f"{k}_idle": v for k, v in idle.items() if k != "wall_s"})
+        result["telemetry_hz_min_idle"] = min_rate_hz(fixes0, fixes1, idle["wall_s"])
+        plans_wall: list[float] = []
+        taken_out: list[tuple[str, str]] = []
+        cut: dict[str, float] = {}
+        window: dict[str, Any] = {}
+
+        async def watch() -> None:
+            async for e in swarm.events():
+                if isinstance(e, ev.RoundPlanned):
+                    plans_wall.append(e.t_s / clock.speed_factor + (time.monotonic() - clock.wall_s()))
+                    if e.round == 0:
+                        window["cpu"] = CpuWindow(stub_pid).start()
+                        window["fixes"] = {u: link.telemetry().position_fixes for u, link in links.items()}
+                        window["t"] = time.monotonic()
+                elif isinstance(e, ev.RoundCompleted) and e.round == rounds - 1 and "t" in window:
+                    window["result"] = window["cpu"].stop()
+                    fixes = {u: link.telemetry().position_fixes for u, link in links.items()}
+                    window["hz"] = min_rate_hz(window["fixes"], fixes, time.monotonic() - window["t"])
+                    await stub_request(control_port, {"kind": "link_loss", "sysid": victim.sysid,
+                                                      "duration_s": LINK_CUT_WALL_S * speed_factor})
+                    cut["t"] = time.monotonic()
+                elif isinstance(e, ev.UavStateChanged) and e.new == "missing" and "t" not in cut:
+                    taken_out.append((e.uav, e.reason))
+
+        async def detect() -> None:
+            while "t" not in cut:
+                await asyncio.sleep(POLL_WALL_S)
+            while True:
+                status = {s.uav: s.link for s in swarm.status()}
+                if status.get(victim.id, "ok") != "ok":
+                    cut["detected_s"] = time.monotonic() - cut["t"]
+                    return
+                await asyncio.sleep(POLL_WALL_S)
+
+        async with asyncio.TaskGroup() as tg:
+            watcher = tg.create_task(watch())
+            detector = tg.create_task(detect())
+            summary = await swarm.run()
+            await asyncio.sleep(0.5)  # the last events reach the watcher
+            watcher.cancel()
+            detector.cancel()
+    disp = dispatch_ms(plans_wall, timings.gotos)
+    result.update(window.get("result", {}))
+    result.update({
+        "rounds": summary.rounds,
+        "dispatch_ms_median": round(statistics.median(d for d, _ in disp), 1) if disp else None,
+        "dispatch_ms_max": max(d for d, _ in disp) if disp else None,
+        "dispatch_spread_ms_median": round(statistics.median(s for _, s in disp), 1) if disp else None,
+        "gotos": len(timings.gotos), "gotos_refused": sum(1 for g in timings.gotos if not g[2]),
+        "link_loss_detect_s": round(cut["detected_s"], 2) if "detected_s" in cut else None,
+        "telemetry_hz_min": window.get("hz"),
+        "dropped_callbacks": mavsdk_link.dropped_callbacks(),
+        "false_verdicts": sum(1 for u, _ in taken_out if u != victim.id),
+        "taken_out": sorted({f"{u}: {why}" for u, why in taken_out})[:10],
+        "rss_mb": round(status_kb(os.getpid(), "VmHWM") / 1024, 1),
+        "stub_rss_mb": round(status_kb(stub_pid, "VmHWM") / 1024, 1),
+    })
+    return result
+
+
+# --- the reference: plain MAVSDK ------------------------------------------------------------------
+async def reference(mission_path: str, stub_pid: int) -> dict[str, Any]:
+    from ..control.mavsdk_link import dropped_callbacks, plain_ground_station
+    from ..world import load_world
+
+    mission = load_world(mission_path).mission
+    async with plain_ground_station([u.url for u in mission.uavs]) as fixes:
+        await asyncio.sleep(IDLE_SETTLE_WALL_S)
+        before, d0 = {str(k): v for k, v in fixes.items()}, dropped_callbacks()
+        win = CpuWindow(stub_pid).start()
+        await asyncio.sleep(IDLE_WALL_S)
+        idle = win.stop()
+        after = {str(k): v for k, v in fixes.items()}
+        return {"reference_cpu_pct_idle": idle["cpu_pct"], "reference_stub_cpu_pct_idle": idle["stub_cpu_pct"],
+                "reference_telemetry_hz_min_idle": min_rate_hz(before, after, idle["wall_s"]),
+                "reference_dropped_callbacks_idle": dropped_callbacks() - d0, "reference_systems": len(fixes)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m swarmctl.bench.controller_case")
+    parser.add_argument("part", choices=["stub", "fly", "reference"])
+    parser.add_argument("mission")
+    parser.add_argument("--control-port", type=int, default=0)
+    parser.add_argument("--stub-pid", type=int, default=0)
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--speed-factor", type=float, default=1.0)
+    args = parser.parse_args(argv)
+    if args.part == "stub":
+        return asyncio.run(run_stub(args.mission, args.control_port, args.speed_factor))
+    if args.part == "fly":
+        out = asyncio.run(fly(args.mission, args.control_port, args.stub_pid, args.rounds, args.speed_factor))
+    else:
+        out = asyncio.run(reference(args.mission, args.stub_pid))
+    print(json.dumps(out), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
