@@ -90,6 +90,12 @@ def _parser() -> argparse.ArgumentParser:
     t = sub.add_parser("sitl", help="run the bundled sitl_stub: one vehicle per mission UAV, at the base")
     t.add_argument("mission")
     t.add_argument("--speed-factor", type=float)
+    for parser in (r, t):
+        parser.add_argument("--gcs", metavar="URL",
+                            help="mirror every UAV's MAVLink to a ground station, e.g. QGroundControl's "
+                                 "udpout://127.0.0.1:14550 (default: the mission's gcs.url); read-only")
+        parser.add_argument("--gcs-allow-commands", action="store_true",
+                            help="let the ground station's commands through to the vehicles")
 
     from .bench import add_parser as add_bench_parser
 

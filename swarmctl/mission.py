@@ -20,6 +20,7 @@ from urllib.parse import urlsplit
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from .mission_gcs import Gcs, gcs_problem
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
 from .schema_errors import allowed_for, clean_message
 from .yamlsafe import MAX_FILE_BYTES, load_yaml
@@ -281,6 +282,7 @@ class Mission(_Model):
     safety: Safety = Safety()
     events: Annotated[tuple[Event, ...], Field(max_length=MAX_EVENTS)] = ()
     sitl: Sitl = Sitl()
+    gcs: Gcs | None = None  # mission_gcs.py
 
     def uav(self, uav_id: str) -> Uav:
         for u in self.uavs:
@@ -331,6 +333,8 @@ def _cross_checks(m: Mission) -> list[Problem]:
                      "(a second bind of a UDP port steals the traffic; one port per UAV)")
                 )
             ports.setdefault(port, u.id)
+    if m.gcs is not None and (why := gcs_problem(m.gcs.url, ports)) is not None:
+        problems.append((("gcs", "url"), why))
     min_x, min_y, max_x, max_y = m.area.bounds_m
     # one polygon test for the base and every target: a call per point would cost
     # targets x vertices Python iterations (a million at the caps)

@@ -144,7 +144,7 @@ BAD = [
      [("spaceing_m", "grid.spaceing_m: Extra inputs are not permitted (allowed keys: spacing_m)")]),
     ("unknown-top-key", "name: t\n", "name: t\nnmae: u\n",
      [("nmae", "nmae: Extra inputs are not permitted (allowed keys: name, origin, area, grid, base, "
-               "obstacles, targets, comm, coverage, planner, uavs, flight, safety, events, sitl)")]),
+               "obstacles, targets, comm, coverage, planner, uavs, flight, safety, events, sitl, gcs)")]),
     ("missing-required-nested", "  lon_deg: 8.9\n", "",
      [("origin:", "origin.lon_deg: Field required (required)")]),
     ("missing-uav-url", '{id: uav3, sysid: 3, url: "udpin://0.0.0.0:14542"}', "{id: uav3, sysid: 3}",

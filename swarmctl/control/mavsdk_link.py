@@ -1,7 +1,7 @@
 """The production link: one `Mavsdk` instance, one `udpin` connection per mission UAV.
 
 MAVSDK is imported in this file only. `MavsdkHub.connect()` checks the port census
-(census.py), adds the connections, waits for the expected
+(census.py), adds the connections (and a ground station's, gcs.py), waits for the expected
 systems (quorum and timeout), and returns one `MavsdkUavLink` per UAV found. Each link reads its
 Telemetry snapshot from MAVSDK's latest values (mavsdk_telemetry.py, handed MAVSDK's objects
 from here); `streams()` returns the coroutine that keeps the vehicle's stream rates set, for
@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mavsdk import logging as mavsdk_logging
-from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
+from mavsdk.asyncio import ComponentType, Configuration, ForwardingOption, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceData, Point, Polygon
 from mavsdk.asyncio.plugins.param import ParamAsync
@@ -39,6 +39,7 @@ from ..mission import Mission, read_signing_key
 from .census import PortCensus, take_census, udp_listen_address
 from .clock import Clock
 from .decide.pinning import Alert
+from .gcs import GcsPort, MavsdkRelay
 from .guard import LinkGuard
 from .link import LinkError, SetupError, Telemetry, UavLink
 from .mavsdk_telemetry import PositionSource, Reader
@@ -184,6 +185,7 @@ class MavsdkHub:
     _mavsdk: Mavsdk | None = None
     _guards: dict[str, LinkGuard] = field(default_factory=dict)  # by UAV id
     _alert: Callable[[str, str, dict[str, Any]], None] | None = None
+    _relay: MavsdkRelay | None = None
 
     def set_alert_handler(self, handler: Callable[[str, str, dict[str, Any]], None]) -> None:
         self._alert = handler
@@ -206,6 +208,9 @@ class MavsdkHub:
         for g in self._guards.values():
             g.close()
         self._guards.clear()
+        if self._relay is not None:
+            self._relay.close()
+            self._relay = None
 
     async def connect(self) -> tuple[dict[str, UavLink], list[str]]:
         """Returns (links by UAV id, UAVs that never appeared). Raises SetupError when the
@@ -238,6 +243,7 @@ class MavsdkHub:
                 await asyncio.wait_for(self._mavsdk.add_any_connection(url), 10.0)
             except Exception as exc:  # noqa: BLE001 - MavsdkConnectionError and friends
                 raise SetupError([f"{u.id} ({u.url}): cannot open the connection: {exc}"]) from None
+        await self._open_gcs()
         expected = {u.sysid: u.id for u in m.uavs}
         heard = {u.id for u in m.uavs if udp[u.id] is None or by_uav[u.id].sysids}
         wanted = {u.sysid for u in m.uavs if u.id in heard}
@@ -257,6 +263,30 @@ class MavsdkHub:
                  + ", ".join(f"{u} ({m.uav(u).url}, sysid {m.uav(u).sysid})" for u in missing)]
             )
         return links, missing
+
+    async def _open_gcs(self) -> None:
+        """The ground station's mirror (gcs.py): MAVSDK forwards every vehicle's messages to a
+        connection with forwarding on; commands from it go to the guards only if allowed."""
+        gcs = self.mission.gcs
+        if gcs is None:
+            return
+        assert self._mavsdk is not None
+        guards = {self.mission.uav(uid).sysid: g for uid, g in self._guards.items()}
+
+        def route(target: int, frame: bytes) -> None:
+            for sysid, guard in guards.items():
+                if target in (0, sysid):
+                    guard.to_vehicle(frame)
+
+        relay = MavsdkRelay(GcsPort(gcs.url, gcs.allow_commands, route))
+        self._relay = relay
+        try:
+            url = await relay.start()
+            await asyncio.wait_for(self._mavsdk.add_any_connection(url, forwarding_option=ForwardingOption.ON), 10.0)
+        except (OSError, TimeoutError) as exc:
+            raise SetupError([f"gcs ({gcs.url}): cannot open it: {getattr(exc, 'strerror', None) or exc}"]) from None
+        _log.info("ground station %s: every UAV mirrored, %s", gcs.url,
+                  "its commands let through" if gcs.allow_commands else "read-only")
 
     def _census_problems(self, by_uav: dict[str, PortCensus]) -> list[str]:
         m = self.mission
@@ -285,7 +315,8 @@ class MavsdkHub:
     link_type = MavsdkUavLink  # what _link makes (a benchmark times its commands in a subclass)
 
     def _link(self, uav: str, sysid: int, system: Any) -> MavsdkUavLink:
-        return self.link_type(uav, sysid, system, self.clock, positions=self._guards.get(uav))
+        return self.link_type(uav, sysid, system, self.clock, positions=self._guards.get(uav),
+                             mirrored=self.mission.gcs is not None)
 
     async def find(self, uav_id: str) -> UavLink | None:
         """A UAV that was missing at start and has appeared since (its sysid now connected)."""

@@ -12,7 +12,10 @@ import asyncio
 import contextlib
 import signal
 import sys
+from dataclasses import replace
 from typing import Any, TextIO
+
+from pydantic import ValidationError
 
 from ..exitcodes import (
     EXIT_DATA_LOST,
@@ -26,8 +29,11 @@ from ..exitcodes import (
     ExitCode,
 )
 from ..mission import Mission
+from ..mission_gcs import Gcs, gcs_problem
+from ..schema_errors import clean_message
 from ..world import World, load_world
 from . import events as ev
+from .census import udp_listen_address
 from .checkpoint import CheckpointError
 from .clock import ScaledClock
 from .link import SetupError
@@ -167,9 +173,40 @@ def exit_code(summary: RunSummary, *, interrupted: bool) -> ExitCode:
     return EXIT_OK if summary.covered else EXIT_UNCOVERED
 
 
+def with_gcs(mission: Mission, url: str | None, allow_commands: bool) -> Mission:
+    """The mission with `--gcs URL` / `--gcs-allow-commands` applied over its `gcs` key;
+    ValueError with one line when they do not fit."""
+    if url is None:
+        if mission.gcs is None:
+            if allow_commands:
+                raise ValueError("--gcs-allow-commands needs a ground station (--gcs URL or the mission's gcs.url)")
+            return mission
+        url = mission.gcs.url
+    try:
+        gcs = Gcs(url=url, allow_commands=allow_commands or (mission.gcs is not None and mission.gcs.allow_commands))
+    except ValidationError as exc:
+        raise ValueError(f"--gcs {url}: {clean_message(exc.errors()[0]['msg'])}") from None
+    ports = {p: u.id for u in mission.uavs if (a := udp_listen_address(u.url)) is not None for p in (a[1],)}
+    why = gcs_problem(url, ports)
+    if why is not None:
+        raise ValueError(f"--gcs: {why}")
+    return mission.model_copy(update={"gcs": gcs})
+
+
+def _gcs_or_exit(mission: Mission, args: Any, command: str) -> Mission | None:
+    try:
+        return with_gcs(mission, getattr(args, "gcs", None), bool(getattr(args, "gcs_allow_commands", False)))
+    except ValueError as exc:
+        print(f"swarmctl {command}: {exc}", file=sys.stderr)
+        return None
+
+
 def run_from_cli(args: Any) -> int:
     world = load_world(args.mission)
-    mission = world.mission
+    mission = _gcs_or_exit(world.mission, args, "run")
+    if mission is None:
+        return EXIT_INPUT
+    world = replace(world, mission=mission)
     if args.resume and args.checkpoint is None:
         print("swarmctl run: --resume needs --checkpoint FILE", file=sys.stderr)
         return EXIT_INPUT
@@ -182,6 +219,7 @@ def run_from_cli(args: Any) -> int:
 
 
 async def _sitl(mission: Mission, speed_factor: float | None) -> int:
+    from .gcs import FleetMirror
     from .sitl import fleet_for_mission
 
     stop = asyncio.Event()
@@ -189,17 +227,33 @@ async def _sitl(mission: Mission, speed_factor: float | None) -> int:
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
     fleet = fleet_for_mission(mission, speed_factor=speed_factor)
-    async with fleet:
+    async with fleet, asyncio.TaskGroup() as tg:
         for u in mission.uavs:
             print(f"{u.id}: sysid {u.sysid} -> {u.url}", file=sys.stderr)
+        mirror = None
+        if mission.gcs is not None:
+            g = mission.gcs
+            relay = FleetMirror({u.sysid: fleet.local_address(u.sysid) for u in mission.uavs}, g.url, g.allow_commands)
+            try:
+                await relay.open()
+            except OSError as exc:
+                print(f"swarmctl sitl: --gcs {g.url}: cannot open it: {exc.strerror or exc}", file=sys.stderr)
+                return EXIT_SETUP
+            mirror = tg.create_task(relay.run())
+            print(f"swarmctl sitl: every vehicle mirrored to the ground station at {g.url} "
+                  f"({'its commands let through' if g.allow_commands else 'read-only'})", file=sys.stderr)
         print(f"swarmctl sitl: {len(mission.uavs)} vehicles at the base of {mission.name}, "
               f"speed factor {fleet.speed_factor:g}; Ctrl-C stops", file=sys.stderr)
         await stop.wait()
+        if mirror is not None:
+            mirror.cancel()
     return EXIT_OK
 
 
 def sitl_from_cli(args: Any) -> int:
-    mission = load_world(args.mission).mission
+    mission = _gcs_or_exit(load_world(args.mission).mission, args, "sitl")
+    if mission is None:
+        return EXIT_INPUT
     if args.speed_factor is not None and not args.speed_factor > 0:
         print("swarmctl sitl: --speed-factor must be > 0", file=sys.stderr)
         return EXIT_INPUT
