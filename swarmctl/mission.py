@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .field_checks import read_signing_key, signing_key_problem, url_port
 from .link_reach import Radios, planning_range_m, vertical_gap_m
+from .mission_gcs import Gcs, gcs_problem
 from .mission_patrol import Coverage, Fleet
 from .mission_shapes import MAX_POLYGONS, PolygonSpec, RallyPoint, check_polygon
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
@@ -291,6 +292,7 @@ class Mission(_Model):
     safety: Safety = Safety()
     events: Annotated[tuple[Event, ...], Field(max_length=MAX_EVENTS)] = ()
     sitl: Sitl = Sitl()
+    gcs: Gcs | None = None  # mission_gcs.py
 
     def uav(self, uav_id: str) -> Uav:
         for u in self.uavs:
@@ -341,6 +343,8 @@ def _cross_checks(m: Mission) -> list[Problem]:
                      "(a second bind of a UDP port steals the traffic; one port per UAV)")
                 )
             ports.setdefault(port, u.id)
+    if m.gcs is not None and (why := gcs_problem(m.gcs.url, ports)) is not None:
+        problems.append((("gcs", "url"), why))
     min_x, min_y, max_x, max_y = m.area.bounds_m
     # one polygon test for the base and every target: a call per point would cost
     # targets x vertices Python iterations (a million at the caps)
