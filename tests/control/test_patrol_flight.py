@@ -17,7 +17,9 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "bench"))
 import patrol_flight  # noqa: E402
 
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
+# serial: its idleness is compared with the simulator's within 20 %, and beside three other
+# xdist workers the stub's speed factor 10 slips (seen in CI: 1.26 and a late landing)
+pytestmark = [pytest.mark.slow, pytest.mark.serial, pytest.mark.timeout(600)]
 
 MISSION = """
 name: patrol-test-30x30
