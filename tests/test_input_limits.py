@@ -135,7 +135,7 @@ def test_moderate_aliases_and_merge_keys_still_work():
     text = edit("uavs:\n", "defaults: &d {sysid: 9}\nuavs:\n")  # a stray key is still an unknown key
     assert problems(text)[0].endswith("defaults: Extra inputs are not permitted (allowed keys: name, origin, area, "
                                       "grid, base, obstacles, targets, comm, coverage, planner, uavs, flight, "
-                                      "safety, events, sitl)")
+                                      "safety, events, sitl, gcs)")
     text = edit('  - {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}',
                 '  - &five {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}\n'
                 '  - {<<: *five, id: uav6, sysid: 6, url: "udpin://0.0.0.0:14545"}')
