@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
-import socket
 import sys
 import tempfile
 import time
@@ -35,6 +34,7 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
+from sitl_stub.ports import PortLease, lease_udp_ports  # noqa: E402
 from swarmctl.control.clock import ScaledClock  # noqa: E402
 from swarmctl.control.sitl import fleet_for_mission  # noqa: E402
 from swarmctl.control.swarm import Swarm  # noqa: E402
@@ -43,23 +43,15 @@ from swarmctl.mission import Mission, parse_mission  # noqa: E402
 from swarmctl.sim import simulate  # noqa: E402
 from swarmctl.world import build_world  # noqa: E402
 
+_LEASES: list[PortLease] = []  # a lease's TCP tokens close when it is collected: kept for the run
+
 TOLERANCE = 0.20
-
-
-def free_ports(n: int) -> list[int]:
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(n)]
-    try:
-        for s in socks:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
 
 
 def on_fresh_ports(text: str, file: str, duration_s: float | None = None) -> Mission:
     data = yaml.safe_load(text)
-    ports = free_ports(len(data["uavs"]))
+    _LEASES.append(lease_udp_ports(len(data["uavs"])))
+    ports = _LEASES[-1].ports
     for u, p in zip(data["uavs"], ports, strict=True):
         u["url"] = f"udpin://127.0.0.1:{p}"
     if duration_s is not None:

@@ -21,7 +21,6 @@ import asyncio
 import itertools
 import json
 import math
-import socket
 import sys
 import tempfile
 from collections import defaultdict
@@ -33,24 +32,16 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from sitl_stub.ports import PortLease, lease_udp_ports  # noqa: E402
 from swarmctl.control import round_exec  # noqa: E402
 from swarmctl.control.clock import ScaledClock  # noqa: E402
 from swarmctl.control.sitl import fleet_for_mission  # noqa: E402
 from swarmctl.control.swarm import Swarm  # noqa: E402
 from swarmctl.mission import Mission, parse_mission  # noqa: E402
 
+_LEASES: list[PortLease] = []  # a lease's TCP tokens close when it is collected: kept for the run
+
 Point = tuple[float, float, float]
-
-
-def free_udp_ports(count: int) -> list[int]:
-    socks = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(count)]
-    try:
-        for s in socks:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
 
 
 def load(name: str, link_model: str | None = None) -> Mission:
@@ -60,7 +51,8 @@ def load(name: str, link_model: str | None = None) -> Mission:
     data = yaml.safe_load(path.read_text())
     if link_model is not None:
         data["comm"]["link_model"] = link_model
-    ports = free_udp_ports(len(data["uavs"]))
+    _LEASES.append(lease_udp_ports(len(data["uavs"])))
+    ports = _LEASES[-1].ports
     for u, p in zip(data["uavs"], ports, strict=True):
         u["url"] = f"udpin://127.0.0.1:{p}"
     return parse_mission(yaml.safe_dump(data), str(path))
