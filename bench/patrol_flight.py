@@ -10,6 +10,8 @@ Then the simulator runs the same mission, and the two are compared:
   chain         every flown round had a chain from the base to the master (the log)
   reserve       the lowest battery any UAV landed with (stub truth) >= 15 % (PX4's BAT_LOW_THR)
   idleness      worst steady-state idleness, flight (log summary) / simulator; goal within 20 %
+  separation    the closest two UAVs came in any 2 Hz sample (3D, one of them off the ground)
+                >= flight.min_separation_m, less 5 cm for the stands' geodetic round trip
 
     python3 bench/patrol_flight.py [--mission missions/patrol_70x70.yaml] [--speed-factor 25]
                                    [--duration 7200] [--json]
@@ -21,7 +23,9 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import itertools
 import json
+import math
 import sys
 import tempfile
 import time
@@ -46,6 +50,7 @@ from swarmctl.world import build_world  # noqa: E402
 _LEASES: list[PortLease] = []  # a lease's TCP tokens close when it is collected: kept for the run
 
 TOLERANCE = 0.20
+_ON_GROUND_M = 0.3
 
 
 def on_fresh_ports(text: str, file: str, duration_s: float | None = None) -> Mission:
@@ -93,6 +98,17 @@ async def fly(mission: Mission, speed_factor: float, log: Path) -> tuple[Any, Tr
     return summary, truth, swaps
 
 
+def closest_pair_m(recs: list[dict[str, Any]]) -> float | None:
+    """The least 3D distance between two UAVs in one sample time, one of them in the air."""
+    at: dict[float, list[tuple[float, float, float]]] = {}
+    for r in recs:
+        if r["type"] == "sample":
+            at.setdefault(r["t_s"], []).append((r["x_m"], r["y_m"], r["alt_m"]))
+    gaps = [math.dist(a, b) for pts in at.values() for a, b in itertools.combinations(pts, 2)
+            if max(a[2], b[2]) > _ON_GROUND_M]
+    return round(min(gaps), 3) if gaps else None
+
+
 def report(mission: Mission, log: Path, summary: Any, truth: Truth, swaps: int, wall_s: float) -> dict[str, Any]:
     recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     head, tail = recs[0], recs[-1]
@@ -110,7 +126,8 @@ def report(mission: Mission, log: Path, summary: Any, truth: Truth, swaps: int, 
                    "rounds_with_chain": chained, "idleness_max_s": flight_idle,
                    "idleness_mean_s": tail["idleness_mean_s"], "idleness_max_rounds": tail["idleness_max_rounds"],
                    "revisit_ok_fraction": tail["revisit_ok_fraction"], "steady_from_s": tail["steady_from_s"],
-                   "mean_round_s": round(summary.t_s / max(summary.rounds, 1), 2)},
+                   "mean_round_s": round(summary.t_s / max(summary.rounds, 1), 2),
+                   "closest_pair_m": closest_pair_m(recs)},
         "simulator": {"rounds": sim.rounds, "leaves": sim.leaves, "rejoins": sim.rejoins,
                       "battery_swaps": sim.battery_swaps, "min_landing_percent": sim.min_landing_percent,
                       "idleness_max_s": sim_idle, "idleness_mean_s": sim.idleness_mean_s,
@@ -124,6 +141,7 @@ def report(mission: Mission, log: Path, summary: Any, truth: Truth, swaps: int, 
         "chain_every_round": chained == len(rounds) > 0,
         "above_reserve": bool(landed) and min(landed) >= RESERVE_PERCENT,
         "everyone_landed": not summary.not_landed and not summary.lost,
+        "separation_kept": (out["flight"]["closest_pair_m"] or math.inf) >= mission.flight.min_separation_m - 0.05,
         "idleness_within_20_percent": out["idleness_ratio"] is not None
         and abs(out["idleness_ratio"] - 1.0) <= TOLERANCE,
     }

@@ -76,6 +76,7 @@ class FlightContext:
     pending_home: list[str] = field(default_factory=list)
     fingerprint: dict[str, str] = field(default_factory=dict)  # of the world; checkpoints carry it
     think_in_thread: bool = False  # see think()
+    heading_xy_m: dict[str, tuple[float, float]] = field(default_factory=dict)  # each UAV's last goto
 
     def __post_init__(self) -> None:
         self.running.set()

@@ -10,6 +10,7 @@ from .commands import goto_point, retrying
 from .context import POLL_WALL_S, FlightContext
 from .decide.homing import Homing, HomingReport, Layering, homing_deadline_s
 from .link import Telemetry
+from .vertical import home_xy
 
 __all__ = ["return_all"]
 
@@ -27,8 +28,9 @@ async def return_all(fc: FlightContext) -> HomingReport:
         reachable = _reachable(fc)
         due = homing.due(fc.clock.now_s(), reachable, layering(fc) if cmd == "return_to_launch" else None)
         if due:
-            await asyncio.gather(*(send_home(fc, u, cmd) for u in due))
-            homing.commanded(due, fc.clock.now_s())
+            legs = {u: next_leg_home(fc, u) if cmd == "return_to_launch" else None for u in due}
+            await asyncio.gather(*(send_home(fc, u, cmd, legs[u]) for u in due))
+            homing.commanded(due, fc.clock.now_s(), legs)
         if not logged:
             fc.log_event("returning_all", uavs=sorted(homing.flew), command=cmd)
             logged = True
@@ -41,23 +43,13 @@ async def return_all(fc: FlightContext) -> HomingReport:
     return report
 
 
-async def send_home(fc: FlightContext, uav: str, cmd: str) -> str | None:
+async def send_home(fc: FlightContext, uav: str, cmd: str, leg: tuple[float, float] | None) -> str | None:
     """Return (or land) now, unless the straight way home at its layer crosses a box too tall
-    for it: then first to the route's next waypoint (the homing loop asks again every resend,
-    and sends RTL once the way home is clear)."""
-    if cmd == "return_to_launch":
-        leg = next_leg_home(fc, uav)
-        if leg is not None:
-            return await goto_point(fc, uav, leg[0], leg[1], None)
+    for it (`leg`, from `next_leg_home`): then first to the route's next waypoint (the homing
+    loop sends the next leg once it is there, and RTL once the way home is clear)."""
+    if leg is not None:
+        return await goto_point(fc, uav, leg[0], leg[1], None)
     return await retrying(fc, uav, cmd, getattr(fc.links[uav], cmd))
-
-
-def home_xy(fc: FlightContext, uav: str) -> tuple[float, float] | None:
-    tel = fc.telemetry(uav)
-    if tel is None or tel.home_lat_deg is None or tel.home_lon_deg is None:
-        return None
-    hx, hy, _ = fc.world.frame.to_local(tel.home_lat_deg, tel.home_lon_deg, fc.world.frame.alt_amsl_m)
-    return hx, hy
 
 
 def layering(fc: FlightContext) -> Layering:

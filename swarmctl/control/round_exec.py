@@ -30,7 +30,8 @@ from .context import POLL_WALL_S, FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.verdicts import LINK_REASONS
 from .decide.watch import Observation, RoundWatch
-from .ending import send_home
+from .ending import next_leg_home, send_home
+from .vertical import wait_for_columns
 
 __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "TRANSITION",
            "ACC_HOR_M_S2"]
@@ -208,6 +209,9 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
 async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[str, float]) -> RoundWatch:
     """Send every goto of the stage at once (after the speeds, if any are given) and watch
     arrivals while they are still being answered, so one UAV's retries do not hold up the others."""
+    xy = fc.world.graph.xy_m
+    # not across a UAV climbing or landing over its home; the watch starts after the wait
+    await wait_for_columns(fc, {u: (float(xy[n][0]), float(xy[n][1])) for u, n in movers.items()})
     watch = RoundWatch(targets_of(fc, movers), fc.now_s(), fc.mission.flight.round_timeout_s,
                        fc.mission.flight.arrive_tolerance_m)
 
@@ -261,7 +265,7 @@ async def send_leavers_home(fc: FlightContext) -> None:
     for uav in leavers:
         link = fc.links.get(uav)
         if link is not None:
-            await send_home(fc, uav, "return_to_launch")  # round a tall box first, if one is in the way
+            await send_home(fc, uav, "return_to_launch", next_leg_home(fc, uav))  # a tall box: round it
             fc.log_event("returning", uav=uav)
 
 

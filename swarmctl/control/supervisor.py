@@ -8,17 +8,20 @@ looked for on the hub until it appears.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 from .commands import bounded
 from .context import FlightContext
-from .decide.homing import RESEND_WALL_S
+from .decide.columns import climb, crossing, landing_step
+from .decide.homing import RESEND_WALL_S, at_leg
 from .decide.placement import check_placement, home_of
 from .decide.requests import Request
 from .decide.supervise import BringBack, GoHome, Post, supervise
-from .ending import send_home
+from .ending import next_leg_home, send_home
 from .link import Hub, UavLink
 from .preflight import take_off
+from .vertical import home_xy, ways
 
 __all__ = ["supervise_uav", "sample_positions", "SUPERVISE_WALL_S"]
 
@@ -29,6 +32,8 @@ SAMPLE_MISSION_S = 0.5  # 2 Hz of mission time (and at least every 0.5 s of wall
 async def supervise_uav(fc: FlightContext, uav: str, hub: Hub, attach: Callable[[str, UavLink], None]) -> None:
     f = fc.mission.flight
     sent_home_wall_s = -1e18
+    leg: tuple[float, float] | None = None  # the waypoint of the leg home it flies, if any
+    holding: float | None = None  # since when (mission s) it holds over its home for its column
     while not fc.finishing:
         await fc.clock.sleep_wall(SUPERVISE_WALL_S)
         link = fc.links.get(uav)
@@ -42,14 +47,44 @@ async def supervise_uav(fc: FlightContext, uav: str, hub: Hub, attach: Callable[
         action = supervise(fc.planner.states[uav], fc.table[uav], tel, fc.verdict(uav), fc.now_s(),
                            leave_percent=f.battery_leave_percent, rejoin_percent=f.battery_rejoin_percent,
                            standing_down=fc.standing_down())
+        if not isinstance(action, GoHome):
+            holding = None
         if isinstance(action, Post):
             post(fc, Request(uav, action.kind, action.reason, "supervisor"))
         elif isinstance(action, GoHome):
-            if fc.clock.wall_s() - sent_home_wall_s >= RESEND_WALL_S:  # not on every look
+            here = fc.local(uav)
+            if fc.clock.wall_s() - sent_home_wall_s >= RESEND_WALL_S or \
+                    at_leg(leg, here[:2] if here is not None else None, f.arrive_tolerance_m):  # not on every look
+                leg = next_leg_home(fc, uav)
+                if leg is None and here is not None:
+                    leg, holding = landing_leg(fc, uav, here, holding)
+                    if leg is not None and holding is not None and math.dist(leg, here[:2]) <= f.arrive_tolerance_m:
+                        continue  # over its home, its column not clear yet: it holds there
                 sent_home_wall_s = fc.clock.wall_s()
-                await send_home(fc, uav, "return_to_launch")
+                await send_home(fc, uav, "return_to_launch", leg)
         elif isinstance(action, BringBack):
             await bring_back(fc, uav, link, action)
+
+
+def landing_leg(fc: FlightContext, uav: str, here: tuple[float, float, float],
+                holding: float | None) -> tuple[tuple[float, float] | None, float | None]:
+    """The last leg of a way home that is clear of boxes (decide.columns): over the home at the
+    layer, then down once no flying UAV crosses the column below. Returns the leg (None: RTL
+    now) and since when it holds for its column (None: not holding)."""
+    home = home_xy(fc, uav)
+    if home is None:
+        return None, None
+    step = landing_step(uav, here, home, ways(fc), fc.mission.flight.min_separation_m,
+                        fc.mission.flight.arrive_tolerance_m, 0.0 if holding is None else fc.now_s() - holding)
+    if step.action == "over":
+        return home, None
+    if step.action == "hold":
+        if holding is None:
+            fc.log_event("column_wait", uav=uav, blockers=list(step.blockers))
+        return home, fc.now_s() if holding is None else holding
+    if step.blockers:
+        fc.log_event("column_wait_over", uav=uav, blockers=list(step.blockers))
+    return None, None
 
 
 def post(fc: FlightContext, req: Request) -> None:
@@ -81,6 +116,14 @@ async def bring_back(fc: FlightContext, uav: str, link: UavLink, action: BringBa
         if await bounded(fc, uav, "hold", link.hold()) is not None:
             return
     else:
+        home, sep = home_xy(fc, uav), fc.mission.flight.min_separation_m
+        if home is not None and sep > 0:
+            blockers = crossing(climb(uav, home, 0.0, fc.table[uav].layer_alt_m), ways(fc), sep)
+            if blockers:
+                if fc.table[uav].last_reason != "column":
+                    fc.table.note_reason(uav, "column")  # said once, not every look
+                    fc.log_event("column_wait", uav=uav, blockers=blockers)
+                return
         err = await take_off(fc, uav)
         if err is not None:
             fc.log_event("rejoin_failed", uav=uav, reason=err)

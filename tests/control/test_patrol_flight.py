@@ -53,6 +53,9 @@ def test_a_patrol_rotates_its_batteries_through_the_base_and_matches_the_simulat
     assert checks["chain_every_round"], out  # base -> master in every round flown
     assert flight["battery_swaps"] >= 5 and flight["leaves"] >= 5 and flight["rejoins"] >= 5, out
     assert checks["above_reserve"], out  # every landing (stub truth) at 15 % or more
+    # leavers land and rejoiners take off through the lower layers while the others fly: the
+    # columns over the homes keep everyone min_separation_m apart (0.84-1.50 m without them)
+    assert checks["separation_kept"], out
     assert sim["leaves"] >= 5 and sim["battery_swaps"] >= 5, out
     # ten mission minutes are a short patrol: the bench holds the 20 % on two hours
     assert out["idleness_ratio"] == pytest.approx(1.0, abs=0.35), out

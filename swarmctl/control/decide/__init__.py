@@ -12,4 +12,5 @@ checks), so every rule is unit-tested with plain values.
   supervise  what a supervisor does about one UAV: report it lost, send it home, bring it back
   watch      one round's arrival watch: who arrived, who is out, when the round is over
   homing     the end of a run: who must be (re)commanded home, and who landed
+  columns    take-offs and landings over the homes while others fly: who crosses whose column
 """

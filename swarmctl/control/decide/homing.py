@@ -14,6 +14,11 @@ heard and is in the air is already over its own home (descending there, never cr
 home again), or has landed. UAVs that cannot be heard do not hold the others up (their own
 failsafe brings them back), and the gate opens for everyone halfway to the deadline, so a UAV
 that cannot get home keeps nobody in the air for long.
+
+A UAV whose straight way home crosses a box too tall for its layer is sent home leg by leg (a
+goto to the route's next waypoint). It is sent its next leg as soon as it is over the waypoint,
+not at the next resend: at a high speed factor a resend is many mission seconds, and waiting for
+it at every corner kept a UAV (and every higher one behind it) in the air past the deadline.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from dataclasses import dataclass, field
 from ..link import Telemetry
 from .supervise import HOMING_MODES
 
-__all__ = ["Homing", "HomingReport", "Layering", "RESEND_WALL_S", "homing_deadline_s"]
+__all__ = ["Homing", "HomingReport", "Layering", "RESEND_WALL_S", "at_leg", "homing_deadline_s"]
 
 RESEND_WALL_S = 2.0
 
@@ -32,6 +37,11 @@ RESEND_WALL_S = 2.0
 def homing_deadline_s(now_s: float, longest_m: float, speed_m_s: float) -> float:
     """Long enough for the farthest UAV to fly home twice over, plus a minute to land."""
     return now_s + 60.0 + 2 * longest_m / speed_m_s
+
+
+def at_leg(leg: tuple[float, float] | None, here: tuple[float, float] | None, tolerance_m: float) -> bool:
+    """Over the waypoint of a leg home: time for the next leg (or RTL), resend or not."""
+    return leg is not None and here is not None and math.dist(leg, here) <= tolerance_m
 
 
 @dataclass(frozen=True)
@@ -57,6 +67,7 @@ class Homing:
     deadline_s: float
     speed_factor: float
     commanded_s: dict[str, float] = field(default_factory=dict)  # uav -> when last commanded
+    legs: dict[str, tuple[float, float]] = field(default_factory=dict)  # uav -> waypoint it flies to
     flew: set[str] = field(default_factory=set)
     started_s: float | None = None
 
@@ -69,10 +80,15 @@ class Homing:
             if tel.in_air or tel.armed:
                 self.flew.add(u)
                 if tel.in_air and tel.flight_mode not in HOMING_MODES and \
-                        now_s - self.commanded_s.get(u, -math.inf) >= RESEND_WALL_S * self.speed_factor and \
+                        (now_s - self.commanded_s.get(u, -math.inf) >= RESEND_WALL_S * self.speed_factor
+                         or self._at_leg(u, layering)) and \
                         not self.held_by(u, now_s, reachable, layering):
                     out.append(u)
         return out
+
+    def _at_leg(self, uav: str, layering: Layering | None) -> bool:
+        return layering is not None and \
+            at_leg(self.legs.get(uav), layering.here_xy_m.get(uav), layering.over_home_m)
 
     def held_by(self, uav: str, now_s: float, reachable: dict[str, Telemetry],
                 layering: Layering | None) -> list[str]:
@@ -91,9 +107,16 @@ class Homing:
                 holders.append(v)
         return sorted(holders)
 
-    def commanded(self, uavs: list[str], now_s: float) -> None:
+    def commanded(self, uavs: list[str], now_s: float,
+                  legs: dict[str, tuple[float, float] | None] | None = None) -> None:
+        """`legs`: the waypoint each UAV was sent to instead of home (None: sent home)."""
         for u in uavs:
             self.commanded_s[u] = now_s
+            leg = (legs or {}).get(u)
+            if leg is None:
+                self.legs.pop(u, None)
+            else:
+                self.legs[u] = leg
 
     def finished(self, now_s: float, reachable: dict[str, Telemetry]) -> bool:
         airborne = [u for u in self.flew if u in reachable and (reachable[u].in_air or reachable[u].armed)]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from swarmctl.control.decide.homing import RESEND_WALL_S, Homing, Layering
+from swarmctl.control.decide.homing import RESEND_WALL_S, Homing, Layering, at_leg
 from swarmctl.control.decide.loop import IdleWatch, end_reason
 from swarmctl.control.decide.requests import (
     REJOIN_COOLDOWN_S,
@@ -263,3 +263,21 @@ def test_homing_lands_bottom_layer_first_and_never_waits_past_half_the_deadline(
     assert h2.due(50.0, up, lay) == ["low", "mid", "top"]
     # without layering (land in place, or no positions) everyone goes at once, as before
     assert Homing(deadline_s=100.0, speed_factor=1.0).due(0.0, up) == ["low", "mid", "top"]
+
+
+def test_a_uav_flying_home_by_legs_gets_its_next_leg_on_arrival_not_at_the_next_resend() -> None:
+    h = Homing(deadline_s=1000.0, speed_factor=10.0)  # a resend every 20 mission s
+    up = {"a": FLYING, "b": FLYING}
+    homes: dict[str, tuple[float, float] | None] = {"a": (0.0, 0.0), "b": (0.0, 2.0)}
+    here: dict[str, tuple[float, float] | None] = {"a": (20.0, 20.0), "b": (2.0, 20.0)}
+    lay = Layering({"a": 10.0, "b": 10.0}, homes, here, 1.0)
+    assert h.due(0.0, up, lay) == ["a", "b"]
+    h.commanded(["a", "b"], 0.0, {"a": (18.0, 14.0), "b": None})  # a rounds a box, b flies home
+    assert h.due(5.0, up, lay) == []  # on its way to the waypoint
+    there = Layering(lay.layer_alt_m, homes, {**here, "a": (18.3, 14.2), "b": (0.0, 8.0)}, 1.0)
+    assert h.due(6.0, up, there) == ["a"]  # over its waypoint: the next leg now; b waits for a resend
+    h.commanded(["a"], 6.0, {"a": None})  # the way home is clear: RTL
+    assert h.due(7.0, up, there) == []  # no leg any more: back on the resend timer
+    assert h.due(20.0, up, there) == ["b"] and h.due(26.0, up, there) == ["a", "b"]
+    assert at_leg((1.0, 1.0), (1.5, 1.5), 1.0) and not at_leg((1.0, 1.0), (2.0, 2.0), 1.0)
+    assert not at_leg(None, (1.0, 1.0), 1.0) and not at_leg((1.0, 1.0), None, 1.0)
