@@ -51,8 +51,16 @@ def _fail(command: str, message: str) -> int:
     return EXIT_INPUT
 
 
+def _text_of(path: Path) -> str:
+    """The plan's text for an error's line (read_plan read it already: it fits and decodes)."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return ""
+
+
 def cmd_import_plan(args: argparse.Namespace) -> int:
-    from .planfile import PlanError, import_plan, mission_yaml, read_plan
+    from .planfile import PlanError, import_plan, mission_yaml, read_plan, with_line
     from .world import parse_world
 
     if not 0.1 <= args.spacing_m <= 100_000:
@@ -61,7 +69,7 @@ def cmd_import_plan(args: argparse.Namespace) -> int:
         data = import_plan(read_plan(args.plan), file=str(args.plan), name=args.plan.stem or "plan",
                            uavs=args.uavs, spacing_m=args.spacing_m)
     except PlanError as exc:
-        print(exc, file=sys.stderr)
+        print(with_line(exc, _text_of(args.plan)), file=sys.stderr)
         return EXIT_INPUT
     text = mission_yaml(data, args.plan.name)
     args.out.parent.mkdir(parents=True, exist_ok=True)

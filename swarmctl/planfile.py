@@ -24,12 +24,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import json_source_map
 import yaml
 
 from .geo import LocalFrame
 from .world import World
 
-__all__ = ["PlanError", "import_plan", "mission_yaml", "export_plan", "read_plan", "circle_polygon"]
+__all__ = ["PlanError", "import_plan", "mission_yaml", "export_plan", "read_plan", "circle_polygon", "with_line",
+           "json_pointer"]
 
 MAX_PLAN_BYTES = 16 * 1024 * 1024  # a survey of thousands of items is a few MB
 MAV_AUTOPILOT_PX4 = 12
@@ -44,7 +46,38 @@ XY = tuple[float, float]
 
 
 class PlanError(ValueError):
-    """A .plan file we cannot use: `str()` is one line `FILE: field.path: what is wrong (fix)`."""
+    """A .plan file we cannot use: `str()` is one line `FILE: field.path: what is wrong (fix)`;
+    `path`: the field's path in the JSON (None for the file as a whole), see `with_line`."""
+
+    def __init__(self, message: str, path: str | None = None):
+        super().__init__(message)
+        self.path = path
+
+
+def json_pointer(path: str) -> str:
+    """`geoFence.polygons[0].polygon` -> `/geoFence/polygons/0/polygon` (RFC 6901)."""
+    parts = path.replace("[", ".").replace("]", "").split(".")
+    return "".join("/" + p.replace("~", "~0").replace("/", "~1") for p in parts if p)
+
+
+def with_line(error: PlanError, text: str) -> str:
+    """The error's line with the line of its field in `text` (the plan's JSON) after the file:
+    the map of the JSON's positions is made only here, when a file is refused."""
+    message = str(error)
+    if error.path is None:
+        return message
+    try:
+        entries = json_source_map.calculate(text)
+    except Exception:  # a map of a file json itself read: should not fail, and must not hide the error
+        return message
+    pointer = json_pointer(error.path)
+    while pointer and pointer not in entries:  # a missing field: the line of the object it belongs in
+        pointer = pointer.rsplit("/", 1)[0]
+    entry = entries.get(pointer)
+    if entry is None:
+        return message
+    file, _, rest = message.partition(": ")
+    return f"{file}:{entry.value_start.line + 1}: {rest}"
 
 
 def _mm(v: float) -> float:
@@ -85,7 +118,7 @@ class _Reader:
         self.file = file
 
     def fail(self, path: str, what: str) -> PlanError:
-        return PlanError(f"{self.file}: {path}: {what}")
+        return PlanError(f"{self.file}: {path}: {what}", path)
 
     def number(self, value: Any, path: str) -> float:
         if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
@@ -131,7 +164,7 @@ def read_plan(path: str | Path) -> dict[str, Any]:
         where = f"line {exc.lineno}" if isinstance(exc, json.JSONDecodeError) else "(file)"
         raise PlanError(f"{p}: {where}: not JSON: {exc} (a .plan file as QGroundControl saves it)") from None
     if not isinstance(data, dict) or data.get("fileType") != "Plan":
-        raise PlanError(f"{p}: fileType: not a QGroundControl plan (\"fileType\": \"Plan\")")
+        raise PlanError(f"{p}: fileType: not a QGroundControl plan (\"fileType\": \"Plan\")", "fileType")
     return data
 
 

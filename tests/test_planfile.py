@@ -17,7 +17,7 @@ from swarmctl.cli import main
 from swarmctl.core.polygons import segment_polygon_distance_m
 from swarmctl.geo import LocalFrame
 from swarmctl.mission import MissionError
-from swarmctl.planfile import export_plan, import_plan, mission_yaml
+from swarmctl.planfile import export_plan, import_plan, json_pointer, mission_yaml
 from swarmctl.runlog import RunLog, read_log
 from swarmctl.sim import simulate
 from swarmctl.world import load_world, parse_world
@@ -105,25 +105,45 @@ def test_rally_points_of_version_3_and_the_home_one(tmp_path):
     assert data["safety"]["rally_points"] == [{"x_m": 5.0, "y_m": 5.0, "alt_m": 12.0}]  # AMSL made relative
 
 
-@pytest.mark.parametrize("change, message", [
-    (lambda p: p.update(fileType="Mission"), "t.plan: fileType: not a QGroundControl plan"),
-    (lambda p: p["mission"].pop("plannedHomePosition"), "t.plan: mission.plannedHomePosition: missing"),
-    (lambda p: p["geoFence"].update(polygons=[]), "t.plan: geoFence.polygons: no area"),
+def _line_of(plan: dict, keys: list) -> int:
+    """Oracle: the line where the value at `keys` starts in json.dumps(plan, indent=4) (as QGC
+    writes), found by putting a marker in its place (an indented dump starts every value there)."""
+    marked = json.loads(json.dumps(plan))
+    node = marked
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = "@@here@@"
+    return next(i for i, line in enumerate(json.dumps(marked, indent=4).splitlines(), 1) if "@@here@@" in line)
+
+
+@pytest.mark.parametrize("change, message, keys", [
+    (lambda p: p.update(fileType="Mission"), "t.plan: fileType: not a QGroundControl plan", ["fileType"]),
+    (lambda p: p["mission"].pop("plannedHomePosition"), "t.plan: mission.plannedHomePosition: missing",
+     ["mission"]),  # a missing field: the line of the object it belongs in
+    (lambda p: p["geoFence"].update(polygons=[]), "t.plan: geoFence.polygons: no area", ["geoFence", "polygons"]),
     (lambda p: p["geoFence"]["polygons"].append(dict(p["geoFence"]["polygons"][0])),
-     "t.plan: geoFence.polygons[1]: a second inclusion zone"),
+     "t.plan: geoFence.polygons[1]: a second inclusion zone", ["geoFence", "polygons", 1]),
     (lambda p: p["geoFence"]["polygons"][0]["polygon"][2].__setitem__(0, "x"),
-     "t.plan: geoFence.polygons[0].polygon[2][0]: 'x' is not a finite number"),
+     "t.plan: geoFence.polygons[0].polygon[2][0]: 'x' is not a finite number",
+     ["geoFence", "polygons", 0, "polygon", 2, 0]),
     (lambda p: p["geoFence"]["circles"].append({"circle": {"center": [1, 2], "radius": -3}}),
-     "t.plan: geoFence.circles[0].circle.radius: -3.0 (a radius > 0 m)"),
+     "t.plan: geoFence.circles[0].circle.radius: -3.0 (a radius > 0 m)",
+     ["geoFence", "circles", 0, "circle", "radius"]),
 ])
-def test_bad_plans_are_one_line_and_exit_2(change, message, tmp_path, capsys):
+def test_bad_plans_are_one_line_naming_file_line_and_field_and_exit_2(change, message, keys, tmp_path, capsys):
     plan = plan_of(LocalFrame(44.0, 9.0, 0.0), [(-10, -10), (10, -10), (10, 10), (-10, 10)])
     change(plan)
     path = tmp_path / "t.plan"
-    path.write_text(json.dumps(plan))
+    path.write_text(json.dumps(plan, indent=4))
     assert main(["import-plan", str(path), "--out", str(tmp_path / "m.yaml")]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.startswith(message.replace("t.plan", str(path))) and "\n" not in err
+    line = _line_of(plan, keys)
+    assert line > 1 and err.startswith(message.replace("t.plan:", f"{path}:{line}:")) and "\n" not in err, err
+
+
+def test_json_pointers_escape_as_rfc_6901_says() -> None:
+    assert json_pointer("geoFence.polygons[0].polygon[2][0]") == "/geoFence/polygons/0/polygon/2/0"
+    assert json_pointer("a~b.c/d") == "/a~0b/c~1d"
 
 
 def test_not_json_names_the_line(tmp_path, capsys):
