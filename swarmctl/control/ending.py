@@ -48,7 +48,10 @@ async def send_home(fc: FlightContext, uav: str, cmd: str, leg: tuple[float, flo
     for it (`leg`, from `next_leg_home`): then first to the route's next waypoint (the homing
     loop sends the next leg once it is there, and RTL once the way home is clear)."""
     if leg is not None:
-        return await goto_point(fc, uav, leg[0], leg[1], None)
+        err = await goto_point(fc, uav, leg[0], leg[1], None)
+        if err is None or not err.startswith("refused"):
+            return err
+        # a waypoint our own geofence check refuses (logged): PX4's own return, straight home
     return await retrying(fc, uav, cmd, getattr(fc.links[uav], cmd))
 
 
