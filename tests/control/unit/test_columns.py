@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from swarmctl.control.decide.columns import (
@@ -30,13 +30,15 @@ def test_segment_gap_is_the_least_distance_over_a_dense_walk_of_the_segment(px, 
 
 
 @settings(max_examples=200, deadline=None)
+@example(0.0, 0.0, 0.0, 15.0, 0.5, 0.0, 0.5)  # passes 0.4997 m from the axis: a crossing the walk missed
 @given(st.floats(0, 20), st.floats(0, 20), coord, coord, coord, coord, st.floats(0.5, 3))
 def test_a_way_crosses_a_climb_exactly_when_some_point_of_it_comes_nearer_than_the_separation(
         alt, layer, ax, ay, bx, by, sep) -> None:
     col = climb("c", (0.0, 0.0), 0.0, layer)
     way = Way(ax, ay, alt, bx, by)
     near = any(math.hypot(ax + (bx - ax) * k / 400, ay + (by - ay) * k / 400) < sep - 0.2 for k in range(401))
-    far = all(math.hypot(ax + (bx - ax) * k / 400, ay + (by - ay) * k / 400) >= sep for k in range(401))
+    step = math.hypot(bx - ax, by - ay) / 400  # the walk's points are this far apart at most
+    far = all(math.hypot(ax + (bx - ax) * k / 400, ay + (by - ay) * k / 400) >= sep + step for k in range(401))
     in_span = -sep < alt < layer + sep
     hit = crossing(col, {"w": way}, sep) == ["w"]
     if in_span and near:
