@@ -112,6 +112,54 @@ def lease_consecutive_udp_ports(count: int, *, pool: range | None = None, rng: r
     raise RuntimeError(f"no run of {count} free UDP ports in {pool.start}..{pool.stop - 1} after {tries} tries")
 
 
+def lease_tcp_ports(count: int, *, pool: range | None = None, rng: random.Random | None = None) -> PortLease:
+    """Lease `count` distinct TCP ports for servers to bind (a WebSocket server's port): the mirror
+    image of `lease_udp_ports`, the token a bound UDP socket on the number, the port checked free
+    for TCP. A UDP lease never takes one (its UDP check fails on the token), nor one of its ports."""
+    if count < 0:
+        raise ValueError(f"count must be >= 0, got {count}")
+    pool = lease_pool() if pool is None else pool
+    rng = random.Random() if rng is None else rng
+    lease = PortLease([])
+    try:
+        while len(lease.ports) < count:
+            for _ in range(_TRIES_PER_PORT):
+                port = rng.choice(pool)
+                token = _udp_token(port)
+                if token is None:
+                    continue
+                if port not in lease.ports and _tcp_free(port):
+                    lease.ports.append(port)
+                    lease._tokens.append(token)
+                    break
+                token.close()
+            else:
+                raise RuntimeError(f"no free TCP port found in {pool.start}..{pool.stop - 1}")
+    except BaseException:
+        lease.release()
+        raise
+    return lease
+
+
+def _udp_token(port: int) -> socket.socket | None:
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        sock.bind(("127.0.0.1", port))
+    except OSError:
+        sock.close()
+        return None
+    return sock
+
+
+def _tcp_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
+        try:
+            sock.bind(("0.0.0.0", port))
+        except OSError:
+            return False
+    return True
+
+
 def _lease_one(pool: range, rng: random.Random) -> tuple[int, socket.socket]:
     for _ in range(_TRIES_PER_PORT):
         port = rng.choice(pool)

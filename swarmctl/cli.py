@@ -94,6 +94,9 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", action="store_true")
     r.add_argument("--policy", choices=["default", "chapter", "reach"])
     r.add_argument("--quiet", action="store_true", help="no live status")
+    r.add_argument("--foxglove", metavar="[HOST:]PORT",
+                   help="stream the run live to Foxglove (WebSocket server; host default 127.0.0.1): the topics "
+                        "export-mcap writes; needs the foxglove-sdk package (extra `foxglove`)")
 
     t = sub.add_parser("sitl", help="run the bundled sitl_stub: one vehicle per mission UAV, at the base")
     t.add_argument("mission")

@@ -18,7 +18,7 @@ from collections.abc import Iterator
 
 import pytest
 
-from sitl_stub.ports import PortLease, lease_consecutive_udp_ports, lease_udp_ports
+from sitl_stub.ports import PortLease, lease_consecutive_udp_ports, lease_tcp_ports, lease_udp_ports
 
 pytest_plugins = ["pytester"]  # tests/plugin run pytest on test files of their own
 
@@ -29,6 +29,13 @@ def free_udp_ports(count: int, *, consecutive: bool = False) -> list[int]:
     """`count` distinct UDP ports nobody listens on, leased until the current test ends;
     `consecutive`: a run base..base+count-1 (a CLI's --base-port), every one of them leased."""
     lease = lease_consecutive_udp_ports(count) if consecutive else lease_udp_ports(count)
+    _leases.append(lease)
+    return list(lease.ports)
+
+
+def free_tcp_ports(count: int) -> list[int]:
+    """`count` distinct TCP ports for a test's servers, leased as `free_udp_ports` leases its own."""
+    lease = lease_tcp_ports(count)
     _leases.append(lease)
     return list(lease.ports)
 

@@ -63,8 +63,9 @@ def output_path_problem(path: Path, what: str) -> str | None:
 
 class Recorder:
     def __init__(self, log_path: Path | None, checkpoint_path: Path | None,
-                 on_loss: Callable[[str], None] | None = None):
+                 on_loss: Callable[[str], None] | None = None, tap: Callable[[dict[str, Any]], None] | None = None):
         self.log_path, self.checkpoint_path = log_path, checkpoint_path
+        self.tap = tap  # a live copy of every record (run --foxglove); it must never block nor raise
         self._log: RunLog | None = None
         self.summarised = False
         self.lost: dict[str, str] = {}  # "log" / "checkpoint" -> why it stopped
@@ -102,6 +103,8 @@ class Recorder:
             self.on_loss(what)
 
     def write(self, record: dict[str, Any]) -> None:
+        if self.tap is not None and not self.summarised:
+            self.tap(record)
         if not self.logging:
             return
         assert self._log is not None

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import importlib.util
 import signal
 import sys
 from dataclasses import replace
@@ -36,6 +37,7 @@ from . import events as ev
 from .census import udp_listen_address
 from .checkpoint import CheckpointError
 from .clock import ScaledClock
+from .foxglove_live import FoxgloveLive, parse_foxglove_address
 from .link import SetupError
 from .recorder import OutputPathError
 from .swarm import RunSummary, Swarm
@@ -171,9 +173,20 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
             await stack.enter_async_context(fleet_for_mission(mission, speed_factor=speed_factor))
             print(f"swarmctl: sitl_stub started: {len(mission.uavs)} vehicles at speed factor {speed_factor:g}",
                   file=sys.stderr)
+        live = None
+        if getattr(args, "foxglove", None) is not None:
+            live = FoxgloveLive(*parse_foxglove_address(args.foxglove))
+            try:
+                live.start()
+            except OSError as exc:
+                print(f"swarmctl run: --foxglove {args.foxglove}: {exc}", file=sys.stderr)
+                return EXIT_SETUP
+            stack.callback(live.close)
+            print(f"swarmctl: Foxglove live stream on ws://{live.host}:{live.port} (open it in Foxglove: "
+                  "Open connection, Foxglove WebSocket)", file=sys.stderr)
         swarm = Swarm(world, clock=ScaledClock(speed_factor), log_path=args.log, checkpoint_path=args.checkpoint,
                       resume=args.resume, max_rounds=args.max_rounds, policy=args.policy,
-                      max_time_s=getattr(args, "duration", None))
+                      max_time_s=getattr(args, "duration", None), record_tap=live.offer if live else None)
         try:
             await stack.enter_async_context(swarm)
         except SetupError as exc:
@@ -187,9 +200,11 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
         stopper.attach(swarm)
         async with asyncio.TaskGroup() as tg:
             printer = tg.create_task(_print_events(swarm, sys.stderr)) if not args.quiet else None
+            streamer = tg.create_task(live.run()) if live is not None else None
             summary = await swarm.run()
-            if printer is not None:
-                printer.cancel()
+            for task in (printer, streamer):
+                if task is not None:
+                    task.cancel()
     print(_summary_text(summary))
     return exit_code(summary, interrupted=bool(stopper.signals))
 
@@ -237,7 +252,25 @@ def _gcs_or_exit(mission: Mission, args: Any, command: str) -> Mission | None:
         return None
 
 
+def _foxglove_problem(address: str | None) -> str | None:
+    """Why `--foxglove ADDRESS` cannot work here (bad address, no SDK), checked before anything flies."""
+    if address is None:
+        return None
+    try:
+        parse_foxglove_address(address)
+    except ValueError as exc:
+        return str(exc)
+    if importlib.util.find_spec("foxglove") is None:
+        return ("--foxglove needs the foxglove-sdk package: pip install 'swarmctl[foxglove]' "
+                "(or pip install foxglove-sdk)")
+    return None
+
+
 def run_from_cli(args: Any) -> int:
+    why = _foxglove_problem(getattr(args, "foxglove", None))
+    if why is not None:
+        print(f"swarmctl run: {why}", file=sys.stderr)
+        return EXIT_INPUT
     world = load_world(args.mission)
     mission = _gcs_or_exit(world.mission, args, "run")
     if mission is None:

@@ -106,6 +106,7 @@ class Swarm:
         max_time_s: float | None = None,
         policy: str | None = None,
         plan_in_thread: bool | None = None,
+        record_tap: Callable[[dict[str, Any]], None] | None = None,
     ):
         world = mission if isinstance(mission, World) else build_world(mission)
         m = world.mission
@@ -122,7 +123,7 @@ class Swarm:
                           for i, u in enumerate(m.uavs)])
         self._fc = FlightContext(
             m, self.world, self.clock, RoundPlanner(self.graph, m.uav_ids, self.world.planner), table,
-            Geofence.for_mission(m), Recorder(log_path, checkpoint_path, self._records_lost),
+            Geofence.for_mission(m), Recorder(log_path, checkpoint_path, self._records_lost, record_tap),
             EventBus(lambda: self.now_s()),
         )
         # real links: planning beside the loop (FlightContext.think); a fake hub: inline
