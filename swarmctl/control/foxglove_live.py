@@ -103,6 +103,13 @@ class FoxgloveLive:
                     _log.error("foxglove stream stopped (the flight goes on): %s", self.failed)
                 await asyncio.sleep(0)  # a long backlog yields to the flight between records
 
+    async def drain(self, timeout_s: float = 2.0) -> None:
+        """Let the stream send what is queued (the summary), for at most `timeout_s` wall seconds."""
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + timeout_s
+        while self._queue and self.failed is None and loop.time() < deadline:
+            await asyncio.sleep(0.02)
+
     def _send(self, rec: dict[str, Any]) -> None:
         messages = self._mapper.feed(rec)
         if rec.get("type") == "round" and self._mapper.last_map is not None:

@@ -202,6 +202,8 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
             printer = tg.create_task(_print_events(swarm, sys.stderr)) if not args.quiet else None
             streamer = tg.create_task(live.run()) if live is not None else None
             summary = await swarm.run()
+            if live is not None:
+                await live.drain()
             for task in (printer, streamer):
                 if task is not None:
                     task.cancel()

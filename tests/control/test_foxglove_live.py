@@ -170,6 +170,9 @@ async def test_a_full_queue_drops_and_counts_and_a_failure_is_contained(caplog):
                 break
             await asyncio.sleep(0.01)
         assert live.sent == 4 and live.failed is None
+        live.offer({"type": "summary", "t_s": 4.5})
+        await live.drain(5.0)  # the end of a run: what is queued goes out before the server stops
+        assert live.sent == 5
         live.offer({"type": "sample", "t_s": 5.0, "uav": "a"})  # no position: the mapping raises
         live.offer({"type": "event", "t_s": 6.0})
         for _ in range(100):
