@@ -48,7 +48,7 @@ from .geo import GeoOrigin
 from .messages import Command, StatusText
 from .mission_exec import MissionState
 from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
-from .navigator import Navigator, update_geofence, update_mission
+from .navigator import Navigator, fence_refs, update_geofence, update_mission
 from .offboard import OffboardSignal
 from .params import ParamStore
 from .physics import Kinematics, Limits, Setpoint
@@ -314,7 +314,7 @@ class Commander:
             self.target = Target(s.x_m, s.y_m, self.home.z_m + alt_m, s.yaw_rad)
             return MavResult.ACCEPTED
         if mode == FlightMode.MISSION:
-            self.nav.sync()
+            self.nav.sync(fence_refs(self))
             if not self.nav.runner.has_mission:
                 self._say(Severity.CRITICAL, "Mode not available: no valid mission")
                 return MavResult.DENIED

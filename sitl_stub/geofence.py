@@ -7,9 +7,17 @@ inclusion area exists or it is inside at least one of them, and it is inside no 
 are off at 0; their STATUSTEXTs ("Maximum distance from home reached (%.5f)", "Maximum altitude
 above home reached (%.5f)") repeat at most every 5 s (GEOFENCE_RANGE_WARNING_LIMIT).
 The reaction is GF_ACTION (0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land), taken
-once per breach, when the vehicle goes from inside to outside. Not emulated: GF_PREDICT (PX4
-checks a predicted stopping point; the stub checks the position itself), GF_ALTMODE, GF_SOURCE,
-GF_COUNT and the fence check of uploaded missions.
+once per breach, when the vehicle goes from inside to outside. The position checked is the
+vehicle's own, as PX4 main's Navigator::geofence_breach_check() does ("we no longer predict
+ahead of the vehicle"; GF_PREDICT is gone from main), so an exclusion polygon is breached when
+the vehicle is in it, and GF_ACTION hold stops it there.
+When a fence is loaded, PX4's Geofence::_updateFence() discards every area that home violates
+(an inclusion area without it, an exclusion area holding it) with "Geofence invalid, doesn't
+contain Home position", and, flying with GF_ACTION not 0, every area the current position
+violates ("... doesn't contain current vehicle position"); the others stay active. The stub does
+the same (`load(..., home_xy_m, current_xy_m)`); the uploaded items are kept as they are, so a
+download reads back everything that was sent. Not emulated: GF_ALTMODE, GF_SOURCE and the fence
+check of uploaded missions.
 """
 
 from __future__ import annotations
@@ -95,6 +103,11 @@ def build_areas(items: list[MissionItem], origin: GeoOrigin) -> list[_Polygon | 
     return areas
 
 
+def _passes(area: _Polygon | _Circle, xy_m: tuple[float, float]) -> bool:
+    """PX4's checkPointAgainstPolygonCircle: inside an inclusion area, outside an exclusion one."""
+    return area.contains(*xy_m) == area.inclusion
+
+
 class Geofence:
     def __init__(self, origin: GeoOrigin) -> None:
         self.origin = origin
@@ -102,11 +115,23 @@ class Geofence:
         self._store_version = -1
         self.breached = False
         self._last_range_warning_s: float | None = None
+        self.rejected: list[str] = []  # STATUSTEXTs of discarded areas, for the commander to send
 
-    def load(self, items: list[MissionItem], version: int) -> None:
-        if version != self._store_version:
-            self.areas = build_areas(items, self.origin)
-            self._store_version = version
+    def load(self, items: list[MissionItem], version: int, home_xy_m: tuple[float, float] | None = None,
+             current_xy_m: tuple[float, float] | None = None) -> None:
+        """Pick up a new upload; `home_xy_m` and (flying with a GF_ACTION) `current_xy_m` are the
+        points every area must pass, or it is discarded (PX4's load-time checks)."""
+        if version == self._store_version:
+            return
+        self._store_version = version
+        self.areas = []
+        for area in build_areas(items, self.origin):
+            if home_xy_m is not None and not _passes(area, home_xy_m):
+                self.rejected.append("Geofence invalid, doesn't contain Home position")
+            elif current_xy_m is not None and not _passes(area, current_xy_m):
+                self.rejected.append("Geofence invalid, doesn't contain current vehicle position")
+            else:
+                self.areas.append(area)
 
     def inside_areas(self, x_m: float, y_m: float) -> bool:
         inclusions = [a for a in self.areas if a.inclusion]

@@ -39,9 +39,11 @@ class Navigator:
         self.runner = MissionRunner(origin)
         self.geofence = Geofence(origin)
 
-    def sync(self) -> bool:
-        """Pick up uploads; True if the mission changed."""
-        self.geofence.load(self.store.lists[MissionType.FENCE], self.store.version)
+    def sync(self, fence_refs: tuple[tuple[float, float], tuple[float, float] | None] | None = None) -> bool:
+        """Pick up uploads; True if the mission changed. `fence_refs`: (home, current position or
+        None) that a new fence's areas must pass (Commander.fence_refs)."""
+        home, current = fence_refs if fence_refs is not None else (None, None)
+        self.geofence.load(self.store.lists[MissionType.FENCE], self.store.version, home, current)
         return self.runner.load(self.store.lists[MissionType.MISSION], self.store.version)
 
     def check_fence(self, pos_m: tuple[float, float, float], home_m: tuple[float, float, float],
@@ -78,11 +80,19 @@ class Navigator:
         return MissionState.UNKNOWN
 
 
+def fence_refs(c: Commander) -> tuple[tuple[float, float], tuple[float, float] | None]:
+    """(home, the current position when flying with a GF_ACTION): what a new fence's areas must
+    pass (PX4's checkHomeRequirementsForGeofence / checkCurrentPositionRequirementsForGeofence)."""
+    s = c.kin.state
+    flying = c.in_air and int(c.params["GF_ACTION"]) != 0
+    return (c.home.x_m, c.home.y_m), ((s.x_m, s.y_m) if flying else None)
+
+
 def update_mission(c: Commander, dt_s: float) -> None:
     """MISSION mode for one tick: pick up uploads, step the runner, steer to its target."""
     from .commander import Target  # the commander imports this module
     runner = c.nav.runner
-    if c.nav.sync() and c.mode == FlightMode.MISSION and c.armed:
+    if c.nav.sync(fence_refs(c)) and c.mode == FlightMode.MISSION and c.armed:
         runner.start(on_ground=not c.in_air)  # a new upload restarts the mission at item 0
     if c.mode != FlightMode.MISSION:
         runner.pause()
@@ -112,6 +122,8 @@ def update_mission(c: Commander, dt_s: float) -> None:
 
 def update_geofence(c: Commander) -> None:
     """Check the fence while armed in the air; react once per breach (GF_ACTION)."""
+    while c.nav.geofence.rejected:
+        c._say(Severity.CRITICAL, c.nav.geofence.rejected.pop(0))
     if not (c.armed and c.in_air):
         c.nav.geofence.breached = False
         return

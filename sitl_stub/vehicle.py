@@ -46,6 +46,7 @@ from .mission_messages import (
 )
 from .mission_protocol import MissionServer
 from .modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult, Severity
+from .navigator import fence_refs
 from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
@@ -199,7 +200,7 @@ class Vehicle:
 
     def _set_current(self, seq: int) -> list[Send]:
         nav = self.commander.nav
-        nav.sync()
+        nav.sync(fence_refs(self.commander))
         if not nav.runner.set_current(seq):
             return [Send(StatusText(int(Severity.ERROR), "WPM: MISSION_SET_CURRENT seq out of bounds"), None)]
         return [Send(nav.mission_current(self.commander.mode), None)]
