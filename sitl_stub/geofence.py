@@ -116,6 +116,7 @@ class Geofence:
         self.breached = False
         self._last_range_warning_s: float | None = None
         self.rejected: list[str] = []  # STATUSTEXTs of discarded areas, for the commander to send
+        self.breaches = 0  # how many times the vehicle went from inside to outside (tests read it)
 
     def load(self, items: list[MissionItem], version: int, home_xy_m: tuple[float, float] | None = None,
              current_xy_m: tuple[float, float] | None = None) -> None:
@@ -158,6 +159,7 @@ class Geofence:
             return False, None
         new = not self.breached
         self.breached = True
+        self.breaches += new
         text: str | None = None
         last = self._last_range_warning_s
         if new or last is None or sim_s - last > RANGE_WARNING_INTERVAL_S:

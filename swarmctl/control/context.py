@@ -33,7 +33,7 @@ from .decide.requests import (
     take_out,
     timer_requests,
 )
-from .decide.safety import SafetyPlan, safety_plan
+from .decide.safety import SafetyPlan, no_fly_polygons, safety_plan
 from .decide.table import UavTable
 from .decide.verdicts import link_verdict
 from .geofence import Geofence
@@ -84,12 +84,15 @@ class FlightContext:
         self.router = Router(self.world.graph, self.mission.flight.obstacle_clearance_m)
 
     def safety_plan(self) -> SafetyPlan:
-        m = self.mission
+        m, f, g = self.mission, self.mission.flight, self.world.graph
         s = m.safety
+        top_m = max((self.table[u].layer_alt_m for u in self.table), default=f.altitude_m)
+        no_fly = no_fly_polygons(g.boxes, g.polygons, top_layer_alt_m=top_m, clearance_m=f.obstacle_clearance_m,
+                                 inset_m=f.arrive_tolerance_m)
         return safety_plan(self.world.frame, bounds_m=m.area.bounds_m, base_xy_m=(m.base.x_m, m.base.y_m),
-                           margin_m=m.flight.geofence_margin_m, max_altitude_m=m.flight.max_altitude_m,
+                           margin_m=f.geofence_margin_m, max_altitude_m=f.max_altitude_m,
                            fence=s.fence, fence_action=s.fence_action, link_loss_action=s.link_loss_action,
-                           link_loss_timeout_s=s.link_loss_timeout_s)
+                           link_loss_timeout_s=s.link_loss_timeout_s, no_fly_m=no_fly)
 
     async def think(self, fn: Callable[..., T], *args: Any) -> T:
         """Run a pure computation of the round loop (planning). With real links it runs in a

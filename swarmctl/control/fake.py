@@ -60,6 +60,7 @@ class FakeLink:
     commands: list[tuple[float, str]] = field(default_factory=list)  # (mission s, name) accepted
     params: dict[str, float] = field(default_factory=dict)
     fences: list[list[tuple[float, float]]] = field(default_factory=list)
+    exclusions: list[list[tuple[float, float]]] = field(default_factory=list)
     _body: _Body = field(init=False)
     _connected: bool = field(init=False, default=True)
     _connected_t_s: float = field(init=False, default=0.0)
@@ -169,13 +170,15 @@ class FakeLink:
             raise LinkError(self.uav, f"get {name}", "wrong_type")
         return self.params[name]
 
-    async def upload_fence(self, polygon: tuple[tuple[float, float], ...]) -> None:
+    async def upload_fence(self, polygon: tuple[tuple[float, float], ...],
+                           exclusions: tuple[tuple[tuple[float, float], ...], ...] = ()) -> None:
         await self._command("upload_fence")
         self.fences = [list(polygon)]
+        self.exclusions = [list(e) for e in exclusions]
 
-    async def download_fence(self) -> list[list[tuple[float, float]]]:
+    async def download_fence(self) -> tuple[list[list[tuple[float, float]]], list[list[tuple[float, float]]]]:
         await self._command("download_fence")
-        return [list(p) for p in self.fences]
+        return [list(p) for p in self.fences], [list(e) for e in self.exclusions]
 
     async def _command(self, name: str) -> None:
         self._advance()

@@ -90,12 +90,14 @@ class UavLink(Protocol):
 
     async def get_param(self, name: str, integer: bool) -> float: ...
 
-    async def upload_fence(self, polygon: tuple[tuple[float, float], ...]) -> None:
-        """Replace the vehicle's geofence with one inclusion polygon of (lat_deg, lon_deg)."""
+    async def upload_fence(self, polygon: tuple[tuple[float, float], ...],
+                           exclusions: tuple[tuple[tuple[float, float], ...], ...] = ()) -> None:
+        """Replace the vehicle's geofence with one inclusion polygon and these exclusion
+        polygons, of (lat_deg, lon_deg)."""
         ...
 
-    async def download_fence(self) -> list[list[tuple[float, float]]]:
-        """The vehicle's inclusion polygons as it reports them."""
+    async def download_fence(self) -> tuple[list[list[tuple[float, float]]], list[list[tuple[float, float]]]]:
+        """The vehicle's (inclusion, exclusion) polygons as it reports them."""
         ...
 
 

@@ -160,20 +160,26 @@ class MavsdkUavLink:
         await self._command(f"get {name}", read)
         return got[0]
 
-    async def upload_fence(self, polygon: tuple[tuple[float, float], ...]) -> None:
-        data = GeofenceData(polygons=[Polygon(points=[Point(lat, lon) for lat, lon in polygon],
-                                              fence_type=FenceType.INCLUSION)])
+    async def upload_fence(self, polygon: tuple[tuple[float, float], ...],
+                           exclusions: tuple[tuple[tuple[float, float], ...], ...] = ()) -> None:
+        data = GeofenceData(polygons=[Polygon(points=[Point(lat, lon) for lat, lon in poly], fence_type=kind)
+                                      for poly, kind in [(polygon, FenceType.INCLUSION),
+                                                         *((e, FenceType.EXCLUSION) for e in exclusions)]])
         await self._command("upload_fence", lambda: self._geofence.upload_geofence(data))
 
-    async def download_fence(self) -> list[list[tuple[float, float]]]:
+    async def download_fence(self) -> tuple[list[list[tuple[float, float]]], list[list[tuple[float, float]]]]:
         got: list[Any] = []
 
         async def read() -> None:
             got.append(await self._geofence.download_geofence())
 
         await self._command("download_fence", read)
-        return [[(p.latitude_deg, p.longitude_deg) for p in poly.points] for poly in got[0].polygons
-                if poly.fence_type == FenceType.INCLUSION]
+
+        def of(kind: FenceType) -> list[list[tuple[float, float]]]:
+            return [[(p.latitude_deg, p.longitude_deg) for p in poly.points] for poly in got[0].polygons
+                    if poly.fence_type == kind]
+
+        return of(FenceType.INCLUSION), of(FenceType.EXCLUSION)
 
 
 @dataclass

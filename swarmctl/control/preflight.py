@@ -17,7 +17,7 @@ from ..mission import radios
 from .commands import bounded
 from .context import POLL_WALL_S, FlightContext
 from .decide.placement import check_placement, frame_for_homes, home_of
-from .decide.safety import readback_problems
+from .decide.safety import FENCE_ITEMS_MAX, readback_problems
 from .decide.verdicts import at_layer
 from .link import LinkError, SetupError
 
@@ -53,6 +53,10 @@ async def place(fc: FlightContext) -> str | None:
         raise SetupError(problems)
     if report.spread_problem is not None:
         _log.warning("%s", report.spread_problem)
+    left_out = fc.safety_plan().left_out
+    if left_out:
+        _log.warning("vehicle fence: %d no-fly obstacle(s) left out: PX4's fence holds %d vertices (the controller "
+                     "still routes round them)", left_out, FENCE_ITEMS_MAX)
     warning = plane_warning(radios(m))
     if warning is not None:
         _log.warning("%s", warning)
@@ -69,7 +73,7 @@ async def apply_safety(fc: FlightContext, uav: str) -> str | None:
         if err is not None:
             return f"vehicle safety: set {name}: {err}"
     if plan.fence:
-        err = await bounded(fc, uav, "upload_fence", link.upload_fence(plan.fence))
+        err = await bounded(fc, uav, "upload_fence", link.upload_fence(plan.fence, plan.exclusions))
         if err is not None:
             return f"vehicle safety: fence upload: {err}"
     got: dict[str, float] = {}
@@ -79,13 +83,14 @@ async def apply_safety(fc: FlightContext, uav: str) -> str | None:
         except LinkError as exc:
             return f"vehicle safety: read back {name}: {exc.reason}"
     try:
-        fences = await link.download_fence() if plan.fence else []
+        fences, exclusions = await link.download_fence() if plan.fence else ([], [])
     except LinkError as exc:
         return f"vehicle safety: fence read back: {exc.reason}"
-    problems = readback_problems(plan, got, fences)
+    problems = readback_problems(plan, got, fences, exclusions)
     if problems:
         return "vehicle safety: " + "; ".join(problems)
-    fc.log_event("vehicle_safety", uav=uav, params=dict(plan.params), fence_points=len(plan.fence))
+    fc.log_event("vehicle_safety", uav=uav, params=dict(plan.params), fence_points=len(plan.fence),
+                 no_fly_polygons=len(plan.exclusions), no_fly_left_out=plan.left_out)
     return None
 
 

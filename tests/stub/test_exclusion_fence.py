@@ -33,7 +33,8 @@ async def _take_off(drone: Drone, alt_m: float = 5.0) -> None:
     await bounded(drone.action.set_takeoff_altitude(alt_m))
     await bounded(drone.action.arm())
     await bounded(drone.action.takeoff())
-    await first(drone.telemetry.subscribe_position, lambda p: p.relative_altitude_m > alt_m - 0.5, 60, "at take-off altitude")
+    await first(drone.telemetry.subscribe_position, lambda p: p.relative_altitude_m > alt_m - 0.5, 60,
+                "at take-off altitude")
 
 
 async def _north_m(drone: Drone) -> float:
