@@ -234,7 +234,7 @@ class Flight(_Model):
 class Safety(_Model):
     """What each vehicle is told to do on its own, set in preflight and read back."""
 
-    fence: StrictBool = True  # upload an inclusion fence (area + geofence_margin_m) and GF_MAX_VER_DIST
+    fence: StrictBool = True  # upload an inclusion fence (area + margin), no-fly exclusions and GF_MAX_VER_DIST
     fence_action: Literal["warn", "hold", "rtl", "land"] = "rtl"  # GF_ACTION on a breach
     link_loss_action: Literal["hold", "rtl", "land"] = "rtl"  # NAV_DLL_ACT when the controller is gone
     link_loss_timeout_s: Annotated[float, _f(ge=5.0, le=300.0)] = 10.0  # COM_DL_LOSS_T (PX4: >= 5 s)
