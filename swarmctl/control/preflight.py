@@ -17,7 +17,7 @@ from ..mission import radios
 from .commands import bounded
 from .context import POLL_WALL_S, FlightContext
 from .decide.placement import check_placement, frame_for_homes, home_of
-from .decide.safety import FENCE_ITEMS_MAX, readback_problems
+from .decide.safety import FENCE_ITEMS_MAX, homes_in_no_fly, readback_problems
 from .decide.verdicts import at_layer
 from .link import LinkError, SetupError
 
@@ -53,7 +53,10 @@ async def place(fc: FlightContext) -> str | None:
         raise SetupError(problems)
     if report.spread_problem is not None:
         _log.warning("%s", report.spread_problem)
-    left_out = fc.safety_plan().left_out
+    plan = fc.safety_plan()
+    for line in homes_in_no_fly(plan, [(h.uav, h.lat_deg, h.lon_deg) for h in known]):
+        _log.warning("vehicle fence: %s", line)
+    left_out = plan.left_out
     if left_out:
         _log.warning("vehicle fence: %d no-fly obstacle(s) left out: PX4's fence holds %d vertices (the controller "
                      "still routes round them)", left_out, FENCE_ITEMS_MAX)

@@ -11,7 +11,13 @@ from pathlib import Path
 import pytest
 import shapely
 
-from swarmctl.control.decide.safety import FENCE_ITEMS_MAX, no_fly_polygons, readback_problems, safety_plan
+from swarmctl.control.decide.safety import (
+    FENCE_ITEMS_MAX,
+    homes_in_no_fly,
+    no_fly_polygons,
+    readback_problems,
+    safety_plan,
+)
 from swarmctl.core.geometry import Box
 from swarmctl.core.polygons import PolygonObstacle
 from swarmctl.geo import LocalFrame
@@ -59,6 +65,9 @@ def test_the_plan_fits_the_fence_storage_and_the_read_back_checks_the_exclusions
         f"the fence reads {len(exclusions) - 1} exclusion polygon(s), not the {len(exclusions)} uploaded"]
     moved = [[(lat + 1e-5, lon) for lat, lon in exclusions[0]], *exclusions[1:]]
     assert readback_problems(plan, params, [list(plan.fence)], moved) != []
+    inside, outside = frame.to_global(0.5, 0.5, 0.0), frame.to_global(1.5, 0.5, 0.0)
+    (line,) = homes_in_no_fly(plan, [("u1", inside[0], inside[1]), ("u2", outside[0], outside[1])])
+    assert line.startswith("u1: its home lies in no-fly obstacle 1")
     off = safety_plan(frame, bounds_m=(0, 0, 40, 40), base_xy_m=(1, 1), margin_m=5.0, max_altitude_m=60.0,
                       fence=False, fence_action="hold", link_loss_action="rtl", link_loss_timeout_s=10.0,
                       no_fly_m=squares)

@@ -33,8 +33,8 @@ from ...core.geometry import Box, blocks_layer
 from ...core.polygons import PolygonObstacle
 from ...geo import LocalFrame
 
-__all__ = ["SafetyPlan", "safety_plan", "readback_problems", "no_fly_polygons", "GF_ACTION", "NAV_DLL_ACT",
-           "FENCE_ITEMS_MAX"]
+__all__ = ["SafetyPlan", "safety_plan", "readback_problems", "no_fly_polygons", "homes_in_no_fly", "GF_ACTION",
+           "NAV_DLL_ACT", "FENCE_ITEMS_MAX"]
 
 XY = tuple[float, float]
 # PX4's fence storage: DM_KEY_FENCE_POINTS_MAX - 1 items (MavlinkMissionManager refuses more)
@@ -122,3 +122,13 @@ def readback_problems(plan: SafetyPlan, params: dict[str, float], fences: list[l
                            and all(_same(a, b) for a, b in zip(exclusions, plan.exclusions, strict=True))):
         out.append(f"the fence reads {len(exclusions)} exclusion polygon(s), not the {len(plan.exclusions)} uploaded")
     return out
+
+
+def homes_in_no_fly(plan: SafetyPlan, homes: Sequence[tuple[str, float, float]]) -> list[str]:
+    """One line per (uav, lat_deg, lon_deg) home inside a no-fly polygon: PX4 discards such an
+    area when it loads the fence ("Geofence invalid, doesn't contain Home position"), so that
+    vehicle would not keep out of it on its own."""
+    zones = [shapely.Polygon([(lon, lat) for lat, lon in e]) for e in plan.exclusions]
+    return [f"{uav}: its home lies in no-fly obstacle {i + 1}: PX4 drops that exclusion polygon from its fence, "
+            "so this vehicle does not keep out of it by itself" for uav, lat, lon in homes
+            for i, z in enumerate(zones) if z.contains(shapely.Point(lon, lat))]
