@@ -188,3 +188,16 @@ async def test_a_full_queue_drops_and_counts_and_a_failure_is_contained(caplog):
         task.cancel()
     finally:
         live.close()
+
+
+def test_a_taken_port_is_an_oserror_naming_it():
+    import socket
+
+    (port,) = free_tcp_ports(1)
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as taken:
+        taken.bind(("127.0.0.1", port))
+        taken.listen()
+        live = FoxgloveLive("127.0.0.1", port)
+        with pytest.raises(OSError, match=f"127.0.0.1:{port}"):
+            live.start()
+        live.close()
