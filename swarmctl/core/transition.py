@@ -28,15 +28,35 @@ the master is (the new round's master: the chain must reach whoever will hold it
   2. Else the one-stage move if it is certified (`"direct"`).
   3. Else two stages: stage 1 moves a subset S of the movers while the others hold, stage 2
      moves the rest; both must be certified. With at most `MAX_SUBSET_MOVERS` movers every
-     subset is tried, else only the movers off / on one start path (those whose move keeps the
-     old chain go first). The shortest certified pair wins (ties: the lowest subset in mission
-     order), `"staged"`.
-  4. Else one mover at a time, each step certified, picking the first mover in mission order
-     whose move alone is certified (`"sequential"`).
-  5. Else one synchronised stage, reported as `"uncertified"`.
+     subset is tried, else only the movers off / on one start path (in the link model of step
+     1; those whose move keeps the old chain go first). The shortest certified pair wins (ties:
+     the lowest subset in mission order), `"staged"`.
+  4. Else groups of movers one stage after the other, each stage certified: at each step the
+     movers, in mission order, that can join the stage while it stays certified (the first is
+     the first mover certified alone); if that gets stuck, one mover at a time, the first
+     certified one in mission order (`"sequential"`). Grouping bounds the stages of a big swarm
+     (the one-at-a-time rule alone flew ~one stage per UAV).
+  5. Else a *retracted* move through configurations off the nodes: (i) every UAV with a target
+     flies towards the base, its horizontal offset from the base scaled by s; (ii) steps 2-4
+     between the retracted start and the retracted end; (iii) the retracted end's reverse, out
+     to the targets. Why (i) and (iii) are certified: along the synchronised lines a UAV's offset
+     is lambda (a - base) with lambda falling from 1 to s, so every UAV-UAV horizontal vector is
+     lambda times its start and every UAV-base horizontal distance too, while the heights stay
+     (each UAV keeps its altitude, the base its antenna): every 3D and horizontal length shrinks
+     monotonically and every link of a connected start stays up (with a UAV without a target
+     holding still this need not hold: the stage check decides). For small s every UAV is near
+     the base horizontally (its link lengths tend to the height gaps), which is why (ii) is
+     usually certified in the plane, and in 3D when no link of the chain is out of range by its
+     height gap alone. The largest s of `RETRACT_FACTORS` whose stages are all certified (links,
+     separation: retracting brings UAVs together, only their layers keep them apart) and whose
+     legs `segment_free` calls clear is flown, `"retracted"`; a Stage's `waypoints_m` says
+     where its movers stop short of their targets.
+  6. Else one synchronised stage, reported as `"uncertified"`.
 Separation: when `min_separation_m` > 0, a stage is also required to keep every pair of UAVs at
 least that far apart all the way (closed-form closest approach of two straight synchronised
 moves), unless the start or end already violates it (then only connectivity is kept).
+The certificates are computed on arrays (`transition_check`): four link tables between the two
+ends answer every stage of the searches (`transition_search`) without measuring a link again.
 
 What the model leaves out: PX4 accelerates (MPC_ACC_HOR), so a UAV lags its straight-line
 schedule by up to v^2 / (2 a) while it speeds up and brakes; `stage_speeds_m_s` corrects the
@@ -47,20 +67,24 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, replace
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .assign import assign_nodes
 from .rounds import RoundPlan
+from .transition_check import Ends
+from .transition_search import MAX_SUBSET_MOVERS, search
 
 __all__ = [
     "Point",
     "Stage",
     "TransitionPlan",
     "MAX_SUBSET_MOVERS",
+    "RETRACT_FACTORS",
+    "retracted",
     "hop_holders",
     "keep_hop_order",
     "chain_ordered",
@@ -73,7 +97,7 @@ __all__ = [
 ]
 
 Point = tuple[float, float, float]  # east, north, up (m)
-MAX_SUBSET_MOVERS = 10  # 2^10 subsets of a few link checks each: well under a millisecond per subset
+RETRACT_FACTORS = (0.75, 0.5, 0.3, 0.15, 0.05)  # largest first: the least detour that is certified
 _MOVE_EPS_M = 1e-6
 
 
@@ -82,12 +106,14 @@ class Stage:
     movers: tuple[str, ...]  # in mission order
     speeds_m_s: dict[str, float]  # per mover: the speed to set before its goto
     duration_s: float  # planned (synchronised) duration
+    # movers that stop short of their target in this stage (a retracted move): where they stop
+    waypoints_m: dict[str, Point] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
 class TransitionPlan:
     stages: tuple[Stage, ...]
-    rule: str  # direct, staged, sequential, uncertified
+    rule: str  # direct, staged, sequential, retracted, uncertified
     links: str = "3d"  # how the links were judged: 3d, horizontal, none (nothing to keep)
 
 
@@ -142,69 +168,54 @@ def chain_ordered(plan: RoundPlan, previous: RoundPlan | None, uav_nodes: Mappin
 def chain_link_margin_m(chain_points: Sequence[Point], base: Point, range_m: float) -> float:
     """`range_m` minus the longest link of base -> chain_points[0] -> ... -> chain_points[-1]."""
     pts = [base, *chain_points]
-    return range_m - max((_dist(a, b) for a, b in itertools.pairwise(pts)), default=0.0)
+    return range_m - max((math.dist(a, b) for a, b in itertools.pairwise(pts)), default=0.0)
 
 
-def _dist(a: Point, b: Point) -> float:
-    return math.dist(a, b)
+def _arr(points: Mapping[str, Point], names: Sequence[str]) -> NDArray[np.float64]:
+    return np.array([points[u] for u in names], dtype=np.float64).reshape(len(names), 3)
 
 
-def _linked(points: Mapping[str, Point], base: Point, range_m: float) -> dict[str, set[str]]:
-    """Adjacency over the UAVs and "base" (the key "" holds the base's neighbours)."""
-    names = list(points)
-    adj: dict[str, set[str]] = {u: set() for u in [*names, ""]}
-    for u in names:
-        if _dist(points[u], base) <= range_m:
-            adj[""].add(u)
-            adj[u].add("")
-    for u, v in itertools.combinations(names, 2):
-        if _dist(points[u], points[v]) <= range_m:
-            adj[u].add(v)
-            adj[v].add(u)
-    return adj
-
-
-def _reaches(adj: Mapping[str, set[str]], master: str) -> bool:
-    seen, todo = {""}, [""]
-    while todo:
-        for v in adj[todo.pop()]:
-            if v not in seen:
-                seen.add(v)
-                todo.append(v)
-    return master in seen
+def _ends(start: Mapping[str, Point], end: Mapping[str, Point], base: Point, range_m: float,
+          min_separation_m: float = 0.0) -> tuple[Ends, list[str]]:
+    names = list(start)
+    return Ends(_arr(start, names), _arr(end, names), np.array(base, dtype=np.float64), range_m, False,
+                min_separation_m), names
 
 
 def connected(points: Mapping[str, Point], base: Point, master: str, range_m: float) -> bool:
     """Some chain of UAVs, each link within `range_m` (3D), joins the base to the master."""
-    return master in points and _reaches(_linked(points, base, range_m), master)
+    if master not in points:
+        return False
+    e, names = _ends(points, points, base, range_m)
+    return e.connected(np.zeros(len(names), dtype=bool), names.index(master))
 
 
 def links_certified(start: Mapping[str, Point], end: Mapping[str, Point], base: Point, master: str,
                     range_m: float) -> bool:
     """A synchronised straight move start -> end keeps base and master joined at every instant:
     the links within range at both ends (convex lengths) connect them."""
-    a, b = _linked(start, base, range_m), _linked(end, base, range_m)
-    both = {u: a[u] & b[u] for u in a}
-    return master in start and _reaches(both, master)
-
-
-def _closest_m(a0: Point, a1: Point, b0: Point, b1: Point) -> float:
-    """Closest approach of two points moving straight and synchronised (s in [0, 1])."""
-    d0 = [p - q for p, q in zip(a0, b0, strict=True)]
-    dd = [(p1 - p0) - (q1 - q0) for p0, p1, q0, q1 in zip(a0, a1, b0, b1, strict=True)]
-    vv = sum(x * x for x in dd)
-    s = 0.0 if vv == 0 else min(1.0, max(0.0, -sum(x * y for x, y in zip(d0, dd, strict=True)) / vv))
-    return math.sqrt(sum((x + s * y) ** 2 for x, y in zip(d0, dd, strict=True)))
+    if master not in start:
+        return False
+    e, names = _ends(start, end, base, range_m)
+    n = len(names)
+    return e.stage_links_ok(np.zeros(n, dtype=bool), np.ones(n, dtype=bool), names.index(master))
 
 
 def separation_kept(start: Mapping[str, Point], end: Mapping[str, Point], min_separation_m: float) -> bool:
-    return all(_closest_m(start[u], end[u], start[v], end[v]) >= min_separation_m
-               for u, v in itertools.combinations(list(start), 2))
+    """No two UAVs of a synchronised straight move start -> end come closer than the minimum."""
+    if len(start) < 2 or min_separation_m <= 0:
+        return True
+    e, names = _ends(start, end, (0.0, 0.0, 0.0), 0.0, min_separation_m)
+    n = len(names)
+    return e.stage_separation_m(np.zeros(n, dtype=bool), np.ones(n, dtype=bool)) >= min_separation_m
 
 
-def _min_pair_m(points: Mapping[str, Point]) -> float:
-    return min((_dist(points[u], points[v]) for u, v in itertools.combinations(list(points), 2)),
-               default=math.inf)
+def _min_pair_m(p: NDArray[np.float64]) -> float:
+    if len(p) < 2:
+        return math.inf
+    d = np.sqrt(((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2))
+    np.fill_diagonal(d, np.inf)
+    return float(d.min())
 
 
 def _move_s(d_m: float, cruise_m_s: float, accel_m_s2: float | None) -> float:
@@ -221,7 +232,7 @@ def stage_speeds_m_s(start: Mapping[str, Point], end: Mapping[str, Point], mover
     With `accel_m_s2` a move of d at top speed v lasts d/v + v/a (speeding up and braking), so
     v is the smaller root of v^2/a - T v + d = 0. Speeds never go below `min_speed_m_s` (PX4
     refuses tiny speeds; such a UAV has almost nowhere to go and arrives a little early)."""
-    d = {u: _dist(start[u], end[u]) for u in movers}
+    d = {u: math.dist(start[u], end[u]) for u in movers}
     longest = max(d.values(), default=0.0)
     if longest <= _MOVE_EPS_M:
         return {u: cruise_m_s for u in movers}, 0.0
@@ -237,132 +248,145 @@ def stage_speeds_m_s(start: Mapping[str, Point], end: Mapping[str, Point], mover
     return speeds, t_s
 
 
-@dataclass(frozen=True)
-class _Problem:
-    start: Mapping[str, Point]
-    end: Mapping[str, Point]  # every UAV; holders' end is their start
-    base: Point
-    master: str
-    range_m: float
-    keep_links: bool
-    planar: bool  # links judged by horizontal distance
-    min_separation_m: float  # 0: not kept
-
-
-def _flat(points: Mapping[str, Point]) -> dict[str, Point]:
-    return {u: (x, y, 0.0) for u, (x, y, _) in points.items()}
-
-
-def _stage_ok(p: _Problem, frm: Mapping[str, Point], to: Mapping[str, Point]) -> bool:
-    a, b, base = (_flat(frm), _flat(to), (p.base[0], p.base[1], 0.0)) if p.planar else (frm, to, p.base)
-    if p.keep_links and not links_certified(a, b, base, p.master, p.range_m):
-        return False
-    return p.min_separation_m <= 0 or separation_kept(frm, to, p.min_separation_m)
-
-
-def _after(frm: Mapping[str, Point], p: _Problem, movers: Iterable[str]) -> dict[str, Point]:
-    out = dict(frm)
-    for u in movers:
-        out[u] = p.end[u]
+def retracted(points: NDArray[np.float64], which: NDArray[np.bool_], base: Point, factor: float) -> NDArray[np.float64]:
+    """`points` with the horizontal offset from the base of the UAVs in `which` scaled by
+    `factor`; altitudes unchanged."""
+    out = points.copy()
+    bxy = np.array(base[:2], dtype=np.float64)
+    out[which, :2] = bxy + factor * (points[which, :2] - bxy)
     return out
+
+
+SegmentFree = Callable[[str, Point, Point], bool]  # (uav, from, to): its straight leg is clear
+
+
+@dataclass
+class _Rule:
+    """One call of `plan_transition`: the UAVs in mission order, the configurations as arrays."""
+
+    names: list[str]
+    order: list[str]  # the UAVs with a target
+    start: NDArray[np.float64]
+    end: NDArray[np.float64]
+    base: Point
+    master: int
+    range_m: float
+    planar: bool
+    keep_links: bool
+    min_separation_m: float
+    cruise_m_s: float
+    accel_m_s2: float | None
+    min_speed_m_s: float
+
+    def ends(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> Ends:
+        return Ends(a, b, np.array(self.base, dtype=np.float64), self.range_m, self.planar,
+                    self.min_separation_m, self.keep_links)
+
+    def stage(self, frm: NDArray[np.float64], to: NDArray[np.float64], us: Sequence[str],
+              waypoint: bool = False) -> Stage:
+        idx = {u: i for i, u in enumerate(self.names)}
+        a = {u: _point(frm[idx[u]]) for u in us}
+        b = {u: _point(to[idx[u]]) for u in us}
+        speeds, t_s = stage_speeds_m_s(a, b, list(us), self.cruise_m_s, self.accel_m_s2, self.min_speed_m_s)
+        return Stage(tuple(us), speeds, t_s, dict(b) if waypoint else {})
+
+    def duration(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> Callable[[Sequence[int]], float]:
+        d = np.sqrt(((b - a) ** 2).sum(axis=1))
+
+        def of(us: Sequence[int]) -> float:
+            longest = max((float(d[u]) for u in us), default=0.0)
+            return 0.0 if longest <= _MOVE_EPS_M else _move_s(longest, self.cruise_m_s, self.accel_m_s2)
+        return of
+
+    def movers(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> list[int]:
+        d = np.sqrt(((b - a) ** 2).sum(axis=1))
+        return [self.names.index(u) for u in self.order if d[self.names.index(u)] > _MOVE_EPS_M]
+
+
+def _point(p: NDArray[np.float64]) -> Point:
+    return float(p[0]), float(p[1]), float(p[2])
 
 
 def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, base: Point,
                     range_m: float, cruise_m_s: float, *, accel_m_s2: float | None = None,
-                    min_separation_m: float = 0.0, min_speed_m_s: float = 0.5) -> TransitionPlan:
+                    min_separation_m: float = 0.0, min_speed_m_s: float = 0.5,
+                    segment_free: SegmentFree | None = None) -> TransitionPlan:
     """The stages that take the UAVs in `start` to `targets` (see the module's rule).
 
     `start`: every flying UAV's position, in mission order; `targets`: where the round sends
-    the movers (a subset of `start`; the others hold where they are)."""
-    order = [u for u in start if u in targets]
-    movers = [u for u in order if _dist(start[u], targets[u]) > _MOVE_EPS_M]
-    end = dict(start) | {u: targets[u] for u in order}
-    flat_base = (base[0], base[1], 0.0)
-    in_3d = connected(start, base, master, range_m) and connected(end, base, master, range_m)
-    in_plane = connected(_flat(start), flat_base, master, range_m) and connected(_flat(end), flat_base, master, range_m)
-    keep_sep = min_separation_m > 0 and min(_min_pair_m(start), _min_pair_m(end)) >= min_separation_m
-    p = _Problem(start, end, base, master, range_m, in_3d or in_plane, not in_3d and in_plane,
-                 min_separation_m if keep_sep else 0.0)
-
-    def stage(frm: Mapping[str, Point], us: Sequence[str]) -> Stage:
-        speeds, t_s = stage_speeds_m_s(frm, end, us, cruise_m_s, accel_m_s2, min_speed_m_s)
-        return Stage(tuple(us), speeds, t_s)
-
+    the movers (a subset of `start`; the others hold where they are). `segment_free`: whether a
+    UAV's straight leg between two points is clear (obstacles, geofence); the legs of a
+    retracted move, which end off the map's nodes, must be (without it: every leg is)."""
+    names = list(start)
+    order = [u for u in names if u in targets]
+    end_d = dict(start) | {u: targets[u] for u in order}
+    a, b = _arr(start, names), _arr(end_d, names)
+    mi = names.index(master) if master in start else -1
+    probe = Ends(a, b, np.array(base, dtype=np.float64), range_m, False, 0.0)
+    flat = Ends(a, b, np.array(base, dtype=np.float64), range_m, True, 0.0)
+    n = len(names)
+    zero, one = np.zeros(n, dtype=bool), np.ones(n, dtype=bool)
+    in_3d = mi >= 0 and probe.connected(zero, mi) and probe.connected(one, mi)
+    in_plane = mi >= 0 and flat.connected(zero, mi) and flat.connected(one, mi)
+    keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
+    r = _Rule(names, order, a, b, base, mi, range_m, not in_3d and in_plane, in_3d or in_plane,
+              min_separation_m if keep_sep else 0.0, cruise_m_s, accel_m_s2, min_speed_m_s)
     links = "3d" if in_3d else "horizontal" if in_plane else "none"
-    direct = TransitionPlan((stage(start, order),), "direct", links)
-    if not (p.keep_links or p.min_separation_m > 0) or _stage_ok(p, start, end):
+    direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
+    if not (r.keep_links or r.min_separation_m > 0):
         return direct
-    best: tuple[float, list[str]] | None = None
-    for first in _candidate_subsets(p, movers):
-        mid = _after(start, p, first)
-        if not (_stage_ok(p, start, mid) and _stage_ok(p, mid, end)):
-            continue
-        rest = [u for u in movers if u not in first]
-        total = stage(start, first).duration_s + stage(mid, rest).duration_s
-        if best is None or total < best[0] - 1e-9:
-            best = (total, first)
-    if best is not None:
-        first = best[1]
-        mid = _after(start, p, first)
-        rest = [u for u in order if u not in first]  # the non-movers arrive with stage 2
-        return TransitionPlan((stage(start, first), stage(mid, rest)), "staged", links)
-    seq = _sequential(p, movers)
-    if seq is not None:
-        stages, here = [], dict(start)
-        for u in seq:
-            stages.append(stage(here, [u]))
-            here = _after(here, p, [u])
-        still = [u for u in order if u not in seq]
-        if still:
-            stages.append(stage(here, still))
-        return TransitionPlan(tuple(stages), "sequential", links)
+    found = search(r.ends(a, b), r.movers(a, b), mi, names, r.duration(a, b))
+    if found is not None:
+        return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links)
+    for factor in RETRACT_FACTORS:
+        stages = _retracted(r, factor, segment_free)
+        if stages is not None:
+            return TransitionPlan(stages, "retracted", links)
     return TransitionPlan(direct.stages, "uncertified", links)
 
 
-def _candidate_subsets(p: _Problem, movers: Sequence[str]) -> Iterable[list[str]]:
-    """Non-empty proper subsets of the movers to fly first, in a fixed order."""
-    if len(movers) <= MAX_SUBSET_MOVERS:
-        for mask in range(1, (1 << len(movers)) - 1):
-            yield [u for i, u in enumerate(movers) if mask >> i & 1]
-        return
-    path = _path(_linked(p.start, p.base, p.range_m), p.master)
-    off = [u for u in movers if u not in path]
-    on = [u for u in movers if u in path]
-    for first in (off, on):
-        if first and len(first) < len(movers):
-            yield first
+def _stages(r: _Rule, a: NDArray[np.float64], b: NDArray[np.float64], found: tuple[str, list[list[int]]],
+            final: bool) -> tuple[Stage, ...]:
+    """The Stages of a search's result between a and b; on the `final` leg the UAVs with a
+    target that do not move arrive with the last stage (as in one direct stage)."""
+    rule, groups = found
+    here, out = a.copy(), []
+    flown: set[str] = set()
+    for k, g in enumerate(groups):
+        if not g and not final:
+            continue
+        us = [r.names[i] for i in g]
+        if final and rule != "sequential" and k == len(groups) - 1:
+            us = [u for u in r.order if u not in flown]
+        flown |= set(us)
+        out.append(r.stage(here, b, us, waypoint=not final))
+        here[g] = b[g]
+    still = [u for u in r.order if u not in flown]
+    if final and still:
+        out.append(r.stage(here, b, still))
+    return tuple(out)
 
 
-def _path(adj: Mapping[str, set[str]], master: str) -> set[str]:
-    """The UAVs of a shortest base -> master path (breadth first, neighbours in sorted order)."""
-    prev: dict[str, str] = {"": ""}
-    todo = [""]
-    while todo:
-        nxt: list[str] = []
-        for u in todo:
-            for v in sorted(adj[u]):
-                if v not in prev:
-                    prev[v] = u
-                    nxt.append(v)
-        todo = nxt
-    if master not in prev:
-        return set()
-    out, u = set(), master
-    while u != "":
-        out.add(u)
-        u = prev[u]
-    return out
-
-
-def _sequential(p: _Problem, movers: Sequence[str]) -> list[str] | None:
-    """Movers one at a time, each single move certified; None when no such order is found
-    greedily (first certified mover in mission order at every step)."""
-    here, left, seq = dict(p.start), list(movers), []
-    while left:
-        u = next((u for u in left if _stage_ok(p, here, _after(here, p, [u]))), None)
-        if u is None:
-            return None
-        seq.append(u)
-        here = _after(here, p, [u])
-        left.remove(u)
-    return seq
+def _retracted(r: _Rule, factor: float, segment_free: SegmentFree | None) -> tuple[Stage, ...] | None:
+    """Retract (every UAV with a target towards the base by `factor`), the certified move
+    between the retracted start and the retracted end, extend; None when a stage of it is not
+    certified or a leg is not clear."""
+    which = np.array([u in r.order for u in r.names], dtype=bool)
+    if not which.any():
+        return None
+    ra, rb = retracted(r.start, which, r.base, factor), retracted(r.end, which, r.base, factor)
+    zero = np.zeros(len(r.names), dtype=bool)
+    if not (r.ends(r.start, ra).stage_ok(zero, which, r.master) and r.ends(rb, r.end).stage_ok(zero, which, r.master)):
+        return None
+    mid = r.ends(ra, rb)
+    found = search(mid, r.movers(ra, rb), r.master, r.names, r.duration(ra, rb))
+    if found is None:
+        return None
+    if segment_free is not None:
+        legs = [(r.start, ra), (ra, rb), (rb, r.end)]
+        for p, q in legs:
+            for i, u in enumerate(r.names):
+                if which[i] and math.dist(p[i], q[i]) > _MOVE_EPS_M and not segment_free(u, _point(p[i]), _point(q[i])):
+                    return None
+    return (r.stage(r.start, ra, r.order, waypoint=True), *_stages(r, ra, rb, found, final=False),
+            r.stage(rb, r.end, r.order))

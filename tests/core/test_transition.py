@@ -47,16 +47,24 @@ def oracle_connected(points: dict[str, Point], master: str, range_m: float = R) 
 
 
 def fly(plan: TransitionPlan, start: dict[str, Point], targets: dict[str, Point], steps: int = 60):
-    """Every sampled configuration of the plan: each stage a straight synchronised move."""
+    """Every sampled configuration of the plan: each stage a straight synchronised move of its
+    movers to their waypoint of the stage, else to their target."""
     here = dict(start)
     for stage in plan.stages:
         frm = dict(here)
+        to = {u: stage.waypoints_m.get(u, targets[u]) for u in stage.movers}
         for k in range(steps + 1):
             s = k / steps
-            yield {u: tuple(a + s * (targets[u][i] - a) for i, a in enumerate(frm[u])) if u in stage.movers else frm[u]
+            yield {u: tuple(a + s * (to[u][i] - a) for i, a in enumerate(frm[u])) if u in to else frm[u]
                    for u in frm}
-        for u in stage.movers:
-            here[u] = targets[u]
+        here.update(to)
+
+
+def arrival(plan: TransitionPlan, start: dict[str, Point], targets: dict[str, Point]) -> dict[str, Point]:
+    here = dict(start)
+    for stage in plan.stages:
+        here.update({u: stage.waypoints_m.get(u, targets[u]) for u in stage.movers})
+    return here
 
 
 def test_swapped_relays_break_the_chain_and_hop_order_keeps_it() -> None:
@@ -181,7 +189,9 @@ def test_certified_plans_keep_the_chain_in_every_sample(moves, m, sep) -> None: 
     master = names[m % len(names)]
     plan = plan_transition(start, targets, master, BASE, R, 5.0, min_separation_m=1.5 if sep else 0.0)
     flown = list(itertools.chain.from_iterable(s.movers for s in plan.stages))
-    assert sorted(flown) == sorted(names)
+    assert set(flown) == set(names) and arrival(plan, start, targets) == targets
+    if plan.rule != "retracted":  # only a retracted move stops anyone short of its target
+        assert sorted(flown) == sorted(names) and not any(s.waypoints_m for s in plan.stages)
     both = oracle_connected(start, master) and oracle_connected(targets, master)
     if both and plan.rule != "uncertified":
         assert plan.links == "3d"

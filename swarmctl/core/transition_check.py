@@ -1,0 +1,137 @@
+"""The stage certificate of `transition`, on arrays: two configurations of the same UAVs, a (where
+they are) and b (where they go), and every stage between mixtures of the two.
+
+A mixture is a mask: UAV i stands at b_i where the mask is set, else at a_i. A stage moves the
+UAVs of `moving` from a to b while those of `done` stand at b and the others at a. Whether two
+UAVs are linked in a mixture depends only on which end each of them is at, so four (n, n) link
+tables (a-a, a-b, b-a, b-b) precomputed once answer every stage of every subset and sequence
+with a few mask selections and a breadth-first search over at most n UAVs; the same goes for the
+separation: the closest approach of two straight synchronised moves, of a move and a UAV
+standing at either end, and the static distances.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Ends", "Mask", "closest_m", "reaches"]
+
+Mask = NDArray[np.bool_]
+Array = NDArray[np.float64]
+
+
+def _pair_dist(p: Array, q: Array) -> Array:
+    """(n, m): |p_i - q_j|."""
+    return np.asarray(np.sqrt(((p[:, None, :] - q[None, :, :]) ** 2).sum(axis=2)), dtype=np.float64)
+
+
+def closest_m(d0: Array, dd: Array) -> Array:
+    """Closest approach of relative positions d0 + s dd, s in [0, 1] (last axis: coordinates)."""
+    vv = (dd * dd).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(vv > 0, -(d0 * dd).sum(axis=-1) / np.where(vv > 0, vv, 1.0), 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    return np.asarray(np.sqrt(((d0 + s[..., None] * dd) ** 2).sum(axis=-1)), dtype=np.float64)
+
+
+def reaches(adj: Mask, base: Mask, target: int) -> bool:
+    """Breadth first from the base (its neighbours `base`) over the UAV adjacency `adj`."""
+    seen = base.copy()
+    frontier = base.copy()
+    while frontier.any():
+        if seen[target]:
+            return True
+        nxt = adj[frontier].any(axis=0) & ~seen
+        seen |= nxt
+        frontier = nxt
+    return bool(seen[target])
+
+
+def _pick(x: Mask, aa: NDArray[np.generic], ab: NDArray[np.generic], ba: NDArray[np.generic],
+          bb: NDArray[np.generic]) -> NDArray[np.generic]:
+    """Per pair (i, j): the table for i's end (row) and j's end (column) in the mixture x."""
+    xi, xj = x[:, None], x[None, :]
+    return np.where(xi, np.where(xj, bb, ba), np.where(xj, ab, aa))
+
+
+@dataclass(eq=False)
+class Ends:
+    """Configurations a and b, (n, 3) each, with the base, the range and the link model."""
+
+    a: Array
+    b: Array
+    base: Array  # (3,)
+    range_m: float
+    planar: bool  # links judged by horizontal distance
+    min_separation_m: float  # 0: not kept
+    keep_links: bool = True  # False: only the separation is kept
+    _aa: Mask = field(init=False, repr=False)
+    _ab: Mask = field(init=False, repr=False)
+    _bb: Mask = field(init=False, repr=False)
+    _base_a: Mask = field(init=False, repr=False)
+    _base_b: Mask = field(init=False, repr=False)
+    _sep: dict[str, Array] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        a, b, base = self.a, self.b, self.base
+        if self.planar:
+            a, b, base = a.copy(), b.copy(), base.copy()
+            a[:, 2] = b[:, 2] = base[2] = 0.0
+        n = len(a)
+        eye = np.eye(n, dtype=bool)
+        self._aa = (_pair_dist(a, a) <= self.range_m) & ~eye
+        self._ab = (_pair_dist(a, b) <= self.range_m) & ~eye
+        self._bb = (_pair_dist(b, b) <= self.range_m) & ~eye
+        self._base_a = np.sqrt(((a - base) ** 2).sum(axis=1)) <= self.range_m
+        self._base_b = np.sqrt(((b - base) ** 2).sum(axis=1)) <= self.range_m
+        self._sep = {}
+        if self.min_separation_m > 0:
+            pa, pb = self.a, self.b  # separation is always in 3D
+            move = pb - pa
+            self._sep = {
+                "aa": _pair_dist(pa, pa), "ab": _pair_dist(pa, pb), "bb": _pair_dist(pb, pb),
+                # both move together; i moves while j stands at a_j / at b_j
+                "mm": closest_m(pa[:, None, :] - pa[None, :, :], move[:, None, :] - move[None, :, :]),
+                "ma": closest_m(pa[:, None, :] - pa[None, :, :], np.broadcast_to(move[:, None, :], (n, n, 3))),
+                "mb": closest_m(pa[:, None, :] - pb[None, :, :], np.broadcast_to(move[:, None, :], (n, n, 3))),
+            }
+
+    def links(self, at_b: Mask) -> tuple[Mask, Mask]:
+        """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`."""
+        adj = _pick(at_b, self._aa, self._ab, self._ab.T, self._bb)
+        return adj.astype(bool), np.where(at_b, self._base_b, self._base_a)
+
+    def connected(self, at_b: Mask, master: int) -> bool:
+        adj, base = self.links(at_b)
+        return reaches(adj, base, master)
+
+    def stage_links_ok(self, done: Mask, moving: Mask, master: int) -> bool:
+        """The links within range at both ends of the stage join the base to the master."""
+        adj0, base0 = self.links(done)
+        adj1, base1 = self.links(done | moving)
+        return reaches(adj0 & adj1, base0 & base1, master)
+
+    def stage_separation_m(self, done: Mask, moving: Mask) -> float:
+        """The least distance between two UAVs at any instant of the stage (only with a
+        separation to keep: the tables are built for it)."""
+        s = self._sep
+        if not s:
+            raise ValueError("no separation to keep: min_separation_m is 0")
+        if len(self.a) < 2:
+            return float("inf")
+        static = _pick(done, s["aa"], s["ab"], s["ab"].T, s["bb"])
+        mi, mj = moving[:, None], moving[None, :]
+        # i moves while j stands at the end it is at (b when done), and the same seen from j
+        one = np.where(done[None, :], s["mb"], s["ma"])
+        d = np.where(mi & mj, s["mm"], np.where(mi, one, np.where(mj, one.T, static))).astype(np.float64)
+        np.fill_diagonal(d, np.inf)
+        return float(d.min())
+
+    def stage_ok(self, done: Mask, moving: Mask, master: int) -> bool:
+        """The stage is certified: the links (when kept) and the separation (when kept)."""
+        if self.keep_links and not self.stage_links_ok(done, moving, master):
+            return False
+        return self.min_separation_m <= 0 or self.stage_separation_m(done, moving) >= self.min_separation_m

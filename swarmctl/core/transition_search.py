@@ -1,0 +1,125 @@
+"""The searches of the transition rule between two configurations (`transition_check.Ends`):
+one stage, two stages, then groups of movers one stage after the other. Indices in, lists of
+mover indices per stage out; every stage returned is certified (`Ends.stage_ok`)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Sequence
+
+import numpy as np
+
+from .transition_check import Ends, Mask
+
+__all__ = ["MAX_SUBSET_MOVERS", "search", "path_uavs"]
+
+MAX_SUBSET_MOVERS = 10  # 2^10 subsets, two certificates each: tens of milliseconds in all
+
+
+def _mask(n: int, idx: Iterable[int]) -> Mask:
+    m = np.zeros(n, dtype=bool)
+    m[list(idx)] = True
+    return m
+
+
+def search(e: Ends, movers: Sequence[int], master: int, names: Sequence[str],
+           duration_s: Callable[[Sequence[int]], float]) -> tuple[str, list[list[int]]] | None:
+    """("direct" | "staged" | "sequential", the movers of each stage) or None when none of the
+    three is certified. `duration_s(movers)`: how long one stage of those movers takes."""
+    n = len(e.a)
+    none = np.zeros(n, dtype=bool)
+    every = _mask(n, movers)
+    if e.stage_ok(none, every, master):
+        return "direct", [list(movers)]
+    best: tuple[float, list[int]] | None = None
+    for first in _candidate_subsets(e, movers, master, names):
+        f = _mask(n, first)
+        if not (e.stage_ok(none, f, master) and e.stage_ok(f, every & ~f, master)):
+            continue
+        total = duration_s(first) + duration_s([u for u in movers if not f[u]])
+        if best is None or total < best[0] - 1e-9:
+            best = (total, first)
+    if best is not None:
+        f = _mask(n, best[1])
+        return "staged", [best[1], [u for u in movers if not f[u]]]
+    groups = _grouped(e, movers, master)
+    if groups is None:
+        groups = _one_by_one(e, movers, master)
+    return None if groups is None else ("sequential", groups)
+
+
+def _candidate_subsets(e: Ends, movers: Sequence[int], master: int, names: Sequence[str]) -> Iterable[list[int]]:
+    """Non-empty proper subsets of the movers to fly first, in a fixed order: every one up to
+    MAX_SUBSET_MOVERS movers (lowest mask first: mission order), else those off and those on
+    one base -> master path of the start."""
+    if len(movers) <= MAX_SUBSET_MOVERS:
+        for mask in range(1, (1 << len(movers)) - 1):
+            yield [u for i, u in enumerate(movers) if mask >> i & 1]
+        return
+    path = path_uavs(e, master, names)
+    off = [u for u in movers if u not in path]
+    on = [u for u in movers if u in path]
+    for first in (off, on):
+        if first and len(first) < len(movers):
+            yield first
+
+
+def path_uavs(e: Ends, master: int, names: Sequence[str]) -> set[int]:
+    """The UAVs of a shortest base -> master path in the start's links (breadth first,
+    neighbours in name order)."""
+    adj, base = e.links(np.zeros(len(e.a), dtype=bool))
+    by_name = sorted(range(len(names)), key=lambda i: names[i])
+    prev: dict[int, int] = {}
+    todo = [i for i in by_name if base[i]]
+    for i in todo:
+        prev[i] = -1
+    while todo:
+        nxt: list[int] = []
+        for u in todo:
+            for v in by_name:
+                if adj[u, v] and v not in prev:
+                    prev[v] = u
+                    nxt.append(v)
+        todo = nxt
+    if master not in prev:
+        return set()
+    out, u = set(), master
+    while u != -1:
+        out.add(u)
+        u = prev[u]
+    return out
+
+
+def _grouped(e: Ends, movers: Sequence[int], master: int) -> list[list[int]] | None:
+    """Stages of several movers: at each step the movers, in mission order, that join the
+    stage while it stays certified (the first is the first mover certified alone)."""
+    n = len(e.a)
+    done, left, out = np.zeros(n, dtype=bool), list(movers), []
+    while left:
+        group, g = [], np.zeros(n, dtype=bool)
+        for u in left:
+            g[u] = True
+            if e.stage_ok(done, g, master):
+                group.append(u)
+            else:
+                g[u] = False
+        if not group:
+            return None
+        out.append(group)
+        done |= g
+        left = [u for u in left if not g[u]]
+    return out
+
+
+def _one_by_one(e: Ends, movers: Sequence[int], master: int) -> list[list[int]] | None:
+    """Movers one at a time, each certified, the first certified one in mission order at each
+    step (the rule before stages were grouped; tried when grouping gets stuck)."""
+    n = len(e.a)
+    done, left, out = np.zeros(n, dtype=bool), list(movers), []
+    while left:
+        u = next((u for u in left if e.stage_ok(done, _mask(n, [u]), master)), None)
+        if u is None:
+            return None
+        out.append([u])
+        done[u] = True
+        left.remove(u)
+    return out
