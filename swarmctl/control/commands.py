@@ -44,12 +44,13 @@ async def goto(fc: FlightContext, uav: str, node: int) -> str | None:
     return await goto_point(fc, uav, x, y, node)
 
 
-async def fly_route(fc: FlightContext, uav: str, node: int) -> str | None:
-    """Fly to `node` round every box too tall for the UAV's layer: the route's waypoints one
-    after the other (each reached within the arrival tolerance), then the node itself; None when
-    the last goto was accepted (the round's watch judges the arrival)."""
+async def fly_route(fc: FlightContext, uav: str, node: int, point: tuple[float, float] | None = None) -> str | None:
+    """Fly to `node` (or to `point` on the way to it: a stage of a retracted transition) round
+    every box too tall for the UAV's layer: the route's waypoints one after the other (each
+    reached within the arrival tolerance), then the node itself; None when the last goto was
+    accepted (the round's watch judges the arrival)."""
     here = fc.local(uav)
-    x, y = (float(v) for v in fc.world.graph.xy_m[node])
+    x, y = point if point is not None else (float(v) for v in fc.world.graph.xy_m[node])
     legs: tuple[tuple[float, float], ...] = ()
     if here is not None:
         try:
@@ -74,7 +75,7 @@ async def fly_route(fc: FlightContext, uav: str, node: int) -> str | None:
                 # watch and the supervisor take it from here; it must not hold up the round
                 return None
             await fc.clock.sleep_wall(0.1)
-    return await goto_point(fc, uav, x, y, node)
+    return await goto_point(fc, uav, x, y, node if point is None else None)
 
 
 async def goto_point(fc: FlightContext, uav: str, x: float, y: float, node: int | None) -> str | None:

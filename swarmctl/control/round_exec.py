@@ -16,6 +16,7 @@ once (the behaviour before issue #9; the bench compares the two). Each goto foll
 from __future__ import annotations
 
 import asyncio
+from collections.abc import Iterable
 from functools import partial
 from typing import Literal
 
@@ -178,7 +179,8 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
     start = {u: p for u, p in here.items() if p is not None}
     goals = {u: p for u, p in targets_of(fc, movers).items() if u in start}
     f = fc.mission.flight
-    plan = await fc.think(partial(tr.plan_transition, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m),
+    plan = await fc.think(partial(tr.plan_transition, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
+                                  segment_free=leg_check(fc, goals)),
                           start, goals, fc.plan.master, base_point(fc), fc.mission.comm.range_m, f.speed_m_s)
     fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links,
                  stages=[list(s.movers) for s in plan.stages])
@@ -192,8 +194,10 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
             slowed |= {u for u, v in stage.speeds_m_s.items() if v < f.speed_m_s}
             # a UAV flying at cruise speed already has it (preflight, and the reset below): only
             # the slowed ones get a command, so a dead link costs no extra timeout
-            w = await fly_stage(fc, sub, {u: v for u, v in stage.speeds_m_s.items() if v < f.speed_m_s})
-            merged.arrived_s.update(w.arrived_s)
+            w = await fly_stage(fc, sub, {u: v for u, v in stage.speeds_m_s.items() if v < f.speed_m_s},
+                                stage.waypoints_m)
+            # reaching a waypoint of a retracted move is not reaching the round's node
+            merged.arrived_s.update({u: t for u, t in w.arrived_s.items() if u not in stage.waypoints_m})
             merged.out.update(w.out)
             if fc.abort.is_set() or w.interrupted or len(w.arrived_s) < len(sub):
                 break  # the next stage was certified from everyone's arrival: do not fly it
@@ -205,11 +209,31 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
     return merged
 
 
-async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[str, float]) -> RoundWatch:
+def leg_check(fc: FlightContext, uavs: Iterable[str]) -> tr.SegmentFree:
+    """Whether a UAV's straight leg a -> b at its layer crosses no box too tall for it and ends
+    inside the geofence (the legs of a retracted move end off the map's nodes). The layer
+    routers are built here, in the loop, so the planning thread only reads them."""
+    layer = {u: (fc.router.layer(fc.table[u].layer_alt_m), fc.table[u].layer_alt_m) for u in uavs}
+    fence = fc.geofence
+
+    def clear(uav: str, a: tr.Point, b: tr.Point) -> bool:
+        router, alt = layer[uav]
+        try:
+            straight = len(router.route((a[0], a[1]), (b[0], b[1]))) == 1
+        except ValueError:  # an end inside a box
+            return False
+        return straight and fence.violation(b[0], b[1], alt) is None
+    return clear
+
+
+async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[str, float],
+                    waypoints_m: dict[str, tr.Point] | None = None) -> RoundWatch:
     """Send every goto of the stage at once (after the speeds, if any are given) and watch
-    arrivals while they are still being answered, so one UAV's retries do not hold up the others."""
-    watch = RoundWatch(targets_of(fc, movers), fc.now_s(), fc.mission.flight.round_timeout_s,
-                       fc.mission.flight.arrive_tolerance_m)
+    arrivals while they are still being answered, so one UAV's retries do not hold up the
+    others. A mover with a waypoint flies there (on its layer) instead of to its node."""
+    stops = {u: p for u, p in (waypoints_m or {}).items() if u in movers}
+    targets = targets_of(fc, movers) | {u: (p[0], p[1], fc.table[u].layer_alt_m) for u, p in stops.items()}
+    watch = RoundWatch(targets, fc.now_s(), fc.mission.flight.round_timeout_s, fc.mission.flight.arrive_tolerance_m)
 
     # every speed first, then every goto at once: a speed's round trip between two gotos would
     # start one mover late (at speed factor 10, 0.1 s of wall time is 5 m of flight). A refused
@@ -227,7 +251,8 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
             while unset and waited_s < SPEED_SYNC_WALL_S:
                 await fc.clock.sleep_wall(0.01)
                 waited_s += 0.01
-            err = await fly_route(fc, u, n)
+            stop = stops.get(u)
+            err = await fly_route(fc, u, n, None if stop is None else (stop[0], stop[1]))
         except asyncio.CancelledError:  # the run was aborted: nobody is judged any more
             watch.pending.discard(u)
             raise

@@ -111,3 +111,37 @@ async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(
     assert during >= 6  # the transitions were really sampled
     closest = min(math.dist(a, b) for pts in samples.values() for a, b in itertools.combinations(pts.values(), 2))
     assert closest >= mission.flight.min_separation_m, closest
+
+
+async def test_a_move_no_stage_certifies_is_flown_retracted_and_the_chain_holds(tmp_path: Path) -> None:
+    """missions/relay_3d.yaml with its 3D links: one of its first rounds needs a move that
+    neither one stage, two, nor groups one after the other keep connected (the rule flew it
+    uncertified before); flown retracted (towards the base, across, out again) through gotos to
+    points off the map's nodes, the chain holds in every sample of it."""
+    text = (Path(__file__).resolve().parents[2] / "missions" / "relay_3d.yaml").read_text()
+    mission = make_mission(5, text)
+    async with flight(mission, tmp_path, speed_factor=5.0, max_rounds=4) as (_, swarm):
+        summary = await swarm.run()
+    assert summary.rounds == 4
+    recs = read(tmp_path / "run.jsonl")
+    header = recs[0]
+    nodes = {i: (x, y) for i, x, y in header["nodes"]}
+    base = (*nodes[header["base"]], header["base_antenna_m"])
+    samples: dict[float, dict[str, tuple[float, float, float]]] = defaultdict(dict)
+    for r in recs:
+        if r["type"] == "sample":
+            samples[r["t_s"]][r["uav"]] = (r["x_m"], r["y_m"], r["alt_m"])
+    rules = {e["round"]: e for e in recs if e["type"] == "event" and e["kind"] == "transition"}
+    assert "uncertified" not in {e["rule"] for e in rules.values()}
+    retracted = [r for r in recs if r["type"] == "round" and rules[r["round"]]["rule"] == "retracted"]
+    assert retracted, {k: e["rule"] for k, e in rules.items()}
+    for r in retracted:
+        assert r["arrived_t_s"] is not None and not r["interrupted"], r
+        # the waypoints were flown: gotos to points that are no node of the map
+        stops = [c for c in recs if c["type"] == "command" and c["command"] == "goto" and c["node"] is None
+                 and r["t_s"] <= c["t_s"] <= r["arrived_t_s"]]
+        assert len(stops) >= len(rules[r["round"]]["stages"][0])
+        during = [t for t in samples if r["t_s"] <= t <= r["arrived_t_s"]]
+        assert len(during) >= 4
+        for t in during:
+            assert reaches(samples[t], base, r["master"], header["radio_range_m"]), (r["round"], t, samples[t])
