@@ -322,20 +322,22 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     end_d = dict(start) | {u: targets[u] for u in order}
     a, b = _arr(start, names), _arr(end_d, names)
     mi = names.index(master) if master in start else -1
-    probe = Ends(a, b, np.array(base, dtype=np.float64), range_m, False, 0.0)
-    flat = Ends(a, b, np.array(base, dtype=np.float64), range_m, True, 0.0)
     n = len(names)
+    keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
+    sep = min_separation_m if keep_sep else 0.0
+    bs = np.array(base, dtype=np.float64)
+    probe, flat = Ends(a, b, bs, range_m, False, sep), Ends(a, b, bs, range_m, True, sep)
     zero, one = np.zeros(n, dtype=bool), np.ones(n, dtype=bool)
     in_3d = mi >= 0 and probe.connected(zero, mi) and probe.connected(one, mi)
     in_plane = mi >= 0 and flat.connected(zero, mi) and flat.connected(one, mi)
-    keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
-    r = _Rule(names, order, a, b, base, mi, range_m, not in_3d and in_plane, in_3d or in_plane,
-              min_separation_m if keep_sep else 0.0, cruise_m_s, accel_m_s2, min_speed_m_s)
+    r = _Rule(names, order, a, b, base, mi, range_m, not in_3d and in_plane, in_3d or in_plane, sep,
+              cruise_m_s, accel_m_s2, min_speed_m_s)
     links = "3d" if in_3d else "horizontal" if in_plane else "none"
     direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
     if not (r.keep_links or r.min_separation_m > 0):
         return direct
-    found = search(r.ends(a, b), r.movers(a, b), mi, names, r.duration(a, b))
+    e = probe if in_3d else flat if in_plane else r.ends(a, b)  # the links already measured
+    found = search(e, r.movers(a, b), mi, names, r.duration(a, b))
     if found is not None:
         return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links)
     for factor in RETRACT_FACTORS:

@@ -13,6 +13,7 @@ standing at either end, and the static distances.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,13 +54,18 @@ def reaches(adj: Mask, base: Mask, target: int) -> bool:
 def _pick(x: Mask, aa: NDArray[np.generic], ab: NDArray[np.generic], ba: NDArray[np.generic],
           bb: NDArray[np.generic]) -> NDArray[np.generic]:
     """Per pair (i, j): the table for i's end (row) and j's end (column) in the mixture x."""
+    if not x.any():  # the stage ends (everyone at a, or everyone at b) need no selection
+        return aa
+    if x.all():
+        return bb
     xi, xj = x[:, None], x[None, :]
     return np.where(xi, np.where(xj, bb, ba), np.where(xj, ab, aa))
 
 
 @dataclass(eq=False)
 class Ends:
-    """Configurations a and b, (n, 3) each, with the base, the range and the link model."""
+    """Configurations a and b, (n, 3) each, with the base, the range and the link model. The
+    tables are built on first use (a plan often needs only the links, or only one check)."""
 
     a: Array
     b: Array
@@ -68,60 +74,77 @@ class Ends:
     planar: bool  # links judged by horizontal distance
     min_separation_m: float  # 0: not kept
     keep_links: bool = True  # False: only the separation is kept
-    _aa: Mask = field(init=False, repr=False)
-    _ab: Mask = field(init=False, repr=False)
-    _bb: Mask = field(init=False, repr=False)
-    _base_a: Mask = field(init=False, repr=False)
-    _base_b: Mask = field(init=False, repr=False)
-    _sep: dict[str, Array] = field(init=False, repr=False)
+    _cache: dict[bytes, tuple[Mask, Mask]] = field(default_factory=dict, init=False, repr=False)
 
-    def __post_init__(self) -> None:
+    @cached_property
+    def _links(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
+        """(a-a, a-b, b-b UAV links, base-a, base-b links)."""
         a, b, base = self.a, self.b, self.base
         if self.planar:
             a, b, base = a.copy(), b.copy(), base.copy()
             a[:, 2] = b[:, 2] = base[2] = 0.0
-        n = len(a)
-        eye = np.eye(n, dtype=bool)
-        self._aa = (_pair_dist(a, a) <= self.range_m) & ~eye
-        self._ab = (_pair_dist(a, b) <= self.range_m) & ~eye
-        self._bb = (_pair_dist(b, b) <= self.range_m) & ~eye
-        self._base_a = np.sqrt(((a - base) ** 2).sum(axis=1)) <= self.range_m
-        self._base_b = np.sqrt(((b - base) ** 2).sum(axis=1)) <= self.range_m
-        self._sep = {}
-        if self.min_separation_m > 0:
-            pa, pb = self.a, self.b  # separation is always in 3D
-            move = pb - pa
-            self._sep = {
-                "aa": _pair_dist(pa, pa), "ab": _pair_dist(pa, pb), "bb": _pair_dist(pb, pb),
-                # both move together; i moves while j stands at a_j / at b_j
-                "mm": closest_m(pa[:, None, :] - pa[None, :, :], move[:, None, :] - move[None, :, :]),
-                "ma": closest_m(pa[:, None, :] - pa[None, :, :], np.broadcast_to(move[:, None, :], (n, n, 3))),
-                "mb": closest_m(pa[:, None, :] - pb[None, :, :], np.broadcast_to(move[:, None, :], (n, n, 3))),
-            }
+        off = ~np.eye(len(a), dtype=bool)
+        r = self.range_m
+        return ((_pair_dist(a, a) <= r) & off, (_pair_dist(a, b) <= r) & off, (_pair_dist(b, b) <= r) & off,
+                np.sqrt(((a - base) ** 2).sum(axis=1)) <= r, np.sqrt(((b - base) ** 2).sum(axis=1)) <= r)
+
+    @cached_property
+    def _sep(self) -> dict[str, Array]:
+        """Distances in 3D whatever the link model: static (a-a, a-b, b-b), both moving
+        together (mm), i moving while j stands at a_j (ma) or at b_j (mb)."""
+        pa, pb = self.a, self.b
+        n = len(pa)
+        move = np.broadcast_to((pb - pa)[:, None, :], (n, n, 3))
+        return {
+            "aa": _pair_dist(pa, pa), "ab": _pair_dist(pa, pb), "bb": _pair_dist(pb, pb),
+            "mm": closest_m(pa[:, None, :] - pa[None, :, :], move - (pb - pa)[None, :, :]),
+            "ma": closest_m(pa[:, None, :] - pa[None, :, :], move),
+            "mb": closest_m(pa[:, None, :] - pb[None, :, :], move),
+        }
 
     def links(self, at_b: Mask) -> tuple[Mask, Mask]:
         """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`."""
-        adj = _pick(at_b, self._aa, self._ab, self._ab.T, self._bb)
-        return adj.astype(bool), np.where(at_b, self._base_b, self._base_a)
+        aa, ab, bb, base_a, base_b = self._links
+        return _pick(at_b, aa, ab, ab.T, bb).astype(bool), base_b if at_b.all() else np.where(at_b, base_b, base_a)
 
     def connected(self, at_b: Mask, master: int) -> bool:
         adj, base = self.links(at_b)
         return reaches(adj, base, master)
 
+    def _links_cached(self, at_b: Mask) -> tuple[Mask, Mask]:
+        """`links`, remembered for the last few mixtures: a search asks for the same start of
+        a stage with many different movers."""
+        key = at_b.tobytes()
+        hit = self._cache.get(key)
+        if hit is None:
+            if len(self._cache) >= 64:
+                self._cache.clear()
+            hit = self._cache[key] = self.links(at_b)
+        return hit
+
     def stage_links_ok(self, done: Mask, moving: Mask, master: int) -> bool:
         """The links within range at both ends of the stage join the base to the master."""
-        adj0, base0 = self.links(done)
-        adj1, base1 = self.links(done | moving)
+        adj0, base0 = self._links_cached(done)
+        after = done | moving
+        few = np.flatnonzero(moving)
+        if len(few) <= 8:
+            # a few movers change only their own rows: u at b sees j at b (b-b) or at a (a-b)
+            aa, ab, bb, _, base_b = self._links
+            adj1, base1 = adj0.copy(), base0.copy()
+            for u in few.tolist():
+                row = np.where(after, bb[u], ab[:, u])
+                adj1[u, :] = row
+                adj1[:, u] = row
+                base1[u] = base_b[u]
+        else:
+            adj1, base1 = self._links_cached(after)
         return reaches(adj0 & adj1, base0 & base1, master)
 
     def stage_separation_m(self, done: Mask, moving: Mask) -> float:
-        """The least distance between two UAVs at any instant of the stage (only with a
-        separation to keep: the tables are built for it)."""
-        s = self._sep
-        if not s:
-            raise ValueError("no separation to keep: min_separation_m is 0")
+        """The least distance between two UAVs at any instant of the stage."""
         if len(self.a) < 2:
             return float("inf")
+        s = self._sep
         static = _pick(done, s["aa"], s["ab"], s["ab"].T, s["bb"])
         mi, mj = moving[:, None], moving[None, :]
         # i moves while j stands at the end it is at (b when done), and the same seen from j
