@@ -329,8 +329,8 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     probe, flat = Ends(a, b, bs, range_m, False, sep), Ends(a, b, bs, range_m, True, sep)
     zero, one = np.zeros(n, dtype=bool), np.ones(n, dtype=bool)
     in_3d = mi >= 0 and probe.connected(zero, mi) and probe.connected(one, mi)
-    in_plane = mi >= 0 and flat.connected(zero, mi) and flat.connected(one, mi)
-    r = _Rule(names, order, a, b, base, mi, range_m, not in_3d and in_plane, in_3d or in_plane, sep,
+    in_plane = mi >= 0 and not in_3d and flat.connected(zero, mi) and flat.connected(one, mi)  # 3D first
+    r = _Rule(names, order, a, b, base, mi, range_m, in_plane, in_3d or in_plane, sep,
               cruise_m_s, accel_m_s2, min_speed_m_s)
     links = "3d" if in_3d else "horizontal" if in_plane else "none"
     direct = TransitionPlan((r.stage(a, b, order),), "direct", links)

@@ -158,3 +158,35 @@ class Ends:
         if self.keep_links and not self.stage_links_ok(done, moving, master):
             return False
         return self.min_separation_m <= 0 or self.stage_separation_m(done, moving) >= self.min_separation_m
+
+    # --- many stages at once (the subset search of a small swarm) -------------------------------
+    def _links_batch(self, at_b: Mask) -> tuple[Mask, Mask]:
+        aa, ab, bb, base_a, base_b = self._links
+        xi, xj = at_b[:, :, None], at_b[:, None, :]
+        adj = np.where(xi, np.where(xj, bb, ab.T), np.where(xj, ab, aa))
+        return adj, np.where(at_b, base_b, base_a)
+
+    def stages_ok(self, done: Mask, moving: Mask, master: int) -> Mask:
+        """`stage_ok` of K stages at once: done and moving (K, n); (K,) bool."""
+        k, n = done.shape
+        ok = np.ones(k, dtype=bool)
+        if self.keep_links:
+            adj0, base0 = self._links_batch(done)
+            adj1, base1 = self._links_batch(done | moving)
+            adj, seen = adj0 & adj1, base0 & base1
+            frontier = seen.copy()
+            while frontier.any():
+                nxt = (frontier[:, :, None] & adj).any(axis=1) & ~seen
+                seen |= nxt
+                frontier = nxt
+            ok = seen[:, master].copy()
+        if self.min_separation_m > 0 and n >= 2:
+            s = self._sep
+            di, dj = done[:, :, None], done[:, None, :]
+            static = np.where(di, np.where(dj, s["bb"], s["ab"].T), np.where(dj, s["ab"], s["aa"]))
+            mi, mj = moving[:, :, None], moving[:, None, :]
+            one = np.where(dj, s["mb"], s["ma"])
+            d = np.where(mi & mj, s["mm"], np.where(mi, one, np.where(mj, one.swapaxes(1, 2), static)))
+            d[:, np.arange(n), np.arange(n)] = np.inf
+            ok &= d.min(axis=(1, 2)) >= self.min_separation_m
+        return ok

@@ -12,7 +12,8 @@ from .transition_check import Ends, Mask
 
 __all__ = ["MAX_SUBSET_MOVERS", "search", "path_uavs"]
 
-MAX_SUBSET_MOVERS = 10  # 2^10 subsets, two certificates each: tens of milliseconds in all
+MAX_SUBSET_MOVERS = 10  # 2^10 subsets, two certificates each, checked in batches
+BATCH_CELLS = 2_000_000  # (stages, n, n) cells per batch: tens of MB at most
 
 
 def _mask(n: int, idx: Iterable[int]) -> Mask:
@@ -31,10 +32,8 @@ def search(e: Ends, movers: Sequence[int], master: int, names: Sequence[str],
     if e.stage_ok(none, every, master):
         return "direct", [list(movers)]
     best: tuple[float, list[int]] | None = None
-    for first in _candidate_subsets(e, movers, master, names):
+    for first in _certified_pairs(e, list(_candidate_subsets(e, movers, master, names)), every, master):
         f = _mask(n, first)
-        if not (e.stage_ok(none, f, master) and e.stage_ok(f, every & ~f, master)):
-            continue
         total = duration_s(first) + duration_s([u for u in movers if not f[u]])
         if best is None or total < best[0] - 1e-9:
             best = (total, first)
@@ -45,6 +44,26 @@ def search(e: Ends, movers: Sequence[int], master: int, names: Sequence[str],
     if groups is None:
         groups = _one_by_one(e, movers, master)
     return None if groups is None else ("sequential", groups)
+
+
+def _certified_pairs(e: Ends, firsts: list[list[int]], every: Mask, master: int) -> Iterable[list[int]]:
+    """The subsets whose two stages (them first, then the other movers) are both certified,
+    in order: a batch of stages at a time (stages_ok), sized to a few million table cells."""
+    n = len(e.a)
+    chunk = max(1, BATCH_CELLS // max(1, n * n))
+    for k in range(0, len(firsts), chunk):
+        part = firsts[k:k + chunk]
+        f = np.zeros((len(part), n), dtype=bool)
+        for i, first in enumerate(part):
+            f[i, first] = True
+        none = np.zeros_like(f)
+        ok = e.stages_ok(none, f, master)
+        rest = np.flatnonzero(ok)
+        if rest.size:
+            ok2 = e.stages_ok(f[rest], every[None, :] & ~f[rest], master)
+            ok[rest] = ok2
+        for i in np.flatnonzero(ok).tolist():
+            yield part[i]
 
 
 def _candidate_subsets(e: Ends, movers: Sequence[int], master: int, names: Sequence[str]) -> Iterable[list[int]]:

@@ -164,6 +164,9 @@ def test_the_array_certificate_against_brute_force(case, roles, planar) -> None:
     steps = 200
     samples = [{u: tuple(frm[u][i] + k / steps * (end[u][i] - frm[u][i]) for i in range(3)) if moving[j] else frm[u]
                 for j, u in enumerate(names)} for k in range(steps + 1)]
+    # the batch form (the subset search's) agrees with the single one
+    assert bool(e.stages_ok(done[None, :], moving[None, :], names.index(master))[0]) == \
+        e.stage_ok(done, moving, names.index(master))
     if e.stage_links_ok(done, moving, names.index(master)):
         assert all(reach(s, base, master, R, planar) for s in samples)
     sampled = min(min_pair_m(s) for s in samples)
