@@ -33,9 +33,9 @@ the master is (the new round's master: the chain must reach whoever will hold it
      the lowest subset in mission order), `"staged"`.
   4. Else groups of movers one stage after the other, each stage certified: at each step the
      movers, in mission order, that can join the stage while it stays certified (the first is
-     the first mover certified alone); if that gets stuck, one mover at a time, the first
-     certified one in mission order (`"sequential"`). Grouping bounds the stages of a big swarm
-     (the one-at-a-time rule alone flew ~one stage per UAV).
+     the first mover certified alone); if that gets stuck with at most `MAX_SUBSET_MOVERS`
+     movers, one mover at a time, the first certified one in mission order (`"sequential"`).
+     Grouping bounds the stages of a big swarm (one at a time alone flew ~one stage per UAV).
   5. Else a *retracted* move through configurations off the nodes: (i) every UAV with a target
      flies towards the base, its horizontal offset from the base scaled by s; (ii) steps 2-4
      between the retracted start and the retracted end; (iii) the retracted end's reverse, out

@@ -12,6 +12,7 @@ standing at either end, and the static distances.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -75,6 +76,7 @@ class Ends:
     min_separation_m: float  # 0: not kept
     keep_links: bool = True  # False: only the separation is kept
     _cache: dict[bytes, tuple[Mask, Mask]] = field(default_factory=dict, init=False, repr=False)
+    _sep_tables: dict[str, Array] = field(default_factory=dict, init=False, repr=False)
 
     @cached_property
     def _links(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
@@ -88,19 +90,22 @@ class Ends:
         return ((_pair_dist(a, a) <= r) & off, (_pair_dist(a, b) <= r) & off, (_pair_dist(b, b) <= r) & off,
                 np.sqrt(((a - base) ** 2).sum(axis=1)) <= r, np.sqrt(((b - base) ** 2).sum(axis=1)) <= r)
 
-    @cached_property
-    def _sep(self) -> dict[str, Array]:
-        """Distances in 3D whatever the link model: static (a-a, a-b, b-b), both moving
-        together (mm), i moving while j stands at a_j (ma) or at b_j (mb)."""
-        pa, pb = self.a, self.b
-        n = len(pa)
-        move = np.broadcast_to((pb - pa)[:, None, :], (n, n, 3))
-        return {
-            "aa": _pair_dist(pa, pa), "ab": _pair_dist(pa, pb), "bb": _pair_dist(pb, pb),
-            "mm": closest_m(pa[:, None, :] - pa[None, :, :], move - (pb - pa)[None, :, :]),
-            "ma": closest_m(pa[:, None, :] - pa[None, :, :], move),
-            "mb": closest_m(pa[:, None, :] - pb[None, :, :], move),
-        }
+    def _sep(self, key: str) -> Array:
+        """Distances in 3D whatever the link model, built on first use: static (aa, ab, bb),
+        both moving together (mm), i moving while j stands at a_j (ma) or at b_j (mb)."""
+        got = self._sep_tables.get(key)
+        if got is None:
+            pa, pb = self.a, self.b
+            n = len(pa)
+            move = np.broadcast_to((pb - pa)[:, None, :], (n, n, 3))
+            make: dict[str, Callable[[], Array]] = {
+                "aa": lambda: _pair_dist(pa, pa), "ab": lambda: _pair_dist(pa, pb), "bb": lambda: _pair_dist(pb, pb),
+                "mm": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move - (pb - pa)[None, :, :]),
+                "ma": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move),
+                "mb": lambda: closest_m(pa[:, None, :] - pb[None, :, :], move),
+            }
+            got = self._sep_tables[key] = make[key]()
+        return got
 
     def links(self, at_b: Mask) -> tuple[Mask, Mask]:
         """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`."""
@@ -145,11 +150,15 @@ class Ends:
         if len(self.a) < 2:
             return float("inf")
         s = self._sep
-        static = _pick(done, s["aa"], s["ab"], s["ab"].T, s["bb"])
-        mi, mj = moving[:, None], moving[None, :]
-        # i moves while j stands at the end it is at (b when done), and the same seen from j
-        one = np.where(done[None, :], s["mb"], s["ma"])
-        d = np.where(mi & mj, s["mm"], np.where(mi, one, np.where(mj, one.T, static))).astype(np.float64)
+        if moving.all():  # everyone moves (a direct stage): only the joint closest approach
+            d = s("mm").copy()
+        else:
+            static = _pick(done, s("aa"), s("ab"), s("ab").T, s("bb")) if (~moving).sum() >= 2 else s("aa")
+            mi, mj = moving[:, None], moving[None, :]
+            # i moves while j stands at the end it is at (b when done), and the same seen from j
+            one = np.where(done[None, :], s("mb"), s("ma")) if moving.any() else static
+            d = np.where(mi & mj, s("mm") if moving.sum() >= 2 else static,
+                         np.where(mi, one, np.where(mj, one.T, static))).astype(np.float64)
         np.fill_diagonal(d, np.inf)
         return float(d.min())
 
@@ -183,10 +192,10 @@ class Ends:
         if self.min_separation_m > 0 and n >= 2:
             s = self._sep
             di, dj = done[:, :, None], done[:, None, :]
-            static = np.where(di, np.where(dj, s["bb"], s["ab"].T), np.where(dj, s["ab"], s["aa"]))
+            static = np.where(di, np.where(dj, s("bb"), s("ab").T), np.where(dj, s("ab"), s("aa")))
             mi, mj = moving[:, :, None], moving[:, None, :]
-            one = np.where(dj, s["mb"], s["ma"])
-            d = np.where(mi & mj, s["mm"], np.where(mi, one, np.where(mj, one.swapaxes(1, 2), static)))
+            one = np.where(dj, s("mb"), s("ma"))
+            d = np.where(mi & mj, s("mm"), np.where(mi, one, np.where(mj, one.swapaxes(1, 2), static)))
             d[:, np.arange(n), np.arange(n)] = np.inf
             ok &= d.min(axis=(1, 2)) >= self.min_separation_m
         return ok

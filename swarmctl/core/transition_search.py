@@ -41,7 +41,9 @@ def search(e: Ends, movers: Sequence[int], master: int, names: Sequence[str],
         f = _mask(n, best[1])
         return "staged", [best[1], [u for u in movers if not f[u]]]
     groups = _grouped(e, movers, master)
-    if groups is None:
+    if groups is None and len(movers) <= MAX_SUBSET_MOVERS:
+        # past a few movers this n^2-check fallback rescued none of the bench's stuck moves
+        # (bench/transition_speed.py, 20-100 UAVs) and cost a third of a second each at 100
         groups = _one_by_one(e, movers, master)
     return None if groups is None else ("sequential", groups)
 
@@ -131,7 +133,7 @@ def _grouped(e: Ends, movers: Sequence[int], master: int) -> list[list[int]] | N
 
 def _one_by_one(e: Ends, movers: Sequence[int], master: int) -> list[list[int]] | None:
     """Movers one at a time, each certified, the first certified one in mission order at each
-    step (the rule before stages were grouped; tried when grouping gets stuck)."""
+    step (the rule before stages were grouped; tried when grouping gets stuck, for a few movers)."""
     n = len(e.a)
     done, left, out = np.zeros(n, dtype=bool), list(movers), []
     while left:
