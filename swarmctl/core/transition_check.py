@@ -1,0 +1,201 @@
+"""The stage certificate of `transition`, on arrays: two configurations of the same UAVs, a (where
+they are) and b (where they go), and every stage between mixtures of the two.
+
+A mixture is a mask: UAV i stands at b_i where the mask is set, else at a_i. A stage moves the
+UAVs of `moving` from a to b while those of `done` stand at b and the others at a. Whether two
+UAVs are linked in a mixture depends only on which end each of them is at, so four (n, n) link
+tables (a-a, a-b, b-a, b-b) precomputed once answer every stage of every subset and sequence
+with a few mask selections and a breadth-first search over at most n UAVs; the same goes for the
+separation: the closest approach of two straight synchronised moves, of a move and a UAV
+standing at either end, and the static distances.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["Ends", "Mask", "closest_m", "reaches"]
+
+Mask = NDArray[np.bool_]
+Array = NDArray[np.float64]
+
+
+def _pair_dist(p: Array, q: Array) -> Array:
+    """(n, m): |p_i - q_j|."""
+    return np.asarray(np.sqrt(((p[:, None, :] - q[None, :, :]) ** 2).sum(axis=2)), dtype=np.float64)
+
+
+def closest_m(d0: Array, dd: Array) -> Array:
+    """Closest approach of relative positions d0 + s dd, s in [0, 1] (last axis: coordinates)."""
+    vv = (dd * dd).sum(axis=-1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(vv > 0, -(d0 * dd).sum(axis=-1) / np.where(vv > 0, vv, 1.0), 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    return np.asarray(np.sqrt(((d0 + s[..., None] * dd) ** 2).sum(axis=-1)), dtype=np.float64)
+
+
+def reaches(adj: Mask, base: Mask, target: int) -> bool:
+    """Breadth first from the base (its neighbours `base`) over the UAV adjacency `adj`."""
+    seen = base.copy()
+    frontier = base.copy()
+    while frontier.any():
+        if seen[target]:
+            return True
+        nxt = adj[frontier].any(axis=0) & ~seen
+        seen |= nxt
+        frontier = nxt
+    return bool(seen[target])
+
+
+def _pick(x: Mask, aa: NDArray[np.generic], ab: NDArray[np.generic], ba: NDArray[np.generic],
+          bb: NDArray[np.generic]) -> NDArray[np.generic]:
+    """Per pair (i, j): the table for i's end (row) and j's end (column) in the mixture x."""
+    if not x.any():  # the stage ends (everyone at a, or everyone at b) need no selection
+        return aa
+    if x.all():
+        return bb
+    xi, xj = x[:, None], x[None, :]
+    return np.where(xi, np.where(xj, bb, ba), np.where(xj, ab, aa))
+
+
+@dataclass(eq=False)
+class Ends:
+    """Configurations a and b, (n, 3) each, with the base, the range and the link model. The
+    tables are built on first use (a plan often needs only the links, or only one check)."""
+
+    a: Array
+    b: Array
+    base: Array  # (3,)
+    range_m: float
+    planar: bool  # links judged by horizontal distance
+    min_separation_m: float  # 0: not kept
+    keep_links: bool = True  # False: only the separation is kept
+    _cache: dict[bytes, tuple[Mask, Mask]] = field(default_factory=dict, init=False, repr=False)
+    _sep_tables: dict[str, Array] = field(default_factory=dict, init=False, repr=False)
+
+    @cached_property
+    def _links(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
+        """(a-a, a-b, b-b UAV links, base-a, base-b links)."""
+        a, b, base = self.a, self.b, self.base
+        if self.planar:
+            a, b, base = a.copy(), b.copy(), base.copy()
+            a[:, 2] = b[:, 2] = base[2] = 0.0
+        off = ~np.eye(len(a), dtype=bool)
+        r = self.range_m
+        return ((_pair_dist(a, a) <= r) & off, (_pair_dist(a, b) <= r) & off, (_pair_dist(b, b) <= r) & off,
+                np.sqrt(((a - base) ** 2).sum(axis=1)) <= r, np.sqrt(((b - base) ** 2).sum(axis=1)) <= r)
+
+    def _sep(self, key: str) -> Array:
+        """Distances in 3D whatever the link model, built on first use: static (aa, ab, bb),
+        both moving together (mm), i moving while j stands at a_j (ma) or at b_j (mb)."""
+        got = self._sep_tables.get(key)
+        if got is None:
+            pa, pb = self.a, self.b
+            n = len(pa)
+            move = np.broadcast_to((pb - pa)[:, None, :], (n, n, 3))
+            make: dict[str, Callable[[], Array]] = {
+                "aa": lambda: _pair_dist(pa, pa), "ab": lambda: _pair_dist(pa, pb), "bb": lambda: _pair_dist(pb, pb),
+                "mm": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move - (pb - pa)[None, :, :]),
+                "ma": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move),
+                "mb": lambda: closest_m(pa[:, None, :] - pb[None, :, :], move),
+            }
+            got = self._sep_tables[key] = make[key]()
+        return got
+
+    def links(self, at_b: Mask) -> tuple[Mask, Mask]:
+        """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`."""
+        aa, ab, bb, base_a, base_b = self._links
+        return _pick(at_b, aa, ab, ab.T, bb).astype(bool), base_b if at_b.all() else np.where(at_b, base_b, base_a)
+
+    def connected(self, at_b: Mask, master: int) -> bool:
+        adj, base = self.links(at_b)
+        return reaches(adj, base, master)
+
+    def _links_cached(self, at_b: Mask) -> tuple[Mask, Mask]:
+        """`links`, remembered for the last few mixtures: a search asks for the same start of
+        a stage with many different movers."""
+        key = at_b.tobytes()
+        hit = self._cache.get(key)
+        if hit is None:
+            if len(self._cache) >= 64:
+                self._cache.clear()
+            hit = self._cache[key] = self.links(at_b)
+        return hit
+
+    def stage_links_ok(self, done: Mask, moving: Mask, master: int) -> bool:
+        """The links within range at both ends of the stage join the base to the master."""
+        adj0, base0 = self._links_cached(done)
+        after = done | moving
+        few = np.flatnonzero(moving)
+        if len(few) <= 8:
+            # a few movers change only their own rows: u at b sees j at b (b-b) or at a (a-b)
+            aa, ab, bb, _, base_b = self._links
+            adj1, base1 = adj0.copy(), base0.copy()
+            for u in few.tolist():
+                row = np.where(after, bb[u], ab[:, u])
+                adj1[u, :] = row
+                adj1[:, u] = row
+                base1[u] = base_b[u]
+        else:
+            adj1, base1 = self._links_cached(after)
+        return reaches(adj0 & adj1, base0 & base1, master)
+
+    def stage_separation_m(self, done: Mask, moving: Mask) -> float:
+        """The least distance between two UAVs at any instant of the stage."""
+        if len(self.a) < 2:
+            return float("inf")
+        s = self._sep
+        if moving.all():  # everyone moves (a direct stage): only the joint closest approach
+            d = s("mm").copy()
+        else:
+            static = _pick(done, s("aa"), s("ab"), s("ab").T, s("bb")) if (~moving).sum() >= 2 else s("aa")
+            mi, mj = moving[:, None], moving[None, :]
+            # i moves while j stands at the end it is at (b when done), and the same seen from j
+            one = np.where(done[None, :], s("mb"), s("ma")) if moving.any() else static
+            d = np.where(mi & mj, s("mm") if moving.sum() >= 2 else static,
+                         np.where(mi, one, np.where(mj, one.T, static))).astype(np.float64)
+        np.fill_diagonal(d, np.inf)
+        return float(d.min())
+
+    def stage_ok(self, done: Mask, moving: Mask, master: int) -> bool:
+        """The stage is certified: the links (when kept) and the separation (when kept)."""
+        if self.keep_links and not self.stage_links_ok(done, moving, master):
+            return False
+        return self.min_separation_m <= 0 or self.stage_separation_m(done, moving) >= self.min_separation_m
+
+    # --- many stages at once (the subset search of a small swarm) -------------------------------
+    def _links_batch(self, at_b: Mask) -> tuple[Mask, Mask]:
+        aa, ab, bb, base_a, base_b = self._links
+        xi, xj = at_b[:, :, None], at_b[:, None, :]
+        adj = np.where(xi, np.where(xj, bb, ab.T), np.where(xj, ab, aa))
+        return adj, np.where(at_b, base_b, base_a)
+
+    def stages_ok(self, done: Mask, moving: Mask, master: int) -> Mask:
+        """`stage_ok` of K stages at once: done and moving (K, n); (K,) bool."""
+        k, n = done.shape
+        ok = np.ones(k, dtype=bool)
+        if self.keep_links:
+            adj0, base0 = self._links_batch(done)
+            adj1, base1 = self._links_batch(done | moving)
+            adj, seen = adj0 & adj1, base0 & base1
+            frontier = seen.copy()
+            while frontier.any():
+                nxt = (frontier[:, :, None] & adj).any(axis=1) & ~seen
+                seen |= nxt
+                frontier = nxt
+            ok = seen[:, master].copy()
+        if self.min_separation_m > 0 and n >= 2:
+            s = self._sep
+            di, dj = done[:, :, None], done[:, None, :]
+            static = np.where(di, np.where(dj, s("bb"), s("ab").T), np.where(dj, s("ab"), s("aa")))
+            mi, mj = moving[:, :, None], moving[:, None, :]
+            one = np.where(dj, s("mb"), s("ma"))
+            d = np.where(mi & mj, s("mm"), np.where(mi, one, np.where(mj, one.swapaxes(1, 2), static)))
+            d[:, np.arange(n), np.arange(n)] = np.inf
+            ok &= d.min(axis=(1, 2)) >= self.min_separation_m
+        return ok
