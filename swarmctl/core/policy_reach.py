@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 from .graph import MapGraph
 from .policy import DefaultPolicy, StepContext, _draw
 from .spares import NeighbourLists, far_cm
+from .tree_plan import Layers, Tree, plan_tree, ring_value
 
 __all__ = ["ReachPolicy"]
 
@@ -43,11 +44,25 @@ class ReachPolicy(DefaultPolicy):
     name = "reach"
     hands_on_master = True
 
+    def __init__(self) -> None:
+        super().__init__()
+        self._layers: tuple[MapGraph, Layers] | None = None
+
     def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
         """The default's per-map keys, with the spares' far key hop-major (see the module)."""
         if self._per_map_cache is None or self._per_map_cache[0] is not g:
             self._per_map_cache = (g, hop_major_far(g), NeighbourLists(g))
         return self._per_map_cache
+
+    def configuration(self, ctx: StepContext) -> Tree | None:
+        """The round's whole tree (core.tree_plan): chain and spares chosen together."""
+        g = ctx.graph
+        if self._layers is None or self._layers[0] is not g:
+            self._layers = (g, Layers.of(g))
+        wanted = self._wanted(ctx)
+        value = ring_value(g.hop_from_base, wanted, ctx.max_hops)
+        return plan_tree(g, self._layers[1], value, np.asarray(ctx.counts, dtype=np.int64), ctx.max_hops,
+                         ctx.master_node)
 
     def master_step(self, ctx: StepContext) -> int:
         g = ctx.graph

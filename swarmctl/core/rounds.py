@@ -49,6 +49,7 @@ from .policy import Policy, StepContext, make_policy
 from .policy_reach import ReachPolicy
 from .roles import UavState, next_state
 from .round_chains import ChainKernel, RoundChains
+from .tree_plan import Tree
 
 __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "TargetSpec"]
 
@@ -259,6 +260,7 @@ class RoundPlanner:
         counts = self.counts.total if levels is None else levels
         chains = self._chains(k, levels)
         here = self.last_nodes[master]
+        tree: Tree | None = None
 
         if master_busy:
             master_node = self.busy[master].node
@@ -274,12 +276,17 @@ class RoundPlanner:
             others = tuple(self.last_nodes[u] for u in pool if u != master)
             ctx = StepContext(g, counts, self.counts.targets(), here, k, self.rng, chains.nodes_to, others,
                               chains.want)
-            master_node = int(self.policy.master_step(ctx))
+            tree = self.policy.configuration(ctx) if isinstance(self.policy, ReachPolicy) else None
+            master_node = tree.chain[-1] if tree is not None else int(self.policy.master_step(ctx))
             if getattr(self.policy, "hands_on_master", False):
                 master = self._nearest_uav(pool, master_node, prefer=master, events=events)
                 here = self.last_nodes[master]
 
-        nodes, solver_used = chains.solve(self.config.solver, master_node)
+        nodes: tuple[int, ...] | None
+        if tree is not None:  # the policy planned chain and spares together (core.tree_plan)
+            nodes, solver_used = tree.chain, "tree"
+        else:
+            nodes, solver_used = chains.solve(self.config.solver, master_node)
         if nodes is None:
             # cannot happen for reachable nodes; hold everyone where they are rather than guess
             events.append(NoChain(master_node))
@@ -288,7 +295,10 @@ class RoundPlanner:
         relays = list(nodes[1:-1])
         n_spares = k - (len(nodes) - 1)
         ctx = StepContext(g, counts, self.counts.targets(), master_node, k, self.rng, lambda n: None)
-        spares = list(self.policy.spares(ctx, list(nodes[1:]), n_spares)) if n_spares > 0 else []
+        if tree is not None:
+            spares = list(tree.spares) + [g.base] * (n_spares - len(tree.spares))
+        else:
+            spares = list(self.policy.spares(ctx, list(nodes[1:]), n_spares)) if n_spares > 0 else []
         positions = {u: self.last_nodes[u] for u in chain_pool}
         assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)
         assignment.update(holders)
