@@ -1,9 +1,14 @@
-"""The `reach` policy: the default policy's one round of lookahead, aimed at the tether bound.
+"""The `reach` policy: the round's whole configuration planned as one tree, aimed at the tether bound.
 
 The tether bound (graph.tether_lower_bound) is set by the far rings: a chain puts at most
 K - j + 1 UAVs at hop j or more, so the rounds go where far nodes are covered, and near nodes
-are covered on the way by relays. Three changes to `default`, measured on the map family
-(`swarmctl bench coverage`, README "Long-term patrol"):
+are covered on the way by relays. The planner asks `configuration` first: core.tree_plan picks
+the chain (relays included, chosen for coverage rather than by the chain solver) and the spares
+together, each least-visited node worth its ring pressure. Measured on the map family
+(`swarmctl bench coverage`, README "Long-term patrol").
+
+`master_step` is the earlier form of this policy, kept for the case `configuration` has no tree
+(no node within reach: it then holds the master's node) and for callers that only step:
 
   candidates  every node the pool can reach (not only the neighbours of pool UAVs): a round
               costs one round however far the master flies, and the chain is re-solved anyway;
@@ -13,8 +18,6 @@ are covered on the way by relays. Three changes to `default`, measured on the ma
               the lower count, then the seeded generator; spares take the least-visited node
               farthest from the base *in hops* first (in a corridor the straight-line distance
               misleads), then in metres.
-
-Everything else (the chain, the spares' tree, the base excluded, the reach limit) is `default`'s.
 """
 
 from __future__ import annotations

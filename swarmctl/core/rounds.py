@@ -5,6 +5,8 @@ One round (the chapter's interleaved rounds):
      policy's step;
   2. the chain from the base to that node is solved with at most K hops, K = UAVs in the pool,
      on c_tot = c_comm + beta * count(destination) with the counts before the round;
+     (the `reach` policy instead plans the chain and the spares together, core.tree_plan: the
+     plan's solver is then "tree");
   3. relay and spare nodes are assigned to the other pool UAVs with the least travel;
   4. the caller flies (or, in the simulator, teleports) and reports which UAV reached which
      node; `commit` counts each distinct reached node once, runs busy timers and starts
