@@ -161,3 +161,27 @@ def test_the_planner_flies_the_tree_and_covers_a_corridor():
         if p.commit(plan, dict(plan.assignment)).covered:
             break
     assert p.covered()
+
+
+@settings(max_examples=25, deadline=None)
+@given(g=maps(), data=st.data())
+def test_every_round_of_a_reach_run_is_one_connected_tree_through_leaves_and_rejoins(g, data):
+    uavs = tuple(f"u{i}" for i in range(data.draw(st.integers(1, 5))))
+    p = RoundPlanner(g, uavs, PlannerConfig(policy="reach", seed=data.draw(st.integers(0, 99))))
+    for _ in range(12):
+        u = data.draw(st.sampled_from(uavs))
+        p.apply_event(u, data.draw(st.sampled_from(["leave", "rejoin", "missing", "rejoin"])))
+        plan = p.plan()
+        if plan.master is None:
+            continue
+        occupied = {n for n in plan.assignment.values() if n != g.base}
+        # each occupied node links to the base through occupied nodes
+        seen, todo = {g.base}, [g.base]
+        while todo:
+            for m in g.neighbors(todo.pop()).tolist():
+                if m in occupied and m not in seen:
+                    seen.add(m)
+                    todo.append(m)
+        assert occupied <= seen
+        assert len(plan.chain) - 1 <= len(plan.available)
+        p.commit(plan, dict(plan.assignment))
