@@ -53,6 +53,8 @@ class StepContext:
     # a hint, before asking chain_to: the nodes whose chains will be asked for (the planner
     # then solves for those only, exactly; asking for another node costs a second pass)
     chains_wanted: Callable[[Iterable[int]], None] = lambda nodes: None
+    # `counts` are a patrol's staleness levels (core.patrol), not visit counts
+    staleness: bool = False
 
 
 class Policy(Protocol):

@@ -63,7 +63,13 @@ class ReachPolicy(DefaultPolicy):
         if self._layers is None or self._layers[0] is not g:
             self._layers = (g, Layers.of(g))
         wanted = self._wanted(ctx)
-        value = ring_value(g.hop_from_base, wanted, ctx.max_hops)
+        if ctx.staleness:
+            # a patrol's wanted set is the stalest level only, a few nodes that change every
+            # round: their ring pressure says little about the bound, their hop distance does
+            # (measured on the map family, README "Long-term patrol")
+            value = np.where(wanted, g.hop_from_base, 0).astype(np.float64)
+        else:
+            value = ring_value(g.hop_from_base, wanted, ctx.max_hops)
         return plan_tree(g, self._layers[1], value, np.asarray(ctx.counts, dtype=np.int64), ctx.max_hops,
                          ctx.master_node)
 

@@ -277,7 +277,7 @@ class RoundPlanner:
             # one layered pass serves every candidate (and the solve below)
             others = tuple(self.last_nodes[u] for u in pool if u != master)
             ctx = StepContext(g, counts, self.counts.targets(), here, k, self.rng, chains.nodes_to, others,
-                              chains.want)
+                              chains.want, staleness=levels is not None)
             tree = self.policy.configuration(ctx) if isinstance(self.policy, ReachPolicy) else None
             master_node = tree.chain[-1] if tree is not None else int(self.policy.master_step(ctx))
             if getattr(self.policy, "hands_on_master", False):
