@@ -1,9 +1,14 @@
-"""The `reach` policy: the default policy's one round of lookahead, aimed at the tether bound.
+"""The `reach` policy: the round's whole configuration planned as one tree, aimed at the tether bound.
 
 The tether bound (graph.tether_lower_bound) is set by the far rings: a chain puts at most
 K - j + 1 UAVs at hop j or more, so the rounds go where far nodes are covered, and near nodes
-are covered on the way by relays. Three changes to `default`, measured on the map family
-(`swarmctl bench coverage`, README "Long-term patrol"):
+are covered on the way by relays. The planner asks `configuration` first: core.tree_plan picks
+the chain (relays included, chosen for coverage rather than by the chain solver) and the spares
+together, each least-visited node worth its ring pressure. Measured on the map family
+(`swarmctl bench coverage`, README "Long-term patrol").
+
+`master_step` is the earlier form of this policy, kept for the case `configuration` has no tree
+(no node within reach: it then holds the master's node) and for callers that only step:
 
   candidates  every node the pool can reach (not only the neighbours of pool UAVs): a round
               costs one round however far the master flies, and the chain is re-solved anyway;
@@ -13,8 +18,6 @@ are covered on the way by relays. Three changes to `default`, measured on the ma
               the lower count, then the seeded generator; spares take the least-visited node
               farthest from the base *in hops* first (in a corridor the straight-line distance
               misleads), then in metres.
-
-Everything else (the chain, the spares' tree, the base excluded, the reach limit) is `default`'s.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from numpy.typing import NDArray
 from .graph import MapGraph
 from .policy import DefaultPolicy, StepContext, _draw
 from .spares import NeighbourLists, far_cm
+from .tree_plan import Layers, Tree, plan_tree, ring_value
 
 __all__ = ["ReachPolicy"]
 
@@ -43,11 +47,31 @@ class ReachPolicy(DefaultPolicy):
     name = "reach"
     hands_on_master = True
 
+    def __init__(self) -> None:
+        super().__init__()
+        self._layers: tuple[MapGraph, Layers] | None = None
+
     def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
         """The default's per-map keys, with the spares' far key hop-major (see the module)."""
         if self._per_map_cache is None or self._per_map_cache[0] is not g:
             self._per_map_cache = (g, hop_major_far(g), NeighbourLists(g))
         return self._per_map_cache
+
+    def configuration(self, ctx: StepContext) -> Tree | None:
+        """The round's whole tree (core.tree_plan): chain and spares chosen together."""
+        g = ctx.graph
+        if self._layers is None or self._layers[0] is not g:
+            self._layers = (g, Layers.of(g))
+        wanted = self._wanted(ctx)
+        if ctx.staleness:
+            # a patrol's wanted set is the stalest level only, a few nodes that change every
+            # round: their ring pressure says little about the bound, their hop distance does
+            # (measured on the map family, README "Long-term patrol")
+            value = np.where(wanted, g.hop_from_base, 0).astype(np.float64)
+        else:
+            value = ring_value(g.hop_from_base, wanted, ctx.max_hops)
+        return plan_tree(g, self._layers[1], value, np.asarray(ctx.counts, dtype=np.int64), ctx.max_hops,
+                         ctx.master_node)
 
     def master_step(self, ctx: StepContext) -> int:
         g = ctx.graph
