@@ -147,10 +147,13 @@ def _home_m(router: LayerRouter, xy_m: NDArray[np.float64], node: int, base: int
     return path_length_m(xy_m[node].tolist(), router.route(xy_m[node], xy_m[base]))
 
 
-def _staged_s(world: World, plan: RoundPlan, positions: dict[str, int], layers_m: dict[str, float]) -> float:
-    """The round's length as the flight's transition rule flies it: its stages one after the other."""
+def _staged(world: World, plan: RoundPlan, positions: dict[str, int],
+            layers_m: dict[str, float]) -> tuple[float, float]:
+    """The round as the flight's transition rule flies it: its length (the stages one after the
+    other) and the metres its stops short of the nodes add to the straight moves (a retracted
+    move flies in towards the base and out again)."""
     if plan.master is None or not plan.assignment:
-        return 0.0
+        return 0.0, 0.0
     xy, f = world.graph.xy_m, world.mission.flight
     pool = [u for u in world.mission.uav_ids if u in plan.assignment]
     start = {u: (float(xy[positions[u]][0]), float(xy[positions[u]][1]), layers_m[u]) for u in pool}
@@ -158,7 +161,7 @@ def _staged_s(world: World, plan: RoundPlan, positions: dict[str, int], layers_m
     bx, by = (float(v) for v in xy[world.graph.base])
     staged = tr.plan_transition(start, goals, plan.master, (bx, by, 0.0), world.graph.range_m, f.speed_m_s,
                                 accel_m_s2=PX4_DEFAULTS.accel_m_s2, min_separation_m=f.min_separation_m)
-    return sum(st.duration_s for st in staged.stages)
+    return sum(st.duration_s for st in staged.stages), tr.stops_extra_m(staged, start, goals)
 
 
 def _rotation(world: World) -> Rotation:
@@ -279,7 +282,8 @@ def simulate(
         moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
         round_m, straight_m, slowest_s = _moves(routers, xy_m, moves, speed_m_s)
         if as_flown:
-            slowest_s = max(slowest_s, _staged_s(world, plan, positions, layers_m))
+            staged_s, stops_m = _staged(world, plan, positions, layers_m)
+            slowest_s, round_m = max(slowest_s, staged_s), round_m + stops_m
         end_s = max(t_s + slowest_s, _task_end_s(planner, task_until_s))
         prev_plan = plan
         up = [u for u in plan.assignment if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]

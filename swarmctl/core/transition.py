@@ -80,6 +80,7 @@ from .transition_search import MAX_SUBSET_MOVERS, search
 
 __all__ = [
     "Point",
+    "stops_extra_m",
     "Stage",
     "TransitionPlan",
     "MAX_SUBSET_MOVERS",
@@ -392,3 +393,14 @@ def _retracted(r: _Rule, factor: float, segment_free: SegmentFree | None) -> tup
                     return None
     return (r.stage(r.start, ra, r.order, waypoint=True), *_stages(r, ra, rb, found, final=False),
             r.stage(rb, r.end, r.order))
+
+
+def stops_extra_m(plan: TransitionPlan, start: Mapping[str, Point], targets: Mapping[str, Point]) -> float:
+    """The horizontal metres a plan's stops short of the targets (a retracted move's way in
+    towards the base and out again) add to every UAV's straight line from start to target."""
+    extra_m = 0.0
+    for u, goal in targets.items():
+        pts = [start[u], *(st.waypoints_m.get(u, goal) for st in plan.stages if u in st.movers)]
+        flown_m = sum(math.dist(a[:2], b[:2]) for a, b in zip(pts, pts[1:], strict=False))
+        extra_m += max(flown_m - math.dist(start[u][:2], goal[:2]), 0.0)
+    return extra_m

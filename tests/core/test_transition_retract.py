@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from test_transition import arrival, fly
@@ -19,6 +20,7 @@ from swarmctl.core.transition import (
     links_certified,
     plan_transition,
     retracted,
+    stops_extra_m,
 )
 from swarmctl.core.transition_check import Ends
 
@@ -139,6 +141,14 @@ def test_a_move_no_stage_certifies_is_retracted_and_holds() -> None:
     assert plan.rule == "retracted" and plan.links == "3d"
     assert plan.stages[0].waypoints_m and not plan.stages[-1].waypoints_m
     assert all(reach(p, base, "u2", R) for p in fly(plan, start, end))
+    # the way in and out is flown: the simulator adds it to the round's metres (dense walk oracle)
+    walk = list(fly(plan, start, end, steps=400))
+    flown_m = sum(math.dist(a[u][:2], b[u][:2]) for a, b in zip(walk, walk[1:], strict=False) for u in start)
+    straight_m = sum(math.dist(start[u][:2], end[u][:2]) for u in start)
+    assert stops_extra_m(plan, start, end) == pytest.approx(flown_m - straight_m, abs=1e-6)
+    assert stops_extra_m(plan, start, end) > 1.0
+    direct = plan_transition(start, start, "u2", base, R, 5.0)
+    assert stops_extra_m(direct, start, start) == 0.0
     # a leg that is not clear (a box, the fence) rules the retract out
     blocked = plan_transition(start, end, "u2", base, R, 5.0, segment_free=lambda u, p, q: False)
     assert blocked.rule == "uncertified"
