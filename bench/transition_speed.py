@@ -6,7 +6,7 @@ on the same moves, measured in the same run.
 
 The moves are realistic ones: the missions of `swarmctl bench controller` (200 m square, 5 m
 grid, 12 m radio, layers 5 m + 0.5 m per UAV, 0.5 m separation), planned round after round by
-the planner with the hop order kept, as `swarmctl simulate` flies a patrol (sim._staged_s):
+the planner with the hop order kept, as `swarmctl simulate` flies a patrol (sim._staged):
 each round's start is where the last one put everyone, its targets the new assignment. Per swarm
 size it prints the median and worst plan time of both, the ratio reference / ours, the stages
 per round (mean and worst) and the rules chosen. Each plan is timed `--repeat` times and the
