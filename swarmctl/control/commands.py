@@ -101,5 +101,7 @@ async def goto_point(fc: FlightContext, uav: str, x: float, y: float, node: int 
                        "node": node, "x_m": round(x, 3), "y_m": round(y, 3), "alt_m": alt,
                        "lat_deg": lat, "lon_deg": lon, "alt_amsl_m": round(alt_amsl, 3),
                        "home_alt_amsl_m": round(home_alt, 3)})
-    fc.heading_xy_m[uav] = (x, y)
-    return await retrying(fc, uav, "goto", lambda: link.goto(lat, lon, alt_amsl, 0.0))
+    err = await retrying(fc, uav, "goto", lambda: link.goto(lat, lon, alt_amsl, 0.0))
+    if err is None:
+        fc.heading_xy_m[uav] = (x, y)  # where it flies now: others keep out of its way (vertical.py)
+    return err
