@@ -3,7 +3,8 @@
 A UAV takes off and lands straight up and down over its home, through every lower layer. The
 homes stand round the base, under the chain's first hop, so the others fly over them all the
 time: a UAV at 6 m flying out over a neighbour's home while that neighbour climbs to 14 m passes
-within a metre of it (seen in a patrol flight against the stub: 1.17 m, min_separation 1.5 m).
+close by (seen in a patrol flight against the stub: 1.17 m apart, min_separation 1.5 m; 0.84 m
+in another run).
 
 The vertical move sweeps a column: its axis is the home, its span the altitudes still to be
 crossed (a climber from where it is up to its layer, a descender from where it is down to the
