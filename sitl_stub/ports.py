@@ -99,8 +99,8 @@ def lease_consecutive_udp_ports(count: int, *, pool: range | None = None, rng: r
         base = rng.randrange(pool.start, pool.stop - count + 1)
         lease = PortLease([])
         for port in range(base, base + count):
-            token = _tcp_token(port)
-            if token is None or not _udp_free(port):
+            token = _token(socket.SOCK_STREAM, port)
+            if token is None or not _free(socket.SOCK_DGRAM, port):
                 if token is not None:
                     token.close()
                 break
@@ -125,10 +125,10 @@ def lease_tcp_ports(count: int, *, pool: range | None = None, rng: random.Random
         while len(lease.ports) < count:
             for _ in range(_TRIES_PER_PORT):
                 port = rng.choice(pool)
-                token = _udp_token(port)
+                token = _token(socket.SOCK_DGRAM, port)
                 if token is None:
                     continue
-                if port not in lease.ports and _tcp_free(port):
+                if port not in lease.ports and _free(socket.SOCK_STREAM, port):
                     lease.ports.append(port)
                     lease._tokens.append(token)
                     break
@@ -141,39 +141,21 @@ def lease_tcp_ports(count: int, *, pool: range | None = None, rng: random.Random
     return lease
 
 
-def _udp_token(port: int) -> socket.socket | None:
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        sock.bind(("127.0.0.1", port))
-    except OSError:
-        sock.close()
-        return None
-    return sock
-
-
-def _tcp_free(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as sock:
-        try:
-            sock.bind(("0.0.0.0", port))
-        except OSError:
-            return False
-    return True
-
-
 def _lease_one(pool: range, rng: random.Random) -> tuple[int, socket.socket]:
     for _ in range(_TRIES_PER_PORT):
         port = rng.choice(pool)
-        token = _tcp_token(port)
+        token = _token(socket.SOCK_STREAM, port)
         if token is None:
             continue  # another lease holds it (or a TCP server: skip it anyway)
-        if _udp_free(port):
+        if _free(socket.SOCK_DGRAM, port):
             return port, token
         token.close()
     raise RuntimeError(f"no free UDP port found in {pool.start}..{pool.stop - 1} after {_TRIES_PER_PORT} tries")
 
 
-def _tcp_token(port: int) -> socket.socket | None:
-    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+def _token(kind: int, port: int) -> socket.socket | None:
+    """A socket of `kind` bound to the port on loopback, held as the lease's token; None if taken."""
+    sock = socket.socket(socket.AF_INET, kind)
     try:
         sock.bind(("127.0.0.1", port))
     except OSError:
@@ -182,9 +164,9 @@ def _tcp_token(port: int) -> socket.socket | None:
     return sock
 
 
-def _udp_free(port: int) -> bool:
+def _free(kind: int, port: int) -> bool:
     # 0.0.0.0 without SO_REUSEADDR conflicts with any listener on the port, on any address.
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+    with socket.socket(socket.AF_INET, kind) as sock:
         try:
             sock.bind(("0.0.0.0", port))
         except OSError:

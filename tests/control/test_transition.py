@@ -71,6 +71,21 @@ def reaches(points: dict[str, tuple[float, float, float]], base: tuple[float, fl
     return master in seen
 
 
+def flown(tmp_path: Path) -> tuple[list[dict], dict, tuple[float, float, float],
+                                  dict[float, dict[str, tuple[float, float, float]]]]:
+    """The run log's records, its header, the base radio (antenna height) and every 2 Hz
+    sample time's positions."""
+    recs = read(tmp_path / "run.jsonl")
+    header = recs[0]
+    nodes = {i: (x, y) for i, x, y in header["nodes"]}
+    base = (*nodes[header["base"]], header["base_antenna_m"])
+    samples: dict[float, dict[str, tuple[float, float, float]]] = defaultdict(dict)
+    for r in recs:
+        if r["type"] == "sample":
+            samples[r["t_s"]][r["uav"]] = (r["x_m"], r["y_m"], r["alt_m"])
+    return recs, header, base, samples
+
+
 @pytest.mark.parametrize("comm", [
     None,
     # a radio too short for the chapter's plane here (its 8.94 m links are 10.8 m long from the
@@ -90,14 +105,7 @@ async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(
     assert summary.rounds == 6 and set(summary.landed) == set(mission.uav_ids)
     # (harness.check_log is not used: at this commit it compares the header's origin with one that
     # has the new `auto` key and fails on every flight; the chain audit below needs only the log)
-    recs = read(tmp_path / "run.jsonl")
-    header = recs[0]
-    nodes = {i: (x, y) for i, x, y in header["nodes"]}
-    base = (*nodes[header["base"]], header["base_antenna_m"])
-    samples: dict[float, dict[str, tuple[float, float, float]]] = defaultdict(dict)
-    for r in recs:
-        if r["type"] == "sample":
-            samples[r["t_s"]][r["uav"]] = (r["x_m"], r["y_m"], r["alt_m"])
+    recs, header, base, samples = flown(tmp_path)
     rounds = [r for r in recs if r["type"] == "round"]
     assert len(rounds) == 6
     during = 0
@@ -123,14 +131,7 @@ async def test_a_move_no_stage_certifies_is_flown_retracted_and_the_chain_holds(
     async with flight(mission, tmp_path, speed_factor=5.0, max_rounds=4) as (_, swarm):
         summary = await swarm.run()
     assert summary.rounds == 4
-    recs = read(tmp_path / "run.jsonl")
-    header = recs[0]
-    nodes = {i: (x, y) for i, x, y in header["nodes"]}
-    base = (*nodes[header["base"]], header["base_antenna_m"])
-    samples: dict[float, dict[str, tuple[float, float, float]]] = defaultdict(dict)
-    for r in recs:
-        if r["type"] == "sample":
-            samples[r["t_s"]][r["uav"]] = (r["x_m"], r["y_m"], r["alt_m"])
+    recs, header, base, samples = flown(tmp_path)
     rules = {e["round"]: e for e in recs if e["type"] == "event" and e["kind"] == "transition"}
     assert "uncertified" not in {e["rule"] for e in rules.values()}
     retracted = [r for r in recs if r["type"] == "round" and rules[r["round"]]["rule"] == "retracted"]
