@@ -32,7 +32,7 @@ from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.verdicts import LINK_REASONS
 from .decide.watch import Observation, RoundWatch
 from .ending import next_leg_home, send_home
-from .vertical import wait_for_columns
+from .vertical import home_xy, wait_for_columns
 
 __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "TRANSITION",
            "ACC_HOR_M_S2"]
@@ -289,7 +289,12 @@ async def send_leavers_home(fc: FlightContext) -> None:
     for uav in leavers:
         link = fc.links.get(uav)
         if link is not None:
-            await send_home(fc, uav, "return_to_launch", next_leg_home(fc, uav))  # a tall box: round it
+            leg = next_leg_home(fc, uav)  # a tall box on the way: round it
+            if leg is None and fc.mission.flight.min_separation_m > 0:
+                # over its home at its layer, not RTL: its supervisor sends it down once nobody
+                # crosses its column (decide.columns); an RTL here would descend regardless
+                leg = home_xy(fc, uav)
+            await send_home(fc, uav, "return_to_launch", leg)
             fc.log_event("returning", uav=uav)
 
 
