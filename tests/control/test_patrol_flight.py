@@ -47,7 +47,10 @@ flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.
 def test_a_patrol_rotates_its_batteries_through_the_base_and_matches_the_simulator(tmp_path):
     path = tmp_path / "patrol.yaml"
     path.write_text(MISSION)
-    out = patrol_flight.run(path, speed_factor=10.0, duration_s=None, log=tmp_path / "run.jsonl")
+    # speed factor 5, not 10: the shell's wall-clock waits (telemetry at 10 Hz of wall time, 0.2 s
+    # supervisor looks, the landing gate's checks) cost twice the mission seconds at 10, which the
+    # simulator does not fly; seen at 10: idleness 1.25 and 1.50x the prediction, at 5: 1.08, 1.15
+    out = patrol_flight.run(path, speed_factor=5.0, duration_s=None, log=tmp_path / "run.jsonl")
     flight, sim, checks = out["flight"], out["simulator"], out["checks"]
     assert checks["ran_its_time"] and checks["everyone_landed"], out
     assert checks["chain_every_round"], out  # base -> master in every round flown
