@@ -75,6 +75,7 @@ from numpy.typing import NDArray
 
 from .assign import assign_nodes
 from .rounds import RoundPlan
+from .route import path_length_m
 from .transition_check import Ends
 from .transition_search import MAX_SUBSET_MOVERS, search
 
@@ -400,7 +401,7 @@ def stops_extra_m(plan: TransitionPlan, start: Mapping[str, Point], targets: Map
     towards the base and out again) add to every UAV's straight line from start to target."""
     extra_m = 0.0
     for u, goal in targets.items():
-        pts = [start[u], *(st.waypoints_m.get(u, goal) for st in plan.stages if u in st.movers)]
-        flown_m = sum(math.dist(a[:2], b[:2]) for a, b in zip(pts, pts[1:], strict=False))
+        stops = [st.waypoints_m.get(u, goal)[:2] for st in plan.stages if u in st.movers]
+        flown_m = path_length_m(start[u][:2], stops)
         extra_m += max(flown_m - math.dist(start[u][:2], goal[:2]), 0.0)
     return extra_m

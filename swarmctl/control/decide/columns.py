@@ -25,8 +25,9 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-__all__ = ["Column", "Way", "LANDING_WAIT_S", "Landing", "crossing", "descent", "climb", "landing_step",
-           "segment_gap_m"]
+from ...core.geometry import point_segment_distance_m
+
+__all__ = ["Column", "Way", "LANDING_WAIT_S", "Landing", "crossing", "descent", "climb", "landing_step"]
 
 LANDING_WAIT_S = 60.0  # mission seconds a leaver holds over its home for its column to clear
 
@@ -61,23 +62,15 @@ def descent(uav: str, home_xy_m: tuple[float, float], alt_m: float) -> Column:
     return Column(uav, home_xy_m[0], home_xy_m[1], 0.0, max(alt_m, 0.0))
 
 
-def segment_gap_m(px: float, py: float, ax: float, ay: float, bx: float, by: float) -> float:
-    """Horizontal distance from point p to the segment a-b."""
-    dx, dy = bx - ax, by - ay
-    length2 = dx * dx + dy * dy
-    t = 0.0 if length2 == 0 else max(0.0, min(1.0, ((px - ax) * dx + (py - ay) * dy) / length2))
-    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
-
-
 def crossing(column: Column, ways: Mapping[str, Way], separation_m: float) -> list[str]:
     """The UAVs (other than the column's own) whose way crosses the column, sorted."""
-    out = []
-    for u, w in ways.items():
-        if u == column.uav or not column.low_m - separation_m < w.alt_m < column.high_m + separation_m:
-            continue
-        if segment_gap_m(column.x_m, column.y_m, w.x_m, w.y_m, w.to_x_m, w.to_y_m) < separation_m:
-            out.append(u)
-    return sorted(out)
+    near = [(u, w) for u, w in ways.items()
+            if u != column.uav and column.low_m - separation_m < w.alt_m < column.high_m + separation_m]
+    if not near:
+        return []
+    gaps = point_segment_distance_m((column.x_m, column.y_m), [(w.x_m, w.y_m) for _, w in near],
+                                    [(w.to_x_m, w.to_y_m) for _, w in near])
+    return sorted(u for (u, _), gap in zip(near, gaps, strict=True) if gap < separation_m)
 
 
 @dataclass(frozen=True)

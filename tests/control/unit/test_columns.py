@@ -14,8 +14,8 @@ from swarmctl.control.decide.columns import (
     crossing,
     descent,
     landing_step,
-    segment_gap_m,
 )
+from swarmctl.core.geometry import point_segment_distance_m
 
 coord = st.floats(-30, 30, allow_nan=False)
 
@@ -24,7 +24,7 @@ coord = st.floats(-30, 30, allow_nan=False)
 @given(coord, coord, coord, coord, coord, coord)
 def test_segment_gap_is_the_least_distance_over_a_dense_walk_of_the_segment(px, py, ax, ay, bx, by) -> None:
     walk = min(math.hypot(px - (ax + (bx - ax) * k / 2000), py - (ay + (by - ay) * k / 2000)) for k in range(2001))
-    gap = segment_gap_m(px, py, ax, ay, bx, by)
+    gap = float(point_segment_distance_m((px, py), (ax, ay), (bx, by))[0])
     step = math.hypot(bx - ax, by - ay) / 2000
     assert gap <= walk + 1e-9 and walk <= gap + step  # the walk is at most half a step off
 
