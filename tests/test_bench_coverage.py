@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
+from swarmctl.bench.coverage import FAMILIES, family_mission, load_families, run_case
 from swarmctl.cli import main
 from swarmctl.core.geometry import segments_cross_boxes
 from swarmctl.world import build_world
@@ -62,7 +62,16 @@ def test_bench_coverage_json_has_the_issue_keys_and_ratios(capsys):
     for c in doc["cases"]:
         assert {"family", "seed", "uavs", "policy", "rounds", "lower_bound", "ratio"} <= set(c)
         assert c["ratio"] == pytest.approx(c["rounds"] / c["lower_bound"], abs=1e-4)
+        assert c["lower_bound"] <= c["pocket_bound"] <= c["rounds"]
+        assert c["pocket_ratio"] == pytest.approx(c["rounds"] / c["pocket_bound"], abs=1e-4)
         assert c["rounds"] >= c["lower_bound"]  # a lower bound
         assert c["time_ratio"] == pytest.approx(c["mission_s"] / c["time_bound_s"], abs=1e-3)
     assert {r["policy"] for r in doc["families"]} == {"default", "chapter"}
     assert np.isfinite([r["ratio_median"] for r in doc["families"]]).all()
+
+
+def test_the_pocket_bound_sees_the_corridor_the_tether_bound_misses():
+    # edge-corridor seed 1: the far rings behind both walls are reached through two gaps, so a
+    # round that reaches them spends its relays on the way and the pockets beside it wait
+    case = run_case(FAMS["edge-corridor"], 1, "reach", None)
+    assert case["lower_bound"] < case["pocket_bound"] <= case["rounds"]

@@ -3,7 +3,9 @@
 Every (family, seed) of the family file (default: the repository's tests/data/families) is a
 map; each policy asked for covers it once (visits mode, min_visits 1) and the case reports its
 rounds, the tether lower bound of the map, their ratio, and the same in mission seconds against
-a time bound (the tether bound's rounds, each at least one move of one grid spacing). With
+a time bound (the tether bound's rounds, each at least one move of one grid spacing), and the
+rounds against the pocket bound (core/pocket_bound.py: the tether bound tightened by the pockets
+a chain to the far rings cannot pass through; no schedule of any policy needs fewer). With
 `--patrol R` each case also patrols for R rounds and reports its steady-state worst idleness
 against the same single-coverage bound.
 
@@ -11,7 +13,8 @@ against the same single-coverage bound.
                             [--only NAME ...] [--patrol 400] [--jobs 2] [--json]
 
 `--json` prints {"cases": [{"family", "seed", "uavs", "policy", "rounds", "lower_bound",
-"ratio", ...}], "families": [per family and policy: median and worst ratio, ...]}.
+"ratio", "pocket_bound", "pocket_ratio", ...}], "families": [per family and policy: median and
+worst ratio and pocket ratio, ...]}.
 """
 
 from __future__ import annotations
@@ -29,6 +32,7 @@ import numpy as np
 
 from ..cli import parse_seeds
 from ..core.energy import PX4_DEFAULTS
+from ..core.pocket_bound import pocket_bound_of
 from ..mission import Mission, parse_mission
 from ..sim import simulate
 from ..world import build_world
@@ -100,18 +104,21 @@ def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | N
     r = simulate(w)
     spacing_s = PX4_DEFAULTS.move_s(m.grid.spacing_m, m.flight.speed_m_s)
     time_bound_s = r.lower_bound * spacing_s
+    pocket = pocket_bound_of(w.graph, len(m.uavs), w.planner.min_visits)
     case: dict[str, Any] = {
         "family": fam["name"], "seed": seed, "uavs": len(m.uavs), "policy": policy, "rounds": r.rounds,
         "lower_bound": r.lower_bound, "ratio": round(r.rounds / r.lower_bound, 4), "covered": r.covered,
         "mission_s": r.mission_s, "time_bound_s": round(time_bound_s, 3),
         "time_ratio": round(r.mission_s / time_bound_s, 4) if time_bound_s else None,
         "nodes": w.graph.n_nodes, "range_ratio": fam["range_ratio"],
+        "pocket_bound": pocket, "pocket_ratio": round(r.rounds / pocket, 4) if pocket else None,
     }
     if patrol_rounds:
         pw = replace(w, planner=replace(w.planner, mode="patrol"))
         p = simulate(pw, max_rounds=patrol_rounds)
         case["patrol_idleness_max_rounds"] = p.idleness_max_rounds
         case["patrol_ratio"] = round(p.idleness_max_rounds / r.lower_bound, 4)
+        case["patrol_pocket_ratio"] = round(p.idleness_max_rounds / pocket, 4) if pocket else None
         case["patrol_steady"] = p.steady_from_round is not None
     return case
 
@@ -132,13 +139,19 @@ def summarise(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
             if not cs:
                 continue
             ratios = [c["ratio"] for c in cs]
+            pockets = [c["pocket_ratio"] for c in cs if c["pocket_ratio"] is not None]
             row = {"family": fam, "policy": pol, "maps": len(cs), "uavs": cs[0]["uavs"],
                    "covered": sum(c["covered"] for c in cs), "ratio_median": round(statistics.median(ratios), 3),
                    "ratio_max": round(max(ratios), 3),
+                   "pocket_ratio_median": round(statistics.median(pockets), 3) if pockets else None,
+                   "pocket_ratio_max": round(max(pockets), 3) if pockets else None,
                    "time_ratio_median": round(statistics.median(c["time_ratio"] for c in cs), 3)}
             if "patrol_ratio" in cs[0]:
                 row["patrol_ratio_median"] = round(statistics.median(c["patrol_ratio"] for c in cs), 3)
                 row["patrol_ratio_max"] = round(max(c["patrol_ratio"] for c in cs), 3)
+                pp = [c["patrol_pocket_ratio"] for c in cs if c["patrol_pocket_ratio"] is not None]
+                row["patrol_pocket_ratio_median"] = round(statistics.median(pp), 3) if pp else None
+                row["patrol_pocket_ratio_max"] = round(max(pp), 3) if pp else None
             out.append(row)
     return out
 
@@ -171,9 +184,10 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps({"cases": cases, "families": table}, indent=1))
         return 0
-    cols = ["family", "policy", "maps", "uavs", "covered", "ratio_median", "ratio_max", "time_ratio_median"]
+    cols = ["family", "policy", "maps", "uavs", "covered", "ratio_median", "ratio_max", "pocket_ratio_median",
+            "pocket_ratio_max", "time_ratio_median"]
     if args.patrol:
-        cols += ["patrol_ratio_median", "patrol_ratio_max"]
+        cols += ["patrol_ratio_median", "patrol_ratio_max", "patrol_pocket_ratio_median", "patrol_pocket_ratio_max"]
     print("  ".join(f"{c:>17}" for c in cols))
     for row in table:
         print("  ".join(f"{row[c]!s:>17}" for c in cols))
