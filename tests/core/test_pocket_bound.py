@@ -7,23 +7,13 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from map_strategies import small_maps
 
 from swarmctl.core.geometry import Box
 from swarmctl.core.graph import LinearCommModel, MapGraph, build_map_graph, tether_lower_bound
 from swarmctl.core.pocket_bound import pocket_bound_of, pocket_lower_bound, reach_depth
 
-
-@st.composite
-def maps(draw: st.DrawFn) -> MapGraph:
-    cols, rows = draw(st.integers(2, 4)), draw(st.integers(1, 3))
-    range_m = draw(st.sampled_from([5.5, 7.5]))
-    base = (2.5 + 5 * draw(st.integers(0, cols - 1)), 2.5 + 5 * draw(st.integers(0, rows - 1)))
-    boxes = []
-    for _ in range(draw(st.integers(0, 3))):
-        x, y = draw(st.integers(0, cols - 1)) * 5.0, draw(st.integers(0, rows - 1)) * 5.0
-        if abs(x + 2.5 - base[0]) > 1 or abs(y + 2.5 - base[1]) > 1:
-            boxes.append(Box(x + 0.5, y + 0.5, 4.0, 4.0))
-    return build_map_graph((5 * cols, 5 * rows), 5, base, boxes, LinearCommModel(range_m=range_m))
+maps = small_maps(cols=(2, 4), rows=(1, 3), ranges_m=(5.5, 7.5), max_boxes=3)
 
 
 def configurations(g: MapGraph, k: int) -> set[frozenset[int]]:
@@ -66,7 +56,7 @@ def exact_rounds(g: MapGraph, k: int, min_visits: int) -> int:
 
 
 @settings(max_examples=60, deadline=None)
-@given(g=maps(), k=st.integers(1, 3), min_visits=st.integers(1, 2))
+@given(g=maps, k=st.integers(1, 3), min_visits=st.integers(1, 2))
 def test_the_bound_lies_between_the_tether_bound_and_the_optimum(g: MapGraph, k: int, min_visits: int) -> None:
     if min_visits > 1 and g.n_nodes > 9:
         min_visits = 1  # 3^n visit states: the search stays small
@@ -96,7 +86,7 @@ def reach_depth_by_search(g: MapGraph) -> list[int]:
 
 
 @settings(max_examples=60, deadline=None)
-@given(g=maps())
+@given(g=maps)
 def test_reach_depth_is_the_deepest_hop_a_node_leads_to_above_its_ring(g: MapGraph) -> None:
     assert reach_depth(g.indptr, g.indices, g.hop_from_base).tolist() == reach_depth_by_search(g)
 

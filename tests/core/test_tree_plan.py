@@ -10,24 +10,14 @@ import itertools
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from map_strategies import small_maps
 
 from swarmctl.core.geometry import Box
 from swarmctl.core.graph import LinearCommModel, MapGraph, build_map_graph
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.core.tree_plan import Layers, best_paths, chain_of, grow_tree, node_rank, plan_tree, ring_value
 
-
-@st.composite
-def maps(draw: st.DrawFn) -> MapGraph:
-    cols, rows = draw(st.integers(2, 6)), draw(st.integers(2, 6))
-    range_m = draw(st.sampled_from([5.5, 7.5, 10.5]))
-    base = (2.5 + 5 * draw(st.integers(0, cols - 1)), 2.5 + 5 * draw(st.integers(0, rows - 1)))
-    boxes = []
-    for _ in range(draw(st.integers(0, 2))):
-        x, y = draw(st.integers(0, cols - 1)) * 5.0, draw(st.integers(0, rows - 1)) * 5.0
-        if abs(x + 2.5 - base[0]) > 1 or abs(y + 2.5 - base[1]) > 1:
-            boxes.append(Box(x + 0.5, y + 0.5, 4.0, 4.0))
-    return build_map_graph((5 * cols, 5 * rows), 5, base, boxes, LinearCommModel(range_m=range_m))
+maps = small_maps(cols=(2, 6), rows=(2, 6), ranges_m=(5.5, 7.5, 10.5), max_boxes=2)
 
 
 def shortest_paths(g: MapGraph, node: int) -> list[tuple[int, ...]]:
@@ -76,7 +66,7 @@ def test_ring_value_is_the_sum_of_the_pressure_of_each_ring_a_node_is_in(hops, d
 
 
 @settings(max_examples=80, deadline=None)
-@given(g=maps(), data=st.data())
+@given(g=maps, data=st.data())
 def test_best_paths_are_the_most_valuable_then_cheapest_hop_shortest_paths(g, data):
     counts, wanted, k = random_state(data, g)
     value = ring_value(g.hop_from_base, wanted, k)
@@ -95,7 +85,7 @@ def test_best_paths_are_the_most_valuable_then_cheapest_hop_shortest_paths(g, da
 
 
 @settings(max_examples=80, deadline=None)
-@given(g=maps(), data=st.data())
+@given(g=maps, data=st.data())
 def test_spares_are_connected_distinct_and_each_the_best_free_neighbour(g, data):
     counts, wanted, k = random_state(data, g)
     value = ring_value(g.hop_from_base, wanted, k)
@@ -115,7 +105,7 @@ def test_spares_are_connected_distinct_and_each_the_best_free_neighbour(g, data)
 
 
 @settings(max_examples=60, deadline=None)
-@given(g=maps(), data=st.data())
+@given(g=maps, data=st.data())
 def test_the_tree_is_connected_within_reach_and_the_best_of_every_candidate_masters(g, data):
     counts, wanted, k = random_state(data, g)
     master = data.draw(st.sampled_from(range(g.n_nodes)))
@@ -164,7 +154,7 @@ def test_the_planner_flies_the_tree_and_covers_a_corridor():
 
 
 @settings(max_examples=25, deadline=None)
-@given(g=maps(), data=st.data())
+@given(g=maps, data=st.data())
 def test_every_round_of_a_reach_run_is_one_connected_tree_through_leaves_and_rejoins(g, data):
     uavs = tuple(f"u{i}" for i in range(data.draw(st.integers(1, 5))))
     p = RoundPlanner(g, uavs, PlannerConfig(policy="reach", seed=data.draw(st.integers(0, 99))))
