@@ -41,7 +41,8 @@ def sim_report(sim_log, tmp_path_factory) -> Path:
 
 
 def test_the_report_is_one_self_contained_page_and_its_figures(sim_report, sim_log):
-    for name in ("index.html", "map.png", "chain-cost.png", "coverage.png", "timeline.png", "map.geojson"):
+    for name in ("index.html", "map.png", "chain-cost.png", "coverage.png", "timeline.png", "idleness.png",
+                 "idleness-map.png", "map.geojson"):
         assert (sim_report / name).stat().st_size > 0, name
     assert not (sim_report / "battery.png").exists()  # a simulator log has no battery
     page = (sim_report / "index.html").read_text()
@@ -50,7 +51,7 @@ def test_the_report_is_one_self_contained_page_and_its_figures(sim_report, sim_l
     assert "<link" not in page and "@import" not in page
     assert re.findall(r"https?://[^\"' )]+", page) == ["http://www.w3.org/2000/svg"] * 2
     images = re.findall(r'src="data:image/png;base64,([^"]+)"', page)
-    assert len(images) == 4
+    assert len(images) == 6
     for data in images:
         assert base64.b64decode(data)[:8] == b"\x89PNG\r\n\x1a\n"
     data = json.loads(re.search(r'<script id="run-data" type="application/json">(.*?)</script>', page).group(1))
@@ -62,7 +63,7 @@ def test_the_report_is_one_self_contained_page_and_its_figures(sim_report, sim_l
 
 
 def test_the_figures_are_pictures(sim_report):
-    for name in ("map.png", "chain-cost.png", "coverage.png", "timeline.png"):
+    for name in ("map.png", "chain-cost.png", "coverage.png", "timeline.png", "idleness.png", "idleness-map.png"):
         assert_not_blank(sim_report / name)
 
 

@@ -17,10 +17,12 @@ from matplotlib.colors import ListedColormap  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Polygon, Rectangle  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
 
 from .runfile import ROLES, Run  # noqa: E402
 
-__all__ = ["map_figure", "cost_figure", "coverage_figure", "timeline_figure", "battery_figure", "ROLE_COLOURS"]
+__all__ = ["map_figure", "node_map", "cost_figure", "coverage_figure", "timeline_figure", "battery_figure",
+           "ROLE_COLOURS"]
 
 ROLE_COLOURS = {"master": "#d62728", "relay": "#1f77b4", "spare": "#2ca02c", "busy": "#ff7f0e", "out": "#dddddd"}
 OBSTACLE = "#8b5a2b"
@@ -37,6 +39,15 @@ def _save(fig: Figure, path: Path) -> Path:
 def map_figure(run: Run, path: Path) -> Path:
     """Area, obstacles, base, targets and the grid coloured by final visit counts."""
     counts = run.final_counts()
+    return node_map(run, counts.astype(np.float64), path, label="visits",
+                    title=f"{run.name}: visits per node after {len(run.rounds)} rounds",
+                    text=[str(int(c)) for c in counts])
+
+
+def node_map(run: Run, values: NDArray[np.float64], path: Path, *, label: str, title: str,
+             text: list[str] | None = None) -> Path:
+    """The map with every node a cell coloured by `values` (NaN: grey), `text` written in the
+    cells on maps of up to 400 nodes."""
     xy = run.xy_m
     fig, ax = plt.subplots(figsize=(6.4, 5.6), dpi=DPI)
     ax.add_patch(Polygon(np.asarray(run.area), closed=True, fill=False, ec="#444", lw=1.2, ls="--", zorder=0))
@@ -54,12 +65,14 @@ def map_figure(run: Run, path: Path) -> Path:
     bbox = ax.get_window_extent()
     pt_per_m = min(bbox.width / (hi[0] - lo[0] + 2 * pad), bbox.height / (hi[1] - lo[1] + 2 * pad)) * 72 / DPI
     side_pt = max(2.0, 0.8 * run.spacing_m * pt_per_m)
-    sc = ax.scatter(xy[:, 0], xy[:, 1], c=counts, cmap="viridis", marker="s", s=side_pt ** 2, zorder=2,
-                    vmin=0, vmax=max(1, int(counts.max(initial=0))))
-    if len(xy) <= 400:
-        for (x, y), c in zip(xy, counts, strict=True):
-            ax.text(x, y, str(int(c)), ha="center", va="center", fontsize=min(7.0, side_pt * 0.45), color="white",
-                    zorder=3)
+    known = np.isfinite(values)
+    top = float(values[known].max()) if known.any() else 1.0
+    ax.scatter(xy[~known, 0], xy[~known, 1], color="#cccccc", marker="s", s=side_pt ** 2, zorder=2)
+    sc = ax.scatter(xy[known, 0], xy[known, 1], c=values[known], cmap="viridis", marker="s", s=side_pt ** 2,
+                    zorder=2, vmin=0, vmax=max(1.0, top))
+    if text is not None and len(xy) <= 400:
+        for (x, y), s in zip(xy, text, strict=True):
+            ax.text(x, y, s, ha="center", va="center", fontsize=min(7.0, side_pt * 0.45), color="white", zorder=3)
     bx, by = xy[run.base]
     ax.plot([bx], [by], marker="*", color="red", markersize=15, zorder=4, ls="none")
     if run.targets:
@@ -69,8 +82,8 @@ def map_figure(run: Run, path: Path) -> Path:
     ax.set_aspect("equal")
     ax.set_xlabel("x_m (east)")
     ax.set_ylabel("y_m (north)")
-    ax.set_title(f"{run.name}: visits per node after {len(run.rounds)} rounds", fontsize=9)
-    fig.colorbar(sc, ax=ax, label="visits", shrink=0.85)
+    ax.set_title(title, fontsize=9)
+    fig.colorbar(sc, ax=ax, label=label, shrink=0.85)
     handles: list[Artist] = [Line2D([], [], marker="*", color="red", markersize=10, ls="none", label="base"),
                              Patch(color=OBSTACLE, label="obstacle")]
     if run.targets:

@@ -5,7 +5,9 @@ same figures as PNG files beside it, and map.geojson when the log has an origin.
 The page: the summary table; the map with its grid, obstacles, base and targets, coloured by
 the visits counted up to the round a slider picks, with that round's chain and UAVs; chain cost
 and worst link per round; coverage against the lower bound; every UAV's role per round and its
-events; battery curves (flights); the flight's events.
+events; idleness (the summary's steady-state figures, the stalest target over mission time and
+every target's worst wait on the map: report/idleness.py); battery curves (flights); the
+flight's events.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from . import figures
+from . import figures, idleness
 from .runfile import Run
 
 __all__ = ["write_report", "page", "STYLE", "png_tag"]
@@ -226,6 +228,12 @@ def write_report(run: Run, out_dir: str | Path) -> Path:
         ("Coverage against the lower bound", png_tag(pngs["coverage"], "coverage over rounds")),
         ("Roles and events per UAV", png_tag(pngs["timeline"], "timeline")),
     ]
+    idle = idleness.node_idleness(run)
+    if idle is not None:
+        series = idleness.series_figure(run, idle, out / "idleness.png")
+        stale = idleness.map_figure(run, idle, out / "idleness-map.png")
+        sections.append(("Idleness", _table(idleness.rows(run, idle))
+                         + png_tag(series, "worst idleness over time") + png_tag(stale, "worst idleness per target")))
     if battery is not None:
         sections.append(("Battery", png_tag(battery, "battery per UAV")))
     if run.mode == "flight":
