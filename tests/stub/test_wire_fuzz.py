@@ -11,10 +11,12 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from sitl_stub.messages import CommandAck
 from sitl_stub.modes import Cmd
+from sitl_stub.param_table import PX4_PARAMS
 from tests.stub.harness import GCS, Harness
 
 GCS_MAV = mavlink.MAVLink(None, srcSystem=245, srcComponent=190)
 FUZZ = settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+PARAMS_BY_NAME = {p.name: p for p in PX4_PARAMS}
 KNOWN_COMMANDS = [int(c) for c in Cmd] + [0, 1, 65535]
 ANY_FLOAT = st.floats(allow_nan=True, allow_infinity=True, width=32)
 
@@ -126,4 +128,5 @@ def test_param_messages_with_any_fields_never_crash(name: bytes, value: float, p
     for p in ("MIS_TAKEOFF_ALT", "COM_DL_LOSS_T", "NAV_DLL_ACT"):
         assert math.isfinite(h.vehicle.params[p])
     h.vehicle.on_datagram(GCS_MAV.param_set_encode(1, 1, b"MIS_TAKEOFF_ALT", value, ptype).pack(GCS_MAV), GCS)
-    assert 0.0 <= h.vehicle.params["MIS_TAKEOFF_ALT"] <= 1000.0
+    takeoff = PARAMS_BY_NAME["MIS_TAKEOFF_ALT"]  # the range is PX4 main's (min 0, no max), as the table has it
+    assert takeoff.min_value <= h.vehicle.params["MIS_TAKEOFF_ALT"] <= takeoff.max_value
