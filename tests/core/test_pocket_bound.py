@@ -1,58 +1,17 @@
-"""The pocket bound (core/pocket_bound.py) against the exact optimum of small random maps: every
-connected configuration of at most K nodes besides the base enumerated, then the fewest rounds
-that visit every target min_visits times found by breadth-first search over visit counts."""
+"""The pocket bound (core/pocket_bound.py) against the exact optimum of small random maps
+(map_strategies.exact_rounds: every configuration enumerated, then a search over visit counts)."""
 
 from __future__ import annotations
 
-import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from map_strategies import small_maps
+from map_strategies import exact_rounds, small_maps
 
 from swarmctl.core.geometry import Box
 from swarmctl.core.graph import LinearCommModel, MapGraph, build_map_graph, tether_lower_bound
 from swarmctl.core.pocket_bound import pocket_bound_of, pocket_lower_bound, reach_depth
 
 maps = small_maps(cols=(2, 4), rows=(1, 3), ranges_m=(5.5, 7.5), max_boxes=3)
-
-
-def configurations(g: MapGraph, k: int) -> set[frozenset[int]]:
-    """Every node set S (base excluded) with 1 <= |S| <= k and S + base connected."""
-    out: set[frozenset[int]] = set()
-    frontier = {frozenset()}
-    for _ in range(k):
-        grown = set()
-        for s in frontier:
-            for n in {int(v) for m in (g.base, *s) for v in g.neighbors(m)} - s - {g.base}:
-                grown.add(s | {n})
-        out |= grown
-        frontier = grown
-    return out
-
-
-def exact_rounds(g: MapGraph, k: int, min_visits: int) -> int:
-    hops = g.hop_from_base
-    targets = [int(n) for n in np.flatnonzero((hops >= 1) & (hops <= k))]
-    if not targets:
-        return 0
-    index = {n: i for i, n in enumerate(targets)}
-    # a configuration's visits as a vector over the targets; keep the maximal ones only
-    moves = {tuple(int(n in s) for n in targets) for s in configurations(g, k)}
-    moves = {m for m in moves if not any(o != m and all(a <= b for a, b in zip(m, o, strict=True)) for o in moves)}
-    start = (0,) * len(index)
-    seen, level, rounds = {start}, {start}, 0
-    while True:
-        rounds += 1
-        nxt = set()
-        for state in level:
-            for m in moves:
-                s = tuple(min(min_visits, a + b) for a, b in zip(state, m, strict=True))
-                if min(s) == min_visits:
-                    return rounds
-                if s not in seen:
-                    seen.add(s)
-                    nxt.add(s)
-        level = nxt
 
 
 @settings(max_examples=60, deadline=None)
