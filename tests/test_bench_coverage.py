@@ -4,6 +4,7 @@ issue's keys with ratios that follow from the rounds and the bound (never timed)
 from __future__ import annotations
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -75,3 +76,16 @@ def test_the_pocket_bound_sees_the_corridor_the_tether_bound_misses():
     # round that reaches them spends its relays on the way and the pockets beside it wait
     case = run_case(FAMS["edge-corridor"], 1, "reach", None)
     assert case["lower_bound"] < case["pocket_bound"] <= case["rounds"]
+
+
+def test_cover_bound_column_lies_between_the_ring_bounds_and_the_rounds(capsys):
+    code = main(["bench", "coverage", "--only", "corner-corridor", "--seeds", "0", "--policies", "reach",
+                 "--cover-bound", "--json"])
+    assert code == 0
+    doc = json.loads(capsys.readouterr().out)
+    (case,) = doc["cases"]
+    assert case["cover_exact"] is True
+    # behind two walls with 3 UAVs the programme sees more than the rings do (tether 45, pocket 45)
+    assert case["pocket_bound"] < case["cover_bound"] <= case["rounds"]
+    assert case["cover_bound"] == math.ceil(case["cover_value"] - 1e-6)
+    assert doc["families"][0]["cover_ratio_max"] == pytest.approx(case["rounds"] / case["cover_bound"], abs=1e-3)

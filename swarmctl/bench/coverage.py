@@ -5,12 +5,16 @@ map; each policy asked for covers it once (visits mode, min_visits 1) and the ca
 rounds, the tether lower bound of the map, their ratio, and the same in mission seconds against
 a time bound (the tether bound's rounds, each at least one move of one grid spacing), and the
 rounds against the pocket bound (core/pocket_bound.py: the tether bound tightened by the pockets
-a chain to the far rings cannot pass through; no schedule of any policy needs fewer). With
+a chain to the far rings cannot pass through; no schedule of any policy needs fewer), and with
+`--cover-bound` against the cover bound (core/cover_bound.py: the set-cover LP over every
+connected configuration, seconds to minutes a map; `cover_exact` false when its time ran out,
+the figure then a weaker bound still). With
 `--patrol R` each case also patrols for R rounds and reports its steady-state worst idleness
 against the same single-coverage bound.
 
     swarmctl bench coverage [--families FILE] [--seeds 0-4] [--policies default chapter]
-                            [--only NAME ...] [--patrol 400] [--jobs 2] [--json]
+                            [--only NAME ...] [--patrol 400] [--cover-bound [--cover-time-s 600]]
+                            [--jobs 2] [--json]
 
 `--json` prints {"cases": [{"family", "seed", "uavs", "policy", "rounds", "lower_bound",
 "ratio", "pocket_bound", "pocket_ratio", ...}], "families": [per family and policy: median and
@@ -31,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from ..cli import parse_seeds
+from ..core.cover_bound import cover_bound
 from ..core.energy import PX4_DEFAULTS
 from ..core.pocket_bound import pocket_bound_of
 from ..mission import Mission, parse_mission
@@ -96,7 +101,8 @@ def family_mission(fam: dict[str, Any], seed: int) -> Mission:
     return parse_mission(json.dumps(data), f"{fam['name']} (seed {seed})")
 
 
-def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | None) -> dict[str, Any]:
+def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | None,
+             cover_time_s: float | None = None) -> dict[str, Any]:
     m = family_mission(fam, seed)
     # the map seed is the family's (boxes, gaps); the planner's seed follows it too
     w = build_world(m, 0, policy=policy)
@@ -113,6 +119,10 @@ def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | N
         "nodes": w.graph.n_nodes, "range_ratio": fam["range_ratio"],
         "pocket_bound": pocket, "pocket_ratio": round(r.rounds / pocket, 4) if pocket else None,
     }
+    if cover_time_s is not None:
+        cb = cover_bound(w.graph, len(m.uavs), w.planner.min_visits, time_limit_s=cover_time_s)
+        case.update({"cover_bound": cb.rounds, "cover_value": round(cb.value, 4), "cover_exact": cb.exact,
+                     "cover_ratio": round(r.rounds / cb.rounds, 4) if cb.rounds else None})
     if patrol_rounds:
         pw = replace(w, planner=replace(w.planner, mode="patrol"))
         p = simulate(pw, max_rounds=patrol_rounds)
@@ -146,6 +156,11 @@ def summarise(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
                    "pocket_ratio_median": round(statistics.median(pockets), 3) if pockets else None,
                    "pocket_ratio_max": round(max(pockets), 3) if pockets else None,
                    "time_ratio_median": round(statistics.median(c["time_ratio"] for c in cs), 3)}
+            covers = [c["cover_ratio"] for c in cs if c.get("cover_ratio") is not None]
+            if covers:
+                row["cover_ratio_median"] = round(statistics.median(covers), 3)
+                row["cover_ratio_max"] = round(max(covers), 3)
+                row["cover_exact"] = sum(bool(c["cover_exact"]) for c in cs)
             if "patrol_ratio" in cs[0]:
                 row["patrol_ratio_median"] = round(statistics.median(c["patrol_ratio"] for c in cs), 3)
                 row["patrol_ratio_max"] = round(max(c["patrol_ratio"] for c in cs), 3)
@@ -163,6 +178,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--only", nargs="+", default=None, metavar="NAME", help="only these families")
     p.add_argument("--patrol", type=int, default=None, metavar="ROUNDS",
                    help="also patrol each map this many rounds (steady-state worst idleness / bound)")
+    p.add_argument("--cover-bound", action="store_true",
+                   help="also the cover bound of each map (core/cover_bound.py; slow: seconds to minutes a map)")
+    p.add_argument("--cover-time-s", type=float, default=600.0, metavar="S",
+                   help="time for each map's cover bound (then the best bound so far)")
     p.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
 
 
@@ -174,7 +193,8 @@ def main(args: argparse.Namespace) -> int:
         return 2
     if args.only:
         fams = [f for f in fams if f["name"] in set(args.only)]
-    tasks = [(f, s, pol, args.patrol) for f in fams for s in parse_seeds(args.seeds) for pol in args.policies]
+    cover = args.cover_time_s if args.cover_bound else None
+    tasks = [(f, s, pol, args.patrol, cover) for f in fams for s in parse_seeds(args.seeds) for pol in args.policies]
     if args.jobs > 1 and len(tasks) > 1:
         with ProcessPoolExecutor(args.jobs) as pool:
             cases = list(pool.map(run_case, *zip(*tasks, strict=True)))
@@ -186,6 +206,8 @@ def main(args: argparse.Namespace) -> int:
         return 0
     cols = ["family", "policy", "maps", "uavs", "covered", "ratio_median", "ratio_max", "pocket_ratio_median",
             "pocket_ratio_max", "time_ratio_median"]
+    if args.cover_bound:
+        cols += ["cover_ratio_median", "cover_ratio_max", "cover_exact"]
     if args.patrol:
         cols += ["patrol_ratio_median", "patrol_ratio_max", "patrol_pocket_ratio_median", "patrol_pocket_ratio_max"]
     print("  ".join(f"{c:>17}" for c in cols))
