@@ -27,6 +27,7 @@ import argparse
 import json
 import statistics
 import sys
+import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import replace
 from pathlib import Path
@@ -120,7 +121,7 @@ def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | N
         "pocket_bound": pocket, "pocket_ratio": round(r.rounds / pocket, 4) if pocket else None,
     }
     if cover_time_s is not None:
-        cb = cover_bound(w.graph, len(m.uavs), w.planner.min_visits, time_limit_s=cover_time_s)
+        cb = cover_bound(w.graph, len(m.uavs), w.planner.min_visits, time_limit_s=cover_time_s, now_s=time.monotonic)
         case.update({"cover_bound": cb.rounds, "cover_value": round(cb.value, 4), "cover_exact": cb.exact,
                      "cover_ratio": round(r.rounds / cb.rounds, 4) if cb.rounds else None})
     if patrol_rounds:

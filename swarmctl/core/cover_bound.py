@@ -28,7 +28,7 @@ against the same programme written out over every configuration of small maps.
 from __future__ import annotations
 
 import math
-import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, cast
 
@@ -136,15 +136,19 @@ def best_connected_set(g: MapGraph, k: int, weight: NDArray[np.float64],
 
 
 def cover_bound(g: MapGraph, k: int, min_visits: int = 1, *, max_looks: int = 200,
-                time_limit_s: float = 600.0, cheap_looks: bool = True) -> CoverBound:
-    """The cover bound of the module docstring; `time_limit_s` bounds the whole generation;
-    without `cheap_looks` every new set comes from the exact look (slower; the tests use it)."""
+                time_limit_s: float | None = None, now_s: Callable[[], float] | None = None,
+                cheap_looks: bool = True) -> CoverBound:
+    """The cover bound of the module docstring. `time_limit_s` bounds the whole generation on the
+    caller's clock `now_s` (this module reads no clock of its own); without `cheap_looks` every
+    new set comes from the exact look (slower; the tests use it)."""
+    if time_limit_s is not None and now_s is None:
+        raise ValueError("a time limit needs the clock it is counted on (now_s)")
     if k < 1:
         raise ValueError("k must be >= 1")
     targets = _targets(g, k)
     if targets.size == 0:
         return CoverBound(0.0, 0, True, 0, 0)
-    start = time.monotonic()
+    start = now_s() if now_s is not None else 0.0
     row_of = {int(v): i for i, v in enumerate(targets.tolist())}
     layers = Layers.of(g)
     depth_value = np.where(np.isin(np.arange(g.n_nodes), targets), g.hop_from_base, 0).astype(np.float64)
@@ -169,8 +173,8 @@ def cover_bound(g: MapGraph, k: int, min_visits: int = 1, *, max_looks: int = 20
         if fresh:
             pool.update(fresh)
             continue
-        left = time_limit_s - (time.monotonic() - start)
-        if looks >= max_looks or left <= 0:
+        left = None if time_limit_s is None or now_s is None else time_limit_s - (now_s() - start)
+        if looks >= max_looks or (left is not None and left <= 0):
             break
         looks += 1
         found, upper, chosen = best_connected_set(g, k, price, time_limit_s=left)
