@@ -48,6 +48,7 @@ from .geo import GeoOrigin
 from .messages import Command, StatusText
 from .mission_exec import MissionState
 from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
+from .mpc_limits import mode_limits
 from .navigator import Navigator, fence_refs, update_geofence, update_mission
 from .offboard import OffboardSignal
 from .params import ParamStore
@@ -120,6 +121,7 @@ class Commander:
         self.offboard = OffboardSignal()
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
+        self._limits: tuple[tuple[object, ...], Limits] | None = None
 
     # ----- state ----------------------------------------------------------------------------
 
@@ -439,30 +441,14 @@ class Commander:
 
     # ----- physics --------------------------------------------------------------------------
 
-    def limits(self) -> Limits:
-        p = self.params
-        cruise = self.speed_override_m_s if self.speed_override_m_s is not None else p["MPC_XY_CRUISE"]
-        if self.xy_speed_m_s is not None:
-            cruise = self.xy_speed_m_s
-        if self.mode == FlightMode.OFFBOARD:
-            cruise = p["MPC_XY_VEL_MAX"]  # offboard setpoints go to the controller unsmoothed
-        # PX4: MPC_Z_V_AUTO_UP/DN in the autonomous modes, MPC_Z_VEL_MAX_UP/DN in offboard.
-        auto = self.mode not in (FlightMode.OFFBOARD, FlightMode.POSCTL, FlightMode.ALTCTL)
-        up_m_s = p["MPC_Z_V_AUTO_UP"] if auto else p["MPC_Z_VEL_MAX_UP"]
-        if self.mode == FlightMode.TAKEOFF:
-            up_m_s = p["MPC_TKO_SPEED"]
-        return Limits(
-            xy_speed_m_s=min(cruise, p["MPC_XY_VEL_MAX"]),
-            up_speed_m_s=up_m_s,
-            down_speed_m_s=p["MPC_Z_V_AUTO_DN"] if auto else p["MPC_Z_VEL_MAX_DN"],
-            xy_accel_m_s2=p["MPC_ACC_HOR"],
-            up_accel_m_s2=p["MPC_ACC_UP_MAX"],
-            down_accel_m_s2=p["MPC_ACC_DOWN_MAX"],
-            yaw_rate_rad_s=math.radians(p["MPC_YAWRAUTO_MAX"]),
-            land_speed_m_s=p["MPC_LAND_SPEED"],
-            land_alt1_m=p["MPC_LAND_ALT1"],
-            land_alt2_m=p["MPC_LAND_ALT2"],
-        )
+    def limits(self) -> Limits:  # asked every tick; changes only with the mode, a speed or a parameter
+        key = (self.mode, self.speed_override_m_s, self.xy_speed_m_s, self.params.version)
+        if self._limits is None or self._limits[0] != key:
+            cruise = self.speed_override_m_s if self.speed_override_m_s is not None else self.params["MPC_XY_CRUISE"]
+            if self.xy_speed_m_s is not None:
+                cruise = self.xy_speed_m_s
+            self._limits = (key, mode_limits(self.params, self.mode, cruise))
+        return self._limits[1]
 
     def setpoint(self) -> Setpoint | None:
         """Where to steer now; None means motors off (disarmed) or idling on the ground."""

@@ -43,6 +43,7 @@ class ParamStore:
             if name not in _BY_NAME:
                 raise KeyError(f"unknown parameter {name!r}")
             self._values[name] = float(value)
+        self.version = 0  # bumped by every change: whoever derives values from the store can cache them
 
     def __getitem__(self, name: str) -> float:
         return self._values[name]
@@ -75,6 +76,7 @@ class ParamStore:
         if definition.type == ParamType.INT32:
             value = float(int(value))
         self._values[name] = value
+        self.version += 1
         return True
 
 
