@@ -55,6 +55,10 @@ def test_the_flight_report_has_battery_curves_events_and_mission_time(flight_log
     assert any(s["battery_percent"] is not None for s in samples)  # the samples now carry the battery
     assert all(s["battery_percent"] is None or 0 <= s["battery_percent"] <= 100 for s in samples)
     assert f"<td>t_s</td><td>{recs[-1]['t_s']:.4g}</td>" in page
+    # idleness from a flight log: the summary's steady-state figure and the stalest target on the map
+    idle = page[page.index("<h2>Idleness</h2>"):]
+    assert f"<td>worst idleness, steady state (s)</td><td>{recs[-1]['idleness_max_s']:.4g}</td>" in idle
+    assert_not_blank(out / "idleness-map.png")
 
 
 @needs_chromium
