@@ -38,11 +38,17 @@ class Navigator:
         self.store = MissionStore()
         self.runner = MissionRunner(origin)
         self.geofence = Geofence(origin)
+        self._synced_version = -1
+
+    def pending(self) -> bool:
+        """An upload not picked up yet (sync does nothing otherwise: both loads go by the version)."""
+        return self.store.version != self._synced_version
 
     def sync(self, fence_refs: tuple[tuple[float, float], tuple[float, float] | None] | None = None) -> bool:
         """Pick up uploads; True if the mission changed. `fence_refs`: (home, current position or
         None) that a new fence's areas must pass (Commander.fence_refs)."""
         home, current = fence_refs if fence_refs is not None else (None, None)
+        self._synced_version = self.store.version
         self.geofence.load(self.store.lists[MissionType.FENCE], self.store.version, home, current)
         return self.runner.load(self.store.lists[MissionType.MISSION], self.store.version)
 
@@ -92,7 +98,7 @@ def update_mission(c: Commander, dt_s: float) -> None:
     """MISSION mode for one tick: pick up uploads, step the runner, steer to its target."""
     from .commander import Target  # the commander imports this module
     runner = c.nav.runner
-    if c.nav.sync(fence_refs(c)) and c.mode == FlightMode.MISSION and c.armed:
+    if c.nav.pending() and c.nav.sync(fence_refs(c)) and c.mode == FlightMode.MISSION and c.armed:
         runner.start(on_ground=not c.in_air)  # a new upload restarts the mission at item 0
     if c.mode != FlightMode.MISSION:
         runner.pause()

@@ -313,7 +313,7 @@ class Vehicle:
         """Advance to the clock's now; return the streams and status texts that are due."""
         if self.faults.crashed:
             return []
-        now_sim_s = self.clock.sim_s()
+        now_sim_s, now_wall_s = self.clock.sim_s(), self.clock.wall_s()
         dt_s = max(0.0, now_sim_s - self._last_sim_s)
         self._last_sim_s = now_sim_s
         self.commander.gps_ok = not self.faults.gps_lost(now_sim_s)
@@ -323,11 +323,11 @@ class Vehicle:
             self.kin.advance(0.0, None)
         self.battery.drain(dt_s, self.commander.armed, self.commander.in_air)
         self.battery.service(dt_s, self._disarmed_at_home())
-        self.commander.update(dt_s, self.clock.wall_s())
+        self.commander.update(dt_s, now_wall_s)
         sends = [Send(t, None) for t in self.commander.take_texts()]
-        sends.extend(self.mission_server.tick(self.clock.wall_s()))
+        sends.extend(self.mission_server.tick(now_wall_s))
         sends.extend(Send(MissionItemReached(seq), None) for seq in self.commander.nav.runner.take_reached())
-        due = self.streams.due(self.clock.wall_s())
+        due = self.streams.due(now_wall_s)
         due.extend(self._changed_state_messages(due))
         if due:
             self.noise.advance(dt_s)
