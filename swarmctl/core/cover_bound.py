@@ -165,7 +165,6 @@ def cover_bound(g: MapGraph, k: int, min_visits: int = 1, *, max_looks: int = 20
                      bounds=(0, None), method="highs")
         if lp.status != 0 or lp.fun is None:
             raise RuntimeError(f"cover bound: HiGHS {lp.message}")
-        z = float(lp.fun)
         price = np.zeros(g.n_nodes)
         price[targets] = np.maximum(-np.asarray(lp.ineqlin.marginals), 0.0)
         fresh = [s for s in _cheap_sets(g, layers, price, k) if s not in pool and price[list(s)].sum() > 1 + EPS] \
@@ -178,10 +177,12 @@ def cover_bound(g: MapGraph, k: int, min_visits: int = 1, *, max_looks: int = 20
             break
         looks += 1
         found, upper, chosen = best_connected_set(g, k, price, time_limit_s=left)
-        best = max(best, z / max(1.0, upper))
+        # the prices scaled by the best set's value are dual feasible: their objective is a bound
+        # (the prices themselves, not z, in case HiGHS's duals are off by rounding)
+        dual_objective = float(min_visits) * float(price[targets].sum())
+        best = max(best, dual_objective / max(1.0, upper))
         if upper <= 1 + EPS:
             exact = True
-            best = z
             break
         if chosen in pool or found <= 1 + EPS:
             break  # the time limit cut the search before a better set turned up
