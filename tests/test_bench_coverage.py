@@ -89,3 +89,5 @@ def test_cover_bound_column_lies_between_the_ring_bounds_and_the_rounds(capsys):
     assert case["pocket_bound"] < case["cover_bound"] <= case["rounds"]
     assert case["cover_bound"] == math.ceil(case["cover_value"] - 1e-6)
     assert doc["families"][0]["cover_ratio_max"] == pytest.approx(case["rounds"] / case["cover_bound"], abs=1e-3)
+    assert case["best_bound"] == max(case["lower_bound"], case["pocket_bound"], case["cover_bound"])
+    assert doc["families"][0]["best_ratio_max"] == pytest.approx(case["rounds"] / case["best_bound"], abs=1e-3)

@@ -122,8 +122,11 @@ def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | N
     }
     if cover_time_s is not None:
         cb = cover_bound(w.graph, len(m.uavs), w.planner.min_visits, time_limit_s=cover_time_s, now_s=time.monotonic)
+        # a cover bound cut by its time limit may fall below the others: the best of the three is the yardstick
+        best = max(r.lower_bound, pocket or 0, cb.rounds)
         case.update({"cover_bound": cb.rounds, "cover_value": round(cb.value, 4), "cover_exact": cb.exact,
-                     "cover_ratio": round(r.rounds / cb.rounds, 4) if cb.rounds else None})
+                     "cover_ratio": round(r.rounds / cb.rounds, 4) if cb.rounds else None,
+                     "best_bound": best, "best_ratio": round(r.rounds / best, 4) if best else None})
     if patrol_rounds:
         pw = replace(w, planner=replace(w.planner, mode="patrol"))
         p = simulate(pw, max_rounds=patrol_rounds)
@@ -162,6 +165,9 @@ def summarise(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
                 row["cover_ratio_median"] = round(statistics.median(covers), 3)
                 row["cover_ratio_max"] = round(max(covers), 3)
                 row["cover_exact"] = sum(bool(c["cover_exact"]) for c in cs)
+                bests = [c["best_ratio"] for c in cs if c.get("best_ratio") is not None]
+                row["best_ratio_median"] = round(statistics.median(bests), 3)
+                row["best_ratio_max"] = round(max(bests), 3)
             if "patrol_ratio" in cs[0]:
                 row["patrol_ratio_median"] = round(statistics.median(c["patrol_ratio"] for c in cs), 3)
                 row["patrol_ratio_max"] = round(max(c["patrol_ratio"] for c in cs), 3)
@@ -208,7 +214,7 @@ def main(args: argparse.Namespace) -> int:
     cols = ["family", "policy", "maps", "uavs", "covered", "ratio_median", "ratio_max", "pocket_ratio_median",
             "pocket_ratio_max", "time_ratio_median"]
     if args.cover_bound:
-        cols += ["cover_ratio_median", "cover_ratio_max", "cover_exact"]
+        cols += ["cover_ratio_median", "cover_ratio_max", "cover_exact", "best_ratio_median", "best_ratio_max"]
     if args.patrol:
         cols += ["patrol_ratio_median", "patrol_ratio_max", "patrol_pocket_ratio_median", "patrol_pocket_ratio_max"]
     print("  ".join(f"{c:>17}" for c in cols))
