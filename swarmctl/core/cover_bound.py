@@ -78,9 +78,8 @@ def best_connected_set(g: MapGraph, k: int, weight: NDArray[np.float64],
     excluded, at most k nodes, connected to the base) with the most weight, by the layered
     mixed-integer programme of the module docstring. With no time limit the two values agree."""
     h = g.hop_from_base
-    n = g.n_nodes
     # var (v, l) for every node v and depth l with hop(v) <= l <= k (a node is never shallower than its hop)
-    vs = [v for v in range(n) if v != g.base and 1 <= h[v] <= k]
+    vs = _targets(g, k).tolist()  # hop >= 1: the base is not among them
     index: dict[tuple[int, int], int] = {}
     for v in vs:
         for depth in range(int(h[v]), k + 1):
@@ -151,7 +150,8 @@ def cover_bound(g: MapGraph, k: int, min_visits: int = 1, *, max_looks: int = 20
     start = now_s() if now_s is not None else 0.0
     row_of = {int(v): i for i, v in enumerate(targets.tolist())}
     layers = Layers.of(g)
-    depth_value = np.where(np.isin(np.arange(g.n_nodes), targets), g.hop_from_base, 0).astype(np.float64)
+    depth_value = np.zeros(g.n_nodes)
+    depth_value[targets] = g.hop_from_base[targets]
     pool = set(_cheap_sets(g, layers, depth_value, k))  # covers every target: each end node's own chain
     best = 0.0
     looks = 0
