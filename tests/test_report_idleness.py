@@ -43,17 +43,14 @@ def test_each_targets_figures_match_a_dense_sampling_of_its_idleness(patrol_log)
     assert idle is not None and idle.period_s is not None
     end = float(idle.times[-1])
     grid = np.arange(0.0, end, STEP_S) + STEP_S / 2  # midpoints: the integral of a sawtooth, sampled
+    ok = []
     for k, node in enumerate(idle.targets.tolist()):
         visits = np.asarray([t for r, t in zip(run.rounds, idle.times, strict=True) if node in r["visits"]])
         last = np.concatenate([[0.0], visits])[np.searchsorted(visits, grid, side="right")]
         idleness = grid - last
         assert idle.worst[k] == pytest.approx(max(np.diff(np.concatenate([[0.0], visits, [end]]))), abs=1e-6)
         assert idle.mean[k] == pytest.approx(idleness.mean(), abs=STEP_S)
-    ok = []
-    for k, node in enumerate(idle.targets.tolist()):
-        visits = np.asarray([t for r, t in zip(run.rounds, idle.times, strict=True) if node in r["visits"]])
-        last = np.concatenate([[0.0], visits])[np.searchsorted(visits, grid, side="right")]
-        ok.append((grid - last) <= idle.period_s[k])
+        ok.append(idleness <= idle.period_s[k])
     assert idle.ok_fraction == pytest.approx(float(np.mean(ok)), abs=0.01)
     assert 0 < idle.ok_fraction < 1  # the hot spot's 180 s is missed at times, the rest's 600 s mostly kept
 
