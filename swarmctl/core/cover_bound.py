@@ -40,7 +40,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from .graph import MapGraph
 from .tree_plan import Layers, best_paths, chain_of, grow_tree, node_rank
 
-__all__ = ["CoverBound", "cover_bound", "best_connected_set"]
+__all__ = ["CoverBound", "cover_bound", "best_connected_set", "cheap_sets", "cover_matrix", "pool_lp"]
 
 EPS = 1e-7
 
@@ -59,7 +59,7 @@ def _targets(g: MapGraph, k: int) -> NDArray[np.int64]:
     return np.flatnonzero((h >= 1) & (h <= k)).astype(np.int64)
 
 
-def _cheap_sets(g: MapGraph, layers: Layers, value: NDArray[np.float64], k: int) -> list[frozenset[int]]:
+def cheap_sets(g: MapGraph, layers: Layers, value: NDArray[np.float64], k: int) -> list[frozenset[int]]:
     """For every node within k hops: its most valuable hop-shortest chain, then greedy spares."""
     best, _, parent = best_paths(g, layers, value, k)
     ends = np.flatnonzero(np.isfinite(best))
@@ -70,6 +70,28 @@ def _cheap_sets(g: MapGraph, layers: Layers, value: NDArray[np.float64], k: int)
         spares = grow_tree(g, rank, list(chain[1:]), k - int(g.hop_from_base[c]))
         out.append(frozenset(chain[1:]) | frozenset(spares))
     return out
+
+
+def cover_matrix(sets: list[frozenset[int]], targets: NDArray[np.int64]) -> csr_matrix:
+    """Targets x sets: 1 where the set holds the target."""
+    row_of = {int(v): i for i, v in enumerate(targets.tolist())}
+    r = [row_of[v] for s in sets for v in s if v in row_of]
+    c = [j for j, s in enumerate(sets) for v in s if v in row_of]
+    return csr_matrix((np.ones(len(r)), (r, c)), shape=(len(targets), len(sets)))
+
+
+def pool_lp(g: MapGraph, sets: list[frozenset[int]], targets: NDArray[np.int64],
+            min_visits: int = 1) -> tuple[float, NDArray[np.float64]]:
+    """(optimum, every node's dual price) of the programme over `sets` only (they must cover
+    every target)."""
+    a = cover_matrix(sets, targets)
+    lp = linprog(np.ones(len(sets)), A_ub=cast(Any, -a), b_ub=-float(min_visits) * np.ones(len(targets)),
+                 bounds=(0, None), method="highs")
+    if lp.status != 0 or lp.fun is None:
+        raise RuntimeError(f"cover bound: HiGHS {lp.message}")
+    price = np.zeros(g.n_nodes)
+    price[targets] = np.maximum(-np.asarray(lp.ineqlin.marginals), 0.0)
+    return float(lp.fun), price
 
 
 def best_connected_set(g: MapGraph, k: int, weight: NDArray[np.float64],
@@ -148,26 +170,16 @@ def cover_bound(g: MapGraph, k: int, min_visits: int = 1, *, max_looks: int = 20
     if targets.size == 0:
         return CoverBound(0.0, 0, True, 0, 0)
     start = now_s() if now_s is not None else 0.0
-    row_of = {int(v): i for i, v in enumerate(targets.tolist())}
     layers = Layers.of(g)
     depth_value = np.zeros(g.n_nodes)
     depth_value[targets] = g.hop_from_base[targets]
-    pool = set(_cheap_sets(g, layers, depth_value, k))  # covers every target: each end node's own chain
+    pool = set(cheap_sets(g, layers, depth_value, k))  # covers every target: each end node's own chain
     best = 0.0
     looks = 0
     exact = False
     while True:
-        sets = list(pool)
-        r = [row_of[v] for s in sets for v in s if v in row_of]
-        c = [j for j, s in enumerate(sets) for v in s if v in row_of]
-        a = csr_matrix((np.ones(len(r)), (r, c)), shape=(len(targets), len(sets)))
-        lp = linprog(np.ones(len(sets)), A_ub=cast(Any, -a), b_ub=-float(min_visits) * np.ones(len(targets)),
-                     bounds=(0, None), method="highs")
-        if lp.status != 0 or lp.fun is None:
-            raise RuntimeError(f"cover bound: HiGHS {lp.message}")
-        price = np.zeros(g.n_nodes)
-        price[targets] = np.maximum(-np.asarray(lp.ineqlin.marginals), 0.0)
-        fresh = [s for s in _cheap_sets(g, layers, price, k) if s not in pool and price[list(s)].sum() > 1 + EPS] \
+        _, price = pool_lp(g, list(pool), targets, min_visits)
+        fresh = [s for s in cheap_sets(g, layers, price, k) if s not in pool and price[list(s)].sum() > 1 + EPS] \
             if cheap_looks else []
         if fresh:
             pool.update(fresh)

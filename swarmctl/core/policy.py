@@ -55,6 +55,8 @@ class StepContext:
     chains_wanted: Callable[[Iterable[int]], None] = lambda nodes: None
     # `counts` are a patrol's staleness levels (core.patrol), not visit counts
     staleness: bool = False
+    # in a patrol: every node's period-weighted idleness (core.patrol.weighted_idleness)
+    idleness: NDArray[np.float64] | None = None
 
 
 class Policy(Protocol):

@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from .cover_cycle import cover_cycle, pick
 from .graph import MapGraph
 from .policy import DefaultPolicy, StepContext, _draw
 from .spares import NeighbourLists, far_cm
@@ -50,6 +51,7 @@ class ReachPolicy(DefaultPolicy):
     def __init__(self) -> None:
         super().__init__()
         self._layers: tuple[MapGraph, Layers] | None = None
+        self._cycles: tuple[MapGraph, dict[tuple[int, bytes], tuple[Tree, ...]]] | None = None
 
     def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
         """The default's per-map keys, with the spares' far key hop-major (see the module)."""
@@ -57,11 +59,29 @@ class ReachPolicy(DefaultPolicy):
             self._per_map_cache = (g, hop_major_far(g), NeighbourLists(g))
         return self._per_map_cache
 
-    def configuration(self, ctx: StepContext) -> Tree | None:
-        """The round's whole tree (core.tree_plan): chain and spares chosen together."""
-        g = ctx.graph
+    def cycle(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> tuple[Tree, ...]:
+        """The patrol's cover cycle for a pool of k (core.cover_cycle), made once per pool size."""
+        key = (k, targets.tobytes())
+        if self._cycles is None or self._cycles[0] is not g:
+            self._cycles = (g, {})
+        if key not in self._cycles[1]:
+            self._cycles[1][key] = cover_cycle(g, self._layers_of(g), k, targets)
+        return self._cycles[1][key]
+
+    def _layers_of(self, g: MapGraph) -> Layers:
         if self._layers is None or self._layers[0] is not g:
             self._layers = (g, Layers.of(g))
+        return self._layers[1]
+
+    def configuration(self, ctx: StepContext) -> Tree | None:
+        """The round's whole tree (core.tree_plan): chain and spares chosen together; in a patrol,
+        the next tree of the pool's cover cycle (core.cover_cycle)."""
+        g = ctx.graph
+        if ctx.staleness and ctx.idleness is not None:
+            cycle = self.cycle(g, ctx.max_hops, np.asarray(ctx.targets, dtype=bool))
+            if cycle:
+                return cycle[pick(cycle, ctx.idleness)]
+        layers = self._layers_of(g)
         wanted = self._wanted(ctx)
         if ctx.staleness:
             # a patrol's wanted set is the stalest level only, a few nodes that change every
@@ -70,7 +90,7 @@ class ReachPolicy(DefaultPolicy):
             value = np.where(wanted, g.hop_from_base, 0).astype(np.float64)
         else:
             value = ring_value(g.hop_from_base, wanted, ctx.max_hops)
-        return plan_tree(g, self._layers[1], value, np.asarray(ctx.counts, dtype=np.int64), ctx.max_hops,
+        return plan_tree(g, layers, value, np.asarray(ctx.counts, dtype=np.int64), ctx.max_hops,
                          ctx.master_node)
 
     def master_step(self, ctx: StepContext) -> int:

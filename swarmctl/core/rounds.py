@@ -276,8 +276,10 @@ class RoundPlanner:
                 self.operator_target = None
             # one layered pass serves every candidate (and the solve below)
             others = tuple(self.last_nodes[u] for u in pool if u != master)
+            i = self.idleness
+            weighted = patrol.weighted_idleness(i.idle_s(), i.period_s, i.targets) if levels is not None else None
             ctx = StepContext(g, counts, self.counts.targets(), here, k, self.rng, chains.nodes_to, others,
-                              chains.want, staleness=levels is not None)
+                              chains.want, staleness=levels is not None, idleness=weighted)
             tree = self.policy.configuration(ctx) if isinstance(self.policy, ReachPolicy) else None
             master_node = tree.chain[-1] if tree is not None else int(self.policy.master_step(ctx))
             if getattr(self.policy, "hands_on_master", False):

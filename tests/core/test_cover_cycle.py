@@ -1,0 +1,203 @@
+"""The patrol's cover cycle (core/cover_cycle.py): its trees against every configuration of small
+random maps and against the exact fewest rounds (brute force), the play rule against a patrol
+replayed on a clock, and the planner's patrol holding the worst idleness to the cycle's length."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from map_strategies import configurations, exact_rounds, small_maps
+
+from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
+from swarmctl.core.cover_cycle import cover_cycle, greedy_cover, pick, prune, tree_of_set
+from swarmctl.core.graph import MapGraph
+from swarmctl.core.policy_reach import ReachPolicy
+from swarmctl.core.rounds import PlannerConfig, RoundPlanner
+from swarmctl.core.tree_plan import Layers, Tree
+from swarmctl.world import build_world
+
+maps = small_maps(cols=(2, 5), rows=(2, 4), ranges_m=(5.5, 7.5), max_boxes=2)
+tiny_maps = small_maps(cols=(2, 4), rows=(1, 3), ranges_m=(5.5, 7.5), max_boxes=3)  # the exact search's size
+
+
+def nodes(t: Tree) -> frozenset[int]:
+    return frozenset(t.chain[1:]) | frozenset(t.spares)
+
+
+def targets_of(g: MapGraph, k: int) -> np.ndarray:
+    return (g.hop_from_base >= 1) & (g.hop_from_base <= k)
+
+
+def assert_valid(g: MapGraph, k: int, t: Tree, configs: set[frozenset[int]] | None = None) -> None:
+    assert t.chain[0] == g.base and len(t.chain) - 1 <= k
+    for a, b in itertools.pairwise(t.chain):
+        assert b in g.neighbors(a).tolist(), f"chain hop {a}-{b} is no link"
+    s = nodes(t)
+    assert len(s) == len(t.chain) - 1 + len(t.spares) and len(s) <= k and g.base not in s
+    if configs is not None:
+        assert s in configs
+
+
+@settings(max_examples=60, deadline=None)
+@given(g=maps, k=st.integers(1, 4))
+def test_the_cycle_covers_every_target_with_connected_trees_and_no_spare_tree(g, k):
+    targets = targets_of(g, k)
+    cycle = cover_cycle(g, Layers.of(g), k, targets)
+    if not targets.any():
+        assert cycle == ()
+        return
+    configs = configurations(g, k)
+    for t in cycle:
+        assert_valid(g, k, t, configs)
+    held = [nodes(t) & set(np.flatnonzero(targets).tolist()) for t in cycle]
+    assert set().union(*held) == set(np.flatnonzero(targets).tolist())
+    for i, h in enumerate(held):  # each tree holds a target no other tree holds (pruned)
+        assert h - set().union(*(o for j, o in enumerate(held) if j != i))
+    assert len(cycle) <= len(prune(greedy_cover(g, Layers.of(g), k, targets), targets))
+
+
+@settings(max_examples=60, deadline=None)
+@given(g=tiny_maps, k=st.integers(1, 4))
+def test_the_cycle_is_never_shorter_than_the_fewest_rounds_of_any_schedule(g, k):
+    assert len(cover_cycle(g, Layers.of(g), k, targets_of(g, k))) >= exact_rounds(g, k, 1)
+
+
+@settings(max_examples=60, deadline=None)
+@given(g=maps, k=st.integers(1, 4), data=st.data())
+def test_a_connected_set_becomes_a_tree_over_the_same_nodes(g, k, data):
+    configs = sorted(configurations(g, k), key=sorted)
+    if not configs:
+        return
+    s = data.draw(st.sampled_from(configs))
+    t = tree_of_set(g, s)
+    assert nodes(t) == s
+    assert_valid(g, k, t)
+    # the chain ends on a node deepest from the base inside the set (breadth first over it)
+    depth = {g.base: 0}
+    frontier = [g.base]
+    while frontier:
+        nxt = []
+        for u in frontier:
+            for v in g.neighbors(u).tolist():
+                if v in s and v not in depth:
+                    depth[v] = depth[u] + 1
+                    nxt.append(v)
+        frontier = nxt
+    assert len(t.chain) - 1 == max(depth.values())
+
+
+def play(cycle: tuple[Tree, ...], targets: np.ndarray, rounds: int, durations_s: list[float],
+         period_s: np.ndarray) -> tuple[list[int], dict[int, int]]:
+    """A patrol on a clock: each round plays `pick` on the period-weighted idleness; returns the
+    picks and every target's longest gap in rounds after the first pass."""
+    last_s = np.zeros(len(targets))
+    last_r = np.zeros(len(targets), dtype=np.int64)
+    seen = np.zeros(len(targets), dtype=bool)
+    now_s = 0.0
+    picks: list[int] = []
+    worst: dict[int, int] = {}
+    for r in range(rounds):
+        weight = np.where(targets, (now_s - last_s) / period_s, 0.0)
+        i = pick(cycle, weight)
+        picks.append(i)
+        now_s += durations_s[r % len(durations_s)]
+        for v in nodes(cycle[i]):
+            if targets[v]:
+                if seen[v]:
+                    worst[v] = max(worst.get(v, 0), r + 1 - int(last_r[v]))
+                seen[v], last_s[v], last_r[v] = True, now_s, r + 1
+    return picks, worst
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=maps, k=st.integers(2, 4), durations=st.lists(st.floats(1.0, 30.0), min_size=1, max_size=7))
+def test_with_one_period_the_play_rule_plays_the_cycle_in_order(g, k, durations):
+    targets = targets_of(g, k)
+    cycle = cover_cycle(g, Layers.of(g), k, targets)
+    if not cycle:
+        return
+    n = len(cycle)
+    picks, worst = play(cycle, targets, 3 * n, durations, np.ones(len(targets)))
+    assert picks == list(range(n)) * 3
+    assert max(worst.values()) <= n  # the patrol's worst idleness: the cycle's length
+
+
+def test_a_hot_spot_comes_round_more_often():
+    """One target with a period a quarter of the others': the tree holding it plays more often
+    than any other, and the hot spot waits less than the rest."""
+    g = build_world(family_mission(FAMS["edge-open"], 0), 0, policy="reach").graph
+    k = 4
+    targets = targets_of(g, k)
+    cycle = cover_cycle(g, Layers.of(g), k, targets)
+    hot = max(nodes(cycle[-1]) & set(np.flatnonzero(targets).tolist()))
+    period = np.full(len(targets), 4.0)
+    period[hot] = 1.0
+    picks, worst = play(cycle, targets, 10 * len(cycle), [10.0], period)
+    plays = np.bincount(picks, minlength=len(cycle))
+    holder = [i for i, t in enumerate(cycle) if hot in nodes(t)]
+    others = [i for i in range(len(cycle)) if i not in holder]
+    assert plays[holder].sum() >= 2 * plays[others].max()
+    assert worst[hot] < max(worst.values())
+
+
+FAMS = {f["name"]: f for f in load_families(FAMILIES)}
+
+
+def test_the_integer_programme_shortens_the_greedy_on_a_corridor_map():
+    """edge-corridor seed 1 (README, "Long-term patrol"): the greedy covers in 35 rounds, the
+    cycle from the cover programme's columns in 34 (the cover bound proves 33 at least)."""
+    g = build_world(family_mission(FAMS["edge-corridor"], 1), 0, policy="reach").graph
+    k = 8
+    targets = targets_of(g, k)
+    greedy = prune(greedy_cover(g, Layers.of(g), k, targets), targets)
+    cycle = cover_cycle(g, Layers.of(g), k, targets)
+    assert len(cycle) < len(greedy)
+    for t in cycle:
+        assert_valid(g, k, t)
+    assert set().union(*(nodes(t) for t in cycle)) >= set(np.flatnonzero(targets).tolist())
+    assert len(cover_cycle(g, Layers.of(g), k, targets, improve=False)) == len(greedy)
+
+
+def test_the_planners_patrol_repeats_the_cycle_and_resumes_it_from_a_checkpoint():
+    """`reach` in patrol mode: after the first pass each round's configuration is the one L rounds
+    before it, the steady-state worst idleness is L rounds, and a planner restored from a
+    checkpoint mid-cycle plans the same rounds."""
+    g = build_world(family_mission(FAMS["corner-corridor"], 0), 0, policy="reach").graph
+    uavs = ("a", "b", "c")
+    cfg = PlannerConfig(policy="reach", mode="patrol", seed=0)
+    p = RoundPlanner(g, uavs, cfg)
+    assert isinstance(p.policy, ReachPolicy)
+    cycle = p.policy.cycle(g, 3, p.counts.targets())
+    n = len(cycle)
+    assert n > 2
+    seen: list[frozenset[int]] = []
+    snap = None
+    t_s = 0.0
+    for r in range(3 * n):
+        if r == n + 1:
+            snap = p.snapshot()
+        plan = p.plan()
+        seen.append(frozenset(plan.assignment.values()) - {g.base})
+        t_s += 7.0 + (r % 3)  # rounds of different lengths: the cycle is kept in seconds too
+        p.commit(plan, dict(plan.assignment), t_s=t_s)
+    assert all(seen[r] == seen[r - n] for r in range(n, 3 * n))
+    assert {frozenset(nodes(t)) for t in cycle} == set(seen[:n])
+    assert p.idleness.stats(steady=True).max_rounds == n
+    q = RoundPlanner(g, uavs, cfg)
+    assert snap is not None
+    q.restore(snap)
+    assert frozenset(q.plan().assignment.values()) - {g.base} == seen[n + 1]
+
+
+def test_prune_drops_the_trees_the_others_cover_fewest_targets_first():
+    targets = np.ones(8, dtype=bool)
+    targets[0] = False  # the base
+    a, b = Tree((0, 1, 2), (3,), 0.0), Tree((0, 4, 5), (6,), 0.0)
+    c = Tree((0, 1), (4,), 0.0)  # both of its targets held by a and b
+    d = Tree((0, 1, 2, 3), (5, 7), 0.0)  # holds 7, which nobody else does
+    assert prune([a, c, b, d], targets) == [b, d]  # c goes first (fewest), then a (d holds 1, 2, 3)
+    assert prune([a, b], targets) == [a, b]
+    assert prune([Tree((0,), (), 0.0), a], targets) == [a]  # a tree holding no target
