@@ -7,6 +7,13 @@ the chain (relays included, chosen for coverage rather than by the chain solver)
 together, each least-visited node worth its ring pressure. Measured on the map family
 (`swarmctl bench coverage`, README "Long-term patrol").
 
+In a patrol (staleness levels in place of counts) the round is a tree of the pool's cover cycle
+(core.cover_cycle): a short cover of the map made once per pool size, the tree holding the
+stalest target each round, so the worst idleness is the cycle's length. Chasing the stalest
+level round by round instead (each weighed by its hops) patrolled edge-corridor at up to 1.61 x
+the tether bound where the cycle needs 1.48; it is kept for maps too big for a cycle
+(MAX_CYCLE_TARGETS).
+
 `master_step` is the earlier form of this policy, kept for the case `configuration` has no tree
 (no node within reach: it then holds the master's node) and for callers that only step:
 
@@ -31,7 +38,14 @@ from .policy import DefaultPolicy, StepContext, _draw
 from .spares import NeighbourLists, far_cm
 from .tree_plan import Layers, Tree, plan_tree, ring_value
 
-__all__ = ["ReachPolicy"]
+__all__ = ["ReachPolicy", "MAX_CYCLE_TARGETS"]
+
+# a patrol's cover cycle is made for maps with at most this many targets in the pool's reach:
+# made once per pool size, it costs what a whole single coverage does and more (measured: 482
+# targets 1.9 s, 1,370 targets 21 s, 2,418 targets 38 s for the greedy part alone), a stall of the
+# round loop;
+# above it the patrol chases the stalest nodes round by round
+MAX_CYCLE_TARGETS = 600
 
 
 def hop_major_far(g: MapGraph) -> NDArray[np.int64]:
@@ -75,22 +89,25 @@ class ReachPolicy(DefaultPolicy):
 
     def configuration(self, ctx: StepContext) -> Tree | None:
         """The round's whole tree (core.tree_plan): chain and spares chosen together; in a patrol,
-        the next tree of the pool's cover cycle (core.cover_cycle)."""
+        a tree of the pool's cover cycle (core.cover_cycle), None when no target is in reach."""
         g = ctx.graph
-        if ctx.staleness and ctx.idleness is not None:
-            cycle = self.cycle(g, ctx.max_hops, np.asarray(ctx.targets, dtype=bool))
-            if cycle:
-                return cycle[pick(cycle, ctx.idleness)]
-        layers = self._layers_of(g)
+        targets = np.asarray(ctx.targets, dtype=bool)
+        in_reach = int((targets & (g.hop_from_base <= ctx.max_hops)).sum())
+        if ctx.staleness and in_reach <= MAX_CYCLE_TARGETS:
+            cycle = self.cycle(g, ctx.max_hops, targets)
+            if not cycle:
+                return None
+            # the levels (0: stalest) stand in for the idleness when a caller gives none
+            weight = ctx.idleness if ctx.idleness is not None else -np.asarray(ctx.counts, dtype=np.float64)
+            return cycle[pick(cycle, weight)]
         wanted = self._wanted(ctx)
         if ctx.staleness:
-            # a patrol's wanted set is the stalest level only, a few nodes that change every
-            # round: their ring pressure says little about the bound, their hop distance does
-            # (measured on the map family, README "Long-term patrol")
+            # too big a map for a cycle: chase the stalest level, each node weighed by its hops
+            # (a few nodes that change every round: their ring pressure says little)
             value = np.where(wanted, g.hop_from_base, 0).astype(np.float64)
         else:
             value = ring_value(g.hop_from_base, wanted, ctx.max_hops)
-        return plan_tree(g, layers, value, np.asarray(ctx.counts, dtype=np.int64), ctx.max_hops,
+        return plan_tree(g, self._layers_of(g), value, np.asarray(ctx.counts, dtype=np.int64), ctx.max_hops,
                          ctx.master_node)
 
     def master_step(self, ctx: StepContext) -> int:

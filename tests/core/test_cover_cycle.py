@@ -12,8 +12,10 @@ from hypothesis import strategies as st
 from map_strategies import configurations, exact_rounds, small_maps
 
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
+from swarmctl.core import policy_reach
 from swarmctl.core.cover_cycle import cover_cycle, greedy_cover, pick, prune, tree_of_set
 from swarmctl.core.graph import MapGraph
+from swarmctl.core.policy import StepContext
 from swarmctl.core.policy_reach import ReachPolicy
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.core.tree_plan import Layers, Tree
@@ -201,3 +203,43 @@ def test_prune_drops_the_trees_the_others_cover_fewest_targets_first():
     assert prune([a, c, b, d], targets) == [b, d]  # c goes first (fewest), then a (d holds 1, 2, 3)
     assert prune([a, b], targets) == [a, b]
     assert prune([Tree((0,), (), 0.0), a], targets) == [a]  # a tree holding no target
+
+
+def test_without_idleness_the_policy_plays_the_tree_holding_the_lowest_level():
+    """A caller that passes staleness levels only: the level (0 stalest) decides the tree."""
+    g = build_world(family_mission(FAMS["corner-corridor"], 0), 0, policy="reach").graph
+    targets = targets_of(g, 3)
+    policy = ReachPolicy()
+    cycle = policy.cycle(g, 3, targets)
+    stale = max(nodes(cycle[2]) - set().union(*(nodes(t) for j, t in enumerate(cycle) if j != 2)))
+    levels = np.where(targets, 20, 32).astype(np.int64)
+    levels[stale] = 0
+    ctx = StepContext(g, levels, targets, g.base, 3, np.random.default_rng(0), lambda n: None, staleness=True)
+    assert policy.configuration(ctx) == cycle[2]
+    ctx.max_hops = 0  # nothing in reach: no tree (the planner then holds the master's node)
+    assert policy.configuration(ctx) is None
+
+
+def test_a_map_too_big_for_a_cycle_patrols_by_chasing_the_stalest_nodes(monkeypatch):
+    """Above MAX_CYCLE_TARGETS no cycle is made (its cost would stall the round loop): the patrol
+    plans each round's tree for the stalest level, as before the cycle."""
+    g = build_world(family_mission(FAMS["corner-corridor"], 0), 0, policy="reach").graph
+    uavs = ("a", "b", "c")
+    cfg = PlannerConfig(policy="reach", mode="patrol", seed=0)
+    made: list[int] = []
+    real = policy_reach.cover_cycle
+    monkeypatch.setattr(policy_reach, "cover_cycle", lambda *a, **kw: made.append(1) or real(*a, **kw))
+    small = RoundPlanner(g, uavs, cfg)
+    small.plan()
+    assert made  # within the limit: the cycle is made
+    made.clear()
+    monkeypatch.setattr(policy_reach, "MAX_CYCLE_TARGETS", int(small.counts.targets().sum()) - 1)
+    p = RoundPlanner(g, uavs, cfg)
+    visited = np.zeros(g.n_nodes, dtype=bool)
+    for r in range(60):
+        plan = p.plan()
+        assert plan.solver == "tree"
+        out = p.commit(plan, dict(plan.assignment), t_s=10.0 * (r + 1))
+        visited[list(out.visits)] = True
+    assert not made
+    assert visited[p.counts.targets()].all()  # the chase still patrols the whole map
