@@ -4,8 +4,9 @@ A patrol's worst idleness I (in rounds) means every I rounds in a row cover ever
 at least the fewest rounds that cover the map once; a cycle of L configurations that together
 cover every target, played in order, keeps every target's idleness at or below L. So the
 patrol's worst idleness is, at best, the length of the shortest cover one can find, and chasing
-the stalest nodes round by round (what `default` does) does not find one: on the map family it
-lost up to 2 rounds in 35 to the single coverage of the same planner (README, "Long-term patrol").
+the stalest nodes round by round does not find one: `reach` did that before, and on edge-corridor
+seed 1 it patrolled at 37 rounds where its own single coverage took 35 and this cycle takes 34
+(README, "Long-term patrol").
 
 The cycle for a pool of k UAVs, made once per pool size:
 
@@ -43,7 +44,9 @@ from .tree_plan import Layers, Tree, plan_tree, ring_value
 
 __all__ = ["NODE_LIMIT", "MAX_LOOKS", "cover_cycle", "greedy_cover", "pick", "prune", "tree_of_set"]
 
-NODE_LIMIT = 50  # measured on the map family: 50 found what 1000 did on most maps, in a fraction
+# measured on edge-corridor seeds 0-4: 50 nodes took 4-16 s a map, 1,000 nodes 4-78 s; 1,000 found
+# 27 on seed 4 where 50 found 29 (28 pruned), and on the others nothing shorter than 50 or the greedy
+NODE_LIMIT = 50
 MAX_LOOKS = 60  # column generation rounds (the family's maps need 14-20)
 
 

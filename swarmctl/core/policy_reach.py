@@ -42,9 +42,8 @@ __all__ = ["ReachPolicy", "MAX_CYCLE_TARGETS"]
 
 # a patrol's cover cycle is made for maps with at most this many targets in the pool's reach:
 # made once per pool size, it costs what a whole single coverage does and more (measured: 482
-# targets 1.9 s, 1,370 targets 21 s, 2,418 targets 38 s for the greedy part alone), a stall of the
-# round loop;
-# above it the patrol chases the stalest nodes round by round
+# targets 1.9 s, 1,370 targets 21 s, 2,418 targets 38 s for the greedy part alone), and the round
+# loop waits for it; above it the patrol chases the stalest nodes round by round
 MAX_CYCLE_TARGETS = 600
 
 
@@ -92,8 +91,7 @@ class ReachPolicy(DefaultPolicy):
         a tree of the pool's cover cycle (core.cover_cycle), None when no target is in reach."""
         g = ctx.graph
         targets = np.asarray(ctx.targets, dtype=bool)
-        in_reach = int((targets & (g.hop_from_base <= ctx.max_hops)).sum())
-        if ctx.staleness and in_reach <= MAX_CYCLE_TARGETS:
+        if ctx.staleness and int((targets & (g.hop_from_base <= ctx.max_hops)).sum()) <= MAX_CYCLE_TARGETS:
             cycle = self.cycle(g, ctx.max_hops, targets)
             if not cycle:
                 return None
