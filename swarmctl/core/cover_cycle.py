@@ -1,4 +1,5 @@
-"""A patrol's cycle: a short cover of the map, played over and over (the `reach` policy's patrol).
+"""The cover cycle: a short cover of the map, flown once for a coverage and over and over for a
+patrol (the `reach` policy's rounds on maps up to policy_reach.MAX_CYCLE_TARGETS targets).
 
 A patrol's worst idleness I (in rounds) means every I rounds in a row cover every target, so I is
 at least the fewest rounds that cover the map once; a cycle of L configurations that together
@@ -21,8 +22,9 @@ The cycle for a pool of k UAVs, made once per pool size:
            target that only it holds (the play rule below relies on it);
   order    the configurations by nearest master, from the base out (less flying between rounds).
 
-Play (`pick`): each round, the configuration holding the target with the largest
-period-weighted idleness, ties to the earlier one. From the start (every target equally stale)
+Play (`pick`): in visits mode, the first configuration holding a least-visited target, so one
+coverage takes at most L rounds. In a patrol, each round the configuration holding the target
+with the largest period-weighted idleness, ties to the earlier one. From the start (every target equally stale)
 this plays the cycle in order, and then again: the configuration played longest ago holds the
 stalest target, one that only it holds. With hot spots (shorter revisit periods) the
 configurations holding them come round more often. It reads the idleness only, so a planner
@@ -32,7 +34,6 @@ restored from a checkpoint picks exactly what the one before would have.
 from __future__ import annotations
 
 import math
-from collections import deque
 
 import numpy as np
 from numpy.typing import NDArray
@@ -77,20 +78,25 @@ def greedy_cover(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_]
 
 def tree_of_set(g: MapGraph, nodes: frozenset[int]) -> Tree:
     """A connected set (base excluded) as a tree: the chain to its node deepest from the base
-    within the set (breadth first, lower ids first), the rest spares."""
+    within the set, over the hop-shortest path inside the set with the least c_comm (ties: the
+    lower ids), the rest spares."""
     inside = set(nodes)
-    parent = {g.base: g.base}
     depth = {g.base: 0}
-    queue = deque([g.base])
-    while queue:
-        u = queue.popleft()
-        for v in sorted(int(x) for x in g.neighbors(u)):
-            if v in inside and v not in parent:
-                parent[v], depth[v] = u, depth[u] + 1
-                queue.append(v)
-    if len(parent) != len(inside) + 1:
+    layer = [g.base]
+    while layer:  # breadth first inside the set
+        nxt = sorted({int(v) for u in layer for v in g.neighbors(u) if int(v) in inside and int(v) not in depth})
+        for v in nxt:
+            depth[v] = depth[layer[0]] + 1
+        layer = nxt
+    if len(depth) != len(inside) + 1:
         raise ValueError("the set is not connected to the base")
-    master = max(inside, key=lambda v: (depth[v], -v))
+    cost = {g.base: 0.0}
+    parent: dict[int, int] = {}
+    for v in sorted(inside, key=lambda v: (depth[v], v)):
+        ups = [int(u) for u in g.neighbors(v) if int(u) in depth and depth[int(u)] == depth[v] - 1]
+        u = min(ups, key=lambda u: (cost[u] + g.edge_cost(u, v), u))
+        parent[v], cost[v] = u, cost[u] + g.edge_cost(u, v)
+    master = max(inside, key=lambda v: (depth[v], -cost[v], -v))
     chain = [master]
     while chain[-1] != g.base:
         chain.append(parent[chain[-1]])

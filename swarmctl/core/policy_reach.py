@@ -7,12 +7,15 @@ the chain (relays included, chosen for coverage rather than by the chain solver)
 together, each least-visited node worth its ring pressure. Measured on the map family
 (`swarmctl bench coverage`, README "Long-term patrol").
 
-In a patrol (staleness levels in place of counts) the round is a tree of the pool's cover cycle
-(core.cover_cycle): a short cover of the map made once per pool size, the tree holding the
-stalest target each round, so the worst idleness is the cycle's length. Chasing the stalest
-level round by round instead (each weighed by its hops) patrolled edge-corridor at up to 1.61 x
-the tether bound where the cycle needs 1.48; it is kept for maps too big for a cycle
-(MAX_CYCLE_TARGETS).
+On maps of at most MAX_CYCLE_TARGETS targets in reach the rounds are the trees of the pool's
+cover cycle (core.cover_cycle): a short cover of the map, made once per pool size out of these
+trees and the cover programme's columns. In visits mode each round flies the first tree of the
+cycle still holding a least-visited target, so a single coverage takes at most the cycle's
+length; in a patrol, the tree holding the stalest target, so the worst idleness is the cycle's
+length. Measured on the map family: single coverage over the tether bound, median / worst,
+edge-corridor 1.35 / 1.52 planned round by round, 1.29 / 1.48 with the cycle; the patrol's
+worst case 1.61 chasing the stalest level round by round, 1.48 with the cycle. The round-by-round
+trees stay for bigger maps (a cycle there stalls the round loop for minutes).
 
 `master_step` is the earlier form of this policy, kept for the case `configuration` has no tree
 (no node within reach: it then holds the master's node) and for callers that only step:
@@ -40,10 +43,10 @@ from .tree_plan import Layers, Tree, plan_tree, ring_value
 
 __all__ = ["ReachPolicy", "MAX_CYCLE_TARGETS"]
 
-# a patrol's cover cycle is made for maps with at most this many targets in the pool's reach:
-# made once per pool size, it costs what a whole single coverage does and more (measured: 482
+# the cover cycle is made for maps with at most this many targets in the pool's reach: made
+# once per pool size, it costs what a whole single coverage does and more (measured: 482
 # targets 1.9 s, 1,370 targets 21 s, 2,418 targets 38 s for the greedy part alone), and the round
-# loop waits for it; above it the patrol chases the stalest nodes round by round
+# loop waits for it; above it each round's tree is planned for that round
 MAX_CYCLE_TARGETS = 600
 
 
@@ -87,18 +90,22 @@ class ReachPolicy(DefaultPolicy):
         return self._layers[1]
 
     def configuration(self, ctx: StepContext) -> Tree | None:
-        """The round's whole tree (core.tree_plan): chain and spares chosen together; in a patrol,
-        a tree of the pool's cover cycle (core.cover_cycle), None when no target is in reach."""
+        """The round's whole tree: a tree of the pool's cover cycle (see the module; None when no
+        target is in reach), else one planned for this round (core.tree_plan)."""
         g = ctx.graph
         targets = np.asarray(ctx.targets, dtype=bool)
-        if ctx.staleness and int((targets & (g.hop_from_base <= ctx.max_hops)).sum()) <= MAX_CYCLE_TARGETS:
+        wanted = self._wanted(ctx)
+        if int((targets & (g.hop_from_base <= ctx.max_hops)).sum()) <= MAX_CYCLE_TARGETS:
             cycle = self.cycle(g, ctx.max_hops, targets)
             if not cycle:
                 return None
-            # the levels (0: stalest) stand in for the idleness when a caller gives none
-            weight = ctx.idleness if ctx.idleness is not None else -np.asarray(ctx.counts, dtype=np.float64)
-            return cycle[pick(cycle, weight)]
-        wanted = self._wanted(ctx)
+            if ctx.staleness:
+                # the levels (0: stalest) stand in for the idleness when a caller gives none
+                weight = ctx.idleness if ctx.idleness is not None else -np.asarray(ctx.counts, dtype=np.float64)
+                return cycle[pick(cycle, weight)]
+            # visits: the first tree of the cycle holding a least-visited target (every such
+            # target is in a tree: the cycle covers the pool's reach)
+            return cycle[pick(cycle, wanted.astype(np.float64))]
         if ctx.staleness:
             # too big a map for a cycle: chase the stalest level, each node weighed by its hops
             # (a few nodes that change every round: their ring pressure says little)

@@ -243,3 +243,27 @@ def test_a_map_too_big_for_a_cycle_patrols_by_chasing_the_stalest_nodes(monkeypa
         visited[list(out.visits)] = True
     assert not made
     assert visited[p.counts.targets()].all()  # the chase still patrols the whole map
+
+
+@settings(max_examples=40, deadline=None)
+@given(g=maps, k=st.integers(1, 4))
+def test_single_coverage_flies_the_cycle_in_order_skipping_trees_with_nothing_left(g, k):
+    """visits mode: each round the first tree of the cycle still holding a target not visited,
+    so coverage takes at most the cycle's length."""
+    uavs = tuple(f"u{i}" for i in range(k))
+    p = RoundPlanner(g, uavs, PlannerConfig(policy="reach", seed=0))
+    assert isinstance(p.policy, ReachPolicy)
+    cycle = p.policy.cycle(g, k, p.counts.targets())
+    if not cycle:
+        return
+    trees = [nodes(t) for t in cycle]
+    order: list[int] = []
+    while not p.covered():
+        plan = p.plan()
+        order.append(trees.index(frozenset(plan.assignment.values()) - {g.base}))
+        p.commit(plan, dict(plan.assignment))
+        assert len(order) <= len(cycle)
+    assert order == sorted(order)
+    for i in set(range(len(cycle))) - set(order):  # a tree skipped: the earlier ones had covered it
+        assert trees[i] & set(np.flatnonzero(p.counts.targets()).tolist()) <= set().union(
+            *(trees[j] for j in order if j < i))
