@@ -1,5 +1,6 @@
-"""The `reach` policy's patrol flown end to end (issue #13): the real controller, real MAVSDK and the
-real sitl_stub on UDP loopback fly the map's cover cycle (core/cover_cycle.py) over and over.
+"""The `reach` policy's cover cycle (core/cover_cycle.py) flown end to end (issue #13): the real
+controller, real MAVSDK and the real sitl_stub on UDP loopback fly it over and over in a patrol,
+and once along it for a single coverage.
 
 Checked from the run log: the rounds fly the cycle's configurations in the cycle's order (a round
 whose UAVs all arrived is followed by the next tree, wrapping round), every round has a chain
@@ -80,6 +81,32 @@ def test_reach_flies_its_cover_cycle_round_after_round(tmp_path):
         assert tail["idleness_max_rounds"] == n, tail
     else:  # a round that did not arrive is flown again: each costs the worst idleness a round at most
         assert n <= tail["idleness_max_rounds"] <= n + complete.count(False), tail
+    visited = np.zeros(g.n_nodes, dtype=bool)
+    for r in rounds:
+        visited[r["visits"]] = True
+    assert visited[targets].all()
+
+
+def test_reach_covers_the_map_once_along_its_cycle(tmp_path):
+    """visits mode: the same cycle, each tree flown at most once, in order, until every target has
+    its visit; the run ends covered with everyone landed."""
+    text = MISSION.replace("coverage: {beta: 1.0, mode: patrol, duration_s: 300}",
+                           "coverage: {beta: 1.0, min_visits: 1}")
+    assert text != MISSION
+    mission = patrol_flight.on_fresh_ports(text, "cover-cycle.yaml")
+    g = build_world(mission).graph
+    k = len(mission.uavs)
+    targets = (g.hop_from_base >= 1) & (g.hop_from_base <= k)
+    trees = [frozenset(t.chain[1:]) | frozenset(t.spares) for t in ReachPolicy().cycle(g, k, targets)]
+
+    log = tmp_path / "run.jsonl"
+    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log))
+    recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
+    rounds = [r for r in recs if r["type"] == "round"]
+    assert summary.reason == "covered" and summary.covered and not summary.not_landed and not summary.lost, summary
+    index = [trees.index(frozenset(r["assignment"].values()) - {g.base}) for r in rounds]
+    if all(set(r["visits"]) >= trees[i] for r, i in zip(rounds, index, strict=True)):
+        assert index == sorted(set(index)) and len(rounds) <= len(trees), index  # in order, once each
     visited = np.zeros(g.n_nodes, dtype=bool)
     for r in rounds:
         visited[r["visits"]] = True
