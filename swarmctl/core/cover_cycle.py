@@ -14,10 +14,11 @@ The cycle for a pool of k UAVs, made once per pool size:
   greedy   the `reach` policy's own single coverage from nothing (core.tree_plan: ring pressure
            of the targets not covered yet, the master where the last tree left it);
   improve  the cover programme's columns (core.cover_bound: the greedy's trees, then cheap
-           looks priced by the duals until none prices above 1), and when the programme's
-           optimum over them leaves room below the greedy's length, an integer programme over
-           them (HiGHS, stopped after NODE_LIMIT branch-and-bound nodes: never a time limit, so
-           the cycle does not depend on the machine's speed); kept when shorter;
+           looks priced by the duals until none prices above 1, at most MAX_LOOKS rounds of
+           them), and when the programme's optimum over them leaves room below the greedy's
+           length, an integer programme over them (HiGHS, stopped after NODE_LIMIT
+           branch-and-bound nodes: never a time limit, so the cycle does not depend on the
+           machine's speed); kept when shorter;
   prune    a configuration whose targets the others all hold is dropped, so each one holds a
            target that only it holds (the play rule below relies on it);
   order    the configurations by nearest master, from the base out (less flying between rounds).
@@ -130,6 +131,8 @@ def _improve(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_], gr
         if not fresh:
             break
         pool.update(fresh)
+    else:  # stopped at the cap: the optimum of the pool as it now is
+        optimum, _ = pool_lp(g, sorted(pool, key=sorted), tgt)
     if math.ceil(optimum - 1e-6) >= len(greedy):
         return greedy  # the greedy is already as short as these columns allow
     sets = sorted(pool, key=sorted)

@@ -11,11 +11,12 @@ On maps of at most MAX_CYCLE_TARGETS targets in reach the rounds are the trees o
 cover cycle (core.cover_cycle): a short cover of the map, made once per pool size out of these
 trees and the cover programme's columns. In visits mode each round flies the first tree of the
 cycle still holding a least-visited target, so a single coverage takes at most the cycle's
-length; in a patrol, the tree holding the stalest target, so the worst idleness is the cycle's
-length. Measured on the map family: single coverage over the tether bound, median / worst,
-edge-corridor 1.35 / 1.52 planned round by round, 1.29 / 1.48 with the cycle; the patrol's
-worst case 1.61 chasing the stalest level round by round, 1.48 with the cycle. The round-by-round
-trees stay for bigger maps (a cycle there stalls the round loop for minutes).
+length; in a patrol, the tree holding the stalest target, so with one revisit period and every
+round arriving the worst idleness is the cycle's length. Measured on the map family: single
+coverage over the tether bound, median / worst, edge-corridor 1.35 / 1.52 planned round by
+round, 1.28 / 1.48 with the cycle; the patrol's worst case 1.61 chasing the stalest level round
+by round, 1.48 with the cycle. The round-by-round trees stay for bigger maps (a cycle there
+stalls the round loop for minutes).
 
 `master_step` is the earlier form of this policy, kept for the case `configuration` has no tree
 (no node within reach: it then holds the master's node) and for callers that only step:
@@ -76,7 +77,7 @@ class ReachPolicy(DefaultPolicy):
         return self._per_map_cache
 
     def cycle(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> tuple[Tree, ...]:
-        """The patrol's cover cycle for a pool of k (core.cover_cycle), made once per pool size."""
+        """The cover cycle for a pool of k (core.cover_cycle), made once per pool size."""
         key = (k, targets.tobytes())
         if self._cycles is None or self._cycles[0] is not g:
             self._cycles = (g, {})
@@ -103,9 +104,11 @@ class ReachPolicy(DefaultPolicy):
                 # the levels (0: stalest) stand in for the idleness when a caller gives none
                 weight = ctx.idleness if ctx.idleness is not None else -np.asarray(ctx.counts, dtype=np.float64)
                 return cycle[pick(cycle, weight)]
-            # visits: the first tree of the cycle holding a least-visited target (every such
-            # target is in a tree: the cycle covers the pool's reach)
-            return cycle[pick(cycle, wanted.astype(np.float64))]
+            # visits: the first tree of the cycle holding a least-visited target (the cycle holds
+            # every target in the pool's reach on a connected map; else plan the round below)
+            i = pick(cycle, wanted.astype(np.float64))
+            if wanted[list(cycle[i].chain[1:] + cycle[i].spares)].any():
+                return cycle[i]
         if ctx.staleness:
             # too big a map for a cycle: chase the stalest level, each node weighed by its hops
             # (a few nodes that change every round: their ring pressure says little)

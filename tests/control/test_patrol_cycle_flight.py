@@ -72,8 +72,9 @@ def test_reach_flies_its_cover_cycle_round_after_round(tmp_path):
     flown = [frozenset(r["assignment"].values()) - {g.base} for r in rounds]
     index = [trees.index(f) if f in trees else None for f in flown]
     assert None not in index, "a round flew something other than a tree of the cycle"
-    assert index[:n] == list(range(n))  # the cycle in order from the start
     complete = [set(r["visits"]) >= trees[i] for r, i in zip(rounds, index, strict=True)]
+    if all(complete[:n]):  # a round that does not arrive is flown again, so the order shifts
+        assert index[:n] == list(range(n))  # the cycle in order from the start
     for r in range(1, len(rounds)):
         if all(complete[:r]):  # while every round arrived, the next is the next tree
             assert index[r] == (index[r - 1] + 1) % n, (r, index[: r + 1])

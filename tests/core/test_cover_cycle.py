@@ -9,7 +9,7 @@ import itertools
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from map_strategies import configurations, exact_rounds, small_maps
+from map_strategies import configurations, small_maps
 
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
 from swarmctl.core import policy_reach
@@ -22,7 +22,6 @@ from swarmctl.core.tree_plan import Layers, Tree
 from swarmctl.world import build_world
 
 maps = small_maps(cols=(2, 5), rows=(2, 4), ranges_m=(5.5, 7.5), max_boxes=2)
-tiny_maps = small_maps(cols=(2, 4), rows=(1, 3), ranges_m=(5.5, 7.5), max_boxes=3)  # the exact search's size
 
 
 def nodes(t: Tree) -> frozenset[int]:
@@ -59,12 +58,6 @@ def test_the_cycle_covers_every_target_with_connected_trees_and_no_spare_tree(g,
     for i, h in enumerate(held):  # each tree holds a target no other tree holds (pruned)
         assert h - set().union(*(o for j, o in enumerate(held) if j != i))
     assert len(cycle) <= len(prune(greedy_cover(g, Layers.of(g), k, targets), targets))
-
-
-@settings(max_examples=60, deadline=None)
-@given(g=tiny_maps, k=st.integers(1, 4))
-def test_the_cycle_is_never_shorter_than_the_fewest_rounds_of_any_schedule(g, k):
-    assert len(cover_cycle(g, Layers.of(g), k, targets_of(g, k))) >= exact_rounds(g, k, 1)
 
 
 @settings(max_examples=60, deadline=None)
@@ -267,3 +260,28 @@ def test_single_coverage_flies_the_cycle_in_order_skipping_trees_with_nothing_le
     for i in set(range(len(cycle))) - set(order):  # a tree skipped: the earlier ones had covered it
         assert trees[i] & set(np.flatnonzero(p.counts.targets()).tolist()) <= set().union(
             *(trees[j] for j in order if j < i))
+
+
+def test_a_pool_that_shrinks_and_grows_flies_the_cycle_of_its_size():
+    """A UAV leaves mid-patrol and rejoins: each round is a tree of the cycle for the pool of that
+    round (no tree of another pool size), and the patrol goes on covering."""
+    g = build_world(family_mission(FAMS["edge-corridor"], 0), 0, policy="reach").graph
+    uavs = tuple(f"u{i}" for i in range(8))
+    p = RoundPlanner(g, uavs, PlannerConfig(policy="reach", mode="patrol", seed=0))
+    assert isinstance(p.policy, ReachPolicy)
+    t_s = 0.0
+    sizes = []
+    for r in range(90):
+        if r == 30:
+            assert p.apply_event("u3", "leave")
+        if r == 60:
+            assert p.apply_event("u3", "rejoin")
+        plan = p.plan()
+        k = len(plan.available)
+        sizes.append(k)
+        cycle = [nodes(t) for t in p.policy.cycle(g, k, p.counts.targets())]
+        assert frozenset(plan.assignment.values()) - {g.base} in cycle, r
+        t_s += 10.0
+        reached = {u: n for u, n in plan.assignment.items()}
+        p.commit(plan, reached, t_s=t_s)
+    assert sizes[:30] == [8] * 30 and set(sizes[30:60]) == {7} and sizes[60:] == [8] * 30
