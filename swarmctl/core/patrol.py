@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["LEVELS", "staleness_levels", "weighted_idleness", "node_periods_s"]
+__all__ = ["LEVELS", "staleness_levels", "levels_of", "weighted_idleness", "node_periods_s"]
 
 LEVELS = 32  # measured: bench/patrol_terms.py (2 .. 256 levels; 32 has the lowest worst case)
 
@@ -52,7 +52,11 @@ def weighted_idleness(idle_s: NDArray[np.float64], period_s: NDArray[np.float64]
 def staleness_levels(idle_s: NDArray[np.float64], period_s: NDArray[np.float64],
                      targets: NDArray[np.bool_], levels: int = LEVELS) -> NDArray[np.int64]:
     """The level of every node (see the module): 0 stalest ... `levels` just visited."""
-    w = weighted_idleness(idle_s, period_s, targets)
+    return levels_of(weighted_idleness(idle_s, period_s, targets), targets, levels)
+
+
+def levels_of(w: NDArray[np.float64], targets: NDArray[np.bool_], levels: int = LEVELS) -> NDArray[np.int64]:
+    """The levels of nodes whose weighted idleness (weighted_idleness) is `w`."""
     top = float(w[targets].max()) if targets.any() else 0.0
     if top <= 0.0:
         return np.where(targets, 0, levels).astype(np.int64)

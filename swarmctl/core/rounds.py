@@ -219,12 +219,13 @@ class RoundPlanner:
         self.master = new
         return new
 
-    def _patrol_levels(self) -> np.ndarray | None:
-        """Staleness levels in place of counts (core.patrol), when patrolling on idleness."""
+    def _patrol_weighted(self) -> np.ndarray | None:
+        """Every node's period-weighted idleness, whose staleness levels stand in for the counts
+        (core.patrol) when patrolling on idleness; None otherwise."""
         if self.config.mode != "patrol" or self.config.patrol_term != "idleness" or self.config.policy == "chapter":
             return None  # the chapter's loop reads counts (its own long-term remedies: normalise, window)
         i = self.idleness
-        return patrol.staleness_levels(i.idle_s(), i.period_s, i.targets, self.config.patrol_levels)
+        return patrol.weighted_idleness(i.idle_s(), i.period_s, i.targets)
 
     def _chains(self, max_hops: int, levels: np.ndarray | None) -> RoundChains:
         """This round's chains (weights from the counts before the round, or from the patrol's
@@ -258,7 +259,9 @@ class RoundPlanner:
             self.master = master
         chain_pool = pool + ([master] if master_busy else [])
         k = len(chain_pool)
-        levels = self._patrol_levels()
+        weighted = self._patrol_weighted()
+        levels = None if weighted is None else patrol.levels_of(weighted, self.idleness.targets,
+                                                                 self.config.patrol_levels)
         counts = self.counts.total if levels is None else levels
         chains = self._chains(k, levels)
         here = self.last_nodes[master]
@@ -276,8 +279,6 @@ class RoundPlanner:
                 self.operator_target = None
             # one layered pass serves every candidate (and the solve below)
             others = tuple(self.last_nodes[u] for u in pool if u != master)
-            i = self.idleness
-            weighted = patrol.weighted_idleness(i.idle_s(), i.period_s, i.targets) if levels is not None else None
             ctx = StepContext(g, counts, self.counts.targets(), here, k, self.rng, chains.nodes_to, others,
                               chains.want, staleness=levels is not None, idleness=weighted)
             tree = self.policy.configuration(ctx) if isinstance(self.policy, ReachPolicy) else None
