@@ -40,7 +40,7 @@ from scipy.sparse import coo_matrix, csr_matrix
 from .graph import MapGraph
 from .tree_plan import Layers, best_paths, chain_of, grow_tree, node_rank
 
-__all__ = ["CoverBound", "cover_bound", "best_connected_set", "cheap_sets", "cover_matrix", "pool_lp"]
+__all__ = ["CoverBound", "cover_bound", "best_connected_set", "cheap_sets", "cover_matrix", "pool_lp", "priced_out"]
 
 EPS = 1e-7
 
@@ -70,6 +70,13 @@ def cheap_sets(g: MapGraph, layers: Layers, value: NDArray[np.float64], k: int) 
         spares = grow_tree(g, rank, list(chain[1:]), k - int(g.hop_from_base[c]))
         out.append(frozenset(chain[1:]) | frozenset(spares))
     return out
+
+
+def priced_out(g: MapGraph, layers: Layers, price: NDArray[np.float64], k: int,
+               pool: set[frozenset[int]]) -> list[frozenset[int]]:
+    """The cheap look's sets not in `pool` whose prices sum to more than 1: columns that lower
+    the pool's optimum."""
+    return [s for s in cheap_sets(g, layers, price, k) if s not in pool and price[list(s)].sum() > 1 + EPS]
 
 
 def cover_matrix(sets: list[frozenset[int]], targets: NDArray[np.int64]) -> csr_matrix:
@@ -179,8 +186,7 @@ def cover_bound(g: MapGraph, k: int, min_visits: int = 1, *, max_looks: int = 20
     exact = False
     while True:
         _, price = pool_lp(g, list(pool), targets, min_visits)
-        fresh = [s for s in cheap_sets(g, layers, price, k) if s not in pool and price[list(s)].sum() > 1 + EPS] \
-            if cheap_looks else []
+        fresh = priced_out(g, layers, price, k, pool) if cheap_looks else []
         if fresh:
             pool.update(fresh)
             continue

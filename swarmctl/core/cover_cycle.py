@@ -40,11 +40,11 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import Bounds, LinearConstraint, milp
 
-from .cover_bound import EPS, cheap_sets, cover_matrix, pool_lp
+from .cover_bound import cheap_sets, cover_matrix, pool_lp, priced_out
 from .graph import MapGraph
 from .tree_plan import Layers, Tree, plan_tree, ring_value
 
-__all__ = ["NODE_LIMIT", "MAX_LOOKS", "cover_cycle", "greedy_cover", "pick", "prune", "tree_of_set"]
+__all__ = ["NODE_LIMIT", "MAX_LOOKS", "cover_cycle", "greedy_cover", "pick", "prune", "tree_nodes", "tree_of_set"]
 
 # measured on edge-corridor seeds 0-4: 50 nodes took 4-16 s a map, 1,000 nodes 4-78 s; 1,000 found
 # 27 on seed 4 where 50 found 29 (28 pruned), and on the others nothing shorter than 50 or the greedy
@@ -52,7 +52,8 @@ NODE_LIMIT = 50
 MAX_LOOKS = 60  # column generation rounds (the family's maps need 14-20)
 
 
-def _nodes(t: Tree) -> frozenset[int]:
+def tree_nodes(t: Tree) -> frozenset[int]:
+    """The nodes a tree's UAVs stand on (the base not among them)."""
     return frozenset(t.chain[1:]) | frozenset(t.spares)
 
 
@@ -67,7 +68,7 @@ def greedy_cover(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_]
         t = plan_tree(g, layers, ring_value(g.hop_from_base, left, k), counts, k, master)
         if t is None:
             break
-        nodes = list(_nodes(t))
+        nodes = list(tree_nodes(t))
         if not left[nodes].any():
             break
         out.append(t)
@@ -107,8 +108,8 @@ def tree_of_set(g: MapGraph, nodes: frozenset[int]) -> Tree:
 
 def prune(trees: list[Tree], targets: NDArray[np.bool_]) -> list[Tree]:
     """Drop, fewest targets first, every tree whose targets the others all hold (order kept)."""
-    held = [np.flatnonzero(targets[list(_nodes(t))]) for t in trees]
-    sets = [np.asarray(list(_nodes(t)), dtype=np.int64)[h] for t, h in zip(trees, held, strict=True)]
+    held = [np.flatnonzero(targets[list(tree_nodes(t))]) for t in trees]
+    sets = [np.asarray(list(tree_nodes(t)), dtype=np.int64)[h] for t, h in zip(trees, held, strict=True)]
     times = np.zeros(len(targets), dtype=np.int64)
     for s in sets:
         times[s] += 1
@@ -124,10 +125,10 @@ def _improve(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_], gr
     """A shorter cover from the programme's columns (see the module), else `greedy`."""
     tgt = np.flatnonzero(targets).astype(np.int64)
     depth_value = np.where(targets, g.hop_from_base, 0).astype(np.float64)
-    pool = {_nodes(t) for t in greedy} | set(cheap_sets(g, layers, depth_value, k))
+    pool = {tree_nodes(t) for t in greedy} | set(cheap_sets(g, layers, depth_value, k))
     for _ in range(MAX_LOOKS):
         optimum, price = pool_lp(g, sorted(pool, key=sorted), tgt)
-        fresh = [s for s in cheap_sets(g, layers, price, k) if s not in pool and price[list(s)].sum() > 1 + EPS]
+        fresh = priced_out(g, layers, price, k, pool)
         if not fresh:
             break
         pool.update(fresh)
@@ -171,7 +172,7 @@ def cover_cycle(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_],
         return ()
     covered = np.zeros(g.n_nodes, dtype=bool)
     for t in greedy:
-        covered[list(_nodes(t))] = True
+        covered[list(tree_nodes(t))] = True
     reach &= covered  # the columns must cover what the programme asks for
     best = prune(_improve(g, layers, k, reach, greedy), reach) if improve else greedy
     return tuple(_order(g, best))
@@ -179,5 +180,5 @@ def cover_cycle(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_],
 
 def pick(cycle: tuple[Tree, ...], weight: NDArray[np.float64]) -> int:
     """The index of the tree holding the largest `weight` (ties: the lowest index)."""
-    scores = [float(weight[list(_nodes(t))].max()) for t in cycle]
+    scores = [float(weight[list(tree_nodes(t))].max()) for t in cycle]
     return int(np.argmax(scores))

@@ -36,7 +36,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from .cover_cycle import cover_cycle, pick
+from .cover_cycle import cover_cycle, pick, tree_nodes
 from .graph import MapGraph
 from .policy import DefaultPolicy, StepContext, _draw
 from .spares import NeighbourLists, far_cm
@@ -107,7 +107,7 @@ class ReachPolicy(DefaultPolicy):
             # visits: the first tree of the cycle holding a least-visited target (the cycle holds
             # every target in the pool's reach on a connected map; else plan the round below)
             i = pick(cycle, wanted.astype(np.float64))
-            if wanted[list(cycle[i].chain[1:] + cycle[i].spares)].any():
+            if wanted[list(tree_nodes(cycle[i]))].any():
                 return cycle[i]
         if ctx.staleness:
             # too big a map for a cycle: chase the stalest level, each node weighed by its hops

@@ -21,6 +21,7 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "bench"))
 import patrol_flight  # noqa: E402
 
+from swarmctl.core.cover_cycle import tree_nodes  # noqa: E402
 from swarmctl.core.policy_reach import ReachPolicy  # noqa: E402
 from swarmctl.world import build_world  # noqa: E402
 
@@ -58,7 +59,7 @@ def test_reach_flies_its_cover_cycle_round_after_round(tmp_path):
     cycle = policy.cycle(g, k, targets)
     n = len(cycle)
     assert n >= 3  # a cycle worth the name on this map
-    trees = [frozenset(t.chain[1:]) | frozenset(t.spares) for t in cycle]
+    trees = [tree_nodes(t) for t in cycle]
 
     log = tmp_path / "run.jsonl"
     summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log))
@@ -98,7 +99,7 @@ def test_reach_covers_the_map_once_along_its_cycle(tmp_path):
     g = build_world(mission).graph
     k = len(mission.uavs)
     targets = (g.hop_from_base >= 1) & (g.hop_from_base <= k)
-    trees = [frozenset(t.chain[1:]) | frozenset(t.spares) for t in ReachPolicy().cycle(g, k, targets)]
+    trees = [tree_nodes(t) for t in ReachPolicy().cycle(g, k, targets)]
 
     log = tmp_path / "run.jsonl"
     summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log))

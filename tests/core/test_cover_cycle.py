@@ -13,7 +13,7 @@ from map_strategies import configurations, small_maps
 
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
 from swarmctl.core import policy_reach
-from swarmctl.core.cover_cycle import cover_cycle, greedy_cover, pick, prune, tree_of_set
+from swarmctl.core.cover_cycle import cover_cycle, greedy_cover, pick, prune, tree_nodes, tree_of_set
 from swarmctl.core.graph import MapGraph
 from swarmctl.core.policy import StepContext
 from swarmctl.core.policy_reach import ReachPolicy
@@ -24,10 +24,6 @@ from swarmctl.world import build_world
 maps = small_maps(cols=(2, 5), rows=(2, 4), ranges_m=(5.5, 7.5), max_boxes=2)
 
 
-def nodes(t: Tree) -> frozenset[int]:
-    return frozenset(t.chain[1:]) | frozenset(t.spares)
-
-
 def targets_of(g: MapGraph, k: int) -> np.ndarray:
     return (g.hop_from_base >= 1) & (g.hop_from_base <= k)
 
@@ -36,7 +32,7 @@ def assert_valid(g: MapGraph, k: int, t: Tree, configs: set[frozenset[int]] | No
     assert t.chain[0] == g.base and len(t.chain) - 1 <= k
     for a, b in itertools.pairwise(t.chain):
         assert b in g.neighbors(a).tolist(), f"chain hop {a}-{b} is no link"
-    s = nodes(t)
+    s = tree_nodes(t)
     assert len(s) == len(t.chain) - 1 + len(t.spares) and len(s) <= k and g.base not in s
     if configs is not None:
         assert s in configs
@@ -53,7 +49,7 @@ def test_the_cycle_covers_every_target_with_connected_trees_and_no_spare_tree(g,
     configs = configurations(g, k)
     for t in cycle:
         assert_valid(g, k, t, configs)
-    held = [nodes(t) & set(np.flatnonzero(targets).tolist()) for t in cycle]
+    held = [tree_nodes(t) & set(np.flatnonzero(targets).tolist()) for t in cycle]
     assert set().union(*held) == set(np.flatnonzero(targets).tolist())
     for i, h in enumerate(held):  # each tree holds a target no other tree holds (pruned)
         assert h - set().union(*(o for j, o in enumerate(held) if j != i))
@@ -62,13 +58,13 @@ def test_the_cycle_covers_every_target_with_connected_trees_and_no_spare_tree(g,
 
 @settings(max_examples=60, deadline=None)
 @given(g=maps, k=st.integers(1, 4), data=st.data())
-def test_a_connected_set_becomes_a_tree_over_the_same_nodes(g, k, data):
+def test_a_connected_set_becomes_a_tree_over_the_same_tree_nodes(g, k, data):
     configs = sorted(configurations(g, k), key=sorted)
     if not configs:
         return
     s = data.draw(st.sampled_from(configs))
     t = tree_of_set(g, s)
-    assert nodes(t) == s
+    assert tree_nodes(t) == s
     assert_valid(g, k, t)
     # the chain ends on a node deepest from the base inside the set (breadth first over it)
     depth = {g.base: 0}
@@ -99,7 +95,7 @@ def play(cycle: tuple[Tree, ...], targets: np.ndarray, rounds: int, durations_s:
         i = pick(cycle, weight)
         picks.append(i)
         now_s += durations_s[r % len(durations_s)]
-        for v in nodes(cycle[i]):
+        for v in tree_nodes(cycle[i]):
             if targets[v]:
                 if seen[v]:
                     worst[v] = max(worst.get(v, 0), r + 1 - int(last_r[v]))
@@ -127,12 +123,12 @@ def test_a_hot_spot_comes_round_more_often():
     k = 4
     targets = targets_of(g, k)
     cycle = cover_cycle(g, Layers.of(g), k, targets)
-    hot = max(nodes(cycle[-1]) & set(np.flatnonzero(targets).tolist()))
+    hot = max(tree_nodes(cycle[-1]) & set(np.flatnonzero(targets).tolist()))
     period = np.full(len(targets), 4.0)
     period[hot] = 1.0
     picks, worst = play(cycle, targets, 10 * len(cycle), [10.0], period)
     plays = np.bincount(picks, minlength=len(cycle))
-    holder = [i for i, t in enumerate(cycle) if hot in nodes(t)]
+    holder = [i for i, t in enumerate(cycle) if hot in tree_nodes(t)]
     others = [i for i in range(len(cycle)) if i not in holder]
     assert plays[holder].sum() >= 2 * plays[others].max()
     assert worst[hot] < max(worst.values())
@@ -152,7 +148,7 @@ def test_the_integer_programme_shortens_the_greedy_on_a_corridor_map():
     assert len(cycle) < len(greedy)
     for t in cycle:
         assert_valid(g, k, t)
-    assert set().union(*(nodes(t) for t in cycle)) >= set(np.flatnonzero(targets).tolist())
+    assert set().union(*(tree_nodes(t) for t in cycle)) >= set(np.flatnonzero(targets).tolist())
     assert len(cover_cycle(g, Layers.of(g), k, targets, improve=False)) == len(greedy)
 
 
@@ -179,7 +175,7 @@ def test_the_planners_patrol_repeats_the_cycle_and_resumes_it_from_a_checkpoint(
         t_s += 7.0 + (r % 3)  # rounds of different lengths: the cycle is kept in seconds too
         p.commit(plan, dict(plan.assignment), t_s=t_s)
     assert all(seen[r] == seen[r - n] for r in range(n, 3 * n))
-    assert {frozenset(nodes(t)) for t in cycle} == set(seen[:n])
+    assert {frozenset(tree_nodes(t)) for t in cycle} == set(seen[:n])
     assert p.idleness.stats(steady=True).max_rounds == n
     q = RoundPlanner(g, uavs, cfg)
     assert snap is not None
@@ -204,7 +200,7 @@ def test_without_idleness_the_policy_plays_the_tree_holding_the_lowest_level():
     targets = targets_of(g, 3)
     policy = ReachPolicy()
     cycle = policy.cycle(g, 3, targets)
-    stale = max(nodes(cycle[2]) - set().union(*(nodes(t) for j, t in enumerate(cycle) if j != 2)))
+    stale = max(tree_nodes(cycle[2]) - set().union(*(tree_nodes(t) for j, t in enumerate(cycle) if j != 2)))
     levels = np.where(targets, 20, 32).astype(np.int64)
     levels[stale] = 0
     ctx = StepContext(g, levels, targets, g.base, 3, np.random.default_rng(0), lambda n: None, staleness=True)
@@ -213,7 +209,7 @@ def test_without_idleness_the_policy_plays_the_tree_holding_the_lowest_level():
     assert policy.configuration(ctx) is None
 
 
-def test_a_map_too_big_for_a_cycle_patrols_by_chasing_the_stalest_nodes(monkeypatch):
+def test_a_map_too_big_for_a_cycle_patrols_by_chasing_the_stalest_tree_nodes(monkeypatch):
     """Above MAX_CYCLE_TARGETS no cycle is made (its cost would stall the round loop): the patrol
     plans each round's tree for the stalest level, as before the cycle."""
     g = build_world(family_mission(FAMS["corner-corridor"], 0), 0, policy="reach").graph
@@ -249,7 +245,7 @@ def test_single_coverage_flies_the_cycle_in_order_skipping_trees_with_nothing_le
     cycle = p.policy.cycle(g, k, p.counts.targets())
     if not cycle:
         return
-    trees = [nodes(t) for t in cycle]
+    trees = [tree_nodes(t) for t in cycle]
     order: list[int] = []
     while not p.covered():
         plan = p.plan()
@@ -279,7 +275,7 @@ def test_a_pool_that_shrinks_and_grows_flies_the_cycle_of_its_size():
         plan = p.plan()
         k = len(plan.available)
         sizes.append(k)
-        cycle = [nodes(t) for t in p.policy.cycle(g, k, p.counts.targets())]
+        cycle = [tree_nodes(t) for t in p.policy.cycle(g, k, p.counts.targets())]
         assert frozenset(plan.assignment.values()) - {g.base} in cycle, r
         t_s += 10.0
         reached = {u: n for u, n in plan.assignment.items()}
