@@ -13,7 +13,9 @@ of that runs:
 - the composer counts every node as it is built, an alias counting as the size of what it
   refers to, and stops at MAX_NODES; it stops at MAX_DEPTH levels of nesting; and it refuses
   an alias used inside its own anchor. Aliases are otherwise allowed (merge keys `<<: *a` are
-  handy for UAV lists), since their expanded size is what is bounded.
+  handy for UAV lists), since their expanded size is what is bounded. libyaml's scanner reads a
+  flow collection ahead of the events, so since PyYAML 6.0.5 its own cap (1,000 levels) can
+  stop the text first; that is reported as the same MAX_DEPTH line, at the same place.
 
 libyaml (when PyYAML has it) produces the events, which is several times faster; composing
 stays in Python so that the counts above are kept while the tree is built.
@@ -28,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 import yaml
 from yaml.composer import Composer
 from yaml.constructor import ConstructorError, SafeConstructor
-from yaml.events import AliasEvent
+from yaml.events import AliasEvent, CollectionEndEvent, CollectionStartEvent, ScalarEvent
 from yaml.nodes import Node
 from yaml.parser import Parser
 from yaml.reader import Reader
@@ -104,13 +106,42 @@ class _BoundedComposer(Composer):
         line = self.peek_event().start_mark.line + 1
         self._depth += 1
         if self._depth > MAX_DEPTH:
-            raise _Limit(line, f"nested more than {MAX_DEPTH} levels deep (at most {MAX_DEPTH})")
+            raise _Limit(line, _too_deep())
         before = self._total
         self._count(1, line)
         node = super().compose_node(parent, index)
         self._depth -= 1
         self._sizes[id(node)] = self._total - before
         return node
+
+
+def _too_deep() -> str:
+    return f"nested more than {MAX_DEPTH} levels deep (at most {MAX_DEPTH})"
+
+
+def _is_nesting_limit(exc: yaml.YAMLError) -> bool:
+    """libyaml's own nesting cap (PyYAML >= 6.0.5 bundles a libyaml that stops at 1,000 levels in
+    its scanner, which reads a flow collection ahead of the events the composer counts)."""
+    return "maximum nesting depth" in (getattr(exc, "problem", None) or "")
+
+
+def _depth_line(text: str) -> int | None:
+    """The line of the first value deeper than MAX_DEPTH (the composer's count: a value one level
+    below the collections around it), read by PyYAML's pure-Python parser, which has no nesting
+    cap of its own, keeps its states on a stack rather than recursing, and stops reading there.
+    None when the text has a YAML error before it goes that deep."""
+    depth = 0
+    try:
+        for event in yaml.parse(text, Loader=yaml.SafeLoader):
+            if isinstance(event, (CollectionStartEvent, ScalarEvent)) and depth + 1 > MAX_DEPTH:
+                return event.start_mark.line + 1 if event.start_mark is not None else None
+            if isinstance(event, CollectionStartEvent):
+                depth += 1
+            elif isinstance(event, CollectionEndEvent):
+                depth -= 1
+    except yaml.YAMLError:
+        return None
+    return None
 
 
 class _Constructing(SafeConstructor):
@@ -194,6 +225,8 @@ def load_yaml(text: str, file: str) -> LoadedYaml:
         except _Limit as exc:
             raise _problem(file, exc.line, exc.message) from None
         except yaml.YAMLError as exc:
+            if _is_nesting_limit(exc):  # the product's own line, at the level where it is passed
+                raise _problem(file, _depth_line(text) or _mark_line(exc, text), _too_deep()) from None
             raise _yaml_error(file, exc, text) from None
         if root is None:
             raise _problem(file, 1, "the file is empty (a YAML mapping of sections)", "(top level)")
@@ -213,10 +246,13 @@ def load_yaml(text: str, file: str) -> LoadedYaml:
         loader.dispose()
 
 
-def _yaml_error(file: str, exc: yaml.YAMLError, text: str) -> MissionError:
+def _mark_line(exc: yaml.YAMLError, text: str) -> int:
     mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
     # libyaml puts "end of stream" one line past a last line without a line break: that is
     # still the last line of the file
-    line = min(mark.line + 1, yaml_line_count(text)) if mark is not None else 1
+    return min(mark.line + 1, yaml_line_count(text)) if mark is not None else 1
+
+
+def _yaml_error(file: str, exc: yaml.YAMLError, text: str) -> MissionError:
     problem = getattr(exc, "problem", None) or str(exc)
-    return _problem(file, line, f"{_one_line(problem)} (valid YAML)")
+    return _problem(file, _mark_line(exc, text), f"{_one_line(problem)} (valid YAML)")

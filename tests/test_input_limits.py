@@ -97,6 +97,9 @@ def test_exponent_without_a_dot_is_explained():
     ("a: " + "[" * 5000, 1),
     ("a: " + "{b: " * 3000, 1),
     ("name: x\nlist:\n" + "".join("  " * i + "- \n" for i in range(1, 40)), 34),  # the top mapping is level 1
+    # 1,100 levels, one a line: libyaml (PyYAML >= 6.0.5) stops its scanner at level 1,000 by
+    # itself, hundreds of lines below the level the product refuses
+    ("a:\n" + "  [\n" * 1100, 33),
 ])
 def test_deep_nesting_is_refused_at_the_limit(text, line):
     assert problems(text) == [f"f.yaml:{line}: (yaml): nested more than {yamlsafe.MAX_DEPTH} levels deep "
