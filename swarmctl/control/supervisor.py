@@ -135,9 +135,17 @@ async def bring_back(fc: FlightContext, uav: str, link: UavLink, action: BringBa
 
 
 async def sample_positions(fc: FlightContext) -> None:
-    """Positions of every flying UAV at 2 Hz of mission time (at least every 0.5 s)."""
+    """Positions of every flying UAV at 2 Hz of mission time (at least every 0.5 s). The samples
+    keep a fixed beat: each waits for the next half second after the last one was due, not
+    half a second after it was written, so a busy loop does not stretch the period."""
+    speed = fc.clock.speed_factor
+    period_wall_s = min(SAMPLE_MISSION_S, SAMPLE_MISSION_S / speed)
+    due_s = fc.now_s()
     while True:
-        await fc.clock.sleep_wall(min(SAMPLE_MISSION_S, SAMPLE_MISSION_S / fc.clock.speed_factor))
+        due_s += period_wall_s * speed
+        wait_wall_s = (due_s - fc.now_s()) / speed
+        await fc.clock.sleep_wall(max(wait_wall_s, 0.0))
+        due_s = max(due_s, fc.now_s() - period_wall_s * speed)  # far behind: catch up once, no burst
         if not fc.recorder.logging:
             continue
         t = round(fc.now_s(), 3)
