@@ -20,7 +20,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .field_checks import read_signing_key, signing_key_problem, url_port
-from .link_reach import Radios, planning_range_m, vertical_gap_m
+from .link_reach import Radios, default_margin_m, reach_problem
 from .mission_gcs import Gcs, gcs_problem
 from .mission_patrol import Coverage, Fleet
 from .mission_shapes import MAX_POLYGONS, PolygonSpec, RallyPoint, check_polygon
@@ -175,17 +175,21 @@ class Target(_Model):
 
 
 class Comm(_Model):
-    range_m: Annotated[float, _f(ge=0.1, le=10_000.0)] = 12.0  # 10 km: beyond any relay radio
+    # 30 m: with the default layers (10 m up, 2 m apart) a ground antenna still joins five UAVs
+    # over 20 m of map in the air; the chapter's 12 m radio is missions/paper_70x70.yaml's plane
+    range_m: Annotated[float, _f(ge=0.1, le=10_000.0)] = 30.0  # 10 km: beyond any relay radio
     max_cost: Annotated[float, _f(gt=0, le=MAX_COST)] = 10.0
     obstacle_penalty: Cost = 2.0
     penalty_radius_m: NonNegLength = 3.0
     # what "obstacles within penalty_radius_m of the link" is measured from
     penalty_reference: Literal["segment", "midpoint"] = "segment"
-    # horizontal: links as the chapter draws them, on the map plane (its reproduction needs it);
     # 3d: every planned link holds between the radios' real positions, layers and base antenna
-    # included (see planning_range_m)
-    link_model: Literal["horizontal", "3d"] = "horizontal"
+    # included, with link_margin_m to spare (see link_reach); horizontal: links as the chapter
+    # draws them, on the map plane, which breaks in the air when the layers are high
+    link_model: Literal["horizontal", "3d"] = "3d"
     base_antenna_m: Annotated[float, _f(ge=0, le=1_000.0)] = 0.0  # above the launch ground
+    # default: 2 x (flight.arrive_tolerance_m + link_reach.TRACKING_M)
+    link_margin_m: Annotated[float, _f(ge=0, le=1_000.0)] | None = None
 
 
 class Planner(_Model):
@@ -379,15 +383,9 @@ def _cross_checks(m: Mission) -> list[Problem]:
              f"the top altitude layer is {top} m, above max_altitude_m {m.flight.max_altitude_m} "
              "(raise max_altitude_m or lower altitude_m / layer_spacing_m)")
         )
-    if m.comm.link_model == "3d":
-        gap, reach = vertical_gap_m(radios(m)), planning_range_m(radios(m))
-        if reach < m.grid.spacing_m:
-            problems.append(
-                (("comm", "range_m"),
-                 f"with link_model 3d a range of {m.comm.range_m} m leaves {reach:.1f} m of horizontal reach "
-                 f"between radios {gap:g} m apart in height (the base antenna and the farthest layer), less than the "
-                 f"grid spacing {m.grid.spacing_m} m (raise range_m, bring base_antenna_m nearer the layers, "
-                 "or lower flight.altitude_m / layer_spacing_m)"))
+    short = reach_problem(radios(m), m.grid.spacing_m)
+    if short is not None:
+        problems.append((("comm", "range_m"), short))
     if m.safety.signing_key_file is not None:
         why = signing_key_problem(m.safety.signing_key_file)
         if why is not None:
@@ -454,7 +452,8 @@ def parse_mission(text: str, file: str = "<mission>") -> Mission:
 
 def radios(m: Mission) -> Radios:
     c, f = m.comm, m.flight
-    return Radios(c.range_m, c.link_model, c.base_antenna_m, f.altitude_m, f.layer_spacing_m, len(m.uavs))
+    margin = c.link_margin_m if c.link_margin_m is not None else default_margin_m(f.arrive_tolerance_m)
+    return Radios(c.range_m, c.link_model, c.base_antenna_m, f.altitude_m, f.layer_spacing_m, len(m.uavs), margin)
 
 
 def read_mission_text(path: str | Path) -> str:

@@ -202,7 +202,7 @@ def _map_checks(m: Mission) -> tuple[list[Problem], World | None]:
     min_x, min_y, max_x, max_y = m.area.bounds_m
     s = m.grid.spacing_m
     nodes = (math.floor((max_x - min_x) / s) + 2) * (math.floor((max_y - min_y) / s) + 2)
-    links_per_node = math.pi * (m.comm.range_m / s + 1) ** 2
+    links_per_node = math.pi * (planning_range_m(radios(m)) / s + 1) ** 2  # the links the planner builds
     if nodes > MAX_GRID_NODES or nodes * links_per_node > MAX_GRID_EDGES:
         return [(("grid", "spacing_m"),
                  f"about {nodes} grid nodes and {int(nodes * links_per_node)} links "

@@ -27,8 +27,7 @@ def test_validate_prints_ok(capsys):
     out = capsys.readouterr()
     assert out.out.splitlines() == [
         f"{DEMO}: ok: demo-30x30: 35 nodes, 418 edges, 1 obstacles, 5 UAVs, max hop 4, lower bound 7 rounds"]
-    # the one warning: its chapter-plane links are out of range between the layers (test_link_reach)
-    assert [line.split(": warning: ")[1][:20] for line in out.err.splitlines()] == ["comm.link_model hori"]
+    assert out.err == ""  # its links hold in the air (test_link_reach)
 
 
 def test_simulate_json_has_exactly_the_issue_keys(capsys):
@@ -171,7 +170,7 @@ def test_validate_warns_about_nodes_beyond_reach(tmp_path, capsys):
     # a 40 m corridor, 5 m grid, 6 m radio range: hop = node index 0..7, but only 3 UAVs
     text = DEMO.read_text()
     text = text.replace("area: {width_m: 30, height_m: 30}", "area: {width_m: 40, height_m: 5}")
-    text = text.replace("comm: {range_m: 12,", "comm: {range_m: 6,")
+    text = text.replace("comm: {range_m: 18, base_antenna_m: 9,", "comm: {range_m: 6, link_model: horizontal,")
     text = "".join(line for line in text.splitlines(True)
                    if not line.startswith(("obstacles:", "  boxes:", "targets:", "  - {id: uav4", "  - {id: uav5")))
     path = tmp_path / "corridor.yaml"

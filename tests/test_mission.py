@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from swarmctl.cli import main
-from swarmctl.mission import MissionError, load_mission, parse_mission
+from swarmctl.link_reach import planning_range_m
+from swarmctl.mission import MissionError, load_mission, parse_mission, radios
 from swarmctl.world import load_world, parse_world
 
 REPO = Path(__file__).resolve().parents[1]
@@ -48,6 +49,7 @@ targets:
   - {x_m: 27.5, y_m: 27.5, task_s: 10}
 comm:
   range_m: 12
+  link_model: horizontal  # parsing is tested here, not the radios (test_link_reach)
   max_cost: 10
 coverage:
   beta: 1.0
@@ -107,7 +109,9 @@ def test_reference_mission_is_the_issue_scenario():
     r = m.obstacles.random
     assert (r.count, r.min_size_m, r.max_size_m, r.seed) == (6, 5, 15, 0)
     c = m.comm
-    assert (c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m) == (12, 10, 2, 3)
+    assert (c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m) == (18, 10, 2, 3)
+    # the chapter's 12 m reach on the map, held in the air (test_link_reach)
+    assert (c.link_model, c.base_antenna_m, planning_range_m(radios(m))) == ("3d", 9, 12.0)
     assert m.coverage.beta == 1.0
 
 

@@ -69,6 +69,7 @@ def test_a_polygon_region_without_the_rest_leaves_other_nodes_without_a_period(t
 
 
 LINE = 11  # the coverage line of paper_70x70.yaml
+FLEET = PAPER.count("\n") + 1  # the fleet line with_ appends
 BAD = [
     ("mode", with_("mode: forever"),
      [f"{LINE}: coverage.mode: Input should be 'visits' or 'patrol' (one of 'visits' or 'patrol')"]),
@@ -91,10 +92,10 @@ BAD = [
     ("polygon-off-the-map", with_("revisit_s: [{polygon: [[200, 200], [210, 200], [200, 210]], revisit_s: 5}]"),
      [f"{LINE}: coverage.revisit_s[0].polygon: holds no node of the map (a polygon round at least one grid node)"]),
     ("swap-and-charge", with_(fleet="{swap_s: 5, charge_s: 100}"),
-     ["20: fleet: give swap_s (a battery swap) or charge_s (a charger), not both "
+     [f"{FLEET}: fleet: give swap_s (a battery swap) or charge_s (a charger), not both "
       "(see the mission file reference in README)"]),
     ("fleet-typo", with_(fleet="{endurance: 5}"),
-     ["20: fleet.endurance: Extra inputs are not permitted (allowed keys: endurance_s, swap_s, charge_s)"]),
+     [f"{FLEET}: fleet.endurance: Extra inputs are not permitted (allowed keys: endurance_s, swap_s, charge_s)"]),
     ("uav-endurance", with_(uav1="endurance_s: -1"),
      ["14: uavs[0].endurance_s: Input should be greater than 0 (> 0 and <= 86400)"]),
 ]
@@ -111,7 +112,8 @@ def test_bad_patrol_keys_exit_2_with_one_line_each(case, tmp_path, capsys):
 def test_a_battery_too_small_to_come_home_names_the_fix(tmp_path, capsys):
     code, lines = validate(tmp_path, with_(fleet="{endurance_s: 300}"), capsys)
     assert code == 2 and len(lines) == 5  # every UAV, each on the fleet's line
-    assert lines[0].startswith("20: fleet.endurance_s: uav1 sent home at flight.battery_leave_percent 25% may land at ")
+    assert lines[0].startswith(
+        f"{FLEET}: fleet.endurance_s: uav1 sent home at flight.battery_leave_percent 25% may land at ")
     assert "below the 15% reserve (PX4's BAT_LOW_THR)" in lines[0]
     assert "(raise battery_leave_percent to " in lines[0]
     code, lines = validate(tmp_path, with_(fleet="{endurance_s: 1200}", uav1="endurance_s: 200"), capsys)

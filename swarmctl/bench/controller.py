@@ -54,7 +54,7 @@ origin: {{lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}}
 area: {{width_m: 200, height_m: 200}}
 grid: {{spacing_m: 5}}
 base: {{x_m: 2.5, y_m: 2.5}}
-comm: {{range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}}
+comm: {{range_m: 12, link_model: horizontal, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}}
 coverage: {{beta: 1.0, min_visits: 1}}
 planner: {{solver: dual-ascent, seed: 0}}
 flight: {{altitude_m: 5, layer_spacing_m: 0.5, min_separation_m: 0.5, speed_m_s: 5, arrive_tolerance_m: 1.0,

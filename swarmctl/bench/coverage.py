@@ -91,8 +91,9 @@ def family_mission(fam: dict[str, Any], seed: int) -> Mission:
         "grid": {"spacing_m": s},
         "base": {"x_m": base[0], "y_m": base[1]},
         "obstacles": obstacles,
+        # the chapter's plane: these maps measure the planner against its bounds, not a flight
         "comm": {"range_m": float(fam["range_ratio"]) * s, "max_cost": 10, "obstacle_penalty": 2,
-                 "penalty_radius_m": 3},
+                 "penalty_radius_m": 3, "link_model": "horizontal"},
         "coverage": {"beta": 1.0, "min_visits": 1},
         "planner": {"seed": 0, "max_rounds": 5000},
         "uavs": [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://0.0.0.0:{14540 + i}"}

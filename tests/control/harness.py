@@ -32,7 +32,7 @@ origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
 area: {width_m: 20, height_m: 20}
 grid: {spacing_m: 5}
 base: {x_m: 2.5, y_m: 2.5}
-comm: {range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+comm: {range_m: 12, link_model: horizontal, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, min_visits: 1}
 planner: {solver: dual-ascent, seed: 0}
 uavs: []

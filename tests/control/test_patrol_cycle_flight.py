@@ -36,7 +36,7 @@ grid: {spacing_m: 5}
 base: {x_m: 2.5, y_m: 2.5}
 obstacles:
   boxes: [{x_m: 0, y_m: 14, width_m: 19, height_m: 2}]
-comm: {range_m: 8, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+comm: {range_m: 8, link_model: horizontal, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, mode: patrol, duration_s: 300}
 planner: {policy: reach, seed: 0}
 uavs:

@@ -29,7 +29,7 @@ grid: {spacing_m: 5}
 base: {x_m: 2.5, y_m: 2.5}
 obstacles:
   boxes: [{x_m: 14, y_m: 14, width_m: 4, height_m: 4}]
-comm: {range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+comm: {range_m: 12, link_model: horizontal, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, mode: patrol, duration_s: 600, revisit_s: 120}
 planner: {policy: default, seed: 0}
 uavs:

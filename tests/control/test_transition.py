@@ -38,7 +38,7 @@ origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
 area: {width_m: 20, height_m: 20}
 grid: {spacing_m: 4}
 base: {x_m: 2, y_m: 2}
-comm: {range_m: 11, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+comm: {range_m: 11, link_model: horizontal, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, min_visits: 1}
 planner: {solver: dual-ascent, seed: 0}
 uavs: []
@@ -88,10 +88,11 @@ def flown(tmp_path: Path) -> tuple[list[dict], dict, tuple[float, float, float],
 
 @pytest.mark.parametrize("comm", [
     None,
-    # a radio too short for the chapter's plane here (its 8.94 m links are 10.8 m long from the
-    # ground antenna to the 6 m layer): link_model 3d plans on sqrt(9^2 - 6^2) = 6.7 m instead
-    {"range_m": 9, "max_cost": 10, "obstacle_penalty": 2, "penalty_radius_m": 3, "link_model": "3d"},
-], ids=["horizontal-11m", "3d-9m"])
+    # a radio too short for the chapter's plane here (its 8.94 m links are 13.1 m long from the
+    # ground antenna to the 6 m layer): link_model 3d, the default, plans on sqrt((12 - 3)^2 - 6^2)
+    # = 6.7 m instead (3 m of margin: 2 x (arrive_tolerance_m 1 + 0.5 m of tracking))
+    {"range_m": 12, "max_cost": 10, "obstacle_penalty": 2, "penalty_radius_m": 3},
+], ids=["horizontal-11m", "3d-12m"])
 async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(
         tmp_path: Path, comm: dict[str, object] | None) -> None:
     assert round_exec.TRANSITION == "chain"
