@@ -40,6 +40,7 @@ from .core.roles import UavState
 from .core.rotation import Rotation
 from .core.rounds import RoundPlan, RoundPlanner
 from .core.route import LayerRouter, Router, path_length_m
+from .link_reach import vehicle_asynchrony
 from .mission import Event
 from .records import area_record, header_record, round_record, sim_summary_record, visit_stats
 from .runlog import RunLog
@@ -159,8 +160,11 @@ def _staged(world: World, plan: RoundPlan, positions: dict[str, int],
     start = {u: (float(xy[positions[u]][0]), float(xy[positions[u]][1]), layers_m[u]) for u in pool}
     goals = {u: (float(xy[n][0]), float(xy[n][1]), layers_m[u]) for u, n in plan.assignment.items()}
     bx, by = (float(v) for v in xy[world.graph.base])
-    staged = tr.plan_transition(start, goals, plan.master, (bx, by, 0.0), world.graph.range_m, f.speed_m_s,
-                                accel_m_s2=PX4_DEFAULTS.accel_m_s2, min_separation_m=f.min_separation_m)
+    # the flight's rule between the radios' real positions, for real vehicles (speed factor 1)
+    c, acc = world.mission.comm, PX4_DEFAULTS.accel_m_s2
+    staged = tr.plan_transition(start, goals, plan.master, (bx, by, c.base_antenna_m), c.range_m, f.speed_m_s,
+                                accel_m_s2=acc, min_separation_m=f.min_separation_m,
+                                asynchrony=vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, acc))
     return sum(st.duration_s for st in staged.stages), tr.stops_extra_m(staged, start, goals)
 
 

@@ -24,6 +24,7 @@ from ..core import transition as tr
 from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan
+from ..link_reach import vehicle_asynchrony
 from ..records import round_record
 from . import events as ev
 from .commands import bounded, fly_route
@@ -40,6 +41,13 @@ __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "
 TRANSITION: Literal["chain", "legacy"] = "chain"
 SPEED_SYNC_WALL_S = 0.5
 ACC_HOR_M_S2 = 3.0  # PX4's MPC_ACC_HOR default (and the stub's): the speed-up/brake time of a move
+
+
+def asynchrony(fc: FlightContext) -> tr.Asynchrony:
+    """How far the real vehicles may stray from a stage's schedule: the certificate keeps that
+    much of the radio's range in hand."""
+    f = fc.mission.flight
+    return vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, ACC_HOR_M_S2, fc.clock.speed_factor)
 
 
 async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None) -> str:
@@ -181,9 +189,9 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
     goals = {u: p for u, p in targets_of(fc, movers).items() if u in start}
     f = fc.mission.flight
     plan = await fc.think(partial(tr.plan_transition, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
-                                  segment_free=leg_check(fc, goals)),
+                                  segment_free=leg_check(fc, goals), asynchrony=asynchrony(fc)),
                           start, goals, fc.plan.master, base_point(fc), fc.mission.comm.range_m, f.speed_m_s)
-    fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links,
+    fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links, pace=plan.pace,
                  stages=[list(s.movers) for s in plan.stages])
     unplanned = {u: n for u, n in movers.items() if u not in goals}  # no position: fly with the first stage
     merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)

@@ -58,9 +58,12 @@ moves), unless the start or end already violates it (then only connectivity is k
 The certificates are computed on arrays (`transition_check`): four link tables between the two
 ends answer every stage of the searches (`transition_search`) without measuring a link again.
 
-What the model leaves out: PX4 accelerates (MPC_ACC_HOR), so a UAV lags its straight-line
-schedule by up to v^2 / (2 a) while it speeds up and brakes; `stage_speeds_m_s` corrects the
-arrival times for it but not the shape in between. The bench measures what this costs.
+Real vehicles do not keep the schedule: PX4 accelerates (MPC_ACC_HOR), so a UAV lags its
+straight line while it speeds up and leads it while it brakes, it starts a stage from within the
+arrival tolerance of its last end, and gotos leave a few milliseconds apart. With an
+`asynchrony` every certificate keeps that much of the range in hand (transition_check), and a
+move that no rule certifies at cruise speed is tried again at slower paces (PACES), which lag
+less; `stage_speeds_m_s` corrects the arrival times for the acceleration.
 """
 
 from __future__ import annotations
@@ -76,16 +79,18 @@ from numpy.typing import NDArray
 from .assign import assign_nodes
 from .rounds import RoundPlan
 from .route import path_length_m
-from .transition_check import Ends
+from .transition_check import Asynchrony, Ends
 from .transition_search import MAX_SUBSET_MOVERS, search
 
 __all__ = [
+    "Asynchrony",
     "Point",
     "stops_extra_m",
     "Stage",
     "TransitionPlan",
     "MAX_SUBSET_MOVERS",
     "RETRACT_FACTORS",
+    "PACES",
     "retracted",
     "hop_holders",
     "keep_hop_order",
@@ -100,6 +105,9 @@ __all__ = [
 
 Point = tuple[float, float, float]  # east, north, up (m)
 RETRACT_FACTORS = (0.75, 0.5, 0.3, 0.15, 0.05)  # largest first: the least detour that is certified
+# with an asynchrony, slower stages lag less (the lag bound goes with the square of the average
+# speed): a move no rule certifies at cruise speed is tried again at these shares of it
+PACES = (1.0, 0.5, 0.25)
 _MOVE_EPS_M = 1e-6
 
 
@@ -117,6 +125,7 @@ class TransitionPlan:
     stages: tuple[Stage, ...]
     rule: str  # direct, staged, sequential, retracted, uncertified
     links: str = "3d"  # how the links were judged: 3d, horizontal, none (nothing to keep)
+    pace: float = 1.0  # the share of the cruise speed the stages were planned at (PACES)
 
 
 def hop_holders(chain: Sequence[int], assignment: Mapping[str, int], pool: Iterable[str],
@@ -279,10 +288,11 @@ class _Rule:
     cruise_m_s: float
     accel_m_s2: float | None
     min_speed_m_s: float
+    asynchrony: Asynchrony | None
 
     def ends(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> Ends:
         return Ends(a, b, np.array(self.base, dtype=np.float64), self.range_m, self.planar,
-                    self.min_separation_m, self.keep_links)
+                    self.min_separation_m, self.keep_links, self.asynchrony)
 
     def stage(self, frm: NDArray[np.float64], to: NDArray[np.float64], us: Sequence[str],
               waypoint: bool = False) -> Stage:
@@ -312,13 +322,16 @@ def _point(p: NDArray[np.float64]) -> Point:
 def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, base: Point,
                     range_m: float, cruise_m_s: float, *, accel_m_s2: float | None = None,
                     min_separation_m: float = 0.0, min_speed_m_s: float = 0.5,
-                    segment_free: SegmentFree | None = None) -> TransitionPlan:
+                    segment_free: SegmentFree | None = None,
+                    asynchrony: Asynchrony | None = None) -> TransitionPlan:
     """The stages that take the UAVs in `start` to `targets` (see the module's rule).
 
     `start`: every flying UAV's position, in mission order; `targets`: where the round sends
     the movers (a subset of `start`; the others hold where they are). `segment_free`: whether a
     UAV's straight leg between two points is clear (obstacles, geofence); the legs of a
-    retracted move, which end off the map's nodes, must be (without it: every leg is)."""
+    retracted move, which end off the map's nodes, must be (without it: every leg is).
+    `asynchrony`: how far the real vehicles may stray from the schedule (transition_check);
+    without it they keep it exactly."""
     names = list(start)
     order = [u for u in names if u in targets]
     end_d = dict(start) | {u: targets[u] for u in order}
@@ -328,24 +341,32 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
     sep = min_separation_m if keep_sep else 0.0
     bs = np.array(base, dtype=np.float64)
-    probe, flat = Ends(a, b, bs, range_m, False, sep), Ends(a, b, bs, range_m, True, sep)
+    probe, flat = (Ends(a, b, bs, range_m, False, sep, asynchrony=asynchrony),
+                   Ends(a, b, bs, range_m, True, sep, asynchrony=asynchrony))
     zero, one = np.zeros(n, dtype=bool), np.ones(n, dtype=bool)
     in_3d = mi >= 0 and probe.connected(zero, mi) and probe.connected(one, mi)
     in_plane = mi >= 0 and not in_3d and flat.connected(zero, mi) and flat.connected(one, mi)  # 3D first
-    r = _Rule(names, order, a, b, base, mi, range_m, in_plane, in_3d or in_plane, sep,
-              cruise_m_s, accel_m_s2, min_speed_m_s)
     links = "3d" if in_3d else "horizontal" if in_plane else "none"
-    direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
-    if not (r.keep_links or r.min_separation_m > 0):
-        return direct
-    e = probe if in_3d else flat if in_plane else r.ends(a, b)  # the links already measured
-    found = search(e, r.movers(a, b), mi, names, r.duration(a, b))
-    if found is not None:
-        return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links)
-    for factor in RETRACT_FACTORS:
-        stages = _retracted(r, factor, segment_free)
-        if stages is not None:
-            return TransitionPlan(stages, "retracted", links)
+    paces = PACES if asynchrony is not None and asynchrony.accel_m_s2 else PACES[:1]
+    direct: TransitionPlan | None = None
+    for pace in paces:
+        asy = None if asynchrony is None else replace(asynchrony, cruise_m_s=asynchrony.cruise_m_s * pace)
+        r = _Rule(names, order, a, b, base, mi, range_m, in_plane, in_3d or in_plane, sep,
+                  cruise_m_s * pace, accel_m_s2, min_speed_m_s, asy)
+        if direct is None:
+            direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
+            if not (r.keep_links or r.min_separation_m > 0):
+                return direct
+        # at cruise speed the links are already measured
+        e = r.ends(a, b) if pace != 1.0 else probe if in_3d else flat if in_plane else r.ends(a, b)
+        found = search(e, r.movers(a, b), mi, names, r.duration(a, b))
+        if found is not None:
+            return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links, pace)
+        for factor in RETRACT_FACTORS:
+            stages = _retracted(r, factor, segment_free)
+            if stages is not None:
+                return TransitionPlan(stages, "retracted", links, pace)
+    assert direct is not None
     return TransitionPlan(direct.stages, "uncertified", links)
 
 

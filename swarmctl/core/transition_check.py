@@ -8,6 +8,25 @@ tables (a-a, a-b, b-a, b-b) precomputed once answer every stage of every subset 
 with a few mask selections and a breadth-first search over at most n UAVs; the same goes for the
 separation: the closest approach of two straight synchronised moves, of a move and a UAV
 standing at either end, and the static distances.
+
+**Bounded asynchrony.** Real vehicles do not keep the common schedule: a stage's next goto goes
+out once a UAV is within the arrival tolerance of its last end, PX4 holds a position to a few
+decimetres, the gotos of one stage leave a few milliseconds apart, and a UAV speeds up and
+brakes instead of flying its line at one speed. `Asynchrony` bounds how far each UAV may be
+from its place on the schedule (`slack_m`); a link then counts only when it is within range less
+both ends' slack (a base link: less the UAV's), so a link certified on the schedule holds for
+any vehicle within its slack, by the triangle inequality. The acceleration term: a move of d
+flown from rest to rest with acceleration a and braking b in the time T it is given lags or
+leads the straight schedule a + (t / T)(b - a) by at most (d / T)^2 / (2 b) (the average speed
+squared over twice the braking; the largest gap is where the vehicle reaches that average
+speed), and T is never shorter than the mover's own time at cruise speed, so
+(d / T(d))^2 / (2 b) bounds it in every stage. A mover that would need less than the minimum
+speed flies at it and arrives early instead: by d (1 - d / (min_speed T)) at most, T the longest
+stage it can be part of (the longest move's), which is 0 for a move long enough never to be
+slowed that far and never more than min_speed T / 4. Slower stages lag less (the square of the
+average speed), which is why `transition.plan_transition` tries slower paces before it gives up.
+`tests/core/test_transition_asynchrony.py` checks the bound against the stub's kinematics and
+flies certified stages through it.
 """
 
 from __future__ import annotations
@@ -19,9 +38,10 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Ends", "Mask", "closest_m", "reaches"]
+__all__ = ["Asynchrony", "Ends", "Mask", "closest_m", "reaches"]
 
 Mask = NDArray[np.bool_]
+OVERSHOOT_M = 0.01  # a move may end a little past its goal (the stub's point mass: millimetres)
 Array = NDArray[np.float64]
 
 
@@ -52,6 +72,46 @@ def reaches(adj: Mask, base: Mask, target: int) -> bool:
     return bool(seen[target])
 
 
+@dataclass(frozen=True)
+class Asynchrony:
+    """How far a real vehicle may stray from the synchronised schedule (see the module)."""
+
+    arrive_m: float = 0.0  # a UAV counts as at an end within this of it
+    tracking_m: float = 0.0  # PX4's position error about its setpoint
+    skew_s: float = 0.0  # how far apart the gotos of one stage may leave
+    cruise_m_s: float = 1.0
+    accel_m_s2: float | None = None  # None: no acceleration model (moves at one speed)
+    brake_m_s2: float | None = None  # the softest braking; default: accel_m_s2
+    min_speed_m_s: float = 0.5
+
+    def _move_s(self, d_m: Array) -> Array:
+        a = self.accel_m_s2
+        return np.asarray(d_m / self.cruise_m_s + (self.cruise_m_s / a if a else 0.0), dtype=np.float64)
+
+    def lag_m(self, d_m: Array) -> Array:
+        """Per move of length d (a stage's legs): the most it may lag or lead the schedule."""
+        d = np.asarray(d_m, dtype=np.float64)
+        if self.accel_m_s2 is None or not d.size:
+            return np.zeros_like(d)
+        brake = self.brake_m_s2 or self.accel_m_s2
+        longest_s = float(self._move_s(d.max(initial=0.0)))
+        with np.errstate(invalid="ignore", divide="ignore"):
+            own = np.where(d > 0, (d / self._move_s(d)) ** 2 / (2.0 * brake), 0.0)
+        v_min = self.min_speed_m_s
+        early = np.maximum(d * (1.0 - d / (v_min * longest_s)), 0.0) if longest_s > 0 else np.zeros_like(d)
+        early = np.where(early > 0, early + v_min**2 / (2.0 * brake), 0.0)  # plus its own lag at v_min
+        return np.asarray(np.minimum(d, np.maximum(own, early)) + OVERSHOOT_M, dtype=np.float64)
+
+    def slack_m(self, a: Array, b: Array, in_motion: bool = True) -> Array:
+        """(n,): each UAV's allowance between configurations a and b: at rest, the arrival and
+        the tracking; in motion a mover's also covers its lag and a late goto."""
+        d = np.sqrt(((b - a) ** 2).sum(axis=1))
+        moving = (d > 1e-6) & in_motion
+        late = self.skew_s * self.cruise_m_s
+        return np.asarray(self.arrive_m + self.tracking_m + np.where(moving, self.lag_m(d) + late, 0.0),
+                          dtype=np.float64)
+
+
 def _pick(x: Mask, aa: NDArray[np.generic], ab: NDArray[np.generic], ba: NDArray[np.generic],
           bb: NDArray[np.generic]) -> NDArray[np.generic]:
     """Per pair (i, j): the table for i's end (row) and j's end (column) in the mixture x."""
@@ -75,19 +135,32 @@ class Ends:
     planar: bool  # links judged by horizontal distance
     min_separation_m: float  # 0: not kept
     keep_links: bool = True  # False: only the separation is kept
+    asynchrony: Asynchrony | None = None  # None: the vehicles keep the schedule exactly
     _cache: dict[bytes, tuple[Mask, Mask]] = field(default_factory=dict, init=False, repr=False)
     _sep_tables: dict[str, Array] = field(default_factory=dict, init=False, repr=False)
 
     @cached_property
     def _links(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
-        """(a-a, a-b, b-b UAV links, base-a, base-b links)."""
+        """(a-a, a-b, b-b UAV links, base-a, base-b links) that hold while the UAVs move."""
+        return self._tables(in_motion=True)
+
+    @cached_property
+    def _links_at_rest(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
+        """The same for UAVs standing at their ends (no lag, no late goto)."""
+        return self._tables(in_motion=False) if self.asynchrony is not None else self._links
+
+    def _tables(self, in_motion: bool) -> tuple[Mask, Mask, Mask, Mask, Mask]:
         a, b, base = self.a, self.b, self.base
         if self.planar:
             a, b, base = a.copy(), b.copy(), base.copy()
             a[:, 2] = b[:, 2] = base[2] = 0.0
         off = ~np.eye(len(a), dtype=bool)
-        r = self.range_m
-        return ((_pair_dist(a, a) <= r) & off, (_pair_dist(a, b) <= r) & off, (_pair_dist(b, b) <= r) & off,
+        # each UAV's slack, measured on the real legs (a planar model still flies them in 3D)
+        slack = (self.asynchrony.slack_m(self.a, self.b, in_motion) if self.asynchrony is not None
+                 else np.zeros(len(a), dtype=np.float64))
+        r = self.range_m - slack  # a base link: the UAV's slack only
+        rr = r[:, None] - slack[None, :]
+        return ((_pair_dist(a, a) <= rr) & off, (_pair_dist(a, b) <= rr) & off, (_pair_dist(b, b) <= rr) & off,
                 np.sqrt(((a - base) ** 2).sum(axis=1)) <= r, np.sqrt(((b - base) ** 2).sum(axis=1)) <= r)
 
     def _sep(self, key: str) -> Array:
@@ -107,13 +180,15 @@ class Ends:
             got = self._sep_tables[key] = make[key]()
         return got
 
-    def links(self, at_b: Mask) -> tuple[Mask, Mask]:
-        """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`."""
-        aa, ab, bb, base_a, base_b = self._links
+    def links(self, at_b: Mask, at_rest: bool = False) -> tuple[Mask, Mask]:
+        """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`: those that hold while a
+        stage moves, or (`at_rest`) with everyone standing still."""
+        aa, ab, bb, base_a, base_b = self._links_at_rest if at_rest else self._links
         return _pick(at_b, aa, ab, ab.T, bb).astype(bool), base_b if at_b.all() else np.where(at_b, base_b, base_a)
 
     def connected(self, at_b: Mask, master: int) -> bool:
-        adj, base = self.links(at_b)
+        """The mixture, everyone standing still, joins the base to the master."""
+        adj, base = self.links(at_b, at_rest=True)
         return reaches(adj, base, master)
 
     def _links_cached(self, at_b: Mask) -> tuple[Mask, Mask]:
