@@ -144,6 +144,8 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
         rec.update({"t_s": round(t_sent, 3), "arrived_t_s": None if arrived_t is None else round(arrived_t, 3),
                     "positions": positions, "interrupted": watch.interrupted,
                     "link_margin_m": link_margin(fc, plan, positions),
+                    # out of the round because nothing was heard from them (the radio, not a fault we saw)
+                    "unheard": sorted(u for u, why in watch.out.items() if why in LINK_REASONS),
                     "idleness_max_rounds": idle_r, "idleness_max_s": round(idle_s, 3),
                     "battery": {u: t.battery_percent for u in fc.links if (t := fc.telemetry(u)) is not None}})
         fc.recorder.write(rec)

@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import Any
 
 from . import figures, idleness
+from .chain_hold import chain_hold
 from .runfile import Run
 
 __all__ = ["write_report", "page", "STYLE", "png_tag"]
@@ -184,6 +185,10 @@ def _summary_rows(run: Run) -> list[tuple[str, Any]]:
                 "lost", "records_lost"):
         if key in s:
             rows.append((key, s[key]))
+    hold = chain_hold(run)
+    if hold is not None and hold.looks:
+        rows.append(("chain joined in rounds (3D)", f"{100 * hold.fraction_3d:.1f} % of {hold.looks} samples "
+                                                    f"(on the map plane {100 * hold.fraction_plane:.1f} %)"))
     if not s:
         rows.append(("summary", "none: the log ends before the run did"))
     return rows
