@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from .core.transition_check import Asynchrony
 
 __all__ = ["TRACKING_M", "GOTO_SKEW_WALL_S", "Radios", "default_margin_m", "vehicle_asynchrony", "vertical_gap_m",
-           "planning_range_m", "plane_shortfall_m", "plane_warning", "reach_problem"]
+           "planning_range_m", "range_for_reach_m", "plane_shortfall_m", "plane_warning", "reach_problem"]
 
 TRACKING_M = 0.5  # how far PX4 may hold a vehicle from its setpoint in calm air, each end of a link
 # how far apart the gotos of one stage leave, in wall seconds: the flight sets every speed first,
@@ -71,13 +71,18 @@ def planning_range_m(r: Radios) -> float:
     return math.sqrt(usable**2 - gap**2) if gap < usable else 0.0
 
 
+def range_for_reach_m(r: Radios, reach_m: float) -> float:
+    """The `range_m` whose 3d reach is `reach_m` for these heights and margin."""
+    return math.hypot(reach_m, vertical_gap_m(r)) + r.margin_m
+
+
 def reach_problem(r: Radios, spacing_m: float) -> str | None:
     """Why the radios cannot join two neighbouring nodes in the air (None when they can): the
     numbers, and what to change."""
     reach = planning_range_m(r)
     if r.link_model == "horizontal" or reach >= spacing_m:
         return None
-    need = math.hypot(spacing_m, vertical_gap_m(r)) + r.margin_m
+    need = range_for_reach_m(r, spacing_m)
     return (f"link_model 3d: a {r.range_m:g} m radio less a {r.margin_m:g} m margin (comm.link_margin_m; default "
             f"2 x (arrive_tolerance_m + {TRACKING_M:g} m of tracking)) leaves {reach:.1f} m of horizontal reach "
             f"between radios {vertical_gap_m(r):g} m apart in height (the base antenna and the layers), less than "

@@ -57,6 +57,17 @@ def test_3d_reach_is_pythagoras_over_the_largest_height_gap() -> None:
     assert vertical_gap_m(radios(high)) == 8.0 and math.isclose(planning_range_m(radios(high)), math.sqrt(400 - 64))
 
 
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(reach_m=st.floats(4.0, 50.0), antenna_m=st.floats(0.0, 30.0), n_uavs=st.integers(1, 8))
+def test_range_for_reach_gives_that_reach(reach_m: float, antenna_m: float, n_uavs: int) -> None:
+    from dataclasses import replace
+
+    from swarmctl.link_reach import range_for_reach_m
+
+    r = radios(mission(n_uavs, range_m=100.0, base_antenna_m=antenna_m))
+    assert math.isclose(planning_range_m(replace(r, range_m=range_for_reach_m(r, reach_m))), reach_m)
+
+
 def test_the_bundled_missions_plan_the_chapters_map_in_the_air() -> None:
     # an 18 m radio on a 9 m mast under layers 10-18 m: (18 - 3)^2 - 9^2 = 12^2, the chapter's reach
     for name in ("demo", "paper_70x70", "patrol_70x70", "px4_sitl"):
