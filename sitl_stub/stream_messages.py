@@ -127,7 +127,21 @@ class PingOut:
     target_component: int
 
 
+@dataclass(frozen=True)
+class RadioStatus:
+    """RADIO_STATUS as a SiK radio injects it: signal and noise in the radio's own units (0..254)."""
+
+    rssi: int
+    remrssi: int
+    txbuf_percent: int  # free space in the radio's transmit buffer
+    noise: int
+    remnoise: int
+    rxerrors: int
+    fixed: int
+
+
 StreamOutgoing = (
     LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
-    | SystemTime | PingOut
+    | SystemTime | PingOut | RadioStatus
 )
+

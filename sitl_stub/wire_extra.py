@@ -35,6 +35,7 @@ from .stream_messages import (
     Odometry,
     PingIn,
     PingOut,
+    RadioStatus,
     SetPositionTargetLocalNed,
     SetupSigning,
     SystemTime,
@@ -156,6 +157,8 @@ EXTRA_ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     TimesyncOut: lambda mav, m: mav.timesync_encode(m.tc1, m.ts1),
     SystemTime: lambda mav, m: mav.system_time_encode(m.time_unix_usec, _u32(m.time_boot_ms)),
     PingOut: lambda mav, m: mav.ping_encode(m.time_usec, m.seq, m.target_system, m.target_component),
+    RadioStatus: lambda mav, m: mav.radio_status_encode(
+        m.rssi, m.remrssi, m.txbuf_percent, m.noise, m.remnoise, m.rxerrors, m.fixed),
     FtpOut: lambda mav, m: mav.file_transfer_protocol_encode(
         m.target_network, m.target_system, m.target_component, list(m.payload)),
 }
