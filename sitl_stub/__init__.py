@@ -6,6 +6,7 @@ The stub imports nothing from swarmctl: it is a vehicle, not a client.
 from .faults import Fault, FaultKind, parse_fault
 from .fleet import DEFAULT_HOME, Fleet, VehicleSpec, grid_specs
 from .modes import FlightMode, LandedState
+from .radio_link import RadioSettings
 from .vehicle import Vehicle, VehicleTruth
 
 __all__ = [
@@ -15,6 +16,7 @@ __all__ = [
     "Fleet",
     "FlightMode",
     "LandedState",
+    "RadioSettings",
     "Vehicle",
     "VehicleSpec",
     "VehicleTruth",

@@ -13,6 +13,7 @@ from typing import Any
 
 from .control import ControlChannel
 from .fleet import DEFAULT_HOME, Fleet, grid_specs
+from .radio_link import RadioSettings
 from .signing import parse_hex_key
 
 
@@ -22,6 +23,14 @@ def _home(text: str) -> tuple[float, float, float]:
     except ValueError:
         raise argparse.ArgumentTypeError("expected LAT,LON,ALT (degrees, degrees, metres AMSL)") from None
     return lat, lon, alt
+
+
+def _lat_lon(text: str) -> tuple[float, float]:
+    try:
+        lat, lon = (float(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError("expected LAT,LON (degrees)") from None
+    return lat, lon
 
 
 def _param(text: str) -> tuple[str, float]:
@@ -57,12 +66,23 @@ def build_parser() -> argparse.ArgumentParser:
                          help="a vehicle disarmed at home charges from empty to full in this long (simulated s)")
     parser.add_argument("--gps-noise-m", type=float, default=0.0,
                         help="1-sigma GPS position noise in metres (0: exact)")
-    parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise")
+    parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise (and the radio's soft edge)")
     parser.add_argument("--param", type=_param, action="append", default=[],
                         help="PX4 parameter override NAME=VALUE (repeatable)")
     parser.add_argument("--signing-key", type=_signing_key, default=None, metavar="HEX",
                         help="MAVLink 2 signing key, 64 hex digits (32 bytes), for every vehicle: frames are "
                              "signed, unsigned or wrongly signed ones dropped (as PX4 with a key)")
+    radio = parser.add_argument_group("radio medium (off unless --radio-range-m is given)")
+    radio.add_argument("--radio-range-m", type=float, default=None,
+                       help="radios hear each other up to this far (3-D metres); vehicles relay for each other")
+    radio.add_argument("--base-radio", type=_lat_lon, default=None, metavar="LAT,LON",
+                       help="where the ground station's radio stands (default: over vehicle 0's home)")
+    radio.add_argument("--base-antenna-m", type=float, default=0.0,
+                       help="the ground station's antenna height above the ground")
+    radio.add_argument("--radio-hop-latency-s", type=float, default=0.01,
+                       help="each hop delays a datagram this long (wall s)")
+    radio.add_argument("--radio-soft-edge", action="store_true",
+                       help="seeded shadowing and a delivery chance that fades around the range, not a hard edge")
     parser.add_argument("--control-port", type=int, default=None, help="UDP port on 127.0.0.1 for JSON fault requests")
     parser.add_argument("--faults", type=Path, default=None,
                         help="YAML/JSON file: a list of faults, or {faults: [...]}")
@@ -96,7 +116,12 @@ async def run(args: argparse.Namespace) -> int:
     if args.signing_key is not None:
         specs = [dataclasses.replace(s, signing_key=args.signing_key) for s in specs]
     faults = load_faults(args.faults) if args.faults else []
-    fleet = Fleet(specs, speed_factor=args.speed_factor, faults=faults, gps_noise_m=args.gps_noise_m, seed=args.seed)
+    radio = None if args.radio_range_m is None else RadioSettings(
+        args.radio_range_m, args.base_radio, args.base_antenna_m, args.radio_hop_latency_s,
+        soft_edge=args.radio_soft_edge, seed=args.seed,
+    )
+    fleet = Fleet(specs, speed_factor=args.speed_factor, faults=faults, gps_noise_m=args.gps_noise_m, seed=args.seed,
+                  radio=radio)
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
@@ -107,7 +132,8 @@ async def run(args: argparse.Namespace) -> int:
     print(
         f"sitl_stub: {len(specs)} vehicle(s), sysid {specs[0].sysid}..{last.sysid} -> udp 127.0.0.1:"
         f"{specs[0].gcs_port}..{last.gcs_port}, speed factor {args.speed_factor:g}"
-        + (f", control port {args.control_port}" if control else ""),
+        + (f", control port {args.control_port}" if control else "")
+        + (f", radio range {args.radio_range_m:g} m" if radio else ""),
         file=sys.stderr,
         flush=True,
     )

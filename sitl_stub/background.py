@@ -28,6 +28,8 @@ from typing import Any, TypeVar
 from .faults import Fault, FaultKind
 from .fleet import DEFAULT_HOME, Fleet, grid_specs
 from .ports import PortLease, lease_udp_ports
+from .radio import Route
+from .radio_link import RadioCounts, RadioSettings
 from .sim_clock import SimClock
 from .vehicle import VehicleTruth
 
@@ -69,10 +71,12 @@ class BackgroundFleet:
         spacing_m: float = 2.0,
         faults: Iterable[Mapping[str, Any] | Fault] = (),
         params: Mapping[str, float] | None = None,
+        radio: RadioSettings | Mapping[str, Any] | None = None,
     ) -> BackgroundFleet:
         """`count` vehicles, sysids 1..count, vehicle i spacing_m * i metres east of `home`
         (lat_deg, lon_deg, alt_amsl_m; PX4 SITL's spawn point by default), each sending to a
-        leased UDP port; `faults` scheduled by their at_s; `params` PX4 defaults for all."""
+        leased UDP port; `faults` scheduled by their at_s; `params` PX4 defaults for all;
+        `radio` the radio medium (radio_link.RadioSettings or its fields; None: none)."""
         if count < 1:
             raise ValueError(f"count must be >= 1, got {count}")
         lease = lease_udp_ports(count)
@@ -81,7 +85,7 @@ class BackgroundFleet:
                 count, home=DEFAULT_HOME if home is None else home, spacing_m=spacing_m,
                 ports=lease.ports, params=params,
             )
-            background = cls(Fleet(specs, speed_factor=speed_factor, faults=faults), lease)
+            background = cls(Fleet(specs, speed_factor=speed_factor, faults=faults, radio=radio), lease)
         except BaseException:
             lease.release()
             raise
@@ -221,6 +225,14 @@ class BackgroundFleet:
     def schedule(self, fault: Mapping[str, Any] | Fault) -> Fault:
         """Queue a fault for its at_s (simulated seconds since the fleet started)."""
         return self.call(lambda fleet: fleet.schedule(fault))
+
+    def radio_counts(self) -> dict[int, RadioCounts]:
+        """Per vehicle, what the radio medium delivered and dropped each way ({} without one)."""
+        return self.call(lambda fleet: fleet.radio_counts())
+
+    def radio_route(self, sysid: int) -> Route | None:
+        """The vehicle's path of radios to the base now (`.hops`, `.path`), None when not joined."""
+        return self.call(lambda fleet: fleet.radio_route(sysid))
 
     def local_address(self, sysid: int) -> tuple[str, int]:
         """The vehicle's own UDP address (for a `udpout` client)."""

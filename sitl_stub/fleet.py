@@ -23,8 +23,11 @@ from .clock import ScaledClock
 from .faults import Fault, FaultKind, parse_fault
 from .geo import GeoOrigin
 from .mavlink_io import VehicleEndpoint
+from .radio import Route
+from .radio_link import RADIO_COMPONENT_ID, RadioCounts, RadioMedium, RadioPort, RadioSettings, homes_of
 from .signing import SIGNING_KEY_LEN
 from .vehicle import Vehicle, VehicleConfig, VehicleTruth
+from .wire import Codec
 
 _log = logging.getLogger(__name__)
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # PX4 SITL's default spawn point
@@ -101,7 +104,10 @@ class Fleet:
         gps_noise_m: float = 0.0,
         seed: int = 0,
         tick_hz: float = TICK_HZ,
+        radio: RadioSettings | Mapping[str, Any] | None = None,
     ) -> None:
+        """`radio`: the radio medium between the vehicles and their ground station
+        (radio_link.RadioSettings, or a mapping of its fields); None: every datagram arrives."""
         sysids = [s.sysid for s in vehicles]
         if len(set(sysids)) != len(sysids):
             raise ValueError(f"duplicate sysids in fleet: {sysids}")
@@ -136,6 +142,10 @@ class Fleet:
         self._endpoints: dict[int, VehicleEndpoint] = {}
         self._task: asyncio.Task[None] | None = None
         self._tick_failures: set[int] = set()
+        settings = RadioSettings.coerce(radio)
+        self.radio: RadioMedium | None = None if settings is None else RadioMedium(settings, homes_of(self.specs))
+        # the radio's own MAVLink identity: unsigned, as a SiK radio's RADIO_STATUS is
+        self._radio_codecs = {s.sysid: Codec(s.sysid, RADIO_COMPONENT_ID) for s in self.specs} if self.radio else {}
 
     # ----- lifecycle ------------------------------------------------------------------------
 
@@ -143,9 +153,14 @@ class Fleet:
         self.clock.restart()
         for vehicle in self.vehicles.values():
             vehicle.sync_clock()
+        self._update_radio()
+        loop = asyncio.get_running_loop()
         for spec in self.specs:
             gcs = (spec.gcs_host, spec.gcs_port)
-            self._endpoints[spec.sysid] = await VehicleEndpoint.open(self.vehicles[spec.sysid], gcs)
+            endpoint = await VehicleEndpoint.open(self.vehicles[spec.sysid], gcs)
+            if self.radio is not None:
+                endpoint.radio = RadioPort(self.radio, spec.sysid, loop)
+            self._endpoints[spec.sysid] = endpoint
         self._task = asyncio.create_task(self._run(), name="sitl_stub.fleet")
 
     async def stop(self) -> None:
@@ -192,6 +207,7 @@ class Fleet:
         next_s = loop.time()
         while True:
             self._apply_due_faults()
+            self._update_radio()
             for sysid, vehicle in self.vehicles.items():
                 endpoint = self._endpoints.get(sysid)
                 try:
@@ -203,13 +219,41 @@ class Fleet:
                     continue
                 if endpoint is not None:
                     endpoint.send(sends)
+            self._send_radio_status(loop.time())
             next_s += self._tick_s
             now_s = loop.time()
             if next_s < now_s:
                 next_s = now_s  # overloaded: do not try to catch up with a burst
             await asyncio.sleep(next_s - now_s)
 
+    def _update_radio(self) -> None:
+        if self.radio is None:
+            return
+        # a crashed vehicle's radio is dead: it relays nothing any more
+        self.radio.update({
+            sysid: v.origin.to_global(v.kin.state.x_m, v.kin.state.y_m, v.kin.state.z_m)
+            for sysid, v in self.vehicles.items() if not v.faults.crashed
+        })
+
+    def _send_radio_status(self, now_wall_s: float) -> None:
+        if self.radio is None:
+            return
+        for sysid, endpoint in self._endpoints.items():
+            port = endpoint.radio
+            status = self.radio.radio_status(sysid, now_wall_s, port.txbuf_percent() if port else 100)
+            if status is not None:
+                endpoint.send_at_base(self._radio_codecs[sysid].encode(status))
+
     # ----- state ----------------------------------------------------------------------------
+
+    def radio_counts(self) -> dict[int, RadioCounts]:
+        """Per vehicle, what the radio medium delivered and dropped each way ({} without a medium)."""
+        return {} if self.radio is None else {k: c.copy() for k, c in self.radio.counts.items()}
+
+    def radio_route(self, sysid: int) -> Route | None:
+        """The vehicle's path of radios to the base (hops, delivery chance), None when not
+        joined (or no medium)."""
+        return None if self.radio is None else self.radio.route(sysid)
 
     @property
     def sysids(self) -> list[int]:

@@ -12,7 +12,9 @@ or `pytest_plugins = ["sitl_stub.pytest_plugin"]` in the top-level conftest.py.
 
 `px4_stub(...)` starts the vehicles (BackgroundFleet.launch: on their own thread, so sync and
 async tests alike) and returns the fleet handle: urls, ports, sysids, inject / clear / schedule,
-state(sysid), clock, call(fn). Call it more than once for several independent fleets. At teardown
+state(sysid), clock, call(fn); with `radio=RadioSettings(range_m=...)` (or a dict of its fields)
+datagrams cross a radio medium and `radio_counts()` / `radio_route(sysid)` say what it did.
+Call it more than once for several independent fleets. At teardown
 every fleet is stopped and its ports released; if a vehicle's code raised while the test ran (a
 tick, a datagram handler, the ticker itself), the test errors at teardown with the traceback.
 """
@@ -26,6 +28,7 @@ import pytest
 
 from .background import BackgroundFleet
 from .faults import Fault
+from .radio_link import RadioSettings
 
 
 class StubFactory(Protocol):
@@ -39,13 +42,14 @@ class StubFactory(Protocol):
         spacing_m: float = 2.0,
         faults: Iterable[Mapping[str, Any] | Fault] = (),
         params: Mapping[str, float] | None = None,
+        radio: RadioSettings | Mapping[str, Any] | None = None,
     ) -> BackgroundFleet: ...
 
 
 @pytest.fixture
 def px4_stub() -> Iterator[StubFactory]:
     """A factory: px4_stub(count=1, speed_factor=1.0, home=None, spacing_m=2.0, faults=(),
-    params=None) starts `count` PX4-like vehicles (sysids 1..count) on free UDP ports and
+    params=None, radio=None) starts `count` PX4-like vehicles (sysids 1..count) on free UDP ports and
     returns their handle (sitl_stub.background.BackgroundFleet)."""
     fleets: list[BackgroundFleet] = []
 
@@ -56,9 +60,11 @@ def px4_stub() -> Iterator[StubFactory]:
         spacing_m: float = 2.0,
         faults: Iterable[Mapping[str, Any] | Fault] = (),
         params: Mapping[str, float] | None = None,
+        radio: RadioSettings | Mapping[str, Any] | None = None,
     ) -> BackgroundFleet:
         fleet = BackgroundFleet.launch(
-            count, speed_factor=speed_factor, home=home, spacing_m=spacing_m, faults=faults, params=params
+            count, speed_factor=speed_factor, home=home, spacing_m=spacing_m, faults=faults, params=params,
+            radio=radio,
         )
         fleets.append(fleet)
         return fleet

@@ -87,3 +87,50 @@ def test_cli_rejects_bad_arguments() -> None:
         cwd=REPO, capture_output=True, text=True, timeout=20,
     )
     assert result.returncode == 2 and "LAT,LON,ALT" in result.stderr
+
+
+def messages_heard(port: int, window_s: float) -> set[tuple[str, int, int]]:
+    conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
+    try:
+        seen = set()
+        end_s = time.monotonic() + window_s
+        while time.monotonic() < end_s:
+            msg = conn.recv_match(type=["HEARTBEAT", "RADIO_STATUS"], blocking=True, timeout=0.2)
+            if msg is not None:
+                seen.add((msg.get_type(), msg.get_srcSystem(), msg.get_srcComponent()))
+        return seen
+    finally:
+        conn.close()
+
+
+def test_cli_radio_range_leaves_a_vehicle_beyond_it_unheard(udp_ports) -> None:
+    base = consecutive_free_ports(udp_ports, 3)
+    # vehicle 1 under the base radio's 5 m mast, 2 at 35 m (35.4 m away: heard), 3 at 70 m (70.2 m
+    # from the base, but 35 m from vehicle 2, which relays)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sitl_stub", "--count", "3", "--base-port", str(base), "--spacing-m", "35",
+         "--radio-range-m", "40", "--base-antenna-m", "5"],
+        cwd=REPO, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        assert messages_heard(base, 1.5) == {("HEARTBEAT", 1, 1), ("RADIO_STATUS", 1, 68)}
+        assert messages_heard(base + 1, 1.5) == {("HEARTBEAT", 2, 1), ("RADIO_STATUS", 2, 68)}
+        assert messages_heard(base + 2, 1.5) == {("HEARTBEAT", 3, 1), ("RADIO_STATUS", 3, 68)}
+    finally:
+        proc.send_signal(signal.SIGINT)
+        code = proc.wait(10)
+    assert code == 0
+    assert "radio range 40 m" in (proc.stderr.read() if proc.stderr else "")
+    # 45 m apart: vehicle 2 is 45.3 m from the base and vehicle 3 as far from vehicle 2
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "sitl_stub", "--count", "3", "--base-port", str(base), "--spacing-m", "45",
+         "--radio-range-m", "40", "--base-antenna-m", "5"],
+        cwd=REPO, stderr=subprocess.PIPE, text=True,
+    )
+    try:
+        assert messages_heard(base, 1.5) == {("HEARTBEAT", 1, 1), ("RADIO_STATUS", 1, 68)}
+        assert messages_heard(base + 1, 1.5) == set()
+        assert messages_heard(base + 2, 1.5) == set()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(10) == 0
