@@ -107,6 +107,10 @@ def _parser() -> argparse.ArgumentParser:
                                  "udpout://127.0.0.1:14550 (default: the mission's gcs.url); read-only")
         parser.add_argument("--gcs-allow-commands", action="store_true",
                             help="let the ground station's commands through to the vehicles")
+        parser.add_argument("--no-radio", action="store_true",
+                            help="the bundled stub delivers every datagram whatever the distance (default: its "
+                                 "radio medium drops those of vehicles beyond comm.range_m of the base and of "
+                                 "every relay, in 3-D)")
 
     from .bench import add_parser as add_bench_parser
     from .doors_cli import add_parsers as add_door_parsers

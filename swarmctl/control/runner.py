@@ -170,9 +170,10 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
     mission = world.mission
     async with contextlib.AsyncExitStack() as stack:
         if args.sitl:
-            await stack.enter_async_context(fleet_for_mission(mission, speed_factor=speed_factor))
-            print(f"swarmctl: sitl_stub started: {len(mission.uavs)} vehicles at speed factor {speed_factor:g}",
-                  file=sys.stderr)
+            radio = not getattr(args, "no_radio", False)
+            await stack.enter_async_context(fleet_for_mission(mission, speed_factor=speed_factor, radio=radio))
+            print(f"swarmctl: sitl_stub started: {len(mission.uavs)} vehicles at speed factor {speed_factor:g}, "
+                  + (f"radio range {mission.comm.range_m:g} m" if radio else "no radio medium"), file=sys.stderr)
         live = None
         if getattr(args, "foxglove", None) is not None:
             live = FoxgloveLive(*parse_foxglove_address(args.foxglove))
@@ -289,7 +290,7 @@ def run_from_cli(args: Any) -> int:
     return asyncio.run(_run(world, args, speed))
 
 
-async def _sitl(mission: Mission, speed_factor: float | None) -> int:
+async def _sitl(mission: Mission, speed_factor: float | None, radio: bool = True) -> int:
     from .gcs import FleetMirror
     from .sitl import fleet_for_mission
 
@@ -297,7 +298,7 @@ async def _sitl(mission: Mission, speed_factor: float | None) -> int:
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
-    fleet = fleet_for_mission(mission, speed_factor=speed_factor)
+    fleet = fleet_for_mission(mission, speed_factor=speed_factor, radio=radio)
     async with fleet, asyncio.TaskGroup() as tg:
         for u in mission.uavs:
             print(f"{u.id}: sysid {u.sysid} -> {u.url}", file=sys.stderr)
@@ -314,7 +315,9 @@ async def _sitl(mission: Mission, speed_factor: float | None) -> int:
             print(f"swarmctl sitl: every vehicle mirrored to the ground station at {g.url} "
                   f"({'its commands let through' if g.allow_commands else 'read-only'})", file=sys.stderr)
         print(f"swarmctl sitl: {len(mission.uavs)} vehicles at the base of {mission.name}, "
-              f"speed factor {fleet.speed_factor:g}; Ctrl-C stops", file=sys.stderr)
+              f"speed factor {fleet.speed_factor:g}, "
+              + (f"radio range {mission.comm.range_m:g} m" if radio else "no radio medium") + "; Ctrl-C stops",
+              file=sys.stderr)
         await stop.wait()
         if mirror is not None:
             mirror.cancel()
@@ -328,4 +331,4 @@ def sitl_from_cli(args: Any) -> int:
     if args.speed_factor is not None and not args.speed_factor > 0:
         print("swarmctl sitl: --speed-factor must be > 0", file=sys.stderr)
         return EXIT_INPUT
-    return asyncio.run(_sitl(mission, args.speed_factor))
+    return asyncio.run(_sitl(mission, args.speed_factor, radio=not args.no_radio))

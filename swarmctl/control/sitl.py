@@ -2,21 +2,25 @@
 
 Vehicles stand on a 1 m grid centred on the base station (never two on one spot), with the
 mission's sysids, sending to the ports of the mission's `udpin` URLs. The mission's `sitl`
-section gives the speed factor, GPS noise and the fault schedule.
+section gives the speed factor, GPS noise and the fault schedule. By default every datagram
+crosses the stub's radio medium: the mission's comm.range_m in 3-D between the radios, the base
+station's radio comm.base_antenna_m above the base, the mission's boxes in the way, the vehicles
+relaying for each other; so a chain that does not hold in the air loses its far vehicles.
 """
 
 from __future__ import annotations
 
 import math
 
-from sitl_stub import Fleet, VehicleSpec
+from sitl_stub import Fleet, RadioSettings, VehicleSpec
+from sitl_stub.radio import Box as RadioBox
 
 from ..geo import LocalFrame
 from ..mission import Mission, read_signing_key
-from ..world import uav_endurance_s
+from ..world import mission_boxes, uav_endurance_s
 from .census import udp_listen_address
 
-__all__ = ["fleet_for_mission", "stand_offsets_m"]
+__all__ = ["fleet_for_mission", "radio_for_mission", "stand_offsets_m"]
 
 
 def stand_offsets_m(count: int, spacing_m: float = 1.0) -> list[tuple[float, float]]:
@@ -28,10 +32,23 @@ def stand_offsets_m(count: int, spacing_m: float = 1.0) -> list[tuple[float, flo
     return spots[:count]
 
 
+def radio_for_mission(mission: Mission) -> RadioSettings:
+    """The stub's radio medium as the mission describes the radios (polygon obstacles are not
+    modelled by the stub: only boxes, fixed and random, are in the way)."""
+    o, c = mission.origin, mission.comm
+    frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
+    base_lat, base_lon, _ = frame.to_global(mission.base.x_m, mission.base.y_m, 0.0)
+    boxes = tuple(RadioBox(b.x_m, b.y_m, b.x_max_m, b.y_max_m, b.top_m) for b in mission_boxes(mission))
+    return RadioSettings(c.range_m, (base_lat, base_lon), c.base_antenna_m, boxes=boxes,
+                         frame_origin=(o.lat_deg, o.lon_deg))
+
+
 def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
-                      battery_endurance_s: float = 1200.0, home_alt_amsl_m: float | None = None) -> Fleet:
+                      battery_endurance_s: float = 1200.0, home_alt_amsl_m: float | None = None,
+                      radio: bool = True) -> Fleet:
     """`home_alt_amsl_m`: the ground's altitude where the vehicles stand (default: the mission
-    origin's), e.g. PX4 SITL's 488 m under a mission whose origin says 0."""
+    origin's), e.g. PX4 SITL's 488 m under a mission whose origin says 0. `radio` False: every
+    datagram arrives, whatever the distance (`--no-radio`)."""
     o = mission.origin
     frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
     specs = []
@@ -57,4 +74,4 @@ def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
                                  battery_swap_s=swap_s, battery_charge_s=charge_s, signing_key=key))
     faults = [f.model_dump() for f in mission.sitl.faults]
     return Fleet(specs, speed_factor=speed_factor or mission.sitl.speed_factor, faults=faults,
-                 gps_noise_m=mission.sitl.gps_noise_m)
+                 gps_noise_m=mission.sitl.gps_noise_m, radio=radio_for_mission(mission) if radio else None)
