@@ -183,8 +183,12 @@ def routes(model: RadioModel, base: Point, radios: Mapping[int, Point]) -> dict[
     keys = sorted(where)
     links: dict[tuple[int, int], Link] = {}
     near: dict[int, list[int]] = {k: [] for k in keys}
+    hard_reach_m = None if model.soft_edge else model.range_m
     for i, a in enumerate(keys):
         for b in keys[i + 1:]:
+            # boxes only shorten a hard edge: a pair out of range in the open needs no box test
+            if hard_reach_m is not None and math.dist(where[a], where[b]) > hard_reach_m:
+                continue
             lk = link(model, a, where[a], b, where[b])
             if usable(model, lk):
                 links[(a, b)] = links[(b, a)] = lk

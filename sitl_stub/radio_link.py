@@ -28,6 +28,7 @@ from .stream_messages import RadioStatus
 
 T = TypeVar("T")
 QUEUE_LIMIT = 512  # datagrams in flight per vehicle and direction; more are dropped (overflow)
+MOVED_M = 0.01  # routes are recomputed once a radio moved this far: the edge's resolution
 RADIO_STATUS_PERIOD_S = 1.0  # wall seconds, as a SiK radio reports
 # MAV_COMP_ID_TELEMETRY_RADIO, as SiK's 'D'. SiK's system id is '3' (51); the stub's radio reports
 # under its vehicle's sysid instead, so that MAVSDK sees no system 51 on every vehicle's port.
@@ -170,6 +171,7 @@ class RadioMedium:
         self.base_m: Point = self.frame.to_local(base_lat, base_lon, ground_alt_m + settings.base_antenna_m)
         self.counts: dict[int, RadioCounts] = {sysid: RadioCounts() for sysid in homes}
         self._routes: dict[int, Route] = {}
+        self._positions: dict[int, Point] = {}
         # one stream of draws per vehicle, so a vehicle's losses do not depend on another's traffic
         self._rng = {sysid: random.Random(settings.seed * 1_000_003 + sysid) for sysid in homes}
         self._status_due_s: dict[int, float] = {}
@@ -177,6 +179,11 @@ class RadioMedium:
     def update(self, positions: Mapping[int, tuple[float, float, float]]) -> None:
         """positions: sysid -> (lat_deg, lon_deg, alt_amsl_m) of every vehicle whose radio is on."""
         local = {sysid: self.frame.to_local(*where) for sysid, where in positions.items()}
+        # a fleet standing still keeps its routes: the mesh costs nothing until something moves
+        last = self._positions
+        if last.keys() == local.keys() and all(math.dist(p, last[k]) < MOVED_M for k, p in local.items()):
+            return
+        self._positions = local
         self._routes = routes(self.model, self.base_m, local)
 
     def route(self, sysid: int) -> Route | None:
