@@ -81,8 +81,9 @@ class Truth:
             await asyncio.sleep(0.02)
 
 
-async def fly(mission: Mission, speed_factor: float, log: Path) -> tuple[Any, Truth, int]:
-    fleet = fleet_for_mission(mission, speed_factor=speed_factor)
+async def fly(mission: Mission, speed_factor: float, log: Path, radio: bool = True) -> tuple[Any, Truth, int]:
+    """`radio` False: the stub delivers every datagram, whatever the distance."""
+    fleet = fleet_for_mission(mission, speed_factor=speed_factor, radio=radio)
     truth = Truth()
     clock = ScaledClock(speed_factor)
     async with fleet:

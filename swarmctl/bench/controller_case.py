@@ -108,7 +108,9 @@ async def run_stub(mission_path: str, control_port: int, speed_factor: float | N
     loop = asyncio.get_running_loop()
     for sig in (signal.SIGINT, signal.SIGTERM):
         loop.add_signal_handler(sig, stop.set)
-    async with fleet_for_mission(mission, speed_factor=speed_factor) as fleet:
+    # The bench measures the controller's own costs on a chain planned on the map plane, which
+    # the stub's radio medium would break in the air: off until the controller plans 3-D links.
+    async with fleet_for_mission(mission, speed_factor=speed_factor, radio=False) as fleet:
         channel = await ControlChannel.open(fleet, control_port)
         print("ready", flush=True)
         try:

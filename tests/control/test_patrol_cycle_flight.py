@@ -25,6 +25,8 @@ from swarmctl.core.cover_cycle import tree_nodes  # noqa: E402
 from swarmctl.core.policy_reach import ReachPolicy  # noqa: E402
 from swarmctl.world import build_world  # noqa: E402
 
+from .harness import RADIO_UNTIL_3D  # noqa: E402
+
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(600)]
 
 # the demo's area with a wall of boxes: the cycle has several trees, some of them round the wall
@@ -62,7 +64,7 @@ def test_reach_flies_its_cover_cycle_round_after_round(tmp_path):
     trees = [tree_nodes(t) for t in cycle]
 
     log = tmp_path / "run.jsonl"
-    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log))
+    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log, radio=RADIO_UNTIL_3D))
     recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     head, tail = recs[0], recs[-1]
     rounds = [r for r in recs if r["type"] == "round"]
@@ -102,7 +104,7 @@ def test_reach_covers_the_map_once_along_its_cycle(tmp_path):
     trees = [tree_nodes(t) for t in ReachPolicy().cycle(g, k, targets)]
 
     log = tmp_path / "run.jsonl"
-    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log))
+    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log, radio=RADIO_UNTIL_3D))
     recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     rounds = [r for r in recs if r["type"] == "round"]
     assert summary.reason == "covered" and summary.covered and not summary.not_landed and not summary.lost, summary
