@@ -149,12 +149,13 @@ def report(mission: Mission, log: Path, summary: Any, truth: Truth, swaps: int, 
     return out
 
 
-def run(mission_path: Path, speed_factor: float, duration_s: float | None, log: Path | None = None) -> dict[str, Any]:
+def run(mission_path: Path, speed_factor: float, duration_s: float | None, log: Path | None = None,
+        radio: bool = True) -> dict[str, Any]:
     mission = on_fresh_ports(mission_path.read_text(), str(mission_path), duration_s)
     with tempfile.TemporaryDirectory() as tmp:
         log = log or Path(tmp) / "patrol.jsonl"
         t0 = time.monotonic()
-        summary, truth, swaps = asyncio.run(fly(mission, speed_factor, log))
+        summary, truth, swaps = asyncio.run(fly(mission, speed_factor, log, radio))
         return report(mission, log, summary, truth, swaps, time.monotonic() - t0)
 
 

@@ -17,6 +17,8 @@ REPO = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(REPO / "bench"))
 import patrol_flight  # noqa: E402
 
+from .harness import RADIO_UNTIL_3D  # noqa: E402
+
 # serial: its idleness is compared with the simulator's within 20 %, and beside three other
 # xdist workers the stub's speed factor 10 slips (seen in CI: 1.26 and a late landing)
 pytestmark = [pytest.mark.slow, pytest.mark.serial, pytest.mark.timeout(600)]
@@ -50,7 +52,8 @@ def test_a_patrol_rotates_its_batteries_through_the_base_and_matches_the_simulat
     # speed factor 5, not 10: the shell's wall-clock waits (telemetry at 10 Hz of wall time, 0.2 s
     # supervisor looks, the landing gate's checks) cost twice the mission seconds at 10, which the
     # simulator does not fly; seen at 10: idleness 1.25 and 1.50x the prediction, at 5: 1.08, 1.15
-    out = patrol_flight.run(path, speed_factor=5.0, duration_s=None, log=tmp_path / "run.jsonl")
+    out = patrol_flight.run(path, speed_factor=5.0, duration_s=None, log=tmp_path / "run.jsonl",
+                              radio=RADIO_UNTIL_3D)
     flight, sim, checks = out["flight"], out["simulator"], out["checks"]
     assert checks["ran_its_time"] and checks["everyone_landed"], out
     assert checks["chain_every_round"], out  # base -> master in every round flown
