@@ -89,7 +89,7 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
             # nobody can fly: no round is spent; wait a while for someone to come back
             fc.log_event("no_uav_available", round=plan.round, events=[e.record() for e in plan.events])
             await send_leavers_home(fc)
-            if idle.nobody(fc.now_s()):
+            if idle.nobody(fc.now_s()).give_up:
                 return "no_uav"
             await fc.clock.sleep(1.0)
             continue

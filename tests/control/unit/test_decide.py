@@ -235,9 +235,30 @@ def test_end_reason_order_and_idle_give_up() -> None:
     assert end_reason(aborted=False, **{**kw, "rounds": 10}) == "round_limit"  # type: ignore[arg-type]
     assert end_reason(aborted=False, **{**kw, "max_time_s": 5.0}) == "time_limit"  # type: ignore[arg-type]
     idle = IdleWatch(give_up_s=120.0)
-    assert not idle.nobody(0.0) and not idle.nobody(119.0) and idle.nobody(120.0)
+    assert not idle.nobody(0.0).give_up and not idle.nobody(119.0).give_up and idle.nobody(120.0).give_up
     idle.somebody()
-    assert not idle.nobody(200.0)
+    assert not idle.nobody(200.0).give_up
+
+
+def test_nobody_up_waits_for_a_uav_on_its_way_back_however_long_and_says_so_once() -> None:
+    idle = IdleWatch(give_up_s=120.0)
+    looks = [idle.nobody(t, 5000.0 - t) for t in range(0, 5000, 7)]  # a 5000 s charge, looked at every 7 s
+    assert not any(lk.give_up for lk in looks)
+    assert [lk.first for lk in looks].count(True) == 1 and looks[0].first and looks[0].ready_in_s == 5000.0
+    idle.somebody()
+    assert idle.nobody(6000.0, 30.0).first  # a new spell is announced again
+
+
+def test_nobody_up_gives_up_only_after_the_grace_with_nobody_coming_back_without_a_break() -> None:
+    idle = IdleWatch(give_up_s=120.0)
+    assert not idle.nobody(0.0, None).give_up
+    assert not idle.nobody(100.0, None).give_up
+    # a link back for a moment (a PX4 rebooting after its battery swap is heard again): the
+    # grace starts over from the next look with nobody on the way
+    assert not idle.nobody(110.0, 60.0).give_up
+    assert not idle.nobody(111.0, None).give_up and not idle.nobody(230.0, None).give_up
+    look = idle.nobody(231.0, None)
+    assert look.give_up and not look.first and look.ready_in_s is None
 
 
 def test_homing_lands_bottom_layer_first_and_never_waits_past_half_the_deadline() -> None:
