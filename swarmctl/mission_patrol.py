@@ -9,7 +9,10 @@ the area; a node inside several polygons takes the shortest period).
 
 `fleet.endurance_s` is the hover time on a full battery (a UAV's own `endurance_s` overrides it);
 without either a UAV's battery is not modelled offline. At the base a UAV gets a fresh battery
-after `swap_s` on the ground, or charges from empty to full in `charge_s`.
+after `swap_s` on the ground, or charges from empty to full in `charge_s`. `rotation` says when
+each UAV leaves for it (`core.rotation`): `joint` at the battery threshold alone; `surplus` (the
+UAVs beyond what the chain to the farthest target needs, in waves a trip apart) or `spread` (one
+at a time) earlier; `auto` surplus when the fleet has UAVs to spare, else joint.
 
 Kept out of mission.py so that module stays one idea (the file's schema and its cross checks);
 mission.py imports these models into its `Mission`.
@@ -87,6 +90,7 @@ class Fleet(_Model):
     endurance_s: PositiveDuration | None = None  # hover time on a full battery; per-UAV override
     swap_s: Duration = 60.0  # on the ground at the base until the fresh battery is in
     charge_s: PositiveDuration | None = None  # instead of a swap: empty to full on a charger
+    rotation: Literal["auto", "joint", "surplus", "spread"] = "auto"  # when each UAV leaves (core.rotation)
 
     @model_validator(mode="after")
     def _swap_or_charge(self) -> Fleet:

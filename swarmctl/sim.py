@@ -32,19 +32,19 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .control.decide.loop import NO_UAV_GIVE_UP_S, end_reason
+from .control.decide.loop import IdleWatch, end_reason
 from .core import transition as tr
 from .core.energy import PX4_DEFAULTS, Recharge
 from .core.plan_events import TargetDiscovery
 from .core.roles import UavState
-from .core.rotation import Rotation
+from .core.rotation import Rotation, waves_of
 from .core.rounds import RoundPlan, RoundPlanner
 from .core.route import LayerRouter, Router, path_length_m
 from .link_reach import vehicle_asynchrony
 from .mission import Event
 from .records import area_record, header_record, round_record, sim_summary_record, visit_stats
 from .runlog import RunLog
-from .world import World, uav_endurance_s
+from .world import World, rotation_gap_s, uav_endurance_s
 
 # round_record moved to records.py; listed here so `from swarmctl.sim import round_record` keeps working
 __all__ = ["SimResult", "simulate", "round_record"]
@@ -57,7 +57,7 @@ JSON_KEYS = ("beta", "seed", "policy", "solver", "rounds", "covered", "max_visit
              "leaves", "rejoins")
 # the summary's keys after the distances: the run's end, its steady state and its energy
 PATROL_KEYS = ("mode", "reason", "coverage_s", "idleness_mean_s", "steady_from_round", "steady_from_s",
-               "airborne_s", "battery_swaps", "min_landing_percent")
+               "airborne_s", "battery_swaps", "min_landing_percent", "uav_waits", "empty_sky_s")
 
 
 @dataclass
@@ -90,6 +90,8 @@ class SimResult:
     airborne_s: float = 0.0  # UAV-seconds in the air (with battery trips)
     battery_swaps: int = 0  # battery trips through the base completed
     min_landing_percent: float | None = None  # the lowest battery any UAV landed with
+    uav_waits: int = 0  # spells with nobody up, the run waiting for a battery trip to end
+    empty_sky_s: float = 0.0  # mission seconds of those spells: nobody patrols
     solver_fallbacks: int = 0
     flight_distance_m: float = 0.0  # every UAV's routed moves, all rounds
     detour_m: float = 0.0  # flight_distance_m minus the straight lines of the same moves
@@ -172,7 +174,9 @@ def _rotation(world: World) -> Rotation:
     m = world.mission
     f, fl = m.flight, m.fleet
     endurance = {u: e for u, e in uav_endurance_s(m).items() if e is not None}
-    return Rotation(endurance, f.battery_leave_percent, f.battery_rejoin_percent, Recharge(fl.swap_s, fl.charge_s))
+    gap_s, waves = rotation_gap_s(m, world.graph)
+    return Rotation(endurance, f.battery_leave_percent, f.battery_rejoin_percent, Recharge(fl.swap_s, fl.charge_s),
+                    gap_s=gap_s, wave_of=waves_of(list(endurance), waves))
 
 
 def _task_end_s(planner: RoundPlanner, task_until_s: dict[str, float]) -> float:
@@ -228,7 +232,8 @@ def simulate(
     coverage_s: float | None = 0.0 if planner.covered() else None
     task_until_s: dict[str, float] = {}
     applied_round = -1
-    idle_since_s: float | None = None
+    nobody_up = IdleWatch()
+    waits, empty_sky_s = 0, 0.0  # spells with nobody to fly, and their mission seconds
     reason = ""
     leavers: list[str] = []
     # patrols and battery runs fly as the flight does: each relay hop kept by its holder, the
@@ -257,7 +262,7 @@ def simulate(
         for u in rot.back(t_s):
             if planner.apply_event(u, "rejoin", reason="battery swapped"):
                 positions[u] = base
-        for u in rot.due_home([u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]):
+        for u in rot.due_home([u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)], t_s):
             if planner.apply_event(u, "leave", reason=f"battery {rot.percent(u):.0f}%"):
                 leavers.append(u)
         why = end_reason(aborted=False, covered=planner.covered() and not patrol, rounds=planner.round,
@@ -269,16 +274,27 @@ def simulate(
         if not pool and leavers:
             airborne_s += send_home(leavers, t_s)  # no round to hold them through: home at once
         if not pool and rot.trips:
-            # nobody can fly until a battery trip is over: the flight waits, spending no round
-            idle_since_s = t_s if idle_since_s is None else idle_since_s
+            # nobody can fly until a battery trip is over: the flight waits for it however long
+            # it takes (the loop's own rule), spending no round, up to the mission's time
             nxt = rot.next_ready_s()
             assert nxt is not None  # trips are pending
-            if nxt - idle_since_s >= NO_UAV_GIVE_UP_S:
-                t_s, reason = idle_since_s + NO_UAV_GIVE_UP_S, "no_uav"
+            look = nobody_up.nobody(t_s, nxt - t_s)
+            if look.give_up:
+                gave_up_at_s = (nobody_up.unknown_since_s or t_s) + nobody_up.give_up_s
+                empty_sky_s += max(gave_up_at_s - t_s, 0.0)
+                t_s, reason = max(t_s, gave_up_at_s), "no_uav"
                 break
-            t_s = max(t_s, nxt)
+            until_s = nxt if limit_s is None else min(nxt, max(limit_s, t_s))
+            if look.first:
+                waits += 1
+                if log is not None:
+                    first = min(rot.trips.values(), key=lambda tr_: (tr_.ready_s, tr_.uav))
+                    log.write({"type": "event", "t_s": round(t_s, 3), "kind": "no_uav_wait",
+                               "uav": first.uav, "ready_in_s": round(nxt - t_s, 3)})
+            empty_sky_s += until_s - t_s
+            t_s = max(t_s, until_s)
             continue
-        idle_since_s = None
+        nobody_up.somebody()
         flying = {u: positions[u] for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)}
         plan = planner.plan(flying)
         if as_flown:
@@ -353,6 +369,8 @@ def simulate(
         airborne_s=round(airborne_s, 3),
         battery_swaps=len(rot.done),
         min_landing_percent=round(min(landed), 3) if landed else None,
+        uav_waits=waits,
+        empty_sky_s=round(empty_sky_s, 3),
         solver_fallbacks=fallbacks,
         flight_distance_m=round(flown_m, 3),
         detour_m=round(max(flown_m - straight_total_m, 0.0), 3),  # never negative from rounding

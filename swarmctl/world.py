@@ -15,17 +15,18 @@ from pathlib import Path
 
 import numpy as np
 
-from .core.energy import PX4_DEFAULTS, RESERVE_PERCENT, landing_percent
+from .core.energy import PX4_DEFAULTS, RESERVE_PERCENT, Recharge, landing_percent
 from .core.geometry import Area, Box, points_in_polygon, random_boxes
 from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
 from .core.polygons import PolygonObstacle
+from .core.rotation import flight_per_battery_s, leave_gap_s, nominal_trip_s
 from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
 from .link_reach import planning_range_m
 from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
 __all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",
-           "MAX_LINK_BOX_CHECKS"]
+           "MAX_LINK_BOX_CHECKS", "rotation_gap_s", "deepest_hop"]
 
 # A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
 MAX_GRID_NODES = 200_000
@@ -168,6 +169,33 @@ def node_revisit_s(mission: Mission, graph: MapGraph) -> tuple[float, ...]:
 def uav_endurance_s(mission: Mission) -> dict[str, float | None]:
     """Each UAV's hover time on a full battery (its own, else the fleet's; None: not modelled)."""
     return {u.id: u.endurance_s if u.endurance_s is not None else mission.fleet.endurance_s for u in mission.uavs}
+
+
+def deepest_hop(graph: MapGraph, fleet: int) -> int:
+    """How many UAVs the chain to the farthest coverage target needs: its hops from the base
+    (a node more hops out than the fleet has UAVs is no target)."""
+    hops = graph.hop_from_base
+    reach = hops[hops <= fleet]
+    return int(reach.max()) if len(reach) else 0
+
+
+def rotation_gap_s(mission: Mission, graph: MapGraph) -> tuple[float, int]:
+    """The least time between two waves of battery leaves under the mission's `fleet.rotation`,
+    and how many waves (`core.rotation.leave_gap_s`): for the fleet's shortest battery and a
+    trip home from half the map's reach (measured: a gap for the farthest trip sends waves home
+    earlier than they need, 118 leaves against 102 in two hours, and patrols worse)."""
+    endurance = [e for e in uav_endurance_s(mission).values() if e is not None]
+    if not endurance or mission.fleet.rotation == "joint":
+        return 0.0, 1
+    f, fl = mission.flight, mission.fleet
+    recharge = Recharge(fl.swap_s, fl.charge_s)
+    far_m = float(np.hypot(*(graph.xy_m - graph.xy_m[graph.base]).T).max())
+    e = min(endurance)
+    flight_s = flight_per_battery_s(e, f.battery_leave_percent, f.battery_rejoin_percent, recharge,
+                                    layer_alt_m=f.altitude_m)
+    trip_s = nominal_trip_s(far_m / 2.0, f.speed_m_s, f.altitude_m, e, f.battery_leave_percent,
+                            f.battery_rejoin_percent, recharge)
+    return leave_gap_s(fl.rotation, flight_s, trip_s, len(endurance), deepest_hop(graph, len(mission.uavs)))
 
 
 def _patrol_problems(m: Mission, graph: MapGraph) -> list[Problem]:

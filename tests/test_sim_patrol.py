@@ -95,8 +95,9 @@ def test_a_task_round_lasts_at_least_the_task(tmp_path):
 
 
 def test_patrol_runs_to_its_duration_with_batteries_rotating(tmp_path, capsys):
-    path = patrol_mission(tmp_path, "mode: patrol, duration_s: 1800, revisit_s: 120", "endurance_s: 400, swap_s: 30",
-                          "battery_leave_percent: 40")
+    # joint: the threshold alone decides (the rotation rules that leave earlier: below)
+    path = patrol_mission(tmp_path, "mode: patrol, duration_s: 1800, revisit_s: 120",
+                          "endurance_s: 400, swap_s: 30, rotation: joint", "battery_leave_percent: 40")
     log = tmp_path / "p.jsonl"
     assert main(["simulate", str(path), "--json", "--log", str(log)]) == 0  # a patrol that ran its time
     row = json.loads(capsys.readouterr().out)["results"][0]
@@ -148,3 +149,58 @@ def test_patrol_round_cap_exits_0_and_visits_time_limit_exits_3(tmp_path, capsys
 def test_bad_duration_is_a_usage_error(command, value, capsys):
     assert main([command, str(DEMO), "--duration", value]) == 2  # run: refused before anything connects
     assert "--duration" in capsys.readouterr().err
+
+
+def reference_patrol(tmp_path: Path, fleet: str, uavs: int = 5, name: str = "ref.yaml") -> Path:
+    """The issue-27 reference: the chapter's map patrolled by `uavs` UAVs, leaving at 30 %."""
+    import yaml
+
+    data = yaml.safe_load(PAPER.read_text())
+    data["coverage"]["mode"] = "patrol"
+    data["planner"]["policy"] = "default"
+    data["flight"]["battery_leave_percent"] = 30
+    data["uavs"] = [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://0.0.0.0:{14540 + i}"} for i in range(uavs)]
+    data["fleet"] = yaml.safe_load("{" + fleet + "}")
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_a_fleet_rotating_together_is_waited_for_and_the_patrol_runs_its_time(tmp_path, capsys):
+    """Issue 27: five batteries of 10 minutes swapped in 2 minutes all run down together; the
+    run used to end no_uav after 548 s. Every rotation is waited for, logged once, and the
+    summary counts the empty sky."""
+    path = reference_patrol(tmp_path, "endurance_s: 600, swap_s: 120")
+    log = tmp_path / "p.jsonl"
+    assert main(["simulate", str(path), "--duration", "2400", "--json", "--log", str(log)]) == 0
+    row = json.loads(capsys.readouterr().out)["results"][0]
+    recs = list(read_log(log))
+    summary = recs[-1]
+    assert summary["reason"] == "time_limit" and row["mission_s"] >= 2400
+    waits = [r for r in recs if r["type"] == "event" and r["kind"] == "no_uav_wait"]
+    assert summary["uav_waits"] == len(waits) >= 3  # one per rotation, once each
+    assert row["rejoins"] >= 15 and summary["battery_swaps"] >= 15
+    rounds = [r for r in recs if r["type"] == "round"]
+    for w in waits:  # the next round starts when the first UAV is back: the wait it announced
+        nxt = min(r["t_s"] for r in rounds if r["t_s"] >= w["t_s"])
+        assert nxt == pytest.approx(w["t_s"] + w["ready_in_s"], abs=2e-3)
+    assert summary["empty_sky_s"] == pytest.approx(sum(w["ready_in_s"] for w in waits), abs=0.01)
+
+
+def test_a_wait_past_the_missions_end_ends_it_at_its_time(tmp_path):
+    path = reference_patrol(tmp_path, "endurance_s: 600, charge_s: 3600")
+    r = simulate(build_world(load_mission(path)), duration_s=900)
+    assert r.reason == "time_limit" and r.mission_s == pytest.approx(900.0) and r.rejoins == 0 and r.leaves == 5
+
+
+def test_a_fleet_with_uavs_to_spare_rotates_them_and_the_sky_never_empties(tmp_path):
+    """Eight UAVs on a map whose farthest ring needs five: `auto` rotates the surplus in waves,
+    so the whole map stays in reach and nobody waits; `joint` empties the sky every battery."""
+    auto = simulate(build_world(load_mission(reference_patrol(tmp_path, "endurance_s: 600, swap_s: 120", 8))),
+                    duration_s=2400)
+    joint = simulate(build_world(load_mission(reference_patrol(
+        tmp_path, "endurance_s: 600, swap_s: 120, rotation: joint", 8, "joint.yaml"))), duration_s=2400)
+    assert auto.reason == joint.reason == "time_limit"
+    assert joint.empty_sky_s > 300.0 and joint.uav_waits >= 3
+    assert auto.empty_sky_s == 0.0 and auto.uav_waits == 0
+    assert auto.idleness_mean_s < joint.idleness_mean_s

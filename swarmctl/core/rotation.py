@@ -7,15 +7,39 @@ speed, the landing from its layer and the disarm, the time on the ground (`Recha
 a charger), then the climb back to its layer. It rejoins at the first round that starts once it
 is up there, at the base's node, as in flight (the supervisor takes off and then asks to rejoin).
 Only UAVs with an endurance have a battery here; the others never leave for it.
+
+When each UAV leaves (`spaced_leaves`; the flight's round loop applies the same rule to
+telemetry): batteries that start full all reach the threshold together, and a fleet that goes
+home together leaves the sky empty for a whole trip. A rule may move a leave *earlier*, never
+later (the threshold is a safety rule), so that leaves fall in waves at least a gap apart
+(`leave_gap_s`):
+
+  joint    no gap: the threshold alone, everyone in one wave
+  surplus  the chain's deepest hop stays filled: the UAVs beyond the `deepest_hop` the chain
+           to the farthest target needs leave in waves of that surplus, a trip apart, so a
+           wave is back before the next goes
+  spread   one at a time, a battery's flight over the fleet size apart
+  auto     surplus when the fleet has UAVs beyond the deepest hop, else joint
+
+Chosen by measurement (`bench/patrol_logistics.py`, README "Long-term patrol"): where every
+UAV is needed for the farthest ring, any UAV away loses that ring, so staggering the trips
+keeps the ring out of reach for most of each battery cycle, and one joint trip costs less;
+where the fleet has UAVs to spare, rotating only those keeps the whole map in reach and the sky
+never empty.
 """
 
 from __future__ import annotations
 
+from collections.abc import Collection, Mapping, Sequence
 from dataclasses import dataclass, field
 
 from .energy import PX4_DEFAULTS, Airframe, Battery, Recharge, must_leave
 
-__all__ = ["Trip", "Rotation"]
+__all__ = ["Trip", "Rotation", "ROTATION_RULES", "RotationRule", "spaced_leaves", "leave_gap_s", "nominal_trip_s",
+           "flight_per_battery_s", "waves_of"]
+
+RotationRule = str  # one of ROTATION_RULES
+ROTATION_RULES = ("auto", "joint", "surplus", "spread")
 
 
 @dataclass(frozen=True)
@@ -35,6 +59,8 @@ class Rotation:
     rejoin_percent: float
     recharge: Recharge = Recharge()
     airframe: Airframe = PX4_DEFAULTS
+    gap_s: float = 0.0  # the least time between two leaves (`leave_gap_s`); 0: the threshold alone
+    wave_of: dict[str, int] = field(default_factory=dict)  # each UAV's wave (`waves_of`)
     batteries: dict[str, Battery] = field(init=False)
     trips: dict[str, Trip] = field(init=False)
     done: list[Trip] = field(init=False)
@@ -54,9 +80,25 @@ class Rotation:
             if b is not None:
                 b.drain(airborne_s)
 
-    def due_home(self, pool: list[str]) -> list[str]:
-        """Pool UAVs whose battery says go home (in the order given)."""
-        return [u for u in pool if u not in self.trips and must_leave(self.percent(u), self.leave_percent)]
+    def due_home(self, pool: list[str], now_s: float = 0.0) -> list[str]:
+        """Pool UAVs to send home (in the order given): those whose battery says so, and with
+        a `gap_s` those whose leave `spaced_leaves` moves to now."""
+        plain = [u for u in pool if u not in self.trips and must_leave(self.percent(u), self.leave_percent)]
+        if self.gap_s <= 0.0:
+            return plain
+        up = {u: self.due_in_s(u) for u in pool if u in self.batteries and u not in self.trips}
+        away = {u: t.ready_s - now_s + max(t.ready_percent - self.leave_percent, 0.0) / 100.0 * self.endurance_s[u]
+                for u, t in self.trips.items()}
+        fresh = {u for u in up if not must_leave(self.percent(u), self.rejoin_percent)}
+        chosen = set(spaced_leaves(up, away, self.gap_s, self.wave_of, fresh)) | set(plain)
+        return [u for u in pool if u in chosen]
+
+    def due_in_s(self, uav: str) -> float:
+        """Airborne seconds until the UAV's battery reads the threshold (<= 0: due now)."""
+        b = self.batteries[uav]
+        if must_leave(b.percent, self.leave_percent):
+            return 0.0
+        return (b.percent - self.leave_percent) / 100.0 * b.endurance_s
 
     def send_home(self, uav: str, now_s: float, home_m: float, speed_m_s: float, layer_alt_m: float) -> Trip:
         b = self.batteries[uav]
@@ -92,3 +134,76 @@ class Rotation:
         if b is not None:
             b.percent = 100.0
         self.trips.pop(uav, None)
+
+
+def flight_per_battery_s(endurance_s: float, leave_percent: float, rejoin_percent: float, recharge: Recharge,
+                         airframe: Airframe = PX4_DEFAULTS, layer_alt_m: float = 0.0) -> float:
+    """Airborne seconds between a rejoin and the next leave, in the steady state: from the
+    battery the base gives back (full after a swap, `rejoin_percent` off a charger), less the
+    climb, down to the threshold."""
+    up_pct = 100.0 if recharge.charge_s is None else max(min(rejoin_percent, 100.0), leave_percent)
+    return max((up_pct - leave_percent) / 100.0 * endurance_s - airframe.takeoff_s(layer_alt_m), 0.0)
+
+
+def nominal_trip_s(home_m: float, speed_m_s: float, layer_alt_m: float, endurance_s: float, leave_percent: float,
+                   rejoin_percent: float, recharge: Recharge, airframe: Airframe = PX4_DEFAULTS) -> float:
+    """One trip through the base from `home_m` out, sent home at the threshold: home, landing,
+    the swap or the charge, the climb back (the times `Rotation.send_home` models)."""
+    air_s = airframe.move_s(home_m, speed_m_s) + airframe.landing_s(layer_alt_m)
+    landed_pct = max(leave_percent - 100.0 * air_s / endurance_s, 0.0)
+    ground_s, _ = recharge.ground_s(landed_pct, rejoin_percent)
+    return air_s + ground_s + airframe.takeoff_s(layer_alt_m)
+
+
+def leave_gap_s(rule: RotationRule, flight_s: float, trip_s: float, fleet: int, deepest_hop: int) -> tuple[float, int]:
+    """The least time between two waves' leaves under `rule`, and how many waves the fleet
+    is split into (see the module's docstring). `fleet`: the UAVs with a battery;
+    `deepest_hop`: the UAVs the chain to the farthest target needs."""
+    if rule not in ROTATION_RULES:
+        raise ValueError(f"unknown rotation rule {rule!r} (one of {ROTATION_RULES})")
+    if rule == "auto":
+        rule = "surplus" if fleet > deepest_hop else "joint"
+    if rule == "joint" or fleet < 2:
+        return 0.0, 1
+    if rule == "spread":
+        return flight_s / fleet, fleet
+    surplus = fleet - min(deepest_hop, fleet - 1)
+    return trip_s, -(-fleet // surplus)  # waves of at most the surplus each
+
+
+def waves_of(uavs: Sequence[str], waves: int) -> dict[str, int]:
+    """Each UAV's wave, dealt round like cards (mission order): the waves differ by one UAV at
+    most, and a UAV stays in its wave, so the waves do not drift into each other."""
+    return {u: i % max(waves, 1) for i, u in enumerate(uavs)}
+
+
+def spaced_leaves(due_in_s: Mapping[str, float], away_due_in_s: Mapping[str, float], gap_s: float,
+                  wave_of: Mapping[str, int], fresh: Collection[str] = ()) -> list[str]:
+    """Pool UAVs to send home now: those whose own leave is due (`due_in_s` <= 0: the
+    threshold) and those whose wave's leave, moved earlier to keep `gap_s` before the next
+    wave's, is due.
+
+    `due_in_s`: each pool UAV's airborne seconds until its battery reaches the threshold.
+    `away_due_in_s`: the same for each UAV away on a trip (until it is back, plus its flight
+    on the battery it comes back with). A wave leaves when its first member is due; latest
+    first, each wave is moved earlier only, to `gap_s` before the next, so the latest keeps its
+    own battery's time. The pool always keeps one UAV that is not due itself (an early leave
+    that empties the sky would cost the patrol what the rule is there to save), and a `fresh`
+    UAV (one the base would let straight back up) never leaves early: it would land, take off
+    again and be sent down again, round after round."""
+    must = sorted(u for u, t in due_in_s.items() if t <= 0.0)
+    if gap_s <= 0.0:
+        return must  # no gap: the threshold alone, whatever the waves
+    wave_due: dict[int, float] = {}
+    for u, t in [*due_in_s.items(), *away_due_in_s.items()]:
+        w = wave_of.get(u, -1 - len(wave_of))  # a UAV outside the waves is a wave of its own
+        wave_due[w] = min(wave_due.get(w, float("inf")), t)
+    at: dict[int, float] = {}
+    nxt = float("inf")
+    for t, w in sorted(((t, w) for w, t in wave_due.items()), reverse=True):
+        at[w] = nxt = min(t, nxt - gap_s)
+    early = sorted((t, u) for u, t in due_in_s.items()
+                   if t > 0.0 and u not in fresh and at[wave_of.get(u, -1 - len(wave_of))] <= 0.0)
+    if early and len(due_in_s) - len(must) - len(early) < 1:
+        early.pop()  # the one with the most battery stays up
+    return must + sorted(u for _, u in early)
