@@ -77,6 +77,9 @@ class FlightContext:
     fingerprint: dict[str, str] = field(default_factory=dict)  # of the world; checkpoints carry it
     think_in_thread: bool = False  # see think()
     heading_xy_m: dict[str, tuple[float, float]] = field(default_factory=dict)  # each UAV's last goto
+    on_ground_since_s: dict[str, float] = field(default_factory=dict)  # disarmed since (a swap's clock)
+    uav_waits: int = 0  # spells with nobody to fly, waited through
+    empty_sky_s: float = 0.0  # mission seconds of those spells
 
     def __post_init__(self) -> None:
         self.running.set()

@@ -11,7 +11,8 @@ from dataclasses import dataclass, field
 
 __all__ = [
     "SwarmEvent", "RoundPlanned", "RoundCompleted", "UavStateChanged", "MasterChanged",
-    "TargetFound", "CoverageReached", "MissionEnded", "EventsDropped", "GoalUnreachable", "RecordsLost",
+    "TargetFound", "CoverageReached", "MissionEnded", "EventsDropped", "GoalUnreachable", "WaitingForUav",
+    "RecordsLost",
     "EVENT_QUEUE_SIZE",
 ]
 
@@ -82,6 +83,15 @@ class GoalUnreachable(SwarmEvent):
 
     nodes: tuple[int, ...]
     pool: int
+
+
+@dataclass(frozen=True)
+class WaitingForUav(SwarmEvent):
+    """Nobody can fly: the run waits for the UAV that will be ready first (None: nobody is on
+    a known way back, and the run ends after NO_UAV_GIVE_UP_S of that)."""
+
+    uav: str | None
+    ready_in_s: float | None
 
 
 @dataclass(frozen=True)

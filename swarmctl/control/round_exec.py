@@ -16,23 +16,31 @@ once (the behaviour before issue #9; the bench compares the two). Each goto foll
 from __future__ import annotations
 
 import asyncio
+import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 from functools import partial
 from typing import Literal
 
 from ..core import transition as tr
+from ..core.energy import Recharge, must_leave
 from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
+from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
 from ..link_reach import vehicle_asynchrony
 from ..records import round_record
+from ..world import rotation_gap_s, uav_endurance_s
 from . import events as ev
 from .commands import bounded, fly_route
 from .context import POLL_WALL_S, FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
+from .decide.requests import Request, apply_request
+from .decide.returns import WayBack, ready_in_s, soonest_ready_s
 from .decide.verdicts import LINK_REASONS
 from .decide.watch import Observation, RoundWatch
 from .ending import next_leg_home, send_home
+from .link import Telemetry
 from .vertical import home_xy, wait_for_columns
 
 __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "TRANSITION",
@@ -52,7 +60,16 @@ def asynchrony(fc: FlightContext) -> tr.Asynchrony:
 
 async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None) -> str:
     idle = IdleWatch()
+    try:
+        return await _run_rounds(fc, max_rounds, max_time_s, idle)
+    finally:
+        if idle.since_s is not None:  # it ended while waiting for someone: that wait counts too
+            fc.empty_sky_s += fc.now_s() - idle.since_s
+
+
+async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None, idle: IdleWatch) -> str:
     reach = ReachWatch(fc.mission.flight.unreachable_wait_s)
+    rotation = Rotating.of(fc)
     while True:
         if fc.abort.is_set():
             return "aborted"
@@ -66,6 +83,7 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
                 return "aborted"
             fc.log_event("resumed")
         fc.drain_requests()
+        rotation.send_early(fc)
         patrol = fc.world.planner.mode == "patrol"  # no coverage goal: the time or round limit ends it
         why = end_reason(aborted=fc.abort.is_set(), covered=fc.planner.covered() and not patrol,
                          rounds=fc.planner.round, max_rounds=max_rounds, now_s=fc.now_s(), max_time_s=max_time_s)
@@ -86,18 +104,94 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
         t_sent = fc.now_s()
         movers = {u: n for u, n in plan.assignment.items() if u in fc.links}
         if not movers:
-            # nobody can fly: no round is spent; wait a while for someone to come back
-            fc.log_event("no_uav_available", round=plan.round, events=[e.record() for e in plan.events])
+            # nobody can fly: no round is spent; wait for whoever is on the way back
             await send_leavers_home(fc)
-            if idle.nobody(fc.now_s()).give_up:
+            soonest = soonest_ready_s(ways_back(fc), speed_m_s=fc.mission.flight.speed_m_s,
+                                      recharge=rotation.recharge, leave_percent=fc.mission.flight.battery_leave_percent,
+                                      rejoin_percent=fc.mission.flight.battery_rejoin_percent)
+            look = idle.nobody(fc.now_s(), None if soonest is None else soonest[1])
+            if look.first:
+                fc.uav_waits += 1
+                fc.log_event("no_uav_available", round=plan.round, events=[e.record() for e in plan.events])
+                uav, ready_in = (None, None) if soonest is None else (soonest[0], round(soonest[1], 1))
+                fc.log_event("no_uav_wait", uav=uav, ready_in_s=ready_in)
+                fc.bus.emit(ev.WaitingForUav(fc.now_s(), uav, ready_in))
+            if look.give_up:
                 return "no_uav"
             await fc.clock.sleep(1.0)
             continue
+        if idle.since_s is not None:
+            fc.empty_sky_s += fc.now_s() - idle.since_s
         idle.somebody()
         watch = await fly_round(fc, movers)
         commit_round(fc, plan, watch, t_sent)
         await send_leavers_home(fc)
         fc.recorder.checkpoint(checkpoint_state(fc))
+
+
+def ways_back(fc: FlightContext) -> dict[str, WayBack]:
+    """Every UAV as `decide.returns` reads it: its role, link, where it is against its home."""
+    out = {}
+    now_s = fc.now_s()
+    for u in fc.table:
+        tel = fc.telemetry(u)
+        if tel is None:
+            continue
+        here, home = fc.local(u), home_xy(fc, u)
+        home_m = None if here is None or home is None else math.hypot(here[0] - home[0], here[1] - home[1])
+        row = fc.table[u]
+        since = fc.on_ground_since_s.get(u)
+        out[u] = WayBack(fc.planner.states[u], tel, fc.verdict(u) is None, row.released, home_m, row.layer_alt_m,
+                         0.0 if since is None else now_s - since, max(row.rejoin_after_s - now_s, 0.0))
+    return out
+
+
+@dataclass
+class Rotating:
+    """The mission's battery rotation rule (`core.rotation`) applied to telemetry: the shell
+    gathers each UAV's battery and way back, `spaced_leaves` decides who leaves early. The
+    threshold's own leaves stay the supervisors' (`decide.supervise`)."""
+
+    endurance_s: dict[str, float]
+    gap_s: float
+    wave_of: dict[str, int]
+    recharge: Recharge
+
+    @classmethod
+    def of(cls, fc: FlightContext) -> Rotating:
+        fl = fc.mission.fleet
+        gap_s, waves = rotation_gap_s(fc.mission, fc.world.graph)
+        endurance = {u: e for u, e in uav_endurance_s(fc.mission).items() if e is not None}
+        return cls(endurance, gap_s, waves_of(list(endurance), waves), Recharge(fl.swap_s, fl.charge_s))
+
+    def send_early(self, fc: FlightContext) -> None:
+        if self.gap_s <= 0.0:
+            return
+        f = fc.mission.flight
+        pool: dict[str, float] = {}
+        fresh: set[str] = set()
+        for u in fc.flying_links():
+            pct = (fc.telemetry(u) or Telemetry()).battery_percent
+            if u not in self.endurance_s or pct is None:
+                continue
+            pool[u] = 0.0 if must_leave(pct, f.battery_leave_percent) else \
+                (pct - f.battery_leave_percent) / 100.0 * self.endurance_s[u]
+            if not must_leave(pct, f.battery_rejoin_percent):
+                fresh.add(u)
+        away = {}
+        for u, w in ways_back(fc).items():
+            if u in self.endurance_s and w.role is UavState.LEFT:
+                t = ready_in_s(w, speed_m_s=f.speed_m_s, recharge=self.recharge, leave_percent=f.battery_leave_percent,
+                               rejoin_percent=f.battery_rejoin_percent)
+                if t is not None:
+                    away[u] = t + flight_per_battery_s(self.endurance_s[u], f.battery_leave_percent,
+                                                       f.battery_rejoin_percent, self.recharge)
+        for u in spaced_leaves(pool, away, self.gap_s, self.wave_of, fresh):
+            if pool[u] > 0.0 and fc.table[u].requested is None:  # the threshold's own: the supervisor posts it
+                pct = (fc.telemetry(u) or Telemetry()).battery_percent
+                fc.apply(apply_request(fc.planner, fc.table,
+                                       Request(u, "leave", f"rotation {fc.mission.fleet.rotation}: battery {pct:.0f}%",
+                                               "controller"), fc.now_s()))
 
 
 def goal_out_of_reach(fc: FlightContext, reach: ReachWatch) -> bool:

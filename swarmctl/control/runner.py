@@ -68,6 +68,10 @@ def event_line(e: ev.SwarmEvent) -> str | None:
         return f"[t={e.t_s:7.1f}s] target found at node {e.node} by {e.uav}"
     if isinstance(e, ev.CoverageReached):
         return f"[t={e.t_s:7.1f}s] coverage reached after {e.round} rounds"
+    if isinstance(e, ev.WaitingForUav):
+        if e.uav is None or e.ready_in_s is None:
+            return f"[t={e.t_s:7.1f}s] nobody can fly and nobody is on the way back: the run ends if none returns"
+        return f"[t={e.t_s:7.1f}s] nobody can fly: waiting for {e.uav}, ready in about {e.ready_in_s:.0f} s"
     return None
 
 

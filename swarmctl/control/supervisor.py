@@ -44,6 +44,10 @@ async def supervise_uav(fc: FlightContext, uav: str, hub: Hub, attach: Callable[
                 fc.log_event("uav_appeared", uav=uav)
             continue
         tel = link.telemetry()
+        if tel.armed or tel.in_air:
+            fc.on_ground_since_s.pop(uav, None)
+        else:
+            fc.on_ground_since_s.setdefault(uav, fc.now_s())
         action = supervise(fc.planner.states[uav], fc.table[uav], tel, fc.verdict(uav), fc.now_s(),
                            leave_percent=f.battery_leave_percent, rejoin_percent=f.battery_rejoin_percent,
                            standing_down=fc.standing_down())

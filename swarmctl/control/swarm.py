@@ -356,7 +356,9 @@ class Swarm:
             fc.bus.emit(ev.MissionEnded(self.now_s(), reason, self.planner.round))
             fc.recorder.summary(flight_summary_record(summary, lower_bound=self.world.lower_bound,
                                                       counts=self.planner.counts.total,
-                                                      patrol=patrol_record(self.planner)))
+                                                      patrol=patrol_record(self.planner)
+                                                      | {"uav_waits": fc.uav_waits,
+                                                         "empty_sky_s": round(fc.empty_sky_s, 3)}))
         return summary
 
     def _summary(self, reason: str, landed: tuple[str, ...], not_landed: tuple[str, ...],

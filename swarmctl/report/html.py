@@ -181,8 +181,8 @@ def _summary_rows(run: Run) -> list[tuple[str, Any]]:
                                    ("nodes", len(h["nodes"])), ("links", len(h["edges"])),
                                    ("obstacles", len(run.boxes) + len(run.polygons))]
     for key in ("reason", "rounds", "covered", "max_visits", "avg_visits", "comm_cost_mean", "comm_cost_max",
-                "bottleneck_max", "lower_bound", "t_s", "flight_distance_m", "detour_m", "landed", "not_landed",
-                "lost", "records_lost"):
+                "bottleneck_max", "lower_bound", "t_s", "mission_s", "flight_distance_m", "detour_m", "landed",
+                "not_landed", "lost", "records_lost", "uav_waits", "empty_sky_s"):
         if key in s:
             rows.append((key, s[key]))
     hold = chain_hold(run)
@@ -241,8 +241,8 @@ def write_report(run: Run, out_dir: str | Path) -> Path:
                          + png_tag(series, "worst idleness over time") + png_tag(stale, "worst idleness per target")))
     if battery is not None:
         sections.append(("Battery", png_tag(battery, "battery per UAV")))
-    if run.mode == "flight":
-        sections.append(("Flight events", _events_table(run)))
+    if run.mode == "flight" or run.events:  # a simulation logs its waits for a UAV as events
+        sections.append(("Flight events" if run.mode == "flight" else "Events", _events_table(run)))
     subtitle = f"{run.mode} log {run.path.name}: {len(run.rounds)} rounds, {len(run.uavs)} UAVs"
     script = f"<script id=\"run-data\" type=\"application/json\">{data}</script><script>{SCRIPT}</script>"
     index = out / "index.html"

@@ -229,11 +229,11 @@ def test_homing_resends_to_uavs_not_homing_and_reports_who_is_down() -> None:
 
 def test_end_reason_order_and_idle_give_up() -> None:
     kw = dict(covered=False, rounds=3, max_rounds=10, now_s=5.0, max_time_s=None)
-    assert end_reason(aborted=False, **kw) is None  # type: ignore[arg-type]
-    assert end_reason(aborted=True, **{**kw, "covered": True}) == "aborted"  # type: ignore[arg-type]
-    assert end_reason(aborted=False, **{**kw, "covered": True, "rounds": 10}) == "covered"  # type: ignore[arg-type]
-    assert end_reason(aborted=False, **{**kw, "rounds": 10}) == "round_limit"  # type: ignore[arg-type]
-    assert end_reason(aborted=False, **{**kw, "max_time_s": 5.0}) == "time_limit"  # type: ignore[arg-type]
+    assert end_reason(aborted=False, **kw) is None
+    assert end_reason(aborted=True, **{**kw, "covered": True}) == "aborted"
+    assert end_reason(aborted=False, **{**kw, "covered": True, "rounds": 10}) == "covered"
+    assert end_reason(aborted=False, **{**kw, "rounds": 10}) == "round_limit"
+    assert end_reason(aborted=False, **{**kw, "max_time_s": 5.0}) == "time_limit"
     idle = IdleWatch(give_up_s=120.0)
     assert not idle.nobody(0.0).give_up and not idle.nobody(119.0).give_up and idle.nobody(120.0).give_up
     idle.somebody()
@@ -302,3 +302,33 @@ def test_a_uav_flying_home_by_legs_gets_its_next_leg_on_arrival_not_at_the_next_
     assert h.due(20.0, up, there) == ["b"] and h.due(26.0, up, there) == ["a", "b"]
     assert at_leg((1.0, 1.0), (1.5, 1.5), 1.0) and not at_leg((1.0, 1.0), (2.0, 2.0), 1.0)
     assert not at_leg(None, (1.0, 1.0), 1.0) and not at_leg((1.0, 1.0), None, 1.0)
+
+
+# --- who is on a way back, and how soon (issue 27) ----------------------------------------------
+def test_a_uav_on_its_battery_trip_is_ready_after_home_landing_swap_and_climb() -> None:
+    from swarmctl.control.decide.returns import WayBack, ready_in_s, soonest_ready_s
+    from swarmctl.core.energy import PX4_DEFAULTS, Recharge
+
+    rule = dict(speed_m_s=5.0, recharge=Recharge(swap_s=150.0), leave_percent=30.0, rejoin_percent=80.0)
+    af = PX4_DEFAULTS
+    homing = Telemetry(**{**FLYING.__dict__, "battery_percent": 28.0, "flight_mode": "return_to_launch"})
+    flying_home = WayBack(UavState.LEFT, homing, True, False, 40.0, 10.0)
+    want = af.move_s(40.0, 5.0) + af.landing_s(10.0) + 150.0 + af.takeoff_s(10.0)
+    assert ready_in_s(flying_home, **rule) == pytest.approx(want)
+    low = Telemetry(**{**GROUND.__dict__, "battery_percent": 22.0})
+    swapping = WayBack(UavState.LEFT, low, True, False, 0.0, 10.0, on_ground_for_s=100.0)
+    assert ready_in_s(swapping, **rule) == pytest.approx(50.0 + af.takeoff_s(10.0))
+    swapped = WayBack(UavState.LEFT, Telemetry(**{**GROUND.__dict__, "battery_percent": 100.0}), True, False,
+                      0.0, 10.0, on_ground_for_s=160.0)
+    assert ready_in_s(swapped, **rule) == pytest.approx(af.takeoff_s(10.0))
+    charger = dict(rule, recharge=Recharge(charge_s=1000.0))
+    assert ready_in_s(swapping, **charger) == pytest.approx(580.0 + af.takeoff_s(10.0))
+    # nobody the controller can foresee: lost, released
+    assert ready_in_s(WayBack(UavState.LEFT, low, False, False, 0.0, 10.0), **rule) is None
+    assert ready_in_s(WayBack(UavState.LEFT, low, True, True, 0.0, 10.0), **rule) is None
+    # missing in the air with its link back: it holds and rejoins once its cool-down is over
+    back = WayBack(UavState.MISSING, FLYING, True, False, 30.0, 10.0, cooldown_s=12.0)
+    assert ready_in_s(back, **rule) == 12.0
+    ways = {"a": flying_home, "b": swapping, "c": WayBack(UavState.LEFT, low, False, False, 0.0, 10.0)}
+    assert soonest_ready_s(ways, **rule) == ("b", pytest.approx(50.0 + af.takeoff_s(10.0)))
+    assert soonest_ready_s({"c": ways["c"]}, **rule) is None

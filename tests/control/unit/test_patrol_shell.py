@@ -47,3 +47,39 @@ async def test_a_visits_run_with_a_duration_stops_there_uncovered(tmp_path: Path
     s = ff.summary
     assert s is not None and s.reason == "time_limit" and not s.covered and not s.patrol
     assert int(exit_code(s, interrupted=False)) == 3
+
+
+async def test_with_everyone_at_the_base_for_a_long_swap_the_patrol_waits_and_flies_on(tmp_path: Path) -> None:
+    """Issue 27: every battery low in the same round sends the whole fleet home; their swap
+    (emulated: the battery reads full 300 s after the leave) is longer than NO_UAV_GIVE_UP_S,
+    which used to end the run no_uav. Now it waits, says so once, and patrols to its time."""
+    from swarmctl.control.decide.loop import NO_UAV_GIVE_UP_S
+
+    m = make_mission(3, ports=[20321, 20322, 20323],
+                     coverage={"beta": 1.0, "mode": "patrol", "duration_s": 900, "revisit_s": 60},
+                     fleet={"swap_s": 300.0})
+
+    async def script(ff) -> None:
+        await ff.rounds_done(3)
+        for u in ff.mission.uav_ids:
+            ff.link(u).battery_percent = 20.0
+        await ff.until(lambda: all(not ff.link(u).truth().armed for u in ff.mission.uav_ids))
+        await ff.clock.sleep(300.0)
+        for u in ff.mission.uav_ids:
+            ff.link(u).battery_percent = 100.0
+
+    ff = await run_fake(m, tmp_path, script)
+    s = ff.summary
+    assert s is not None and s.reason == "time_limit" and s.t_s >= 900, s
+    waits = [r for r in ff.records("event") if r["kind"] == "no_uav_wait"]
+    assert len(waits) == 1 and waits[0]["uav"] in m.uav_ids and waits[0]["ready_in_s"] > 0, waits
+    summary = ff.records("summary")[0]
+    assert summary["uav_waits"] == 1 and summary["empty_sky_s"] > NO_UAV_GIVE_UP_S
+    assert summary["rejoins"] >= 3
+    assert any("waiting for" in (line or "") for line in map(_line, ff.seen))
+
+
+def _line(e):
+    from swarmctl.control.runner import event_line
+
+    return event_line(e)
