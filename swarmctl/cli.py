@@ -22,7 +22,7 @@ from pathlib import Path
 from .exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_UNCOVERED
 from .link_reach import plane_warning
 from .mission import DAY_S, MissionError, radios
-from .world import MapBuildError, load_world
+from .world import MapBuildError, load_world, logistics_warnings
 
 __all__ = ["main"]
 
@@ -130,6 +130,8 @@ def cmd_validate(args: argparse.Namespace) -> int:
     warning = plane_warning(radios(m))
     if warning is not None:
         print(f"{args.mission}: warning: {warning}", file=sys.stderr)
+    for line in logistics_warnings(m, g):
+        print(f"{args.mission}: warning: {line}", file=sys.stderr)
     if int(g.hop_from_base.max()) > len(m.uavs):
         print(f"{args.mission}: warning: some nodes are more than {len(m.uavs)} hops from the base and can "
               "never be covered", file=sys.stderr)

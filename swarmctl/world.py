@@ -26,7 +26,7 @@ from .link_reach import planning_range_m
 from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
 __all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",
-           "MAX_LINK_BOX_CHECKS", "rotation_gap_s", "deepest_hop"]
+           "MAX_LINK_BOX_CHECKS", "rotation_gap_s", "deepest_hop", "logistics_warnings"]
 
 # A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
 MAX_GRID_NODES = 200_000
@@ -196,6 +196,50 @@ def rotation_gap_s(mission: Mission, graph: MapGraph) -> tuple[float, int]:
     trip_s = nominal_trip_s(far_m / 2.0, f.speed_m_s, f.altitude_m, e, f.battery_leave_percent,
                             f.battery_rejoin_percent, recharge)
     return leave_gap_s(fl.rotation, flight_s, trip_s, len(endurance), deepest_hop(graph, len(mission.uavs)))
+
+
+def logistics_warnings(mission: Mission, graph: MapGraph) -> list[str]:
+    """What the fleet's batteries do to the sky, when it is bad news (for `validate`): a base
+    too slow for anyone to stay up, or a rotation that empties the sky every battery."""
+    endurance = [e for e in uav_endurance_s(mission).values() if e is not None]
+    if not endurance:
+        return []
+    f, fl = mission.flight, mission.fleet
+    recharge = Recharge(fl.swap_s, fl.charge_s)
+    far_m = float(np.hypot(*(graph.xy_m - graph.xy_m[graph.base]).T).max())
+    e, n = min(endurance), len(endurance)
+    flight_s = flight_per_battery_s(e, f.battery_leave_percent, f.battery_rejoin_percent, recharge,
+                                    layer_alt_m=f.altitude_m)
+    trip_s = nominal_trip_s(far_m / 2.0, f.speed_m_s, f.altitude_m, e, f.battery_leave_percent,
+                            f.battery_rejoin_percent, recharge)
+    ground = (f"a {fl.swap_s:g} s swap" if fl.charge_s is None
+              else f"charging to {f.battery_rejoin_percent:g} % at {fl.charge_s:g} s a full charge")
+    trip = (f"a battery trip takes about {trip_s:.0f} s (home, landing, {ground}, the climb back) and a battery "
+            f"flies {flight_s:.0f} s between rejoin and leave ({e:g} s endurance, "
+            f"{f.battery_leave_percent:g} % leave)")
+    if flight_s <= 0.0:
+        return [f"fleet: the base cannot keep anyone up: {trip} (fix: a battery_rejoin_percent above "
+                "battery_leave_percent, or a longer endurance)"]
+    if trip_s > (n - 1) * flight_s:
+        short_s = trip_s - (n - 1) * flight_s
+        fixes = [f"at least {math.ceil(trip_s / flight_s) + 1} UAVs"]
+        ground_s, _ = recharge.ground_s(f.battery_leave_percent, f.battery_rejoin_percent)
+        if short_s < ground_s:
+            fixes.append(f"fleet.swap_s at most {math.floor(fl.swap_s - short_s)}" if fl.charge_s is None else
+                         f"fleet.charge_s at most {math.floor(fl.charge_s * (ground_s - short_s) / ground_s)}")
+        fixes.append("a longer endurance")
+        return [f"fleet: the base cannot keep anyone up: {trip}; {n} UAVs keep one up only while a trip takes at "
+                f"most {n - 1} x {flight_s:.0f} s, so the sky empties for at least {short_s:.0f} s of every "
+                f"{flight_s + trip_s:.0f} s (fix: {', or '.join(fixes)})"]
+    gap_s, _ = rotation_gap_s(mission, graph)
+    hop = deepest_hop(graph, len(mission.uavs))
+    if mission.coverage.mode == "patrol" and gap_s <= 0.0 and n > 1:
+        why = (f"fleet.rotation {fl.rotation}" if fl.rotation == "joint" else
+               f"fleet.rotation auto: every UAV is needed for the farthest ring, {hop} hops out")
+        return [f"fleet: all {n} batteries rotate together ({why}): {trip}, so the sky empties for about "
+                f"{trip_s:.0f} s of every {flight_s + trip_s:.0f} s; the run waits for them (fix, if that matters: "
+                f"more than {hop} UAVs, rotated in waves by fleet.rotation auto)"]
+    return []
 
 
 def _patrol_problems(m: Mission, graph: MapGraph) -> list[Problem]:

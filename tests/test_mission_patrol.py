@@ -4,6 +4,7 @@ load, bad ones are one line each naming file, line, field and fix (exit 2)."""
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -118,3 +119,36 @@ def test_a_battery_too_small_to_come_home_names_the_fix(tmp_path, capsys):
     assert "(raise battery_leave_percent to " in lines[0]
     code, lines = validate(tmp_path, with_(fleet="{endurance_s: 1200}", uav1="endurance_s: 200"), capsys)
     assert code == 2 and [line.split(":")[1] for line in lines] == [" uavs[0].endurance_s"]
+
+
+def test_validate_warns_when_the_base_cannot_keep_anyone_up_with_the_numbers_and_the_fixes(tmp_path, capsys):
+    """Issue 27: a 900 s swap against 5-minute batteries: five UAVs cannot cover one trip."""
+    text = with_("mode: patrol", "{endurance_s: 300, swap_s: 900}").replace(
+        "round_timeout_s: 30}", "round_timeout_s: 30, battery_leave_percent: 40}")
+    code, lines = validate(tmp_path, text, capsys)
+    assert code == 0  # a warning, not a refusal: the run waits for its UAVs
+    (warn,) = [line for line in lines if "fleet:" in line]
+    assert warn.startswith(" warning: fleet: the base cannot keep anyone up: a battery trip takes about ")
+    nums = [float(x) for x in re.findall(r"about (\d+) s .*flies (\d+) s", warn)[0]]
+    trip_s, flight_s = nums
+    assert trip_s > 4 * flight_s  # the claim itself: four others cannot cover one trip
+    need = math.ceil(trip_s / flight_s) + 1
+    assert f"at least {need} UAVs" in warn and "fleet.swap_s at most " in warn and "a longer endurance" in warn
+    found = re.search(r"fleet.swap_s at most (\d+)", warn)
+    assert found is not None
+    swap_max = int(found.group(1))
+    # the fix holds: with that swap the check is quiet about the base
+    fixed = text.replace("swap_s: 900", f"swap_s: {swap_max}")
+    _, lines = validate(tmp_path, fixed, capsys)
+    assert not any("cannot keep anyone up" in line for line in lines)
+
+
+def test_validate_says_when_the_whole_fleet_rotates_together(tmp_path, capsys):
+    text = with_("mode: patrol", "{endurance_s: 600, swap_s: 120}").replace(
+        "round_timeout_s: 30}", "round_timeout_s: 30, battery_leave_percent: 30}")
+    code, lines = validate(tmp_path, text, capsys)
+    assert code == 0
+    (warn,) = [line for line in lines if "fleet:" in line]
+    assert "all 5 batteries rotate together" in warn and "5 hops out" in warn and "the run waits for them" in warn
+    _, lines = validate(tmp_path, with_("mode: patrol"), capsys)  # no batteries: nothing to say
+    assert not any("fleet:" in line for line in lines)
