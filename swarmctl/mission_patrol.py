@@ -10,9 +10,10 @@ the area; a node inside several polygons takes the shortest period).
 `fleet.endurance_s` is the hover time on a full battery (a UAV's own `endurance_s` overrides it);
 without either a UAV's battery is not modelled offline. At the base a UAV gets a fresh battery
 after `swap_s` on the ground, or charges from empty to full in `charge_s`. `rotation` says when
-each UAV leaves for it (`core.rotation`): `joint` at the battery threshold alone; `surplus` (the
-UAVs beyond what the chain to the farthest target needs, in waves a trip apart) or `spread` (one
-at a time) earlier; `auto` surplus when the fleet has UAVs to spare, else joint.
+each UAV leaves for it (`core.rotation`): `joint` at the battery threshold alone; `spread` (one at
+a time, evenly over a battery's flight) or `surplus` (the UAVs beyond what the chain to the
+farthest target needs, in waves a trip apart) earlier; `auto` spread when the fleet keeps the
+farthest target's chain up on average through the trips, else joint.
 
 Kept out of mission.py so that module stays one idea (the file's schema and its cross checks);
 mission.py imports these models into its `Mission`.

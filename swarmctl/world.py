@@ -19,14 +19,15 @@ from .core.energy import PX4_DEFAULTS, RESERVE_PERCENT, Recharge, landing_percen
 from .core.geometry import Area, Box, points_in_polygon, random_boxes
 from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
 from .core.polygons import PolygonObstacle
-from .core.rotation import flight_per_battery_s, leave_gap_s, nominal_trip_s
+from .core.rotation import flight_per_battery_s, leave_gap_s, nominal_trip_s, resolve_rule
 from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
 from .link_reach import planning_range_m
 from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
 __all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",
-           "MAX_LINK_BOX_CHECKS", "rotation_gap_s", "deepest_hop", "logistics_warnings"]
+           "MAX_LINK_BOX_CHECKS", "rotation_gap_s", "deepest_hop", "logistics_warnings",
+           "Logistics", "logistics"]
 
 # A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
 MAX_GRID_NODES = 200_000
@@ -179,14 +180,29 @@ def deepest_hop(graph: MapGraph, fleet: int) -> int:
     return int(reach.max()) if len(reach) else 0
 
 
-def rotation_gap_s(mission: Mission, graph: MapGraph) -> tuple[float, int]:
-    """The least time between two waves of battery leaves under the mission's `fleet.rotation`,
-    and how many waves (`core.rotation.leave_gap_s`): for the fleet's shortest battery and a
-    trip home from half the map's reach (measured: a gap for the farthest trip sends waves home
-    earlier than they need, 118 leaves against 102 in two hours, and patrols worse)."""
+@dataclass(frozen=True)
+class Logistics:
+    """The figures a rotation rule is chosen from: the fleet's shortest battery's flight
+    between rejoin and leave, one trip through the base from half the map's reach (the mean
+    leaver is somewhere in between; measured: a gap for the farthest trip sent waves home
+    earlier than they needed and patrolled worse), the UAVs with a battery, the deepest hop."""
+
+    flight_s: float
+    trip_s: float
+    fleet: int
+    deepest_hop: int
+    endurance_s: float
+    recharge: Recharge
+
+    def rule(self, rule: str) -> str:
+        return resolve_rule(rule, self.flight_s, self.trip_s, self.fleet, self.deepest_hop)
+
+
+def logistics(mission: Mission, graph: MapGraph) -> Logistics | None:
+    """None: no UAV has a modelled battery."""
     endurance = [e for e in uav_endurance_s(mission).values() if e is not None]
-    if not endurance or mission.fleet.rotation == "joint":
-        return 0.0, 1
+    if not endurance:
+        return None
     f, fl = mission.flight, mission.fleet
     recharge = Recharge(fl.swap_s, fl.charge_s)
     far_m = float(np.hypot(*(graph.xy_m - graph.xy_m[graph.base]).T).max())
@@ -195,27 +211,30 @@ def rotation_gap_s(mission: Mission, graph: MapGraph) -> tuple[float, int]:
                                     layer_alt_m=f.altitude_m)
     trip_s = nominal_trip_s(far_m / 2.0, f.speed_m_s, f.altitude_m, e, f.battery_leave_percent,
                             f.battery_rejoin_percent, recharge)
-    return leave_gap_s(fl.rotation, flight_s, trip_s, len(endurance), deepest_hop(graph, len(mission.uavs)))
+    return Logistics(flight_s, trip_s, len(endurance), deepest_hop(graph, len(mission.uavs)), e, recharge)
+
+
+def rotation_gap_s(mission: Mission, graph: MapGraph) -> tuple[float, int]:
+    """The least time between two waves of battery leaves under the mission's `fleet.rotation`,
+    and how many waves (`core.rotation.leave_gap_s`)."""
+    lg = logistics(mission, graph)
+    if lg is None:
+        return 0.0, 1
+    return leave_gap_s(mission.fleet.rotation, lg.flight_s, lg.trip_s, lg.fleet, lg.deepest_hop)
 
 
 def logistics_warnings(mission: Mission, graph: MapGraph) -> list[str]:
     """What the fleet's batteries do to the sky, when it is bad news (for `validate`): a base
     too slow for anyone to stay up, or a rotation that empties the sky every battery."""
-    endurance = [e for e in uav_endurance_s(mission).values() if e is not None]
-    if not endurance:
+    lg = logistics(mission, graph)
+    if lg is None:
         return []
     f, fl = mission.flight, mission.fleet
-    recharge = Recharge(fl.swap_s, fl.charge_s)
-    far_m = float(np.hypot(*(graph.xy_m - graph.xy_m[graph.base]).T).max())
-    e, n = min(endurance), len(endurance)
-    flight_s = flight_per_battery_s(e, f.battery_leave_percent, f.battery_rejoin_percent, recharge,
-                                    layer_alt_m=f.altitude_m)
-    trip_s = nominal_trip_s(far_m / 2.0, f.speed_m_s, f.altitude_m, e, f.battery_leave_percent,
-                            f.battery_rejoin_percent, recharge)
+    flight_s, trip_s, n = lg.flight_s, lg.trip_s, lg.fleet
     ground = (f"a {fl.swap_s:g} s swap" if fl.charge_s is None
               else f"charging to {f.battery_rejoin_percent:g} % at {fl.charge_s:g} s a full charge")
     trip = (f"a battery trip takes about {trip_s:.0f} s (home, landing, {ground}, the climb back) and a battery "
-            f"flies {flight_s:.0f} s between rejoin and leave ({e:g} s endurance, "
+            f"flies {flight_s:.0f} s between rejoin and leave ({lg.endurance_s:g} s endurance, "
             f"{f.battery_leave_percent:g} % leave)")
     if flight_s <= 0.0:
         return [f"fleet: the base cannot keep anyone up: {trip} (fix: a battery_rejoin_percent above "
@@ -223,7 +242,7 @@ def logistics_warnings(mission: Mission, graph: MapGraph) -> list[str]:
     if trip_s > (n - 1) * flight_s:
         short_s = trip_s - (n - 1) * flight_s
         fixes = [f"at least {math.ceil(trip_s / flight_s) + 1} UAVs"]
-        ground_s, _ = recharge.ground_s(f.battery_leave_percent, f.battery_rejoin_percent)
+        ground_s, _ = lg.recharge.ground_s(f.battery_leave_percent, f.battery_rejoin_percent)
         if short_s < ground_s:
             fixes.append(f"fleet.swap_s at most {math.floor(fl.swap_s - short_s)}" if fl.charge_s is None else
                          f"fleet.charge_s at most {math.floor(fl.charge_s * (ground_s - short_s) / ground_s)}")
@@ -231,14 +250,17 @@ def logistics_warnings(mission: Mission, graph: MapGraph) -> list[str]:
         return [f"fleet: the base cannot keep anyone up: {trip}; {n} UAVs keep one up only while a trip takes at "
                 f"most {n - 1} x {flight_s:.0f} s, so the sky empties for at least {short_s:.0f} s of every "
                 f"{flight_s + trip_s:.0f} s (fix: {', or '.join(fixes)})"]
-    gap_s, _ = rotation_gap_s(mission, graph)
-    hop = deepest_hop(graph, len(mission.uavs))
-    if mission.coverage.mode == "patrol" and gap_s <= 0.0 and n > 1:
-        why = (f"fleet.rotation {fl.rotation}" if fl.rotation == "joint" else
-               f"fleet.rotation auto: every UAV is needed for the farthest ring, {hop} hops out")
+    if mission.coverage.mode == "patrol" and n > 1 and lg.rule(fl.rotation) == "joint":
+        hop = lg.deepest_hop
+        avg = n * flight_s / (flight_s + trip_s)
+        why = ("fleet.rotation joint" if fl.rotation == "joint" else
+               f"fleet.rotation auto: spread out, {n} UAVs would keep {avg:.1f} up on average, fewer than the "
+               f"{hop} the farthest ring needs")
+        need = math.ceil(hop * (flight_s + trip_s) / flight_s)
         return [f"fleet: all {n} batteries rotate together ({why}): {trip}, so the sky empties for about "
                 f"{trip_s:.0f} s of every {flight_s + trip_s:.0f} s; the run waits for them (fix, if that matters: "
-                f"more than {hop} UAVs, rotated in waves by fleet.rotation auto)"]
+                f"{need} UAVs or more, or a longer endurance or a quicker base, for fleet.rotation auto to spread "
+                "the trips)"]
     return []
 
 

@@ -149,6 +149,7 @@ def test_validate_says_when_the_whole_fleet_rotates_together(tmp_path, capsys):
     code, lines = validate(tmp_path, text, capsys)
     assert code == 0
     (warn,) = [line for line in lines if "fleet:" in line]
-    assert "all 5 batteries rotate together" in warn and "5 hops out" in warn and "the run waits for them" in warn
+    assert "all 5 batteries rotate together" in warn and "fewer than the 5 the farthest ring needs" in warn
+    assert "the run waits for them" in warn and "7 UAVs or more" in warn
     _, lines = validate(tmp_path, with_("mode: patrol"), capsys)  # no batteries: nothing to say
     assert not any("fleet:" in line for line in lines)

@@ -194,8 +194,9 @@ def test_a_wait_past_the_missions_end_ends_it_at_its_time(tmp_path):
 
 
 def test_a_fleet_with_uavs_to_spare_rotates_them_and_the_sky_never_empties(tmp_path):
-    """Eight UAVs on a map whose farthest ring needs five: `auto` rotates the surplus in waves,
-    so the whole map stays in reach and nobody waits; `joint` empties the sky every battery."""
+    """Eight UAVs on a map whose farthest ring needs five: `auto` spreads their trips (6 up on
+    average), so the whole map stays in reach and nobody waits; `joint` empties the sky every
+    battery."""
     auto = simulate(build_world(load_mission(reference_patrol(tmp_path, "endurance_s: 600, swap_s: 120", 8))),
                     duration_s=2400)
     joint = simulate(build_world(load_mission(reference_patrol(

@@ -15,17 +15,19 @@ later (the threshold is a safety rule), so that leaves fall in waves at least a 
 (`leave_gap_s`):
 
   joint    no gap: the threshold alone, everyone in one wave
-  surplus  the chain's deepest hop stays filled: the UAVs beyond the `deepest_hop` the chain
-           to the farthest target needs leave in waves of that surplus, a trip apart, so a
-           wave is back before the next goes
-  spread   one at a time, a battery's flight over the fleet size apart
-  auto     surplus when the fleet has UAVs beyond the deepest hop, else joint
+  spread   one at a time, a battery's flight over the fleet size apart: the trips evenly out
+           of phase, n F / (F + T) UAVs up on average (F a battery's flight, T a trip)
+  surplus  the UAVs beyond the `deepest_hop` the chain to the farthest target needs leave in
+           waves of that surplus, a trip apart, so a wave is back before the next goes
+  auto     spread when that keeps the deepest hop's UAVs up on average, else joint
 
-Chosen by measurement (`bench/patrol_logistics.py`, README "Long-term patrol"): where every
-UAV is needed for the farthest ring, any UAV away loses that ring, so staggering the trips
-keeps the ring out of reach for most of each battery cycle, and one joint trip costs less;
-where the fleet has UAVs to spare, rotating only those keeps the whole map in reach and the sky
-never empty.
+Chosen by measurement (`bench/patrol_logistics.py`, README "Long-term patrol"). A patrol's
+worst idleness is its farthest ring's, and that ring needs `deepest_hop` UAVs up at once. A
+fleet that cannot keep that many up through the trips loses the ring for most of each battery
+cycle when its trips are spread out, and for one trip when it rotates together: joint is
+measurably better there, though the sky empties (the run waits for it). A fleet that can keeps
+the whole map in reach and the sky full when its trips are spread out; `surplus` does that too
+but measured worse than `spread` nearly everywhere (and far worse with slow chargers).
 """
 
 from __future__ import annotations
@@ -36,7 +38,7 @@ from dataclasses import dataclass, field
 from .energy import PX4_DEFAULTS, Airframe, Battery, Recharge, must_leave
 
 __all__ = ["Trip", "Rotation", "ROTATION_RULES", "RotationRule", "spaced_leaves", "leave_gap_s", "nominal_trip_s",
-           "flight_per_battery_s", "waves_of"]
+           "flight_per_battery_s", "waves_of", "resolve_rule"]
 
 RotationRule = str  # one of ROTATION_RULES
 ROTATION_RULES = ("auto", "joint", "surplus", "spread")
@@ -155,14 +157,21 @@ def nominal_trip_s(home_m: float, speed_m_s: float, layer_alt_m: float, enduranc
     return air_s + ground_s + airframe.takeoff_s(layer_alt_m)
 
 
+def resolve_rule(rule: RotationRule, flight_s: float, trip_s: float, fleet: int, deepest_hop: int) -> RotationRule:
+    """The rule `auto` stands for with these batteries and this base (else `rule` itself)."""
+    if rule not in ROTATION_RULES:
+        raise ValueError(f"unknown rotation rule {rule!r} (one of {ROTATION_RULES})")
+    if rule != "auto":
+        return rule
+    up_on_average = fleet * flight_s / (flight_s + trip_s) if flight_s + trip_s > 0 else 0.0
+    return "spread" if up_on_average >= deepest_hop else "joint"
+
+
 def leave_gap_s(rule: RotationRule, flight_s: float, trip_s: float, fleet: int, deepest_hop: int) -> tuple[float, int]:
     """The least time between two waves' leaves under `rule`, and how many waves the fleet
     is split into (see the module's docstring). `fleet`: the UAVs with a battery;
     `deepest_hop`: the UAVs the chain to the farthest target needs."""
-    if rule not in ROTATION_RULES:
-        raise ValueError(f"unknown rotation rule {rule!r} (one of {ROTATION_RULES})")
-    if rule == "auto":
-        rule = "surplus" if fleet > deepest_hop else "joint"
+    rule = resolve_rule(rule, flight_s, trip_s, fleet, deepest_hop)
     if rule == "joint" or fleet < 2:
         return 0.0, 1
     if rule == "spread":

@@ -162,5 +162,9 @@ def test_joint_rotation_empties_the_sky_for_a_trip_each_battery_where_the_surplu
     surplus = fleet_model(8, "surplus", 400.0, 100.0, 5, 3000.0)
     assert joint.count(0) >= 5 * 100  # five rotations in 3000 s, each with everyone away for its trip
     assert min(surplus) >= 5 and surplus.count(0) == 0
-    assert leave_gap_s("auto", 400.0, 100.0, 8, 5) == leave_gap_s("surplus", 400.0, 100.0, 8, 5)
-    assert leave_gap_s("auto", 400.0, 100.0, 5, 5) == (0.0, 1)  # nobody to spare: joint
+    # auto: 8 UAVs spread out keep 8 x 400 / 500 = 6.4 up on average, enough for 5 hops
+    assert leave_gap_s("auto", 400.0, 100.0, 8, 5) == leave_gap_s("spread", 400.0, 100.0, 8, 5) == (50.0, 8)
+    assert leave_gap_s("auto", 400.0, 100.0, 5, 5) == (0.0, 1)  # 4 on average: together
+    assert leave_gap_s("auto", 400.0, 400.0, 8, 5) == (0.0, 1)  # slow base: 4 on average
+    spread = fleet_model(8, "spread", 400.0, 100.0, 5, 3000.0)
+    assert min(spread[1000:]) >= 5 and spread.count(0) == 0
