@@ -94,7 +94,8 @@ def run_cell(job: tuple[float, dict[str, float], int, str, float, str]) -> dict[
     gap_s, waves = rotation_gap_s(m, w.graph)
     lg = logistics(m, w.graph)
     assert lg is not None
-    return {"auto": lg.rule("auto"), "flight_s": round(lg.flight_s, 1), "trip_s": round(lg.trip_s, 1),"endurance_s": endurance_s, **base, "fleet": fleet, "rule": rule,
+    return {"endurance_s": endurance_s, **base, "fleet": fleet, "rule": rule, "auto": lg.rule("auto"),
+            "flight_s": round(lg.flight_s, 1), "trip_s": round(lg.trip_s, 1),
             "deepest_hop": deepest_hop(w.graph, fleet), "gap_s": round(gap_s, 1), "waves": waves,
             "leave_percent": m.flight.battery_leave_percent, "reason": r.reason, "mission_s": r.mission_s,
             "idleness_max_s": r.idleness_max_s, "idleness_mean_s": r.idleness_mean_s,
