@@ -13,7 +13,9 @@ the flight's transitions (hop order kept, certified stages one after the other, 
 and last as long as those stages. Every UAV in the air drains its battery
 for the round's length; one that reads below `battery_leave_percent` at the start of a round
 leaves, flies home, lands, gets its battery swapped or charged, climbs back and rejoins at the
-base. Without an endurance a UAV has no battery here and the rounds are exactly those of the
+base; `fleet.rotation` may send it earlier (`core.rotation`, the flight's rule too). With the
+whole fleet away the run waits for the first UAV back, however long its trip (the flight's
+`IdleWatch`), logging the wait once. Without an endurance a UAV has no battery here and the rounds are exactly those of the
 planner alone: the clock only measures.
 
 Each move is flown along `core.route` at the UAV's own layer, round the boxes too tall for it,
