@@ -15,8 +15,8 @@ for the round's length; one that reads below `battery_leave_percent` at the star
 leaves, flies home, lands, gets its battery swapped or charged, climbs back and rejoins at the
 base; `fleet.rotation` may send it earlier (`core.rotation`, the flight's rule too). With the
 whole fleet away the run waits for the first UAV back, however long its trip (the flight's
-`IdleWatch`), logging the wait once. Without an endurance a UAV has no battery here and the rounds are exactly those of the
-planner alone: the clock only measures.
+`IdleWatch`), logging the wait once. Without an endurance a UAV has no battery here and the
+rounds are exactly those of the planner alone: the clock only measures.
 
 Each move is flown along `core.route` at the UAV's own layer, round the boxes too tall for it,
 and its length is counted (`distance_m` per round, `flight_distance_m` and `detour_m`, the part

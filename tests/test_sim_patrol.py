@@ -205,3 +205,15 @@ def test_a_fleet_with_uavs_to_spare_rotates_them_and_the_sky_never_empties(tmp_p
     assert joint.empty_sky_s > 300.0 and joint.uav_waits >= 3
     assert auto.empty_sky_s == 0.0 and auto.uav_waits == 0
     assert auto.idleness_mean_s < joint.idleness_mean_s
+
+
+def test_the_report_shows_the_waits_and_the_empty_sky(tmp_path, capsys):
+    path = reference_patrol(tmp_path, "endurance_s: 600, swap_s: 120")
+    log, out = tmp_path / "p.jsonl", tmp_path / "report"
+    assert main(["simulate", str(path), "--duration", "1200", "--log", str(log)]) == 0
+    assert main(["report", str(log), "--out", str(out)]) == 0
+    page = (out / "index.html").read_text()
+    summary = list(read_log(log))[-1]
+    assert summary["uav_waits"] >= 1
+    assert f"<td>uav_waits</td><td>{summary['uav_waits']}</td>" in page
+    assert "<td>empty_sky_s</td>" in page and "no_uav_wait" in page and "ready_in_s" in page
