@@ -133,6 +133,7 @@ def ways_back(fc: FlightContext) -> dict[str, WayBack]:
     """Every UAV as `decide.returns` reads it: its role, link, where it is against its home."""
     out = {}
     now_s = fc.now_s()
+    serviced = {u for u, e in uav_endurance_s(fc.mission).items() if e is not None}
     for u in fc.table:
         tel = fc.telemetry(u)
         if tel is None:
@@ -142,7 +143,8 @@ def ways_back(fc: FlightContext) -> dict[str, WayBack]:
         row = fc.table[u]
         since = fc.on_ground_since_s.get(u)
         out[u] = WayBack(fc.planner.states[u], tel, fc.verdict(u) is None, row.released, home_m, row.layer_alt_m,
-                         0.0 if since is None else now_s - since, max(row.rejoin_after_s - now_s, 0.0))
+                         0.0 if since is None else now_s - since, max(row.rejoin_after_s - now_s, 0.0),
+                         serviced=u in serviced)
     return out
 
 

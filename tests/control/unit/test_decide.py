@@ -329,6 +329,10 @@ def test_a_uav_on_its_battery_trip_is_ready_after_home_landing_swap_and_climb() 
     # missing in the air with its link back: it holds and rejoins once its cool-down is over
     back = WayBack(UavState.MISSING, FLYING, True, False, 30.0, 10.0, cooldown_s=12.0)
     assert ready_in_s(back, **rule) == 12.0
+    # a battery the mission does not model: nobody swaps it, so a low one stays down
+    unserviced = WayBack(UavState.LEFT, low, True, False, 0.0, 10.0, on_ground_for_s=500.0, serviced=False)
+    assert ready_in_s(unserviced, **rule) is None
+    assert ready_in_s(WayBack(UavState.LEFT, homing, True, False, 40.0, 10.0, serviced=False), **rule) is None
     ways = {"a": flying_home, "b": swapping, "c": WayBack(UavState.LEFT, low, False, False, 0.0, 10.0)}
     assert soonest_ready_s(ways, **rule) == ("b", pytest.approx(50.0 + af.takeoff_s(10.0)))
     assert soonest_ready_s({"c": ways["c"]}, **rule) is None

@@ -57,7 +57,7 @@ async def test_with_everyone_at_the_base_for_a_long_swap_the_patrol_waits_and_fl
 
     m = make_mission(3, ports=[20321, 20322, 20323],
                      coverage={"beta": 1.0, "mode": "patrol", "duration_s": 900, "revisit_s": 60},
-                     fleet={"swap_s": 300.0})
+                     fleet={"endurance_s": 1200.0, "swap_s": 300.0})
 
     async def script(ff) -> None:
         await ff.rounds_done(3)
