@@ -83,3 +83,27 @@ def _line(e):
     from swarmctl.control.runner import event_line
 
     return event_line(e)
+
+
+async def test_the_rotation_rule_sends_some_home_early_from_telemetry_and_keeps_the_rest_up(tmp_path: Path) -> None:
+    """fleet.rotation spread in flight: four batteries reading 60 % together are due home within
+    the same round; spaced a quarter of a battery's flight apart, the two that would go first
+    leave now (the controller's request, not the threshold's) and two stay on patrol."""
+    m = make_mission(4, ports=[20331, 20332, 20333, 20334],
+                     coverage={"beta": 1.0, "mode": "patrol", "duration_s": 200, "revisit_s": 60},
+                     fleet={"endurance_s": 1200.0, "swap_s": 60.0, "rotation": "spread"})
+
+    async def script(ff) -> None:
+        await ff.rounds_done(2)
+        for u in ff.mission.uav_ids:
+            ff.link(u).battery_percent = 60.0
+
+    ff = await run_fake(m, tmp_path, script)
+    assert ff.summary is not None and ff.summary.reason == "time_limit"
+    left = [r for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left"]
+    assert len(left) == 2, left
+    assert all(r["reason"] == "rotation spread: battery 60%" for r in left), left
+    states = ff.swarm.planner.states
+    assert sorted(u for u in m.uav_ids if states[u].value == "active") == \
+        sorted(set(m.uav_ids) - {r["uav"] for r in left})
+    assert ff.records("summary")[0]["uav_waits"] == 0  # never nobody up
