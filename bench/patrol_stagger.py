@@ -36,7 +36,7 @@ PLAIN_DUE_HOME = rotation.Rotation.due_home
 def staggered(spread_percent: float):  # type: ignore[no-untyped-def]
     first_done: set[str] = set()
 
-    def due_home(self: rotation.Rotation, pool: list[str]) -> list[str]:
+    def due_home(self: rotation.Rotation, pool: list[str], now_s: float = 0.0) -> list[str]:
         ids = sorted(self.endurance_s)
         out = []
         for u in pool:
