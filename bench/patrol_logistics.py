@@ -40,6 +40,7 @@ sys.path.insert(0, str(REPO))
 import swarmctl.sim as sim  # noqa: E402
 from swarmctl.control.decide.loop import IdleLook, IdleWatch  # noqa: E402
 from swarmctl.core.energy import PX4_DEFAULTS, RESERVE_PERCENT, landing_percent  # noqa: E402
+from swarmctl.link_reach import Radios, default_margin_m, range_for_reach_m  # noqa: E402
 from swarmctl.mission import parse_mission  # noqa: E402
 from swarmctl.world import build_world, deepest_hop, logistics, rotation_gap_s  # noqa: E402
 
@@ -64,6 +65,15 @@ class GiveUpAnyway(IdleWatch):
         return look
 
 
+def keep_the_chapters_reach(data: dict[str, Any]) -> None:
+    """More UAVs stack their layers higher: the radio range that keeps the chapter's 12 m of
+    reach in the air between the base's mast and the top layer (the 5-UAV mission's own)."""
+    c, f = data["comm"], data["flight"]
+    r = Radios(c["range_m"], "3d", c["base_antenna_m"], f["altitude_m"], f["layer_spacing_m"], len(data["uavs"]),
+               default_margin_m(f["arrive_tolerance_m"]))
+    c["range_m"] = max(c["range_m"], range_for_reach_m(r, 12.0))
+
+
 def leave_percent(endurance_s: float, data: dict[str, Any], far_m: float) -> float:
     """30 %, or the least whole percent above it that lands above the reserve (the mission
     check's own sum: home from the farthest node on the top layer, after a whole round)."""
@@ -78,6 +88,7 @@ def mission_text(endurance_s: float, base: dict[str, float], fleet: int, rule: s
     data = yaml.safe_load(MISSION.read_text())
     data["coverage"]["mode"] = "patrol"
     data["uavs"] = [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://0.0.0.0:{14540 + i}"} for i in range(fleet)]
+    keep_the_chapters_reach(data)
     g = build_world(parse_mission(yaml.safe_dump(data), str(MISSION))).graph
     far_m = float(np.hypot(*(g.xy_m - g.xy_m[g.base]).T).max())
     data["flight"]["battery_leave_percent"] = leave_percent(endurance_s, data, far_m)
