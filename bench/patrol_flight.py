@@ -110,12 +110,13 @@ def closest_pair_m(recs: list[dict[str, Any]]) -> float | None:
     return round(min(gaps), 3) if gaps else None
 
 
-def report(mission: Mission, log: Path, summary: Any, truth: Truth, swaps: int, wall_s: float) -> dict[str, Any]:
+def report(mission: Mission, log: Path, summary: Any, truth: Truth, swaps: int, wall_s: float,
+           speed_factor: float = 1.0) -> dict[str, Any]:
     recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     head, tail = recs[0], recs[-1]
     rounds = [r for r in recs if r["type"] == "round"]
     chained = sum(1 for r in rounds if r["chain"] and r["chain"][0] == head["base"])
-    sim = simulate(build_world(mission))
+    sim = simulate(build_world(mission), speed_factor=speed_factor)  # the flight's goto skew in mission time
     flight_idle, sim_idle = tail["idleness_max_s"], sim.idleness_max_s
     landed = [pct for _, _, pct in truth.landings]
     out = {
@@ -156,7 +157,7 @@ def run(mission_path: Path, speed_factor: float, duration_s: float | None, log: 
         log = log or Path(tmp) / "patrol.jsonl"
         t0 = time.monotonic()
         summary, truth, swaps = asyncio.run(fly(mission, speed_factor, log, radio))
-        return report(mission, log, summary, truth, swaps, time.monotonic() - t0)
+        return report(mission, log, summary, truth, swaps, time.monotonic() - t0, speed_factor)
 
 
 def main() -> int:

@@ -7,7 +7,7 @@ grid: {spacing_m: 5}
 base: {x_m: 32.5, y_m: 32.5}
 obstacles:
   random: {count: 6, min_size_m: 5, max_size_m: 15, seed: 0}
-comm: {range_m: 18, base_antenna_m: 9, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+comm: {range_m: 19, base_antenna_m: 9, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, min_visits: 1}
 planner: {policy: chapter, solver: dual-ascent, seed: 0}
 uavs:
@@ -17,6 +17,7 @@ uavs:
   - {id: uav4, sysid: 4, url: "udpin://0.0.0.0:14543"}
   - {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}
 flight: {altitude_m: 10, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30}
-# comm (above): radios of 18 m, the base's on a 9 m mast. Links are judged between the radios' real positions (layers
-# 10-18 m): 18 m less 3 m of margin for arrival and tracking, over the 9 m height gap, leaves exactly the
-# 12 m of horizontal reach the chapter's radios have on its plane, so the planner sees the chapter's map.
+# comm (above): radios of 19 m, the base's on a 9 m mast. Links are judged between the radios'
+# real positions (layers 10-18 m): 19 m less 4 m of margin for arrival, tracking and motion, over
+# the 9 m height gap, leaves exactly the 12 m of horizontal reach the chapter's radios have on its
+# plane, so the planner sees the chapter's map.

@@ -13,10 +13,11 @@ grid: {spacing_m: 5}
 base: {x_m: 2.5, y_m: 2.5}
 obstacles:
   boxes: [{x_m: 14, y_m: 14, width_m: 4, height_m: 4, top_m: 8}]
-# Radios: 18 m, the base's on a 9 m mast. Links are judged between the radios' real positions (layers
-# 10-18 m): 18 m less 3 m of margin for arrival and tracking, over the 9 m height gap, leaves exactly the
-# 12 m of horizontal reach the chapter's radios have on its plane, so the planner sees the chapter's map.
-comm: {range_m: 18, base_antenna_m: 9, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+# Radios: 19 m, the base's on a 9 m mast. Links are judged between the radios' real positions
+# (layers 10-18 m): 19 m less 4 m of margin for arrival, tracking and motion, over the 9 m height
+# gap, leaves exactly the 12 m of horizontal reach the chapter's radios have on its plane, so the
+# planner sees the chapter's map.
+comm: {range_m: 19, base_antenna_m: 9, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, min_visits: 1}
 uavs:
   - {id: uav1, sysid: 1, url: "udpin://0.0.0.0:14540"}

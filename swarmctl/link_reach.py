@@ -6,8 +6,9 @@ positions: the base antenna `comm.base_antenna_m` above the launch ground and ea
 altitude layer (`flight.altitude_m + i * flight.layer_spacing_m`, i in mission order), with a
 margin for where the vehicles really are. A vehicle counts as arrived within
 `flight.arrive_tolerance_m` of its node and PX4 holds a position to a few decimetres
-(TRACKING_M), so each end of a link may be that far off and the margin is twice their sum unless
-`comm.link_margin_m` names it (a real vehicle's GPS without RTK may need more). `horizontal` is
+(TRACKING_M), so each end of a link may be that far off; a transition's motion adds MOTION_M at
+each end (core.transition_check); the margin is twice their sum unless `comm.link_margin_m`
+names it (a real vehicle's GPS without RTK may need more). `horizontal` is
 the chapter's plane, kept for reproducing it: links up to `range_m` on the map, no margin.
 """
 
@@ -22,6 +23,10 @@ __all__ = ["TRACKING_M", "GOTO_SKEW_WALL_S", "Radios", "default_margin_m", "vehi
            "planning_range_m", "range_for_reach_m", "plane_shortfall_m", "plane_warning", "reach_problem"]
 
 TRACKING_M = 0.5  # how far PX4 may hold a vehicle from its setpoint in calm air, each end of a link
+# what a moving vehicle may add at each end while a transition flies (its lag behind the
+# schedule, a late goto): without it a link planned at its full reach holds at rest and can
+# never be certified in motion, at any pace
+MOTION_M = 0.5
 # how far apart the gotos of one stage leave, in wall seconds: the flight sets every speed first,
 # then the gotos go out together, each sender polling the others' speeds every 10 ms
 GOTO_SKEW_WALL_S = 0.02
@@ -49,8 +54,9 @@ class Radios:
 
 
 def default_margin_m(arrive_tolerance_m: float) -> float:
-    """Both ends of a link may be off their nodes by the arrival tolerance plus PX4's tracking."""
-    return 2.0 * (arrive_tolerance_m + TRACKING_M)
+    """Both ends of a link may be off their nodes by the arrival tolerance plus PX4's tracking,
+    plus what the motion of a transition adds."""
+    return 2.0 * (arrive_tolerance_m + TRACKING_M + MOTION_M)
 
 
 def vertical_gap_m(r: Radios) -> float:
@@ -84,7 +90,8 @@ def reach_problem(r: Radios, spacing_m: float) -> str | None:
         return None
     need = range_for_reach_m(r, spacing_m)
     return (f"link_model 3d: a {r.range_m:g} m radio less a {r.margin_m:g} m margin (comm.link_margin_m; default "
-            f"2 x (arrive_tolerance_m + {TRACKING_M:g} m of tracking)) leaves {reach:.1f} m of horizontal reach "
+            f"2 x (arrive_tolerance_m + {TRACKING_M:g} m of tracking + {MOTION_M:g} m in motion)) leaves "
+            f"{reach:.1f} m of horizontal reach "
             f"between radios {vertical_gap_m(r):g} m apart in height (the base antenna and the layers), less than "
             f"the grid spacing {spacing_m:g} m: raise range_m to at least {math.ceil(need * 10) / 10:g}, bring "
             "base_antenna_m nearer the layers or lower flight.altitude_m / layer_spacing_m "

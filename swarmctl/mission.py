@@ -188,7 +188,7 @@ class Comm(_Model):
     # draws them, on the map plane, which breaks in the air when the layers are high
     link_model: Literal["horizontal", "3d"] = "3d"
     base_antenna_m: Annotated[float, _f(ge=0, le=1_000.0)] = 0.0  # above the launch ground
-    # default: 2 x (flight.arrive_tolerance_m + link_reach.TRACKING_M)
+    # default: 2 x (flight.arrive_tolerance_m + link_reach.TRACKING_M + link_reach.MOTION_M)
     link_margin_m: Annotated[float, _f(ge=0, le=1_000.0)] | None = None
 
 

@@ -37,13 +37,14 @@ from numpy.typing import NDArray
 from .control.decide.loop import IdleWatch, end_reason
 from .core import transition as tr
 from .core.energy import PX4_DEFAULTS, Recharge
+from .core.mesh import keep_spares_in_mesh
 from .core.plan_events import TargetDiscovery
 from .core.roles import UavState
 from .core.rotation import Rotation, waves_of
 from .core.rounds import RoundPlan, RoundPlanner
 from .core.route import LayerRouter, Router, path_length_m
 from .link_reach import vehicle_asynchrony
-from .mission import Event
+from .mission import Event, radios
 from .records import area_record, header_record, round_record, sim_summary_record, visit_stats
 from .runlog import RunLog
 from .world import World, rotation_gap_s, uav_endurance_s
@@ -153,7 +154,7 @@ def _home_m(router: LayerRouter, xy_m: NDArray[np.float64], node: int, base: int
 
 
 def _staged(world: World, plan: RoundPlan, positions: dict[str, int],
-            layers_m: dict[str, float]) -> tuple[float, float]:
+            layers_m: dict[str, float], speed_factor: float = 1.0) -> tuple[float, float]:
     """The round as the flight's transition rule flies it: its length (the stages one after the
     other) and the metres its stops short of the nodes add to the straight moves (a retracted
     move flies in towards the base and out again)."""
@@ -164,11 +165,13 @@ def _staged(world: World, plan: RoundPlan, positions: dict[str, int],
     start = {u: (float(xy[positions[u]][0]), float(xy[positions[u]][1]), layers_m[u]) for u in pool}
     goals = {u: (float(xy[n][0]), float(xy[n][1]), layers_m[u]) for u, n in plan.assignment.items()}
     bx, by = (float(v) for v in xy[world.graph.base])
-    # the flight's rule between the radios' real positions, for real vehicles (speed factor 1)
+    # the flight's rule between the radios' real positions (real vehicles: speed factor 1; a
+    # stub flown faster leaves its gotos further apart in mission time)
     c, acc = world.mission.comm, PX4_DEFAULTS.accel_m_s2
     staged = tr.plan_transition(start, goals, plan.master, (bx, by, c.base_antenna_m), c.range_m, f.speed_m_s,
                                 accel_m_s2=acc, min_separation_m=f.min_separation_m,
-                                asynchrony=vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, acc))
+                                asynchrony=vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, acc, speed_factor),
+                                boxes=world.graph.boxes)
     return sum(st.duration_s for st in staged.stages), tr.stops_extra_m(staged, start, goals)
 
 
@@ -193,6 +196,7 @@ def simulate(
     duration_s: float | None = None,
     log: RunLog | None = None,
     on_round: Callable[[int], None] | None = None,
+    speed_factor: float = 1.0,
 ) -> SimResult:
     mission = world.mission
     cfg = world.planner
@@ -301,10 +305,16 @@ def simulate(
         plan = planner.plan(flying)
         if as_flown:
             plan = tr.chain_ordered(plan, prev_plan, planner.last_nodes, xy_m)
+            if mission.comm.link_model == "3d":  # the spares where the base hears them, as flown
+                bx, by = (float(v) for v in xy_m[base])
+                plan, _ = keep_spares_in_mesh(plan, xy_m, np.ones(len(xy_m), dtype=bool),
+                                              (bx, by, mission.comm.base_antenna_m), layers_m,
+                                              mission.comm.range_m - radios(mission).margin_m, planner.last_nodes,
+                                              world.graph.boxes)
         moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
         round_m, straight_m, slowest_s = _moves(routers, xy_m, moves, speed_m_s)
         if as_flown:
-            staged_s, stops_m = _staged(world, plan, positions, layers_m)
+            staged_s, stops_m = _staged(world, plan, positions, layers_m, speed_factor)
             slowest_s, round_m = max(slowest_s, staged_s), round_m + stops_m
         end_s = max(t_s + slowest_s, _task_end_s(planner, task_until_s))
         prev_plan = plan

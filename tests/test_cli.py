@@ -170,7 +170,7 @@ def test_validate_warns_about_nodes_beyond_reach(tmp_path, capsys):
     # a 40 m corridor, 5 m grid, 6 m radio range: hop = node index 0..7, but only 3 UAVs
     text = DEMO.read_text()
     text = text.replace("area: {width_m: 30, height_m: 30}", "area: {width_m: 40, height_m: 5}")
-    text = text.replace("comm: {range_m: 18, base_antenna_m: 9,", "comm: {range_m: 6, link_model: horizontal,")
+    text = text.replace("comm: {range_m: 19, base_antenna_m: 9,", "comm: {range_m: 6, link_model: horizontal,")
     text = "".join(line for line in text.splitlines(True)
                    if not line.startswith(("obstacles:", "  boxes:", "targets:", "  - {id: uav4", "  - {id: uav5")))
     path = tmp_path / "corridor.yaml"

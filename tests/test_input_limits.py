@@ -46,7 +46,7 @@ def validate(tmp_path: Path, text: str, capsys: pytest.CaptureFixture[str], comm
 # --- item 7: numbers that overflowed later, nesting that overflowed the stack -------------------
 
 OVERFLOW = [
-    ("range_m: 18", "range_m: 1.0e+300", "range_m",
+    ("range_m: 19", "range_m: 1.0e+300", "range_m",
      "comm.range_m: Input should be less than or equal to 10000 (>= 0.1 and <= 10000)"),
     ("spacing_m: 5", "spacing_m: 1.0e-300", "spacing_m: 1",
      "grid.spacing_m: Input should be greater than or equal to 0.1 (>= 0.1 and <= 100000)"),

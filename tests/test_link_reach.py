@@ -41,19 +41,19 @@ def test_horizontal_is_the_chapter_plane() -> None:
 
 
 def test_3d_is_the_default_with_a_margin_for_arrival_and_tracking() -> None:
-    m = mission(range_m=23.0, base_antenna_m=2.0)  # nothing names a link model
-    assert m.comm.link_model == "3d" and radios(m).margin_m == 2 * (1.0 + 0.5)
-    assert radios(mission(range_m=23.0, base_antenna_m=2.0, arrive_tolerance_m=2.0)).margin_m == 5.0
-    assert radios(mission(range_m=23.0, base_antenna_m=2.0, link_margin_m=0.5)).margin_m == 0.5
+    m = mission(range_m=24.0, base_antenna_m=2.0)  # nothing names a link model
+    assert m.comm.link_model == "3d" and radios(m).margin_m == 2 * (1.0 + 0.5 + 0.5)
+    assert radios(mission(range_m=24.0, base_antenna_m=2.0, arrive_tolerance_m=2.0)).margin_m == 6.0
+    assert radios(mission(range_m=24.0, base_antenna_m=2.0, link_margin_m=0.5)).margin_m == 0.5
 
 
 def test_3d_reach_is_pythagoras_over_the_largest_height_gap() -> None:
-    # layers 10, 12, 14 m; antenna 2 m: the gap is 12 m; 23 m less 3 m of margin is 20 m
-    m = mission(range_m=23.0, link_model="3d", base_antenna_m=2.0)
+    # layers 10, 12, 14 m; antenna 2 m: the gap is 12 m; 24 m less 4 m of margin is 20 m
+    m = mission(range_m=24.0, link_model="3d", base_antenna_m=2.0)
     assert vertical_gap_m(radios(m)) == 12.0
     assert math.isclose(planning_range_m(radios(m)), 16.0)
     # an antenna above the layers: the gap is to the bottom layer
-    high = mission(range_m=23.0, link_model="3d", base_antenna_m=18.0)
+    high = mission(range_m=24.0, link_model="3d", base_antenna_m=18.0)
     assert vertical_gap_m(radios(high)) == 8.0 and math.isclose(planning_range_m(radios(high)), math.sqrt(400 - 64))
 
 
@@ -69,7 +69,7 @@ def test_range_for_reach_gives_that_reach(reach_m: float, antenna_m: float, n_ua
 
 
 def test_the_bundled_missions_plan_the_chapters_map_in_the_air() -> None:
-    # an 18 m radio on a 9 m mast under layers 10-18 m: (18 - 3)^2 - 9^2 = 12^2, the chapter's reach
+    # a 19 m radio on a 9 m mast under layers 10-18 m: (19 - 4)^2 - 9^2 = 12^2, the chapter's reach
     for name in ("demo", "paper_70x70", "patrol_70x70", "px4_sitl"):
         m = parse_mission(open(f"missions/{name}.yaml").read(), name)
         assert m.comm.link_model == "3d" and planning_range_m(radios(m)) == 12.0, name
@@ -112,16 +112,16 @@ def test_horizontal_plans_links_that_break_in_3d() -> None:
 def test_a_range_too_short_for_the_layers_is_refused(tmp_path, capsys) -> None:
     plane = mission(range_m=12.0, link_model="horizontal")  # layers up to 14 m over a ground antenna
     data = plane.model_dump(mode="json", exclude_none=True)
-    del data["comm"]["link_model"]  # the default, 3d: 12 - 3 m of margin never reaches 14 m up
+    del data["comm"]["link_model"]  # the default, 3d: 12 - 4 m of margin never reaches 14 m up
     path = tmp_path / "m.yaml"
     path.write_text(yaml.safe_dump(data))
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and err[0].startswith(f"{path}:"), err
-    assert ": comm.range_m: link_model 3d: a 12 m radio less a 3 m margin" in err[0], err
-    assert "raise range_m to at least 17.6" in err[0], err
-    # the fix it names is enough: hypot(4 m grid step, 14 m of height) + 3 m = 17.56 m
-    data["comm"]["range_m"] = 17.6
+    assert ": comm.range_m: link_model 3d: a 12 m radio less a 4 m margin" in err[0], err
+    assert "raise range_m to at least 18.6" in err[0], err
+    # the fix it names is enough: hypot(4 m grid step, 14 m of height) + 4 m = 18.56 m
+    data["comm"]["range_m"] = 18.6
     path.write_text(yaml.safe_dump(data))
     assert main(["validate", str(path)]) == 0
 
@@ -132,7 +132,7 @@ def test_the_bundled_3d_mission_validates(capsys) -> None:
 
 def test_validate_warns_when_planned_links_break_in_the_air(tmp_path, capsys) -> None:
     # the demo as it was: a 12 m radio, a ground antenna, layers 10-18 m, links on the plane
-    text = open("missions/demo.yaml").read().replace("comm: {range_m: 18, base_antenna_m: 9,",
+    text = open("missions/demo.yaml").read().replace("comm: {range_m: 19, base_antenna_m: 9,",
                                                       "comm: {range_m: 12, link_model: horizontal,")
     (tmp_path / "plane.yaml").write_text(text)
     assert main(["validate", str(tmp_path / "plane.yaml")]) == 0

@@ -109,7 +109,7 @@ def test_reference_mission_is_the_issue_scenario():
     r = m.obstacles.random
     assert (r.count, r.min_size_m, r.max_size_m, r.seed) == (6, 5, 15, 0)
     c = m.comm
-    assert (c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m) == (18, 10, 2, 3)
+    assert (c.range_m, c.max_cost, c.obstacle_penalty, c.penalty_radius_m) == (19, 10, 2, 3)
     # the chapter's 12 m reach on the map, held in the air (test_link_reach)
     assert (c.link_model, c.base_antenna_m, planning_range_m(radios(m))) == ("3d", 9, 12.0)
     assert m.coverage.beta == 1.0

@@ -161,7 +161,7 @@ def reference_patrol(tmp_path: Path, fleet: str, uavs: int = 5, name: str = "ref
     data["flight"]["battery_leave_percent"] = 30
     data["uavs"] = [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://0.0.0.0:{14540 + i}"} for i in range(uavs)]
     # more layers stack higher over the 9 m mast: the range that keeps the chapter's 12 m of reach
-    data["comm"]["range_m"] = max(18.0, 3.0 + math.hypot(12.0, 10.0 + 2.0 * (uavs - 1) - 9.0))
+    data["comm"]["range_m"] = max(19.0, 4.0 + math.hypot(12.0, 10.0 + 2.0 * (uavs - 1) - 9.0))
     data["fleet"] = yaml.safe_load("{" + fleet + "}")
     path = tmp_path / name
     path.write_text(yaml.safe_dump(data))

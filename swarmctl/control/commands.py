@@ -15,6 +15,7 @@ from .context import FlightContext
 from .link import LinkError
 
 __all__ = ["bounded", "retrying", "goto", "ATTEMPTS"]
+CORNER_TOLERANCE_M = 0.3  # how near a route's waypoint counts as reached (PX4 holds a goto to decimetres)
 
 ATTEMPTS = 3  # gotos and the commands that send a UAV home
 
@@ -67,7 +68,8 @@ async def fly_route(fc: FlightContext, uav: str, node: int, point: tuple[float, 
         deadline_s = fc.now_s() + f.round_timeout_s
         while True:
             p = fc.local(uav)
-            if p is not None and math.hypot(p[0] - wx, p[1] - wy) <= f.arrive_tolerance_m:
+            # a waypoint is a box's corner: turning for the next leg a metre early cuts into it
+            if p is not None and math.hypot(p[0] - wx, p[1] - wy) <= min(f.arrive_tolerance_m, CORNER_TOLERANCE_M):
                 break
             if fc.standing_down() or fc.now_s() > deadline_s or not fc.in_pool(uav) \
                     or fc.verdict(uav) is not None or fc.table[uav].requested == "missing":

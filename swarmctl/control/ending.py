@@ -26,6 +26,11 @@ async def return_all(fc: FlightContext) -> HomingReport:
     logged = False
     while True:
         reachable = _reachable(fc)
+        waiting = homing.standing_by(fc.clock.now_s(), reachable, layering(fc) if cmd == "return_to_launch" else None)
+        if waiting:  # everyone in over its home at its layer first: nobody goes down while one is out
+            legs = {u: next_leg_home(fc, u) for u in waiting}
+            await asyncio.gather(*(stand_by(fc, u, legs[u]) for u in waiting))
+            homing.stood(waiting, legs)
         due = homing.due(fc.clock.now_s(), reachable, layering(fc) if cmd == "return_to_launch" else None)
         if due:
             legs = {u: next_leg_home(fc, u) if cmd == "return_to_launch" else None for u in due}
@@ -41,6 +46,13 @@ async def return_all(fc: FlightContext) -> HomingReport:
     report = Homing.report(list(fc.table), _reachable(fc), known)
     fc.log_event("home", landed=list(report.landed), not_landed=list(report.not_landed), lost=list(report.lost))
     return report
+
+
+async def stand_by(fc: FlightContext, uav: str, leg: tuple[float, float] | None) -> None:
+    """Over its home at its own layer (or to `leg`, the next waypoint round a box)."""
+    to = leg or home_xy(fc, uav)
+    if to is not None:
+        await goto_point(fc, uav, to[0], to[1], None)
 
 
 async def send_home(fc: FlightContext, uav: str, cmd: str, leg: tuple[float, float] | None) -> str | None:

@@ -22,13 +22,17 @@ from dataclasses import dataclass
 from functools import partial
 from typing import Literal
 
+import numpy as np
+
 from ..core import transition as tr
 from ..core.energy import Recharge, must_leave
+from ..core.mesh import keep_spares_in_mesh
 from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
 from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
 from ..link_reach import vehicle_asynchrony
+from ..mission import radios
 from ..records import round_record
 from ..world import rotation_gap_s, uav_endurance_s
 from . import events as ev
@@ -96,6 +100,7 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
         plan = await fc.think(fc.planner.plan, uav_nodes(fc))
         if TRANSITION == "chain":
             plan = tr.chain_ordered(plan, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
+        plan = in_mesh(fc, plan)
         fc.plan = plan
         for e in plan.events:
             if isinstance(e, MasterChange):
@@ -254,6 +259,21 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
                 fc.log_event("target_task", uav=e.uav, node=e.node, task_s=e.task_s)
 
 
+def in_mesh(fc: FlightContext, plan: RoundPlan) -> RoundPlan:
+    """With links planned in the air, the round's spares go where the base still hears them
+    (core.mesh); each spare moved is logged."""
+    if fc.mission.comm.link_model != "3d":
+        return plan
+    g = fc.world.graph
+    layers = {u: fc.table[u].layer_alt_m for u in plan.assignment}
+    usable_m = fc.mission.comm.range_m - radios(fc.mission).margin_m
+    kept, moved = keep_spares_in_mesh(plan, g.xy_m, np.ones(len(g.xy_m), dtype=bool), base_point(fc), layers,
+                                      usable_m, fc.planner.last_nodes, g.boxes)
+    for m in moved:
+        fc.log_event("kept_in_mesh", round=plan.round, uav=m.uav, planned_node=m.planned_node, node=m.node)
+    return kept
+
+
 def link_margin(fc: FlightContext, plan: RoundPlan, positions: dict[str, list[float] | None]) -> float | None:
     """Range minus the longest chain link (base on the ground, then every hop's UAV where it
     was at arrival); None when a hop's UAV did not arrive or there is no chain."""
@@ -287,10 +307,12 @@ async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
     goals = {u: p for u, p in targets_of(fc, movers).items() if u in start}
     f = fc.mission.flight
     plan = await fc.think(partial(tr.plan_transition, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
-                                  segment_free=leg_check(fc, goals), asynchrony=asynchrony(fc)),
-                          start, goals, fc.plan.master, base_point(fc), fc.mission.comm.range_m, f.speed_m_s)
+                                  segment_free=leg_check(fc, goals), asynchrony=asynchrony(fc),
+                                  boxes=fc.world.graph.boxes),
+                          start, goals, fc.plan.master, base_point(fc), fc.mission.comm.range_m,
+                          f.speed_m_s)
     fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links, pace=plan.pace,
-                 stages=[list(s.movers) for s in plan.stages])
+                 everyone=plan.everyone, stages=[list(s.movers) for s in plan.stages])
     unplanned = {u: n for u, n in movers.items() if u not in goals}  # no position: fly with the first stage
     merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)
     merged.pending.clear()

@@ -77,6 +77,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .assign import assign_nodes
+from .geometry import Box
 from .rounds import RoundPlan
 from .route import path_length_m
 from .transition_check import Asynchrony, Ends
@@ -126,6 +127,7 @@ class TransitionPlan:
     rule: str  # direct, staged, sequential, retracted, uncertified
     links: str = "3d"  # how the links were judged: 3d, horizontal, none (nothing to keep)
     pace: float = 1.0  # the share of the cruise speed the stages were planned at (PACES)
+    everyone: bool = False  # the stages keep every UAV joined to the base, not the master alone
 
 
 def hop_holders(chain: Sequence[int], assignment: Mapping[str, int], pool: Iterable[str],
@@ -289,10 +291,12 @@ class _Rule:
     accel_m_s2: float | None
     min_speed_m_s: float
     asynchrony: Asynchrony | None
+    keep_all: bool = False
+    boxes: tuple[Box, ...] = ()
 
     def ends(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> Ends:
         return Ends(a, b, np.array(self.base, dtype=np.float64), self.range_m, self.planar,
-                    self.min_separation_m, self.keep_links, self.asynchrony)
+                    self.min_separation_m, self.keep_links, self.asynchrony, self.keep_all, self.boxes)
 
     def stage(self, frm: NDArray[np.float64], to: NDArray[np.float64], us: Sequence[str],
               waypoint: bool = False) -> Stage:
@@ -323,7 +327,7 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
                     range_m: float, cruise_m_s: float, *, accel_m_s2: float | None = None,
                     min_separation_m: float = 0.0, min_speed_m_s: float = 0.5,
                     segment_free: SegmentFree | None = None,
-                    asynchrony: Asynchrony | None = None) -> TransitionPlan:
+                    asynchrony: Asynchrony | None = None, boxes: Sequence[Box] = ()) -> TransitionPlan:
     """The stages that take the UAVs in `start` to `targets` (see the module's rule).
 
     `start`: every flying UAV's position, in mission order; `targets`: where the round sends
@@ -331,7 +335,8 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     UAV's straight leg between two points is clear (obstacles, geofence); the legs of a
     retracted move, which end off the map's nodes, must be (without it: every leg is).
     `asynchrony`: how far the real vehicles may stray from the schedule (transition_check);
-    without it they keep it exactly."""
+    without it they keep it exactly. `boxes`: what blocks the radios (transition_check)."""
+    radio_boxes = tuple(boxes)
     names = list(start)
     order = [u for u in names if u in targets]
     end_d = dict(start) | {u: targets[u] for u in order}
@@ -341,31 +346,40 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
     sep = min_separation_m if keep_sep else 0.0
     bs = np.array(base, dtype=np.float64)
-    probe, flat = (Ends(a, b, bs, range_m, False, sep, asynchrony=asynchrony),
-                   Ends(a, b, bs, range_m, True, sep, asynchrony=asynchrony))
+    probe, flat = (Ends(a, b, bs, range_m, False, sep, asynchrony=asynchrony, boxes=radio_boxes),
+                   Ends(a, b, bs, range_m, True, sep, asynchrony=asynchrony, boxes=radio_boxes))
     zero, one = np.zeros(n, dtype=bool), np.ones(n, dtype=bool)
-    in_3d = mi >= 0 and probe.connected(zero, mi) and probe.connected(one, mi)
-    in_plane = mi >= 0 and not in_3d and flat.connected(zero, mi) and flat.connected(one, mi)  # 3D first
-    links = "3d" if in_3d else "horizontal" if in_plane else "none"
-    paces = PACES if asynchrony is not None and asynchrony.accel_m_s2 else PACES[:1]
+    # the whole mesh where both ends have it (every UAV heard), else the chain to the master
+    everyone = Ends(a, b, bs, range_m, False, sep, asynchrony=asynchrony, keep_all=True, boxes=radio_boxes)
+    keep_all = mi >= 0 and everyone.connected(zero, mi) and everyone.connected(one, mi)
+    # the whole mesh first, in one stage or a few; failing that the chain to the master alone,
+    # retracted if it must be (a retraction that keeps everyone is a long way round)
+    attempts = ([(True, everyone, False)] if keep_all else []) + [(False, probe, True)]
+    in_3d = in_plane = False
+    links = "none"
     direct: TransitionPlan | None = None
-    for pace in paces:
-        asy = None if asynchrony is None else replace(asynchrony, cruise_m_s=asynchrony.cruise_m_s * pace)
-        r = _Rule(names, order, a, b, base, mi, range_m, in_plane, in_3d or in_plane, sep,
-                  cruise_m_s * pace, accel_m_s2, min_speed_m_s, asy)
-        if direct is None:
-            direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
+    for keep, first, retract in attempts:
+        in_3d = mi >= 0 and first.connected(zero, mi) and first.connected(one, mi)
+        in_plane = mi >= 0 and not in_3d and flat.connected(zero, mi) and flat.connected(one, mi)  # 3D first
+        links = "3d" if in_3d else "horizontal" if in_plane else "none"
+        paces = PACES if asynchrony is not None and asynchrony.accel_m_s2 else PACES[:1]
+        for pace in paces:
+            asy = None if asynchrony is None else replace(asynchrony, cruise_m_s=asynchrony.cruise_m_s * pace)
+            r = _Rule(names, order, a, b, base, mi, range_m, in_plane, in_3d or in_plane, sep,
+                      cruise_m_s * pace, accel_m_s2, min_speed_m_s, asy, keep, radio_boxes)
+            if direct is None:
+                direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
             if not (r.keep_links or r.min_separation_m > 0):
-                return direct
-        # at cruise speed the links are already measured
-        e = r.ends(a, b) if pace != 1.0 else probe if in_3d else flat if in_plane else r.ends(a, b)
-        found = search(e, r.movers(a, b), mi, names, r.duration(a, b))
-        if found is not None:
-            return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links, pace)
-        for factor in RETRACT_FACTORS:
-            stages = _retracted(r, factor, segment_free)
-            if stages is not None:
-                return TransitionPlan(stages, "retracted", links, pace)
+                return TransitionPlan((r.stage(a, b, order),), "direct", links)
+            # at cruise speed the links are already measured
+            e = r.ends(a, b) if pace != 1.0 else first if in_3d else flat if in_plane else r.ends(a, b)
+            found = search(e, r.movers(a, b), mi, names, r.duration(a, b))
+            if found is not None:
+                return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links, pace, keep)
+            for factor in RETRACT_FACTORS if retract else ():
+                stages = _retracted(r, factor, segment_free)
+                if stages is not None:
+                    return TransitionPlan(stages, "retracted", links, pace, keep)
     assert direct is not None
     return TransitionPlan(direct.stages, "uncertified", links)
 

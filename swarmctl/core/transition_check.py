@@ -27,6 +27,13 @@ slowed that far and never more than min_speed T / 4. Slower stages lag less (the
 average speed), which is why `transition.plan_transition` tries slower paces before it gives up.
 `tests/core/test_transition_asynchrony.py` checks the bound against the stub's kinematics and
 flies certified stages through it.
+
+**Boxes in the way.** A box blocks radio whatever its height (as the planner's links read it);
+with `boxes` a link counts at rest only when its segment crosses none, and while a stage moves
+only when the plan-view convex hull of both UAVs' legs' ends (where the link's segment is at
+every instant, whoever is where on its leg) meets none, tested exactly by separating axes (the
+hull's edges are among the six pairs of its four points): it holds for every stage between the
+two ends.
 """
 
 from __future__ import annotations
@@ -37,6 +44,8 @@ from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .geometry import Box, segments_cross_boxes
 
 __all__ = ["Asynchrony", "Ends", "Mask", "closest_m", "reaches"]
 
@@ -112,6 +121,37 @@ class Asynchrony:
                           dtype=np.float64)
 
 
+def _clear(p: Array, q: Array, boxes: tuple[Box, ...]) -> Mask:
+    """(n, m): the segment p_i - q_j (plan view) crosses no box."""
+    n, m = len(p), len(q)
+    pp = np.broadcast_to(p[:, None, :2], (n, m, 2)).reshape(-1, 2)
+    qq = np.broadcast_to(q[None, :, :2], (n, m, 2)).reshape(-1, 2)
+    return np.asarray(~segments_cross_boxes(pp, qq, boxes).reshape(n, m), dtype=bool)
+
+
+def _hull_hits(pts: Array, boxes: tuple[Box, ...], tol_m: float = 1e-9) -> Mask:
+    """(...): the convex hull of the plan-view points pts (..., m, 2) meets the open interior of
+    some box. Separating axes: the two of the boxes and the normals of every pair of points
+    (which include the hull's edges); disjoint when one of them separates the projections."""
+    m = pts.shape[-2]
+    pairs = [(i, j) for i in range(m) for j in range(i + 1, m)]
+    d = np.stack([pts[..., j, :] - pts[..., i, :] for i, j in pairs], axis=-2)  # (..., k, 2)
+    normals = np.concatenate([np.stack([-d[..., 1], d[..., 0]], axis=-1),
+                              np.broadcast_to(np.eye(2), (*pts.shape[:-2], 2, 2))], axis=-2)  # (..., k + 2, 2)
+    proj = np.einsum("...ad,...pd->...ap", normals, pts)  # (..., axes, m)
+    p_lo, p_hi = proj.min(axis=-1), proj.max(axis=-1)
+    hit = np.zeros(pts.shape[:-2], dtype=bool)
+    for b in boxes:
+        corners = np.array([[b.x_m, b.y_m], [b.x_max_m, b.y_m], [b.x_max_m, b.y_max_m], [b.x_m, b.y_max_m]])
+        c = np.einsum("...ad,pd->...ap", normals, corners)
+        c_lo, c_hi = c.min(axis=-1), c.max(axis=-1)
+        # a zero normal (two equal points) projects everything to 0: it separates nothing
+        zero = (np.abs(normals) < 1e-12).all(axis=-1)
+        apart = ((p_hi <= c_lo + tol_m) | (c_hi <= p_lo + tol_m)) & ~zero
+        hit |= ~apart.any(axis=-1)
+    return hit
+
+
 def _pick(x: Mask, aa: NDArray[np.generic], ab: NDArray[np.generic], ba: NDArray[np.generic],
           bb: NDArray[np.generic]) -> NDArray[np.generic]:
     """Per pair (i, j): the table for i's end (row) and j's end (column) in the mixture x."""
@@ -136,6 +176,8 @@ class Ends:
     min_separation_m: float  # 0: not kept
     keep_links: bool = True  # False: only the separation is kept
     asynchrony: Asynchrony | None = None  # None: the vehicles keep the schedule exactly
+    keep_all: bool = False  # every UAV joined to the base, not the master alone (the whole mesh)
+    boxes: tuple[Box, ...] = ()  # radio obstacles (none: open air)
     _cache: dict[bytes, tuple[Mask, Mask]] = field(default_factory=dict, init=False, repr=False)
     _sep_tables: dict[str, Array] = field(default_factory=dict, init=False, repr=False)
 
@@ -160,8 +202,24 @@ class Ends:
                  else np.zeros(len(a), dtype=np.float64))
         r = self.range_m - slack  # a base link: the UAV's slack only
         rr = r[:, None] - slack[None, :]
-        return ((_pair_dist(a, a) <= rr) & off, (_pair_dist(a, b) <= rr) & off, (_pair_dist(b, b) <= rr) & off,
-                np.sqrt(((a - base) ** 2).sum(axis=1)) <= r, np.sqrt(((b - base) ** 2).sum(axis=1)) <= r)
+        aa, ab, bb = (_pair_dist(a, a) <= rr) & off, (_pair_dist(a, b) <= rr) & off, (_pair_dist(b, b) <= rr) & off
+        base_a, base_b = np.sqrt(((a - base) ** 2).sum(axis=1)) <= r, np.sqrt(((b - base) ** 2).sum(axis=1)) <= r
+        if self.boxes:
+            if in_motion:  # wherever the link can be while its ends fly their legs
+                ends = np.stack([self.a[:, :2], self.b[:, :2]], axis=1)  # (n, 2, 2)
+                n = len(ends)
+                four = np.concatenate([np.broadcast_to(ends[:, None], (n, n, 2, 2)),
+                                       np.broadcast_to(ends[None, :], (n, n, 2, 2))], axis=2)  # (n, n, 4, 2)
+                pair = ~_hull_hits(four, self.boxes)
+                three = np.concatenate([ends, np.broadcast_to(self.base[:2], (n, 1, 2))], axis=1)  # (n, 3, 2)
+                to_base = ~_hull_hits(three, self.boxes)
+                aa, ab, bb, base_a, base_b = aa & pair, ab & pair, bb & pair, base_a & to_base, base_b & to_base
+            else:
+                aa, ab, bb = (aa & _clear(self.a, self.a, self.boxes), ab & _clear(self.a, self.b, self.boxes),
+                              bb & _clear(self.b, self.b, self.boxes))
+                base_a = base_a & _clear(self.base[None, :], self.a, self.boxes)[0]
+                base_b = base_b & _clear(self.base[None, :], self.b, self.boxes)[0]
+        return aa, ab, bb, base_a, base_b
 
     def _sep(self, key: str) -> Array:
         """Distances in 3D whatever the link model, built on first use: static (aa, ab, bb),
@@ -189,7 +247,17 @@ class Ends:
     def connected(self, at_b: Mask, master: int) -> bool:
         """The mixture, everyone standing still, joins the base to the master."""
         adj, base = self.links(at_b, at_rest=True)
-        return reaches(adj, base, master)
+        return self._joined(adj, base, master)
+
+    def _joined(self, adj: Mask, base: Mask, master: int) -> bool:
+        if not self.keep_all:
+            return reaches(adj, base, master)
+        seen, frontier = base.copy(), base.copy()
+        while frontier.any():
+            nxt = adj[frontier].any(axis=0) & ~seen
+            seen |= nxt
+            frontier = nxt
+        return bool(seen.all())
 
     def _links_cached(self, at_b: Mask) -> tuple[Mask, Mask]:
         """`links`, remembered for the last few mixtures: a search asks for the same start of
@@ -218,7 +286,7 @@ class Ends:
                 base1[u] = base_b[u]
         else:
             adj1, base1 = self._links_cached(after)
-        return reaches(adj0 & adj1, base0 & base1, master)
+        return self._joined(adj0 & adj1, base0 & base1, master)
 
     def stage_separation_m(self, done: Mask, moving: Mask) -> float:
         """The least distance between two UAVs at any instant of the stage."""
@@ -263,7 +331,7 @@ class Ends:
                 nxt = (frontier[:, :, None] & adj).any(axis=1) & ~seen
                 seen |= nxt
                 frontier = nxt
-            ok = seen[:, master].copy()
+            ok = np.asarray(seen.all(axis=1) if self.keep_all else seen[:, master], dtype=bool)
         if self.min_separation_m > 0 and n >= 2:
             s = self._sep
             di, dj = done[:, :, None], done[:, None, :]

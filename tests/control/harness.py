@@ -26,20 +26,15 @@ from swarmctl.mission import Mission, parse_mission
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from conftest import free_udp_ports  # noqa: E402
 
-# The stub's radio medium (on by default for a mission's fleet) drops the far vehicles of a chain
-# planned on the map plane (comm.link_model horizontal), which does not hold in the air. The tests
-# passing RADIO_UNTIL_3D fly such chains without it, until the controller plans 3-D links by
-# default; then set it True (or drop it) and they fly through the medium again.
-RADIO_UNTIL_3D = False
-NO_RADIO_UNTIL_3D = [] if RADIO_UNTIL_3D else ["--no-radio"]  # the same, for `swarmctl run --sitl`
-
 SMALL = """
 name: test-20x20
 origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
 area: {width_m: 20, height_m: 20}
 grid: {spacing_m: 5}
 base: {x_m: 2.5, y_m: 2.5}
-comm: {range_m: 12, link_model: horizontal, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+# links in 3D (the default) through the stub's radio medium: a 19 m radio on a 4 m mast keeps
+# the map a 12 m radio has on the plane (5 m grid) for up to 5 UAVs on layers 6-14 m
+comm: {range_m: 19, base_antenna_m: 4, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, min_visits: 1}
 planner: {solver: dual-ascent, seed: 0}
 uavs: []

@@ -17,7 +17,7 @@ from mcap.reader import make_reader
 from swarmctl.cli import main
 from swarmctl.geo import LocalFrame
 
-from .harness import RADIO_UNTIL_3D, check_log, flight, make_mission
+from .harness import check_log, flight, make_mission
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from report_tools import assert_not_blank, chromium, console_lines, needs_chromium  # noqa: E402
@@ -139,7 +139,7 @@ async def test_a_flight_round_a_polygon_obstacle_never_enters_it(tmp_path):
 
     tri = [[7.0, 6.0], [14.0, 8.0], [9.0, 14.0]]  # taller than every layer: every move goes round it
     mission = make_mission(3, obstacles={"polygons": [{"vertices": tri}]})
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (_fleet, swarm):
+    async with flight(mission, tmp_path) as (_fleet, swarm):
         summary = await asyncio.wait_for(swarm.run(), 200)
     assert summary.covered and set(summary.landed) == set(mission.uav_ids)
     recs = check_log(tmp_path / "run.jsonl", mission)

@@ -22,7 +22,7 @@ from swarmctl.control.swarm import Swarm
 from swarmctl.geo import LocalFrame
 from swarmctl.mission import Mission
 
-from .harness import RADIO_UNTIL_3D, check_log, flight, make_mission
+from .harness import check_log, flight, make_mission
 from .test_flight import _rounds_done, _run_with
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
@@ -55,7 +55,7 @@ def went_missing(seen: list[ev.SwarmEvent]) -> dict[str, list[str]]:
 
 async def test_two_uavs_lost_at_once_come_back_later(tmp_path: Path) -> None:
     mission = make_mission(5, coverage={"beta": 1.0, "min_visits": 3})
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen: list[ev.SwarmEvent]) -> None:
             await _rounds_done(seen, 1)
             for s in (2, 3):  # 100 mission s = 10 wall s: MAVSDK's 3 s and our grace both pass
@@ -72,7 +72,7 @@ async def test_two_uavs_lost_at_once_come_back_later(tmp_path: Path) -> None:
 async def test_master_loss_overlapping_a_relay_crash(tmp_path: Path) -> None:
     mission = make_mission(5, coverage={"beta": 1.0, "min_visits": 3})
     lost: dict[str, str] = {}
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen: list[ev.SwarmEvent]) -> None:
             await _rounds_done(seen, 1)
             master = swarm.planner.master or ""
@@ -96,7 +96,7 @@ async def test_master_loss_overlapping_a_relay_crash(tmp_path: Path) -> None:
 async def test_critical_battery_on_the_master_sends_it_home_and_the_swarm_goes_on(tmp_path: Path) -> None:
     mission = make_mission(4, coverage={"beta": 1.0, "min_visits": 3})
     low: dict[str, str] = {}
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen: list[ev.SwarmEvent]) -> None:
             await _rounds_done(seen, 1)
             low["uav"] = master = swarm.planner.master or ""
@@ -113,7 +113,7 @@ async def test_critical_battery_on_the_master_sends_it_home_and_the_swarm_goes_o
 
 async def test_a_nack_storm_takes_uavs_out_for_a_while_then_they_rejoin(tmp_path: Path) -> None:
     mission = make_mission(4, coverage={"beta": 1.0, "min_visits": 4})
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen: list[ev.SwarmEvent]) -> None:
             await _rounds_done(seen, 1)
             for s in (2, 3):

@@ -8,7 +8,7 @@ import pytest
 
 from swarmctl.control import events as ev
 
-from .harness import RADIO_UNTIL_3D, check_log, flight, make_mission, wait_landed
+from .harness import check_log, flight, make_mission, wait_landed
 from .test_flight import _rounds_done, _run_with, _states
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
@@ -21,7 +21,7 @@ def _reasons(recs: list[dict], uav: str) -> list[str]:
 
 async def test_frozen_refusing_and_blind_uavs_go_missing_for_the_right_reason(tmp_path):
     mission = make_mission(5, coverage={"beta": 1.0, "min_visits": 4})
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen):
             await _rounds_done(seen, 1)
             fleet.inject(3, "freeze", duration_s=60.0)
@@ -43,7 +43,7 @@ async def test_frozen_refusing_and_blind_uavs_go_missing_for_the_right_reason(tm
 
 async def test_short_link_flap_is_tolerated(tmp_path):
     mission = make_mission(3, coverage={"beta": 1.0, "min_visits": 3})
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen):
             await _rounds_done(seen, 1)
             # 2 s wall of silence, under MAVSDK's own 3 s: no verdict may come of it however
@@ -58,7 +58,7 @@ async def test_short_link_flap_is_tolerated(tmp_path):
 
 async def test_released_uav_returns_and_stays_out_until_added(tmp_path):
     mission = make_mission(4, coverage={"beta": 1.0, "min_visits": 6})
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen):
             await _rounds_done(seen, 1)
             swarm.release("uav2")

@@ -22,7 +22,7 @@ import yaml
 from swarmctl.cli import main
 from swarmctl.control.foxglove_live import FoxgloveLive, parse_foxglove_address
 
-from .harness import NO_RADIO_UNTIL_3D, SMALL
+from .harness import SMALL
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from conftest import free_tcp_ports, free_udp_ports  # noqa: E402
@@ -96,7 +96,7 @@ async def test_a_live_flight_streams_each_uavs_location_fix_to_a_foxglove_client
     (port,) = free_tcp_ports(1)
     log = tmp_path / "run.jsonl"
     cmd = [sys.executable, "-m", "swarmctl", "run", str(mission), "--sitl", "--speed-factor", "10", "--quiet",
-           "--log", str(log), "--foxglove", f"127.0.0.1:{port}", *NO_RADIO_UNTIL_3D]
+           "--log", str(log), "--foxglove", f"127.0.0.1:{port}"]
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             env={**os.environ, "PYTHONPATH": str(ROOT)})
     try:

@@ -29,7 +29,7 @@ origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
 area: {width_m: 30, height_m: 30}
 grid: {spacing_m: 5}
 base: {x_m: 2.5, y_m: 2.5}
-comm: {range_m: 12, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+comm: {range_m: 19, base_antenna_m: 4, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, mode: patrol, duration_s: 600, revisit_s: 120}
 planner: {policy: default, seed: 0}
 uavs:

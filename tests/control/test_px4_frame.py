@@ -18,7 +18,7 @@ from swarmctl.control.swarm import Swarm
 from swarmctl.geo import LocalFrame
 from swarmctl.mission import PX4_SITL_HOME
 
-from .harness import RADIO_UNTIL_3D, check_log, flight, make_mission, read
+from .harness import check_log, flight, make_mission, read
 from .test_cli_run import _swarmctl, _write
 from .test_flight import _run_with
 
@@ -28,7 +28,7 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
 async def test_layers_are_flown_above_the_vehicles_own_home_whatever_the_origin_says(tmp_path: Path) -> None:
     mission = make_mission(3, coverage={"beta": 1.0, "min_visits": 1})
     mission = mission.model_copy(update={"origin": mission.origin.model_copy(update={"alt_amsl_m": 0.0})})
-    fleet = fleet_for_mission(mission, speed_factor=10.0, home_alt_amsl_m=488.0, radio=RADIO_UNTIL_3D)
+    fleet = fleet_for_mission(mission, speed_factor=10.0, home_alt_amsl_m=488.0)
     async with fleet, flight(mission, tmp_path, fleet=fleet) as (_, swarm):
         summary, _ = await _run_with(swarm, None)
     assert summary.covered and set(summary.landed) == set(mission.uav_ids)

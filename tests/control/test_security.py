@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from swarmctl.control import events as ev
 from swarmctl.control.census import udp_listen_address
 
-from .harness import RADIO_UNTIL_3D, check_log, flight, make_mission
+from .harness import check_log, flight, make_mission
 from .test_flight import _rounds_done, _run_with
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
@@ -73,7 +73,9 @@ async def test_an_impostor_and_a_flood_take_nobody_out_and_are_reported(tmp_path
     spoofer, flooder = await attacker(), await attacker()
     stop = asyncio.Event()
     sent: dict[str, int] = {}
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    # radio medium off: the flood fills the medium's bounded queues (512 datagrams a vehicle and
+    # direction), which would drop the genuine traffic too; this test is about signing
+    async with flight(mission, tmp_path, radio=False) as (fleet, swarm):
         async def operator(seen):  # type: ignore[no-untyped-def]
             await _rounds_done(seen, 1)
             tasks = [asyncio.ensure_future(impersonate(spoofer, port["uav1"], 1, stop)),
@@ -110,7 +112,7 @@ async def test_a_signed_swarm_flies_and_drops_what_the_key_did_not_sign(tmp_path
     port = {u.id: udp_listen_address(u.url)[1] for u in mission.uavs}  # type: ignore[index]
     impostor = await attacker()
     stop = asyncio.Event()
-    async with flight(mission, tmp_path, radio=RADIO_UNTIL_3D) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         async def operator(seen):  # type: ignore[no-untyped-def]
             await _rounds_done(seen, 1)
             task = asyncio.ensure_future(impersonate(impostor, port["uav2"], 2, stop))

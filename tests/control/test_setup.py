@@ -14,7 +14,7 @@ from swarmctl.control.sitl import fleet_for_mission
 from swarmctl.control.swarm import Swarm
 from swarmctl.mission import Mission
 
-from .harness import RADIO_UNTIL_3D, flight, make_mission
+from .harness import flight, make_mission
 
 pytestmark = pytest.mark.timeout(120)
 
@@ -89,13 +89,15 @@ async def test_with_a_quorum_a_late_uav_joins_when_it_appears(tmp_path):
     mission = _short(make_mission(3, coverage={"beta": 1.0, "min_visits": 6}), quorum=2)
     early = mission.model_copy(update={"uavs": mission.uavs[:2]})
     late = mission.model_copy(update={"uavs": mission.uavs[2:]})
-    async with fleet_for_mission(early, speed_factor=10, radio=RADIO_UNTIL_3D) as fleet:
+    # two stub fleets are two radio media: neither relays the other's datagrams, so the late
+    # UAV would be alone in its own; this test is about the quorum, so both fly without one
+    async with fleet_for_mission(early, speed_factor=10, radio=False) as fleet:
         async with flight(mission, tmp_path, fleet=fleet) as (_, swarm):
             assert swarm.missing_at_start == ["uav3"]
 
             async def bring_late() -> None:
                 await asyncio.sleep(1.0)
-                async with fleet_for_mission(late, speed_factor=10, radio=RADIO_UNTIL_3D):
+                async with fleet_for_mission(late, speed_factor=10, radio=False):
                     while swarm.planner.states["uav3"].value != "active":
                         await asyncio.sleep(0.1)
                     await asyncio.sleep(60)  # keep it alive until the run ends

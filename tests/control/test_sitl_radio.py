@@ -77,13 +77,16 @@ async def fly_out(no_radio: bool, tmp_path: Path) -> tuple[bool, float]:
     finally:
         proc.terminate()
         stderr = (await asyncio.wait_for(proc.communicate(), 10))[1].decode()
-        assert ("no radio medium" if no_radio else "radio range 12 m") in stderr
+        assert ("no radio medium" if no_radio else "radio range 19 m") in stderr
 
 
 async def test_swarmctl_sitl_loses_a_vehicle_beyond_the_missions_range(tmp_path: Path) -> None:
     lost, farthest_m = await fly_out(no_radio=False, tmp_path=tmp_path)
     assert lost
-    assert farthest_m < 12.0  # nothing was heard from beyond the range (6 m up, 10.4 m out at most)
+    # nothing was heard from far beyond the range: 19 m from the base's 4 m mast to a vehicle 6 m
+    # up is 18.9 m out, plus the positions already on their way when the medium cut it off (the
+    # stub's radio shell measured 3 m of polling lag at 40 m); without the medium it reaches 40 m
+    assert farthest_m < 24.0
 
 
 async def test_swarmctl_sitl_no_radio_hears_it_all_the_way(tmp_path: Path) -> None:

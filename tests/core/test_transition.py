@@ -143,7 +143,9 @@ def test_a_growing_chain_is_staged_and_stays_connected() -> None:
     start = {"a": (8.0, 0, 0), "m": (16.0, 0, 0), "s": (-5.0, 0, 0)}
     targets = {"a": (8.0, 0, 0), "m": (24.0, 0, 0), "s": (16.0, 0, 0)}
     plan = plan_transition(start, targets, "m", BASE, R, cruise_m_s=5.0)
-    assert plan.rule == "staged"
+    # everyone is heard at both ends, but no stage or two keep everyone joined (s would drop out
+    # on its way): the chain to the master is kept instead, in two stages
+    assert plan.rule == "staged" and not plan.everyone
     assert all(oracle_connected(p, "m") for p in fly(plan, start, targets))
     # flown at once it breaks (the oracle sees it)
     direct = plan_transition(start, targets, "m", BASE, 1e9, cruise_m_s=5.0)

@@ -66,7 +66,7 @@ def joined(points: list[tuple[float, float, float]], master: int, range_m: float
 def swarm(rng: random.Random, n: int, within_m: float = RANGE_M - 3.0,
           ) -> tuple[dict[str, Point], dict[str, Point]] | None:
     """A chain from the base to the master now and after the move, on layers 10, 12, ... m, its
-    links within `within_m` (the planner keeps the 3 m margin of arrival and tracking)."""
+    links within `within_m` (the planner's margin for arrival and tracking, 3 m of its 4)."""
     for _ in range(200):
         def config() -> dict[str, Point]:
             pts, here = {}, (BASE[0], BASE[1])

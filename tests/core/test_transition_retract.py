@@ -125,9 +125,13 @@ def test_every_certified_plan_holds_in_every_sample_retracted_ones_included(case
         assert reach(sample, base, master, R, planar)
         if keep_sep:
             assert min_pair_m(sample) >= sep - 1e-9
-    if plan.rule == "retracted":
+    if plan.rule == "retracted" and not plan.everyone:
         # it is only tried when no stage, two stages nor groups one after the other are certified
+        # (for the master; a plan that keeps everyone joined asks more of a stage)
         assert not links_certified(start, end, base, master, R) or sep > 0
+    if plan.everyone:
+        for sample in fly(plan, start, end, steps=50):
+            assert all(reach(sample, base, u, R, planar) for u in sample)
 
 
 def test_a_move_no_stage_certifies_is_retracted_and_holds() -> None:

@@ -15,6 +15,11 @@ home again), or has landed. UAVs that cannot be heard do not hold the others up 
 failsafe brings them back), and the gate opens for everyone halfway to the deadline, so a UAV
 that cannot get home keeps nobody in the air for long.
 
+The radios: a UAV far out is heard by the base only through the others, so nobody goes down
+while another is still away. Every UAV first flies over its home at its own layer
+(`standing_by`: a goto; they all come in together, which shortens every link), and the
+landing order starts once every heard UAV in the air is over its home (or has been sent home).
+
 A UAV whose straight way home crosses a box too tall for its layer is sent home leg by leg (a
 goto to the route's next waypoint). It is sent its next leg as soon as it is over the waypoint,
 not at the next resend: at a high speed factor a resend is many mission seconds, and waiting for
@@ -70,11 +75,16 @@ class Homing:
     legs: dict[str, tuple[float, float]] = field(default_factory=dict)  # uav -> waypoint it flies to
     flew: set[str] = field(default_factory=set)
     started_s: float | None = None
+    stood_by: dict[str, tuple[float, float] | None] = field(default_factory=dict)  # sent in: its leg (None: home)
 
     def due(self, now_s: float, reachable: dict[str, Telemetry], layering: Layering | None = None) -> list[str]:
-        """UAVs to (re)command home now (with `layering`: bottom layer first, see the module)."""
+        """UAVs to (re)command home now (with `layering`: once everyone is in, bottom layer
+        first, see the module)."""
         if self.started_s is None:
             self.started_s = now_s
+        self.flew.update(u for u, tel in reachable.items() if tel.in_air or tel.armed)
+        if layering is not None and self._someone_away(now_s, reachable, layering):
+            return []
         out = []
         for u, tel in reachable.items():
             if tel.in_air or tel.armed:
@@ -85,6 +95,38 @@ class Homing:
                         not self.held_by(u, now_s, reachable, layering):
                     out.append(u)
         return out
+
+    def _away(self, uav: str, reachable: dict[str, Telemetry], layering: Layering) -> bool:
+        """In the air, not sent home yet and not over its home (a UAV without a known place
+        holds nobody up)."""
+        tel = reachable[uav]
+        if uav in self.commanded_s or not tel.in_air or tel.flight_mode in HOMING_MODES:
+            return False
+        home, here = layering.home_xy_m.get(uav), layering.here_xy_m.get(uav)
+        return home is not None and here is not None and math.dist(home, here) > layering.over_home_m
+
+    def _someone_away(self, now_s: float, reachable: dict[str, Telemetry], layering: Layering) -> bool:
+        assert self.started_s is not None
+        if now_s >= self.started_s + (self.deadline_s - self.started_s) / 2:
+            return False  # the gate opens for everyone halfway to the deadline
+        return any(self._away(u, reachable, layering) for u in reachable)
+
+    def standing_by(self, now_s: float, reachable: dict[str, Telemetry], layering: Layering | None) -> list[str]:
+        """UAVs to send over their homes at their layer now (each once; a leg round a box is
+        the shell's business): everyone still away while someone is (see the module)."""
+        if layering is None:
+            return []
+        if self.started_s is None:
+            self.started_s = now_s
+        if not self._someone_away(now_s, reachable, layering):
+            return []
+        return [u for u in reachable if self._away(u, reachable, layering) and (
+            u not in self.stood_by or at_leg(self.stood_by[u], layering.here_xy_m.get(u), layering.over_home_m))]
+
+    def stood(self, uavs: list[str], legs: dict[str, tuple[float, float] | None] | None = None) -> None:
+        """`legs`: the waypoint round a box each was sent to instead of over its home."""
+        for u in uavs:
+            self.stood_by[u] = (legs or {}).get(u)
 
     def _at_leg(self, uav: str, layering: Layering | None) -> bool:
         return layering is not None and \

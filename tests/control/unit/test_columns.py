@@ -26,7 +26,7 @@ def test_segment_gap_is_the_least_distance_over_a_dense_walk_of_the_segment(px, 
     walk = min(math.hypot(px - (ax + (bx - ax) * k / 2000), py - (ay + (by - ay) * k / 2000)) for k in range(2001))
     gap = float(point_segment_distance_m((px, py), (ax, ay), (bx, by))[0])
     step = math.hypot(bx - ax, by - ay) / 2000
-    assert gap <= walk + 1e-9 and walk <= gap + step  # the walk is at most half a step off
+    assert gap <= walk + 1e-9 and walk <= gap + step + 1e-9  # the walk is at most half a step off
 
 
 @settings(max_examples=200, deadline=None)

@@ -261,29 +261,54 @@ def test_nobody_up_gives_up_only_after_the_grace_with_nobody_coming_back_without
     assert look.give_up and not look.first and look.ready_in_s is None
 
 
-def test_homing_lands_bottom_layer_first_and_never_waits_past_half_the_deadline() -> None:
+def test_homing_brings_everyone_in_then_lands_bottom_layer_first_and_never_waits_past_half_the_deadline() -> None:
     h = Homing(deadline_s=100.0, speed_factor=1.0)
     up = {"low": FLYING, "mid": FLYING, "top": FLYING}
     homes: dict[str, tuple[float, float] | None] = {"low": (0.0, 0.0), "mid": (0.0, 2.0), "top": (2.0, 0.0)}
     away: dict[str, tuple[float, float] | None] = {"low": (0.0, 20.0), "mid": (5.0, 5.0), "top": (9.0, 9.0)}
     lay = Layering({"low": 10.0, "mid": 12.0, "top": 14.0}, homes, away, 1.0)
-    assert h.due(0.0, up, lay) == ["low"]  # the others wait: low may still cross their homes
-    assert h.held_by("top", 0.0, up, lay) == ["low", "mid"]
-    h.commanded(["low"], 0.0)
+    # everyone is out: all fly in over their homes at their layers together, nobody goes down
+    assert h.standing_by(0.0, up, lay) == ["low", "mid", "top"] and h.due(0.0, up, lay) == []
+    assert not h.finished(0.0, up)  # waiting for them to come in is not being done
+    h.stood(["low", "mid", "top"])
+    assert h.standing_by(1.0, up, lay) == []  # sent once
+    top_in = Layering(lay.layer_alt_m, homes, {**away, "top": (2.2, 0.3)}, 1.0)
+    assert h.due(2.0, up, top_in) == []  # low and mid are still on their way in
+    inside = Layering(lay.layer_alt_m, homes, {"low": (0.5, 0.5), "mid": (0.2, 2.1), "top": (2.2, 0.3)}, 1.0)
+    # all in over their own homes: nobody crosses another's, they all go down
+    assert h.due(3.0, up, inside) == ["low", "mid", "top"]
+    # the landing order still holds for a lower UAV away from its home once sent (a resend,
+    # a UAV that came back into reach): the ones above wait for it
+    h3 = Homing(deadline_s=100.0, speed_factor=1.0)
+    h3.started_s = 0.0
+    h3.commanded(["low"], 0.0)
     rtl = Telemetry(**{**FLYING.__dict__, "flight_mode": "return_to_launch"})
-    low_home = Layering(lay.layer_alt_m, homes, {**away, "low": (0.5, 0.5)}, 1.0)
-    assert h.due(3.0, {**up, "low": rtl}, low_home) == ["mid"]  # low is over its home now
-    landed = {"low": GROUND, "mid": rtl, "top": FLYING}
-    assert h.due(4.0, landed, Layering(lay.layer_alt_m, homes, {**away, "low": None}, 1.0)) == []  # mid flying
-    # a lower UAV that cannot be heard holds nobody up
-    assert h.due(5.0, {"mid": rtl, "top": FLYING}, lay) == []  # mid (heard) is still away
-    assert h.due(5.0, {"top": FLYING}, lay) == ["top"]
-    # halfway to the deadline the gate opens for everyone
+    low_out = Layering(lay.layer_alt_m, homes, {**inside.here_xy_m, "low": (0.0, 9.0)}, 1.0)
+    assert h3.held_by("top", 1.0, {**up, "low": rtl}, low_out) == ["low"]
+    assert h3.due(1.0, {**up, "low": rtl}, low_out) == []
+    # a UAV that cannot be heard holds nobody up
+    assert Homing(deadline_s=100.0, speed_factor=1.0).due(6.0, {"top": FLYING}, inside) == ["top"]
+    # halfway to the deadline the gates open for everyone, in or out
     h2 = Homing(deadline_s=100.0, speed_factor=1.0)
-    assert h2.due(0.0, up, lay) == ["low"]
-    assert h2.due(50.0, up, lay) == ["low", "mid", "top"]
+    assert h2.due(0.0, up, lay) == []
+    assert h2.due(50.0, up, lay) == ["low", "mid", "top"] and h2.standing_by(50.0, up, lay) == []
     # without layering (land in place, or no positions) everyone goes at once, as before
     assert Homing(deadline_s=100.0, speed_factor=1.0).due(0.0, up) == ["low", "mid", "top"]
+    assert Homing(deadline_s=100.0, speed_factor=1.0).standing_by(0.0, up, None) == []
+
+
+def test_a_uav_coming_in_by_legs_gets_its_next_leg_on_arrival() -> None:
+    h = Homing(deadline_s=1000.0, speed_factor=10.0)
+    up = {"a": FLYING, "b": FLYING}
+    homes: dict[str, tuple[float, float] | None] = {"a": (0.0, 0.0), "b": (0.0, 2.0)}
+    here: dict[str, tuple[float, float] | None] = {"a": (20.0, 20.0), "b": (2.0, 20.0)}
+    lay = Layering({"a": 10.0, "b": 10.0}, homes, here, 1.0)
+    assert h.standing_by(0.0, up, lay) == ["a", "b"]
+    h.stood(["a", "b"], {"a": (18.0, 14.0), "b": None})  # a rounds a box, b flies in
+    assert h.standing_by(5.0, up, lay) == []  # on their way
+    there = Layering(lay.layer_alt_m, homes, {**here, "a": (18.3, 14.2), "b": (0.0, 8.0)}, 1.0)
+    assert h.standing_by(6.0, up, there) == ["a"]  # over its waypoint: the next leg now
+    h.stood(["a"], {"a": None})
 
 
 def test_a_uav_flying_home_by_legs_gets_its_next_leg_on_arrival_not_at_the_next_resend() -> None:
@@ -292,6 +317,8 @@ def test_a_uav_flying_home_by_legs_gets_its_next_leg_on_arrival_not_at_the_next_
     homes: dict[str, tuple[float, float] | None] = {"a": (0.0, 0.0), "b": (0.0, 2.0)}
     here: dict[str, tuple[float, float] | None] = {"a": (20.0, 20.0), "b": (2.0, 20.0)}
     lay = Layering({"a": 10.0, "b": 10.0}, homes, here, 1.0)
+    h.started_s = 0.0
+    h.deadline_s = 0.0  # at half the deadline already: the gates are open, nobody waits for the others
     assert h.due(0.0, up, lay) == ["a", "b"]
     h.commanded(["a", "b"], 0.0, {"a": (18.0, 14.0), "b": None})  # a rounds a box, b flies home
     assert h.due(5.0, up, lay) == []  # on its way to the waypoint
