@@ -138,7 +138,8 @@ async def test_mavproxy_params_modes_arming_and_waypoints(udp_ports, tmp_path: P
             assert int(got.group(1)) == len(PX4_PARAMS)
             # FTP requests without a session: PX4's answers reach MAVProxy.
             await mp.send("ftp list /")
-            await mp.expect(r"^\s*D log", 10.0)
+            # the listing may start on the prompt's line ("LOITER>  D log"), as MAVProxy prints it
+            await mp.expect(r"^(?:\S+>)?\s*D log", 10.0)
             await mp.send("ftp get /fs/microsd/nothing.txt")
             await mp.expect(r"ftp open failed", 10.0)  # NAK FileNotFound, at once
             await mp.send("param show MIS_TAKEOFF_ALT")
