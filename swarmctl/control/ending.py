@@ -26,12 +26,13 @@ async def return_all(fc: FlightContext) -> HomingReport:
     logged = False
     while True:
         reachable = _reachable(fc)
-        waiting = homing.standing_by(fc.clock.now_s(), reachable, layering(fc) if cmd == "return_to_launch" else None)
+        order = layering(fc) if cmd == "return_to_launch" else None  # one look at everyone's place
+        waiting = homing.standing_by(fc.clock.now_s(), reachable, order)
         if waiting:  # everyone in over its home at its layer first: nobody goes down while one is out
             legs = {u: next_leg_home(fc, u) for u in waiting}
             await asyncio.gather(*(stand_by(fc, u, legs[u]) for u in waiting))
             homing.stood(waiting, legs)
-        due = homing.due(fc.clock.now_s(), reachable, layering(fc) if cmd == "return_to_launch" else None)
+        due = homing.due(fc.clock.now_s(), reachable, order)
         if due:
             legs = {u: next_leg_home(fc, u) if cmd == "return_to_launch" else None for u in due}
             await asyncio.gather(*(send_home(fc, u, cmd, legs[u]) for u in due))

@@ -45,7 +45,6 @@ def keep_spares_in_mesh(plan: RoundPlan, xy_m: NDArray[np.float64], free: NDArra
     spares = [u for u in plan.assignment if u not in holders]
     if not spares:
         return plan, []
-    pts: dict[str, NDArray[np.float64]] = {}
 
     def point(u: str, n: int) -> NDArray[np.float64]:
         return np.array([xy_m[n][0], xy_m[n][1], layers_m[u]], dtype=np.float64)
@@ -60,7 +59,6 @@ def keep_spares_in_mesh(plan: RoundPlan, xy_m: NDArray[np.float64], free: NDArra
             p = point(u, plan.assignment[u])
             if _hears(p, joined, range_m, radio_boxes):
                 joined.append(p)
-                pts[u] = p
                 todo.remove(u)
                 progress = True
     assignment = dict(plan.assignment)
