@@ -21,6 +21,10 @@ start->corners and corners->goal and takes the best combination with one numpy r
 The build is O(C^2 * B) segment tests and O(C^2) memory for C = 4 * B corners: milliseconds
 for tens of boxes, about a minute for a thousand.
 
+With `margin_m` the turns are the corners of the boxes grown by that much (legs still need
+only clear the boxes themselves): a vehicle flying the route keeps that far off a building's
+corner where it turns, at the price of slightly longer routes (no longer the shortest).
+
 Errors, both ValueError subclasses: `InsideBoxError` when the start or the goal lies in the open
 interior of a blocking box (the planner never puts a node there, but a UAV's reported position
 can be, e.g. after a GPS glitch): the caller should not invent a path out of a building but
@@ -86,6 +90,9 @@ class LayerRouter:
     boxes: tuple[Box, ...]
     tol_m: float = DEFAULT_TOL_M
     polygons: tuple[PolygonObstacle, ...] = ()
+    # the turns are this far out from a box's corner, on its diagonal (legs still only have to
+    # clear the boxes themselves): 0, the shortest routes, which touch the corners
+    margin_m: float = 0.0
     corners_m: NDArray[np.float64] = field(init=False, repr=False)  # (C, 2) free corners
     _dist_m: NDArray[np.float64] = field(init=False, repr=False)  # (C, C) shortest corner-to-corner
     _pred: NDArray[np.int32] = field(init=False, repr=False)  # (C, C) predecessors (-9999: none)
@@ -94,7 +101,9 @@ class LayerRouter:
     def __post_init__(self) -> None:
         arr = boxes_array(self.boxes)
         object.__setattr__(self, "_arr", arr)
-        corners = np.concatenate([arr[:, [0, 1]], arr[:, [2, 1]], arr[:, [0, 3]], arr[:, [2, 3]]])
+        m = self.margin_m
+        out = arr + np.array([-m, -m, m, m]) if len(arr) else arr
+        corners = np.concatenate([out[:, [0, 1]], out[:, [2, 1]], out[:, [0, 3]], out[:, [2, 3]]])
         if self.polygons:
             corners = np.concatenate([corners, *(p.array for p in self.polygons)])
         corners = np.unique(corners, axis=0)  # abutting boxes share corners
@@ -205,13 +214,14 @@ class Router:
     built on first use (layers that block the same boxes share it)."""
 
     def __init__(self, boxes: Sequence[Box] | MapGraph, clearance_m: float, tol_m: float = DEFAULT_TOL_M,
-                 polygons: Sequence[PolygonObstacle] = ()) -> None:
+                 polygons: Sequence[PolygonObstacle] = (), margin_m: float = 0.0) -> None:
         if not clearance_m >= 0:
             raise ValueError(f"clearance_m must be >= 0, got {clearance_m}")
         self.boxes: tuple[Box, ...] = tuple(boxes.boxes if isinstance(boxes, MapGraph) else boxes)
         self.polygons: tuple[PolygonObstacle, ...] = tuple(boxes.polygons if isinstance(boxes, MapGraph) else polygons)
         self.clearance_m = float(clearance_m)
         self.tol_m = tol_m
+        self.margin_m = float(margin_m)
         self._layers: dict[tuple[tuple[Box, ...], tuple[PolygonObstacle, ...]], LayerRouter] = {}
 
     def layer(self, layer_alt_m: float) -> LayerRouter:
@@ -221,7 +231,7 @@ class Router:
                       if p.top_m is None or p.top_m > layer_alt_m - self.clearance_m)
         lr = self._layers.get((blocking, polys))
         if lr is None:
-            lr = self._layers[(blocking, polys)] = LayerRouter(blocking, self.tol_m, polys)
+            lr = self._layers[(blocking, polys)] = LayerRouter(blocking, self.tol_m, polys, self.margin_m)
         return lr
 
     def route(self, start_xy: ArrayLike, goal_xy: ArrayLike, layer_alt_m: float) -> Route:

@@ -52,6 +52,10 @@ the master is (the new round's master: the chain must reach whoever will hold it
      legs `segment_free` calls clear is flown, `"retracted"`; a Stage's `waypoints_m` says
      where its movers stop short of their targets.
   6. Else one synchronised stage, reported as `"uncertified"`.
+A move routed round the boxes too tall for a mover's layer is not one straight line but the
+legs between the route's corners: it is flown (and certified) as a sequence of transitions, one
+per corner, each by the rule above, all of them certified or the whole `"uncertified"`
+(`"routed"` when they are); see `_routed`.
 Separation: when `min_separation_m` > 0, a stage is also required to keep every pair of UAVs at
 least that far apart all the way (closed-form closest approach of two straight synchronised
 moves), unless the start or end already violates it (then only connectivity is kept).
@@ -71,17 +75,20 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
+from . import transition_walk as tw
 from .assign import assign_nodes
 from .geometry import Box
 from .rounds import RoundPlan
 from .route import path_length_m
 from .transition_check import Asynchrony, Ends
 from .transition_search import MAX_SUBSET_MOVERS, search
+from .transition_stage import MOVE_EPS_M, Point, Stage, TransitionPlan, as_array, as_point, move_s, stage_speeds_m_s
 
 __all__ = [
     "Asynchrony",
@@ -104,30 +111,10 @@ __all__ = [
     "plan_transition",
 ]
 
-Point = tuple[float, float, float]  # east, north, up (m)
 RETRACT_FACTORS = (0.75, 0.5, 0.3, 0.15, 0.05)  # largest first: the least detour that is certified
 # with an asynchrony, slower stages lag less (the lag bound goes with the square of the average
 # speed): a move no rule certifies at cruise speed is tried again at these shares of it
 PACES = (1.0, 0.5, 0.25)
-_MOVE_EPS_M = 1e-6
-
-
-@dataclass(frozen=True)
-class Stage:
-    movers: tuple[str, ...]  # in mission order
-    speeds_m_s: dict[str, float]  # per mover: the speed to set before its goto
-    duration_s: float  # planned (synchronised) duration
-    # movers that stop short of their target in this stage (a retracted move): where they stop
-    waypoints_m: dict[str, Point] = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class TransitionPlan:
-    stages: tuple[Stage, ...]
-    rule: str  # direct, staged, sequential, retracted, uncertified
-    links: str = "3d"  # how the links were judged: 3d, horizontal, none (nothing to keep)
-    pace: float = 1.0  # the share of the cruise speed the stages were planned at (PACES)
-    everyone: bool = False  # the stages keep every UAV joined to the base, not the master alone
 
 
 def hop_holders(chain: Sequence[int], assignment: Mapping[str, int], pool: Iterable[str],
@@ -184,14 +171,10 @@ def chain_link_margin_m(chain_points: Sequence[Point], base: Point, range_m: flo
     return range_m - max((math.dist(a, b) for a, b in itertools.pairwise(pts)), default=0.0)
 
 
-def _arr(points: Mapping[str, Point], names: Sequence[str]) -> NDArray[np.float64]:
-    return np.array([points[u] for u in names], dtype=np.float64).reshape(len(names), 3)
-
-
 def _ends(start: Mapping[str, Point], end: Mapping[str, Point], base: Point, range_m: float,
           min_separation_m: float = 0.0) -> tuple[Ends, list[str]]:
     names = list(start)
-    return Ends(_arr(start, names), _arr(end, names), np.array(base, dtype=np.float64), range_m, False,
+    return Ends(as_array(start, names), as_array(end, names), np.array(base, dtype=np.float64), range_m, False,
                 min_separation_m), names
 
 
@@ -229,36 +212,6 @@ def _min_pair_m(p: NDArray[np.float64]) -> float:
     d = np.sqrt(((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2))
     np.fill_diagonal(d, np.inf)
     return float(d.min())
-
-
-def _move_s(d_m: float, cruise_m_s: float, accel_m_s2: float | None) -> float:
-    """Time of a straight move at cruise speed, with speeding up and braking when accel is known."""
-    return d_m / cruise_m_s + (cruise_m_s / accel_m_s2 if accel_m_s2 else 0.0)
-
-
-def stage_speeds_m_s(start: Mapping[str, Point], end: Mapping[str, Point], movers: Sequence[str],
-                     cruise_m_s: float, accel_m_s2: float | None = None,
-                     min_speed_m_s: float = 0.5) -> tuple[dict[str, float], float]:
-    """(speed per mover, stage duration): the longest move at cruise speed sets the duration T,
-    every other mover flies so that its move lasts T as well.
-
-    With `accel_m_s2` a move of d at top speed v lasts d/v + v/a (speeding up and braking), so
-    v is the smaller root of v^2/a - T v + d = 0. Speeds never go below `min_speed_m_s` (PX4
-    refuses tiny speeds; such a UAV has almost nowhere to go and arrives a little early)."""
-    d = {u: math.dist(start[u], end[u]) for u in movers}
-    longest = max(d.values(), default=0.0)
-    if longest <= _MOVE_EPS_M:
-        return {u: cruise_m_s for u in movers}, 0.0
-    t_s = _move_s(longest, cruise_m_s, accel_m_s2)
-    speeds: dict[str, float] = {}
-    for u in movers:
-        if accel_m_s2:
-            disc = max(0.0, t_s * t_s - 4.0 * d[u] / accel_m_s2)
-            v = (t_s - math.sqrt(disc)) * accel_m_s2 / 2.0
-        else:
-            v = d[u] / t_s
-        speeds[u] = min(cruise_m_s, max(min_speed_m_s, v))
-    return speeds, t_s
 
 
 def retracted(points: NDArray[np.float64], which: NDArray[np.bool_], base: Point, factor: float) -> NDArray[np.float64]:
@@ -301,8 +254,8 @@ class _Rule:
     def stage(self, frm: NDArray[np.float64], to: NDArray[np.float64], us: Sequence[str],
               waypoint: bool = False) -> Stage:
         idx = {u: i for i, u in enumerate(self.names)}
-        a = {u: _point(frm[idx[u]]) for u in us}
-        b = {u: _point(to[idx[u]]) for u in us}
+        a = {u: as_point(frm[idx[u]]) for u in us}
+        b = {u: as_point(to[idx[u]]) for u in us}
         speeds, t_s = stage_speeds_m_s(a, b, list(us), self.cruise_m_s, self.accel_m_s2, self.min_speed_m_s)
         return Stage(tuple(us), speeds, t_s, dict(b) if waypoint else {})
 
@@ -311,23 +264,20 @@ class _Rule:
 
         def of(us: Sequence[int]) -> float:
             longest = max((float(d[u]) for u in us), default=0.0)
-            return 0.0 if longest <= _MOVE_EPS_M else _move_s(longest, self.cruise_m_s, self.accel_m_s2)
+            return 0.0 if longest <= MOVE_EPS_M else move_s(longest, self.cruise_m_s, self.accel_m_s2)
         return of
 
     def movers(self, a: NDArray[np.float64], b: NDArray[np.float64]) -> list[int]:
         d = np.sqrt(((b - a) ** 2).sum(axis=1))
-        return [self.names.index(u) for u in self.order if d[self.names.index(u)] > _MOVE_EPS_M]
-
-
-def _point(p: NDArray[np.float64]) -> Point:
-    return float(p[0]), float(p[1]), float(p[2])
+        return [self.names.index(u) for u in self.order if d[self.names.index(u)] > MOVE_EPS_M]
 
 
 def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, base: Point,
                     range_m: float, cruise_m_s: float, *, accel_m_s2: float | None = None,
                     min_separation_m: float = 0.0, min_speed_m_s: float = 0.5,
                     segment_free: SegmentFree | None = None,
-                    asynchrony: Asynchrony | None = None, boxes: Sequence[Box] = ()) -> TransitionPlan:
+                    asynchrony: Asynchrony | None = None, boxes: Sequence[Box] = (),
+                    routes: Mapping[str, Sequence[Point]] | None = None, walk: bool = True) -> TransitionPlan:
     """The stages that take the UAVs in `start` to `targets` (see the module's rule).
 
     `start`: every flying UAV's position, in mission order; `targets`: where the round sends
@@ -335,12 +285,105 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     UAV's straight leg between two points is clear (obstacles, geofence); the legs of a
     retracted move, which end off the map's nodes, must be (without it: every leg is).
     `asynchrony`: how far the real vehicles may stray from the schedule (transition_check);
-    without it they keep it exactly. `boxes`: what blocks the radios (transition_check)."""
-    radio_boxes = tuple(boxes)
+    without it they keep it exactly. `boxes`: what blocks the radios (transition_check).
+    `routes`: per mover, the corners it turns at on its way round the boxes too tall for its
+    layer (route.LayerRouter, the target itself left out); such a move is certified leg by leg
+    (see `_routed`). `walk`: when nothing else is certified, try `_walk` (one UAV at a time,
+    many stages: the slowest certified move there is)."""
+    kw: dict[str, Any] = dict(accel_m_s2=accel_m_s2, min_separation_m=min_separation_m,
+                              min_speed_m_s=min_speed_m_s, segment_free=segment_free,
+                              asynchrony=asynchrony, boxes=tuple(boxes))
+    whole_mesh = tw.everyone_joined(start, targets, master, base, range_m, kw["boxes"])
+    p = _any_move(start, targets, master, base, range_m, cruise_m_s, kw, routes or {}, walk, whole_mesh)
+    return replace(p, mesh=whole_mesh)
+
+
+def _any_move(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, base: Point, range_m: float,
+              cruise_m_s: float, kw: dict[str, Any], routes: Mapping[str, Sequence[Point]], walk: bool,
+              whole_mesh: bool) -> TransitionPlan:
+    """`plan_transition` once its settings are gathered in `kw`."""
+    corners = {u: list(cs) for u, cs in routes.items() if u in targets and cs}
+    if not corners:
+        p = _plan_leg(start, targets, master, base, range_m, cruise_m_s, **kw)
+        if p.rule != "uncertified" or not walk:
+            return p
+        kept = tw.kept_links(start, targets, master, base, range_m, kw["boxes"])
+        return tw.walk(start, {u: [t] for u, t in targets.items()}, master, base, range_m, cruise_m_s, kw, kept) or p
+    kept = tw.kept_links(start, targets, master, base, range_m, kw["boxes"])
+    first: TransitionPlan | None = None
+    # the whole mesh where both ends have it (a spare out of it is unheard), else the master's chain
+    for everyone in (True, False) if whole_mesh else (False,):
+        for steps in tw.step_orders(start, targets, corners):
+            p = _routed(start, steps, master, base, range_m, cruise_m_s, kw, kept, whole=first is None,
+                        everyone=everyone)
+            if p.rule == "routed":
+                return p
+            first = first or p
+    # in to the base and out again on straight legs, if they are clear (a search over many
+    # assignments asks without `walk`: it is rarely clear round a box, and dear to try)
+    if walk and kw["segment_free"] is not None:
+        p = _plan_leg(start, targets, master, base, range_m, cruise_m_s, **kw, straight=False)
+        if p.rule == "retracted":
+            return p
+    assert first is not None
+    if not walk:
+        return first
+    walked = tw.walk(start, {u: [*corners.get(u, ()), t] for u, t in targets.items()}, master, base, range_m,
+                   cruise_m_s, kw, kept)
+    return walked or first
+
+
+_LINKS_ORDER = ("none", "horizontal", "3d")
+def _routed(start: Mapping[str, Point], steps: Sequence[Mapping[str, Point]], master: str, base: Point,
+            range_m: float, cruise_m_s: float, kw: dict[str, Any], kept: str, whole: bool = True,
+            everyone: bool = False) -> TransitionPlan:
+    """A move round the boxes, flown as the flight flies it (one goto per leg): each step from
+    one configuration (`transition_walk.step_orders`) to the next is a transition of its own,
+    planned by the module's rule and flown to its end before the next starts. Every leg is
+    straight, so every step's certificate is the straight-line one; the move is `"routed"` when
+    every step is certified, else `"uncertified"` (its stages still fly the legs). When the
+    move's own ends keep links (`kept`), a step whose ends do not is not certified: the corner
+    would break what the move keeps. The stages of every step but the last stop short of the
+    targets (`waypoints_m`). Without `whole` the steps after the first uncertified one are not
+    planned (the plan is only asked whether it is certified). With `everyone` a step that keeps
+    only the master's chain, not every UAV, is not certified either."""
+    if kept != "none" and not whole and not tw.stops_joined(start, steps, master, base, range_m, kw, kept, everyone):
+        return TransitionPlan((), "uncertified", "none")  # a stop cuts the chain: no step need be planned
+    here = dict(start)
+    stages: list[Stage] = []
+    plans: list[TransitionPlan] = []
+    for i, goal in enumerate(steps):
+        moving = {u: p for u, p in goal.items() if i == len(steps) - 1 or math.dist(p, here[u]) > MOVE_EPS_M}
+        p = _plan_leg(here, moving, master, base, range_m, cruise_m_s, **kw, retract=False)
+        plans.append(p)
+        last = i == len(steps) - 1
+        stages += [st if last or st.waypoints_m else replace(st, waypoints_m={u: goal[u] for u in st.movers})
+                   for st in p.stages]
+        here |= goal
+        if not whole and (p.rule == "uncertified" or (kept != "none" and p.links == "none")
+                          or (everyone and not p.everyone)):
+            break
+    links = min((p.links for p in plans), key=_LINKS_ORDER.index)
+    certified = (all(p.rule != "uncertified" and (p.everyone or not everyone) for p in plans)
+                 and (kept == "none" or links != "none"))
+    return TransitionPlan(tuple(stages), "routed" if certified else "uncertified", links,
+                          min(p.pace for p in plans), all(p.everyone for p in plans))
+
+
+def _plan_leg(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, base: Point,
+              range_m: float, cruise_m_s: float, *, accel_m_s2: float | None = None,
+              min_separation_m: float = 0.0, min_speed_m_s: float = 0.5,
+              segment_free: SegmentFree | None = None,
+              asynchrony: Asynchrony | None = None, boxes: tuple[Box, ...] = (),
+              straight: bool = True, retract: bool = True) -> TransitionPlan:
+    """`plan_transition` for straight moves; without `straight` (some mover's straight way is
+    blocked) only a retracted move, whose every leg `segment_free` clears, is certified; without
+    `retract` (a step of a routed move: its way in and out would leave the route) none is."""
+    radio_boxes = boxes
     names = list(start)
     order = [u for u in names if u in targets]
     end_d = dict(start) | {u: targets[u] for u in order}
-    a, b = _arr(start, names), _arr(end_d, names)
+    a, b = as_array(start, names), as_array(end_d, names)
     mi = names.index(master) if master in start else -1
     n = len(names)
     keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
@@ -354,7 +397,7 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
     keep_all = mi >= 0 and everyone.connected(zero, mi) and everyone.connected(one, mi)
     # the whole mesh first, in one stage or a few; failing that the chain to the master alone,
     # retracted if it must be (a retraction that keeps everyone is a long way round)
-    attempts = ([(True, everyone, False)] if keep_all else []) + [(False, probe, True)]
+    attempts = ([(True, everyone, False)] if keep_all else []) + [(False, probe, retract)]
     in_3d = in_plane = False
     links = "none"
     direct: TransitionPlan | None = None
@@ -369,11 +412,11 @@ def plan_transition(start: Mapping[str, Point], targets: Mapping[str, Point], ma
                       cruise_m_s * pace, accel_m_s2, min_speed_m_s, asy, keep, radio_boxes)
             if direct is None:
                 direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
-            if not (r.keep_links or r.min_separation_m > 0):
+            if not (r.keep_links or r.min_separation_m > 0) and straight:
                 return TransitionPlan((r.stage(a, b, order),), "direct", links)
             # at cruise speed the links are already measured
             e = r.ends(a, b) if pace != 1.0 else first if in_3d else flat if in_plane else r.ends(a, b)
-            found = search(e, r.movers(a, b), mi, names, r.duration(a, b))
+            found = search(e, r.movers(a, b), mi, names, r.duration(a, b)) if straight else None
             if found is not None:
                 return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links, pace, keep)
             for factor in RETRACT_FACTORS if retract else ():
@@ -425,18 +468,22 @@ def _retracted(r: _Rule, factor: float, segment_free: SegmentFree | None) -> tup
         legs = [(r.start, ra), (ra, rb), (rb, r.end)]
         for p, q in legs:
             for i, u in enumerate(r.names):
-                if which[i] and math.dist(p[i], q[i]) > _MOVE_EPS_M and not segment_free(u, _point(p[i]), _point(q[i])):
+                moved = math.dist(p[i], q[i]) > MOVE_EPS_M
+                if which[i] and moved and not segment_free(u, as_point(p[i]), as_point(q[i])):
                     return None
     return (r.stage(r.start, ra, r.order, waypoint=True), *_stages(r, ra, rb, found, final=False),
             r.stage(rb, r.end, r.order))
 
 
-def stops_extra_m(plan: TransitionPlan, start: Mapping[str, Point], targets: Mapping[str, Point]) -> float:
+def stops_extra_m(plan: TransitionPlan, start: Mapping[str, Point], targets: Mapping[str, Point],
+                  ways_m: Mapping[str, float] | None = None) -> float:
     """The horizontal metres a plan's stops short of the targets (a retracted move's way in
-    towards the base and out again) add to every UAV's straight line from start to target."""
+    towards the base and out again) add to every UAV's way from start to target: its straight
+    line, or the length `ways_m` gives (its route round the boxes, whose corners are stops too)."""
     extra_m = 0.0
     for u, goal in targets.items():
         stops = [st.waypoints_m.get(u, goal)[:2] for st in plan.stages if u in st.movers]
         flown_m = path_length_m(start[u][:2], stops)
-        extra_m += max(flown_m - math.dist(start[u][:2], goal[:2]), 0.0)
+        way_m = (ways_m or {}).get(u, math.dist(start[u][:2], goal[:2]))
+        extra_m += max(flown_m - way_m, 0.0)
     return extra_m

@@ -33,7 +33,9 @@ with `boxes` a link counts at rest only when its segment crosses none, and while
 only when the plan-view convex hull of both UAVs' legs' ends (where the link's segment is at
 every instant, whoever is where on its leg) meets none, tested exactly by separating axes (the
 hull's edges are among the six pairs of its four points): it holds for every stage between the
-two ends.
+two ends. The segments are exact: a vehicle's cross-track error (PX4: decimetres)
+near a box is not in the certificate, which is why a route turns `route.LayerRouter.margin_m`
+off a box's corner (a UAV waiting exactly at a corner is as often inside it as outside).
 """
 
 from __future__ import annotations
@@ -152,6 +154,36 @@ def _hull_hits(pts: Array, boxes: tuple[Box, ...], tol_m: float = 1e-9) -> Mask:
     return hit
 
 
+_BOX_CACHE: dict[tuple[bytes, bytes, bytes, tuple[Box, ...], bool], tuple[Mask, Mask, Mask, Mask, Mask]] = {}
+
+
+def _box_clear(a: Array, b: Array, base: Array, boxes: tuple[Box, ...],
+               in_motion: bool) -> tuple[Mask, Mask, Mask, Mask, Mask]:
+    """(a-a, a-b, b-b, base-a, base-b): the links the boxes leave, at rest (each link's segment)
+    or in motion (the hull of its ends' legs). Remembered for the last few hundred pairs of
+    configurations: a transition's searches ask about the same ends many times over."""
+    key = (a[:, :2].tobytes(), b[:, :2].tobytes(), base[:2].tobytes(), boxes, in_motion)
+    hit = _BOX_CACHE.get(key)
+    if hit is not None:
+        return hit
+    if in_motion:  # wherever the link can be while its ends fly their legs
+        ends = np.stack([a[:, :2], b[:, :2]], axis=1)  # (n, 2, 2)
+        n = len(ends)
+        four = np.concatenate([np.broadcast_to(ends[:, None], (n, n, 2, 2)),
+                               np.broadcast_to(ends[None, :], (n, n, 2, 2))], axis=2)  # (n, n, 4, 2)
+        pair = ~_hull_hits(four, boxes)
+        three = np.concatenate([ends, np.broadcast_to(base[:2], (n, 1, 2))], axis=1)  # (n, 3, 2)
+        to_base = ~_hull_hits(three, boxes)
+        hit = (pair, pair, pair, to_base, to_base)
+    else:
+        hit = (_clear(a, a, boxes), _clear(a, b, boxes), _clear(b, b, boxes),
+               _clear(base[None, :], a, boxes)[0], _clear(base[None, :], b, boxes)[0])
+    if len(_BOX_CACHE) >= 512:
+        _BOX_CACHE.clear()
+    _BOX_CACHE[key] = hit
+    return hit
+
+
 def _pick(x: Mask, aa: NDArray[np.generic], ab: NDArray[np.generic], ba: NDArray[np.generic],
           bb: NDArray[np.generic]) -> NDArray[np.generic]:
     """Per pair (i, j): the table for i's end (row) and j's end (column) in the mixture x."""
@@ -188,8 +220,9 @@ class Ends:
 
     @cached_property
     def _links_at_rest(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
-        """The same for UAVs standing at their ends (no lag, no late goto)."""
-        return self._tables(in_motion=False) if self.asynchrony is not None else self._links
+        """The same for UAVs standing at their ends (no lag, no late goto, each link's own
+        segment past the boxes); the same tables as in motion only when neither differs."""
+        return self._tables(in_motion=False) if self.asynchrony is not None or self.boxes else self._links
 
     def _tables(self, in_motion: bool) -> tuple[Mask, Mask, Mask, Mask, Mask]:
         a, b, base = self.a, self.b, self.base
@@ -205,20 +238,8 @@ class Ends:
         aa, ab, bb = (_pair_dist(a, a) <= rr) & off, (_pair_dist(a, b) <= rr) & off, (_pair_dist(b, b) <= rr) & off
         base_a, base_b = np.sqrt(((a - base) ** 2).sum(axis=1)) <= r, np.sqrt(((b - base) ** 2).sum(axis=1)) <= r
         if self.boxes:
-            if in_motion:  # wherever the link can be while its ends fly their legs
-                ends = np.stack([self.a[:, :2], self.b[:, :2]], axis=1)  # (n, 2, 2)
-                n = len(ends)
-                four = np.concatenate([np.broadcast_to(ends[:, None], (n, n, 2, 2)),
-                                       np.broadcast_to(ends[None, :], (n, n, 2, 2))], axis=2)  # (n, n, 4, 2)
-                pair = ~_hull_hits(four, self.boxes)
-                three = np.concatenate([ends, np.broadcast_to(self.base[:2], (n, 1, 2))], axis=1)  # (n, 3, 2)
-                to_base = ~_hull_hits(three, self.boxes)
-                aa, ab, bb, base_a, base_b = aa & pair, ab & pair, bb & pair, base_a & to_base, base_b & to_base
-            else:
-                aa, ab, bb = (aa & _clear(self.a, self.a, self.boxes), ab & _clear(self.a, self.b, self.boxes),
-                              bb & _clear(self.b, self.b, self.boxes))
-                base_a = base_a & _clear(self.base[None, :], self.a, self.boxes)[0]
-                base_b = base_b & _clear(self.base[None, :], self.b, self.boxes)[0]
+            c_aa, c_ab, c_bb, c_base_a, c_base_b = _box_clear(self.a, self.b, self.base, self.boxes, in_motion)
+            aa, ab, bb, base_a, base_b = aa & c_aa, ab & c_ab, bb & c_bb, base_a & c_base_a, base_b & c_base_b
         return aa, ab, bb, base_a, base_b
 
     def _sep(self, key: str) -> Array:
