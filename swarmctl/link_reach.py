@@ -19,7 +19,8 @@ from dataclasses import dataclass
 
 from .core.transition_check import Asynchrony
 
-__all__ = ["TRACKING_M", "GOTO_SKEW_WALL_S", "Radios", "default_margin_m", "vehicle_asynchrony", "vertical_gap_m",
+__all__ = ["TRACKING_M", "TURN_MARGIN_M", "GOTO_SKEW_WALL_S", "Radios", "default_margin_m", "vehicle_asynchrony",
+           "vertical_gap_m",
            "planning_range_m", "range_for_reach_m", "plane_shortfall_m", "plane_warning", "reach_problem"]
 
 TRACKING_M = 0.5  # how far PX4 may hold a vehicle from its setpoint in calm air, each end of a link
@@ -27,6 +28,10 @@ TRACKING_M = 0.5  # how far PX4 may hold a vehicle from its setpoint in calm air
 # schedule, a late goto): without it a link planned at its full reach holds at rest and can
 # never be certified in motion, at any pace
 MOTION_M = 0.5
+# a route round a box turns this far out from its corner (route.LayerRouter.margin_m): PX4's
+# tracking error plus the 0.3 m a turn is reached within, and some air, so a UAV waiting at a
+# turn is outside the corner and its radio shadow
+TURN_MARGIN_M = 1.0
 # how far apart the gotos of one stage leave, in wall seconds: the flight sets every speed first,
 # then the gotos go out together, each sender polling the others' speeds every 10 ms
 GOTO_SKEW_WALL_S = 0.02

@@ -27,7 +27,7 @@ exists (the radio links joining them cross no box at all), so routing cannot fai
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -42,8 +42,9 @@ from .core.plan_events import TargetDiscovery
 from .core.roles import UavState
 from .core.rotation import Rotation, waves_of
 from .core.rounds import RoundPlan, RoundPlanner
-from .core.route import LayerRouter, Router, path_length_m
-from .link_reach import vehicle_asynchrony
+from .core.route import LayerRouter, Route, Router, path_length_m
+from .core.transition_assign import certified_assignment, corners_of
+from .link_reach import TURN_MARGIN_M, vehicle_asynchrony
 from .mission import Event, radios
 from .records import area_record, header_record, round_record, sim_summary_record, visit_stats
 from .runlog import RunLog
@@ -153,26 +154,45 @@ def _home_m(router: LayerRouter, xy_m: NDArray[np.float64], node: int, base: int
     return path_length_m(xy_m[node].tolist(), router.route(xy_m[node], xy_m[base]))
 
 
-def _staged(world: World, plan: RoundPlan, positions: dict[str, int],
-            layers_m: dict[str, float], speed_factor: float = 1.0) -> tuple[float, float]:
-    """The round as the flight's transition rule flies it: its length (the stages one after the
-    other) and the metres its stops short of the nodes add to the straight moves (a retracted
-    move flies in towards the base and out again)."""
+def _staged(world: World, plan: RoundPlan, positions: dict[str, int], layers_m: dict[str, float],
+            routers: dict[str, LayerRouter], speed_factor: float = 1.0) -> tuple[RoundPlan, float, float]:
+    """The round as the flight's transition rule flies it: the plan (its spares held where they
+    are when only that keeps them heard, as the flight does; the flight's search over other
+    hand-rounds of the nodes is left out, at seconds a round it would make a long patrol's
+    simulation several times slower), its length (the stages one after the other) and the metres
+    its stops add to the routed moves (a retracted move flies in towards the base and out
+    again)."""
     if plan.master is None or not plan.assignment:
-        return 0.0, 0.0
+        return plan, 0.0, 0.0
     xy, f = world.graph.xy_m, world.mission.flight
     pool = [u for u in world.mission.uav_ids if u in plan.assignment]
     start = {u: (float(xy[positions[u]][0]), float(xy[positions[u]][1]), layers_m[u]) for u in pool}
-    goals = {u: (float(xy[n][0]), float(xy[n][1]), layers_m[u]) for u, n in plan.assignment.items()}
     bx, by = (float(v) for v in xy[world.graph.base])
     # the flight's rule between the radios' real positions (real vehicles: speed factor 1; a
     # stub flown faster leaves its gotos further apart in mission time)
     c, acc = world.mission.comm, PX4_DEFAULTS.accel_m_s2
-    staged = tr.plan_transition(start, goals, plan.master, (bx, by, c.base_antenna_m), c.range_m, f.speed_m_s,
-                                accel_m_s2=acc, min_separation_m=f.min_separation_m,
-                                asynchrony=vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, acc, speed_factor),
-                                boxes=world.graph.boxes)
-    return sum(st.duration_s for st in staged.stages), tr.stops_extra_m(staged, start, goals)
+
+    def route_of(u: str, a: tr.Point, b: tr.Point) -> Route:
+        return routers[u].route(a[:2], b[:2])
+
+    def clear(u: str, a: tr.Point, b: tr.Point) -> bool:
+        try:
+            return len(route_of(u, a, b)) == 1
+        except ValueError:
+            return False
+
+    def transition(s: Mapping[str, tr.Point], g: Mapping[str, tr.Point], walk: bool) -> tr.TransitionPlan:
+        return tr.plan_transition(s, g, str(plan.master), (bx, by, c.base_antenna_m), c.range_m, f.speed_m_s,
+                                  accel_m_s2=acc, min_separation_m=f.min_separation_m, segment_free=clear,
+                                  asynchrony=vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, acc, speed_factor),
+                                  boxes=world.graph.boxes, routes=corners_of(route_of, s, g), walk=walk)
+
+    def goal_of(u: str, n: int) -> tr.Point:
+        return float(xy[n][0]), float(xy[n][1]), layers_m[u]
+    plan, staged = certified_assignment(plan, start, goal_of, transition, positions, tries=0)
+    goals = {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start}
+    routed = {u: path_length_m(start[u][:2], route_of(u, start[u], g)) for u, g in goals.items()}
+    return plan, sum(st.duration_s for st in staged.stages), tr.stops_extra_m(staged, start, goals, routed)
 
 
 def _rotation(world: World) -> Rotation:
@@ -208,7 +228,7 @@ def simulate(
     base = world.graph.base
     positions = {u: base for u in uavs}
     layers_m = layer_altitudes_m(world)
-    router = Router(world.graph, mission.flight.obstacle_clearance_m)
+    router = Router(world.graph, mission.flight.obstacle_clearance_m, margin_m=TURN_MARGIN_M)
     routers = {u: router.layer(alt_m) for u, alt_m in layers_m.items()}
     xy_m = world.graph.xy_m
     speed_m_s = mission.flight.speed_m_s
@@ -223,7 +243,7 @@ def simulate(
             window=cfg.window_rounds, uavs=list(uavs), mission=mission.name, seed=cfg.seed,
             min_visits=cfg.min_visits, lower_bound=world.lower_bound, mode="simulate",
             obstacle_tops_m=[b.top_m for b in world.graph.boxes], layers_m=layers_m,
-            obstacle_clearance_m=mission.flight.obstacle_clearance_m,
+            obstacle_clearance_m=mission.flight.obstacle_clearance_m, turn_margin_m=TURN_MARGIN_M,
             area=area_record(mission.area.bounds_m, mission.area.polygon),
             targets=sorted({t.node for t in cfg.targets}),
             origin={"lat_deg": world.frame.lat_deg, "lon_deg": world.frame.lon_deg,
@@ -311,11 +331,12 @@ def simulate(
                                               (bx, by, mission.comm.base_antenna_m), layers_m,
                                               mission.comm.range_m - radios(mission).margin_m, planner.last_nodes,
                                               world.graph.boxes)
+        staged_s = stops_m = 0.0
+        if as_flown:
+            plan, staged_s, stops_m = _staged(world, plan, positions, layers_m, routers, speed_factor)
         moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
         round_m, straight_m, slowest_s = _moves(routers, xy_m, moves, speed_m_s)
-        if as_flown:
-            staged_s, stops_m = _staged(world, plan, positions, layers_m, speed_factor)
-            slowest_s, round_m = max(slowest_s, staged_s), round_m + stops_m
+        slowest_s, round_m = max(slowest_s, staged_s), round_m + stops_m
         end_s = max(t_s + slowest_s, _task_end_s(planner, task_until_s))
         prev_plan = plan
         up = [u for u in plan.assignment if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]

@@ -276,7 +276,7 @@ def check_distances(log: Path) -> tuple[float, float]:
     header, rounds, summary = records[0], records[1:-1], records[-1]
     xy = {n: (x, y) for n, x, y in header["nodes"]}
     boxes = [Box(*o, top) for o, top in zip(header["obstacles"], header["obstacle_tops_m"], strict=True)]
-    router = Router(boxes, header["obstacle_clearance_m"])
+    router = Router(boxes, header["obstacle_clearance_m"], margin_m=header["turn_margin_m"])
     at = {u: header["base"] for u in header["uavs"]}
     flown = straight = 0.0
     for r in rounds:

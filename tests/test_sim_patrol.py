@@ -64,7 +64,7 @@ def test_a_round_lasts_its_slowest_move(tmp_path):
     header, rounds = recs[0], [r for r in recs if r["type"] == "round"]
     xy = {n: (x, y) for n, x, y in header["nodes"]}
     boxes = [Box(*o, top) for o, top in zip(header["obstacles"], header["obstacle_tops_m"], strict=True)]
-    boxes_router = Router(boxes, header["obstacle_clearance_m"])
+    boxes_router = Router(boxes, header["obstacle_clearance_m"], margin_m=header["turn_margin_m"])
     at = {u: header["base"] for u in header["uavs"]}
     # a task freed by a commit shows in the next round's events: the round before may be stretched
     stretched = {r["round"] - 1 for r in rounds if any(e.get("kind") == "free" for e in r["events"])}

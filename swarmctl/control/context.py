@@ -16,6 +16,7 @@ from typing import Any, TypeVar
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan, RoundPlanner
 from ..core.route import Router
+from ..link_reach import TURN_MARGIN_M
 from ..mission import Mission
 from ..world import World
 from . import events as ev
@@ -85,7 +86,7 @@ class FlightContext:
         self.running.set()
         self.fingerprint = fingerprint(self.world)
         # every move flies round the boxes too tall for its layer (core.route), as offline
-        self.router = Router(self.world.graph, self.mission.flight.obstacle_clearance_m)
+        self.router = Router(self.world.graph, self.mission.flight.obstacle_clearance_m, margin_m=TURN_MARGIN_M)
 
     def safety_plan(self) -> SafetyPlan:
         m, f, g = self.mission, self.mission.flight, self.world.graph

@@ -17,9 +17,8 @@ from __future__ import annotations
 
 import asyncio
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
-from functools import partial
 from typing import Literal
 
 import numpy as np
@@ -31,12 +30,14 @@ from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
 from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
+from ..core.route import Route
+from ..core.transition_assign import certified_assignment, corners_of
 from ..link_reach import vehicle_asynchrony
 from ..mission import radios
 from ..records import round_record
 from ..world import rotation_gap_s, uav_endurance_s
 from . import events as ev
-from .commands import bounded, fly_route
+from .commands import CORNER_TOLERANCE_M, bounded, fly_route
 from .context import POLL_WALL_S, FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
 from .decide.requests import Request, apply_request
@@ -101,6 +102,7 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
         if TRANSITION == "chain":
             plan = tr.chain_ordered(plan, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
         plan = in_mesh(fc, plan)
+        plan, moves = await plan_moves(fc, plan)
         fc.plan = plan
         for e in plan.events:
             if isinstance(e, MasterChange):
@@ -128,7 +130,7 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
         if idle.since_s is not None:
             fc.empty_sky_s += fc.now_s() - idle.since_s
         idle.somebody()
-        watch = await fly_round(fc, movers)
+        watch = await fly_round(fc, movers, moves)
         commit_round(fc, plan, watch, t_sent)
         await send_leavers_home(fc)
         fc.recorder.checkpoint(checkpoint_state(fc))
@@ -297,23 +299,51 @@ def targets_of(fc: FlightContext, movers: dict[str, int]) -> dict[str, tr.Point]
     return {u: (float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m) for u, n in movers.items()}
 
 
-async def fly_round(fc: FlightContext, movers: dict[str, int]) -> RoundWatch:
-    """Fly the round's moves: the legacy way (everyone at once at cruise speed), or in the
-    certified stages of the transition rule; returns one watch over every mover."""
-    if TRANSITION == "legacy" or fc.plan is None or fc.plan.master is None:
-        return await fly_stage(fc, movers, {})
+async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.TransitionPlan | None]:
+    """The certified stages of the round's move (None: the legacy way, everyone at once), and
+    the plan, its free UAVs' nodes handed round when only that certifies the move
+    (core.transition_assign); a hand-round is logged."""
+    if TRANSITION == "legacy" or plan.master is None:
+        return plan, None
     here = {u: fc.local(u) for u in fc.flying_links()}
     start = {u: p for u, p in here.items() if p is not None}
-    goals = {u: p for u, p in targets_of(fc, movers).items() if u in start}
+    f, xy = fc.mission.flight, fc.world.graph.xy_m
+    # the layer routers are built here, in the loop, so the planning thread only reads them
+    routers = {u: fc.router.layer(fc.table[u].layer_alt_m) for u in start}
+    clear = leg_check(fc, start)
+
+    def route_of(u: str, a: tr.Point, b: tr.Point) -> Route:
+        return routers[u].route((a[0], a[1]), (b[0], b[1]))
+
+    def transition(s: Mapping[str, tr.Point], g: Mapping[str, tr.Point], walk: bool) -> tr.TransitionPlan:
+        return tr.plan_transition(s, g, str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s,
+                                  accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m, segment_free=clear,
+                                  asynchrony=asynchrony(fc), boxes=fc.world.graph.boxes,
+                                  routes=corners_of(route_of, s, g), walk=walk)
+
+    def goal_of(u: str, n: int) -> tr.Point:
+        return float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m
+    handed, moves = await fc.think(certified_assignment, plan, start, goal_of, transition, dict(fc.planner.last_nodes))
+    if handed.assignment != plan.assignment:
+        fc.log_event("handed_round", round=plan.round, planned=dict(plan.assignment),
+                     assignment=dict(handed.assignment))
+    goals = {u: goal_of(u, n) for u, n in handed.assignment.items() if u in start}
+    for u, corners in corners_of(route_of, start, goals).items():  # the stages stop at these turns
+        fc.log_event("route", uav=u, node=handed.assignment[u], waypoints=[[round(c[0], 2), round(c[1], 2)]
+                                                                          for c in corners])
+    return handed, moves
+
+
+async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.TransitionPlan | None) -> RoundWatch:
+    """Fly the round's moves: the legacy way (everyone at once at cruise speed), or in the
+    certified stages of the transition rule (`plan_moves`); returns one watch over every mover."""
+    if plan is None:
+        return await fly_stage(fc, movers, {})
     f = fc.mission.flight
-    plan = await fc.think(partial(tr.plan_transition, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
-                                  segment_free=leg_check(fc, goals), asynchrony=asynchrony(fc),
-                                  boxes=fc.world.graph.boxes),
-                          start, goals, fc.plan.master, base_point(fc), fc.mission.comm.range_m,
-                          f.speed_m_s)
-    fc.log_event("transition", round=fc.plan.round, rule=plan.rule, links=plan.links, pace=plan.pace,
-                 everyone=plan.everyone, stages=[list(s.movers) for s in plan.stages])
-    unplanned = {u: n for u, n in movers.items() if u not in goals}  # no position: fly with the first stage
+    fc.log_event("transition", round=fc.plan.round if fc.plan else None, rule=plan.rule, links=plan.links,
+                 pace=plan.pace, everyone=plan.everyone, mesh=plan.mesh, stages=[list(s.movers) for s in plan.stages])
+    planned = {u for st in plan.stages for u in st.movers}
+    unplanned = {u: n for u, n in movers.items() if u not in planned}  # no position: fly with the first stage
     merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)
     merged.pending.clear()
     slowed: set[str] = set()
@@ -364,7 +394,11 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
     targets = targets_of(fc, movers) | {u: (p[0], p[1], fc.table[u].layer_alt_m) for u, p in stops.items()}
     # not across a UAV climbing or landing over its home; the watch starts after the wait
     await wait_for_columns(fc, {u: (t[0], t[1]) for u, t in targets.items()})
-    watch = RoundWatch(targets, fc.now_s(), fc.mission.flight.round_timeout_s, fc.mission.flight.arrive_tolerance_m)
+    f = fc.mission.flight
+    # a stop short of the node is a turn (a route's corner, a walk's or a retraction's stop): the
+    # next leg was certified from there, as fly_route's corners are reached
+    watch = RoundWatch(targets, fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m,
+                       {u: min(f.arrive_tolerance_m, CORNER_TOLERANCE_M) for u in stops})
 
     # every speed first, then every goto at once: a speed's round trip between two gotos would
     # start one mover late (at speed factor 10, 0.1 s of wall time is 5 m of flight). A refused

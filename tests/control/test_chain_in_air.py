@@ -7,9 +7,10 @@ medium itself dropped:
   nobody goes missing without an injected fault, and the medium drops nothing to or from any
   vehicle;
 - the bundled demo, whose box stands in the middle: the master joined in every in-round sample
-  and nobody missing, but not yet nothing dropped, and not every run: a move routed round the
-  box flies legs the transition rule does not model, so such a round is flown `uncertified` and
-  a spare can drop out (issue 21, left open; marked xfail, not strict);
+  and nobody missing (moves round the box are certified leg by leg, nodes handed round, spares
+  held or moves walked when that is what keeps everyone heard), but not yet nothing dropped,
+  and not every run: a round no rule certifies is still flown `uncertified` (issue 21, left
+  open; marked xfail, not strict);
 - the same demo planned on the chapter's plane (a 12 m radio, a ground antenna, layers 10-18 m,
   as it was bundled before): the medium bites, vehicles go unheard (the samples of the master
   are those the controller still hears, so the log alone cannot show the chain's loss).
@@ -52,9 +53,9 @@ def held(summary, counts, missing, hold, mission, nothing_dropped: bool = True) 
     assert hold is not None and hold.looks >= 10 and hold.joined_3d == hold.looks, hold
 
 
-@pytest.mark.xfail(strict=False, reason="issue 21, open: the demo's moves routed round its box fly legs the transition "
-                   "rule does not model, and a spare can drop out of the mesh and be reported missing "
-                   "(seen in about one run of three, three flights at a time on two cores)")
+@pytest.mark.xfail(strict=False, reason="issue 21, open: a round whose chain swings across the demo's box can "
+                   "still find no certified move (no hand-round, hold or walk keeps it joined) and is flown "
+                   "uncertified; seen once in five runs (6 of 181 samples unjoined)")
 async def test_the_demo_keeps_its_chain_in_the_air(tmp_path: Path) -> None:
     mission = repo_mission("demo.yaml")
     summary, counts, missing, hold = await fly(mission, tmp_path, rounds=8)

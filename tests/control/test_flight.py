@@ -52,9 +52,9 @@ def _states(recs: list[dict], uav: str) -> list[str]:
 
 async def test_demo_mission_reaches_coverage_finds_target_and_lands_everyone(tmp_path):
     mission = repo_mission("demo.yaml")
-    # radio medium off: moves routed round the demo's box fly legs the transition rule does not
-    # model yet, and a spare can drop out of the mesh (issue 21; test_chain_in_air flies the demo
-    # through the medium and checks what holds)
+    # radio medium off: a round no rule certifies (a chain swinging across a box's radio shadow,
+    # no hand-round of the nodes and no walk keeping it joined) is flown uncertified and a UAV can
+    # drop out of the mesh; test_chain_in_air flies the demo through the medium (issue 21)
     async with flight(mission, tmp_path, radio=False) as (fleet, swarm):
         summary, seen = await _run_with(swarm, None)
         truths = {s.sysid: s for s in fleet.states()}
@@ -90,8 +90,11 @@ async def test_demo_mission_reaches_coverage_finds_target_and_lands_everyone(tmp
     finder = found[0].uav
     busy_rounds = [r for r in rounds if any(e.get("kind") == "busy" and e.get("uav") == finder for e in r["events"])]
     assert busy_rounds
-    after = [r for r in rounds if r["round"] >= busy_rounds[0]["round"]][:2]
-    assert all(r["master"] == finder and r["master_node"] == target_node for r in after)
+    # busy from the round after it found the target until the task's time is up (how many rounds
+    # that is depends on how long the rounds take): master at the target all that while
+    freed = [r["round"] for r in rounds if any(e.get("kind") == "free" and e.get("uav") == finder for e in r["events"])]
+    held = [r for r in rounds if busy_rounds[0]["round"] <= r["round"] < min(freed, default=len(rounds) + 1)]
+    assert held and all(r["master"] == finder and r["master_node"] == target_node for r in held)
     assert any(isinstance(e, ev.CoverageReached) for e in seen)
     summary_rec = recs[-1]
     assert summary_rec["type"] == "summary" and summary_rec["covered"] is True

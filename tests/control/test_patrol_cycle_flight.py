@@ -62,9 +62,7 @@ def test_reach_flies_its_cover_cycle_round_after_round(tmp_path):
     trees = [tree_nodes(t) for t in cycle]
 
     log = tmp_path / "run.jsonl"
-    # radio medium off: moves routed round obstacles fly legs the transition rule does not model
-    # yet, so such a round is flown uncertified and a spare can drop out of the mesh (issue 21)
-    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log, radio=False))
+    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log))
     recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     head, tail = recs[0], recs[-1]
     rounds = [r for r in recs if r["type"] == "round"]
@@ -104,9 +102,7 @@ def test_reach_covers_the_map_once_along_its_cycle(tmp_path):
     trees = [tree_nodes(t) for t in ReachPolicy().cycle(g, k, targets)]
 
     log = tmp_path / "run.jsonl"
-    # radio medium off: moves routed round obstacles fly legs the transition rule does not model
-    # yet, so such a round is flown uncertified and a spare can drop out of the mesh (issue 21)
-    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log, radio=False))
+    summary, _, _ = asyncio.run(patrol_flight.fly(mission, 5.0, log))
     recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     rounds = [r for r in recs if r["type"] == "round"]
     assert summary.reason == "covered" and summary.covered and not summary.not_landed and not summary.lost, summary

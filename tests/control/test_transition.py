@@ -128,9 +128,7 @@ async def test_a_move_no_stage_certifies_is_flown_retracted_and_the_chain_holds(
     points off the map's nodes, the chain holds in every sample of it."""
     text = (Path(__file__).resolve().parents[2] / "missions" / "relay_3d.yaml").read_text()
     mission = make_mission(5, text)
-    # radio medium off: moves routed round the box fly legs the transition rule does not model
-    # yet, so such a round is flown uncertified and a spare can drop out of the mesh (issue 21)
-    async with flight(mission, tmp_path, speed_factor=5.0, max_rounds=4, radio=False) as (_, swarm):
+    async with flight(mission, tmp_path, speed_factor=5.0, max_rounds=4) as (_, swarm):
         summary = await swarm.run()
     assert summary.rounds == 4
     recs, header, base, samples = flown(tmp_path)

@@ -29,6 +29,8 @@ class RoundWatch:
     start_s: float
     timeout_s: float
     tolerance_m: float
+    # per UAV, a tighter one: a stop where it turns for its next leg (cut short, the leg clips a box)
+    tolerances_m: dict[str, float] = field(default_factory=dict)
     pending: set[str] = field(default_factory=set)  # gotos still being sent
     sent: set[str] = field(default_factory=set)  # gotos accepted
     out: dict[str, str] = field(default_factory=dict)  # uav -> why it is out of the round
@@ -61,7 +63,7 @@ class RoundWatch:
             if u in self.arrived_s or u in self.out:
                 continue
             o = obs.get(u, Observation(None, None))
-            if arrived(o.here, (x, y), alt, self.tolerance_m):
+            if arrived(o.here, (x, y), alt, self.tolerances_m.get(u, self.tolerance_m)):
                 self.arrived_s[u] = now_s
             elif u not in self.sent:
                 self._progress[u].reset(now_s)
