@@ -55,7 +55,8 @@ def held(summary, counts, missing, hold, mission, nothing_dropped: bool = True) 
 
 @pytest.mark.xfail(strict=False, reason="issue 21, open: a round whose chain swings across the demo's box can "
                    "still find no certified move (no hand-round, hold or walk keeps it joined) and is flown "
-                   "uncertified; seen once in five runs (6 of 181 samples unjoined)")
+                   "uncertified, or certified for the master alone, and spares go unheard; failed in three of "
+                   "six runs on this 2-core machine (one run: 6 of 181 samples unjoined)")
 async def test_the_demo_keeps_its_chain_in_the_air(tmp_path: Path) -> None:
     mission = repo_mission("demo.yaml")
     summary, counts, missing, hold = await fly(mission, tmp_path, rounds=8)
