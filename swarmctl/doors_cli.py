@@ -22,28 +22,29 @@ __all__ = ["add_parsers", "COMMANDS"]
 
 def add_parsers(sub: Any) -> None:
     i = sub.add_parser("import-plan", help="make a mission file from a QGroundControl .plan file")
-    i.add_argument("plan", type=Path)
+    i.add_argument("plan", type=Path, help="the QGroundControl .plan file to read")
     i.add_argument("--out", type=Path, required=True, help="the mission YAML to write")
     i.add_argument("--uavs", type=int, default=5, help="how many UAVs (sysid i+1 on UDP 14540+i; default 5)")
     i.add_argument("--spacing-m", type=float, default=5.0, help="grid spacing in metres (default 5)")
 
     e = sub.add_parser("export-plan", help="write a mission's area, obstacles and base as a QGroundControl .plan")
-    e.add_argument("mission")
+    e.add_argument("mission", help="the mission YAML to export")
     e.add_argument("--out", type=Path, required=True, help="the .plan file to write")
-    e.add_argument("--uav", help="also write this UAV's first rounds (offline plan) as the plan's mission")
+    e.add_argument("--uav", help="also write this UAV's first rounds (offline plan) as the plan's mission "
+                                  "(default: no mission items)")
     e.add_argument("--rounds", type=int, default=10, help="how many rounds for --uav (default 10)")
 
     r = sub.add_parser("report", help="a self-contained HTML report (and PNG figures) of a run log")
-    r.add_argument("log", type=Path)
+    r.add_argument("log", type=Path, help="a run log (JSONL) from simulate --log or run --log")
     r.add_argument("--out", type=Path, required=True, help="folder for index.html, the PNGs and map.geojson")
 
     g = sub.add_parser("export-geojson", help="a run log's nodes (with visits), obstacles and chains as GeoJSON")
-    g.add_argument("log", type=Path)
-    g.add_argument("--out", type=Path, required=True)
+    g.add_argument("log", type=Path, help="a run log (JSONL) from simulate --log or run --log")
+    g.add_argument("--out", type=Path, required=True, help="the .geojson file to write")
 
     m = sub.add_parser("export-mcap", help="a run log as MCAP (JSON messages) for Foxglove")
-    m.add_argument("log", type=Path)
-    m.add_argument("--out", type=Path, required=True)
+    m.add_argument("log", type=Path, help="a run log (JSONL) from simulate --log or run --log")
+    m.add_argument("--out", type=Path, required=True, help="the .mcap file to write")
 
 
 def _fail(command: str, message: str) -> int:

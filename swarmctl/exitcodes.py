@@ -17,6 +17,7 @@ __all__ = [
     "EXIT_SETUP",
     "EXIT_UNREACHABLE",
     "EXIT_DATA_LOST",
+    "EXIT_CHECKS_FAILED",
     "EXIT_INTERRUPTED",
 ]
 
@@ -34,9 +35,10 @@ class ExitCode(IntEnum):
     RUNTIME = 1, "the run failed at run time (a link, a vehicle, an internal error)"
     INPUT = 2, "bad input: the mission file or the command line (one line per problem on stderr)"
     UNCOVERED = 3, "the run ended without coverage (round or time limit reached)"
-    SETUP = 4, "the vehicles are not what the mission says (wrong sysid, duplicates, too few answered)"
+    SETUP = 4, "the vehicles are not what the mission says (wrong sysid, duplicates, too few answered, init: none)"
     UNREACHABLE = 5, "the goal became unreachable (too few UAVs left to reach every target in time)"
     DATA_LOST = 6, "the flight ended, but its log or checkpoint could not be written (records lost)"
+    CHECKS_FAILED = 7, "doctor: at least one check failed (its line says the fix)"
     INTERRUPTED = 130, "interrupted (Ctrl-C, SIGTERM, SIGHUP); in flight, everyone was landed first"
 
 
@@ -48,6 +50,7 @@ EXIT_UNCOVERED = ExitCode.UNCOVERED
 EXIT_SETUP = ExitCode.SETUP
 EXIT_UNREACHABLE = ExitCode.UNREACHABLE
 EXIT_DATA_LOST = ExitCode.DATA_LOST
+EXIT_CHECKS_FAILED = ExitCode.CHECKS_FAILED
 EXIT_INTERRUPTED = ExitCode.INTERRUPTED
 
 

@@ -6,6 +6,7 @@ from the model that declares it, so `range_m: 1.0e+300` says ">= 0.1 and <= 1000
 
 from __future__ import annotations
 
+import difflib
 import re
 from collections.abc import Sequence
 from typing import Any
@@ -25,7 +26,11 @@ def allowed_for(root: Any, error: dict[str, Any], loc: tuple[Any, ...]) -> str:
     if kind == "missing":
         return "required"
     if kind == "extra_forbidden":
-        return f"allowed keys: {', '.join(model_fields)}" if model_fields else "remove it"
+        if not model_fields:
+            return "remove it"
+        close = difflib.get_close_matches(str(loc[-1]), model_fields, n=1, cutoff=0.6) if loc else []
+        hint = f"did you mean {close[0]}? " if close else ""
+        return f"{hint}allowed keys: {', '.join(model_fields)}"
     if kind == "float_type" and isinstance(error.get("input"), str) and _EXP_RE.match(error["input"]):
         # YAML 1.1 reads 1e5 (no dot) as text, a trap for anyone who writes numbers like Python
         return "a finite number; YAML reads an exponent without a dot as text: write 1.0e+5, not 1e5"

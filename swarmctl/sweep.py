@@ -176,7 +176,18 @@ def summarise(results: list[SimResult]) -> list[dict[str, float]]:
     return rows
 
 
+CHAPTER_NOTE = ("policy chapter: the chapter's loop as written, for reproducing its tables; swarmctl's own "
+                "covers in far fewer rounds (--policy default, or reach on any map shape)")
+
+
+def _policy_line(results: list[SimResult], out: TextIO) -> None:
+    """A sweep of the chapter's loop says so above its columns: its rounds are not the product's."""
+    if any(r.policy == "chapter" for r in results):
+        out.write(CHAPTER_NOTE + "\n")
+
+
 def print_table(results: list[SimResult], out: TextIO) -> None:
+    _policy_line(results, out)
     header = ("beta", "runs", "rounds", "covered", "max_vis", "avg_vis", "cost_mean", "cost_max",
               "worst_link", "lower_bnd")
     out.write("  ".join(f"{h:>9}" for h in header) + "\n")
@@ -189,6 +200,7 @@ def print_table(results: list[SimResult], out: TextIO) -> None:
 
 def print_patrol_table(results: list[SimResult], out: TextIO) -> None:
     """A patrol sweep: medians over seeds per beta of its time, idleness and battery figures."""
+    _policy_line(results, out)
     header = ("beta", "runs", "rounds", "mission_s", "idle_mean", "idle_max", "idle_max_s", "revisit_ok",
               "leaves", "rejoins", "min_land%")
     out.write("  ".join(f"{h:>10}" for h in header) + "\n")

@@ -22,11 +22,11 @@ from .core.polygons import PolygonObstacle
 from .core.rotation import flight_per_battery_s, leave_gap_s, nominal_trip_s, resolve_rule
 from .core.rounds import PlannerConfig, TargetSpec
 from .geo import LocalFrame
-from .link_reach import planning_range_m
+from .link_reach import plane_warning, planning_range_m
 from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
 __all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",
-           "MAX_LINK_BOX_CHECKS", "rotation_gap_s", "deepest_hop", "logistics_warnings",
+           "MAX_LINK_BOX_CHECKS", "rotation_gap_s", "deepest_hop", "logistics_warnings", "validate_warnings",
            "Logistics", "logistics"]
 
 # A grid this large would take minutes and gigabytes to build; far beyond any mission we fly.
@@ -221,6 +221,17 @@ def rotation_gap_s(mission: Mission, graph: MapGraph) -> tuple[float, int]:
     if lg is None:
         return 0.0, 1
     return leave_gap_s(mission.fleet.rotation, lg.flight_s, lg.trip_s, lg.fleet, lg.deepest_hop)
+
+
+def validate_warnings(world: World) -> list[str]:
+    """What `validate` warns about a mission that loads: links that break in the air, a sky the
+    batteries empty, nodes no chain reaches."""
+    m, g = world.mission, world.graph
+    out = [w for w in (plane_warning(radios(m)),) if w is not None]
+    out += logistics_warnings(m, g)
+    if int(g.hop_from_base.max()) > len(m.uavs):
+        out.append(f"some nodes are more than {len(m.uavs)} hops from the base and can never be covered")
+    return out
 
 
 def logistics_warnings(mission: Mission, graph: MapGraph) -> list[str]:

@@ -193,5 +193,5 @@ def test_the_help_text_exit_table_is_the_exit_code_module():
 
     table = cli.__doc__.split("Exit codes", 1)[1].split("\n", 1)[1].rstrip("\n")
     assert table == help_table()
-    assert [int(c) for c in ExitCode] == [0, 1, 2, 3, 4, 5, 6, 130]  # scripts rely on these numbers
+    assert [int(c) for c in ExitCode] == [0, 1, 2, 3, 4, 5, 6, 7, 130]  # scripts rely on these numbers
     assert all(c.__doc__ for c in ExitCode)

@@ -145,9 +145,10 @@ BAD = [
     ("list-for-mapping", "  x_m: 2.5\n  y_m: 2.5\n", "  - 2.5\n",
      [("base:", "base: Input should be a valid dictionary or instance of Point (a mapping of keys)")]),
     ("unknown-key", "  spacing_m: 5\n", "  spacing_m: 5\n  spaceing_m: 4\n",
-     [("spaceing_m", "grid.spaceing_m: Extra inputs are not permitted (allowed keys: spacing_m)")]),
+     [("spaceing_m",
+       "grid.spaceing_m: Extra inputs are not permitted (did you mean spacing_m? allowed keys: spacing_m)")]),
     ("unknown-top-key", "name: t\n", "name: t\nnmae: u\n",
-     [("nmae", "nmae: Extra inputs are not permitted (allowed keys: name, origin, area, grid, base, "
+     [("nmae", "nmae: Extra inputs are not permitted (did you mean name? allowed keys: name, origin, area, grid, base, "
                "obstacles, targets, comm, coverage, planner, uavs, fleet, flight, safety, events, sitl, gcs)")]),
     ("missing-required-nested", "  lon_deg: 8.9\n", "",
      [("origin:", "origin.lon_deg: Field required (required)")]),

@@ -97,7 +97,7 @@ BAD = [
       "(see the mission file reference in README)"]),
     ("fleet-typo", with_(fleet="{endurance: 5}"),
      [f"{FLEET}: fleet.endurance: Extra inputs are not permitted "
-      "(allowed keys: endurance_s, swap_s, charge_s, rotation)"]),
+      "(did you mean endurance_s? allowed keys: endurance_s, swap_s, charge_s, rotation)"]),
     ("uav-endurance", with_(uav1="endurance_s: -1"),
      ["14: uavs[0].endurance_s: Input should be greater than 0 (> 0 and <= 86400)"]),
 ]

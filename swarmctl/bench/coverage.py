@@ -180,17 +180,21 @@ def summarise(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--families", type=Path, default=FAMILIES, help="the family file (YAML)")
-    p.add_argument("--seeds", default="0-4", help="maps per family: 0-4, 3, 0,2,5")
-    p.add_argument("--policies", nargs="+", default=["default"], choices=POLICIES)
-    p.add_argument("--only", nargs="+", default=None, metavar="NAME", help="only these families")
+    p.add_argument("--families", type=Path, default=FAMILIES,
+                   help="the family file (YAML; default: the bundled bench families)")
+    p.add_argument("--seeds", default="0-4", help="maps per family: 0-4, 3, 0,2,5 (default 0-4)")
+    p.add_argument("--policies", nargs="+", default=["default"], choices=POLICIES,
+                   help="planner policies to compare (default: default)")
+    p.add_argument("--only", nargs="+", default=None, metavar="NAME",
+                   help="only these families (default: every family)")
     p.add_argument("--patrol", type=int, default=None, metavar="ROUNDS",
-                   help="also patrol each map this many rounds (steady-state worst idleness / bound)")
+                   help="also patrol each map this many rounds (steady-state worst idleness / bound; "
+                        "default: no patrol)")
     p.add_argument("--cover-bound", action="store_true",
                    help="also the cover bound of each map (core/cover_bound.py; slow: seconds to minutes a map)")
     p.add_argument("--cover-time-s", type=float, default=600.0, metavar="S",
-                   help="time for each map's cover bound (then the best bound so far)")
-    p.add_argument("--jobs", type=int, default=1, help="parallel worker processes")
+                   help="seconds for each map's cover bound (then the best bound so far; default 600)")
+    p.add_argument("--jobs", type=int, default=1, help="parallel worker processes (default 1)")
 
 
 def main(args: argparse.Namespace) -> int:

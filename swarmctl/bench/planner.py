@@ -163,7 +163,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--policy", nargs="+", choices=POLICIES, help="policies (default: both)")
     p.add_argument("--solver", nargs="+", choices=SOLVERS, help="solvers (default: both)")
     p.add_argument("--rounds", type=int, default=20, help="rounds timed per case after the first (default 20)")
-    p.add_argument("--reference-rounds", type=int, default=5, help="of those, rounds the reference also does")
+    p.add_argument("--reference-rounds", type=int, default=5,
+                   help="of those, rounds the reference also does (default 5)")
     p.add_argument("--budget-s", type=float, default=300.0,
                    help="stop timing a case after this long (it reports how many rounds it did; default 300)")
 

@@ -45,7 +45,8 @@ from .link import LinkError, SetupError, Telemetry, UavLink
 from .mavsdk_telemetry import PositionSource, Reader
 from .signing import LinkSigner
 
-__all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError", "dropped_callbacks", "plain_ground_station"]
+__all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError", "dropped_callbacks", "native_library_path",
+           "plain_ground_station"]
 
 _log = logging.getLogger(__name__)
 _mavsdk_log = logging.getLogger("mavsdk")
@@ -398,3 +399,11 @@ async def plain_ground_station(urls: list[str], timeout_s: float = 30.0) -> Asyn
                     t.cancel()
     finally:
         drone.destroy()
+
+
+def native_library_path() -> str:
+    """The MAVSDK native library this process loaded (for `swarmctl doctor`): importing this
+    module loaded it, or failed with the reason."""
+    from mavsdk import cmavsdk_loader
+
+    return str(getattr(cmavsdk_loader._cmavsdk_lib, "_name", "libcmavsdk"))
