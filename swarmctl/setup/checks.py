@@ -113,12 +113,12 @@ def _one_vehicle(name: str, v: Vehicle, m: Mission, frame: LocalFrame, bx: float
     else:
         x, y, _ = frame.to_local(*where)
         d = math.hypot(x - bx, y - by)
-        bearing = math.degrees(math.atan2(x - bx, y - by)) % 360
+        bearing = round(math.degrees(math.atan2(x - bx, y - by))) % 360
         if d <= f.launch_radius_m:
             out.append(Check("ok", f"{name} place", f"stands {d:.1f} m from the base (launch_radius_m "
                              f"{f.launch_radius_m:g})"))
         else:
-            out.append(Check("FAIL", f"{name} place", f"stands {_dist(d)} from the base, bearing {bearing:.0f} deg "
+            out.append(Check("FAIL", f"{name} place", f"stands {_dist(d)} from the base, bearing {bearing} deg "
                              f"(launch_radius_m {f.launch_radius_m:g})",
                              "bring it to the base, or move the mission's origin / base to where the vehicles stand "
                              "(`origin: auto`, or `swarmctl init --discover`)"))

@@ -12,6 +12,7 @@ import asyncio
 import socket
 import time
 from functools import partial
+from typing import cast
 
 from pymavlink.dialects.v20 import common as mavlink2
 
@@ -31,8 +32,7 @@ class _Port(asyncio.DatagramProtocol):
         self.mav = mavlink2.MAVLink(None, srcSystem=_OUR_SYSID, srcComponent=_OUR_COMPID)
 
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
-        assert isinstance(transport, asyncio.DatagramTransport)
-        self.transport = transport
+        self.transport = cast(asyncio.DatagramTransport, transport)
 
     def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
         parser = mavlink2.MAVLink(None)  # one per datagram: a torn frame must not eat the next
