@@ -122,12 +122,15 @@ async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(
 
 
 async def test_a_move_no_stage_certifies_is_flown_retracted_and_the_chain_holds(tmp_path: Path) -> None:
-    """missions/relay_3d.yaml with its 3D links: one of its first rounds needs a move that
+    """missions/relay_3d.yaml (with a 30 m radio) and its 3D links: one of its first rounds needs a move that
     neither one stage, two, nor groups one after the other keep connected (the rule flew it
     uncertified before); flown retracted (towards the base, across, out again) through gotos to
     points off the map's nodes, the chain holds in every sample of it."""
     text = (Path(__file__).resolve().parents[2] / "missions" / "relay_3d.yaml").read_text()
-    mission = make_mission(5, text)
+    # with the 30 m radio it was bundled with before the link margin (20.5 m of reach now): that
+    # map's first rounds hold the move; the file's 34 m radio gives back its 25.4 m reach (issue 22)
+    assert "range_m: 34," in text
+    mission = make_mission(5, text.replace("range_m: 34,", "range_m: 30,"))
     # radio medium off: moves routed round the box fly legs the transition rule does not model
     # yet, so such a round is flown uncertified and a spare can drop out of the mesh (issue 21)
     async with flight(mission, tmp_path, speed_factor=5.0, max_rounds=4, radio=False) as (_, swarm):
