@@ -142,3 +142,32 @@ def test_doctor_on_silence_no_gps_and_a_taken_port():
                            "(qgroundcontrol) (fix: stop that program (a ground station or another swarmctl), or give "
                            "this UAV another port)")
     assert layer_check(m).verdict == "ok"
+
+
+def test_init_from_a_plan_without_vehicles_writes_px4_sitls_five_at_its_home(tmp_path, capsys):
+    from swarmctl.cli import main
+
+    out = tmp_path / "field.yaml"
+    assert main(["init", "--plan", "missions/genoa_field.plan", "--out", str(out)]) == 0
+    assert capsys.readouterr().err == ""
+    assert main(["validate", str(out)]) == 0 and capsys.readouterr().err == ""
+    m = parse_world(out.read_text()).mission
+    assert (m.origin.lat_deg, m.origin.lon_deg) == (44.4056, 8.9463) and [u.sysid for u in m.uavs] == [1, 2, 3, 4, 5]
+    assert main(["init", "--plan", "missions/genoa_field.plan", "--area-m", "5", "5", "--out", "x.yaml"]) == 2
+    assert "not allowed with argument" in capsys.readouterr().err
+
+
+def test_doctor_on_silence_and_a_serial_vehicle_exits_7_with_each_line(tmp_path, udp_ports, capsys):
+    from swarmctl.cli import main
+
+    (port,) = udp_ports(1)
+    text = mission_text([Found(port, 1, HOME), Found(port + 1, 2, HOME)], source="t")
+    text = text.replace(f'url: "udpin://0.0.0.0:{port + 1}"', 'url: "serial:///dev/ttyACM0:57600"')
+    (tmp_path / "m.yaml").write_text(text)
+    assert main(["doctor", str(tmp_path / "m.yaml"), "--listen-s", "3"]) == 7
+    out = capsys.readouterr().out.splitlines()
+    assert [ln for ln in out if ln.startswith(("FAIL", "note  uav"))] == [
+        "note  uav2: serial:///dev/ttyACM0:57600: only udpin:// ports are checked",
+        f"FAIL  uav1 (UDP {port}): no autopilot heartbeat heard (fix: start the vehicle, or make it send to UDP "
+        f"{port} (PX4 SITL: instance i sends to 14540+i))"]
+    assert out[-1] == f"doctor: {len(out) - 1} checks, 1 failed"

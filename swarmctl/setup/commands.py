@@ -57,7 +57,7 @@ def _check_listen_s(value: float) -> str | None:
 
 def cmd_init(args: argparse.Namespace) -> int:
     from ..planfile import PlanError, import_plan, read_plan
-    from .write import Found, mission_text, plan_mission_text, template_text
+    from .write import Found, mission_text, plan_mission_text, px4_sitl_fleet, template_text
 
     if args.out.exists():
         return _fail("init", f"--out: {args.out} exists (remove it or name another file)")
@@ -72,8 +72,14 @@ def cmd_init(args: argparse.Namespace) -> int:
         except PlanError as exc:
             print(exc, file=sys.stderr)
             return EXIT_INPUT
-    if args.discover is None:
+    heard: list[PortHeard] = []
+    if args.discover is None and plan is None:
         text = template_text()
+    elif args.discover is None:
+        assert plan is not None
+        o = plan["origin"]  # PX4 SITL's five, standing at the plan's home
+        text = plan_mission_text(px4_sitl_fleet((o["lat_deg"], o["lon_deg"], o.get("alt_amsl_m", 0.0))), plan,
+                                 source=f"{args.plan} and PX4 SITL's conventions (no --discover)")
     else:
         try:
             ports = parse_ports(args.discover)
@@ -102,12 +108,14 @@ def cmd_init(args: argparse.Namespace) -> int:
         source = f"the {len(found)} vehicles heard on UDP {args.discover}"
         text = (plan_mission_text(found, plan, source=f"{source} and {args.plan}") if plan is not None
                 else mission_text(found, source=source, area_m=tuple(args.area_m) if args.area_m else None))
-    return _write_checked(args.out, text)
+    return _write_checked(args.out, text, heard)
 
 
-def _write_checked(out: Path, text: str) -> int:
+def _write_checked(out: Path, text: str, heard: list[PortHeard]) -> int:
+    from ..control.census import udp_listen_address
     from ..mission import MissionError
     from ..world import parse_world, validate_warnings
+    from .checks import line, vehicle_checks
 
     try:
         world = parse_world(text, str(out))
@@ -122,6 +130,14 @@ def _write_checked(out: Path, text: str) -> int:
           f"max hop {int(g.hop_from_base.max())} (next: swarmctl doctor {out}, then swarmctl run {out})")
     for w in validate_warnings(world):
         print(f"{out}: warning: {w}", file=sys.stderr)
+    # what doctor would fail on now (a vehicle far from the others or from a plan's home, a low
+    # battery, no GPS): the file is written, the line says what to fix before `run`
+    by_port = {h.port: h for h in heard}
+    ports = {u.id: by_port[a[1]] for u in world.mission.uavs
+             if (a := udp_listen_address(u.url)) is not None and a[1] in by_port}
+    for c in vehicle_checks(world.mission, ports):
+        if c.failed:
+            print(f"{out}: warning: {line(c)}", file=sys.stderr)
     return EXIT_OK
 
 
@@ -155,7 +171,7 @@ def _print_found(heard: list[PortHeard]) -> None:
 def cmd_doctor(args: argparse.Namespace) -> int:
     from ..control.census import udp_listen_address
     from ..world import load_world
-    from .checks import layer_check, line, port_check, vehicle_checks
+    from .checks import Check, layer_check, line, port_check, vehicle_checks
     from .probe import environment_checks, port_holder
 
     if (bad := _check_listen_s(args.listen_s)) is not None:
@@ -166,6 +182,8 @@ def cmd_doctor(args: argparse.Namespace) -> int:
         checks.append(layer_check(m))
         addresses = {u.id: udp_listen_address(u.url) for u in m.uavs}
         udp = {uid: a[1] for uid, a in addresses.items() if a is not None}
+        checks += [Check("note", uid, f"{m.uav(uid).url}: only udpin:// ports are checked") for uid in addresses
+                   if uid not in udp]
         heard = asyncio.run(_listen(sorted(set(udp.values())), args.listen_s))
         by_port = {h.port: h for h in heard}
         ports = {uid: by_port[p] for uid, p in udp.items()}

@@ -19,7 +19,8 @@ from ..link_reach import Radios, default_margin_m, planning_range_m, range_for_r
 from ..mission import PX4_SITL_HOME
 from ..world import parse_world
 
-__all__ = ["Found", "mission_text", "template_text", "layers", "radio_range_m"]
+__all__ = ["Found", "mission_text", "plan_mission_text", "template_text", "px4_sitl_fleet", "layers",
+           "radio_range_m"]
 
 SPACING_M = 5.0
 ALTITUDE_M = 10.0
@@ -152,10 +153,15 @@ def plan_mission_text(found: list[Found], plan_data: dict[str, Any], *, source: 
     return "\n".join(head) + "\n" + text
 
 
+def px4_sitl_fleet(home: tuple[float, float, float] | None = None, n: int = 5) -> list[Found]:
+    """n vehicles as PX4's multi-vehicle SITL starts them: instance i, MAV_SYS_ID i+1, UDP 14540+i."""
+    where = home or (PX4_SITL_HOME.lat_deg, PX4_SITL_HOME.lon_deg, PX4_SITL_HOME.alt_amsl_m)
+    return [Found(14540 + i, i + 1, where) for i in range(n)]
+
+
 def template_text() -> str:
     """A mission to fill in by hand: PX4's multi-vehicle SITL of five at its default home."""
-    home = (PX4_SITL_HOME.lat_deg, PX4_SITL_HOME.lon_deg, PX4_SITL_HOME.alt_amsl_m)
-    found = [Found(14540 + i, i + 1, home) for i in range(5)]
+    found = px4_sitl_fleet()
     head = ("# A template made by `swarmctl init` without --discover: five vehicles as PX4's multi-vehicle\n"
             "# SITL starts them (instance i: MAV_SYS_ID i+1, sending to UDP 14540+i) at its default home.\n"
             "# Edit the origin, area and uavs for your vehicles, or run `swarmctl init --discover` with\n"

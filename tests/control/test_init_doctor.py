@@ -95,6 +95,11 @@ def test_doctor_names_a_taken_port_a_wrong_sysid_and_a_vehicle_far_from_the_base
         taken_port = udp_ports(1)[0]
         m["uavs"].append({"id": "uav6", "sysid": 6, "url": f"udpin://0.0.0.0:{taken_port}"})
         out.write_text(yaml.safe_dump(m, sort_keys=False))
+        # init over all five writes the file, and says that these do not stand together
+        spread = swarmctl("init", "--discover", f"{base}-{base + 4}", "--out", str(tmp_path / "all.yaml"))
+        assert spread.returncode == 0, spread.stderr
+        warned = [ln for ln in spread.stderr.splitlines() if ln.startswith(f"{tmp_path / 'all.yaml'}: warning: FAIL")]
+        assert len(warned) == 5 and all(") place: stands " in ln for ln in warned), spread.stderr
         holder = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         holder.bind(("0.0.0.0", taken_port))  # another program holds uav6's port
         try:
