@@ -61,6 +61,15 @@ def test_the_planning_and_flight_cores_do_no_io(mod: str) -> None:
                 imp == a or imp.startswith(a + ".") for a in allowed_control), (mod, imp)
 
 
+@pytest.mark.parametrize("mod", ["swarmctl.setup.heard", "swarmctl.setup.write", "swarmctl.setup.checks"])
+def test_init_and_doctor_decide_without_io(mod: str) -> None:
+    # the mission writer formats its flow-style values with PyYAML's emitter: text, not I/O
+    io = [b for b in IO if not (mod == "swarmctl.setup.write" and b == "yaml")]
+    for imp in imports(modules()[mod]):
+        assert not any(imp == b or imp.startswith(b + ".") for b in io), (mod, imp)
+        assert not imp.startswith(("swarmctl.setup.listen", "swarmctl.setup.probe", "swarmctl.control")), (mod, imp)
+
+
 def test_only_mavsdk_link_imports_mavsdk() -> None:
     users = sorted(m for m, p in modules().items() if any(i == "mavsdk" or i.startswith("mavsdk.") for i in imports(p)))
     assert users == ["swarmctl.control.mavsdk_link"]
