@@ -425,7 +425,9 @@ class Commander:
             self._texts.append(text)
 
     def on_offboard_setpoint(self, msg: SetPositionTargetLocalNed, wall_s: float) -> None:
-        self.offboard.on_setpoint(msg, self.kin.state.yaw_rad, wall_s)
+        refused = self.offboard.on_setpoint(msg, self.kin.state.yaw_rad, wall_s)
+        if refused is not None:
+            self._say(Severity.CRITICAL, refused)
 
     def follow_offboard(self) -> None:
         """Steer to the latest offboard setpoint (position; a velocity is tracked in setpoint())."""
@@ -460,9 +462,13 @@ class Commander:
                                     or (mission_flying and not self.mission_land)):
             return None
         t = self.target
-        if offboard and self.offboard.target is not None and self.offboard.target.position_m is None:
-            velocity = self.offboard.target.velocity_m_s
-            return Setpoint(t.x_m, t.y_m, t.z_m, t.yaw_rad, self.limits(), velocity_m_s=velocity)
+        if offboard and self.offboard.target is not None:
+            o = self.offboard.target
+            # A yaw rate without a yaw turns at that rate (PX4: yawspeed feed-forward, yaw NaN).
+            yaw, rate = (None, o.yaw_rate_rad_s) if o.yaw_rad is None and o.yaw_rate_rad_s is not None \
+                else (t.yaw_rad, None)
+            velocity = o.velocity_m_s if o.position_m is None else None
+            return Setpoint(t.x_m, t.y_m, t.z_m, yaw, self.limits(), velocity_m_s=velocity, yaw_rate_rad_s=rate)
         land = self._landing
         if self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND:
             t = Target(self.home.x_m, self.home.y_m, 0.0, t.yaw_rad)

@@ -18,9 +18,17 @@ src/modules/commander/failsafe/failsafe.cpp, framework.cpp; PX4 main, 2026):
 - The fallback clears when the condition clears: the user-intended mode stays OFFBOARD, so when
   setpoints resume the vehicle goes back to OFFBOARD, unless the user changed mode meanwhile.
 
-The stub decodes SET_POSITION_TARGET_LOCAL_NED in MAV_FRAME_LOCAL_NED (position, velocity,
-both, yaw) and MAV_FRAME_BODY_NED (velocity, rotated by the heading, as MAVSDK's
-set_velocity_body sends it). Other frames, attitude and actuator setpoints are not emulated.
+SET_POSITION_TARGET_LOCAL_NED is read as PX4's MavlinkReceiver reads it
+(src/modules/mavlink/mavlink_receiver.cpp, handle_message_set_position_target_local_ned):
+each type_mask bit (MAVLink POSITION_TARGET_TYPEMASK: 1/2/4 x/y/z, 8/16/32 vx/vy/vz, 64/128/256
+accelerations, 512 force, 1024 yaw, 2048 yaw rate) makes its field NaN ("not controlled"); in
+MAV_FRAME_BODY_NED any velocity bit ignores the whole velocity, otherwise it is rotated into NED by
+the attitude *when the message arrives* (MAVSDK resends its last setpoint at 20 Hz, so a forward
+speed with a yaw rate flies a circle); yaw rate is used whenever its bit is clear. Other frames,
+force setpoints and messages that control nothing are refused with PX4's critical texts. The stub
+flies a position only when all three axes are given, a velocity likewise (PX4 mixes single axes).
+Acceleration setpoints are not flown: a setpoint with nothing but accelerations is refused here
+(the stub's text says so) rather than accepted and ignored.
 Like COM_DL_LOSS_T, COM_OF_LOSS_T is measured in wall seconds (a client streams in wall time).
 """
 
@@ -36,7 +44,11 @@ MAV_FRAME_LOCAL_NED = 1
 MAV_FRAME_BODY_NED = 8
 _IGNORE_POSITION = 0b111
 _IGNORE_VELOCITY = 0b111000
+_IGNORE_ACCELERATION = 0b111000000
+_FORCE = 512
 _IGNORE_YAW = 1024
+_IGNORE_YAW_RATE = 2048
+_REFUSAL_PERIOD_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -46,14 +58,16 @@ class OffboardTarget:
     position_m: tuple[float, float, float] | None
     velocity_m_s: tuple[float, float, float] | None
     yaw_rad: float | None
+    yaw_rate_rad_s: float | None = None  # NED sense: positive turns clockwise seen from above
 
 
 def _finite(*values: float) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-def decode_setpoint(msg: SetPositionTargetLocalNed, heading_rad: float) -> OffboardTarget | None:
-    """The setpoint the message carries, or None if the stub cannot fly it."""
+def decode_setpoint(msg: SetPositionTargetLocalNed, heading_rad: float) -> OffboardTarget | str:
+    """The setpoint the message carries, or the critical text PX4 (or, where marked, the stub)
+    answers a setpoint it will not fly with."""
     mask = msg.type_mask
     position = None
     velocity = None
@@ -68,10 +82,18 @@ def decode_setpoint(msg: SetPositionTargetLocalNed, heading_rad: float) -> Offbo
             north = msg.vx_m_s * c - msg.vy_m_s * s
             east = msg.vx_m_s * s + msg.vy_m_s * c
             velocity = (east, north, -msg.vz_m_s)
+    else:
+        return f"SET_POSITION_TARGET_LOCAL_NED coordinate frame {msg.coordinate_frame} unsupported"
+    acceleration = (mask & _IGNORE_ACCELERATION) != _IGNORE_ACCELERATION
+    if acceleration and mask & _FORCE:
+        return "SET_POSITION_TARGET_LOCAL_NED force not supported"
     if position is None and velocity is None:
-        return None
+        if acceleration:
+            return "sitl_stub: acceleration setpoints not emulated"
+        return "SET_POSITION_TARGET_LOCAL_NED invalid"
     yaw = msg.yaw_rad if not mask & _IGNORE_YAW and math.isfinite(msg.yaw_rad) else None
-    return OffboardTarget(position, velocity, yaw)
+    rate = msg.yaw_rate_rad_s if not mask & _IGNORE_YAW_RATE and math.isfinite(msg.yaw_rate_rad_s) else None
+    return OffboardTarget(position, velocity, yaw, rate)
 
 
 @dataclass
@@ -80,14 +102,20 @@ class OffboardSignal:
 
     target: OffboardTarget | None = None
     received_wall_s: float | None = None
+    refused_wall_s: float = -math.inf  # when a refusal was last said
 
-    def on_setpoint(self, msg: SetPositionTargetLocalNed, heading_rad: float, wall_s: float) -> bool:
+    def on_setpoint(self, msg: SetPositionTargetLocalNed, heading_rad: float, wall_s: float) -> str | None:
+        """Take the setpoint; return the refusal text when it is not flown, at most once a second
+        (PX4 logs every one; a client streams at 20 Hz and one line a second says the same)."""
         target = decode_setpoint(msg, heading_rad)
-        if target is None:
-            return False
+        if isinstance(target, str):
+            if wall_s - self.refused_wall_s < _REFUSAL_PERIOD_S:
+                return None
+            self.refused_wall_s = wall_s
+            return target
         self.target = target
         self.received_wall_s = wall_s
-        return True
+        return None
 
     def available(self, wall_s: float, loss_timeout_s: float) -> bool:
         return self.received_wall_s is not None and wall_s - self.received_wall_s < loss_timeout_s

@@ -22,6 +22,9 @@ GRAVITY_M_S2 = 9.80665
 # Brake a little softer than the acceleration limit allows, so the discrete profile stays feasible.
 _BRAKE_MARGIN = 0.8
 _SNAP_M = 1e-4
+# PX4's multicopter rate limit for a commanded yaw rate: MC_YAWRATE_MAX, default 200 deg/s
+# (src/modules/mc_att_control/mc_att_control_params.c). The stub has no MC_* parameters.
+YAW_RATE_MAX_RAD_S = math.radians(200.0)
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,8 @@ class Setpoint:
     limits: Limits
     land: bool = False
     velocity_m_s: tuple[float, float, float] | None = None
+    # With yaw_rad None: turn at this rate (rad/s, clockwise from above), up to OFFBOARD_YAW_RATE_MAX.
+    yaw_rate_rad_s: float | None = None
 
 
 @dataclass
@@ -181,6 +186,9 @@ class Kinematics:
         if sp.yaw_rad is not None and math.isfinite(sp.yaw_rad):
             err = (sp.yaw_rad - s.yaw_rad + math.pi) % (2.0 * math.pi) - math.pi
             s.yaw_rad = (s.yaw_rad + max(-step, min(step, err)) + math.pi) % (2.0 * math.pi) - math.pi
+        elif sp.yaw_rate_rad_s is not None and math.isfinite(sp.yaw_rate_rad_s) and not s.on_ground:
+            rate = max(-YAW_RATE_MAX_RAD_S, min(YAW_RATE_MAX_RAD_S, sp.yaw_rate_rad_s))
+            s.yaw_rad = (s.yaw_rad + rate * PHYSICS_DT_S + math.pi) % (2.0 * math.pi) - math.pi
 
     def _integrate_z(self) -> None:
         s = self.state

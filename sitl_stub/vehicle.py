@@ -93,6 +93,7 @@ class VehicleTruth:
     home_lat_deg: float
     home_lon_deg: float
     home_alt_amsl_m: float
+    yaw_deg: float = 0.0  # heading, clockwise from north, -180..180
 
 
 @dataclass
@@ -454,4 +455,5 @@ class Vehicle:
             home_lat_deg=home_lat,
             home_lon_deg=home_lon,
             home_alt_amsl_m=home_alt,
+            yaw_deg=math.degrees(s.yaw_rad),
         )

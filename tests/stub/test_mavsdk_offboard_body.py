@@ -1,0 +1,45 @@
+"""Our own body-frame offboard program through the real mavsdk offboard plugin: forward speed with a
+yaw rate flies a circle (PX4 rotates each resent body setpoint by the attitude it has then)."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+
+from mavsdk.asyncio.plugins.offboard import OffboardAsync, VelocityBodyYawspeed
+from mavsdk.asyncio.plugins.telemetry import FlightMode
+
+from sitl_stub.pytest_plugin import StubFactory
+from tests.stub.mavsdk_helpers import bounded, first, ground_station
+
+SPEED_FACTOR = 4.0
+
+
+async def test_mavsdk_velocity_body_with_yaw_rate_circles_back(px4_stub: StubFactory) -> None:
+    stub = px4_stub(speed_factor=SPEED_FACTOR, params={"MIS_TAKEOFF_ALT": 5.0})
+    async with ground_station(stub.ports) as (_, drones):
+        d = drones[1]
+        offboard = OffboardAsync(d.system)
+        await bounded(d.action.arm())
+        await bounded(d.action.takeoff())
+        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await bounded(offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0)))
+        await bounded(offboard.start())
+        start = stub.state(1)
+        # 2 m/s forward turning 45 deg/s: a 2.5 m radius circle in 8 simulated s.
+        await bounded(offboard.set_velocity_body(VelocityBodyYawspeed(2.0, 0.0, 0.0, 45.0)))
+        farthest_m = 0.0
+        loop = asyncio.get_running_loop()
+        end_s = loop.time() + 8.0 / SPEED_FACTOR
+        while loop.time() < end_s:
+            t = stub.state(1)
+            farthest_m = max(farthest_m, math.hypot(t.x_m - start.x_m, t.y_m - start.y_m))
+            await asyncio.sleep(0.05)
+        await bounded(offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0)))
+        end = stub.state(1)
+        assert end.mode.name == "OFFBOARD"
+        assert 3.5 < farthest_m < 6.5, farthest_m  # about the diameter, not a straight 16 m line
+        assert math.hypot(end.x_m - start.x_m, end.y_m - start.y_m) < 2.5
+        await bounded(offboard.stop())
+        await bounded(d.action.land())
+        await first(d.telemetry.subscribe_armed, lambda armed: not armed, 30, "landed and disarmed")
