@@ -11,14 +11,14 @@ Mode requests (DO_SET_MODE and the NAV_* commands), the rules PX4 applies:
 
   mode       needs                     does
   HOLD       -                         hold here (on the ground: just the mode)
-  POSCTL     -                         hold here (the stub has no RC sticks)
-  ALTCTL     -                         hold here
+  POSCTL     sticks (armed)            fly MANUAL_CONTROL's sticks (manual_control.py); centred: hold
+  ALTCTL     sticks (armed)            likewise
   TAKEOFF    armed, on the ground      climb to MIS_TAKEOFF_ALT (or NAV_TAKEOFF p7, AMSL), then HOLD
   RTL        armed, in the air         climb to RTL_RETURN_ALT, fly home, land, disarm
   LAND       armed                     descend (PX4 landing speeds) and disarm on touchdown
   MISSION    a mission uploaded        fly it (mission_exec.py); on the ground it starts once armed
   OFFBOARD   setpoints streaming       fly SET_POSITION_TARGET_LOCAL_NED; loss -> COM_OBL_RC_ACT (offboard.py)
-  MANUAL     -                         denied: no RC
+  MANUAL     -                         refused: not emulated (manual_control.py)
 
 Arming: denied in the air, without GPS, at critical battery, or while the GCS link is lost
 (unless forced with 21196).
@@ -45,6 +45,7 @@ from .failsafe_actions import (
     update_pending,
 )
 from .geo import GeoOrigin
+from .manual_control import MANUAL_MODES, ManualSignal, refuse_arming, refuse_manual_mode, stick_setpoint, update_manual
 from .messages import Command, StatusText
 from .mission_exec import MissionState
 from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
@@ -58,7 +59,6 @@ from .stream_messages import SetPositionTargetLocalNed
 _TAKEOFF_REACHED_M = 0.2
 _HOME_REACHED_M = 0.5
 _HOLD_MODES = (FlightMode.HOLD, FlightMode.POSCTL, FlightMode.ALTCTL)
-_DENIED_MODES = (FlightMode.MANUAL,)
 
 
 class RtlPhase(Enum):
@@ -119,6 +119,7 @@ class Commander:
         self.sim_s = 0.0
         self.wall_s = 0.0
         self.offboard = OffboardSignal()
+        self.manual = ManualSignal()
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
         self._limits: tuple[tuple[object, ...], Limits] | None = None
@@ -180,6 +181,8 @@ class Commander:
                 return MavResult.DENIED
             if self.battery_level >= BatteryLevel.CRITICAL:
                 self._say(Severity.CRITICAL, "Arming denied: battery level too low")
+                return MavResult.DENIED
+            if refuse_arming(self):
                 return MavResult.DENIED
             if link_blocks_arming(self):
                 self._say(Severity.WARNING, "Preflight Fail: No connection to the ground control station")
@@ -284,8 +287,8 @@ class Commander:
     # ----- modes ----------------------------------------------------------------------------
 
     def request_mode(self, mode: FlightMode, takeoff_alt_m: float | None = None) -> MavResult:
-        if mode in _DENIED_MODES:
-            return MavResult.DENIED
+        if mode in MANUAL_MODES and (refused := refuse_manual_mode(self, mode)) is not None:
+            return refused
         s = self.kin.state
         self.offboard_fallback_mode = None  # a mode change is the user taking over
         if mode == FlightMode.OFFBOARD:
@@ -380,6 +383,7 @@ class Commander:
         self._update_auto_disarm(dt_s)
         self.wall_s = wall_s
         update_offboard(self, wall_s)
+        update_manual(self)
         update_datalink(self, wall_s)
         update_battery(self)
         update_gps(self)
@@ -456,19 +460,21 @@ class Commander:
         """Where to steer now; None means motors off (disarmed) or idling on the ground."""
         if not self.armed:
             return None
+        t = self.target
+        if (sticks := stick_setpoint(self)) is not None:
+            return Setpoint(t.x_m, t.y_m, t.z_m, None, self.limits(), velocity_m_s=sticks[0], yaw_rate_rad_s=sticks[1])
         mission_flying = self.mode == FlightMode.MISSION and self.nav.runner.state == MissionState.ACTIVE
         offboard = self.mode == FlightMode.OFFBOARD
         if not self.in_air and not (self.mode == FlightMode.TAKEOFF or offboard
                                     or (mission_flying and not self.mission_land)):
             return None
-        t = self.target
         if offboard and self.offboard.target is not None:
             o = self.offboard.target
             # A yaw rate without a yaw turns at that rate (PX4: yawspeed feed-forward, yaw NaN).
-            yaw, rate = (None, o.yaw_rate_rad_s) if o.yaw_rad is None and o.yaw_rate_rad_s is not None \
-                else (t.yaw_rad, None)
-            velocity = o.velocity_m_s if o.position_m is None else None
-            return Setpoint(t.x_m, t.y_m, t.z_m, yaw, self.limits(), velocity_m_s=velocity, yaw_rate_rad_s=rate)
+            turn = o.yaw_rad is None and o.yaw_rate_rad_s is not None
+            return Setpoint(t.x_m, t.y_m, t.z_m, None if turn else t.yaw_rad, self.limits(),
+                            velocity_m_s=o.velocity_m_s if o.position_m is None else None,
+                            yaw_rate_rad_s=o.yaw_rate_rad_s if turn else None)
         land = self._landing
         if self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND:
             t = Target(self.home.x_m, self.home.y_m, 0.0, t.yaw_rad)

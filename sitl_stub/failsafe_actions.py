@@ -63,12 +63,12 @@ def on_link_lost_and_armed(c: Commander) -> None:
 
 
 def link_blocks_arming(c: Commander) -> bool:
-    """rcAndDataLinkCheck.cpp: without a data link, arming needs manual control (the stub has
-    neither RC nor a joystick, so it never has it unless COM_RC_IN_MODE 4 disables it) and
-    NAV_DLL_ACT disabled."""
+    """rcAndDataLinkCheck.cpp: without a data link, arming needs manual control (MAVLink sticks
+    younger than COM_RC_LOSS_T, or none needed with COM_RC_IN_MODE 4) and NAV_DLL_ACT disabled."""
     if not c.datalink.lost:
         return False
-    return int(c.params["COM_RC_IN_MODE"]) != 4 or int(c.params["NAV_DLL_ACT"]) > 0
+    sticks = c.manual.available(c.wall_s, c.params["COM_RC_LOSS_T"])
+    return (int(c.params["COM_RC_IN_MODE"]) != 4 and not sticks) or int(c.params["NAV_DLL_ACT"]) > 0
 
 
 def update_battery(c: Commander) -> None:

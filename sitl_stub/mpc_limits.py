@@ -15,6 +15,8 @@ def mode_limits(p: ParamStore, mode: FlightMode, cruise_m_s: float) -> Limits:
     """The speeds and accelerations `mode` flies with at the horizontal cruise speed asked."""
     if mode == FlightMode.OFFBOARD:
         cruise_m_s = p["MPC_XY_VEL_MAX"]  # offboard setpoints go to the controller unsmoothed
+    elif mode in (FlightMode.POSCTL, FlightMode.ALTCTL):
+        cruise_m_s = p["MPC_VEL_MANUAL"]  # full stick (manual_control.py), under MPC_XY_VEL_MAX
     # PX4: MPC_Z_V_AUTO_UP/DN in the autonomous modes, MPC_Z_VEL_MAX_UP/DN in offboard.
     auto = mode not in (FlightMode.OFFBOARD, FlightMode.POSCTL, FlightMode.ALTCTL)
     up_m_s = p["MPC_Z_V_AUTO_UP"] if auto else p["MPC_Z_VEL_MAX_UP"]

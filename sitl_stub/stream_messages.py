@@ -52,7 +52,18 @@ class SetupSigning:
     initial_timestamp: int
 
 
-LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning
+@dataclass(frozen=True)
+class ManualControlIn:
+    """MANUAL_CONTROL as sent: axes in [-1000, 1000] (z: [0, 1000]), INT16_MAX = axis invalid."""
+
+    target: int
+    x: int
+    y: int
+    z: int
+    r: int
+
+
+LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn
 
 # ----- sent ---------------------------------------------------------------------------------
 

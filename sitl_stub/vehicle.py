@@ -51,7 +51,7 @@ from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
 from .services import TimeServices
-from .stream_messages import PingIn, SetPositionTargetLocalNed, SetupSigning, TimesyncIn
+from .stream_messages import ManualControlIn, PingIn, SetPositionTargetLocalNed, SetupSigning, TimesyncIn
 from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
 from .wire import MSG_ID, Codec
 
@@ -156,6 +156,7 @@ class Vehicle:
             TimesyncIn: self._on_time_service,
             PingIn: self._on_time_service,
             SetPositionTargetLocalNed: self._on_offboard_setpoint,
+            ManualControlIn: self._on_manual_control,
             SetupSigning: self._on_setup_signing,
             FtpIn: self._on_ftp,
         }
@@ -211,6 +212,13 @@ class Vehicle:
         assert isinstance(msg, SetPositionTargetLocalNed)
         if msg.target_component in (0, 1) and not self.faults.refusing(self.clock.sim_s()):
             self.commander.on_offboard_setpoint(msg, self.clock.wall_s())
+        return []
+
+    def _on_manual_control(self, received: Received, sender: Address) -> list[Send]:
+        msg = received.msg
+        assert isinstance(msg, ManualControlIn)
+        if msg.target in (0, self.sysid):
+            self.commander.manual.on_message(msg, self.clock.wall_s(), int(self.params["COM_RC_IN_MODE"]))
         return []
 
     def _on_setup_signing(self, received: Received, sender: Address) -> list[Send]:

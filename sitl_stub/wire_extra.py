@@ -32,6 +32,7 @@ from .stream_messages import (
     GpsGlobalOrigin,
     HighresImu,
     LocalPositionNed,
+    ManualControlIn,
     Odometry,
     PingIn,
     PingOut,
@@ -94,6 +95,7 @@ EXTRA_DECODERS: dict[str, Callable[[Any], Any]] = {
     "SET_POSITION_TARGET_LOCAL_NED": _set_position_target,
     "SETUP_SIGNING": lambda m: SetupSigning(m.target_system, m.target_component, bytes(m.secret_key),
                                             int(m.initial_timestamp)),
+    "MANUAL_CONTROL": lambda m: ManualControlIn(m.target, int(m.x), int(m.y), int(m.z), int(m.r)),
     "FILE_TRANSFER_PROTOCOL": lambda m: FtpIn(m.target_network, m.target_system, m.target_component,
                                               bytes(m.payload)),
 }

@@ -25,6 +25,7 @@ class Harness:
         self.gcs_heartbeats = gcs_heartbeats
         self.sent: list[Send] = []
         self._next_heartbeat_s = 0.0
+        self.sticks: object | None = None  # a ManualControlIn sent every tick while set (a joystick)
 
     # ----- time -----
 
@@ -36,6 +37,8 @@ class Harness:
             if self.gcs_heartbeats and self.clock.wall_s() >= self._next_heartbeat_s:
                 self._next_heartbeat_s = self.clock.wall_s() + 1.0
                 self.deliver(Heartbeat(MAV_TYPE_GCS, 8, 0, 0, 4))
+            if self.sticks is not None:
+                self.deliver(self.sticks)
             self.sent.extend(self.vehicle.tick())
 
     def run_until(self, predicate, max_sim_s: float, tick_wall_s: float = 0.04) -> float:  # type: ignore[no-untyped-def]

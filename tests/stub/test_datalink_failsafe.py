@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from sitl_stub.modes import Cmd, FlightMode, MavResult
+from sitl_stub.stream_messages import ManualControlIn
 from tests.stub.harness import Harness
 
 
@@ -53,6 +54,8 @@ def test_return_holds_for_com_fail_act_t_and_still_returns_after_regain() -> Non
 def test_a_mode_change_during_the_hold_cancels_the_action() -> None:
     h = Harness()
     lose_link(h, 3)
+    h.sticks = ManualControlIn(0, 0, 0, 500, 0)  # centred: POSCTL needs manual control when armed
+    h.run(0.1)
     assert h.command(Cmd.DO_SET_MODE, 129, 3, 0) == 0  # POSCTL
     h.run(7.0)
     assert h.truth.mode == FlightMode.POSCTL
