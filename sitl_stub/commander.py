@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from .battery import Battery
+from .extra_commands import DO_SET_HOME, set_home
 from .failsafe import BatteryLevel, DataLinkMonitor, Reaction
 from .failsafe_actions import (
     link_blocks_arming,
@@ -120,6 +121,7 @@ class Commander:
         self.wall_s = 0.0
         self.offboard = OffboardSignal()
         self.manual = ManualSignal()
+        self.motors_failed = False  # INJECT_FAILURE motor OFF (extra_commands.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
         self._limits: tuple[tuple[object, ...], Limits] | None = None
@@ -458,7 +460,7 @@ class Commander:
 
     def setpoint(self) -> Setpoint | None:
         """Where to steer now; None means motors off (disarmed) or idling on the ground."""
-        if not self.armed:
+        if not self.armed or self.motors_failed:
             return None
         t = self.target
         if (sticks := stick_setpoint(self)) is not None:
@@ -489,4 +491,5 @@ _COMMAND_HANDLERS: dict[int, Callable[[Commander, Command], MavResult]] = {
     Cmd.DO_SET_MODE: Commander._cmd_set_mode,
     Cmd.DO_CHANGE_SPEED: Commander._cmd_change_speed,
     Cmd.DO_REPOSITION: Commander._cmd_reposition,
+    DO_SET_HOME: set_home,
 }

@@ -131,8 +131,7 @@ def validate_item(item: MissionItem, mission_type: MissionType) -> MissionResult
             return MissionResult.UNSUPPORTED_FRAME
         if item.command in (FENCE_POLYGON_INCLUSION, FENCE_POLYGON_EXCLUSION) and not item.p1 >= 3:
             return MissionResult.INVALID_PARAM1  # a polygon needs at least 3 vertices
-        if item.command in (FENCE_CIRCLE_INCLUSION, FENCE_CIRCLE_EXCLUSION) and not item.p1 > 0:
-            return MissionResult.INVALID_PARAM1  # circle radius
+        # A circle's radius is copied as sent, 0 included (mavlink_mission.cpp checks none).
     else:
         if item.command != RALLY_POINT:
             return MissionResult.UNSUPPORTED

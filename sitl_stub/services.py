@@ -5,20 +5,25 @@ from the request (src/modules/mavlink/timesync.cpp), which is what MAVROS / MAVS
 A PING addressed to nobody (target 0/0) is a request: PX4 echoes time_usec and seq back,
 targeted at the sender (MavlinkReceiver::handle_message_ping). Responses (tc1 != 0, targeted
 PINGs) are not ours to answer.
+LOG_REQUEST_LIST is answered as PX4's MavlinkLogHandler answers it with no logs on the SD card
+(the stub writes none): one LOG_ENTRY with num_logs 0, which MAVSDK's log_files reads as an empty
+list. LOG_REQUEST_DATA for a log that does not exist is ignored, as PX4 ignores it (id >= num_logs).
 """
 
 from __future__ import annotations
 
 from .messages import Received
-from .stream_messages import PingIn, PingOut, TimesyncIn, TimesyncOut
+from .stream_messages import LogEntry, LogRequestList, PingIn, PingOut, TimesyncIn, TimesyncOut
 
 
 class TimeServices:
     def __init__(self, sysid: int) -> None:
         self.sysid = sysid
 
-    def on_message(self, received: Received, now_wall_s: float) -> list[TimesyncOut | PingOut]:
+    def on_message(self, received: Received, now_wall_s: float) -> list[TimesyncOut | PingOut | LogEntry]:
         msg = received.msg
+        if isinstance(msg, LogRequestList):
+            return [LogEntry(id=0, num_logs=0, last_log_num=0, time_utc=0, size=0)]
         if isinstance(msg, TimesyncIn):
             if msg.tc1 != 0:
                 return []

@@ -63,7 +63,15 @@ class ManualControlIn:
     r: int
 
 
-LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn
+@dataclass(frozen=True)
+class LogRequestList:
+    target_system: int
+    target_component: int
+    start: int
+    end: int
+
+
+LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn | LogRequestList
 
 # ----- sent ---------------------------------------------------------------------------------
 
@@ -119,6 +127,15 @@ class GpsGlobalOrigin:
 
 
 @dataclass(frozen=True)
+class LogEntry:
+    id: int
+    num_logs: int
+    last_log_num: int
+    time_utc: int
+    size: int
+
+
+@dataclass(frozen=True)
 class TimesyncOut:
     tc1: int
     ts1: int
@@ -153,6 +170,6 @@ class RadioStatus:
 
 StreamOutgoing = (
     LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
-    | SystemTime | PingOut | RadioStatus
+    | SystemTime | PingOut | RadioStatus | LogEntry
 )
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from .battery import HOME_RADIUS_M, Battery
 from .clock import Clock
 from .commander import Commander
+from .extra_commands import DO_SET_HOME, INJECT_FAILURE, inject_failure
 from .failsafe import BatteryLevel
 from .faults import ActiveFaults, Fault, FaultKind
 from .ftp import FtpServer
@@ -27,6 +28,7 @@ from .messages import (
     FtpIn,
     Heartbeat,
     HeartbeatOut,
+    HomePosition,
     ParamRequestList,
     ParamRequestRead,
     ParamSet,
@@ -51,7 +53,14 @@ from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
 from .services import TimeServices
-from .stream_messages import ManualControlIn, PingIn, SetPositionTargetLocalNed, SetupSigning, TimesyncIn
+from .stream_messages import (
+    LogRequestList,
+    ManualControlIn,
+    PingIn,
+    SetPositionTargetLocalNed,
+    SetupSigning,
+    TimesyncIn,
+)
 from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
 from .wire import MSG_ID, Codec
 
@@ -155,6 +164,7 @@ class Vehicle:
             MissionSetCurrent: self._on_mission_set_current,
             TimesyncIn: self._on_time_service,
             PingIn: self._on_time_service,
+            LogRequestList: self._on_time_service,
             SetPositionTargetLocalNed: self._on_offboard_setpoint,
             ManualControlIn: self._on_manual_control,
             SetupSigning: self._on_setup_signing,
@@ -279,6 +289,8 @@ class Vehicle:
         if refusing == "nack":
             return MavResult.DENIED
         self.commander.gps_ok = not self.faults.gps_lost(self.clock.sim_s())
+        if cmd.command == INJECT_FAILURE:
+            return inject_failure(self, cmd)
         return self.commander.handle(cmd)
 
     def _link_command(self, cmd: Command, now_wall_s: float) -> MavResult:
@@ -298,6 +310,8 @@ class Vehicle:
             msg_id = 148
         elif cmd.command == Cmd.REQUEST_MESSAGE:
             msg_id = int(cmd.p1)
+        elif cmd.command == DO_SET_HOME:
+            msg_id = MSG_ID[HomePosition]  # PX4 publishes the new home at once
         else:
             return []
         built = BUILDERS[msg_id](self.snapshot())

@@ -95,7 +95,6 @@ def test_cancelled_upload_keeps_the_old_mission() -> None:
         (wp(0, 0, 0, 10, frame=1), 0, MissionResult.UNSUPPORTED_FRAME),
         (wp(0, 0, 0, 10, command=16, mission_type=1), 1, MissionResult.UNSUPPORTED),
         (wp(0, 0, 0, 0, command=5001, mission_type=1, p1=2), 1, MissionResult.INVALID_PARAM1),
-        (wp(0, 0, 0, 0, command=5003, mission_type=1, p1=0), 1, MissionResult.INVALID_PARAM1),
         (wp(0, 0, 0, 0, command=16, mission_type=2), 2, MissionResult.UNSUPPORTED),
         (MissionItem(0, 6, 16, 0, 1, 0, 0, 0, 0, 950_000_000, 0, 10, 0), 0, MissionResult.INVALID_PARAM5_X),
     ],
@@ -103,6 +102,13 @@ def test_cancelled_upload_keeps_the_old_mission() -> None:
 def test_bad_items_are_refused_with_px4s_error_codes(item: MissionItem, mission_type: int, error: int) -> None:
     h = Harness()
     assert upload(h, [item], mission_type) == error
+
+
+def test_a_fence_circle_of_radius_zero_is_accepted_as_px4s_parser_copies_it() -> None:
+    h = Harness()
+    assert upload(h, [wp(0, 0, 0, 0, command=5004, mission_type=1, p1=0)], 1) == MissionResult.ACCEPTED
+    (circle,) = h.vehicle.commander.nav.store.lists[1]
+    assert circle.command == 5004 and circle.p1 == 0.0
 
 
 def test_too_many_items_is_no_space_and_count_zero_clears() -> None:

@@ -1,0 +1,73 @@
+"""Our own small programs through the real mavsdk plugins for what the stub used to refuse or not
+answer at all: a radius-0 fence circle, set_home, failure injection and the log list."""
+
+from __future__ import annotations
+
+import pytest
+from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
+from mavsdk.asyncio.plugins.log_files import LogFilesAsync, LogFilesError
+from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
+from mavsdk.asyncio.plugins.telemetry import FlightMode
+
+from sitl_stub.pytest_plugin import StubFactory
+from tests.stub.mavsdk_helpers import bounded, first, ground_station, offset_deg
+
+
+async def test_mavsdk_fence_circle_of_radius_zero_is_accepted(px4_stub: StubFactory) -> None:
+    stub = px4_stub()
+    async with ground_station(stub.ports) as (_, drones):
+        here = stub.state(1)
+        lat, lon = offset_deg(here.lat_deg, here.lon_deg, 30.0, 0.0)
+        # MAVSDK's geofence plugin refuses a zero radius itself; mission_raw puts it on the wire.
+        circle = MissionItem(seq=0, frame=6, command=5004, current=0, autocontinue=1, param1=0.0, param2=0.0,
+                             param3=0.0, param4=0.0, x=round(lat * 1e7), y=round(lon * 1e7), z=0.0, mission_type=1)
+        await bounded(MissionRawAsync(drones[1].system).upload_geofence([circle]))
+        stored = stub.call(lambda fleet: list(fleet.vehicle(1).commander.nav.store.lists[1]))
+        assert [(item.command, item.p1) for item in stored] == [(5004, 0.0)]
+
+
+async def test_mavsdk_log_list_is_empty_not_a_timeout(px4_stub: StubFactory) -> None:
+    stub = px4_stub()
+    async with ground_station(stub.ports) as (_, drones):
+        # PX4 with no logs answers LOG_ENTRY num_logs 0; MAVSDK reports that as NO_LOGFILES at once.
+        with pytest.raises(LogFilesError, match="NO_LOGFILES"):
+            await bounded(LogFilesAsync(drones[1].system).get_entries(), 5.0)
+        assert stub.state(1).mode.name == "HOLD"
+
+
+async def test_mavsdk_set_home_moves_where_rtl_lands(px4_stub: StubFactory) -> None:
+    stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0, "RTL_RETURN_ALT": 5.0})
+    async with ground_station(stub.ports) as (_, drones):
+        d = drones[1]
+        await bounded(d.action.arm())
+        await bounded(d.action.takeoff())
+        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        here = stub.state(1)
+        lat, lon = offset_deg(here.home_lat_deg, here.home_lon_deg, 15.0, 0.0)
+        await bounded(d.action.set_home(False, lat, lon, here.home_alt_amsl_m))
+        home = stub.state(1)
+        assert abs(home.home_lat_deg - lat) < 1e-7 and abs(home.home_alt_amsl_m - here.home_alt_amsl_m) < 0.01
+        await bounded(d.action.return_to_launch())
+        await first(d.telemetry.subscribe_armed, lambda armed: not armed, 40, "returned, landed, disarmed")
+        end = stub.state(1)
+        assert abs(end.y_m - (here.y_m + 15.0)) < 1.0 and abs(end.lat_deg - lat) < 1e-5
+
+
+async def test_mavsdk_failure_injection_needs_sys_failure_en_then_gps_off_lands(px4_stub: StubFactory) -> None:
+    stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0})
+    async with ground_station(stub.ports) as (_, drones):
+        d = drones[1]
+        failure = FailureAsync(d.system)
+        with pytest.raises(FailureError):  # SYS_FAILURE_EN 0: refused
+            await bounded(failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0))
+        assert stub.state(1).mode.name == "HOLD"
+        await bounded(d.param.set_param_int("SYS_FAILURE_EN", 1))
+        failure = FailureAsync(d.system)  # a fresh plugin: the first one keeps the SYS_FAILURE_EN it read
+        await bounded(d.action.arm())
+        await bounded(d.action.takeoff())
+        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await bounded(failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0))
+        await first(d.telemetry.subscribe_armed, lambda armed: not armed, 30, "landed without GPS")
+        assert stub.state(1).mode.name == "LAND"
+        with pytest.raises(FailureError):  # a failure the stub does not model: UNSUPPORTED
+            await bounded(failure.inject(FailureUnit.SENSOR_GYRO, FailureType.OFF, 0))
