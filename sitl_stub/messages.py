@@ -123,6 +123,17 @@ class ParamValue:
 
 
 @dataclass(frozen=True)
+class ParamError:
+    """PARAM_ERROR (345) to the client that asked: by name (param_index -1) or by index ("" name)."""
+
+    target_system: int
+    target_component: int
+    param_id: str
+    param_index: int
+    error: int  # MAV_PARAM_ERROR
+
+
+@dataclass(frozen=True)
 class StatusText:
     severity: int
     text: str
@@ -215,6 +226,7 @@ Outgoing = (
     | FtpOut
     | CommandAck
     | ParamValue
+    | ParamError
     | StatusText
     | GlobalPositionInt
     | Attitude

@@ -1,9 +1,17 @@
-"""The vehicle side of the MAVLink PARAM protocol: read by name or index, list, set with echo."""
+"""The vehicle side of the MAVLink PARAM protocol: read by name or index, list, set with echo.
+
+A name or index the vehicle does not have is answered as PX4 main's MavlinkParametersManager
+answers it (src/modules/mavlink/mavlink_parameters.cpp, send_error): PARAM_ERROR with
+MAV_PARAM_ERROR_DOES_NOT_EXIST to the sender, for PARAM_REQUEST_READ by name (param_index -1) or
+by index, and for PARAM_SET, instead of the silence of PX4 releases before PARAM_ERROR existed.
+"""
 
 from __future__ import annotations
 
-from .messages import ParamRequestList, ParamRequestRead, ParamSet, ParamValue
+from .messages import ParamError, ParamRequestList, ParamRequestRead, ParamSet, ParamValue
 from .params import ParamStore, decode_bytewise, encode_bytewise
+
+MAV_PARAM_ERROR_DOES_NOT_EXIST = 1
 
 
 class ParamServer:
@@ -21,20 +29,23 @@ class ParamServer:
             self.store.index_of(name),
         )
 
-    def on_read(self, msg: ParamRequestRead) -> list[ParamValue]:
+    def on_read(self, msg: ParamRequestRead, src: tuple[int, int]) -> list[ParamValue | ParamError]:
         if msg.param_index >= 0:
             definition = self.store.by_index(msg.param_index)
-            return [] if definition is None else [self.value_message(definition.name)]
-        # PX4 stays silent about names it does not know; the client times out.
-        return [self.value_message(msg.param_id)] if msg.param_id in self.store else []
+            if definition is None:
+                return [ParamError(*src, "", msg.param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST)]
+            return [self.value_message(definition.name)]
+        if msg.param_id not in self.store:
+            return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_DOES_NOT_EXIST)]
+        return [self.value_message(msg.param_id)]
 
     def on_list(self, msg: ParamRequestList) -> list[ParamValue]:
         return [self.value_message(self.store.by_index(i).name) for i in range(self.store.count)]  # type: ignore[union-attr]
 
-    def on_set(self, msg: ParamSet) -> list[ParamValue]:
+    def on_set(self, msg: ParamSet, src: tuple[int, int]) -> list[ParamValue | ParamError]:
         definition = self.store.definition(msg.param_id)
         if definition is None:
-            return []
+            return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_DOES_NOT_EXIST)]
         value = decode_bytewise(msg.param_value, msg.param_type)
         if value is not None:
             self.store.set(msg.param_id, value)

@@ -32,6 +32,7 @@ from .messages import (
     ParamRequestList,
     ParamRequestRead,
     ParamSet,
+    ParamValue,
     Received,
     Send,
     StatusText,
@@ -319,7 +320,8 @@ class Vehicle:
 
     def _on_param_read(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestRead)
-        return [Send(v, sender) for v in self.param_server.on_read(received.msg)]
+        src = (received.src_system, received.src_component)
+        return [Send(v, sender) for v in self.param_server.on_read(received.msg, src)]
 
     def _on_param_list(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestList)
@@ -327,8 +329,10 @@ class Vehicle:
 
     def _on_param_set(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamSet)
-        # PX4 broadcasts the changed value so every GCS on the link sees it.
-        return [Send(v, None) for v in self.param_server.on_set(received.msg)]
+        src = (received.src_system, received.src_component)
+        # PX4 broadcasts the changed value so every GCS on the link sees it; an error goes to the sender.
+        return [Send(v, None if isinstance(v, ParamValue) else sender)
+                for v in self.param_server.on_set(received.msg, src)]
 
     # ----- time -----------------------------------------------------------------------------
 

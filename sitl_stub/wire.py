@@ -27,6 +27,7 @@ from .messages import (
     HomePosition,
     Incoming,
     Outgoing,
+    ParamError,
     ParamRequestList,
     ParamRequestRead,
     ParamSet,
@@ -252,6 +253,11 @@ def _enc_param_value(mav: Any, m: ParamValue) -> Any:
     return mav.param_value_encode(m.param_id.encode("ascii"), m.wire_value, m.param_type, m.param_count, m.param_index)
 
 
+def _enc_param_error(mav: Any, m: ParamError) -> Any:
+    return mav.param_error_encode(m.target_system, m.target_component, m.param_id.encode("ascii"), m.param_index,
+                                  m.error)
+
+
 def _enc_statustext(mav: Any, m: StatusText) -> Any:
     return mav.statustext_encode(m.severity, m.text.encode("ascii", errors="replace")[:50])
 
@@ -325,6 +331,7 @@ _ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     HeartbeatOut: _enc_heartbeat,
     CommandAck: _enc_ack,
     ParamValue: _enc_param_value,
+    ParamError: _enc_param_error,
     StatusText: _enc_statustext,
     GlobalPositionInt: _enc_gpi,
     Attitude: _enc_attitude,

@@ -3,10 +3,13 @@ answer at all: a radius-0 fence circle, set_home, failure injection and the log 
 
 from __future__ import annotations
 
+import asyncio
+
 import pytest
 from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
 from mavsdk.asyncio.plugins.log_files import LogFilesAsync, LogFilesError
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
+from mavsdk.asyncio.plugins.param import ParamError
 from mavsdk.asyncio.plugins.telemetry import FlightMode
 
 from sitl_stub.pytest_plugin import StubFactory
@@ -71,3 +74,17 @@ async def test_mavsdk_failure_injection_needs_sys_failure_en_then_gps_off_lands(
         assert stub.state(1).mode.name == "LAND"
         with pytest.raises(FailureError):  # a failure the stub does not model: UNSUPPORTED
             await bounded(failure.inject(FailureUnit.SENSOR_GYRO, FailureType.OFF, 0))
+
+
+async def test_mavsdk_unknown_parameter_is_does_not_exist_at_once(px4_stub: StubFactory) -> None:
+    stub = px4_stub()
+    async with ground_station(stub.ports) as (_, drones):
+        d = drones[1]
+        loop = asyncio.get_running_loop()
+        start_s = loop.time()
+        with pytest.raises(ParamError, match="DOES_NOT_EXIST"):
+            await bounded(d.param.get_param_float("FLW_TGT_HT"))
+        with pytest.raises(ParamError, match="DOES_NOT_EXIST"):
+            await bounded(d.param.set_param_float("FLW_TGT_HT", 3.0))
+        assert loop.time() - start_s < 1.0  # PARAM_ERROR, not MAVSDK's timeout and retries
+        assert stub.call(lambda fleet: "FLW_TGT_HT" not in fleet.vehicle(1).params)

@@ -7,6 +7,7 @@ import pytest
 from sitl_stub.messages import HeartbeatOut, ParamRequestList, ParamRequestRead, ParamValue
 from sitl_stub.modes import Cmd, FlightMode, LandedState, MavResult
 from sitl_stub.param_table import PX4_PARAMS, ParamType
+from sitl_stub.stream_messages import ManualControlIn
 from tests.stub.harness import ORIGIN, Harness
 
 ACCEPTED = int(MavResult.ACCEPTED)
@@ -70,6 +71,7 @@ def test_takeoff_above_minimum_keeps_the_requested_altitude() -> None:
 )
 def test_heartbeat_base_mode_flags_follow_the_mode(main: int, sub: int, flags: int) -> None:
     h = Harness()
+    h.sticks = ManualControlIn(0, 0, 0, 500, 0)  # POSCTL / ALTCTL arm only with manual control
     assert h.command(Cmd.DO_SET_MODE, 1, main, sub) == ACCEPTED
     h.run(1.1)
     assert last_heartbeat(h).base_mode == 1 | flags
