@@ -69,6 +69,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise (and the radio's soft edge)")
     parser.add_argument("--param", type=_param, action="append", default=[],
                         help="PX4 parameter override NAME=VALUE (repeatable)")
+    parser.add_argument("--stream-profile", choices=("fleet", "onboard"), default="fleet",
+                        help="default stream rates: fleet (trimmed, the default) or onboard (PX4 SITL's 14540 link)")
     parser.add_argument("--signing-key", type=_signing_key, default=None, metavar="HEX",
                         help="MAVLink 2 signing key, 64 hex digits (32 bytes), for every vehicle: frames are "
                              "signed, unsigned or wrongly signed ones dropped (as PX4 with a key)")
@@ -113,6 +115,7 @@ async def run(args: argparse.Namespace) -> int:
     if args.param:
         overrides = dict(args.param)
         specs = [dataclasses.replace(s, params=overrides) for s in specs]
+    specs = [dataclasses.replace(s, stream_profile=args.stream_profile) for s in specs]
     if args.signing_key is not None:
         specs = [dataclasses.replace(s, signing_key=args.signing_key) for s in specs]
     faults = load_faults(args.faults) if args.faults else []

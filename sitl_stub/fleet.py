@@ -52,6 +52,8 @@ class VehicleSpec:
     # MAVLink 2 signing key (32 bytes; None: no signing), as PX4 with a key provisioned: signs
     # every frame it sends, drops unsigned / wrongly signed / replayed ones (see signing.py).
     signing_key: bytes | None = field(default=None, repr=False)
+    # Default stream rates: "fleet" (trimmed for big fleets) or "onboard" (PX4 SITL's 14540 link).
+    stream_profile: str = "fleet"
 
     def __post_init__(self) -> None:
         if not 1 <= self.sysid <= 250:
@@ -61,6 +63,8 @@ class VehicleSpec:
         for name in ("home_lat_deg", "home_lon_deg", "home_alt_amsl_m"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite")
+        if self.stream_profile not in ("fleet", "onboard"):
+            raise ValueError(f"stream_profile must be 'fleet' or 'onboard', got {self.stream_profile!r}")
         if self.signing_key is not None and len(self.signing_key) != SIGNING_KEY_LEN:
             raise ValueError(f"signing_key must be {SIGNING_KEY_LEN} bytes, got {len(self.signing_key)}")
 
@@ -130,6 +134,7 @@ class Fleet:
                     seed=seed,
                     params=dict(s.params),
                     signing_key=s.signing_key,
+                    stream_profile=s.stream_profile,
                 ),
                 self.clock,
             )

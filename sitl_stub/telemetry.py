@@ -51,7 +51,7 @@ SENSOR_GPS = 0x20
 SENSOR_PREARM_CHECK = 0x10000000
 SENSORS_PRESENT = 0x1 | 0x2 | 0x4 | 0x8 | SENSOR_GPS | 0x8000 | 0x200000 | 0x2000000 | SENSOR_PREARM_CHECK
 
-# Default stream rates, Hz of wall time (PX4's "normal" link profile, trimmed for big fleets).
+# Default stream rates ("fleet" profile), Hz of wall time: PX4's "normal" link profile, trimmed for big fleets.
 DEFAULT_RATES_HZ: dict[int, float] = {
     MSG_ID[HeartbeatOut]: 1.0,
     MSG_ID[GlobalPositionInt]: 10.0,
@@ -71,6 +71,29 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     MSG_ID[SystemTime]: 1.0,
     MSG_ID[MissionCurrent]: 1.0,
 }
+# PX4 main's onboard link (mavlink_main.cpp, streams_mode_onboard: `-m onboard`, the mode PX4 SITL
+# starts on the 14540 link MAVSDK uses) for the messages the stub sends. PX4's "unlimited" GPS_RAW_INT
+# follows its topic; here it is the tick rate. No message goes out more than once per tick (TICK_HZ
+# 25 in fleet.py), so the 30 / 50 / 100 Hz rates are delivered at 25 Hz.
+PX4_ONBOARD_RATES_HZ: dict[int, float] = {
+    MSG_ID[HeartbeatOut]: 1.0,
+    MSG_ID[GlobalPositionInt]: 50.0,
+    MSG_ID[Attitude]: 100.0,
+    MSG_ID[ExtendedSysState]: 5.0,
+    MSG_ID[SysStatus]: 5.0,
+    MSG_ID[BatteryStatus]: 0.5,
+    MSG_ID[GpsRawInt]: 25.0,
+    MSG_ID[HomePosition]: 0.5,
+    MSG_ID[LocalPositionNed]: 30.0,
+    MSG_ID[AttitudeQuaternion]: 50.0,
+    MSG_ID[Altitude]: 10.0,
+    MSG_ID[HighresImu]: 50.0,
+    MSG_ID[Odometry]: 30.0,
+    MSG_ID[SystemTime]: 1.0,
+    MSG_ID[GpsGlobalOrigin]: 1.0,
+    MSG_ID[MissionCurrent]: 1.0,
+}
+STREAM_PROFILES: dict[str, dict[int, float]] = {"fleet": DEFAULT_RATES_HZ, "onboard": PX4_ONBOARD_RATES_HZ}
 MAX_RATE_HZ = 50.0
 
 
@@ -177,7 +200,8 @@ def _home(s: Snapshot) -> Outgoing:
 
 
 def _autopilot_version(s: Snapshot) -> Outgoing:
-    # flight_sw_version 1.14.0 release, as PX4 encodes it (major, minor, patch, type 0xFF).
+    # flight_sw_version 1.14.0 release, as PX4 encodes it (major, minor, patch, type 0xFF); PX4's
+    # send_autopilot_capabilities() (mavlink_main.cpp) reports the same number as middleware_sw_version.
     return AutopilotVersion(CAPABILITIES, 0x010E00FF, 0x5354554200000000 | s.sysid)
 
 
@@ -205,8 +229,9 @@ BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
 class StreamSchedule:
     """Per-message intervals and due times, in wall seconds."""
 
-    def __init__(self, now_wall_s: float, phase_s: float = 0.0) -> None:
-        self._interval_s: dict[int, float | None] = {m: 1.0 / hz for m, hz in DEFAULT_RATES_HZ.items()}
+    def __init__(self, now_wall_s: float, phase_s: float = 0.0, rates_hz: dict[int, float] | None = None) -> None:
+        self._defaults_hz = DEFAULT_RATES_HZ if rates_hz is None else rates_hz
+        self._interval_s: dict[int, float | None] = {m: 1.0 / hz for m, hz in self._defaults_hz.items()}
         self._due_s: dict[int, float] = {
             m: now_wall_s + (phase_s % iv if iv else 0.0) for m, iv in self._interval_s.items() if iv
         }
@@ -220,7 +245,7 @@ class StreamSchedule:
             self._due_s.pop(msg_id, None)
             return True
         if interval_us == 0:
-            hz = DEFAULT_RATES_HZ.get(msg_id)
+            hz = self._defaults_hz.get(msg_id)
             interval_s = 1.0 / hz if hz else None
         else:
             interval_s = max(interval_us * 1e-6, 1.0 / MAX_RATE_HZ)

@@ -62,7 +62,7 @@ from .stream_messages import (
     SetupSigning,
     TimesyncIn,
 )
-from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
+from .telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, Snapshot, StreamSchedule
 from .wire import MSG_ID, Codec
 
 # MAVSDK resends an unanswered command 4 times, 0.5 s apart, with identical bytes: copies that
@@ -124,6 +124,7 @@ class VehicleConfig:
     seed: int = 0
     params: dict[str, float] = field(default_factory=dict)
     signing_key: bytes | None = None  # 32 bytes: MAVLink 2 signing on (signing.py)
+    stream_profile: str = "fleet"  # telemetry.STREAM_PROFILES: "fleet" (trimmed) or PX4's "onboard" rates
 
 
 class Vehicle:
@@ -144,7 +145,8 @@ class Vehicle:
         self.ftp = FtpServer(self.params, config.sysid)
         self._unix_offset_s = time.time() - clock.wall_s()  # SYSTEM_TIME: unix time = wall clock + offset
         self.codec = Codec(config.sysid, signing_key=config.signing_key, unix_s=self._unix_s())
-        self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
+        self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137,
+                                      rates_hz=STREAM_PROFILES[config.stream_profile])
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
         self._last_sim_s = clock.sim_s()
         self.last_heartbeat_sent_wall_s: float | None = None

@@ -323,7 +323,7 @@ def _enc_home(mav: Any, m: HomePosition) -> Any:
 def _enc_autopilot_version(mav: Any, m: AutopilotVersion) -> Any:
     zeros8 = [0] * 8
     return mav.autopilot_version_encode(
-        m.capabilities, m.flight_sw_version, 0, 0, 0, zeros8, zeros8, zeros8, 0, 0, m.uid
+        m.capabilities, m.flight_sw_version, m.flight_sw_version, 0, 0, zeros8, zeros8, zeros8, 0, 0, m.uid
     )
 
 

@@ -294,4 +294,5 @@ def test_param_set_echo_and_reject_out_of_range() -> None:
     assert echo[0].msg.param_id == "MIS_TAKEOFF_ALT" and echo[0].msg.wire_value == 12.5
     echo = h.deliver(ParamSet(1, 1, "MIS_TAKEOFF_ALT", math.nan, int(ParamType.REAL32)))
     assert echo[0].msg.wire_value == 12.5  # NaN refused, current value echoed
-    assert h.deliver(ParamSet(1, 1, "NO_SUCH_PARAM", 1.0, int(ParamType.REAL32))) == []
+    (error,) = h.deliver(ParamSet(1, 1, "NO_SUCH_PARAM", 1.0, int(ParamType.REAL32)))
+    assert error.msg.param_id == "NO_SUCH_PARAM" and error.msg.error == 1  # PARAM_ERROR DOES_NOT_EXIST

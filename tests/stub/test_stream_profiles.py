@@ -1,0 +1,50 @@
+"""Default stream rates: the trimmed fleet profile, and PX4 SITL's onboard-link profile
+(mavlink_main.cpp streams_mode_onboard), counted on a fake clock."""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from sitl_stub.fleet import VehicleSpec
+from sitl_stub.messages import AutopilotVersion, Command
+from sitl_stub.modes import Cmd
+from tests.stub.harness import Harness
+
+
+def rates_hz(h: Harness, wall_s: float = 4.0) -> Counter[str]:
+    h.run(1.0)  # past the start-up phase offsets
+    h.sent.clear()
+    h.run(wall_s * h.clock.speed_factor)
+    counts = Counter(type(s.msg).__name__ for s in h.sent)
+    return Counter({name: round(n / wall_s, 1) for name, n in counts.items()})
+
+
+def test_fleet_profile_is_the_trimmed_default() -> None:
+    got = rates_hz(Harness())
+    assert got["GlobalPositionInt"] == 10 and got["Attitude"] == 10 and got["LocalPositionNed"] == 1
+
+
+def test_onboard_profile_is_px4s_onboard_link_capped_at_the_tick_rate() -> None:
+    got = rates_hz(Harness(stream_profile="onboard"))
+    # PX4: GLOBAL_POSITION_INT 50, ATTITUDE 100, LOCAL_POSITION_NED / ODOMETRY 30, HIGHRES_IMU /
+    # ATTITUDE_QUATERNION 50: one per 25 Hz tick here.
+    for name in ("GlobalPositionInt", "Attitude", "LocalPositionNed", "Odometry", "HighresImu", "AttitudeQuaternion"):
+        assert got[name] == pytest.approx(25, abs=1), name
+    assert got["SysStatus"] == 5 and got["ExtendedSysState"] == pytest.approx(5, abs=0.5)
+    assert got["Altitude"] == 10 and got["BatteryStatus"] == 0.5 and got["GpsGlobalOrigin"] == 1
+
+
+def test_stream_profile_is_validated() -> None:
+    with pytest.raises(ValueError, match="stream_profile"):
+        VehicleSpec(1, 14540, 47.0, 8.0, 488.0, stream_profile="fast")
+
+
+def test_autopilot_version_reports_the_middleware_version_as_px4_does() -> None:
+    h = Harness()
+    sends = h.deliver(Command(1, 1, int(Cmd.REQUEST_MESSAGE), 148, *[0.0] * 6))
+    (version,) = [s.msg for s in sends if isinstance(s.msg, AutopilotVersion)]
+    (decoded,) = mavlink.MAVLink(None).parse_buffer(h.vehicle.codec.encode(version))
+    assert decoded.middleware_sw_version == decoded.flight_sw_version != 0
