@@ -136,6 +136,15 @@ class LogEntry:
 
 
 @dataclass(frozen=True)
+class ProtocolVersion:
+    """PROTOCOL_VERSION (300): MAVLink versions x 100. The stub has no spec / library hashes: zeros."""
+
+    version: int
+    min_version: int
+    max_version: int
+
+
+@dataclass(frozen=True)
 class TimesyncOut:
     tc1: int
     ts1: int
@@ -170,6 +179,6 @@ class RadioStatus:
 
 StreamOutgoing = (
     LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
-    | SystemTime | PingOut | RadioStatus | LogEntry
+    | SystemTime | PingOut | RadioStatus | LogEntry | ProtocolVersion
 )
 

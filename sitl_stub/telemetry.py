@@ -32,6 +32,7 @@ from .stream_messages import (
     HighresImu,
     LocalPositionNed,
     Odometry,
+    ProtocolVersion,
     SystemTime,
 )
 from .telemetry_local import (
@@ -223,7 +224,13 @@ BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
     MSG_ID[GpsGlobalOrigin]: _gps_global_origin,
     MSG_ID[SystemTime]: _system_time,
     MSG_ID[MissionCurrent]: _mission_current,
+    # PX4 on a MAVLink 2 link (mavlink_main.cpp send_protocol_version): version 200, min 100, max
+    # 200; its spec hash is zero, its library hash the c_library's git hash (the stub: zero).
+    MSG_ID[ProtocolVersion]: lambda s: ProtocolVersion(200, 100, 200),
 }
+
+
+_ON_REQUEST_ONLY = (MSG_ID[AutopilotVersion], MSG_ID[ProtocolVersion])
 
 
 class StreamSchedule:
@@ -238,7 +245,7 @@ class StreamSchedule:
 
     def set_interval(self, msg_id: int, interval_us: float, now_wall_s: float) -> bool:
         """SET_MESSAGE_INTERVAL semantics: -1 off, 0 default, >0 microseconds. False if unknown."""
-        if msg_id not in BUILDERS or msg_id == MSG_ID[AutopilotVersion] or not math.isfinite(interval_us):
+        if msg_id not in BUILDERS or msg_id in _ON_REQUEST_ONLY or not math.isfinite(interval_us):
             return False
         if interval_us < 0:
             self._interval_s[msg_id] = None

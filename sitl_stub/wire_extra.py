@@ -4,6 +4,7 @@ setpoints. Split from `wire.py` to keep modules small; like it, the only other p
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Callable
 from typing import Any
 
@@ -38,6 +39,7 @@ from .stream_messages import (
     Odometry,
     PingIn,
     PingOut,
+    ProtocolVersion,
     RadioStatus,
     SetPositionTargetLocalNed,
     SetupSigning,
@@ -45,6 +47,29 @@ from .stream_messages import (
     TimesyncIn,
     TimesyncOut,
 )
+
+class _PackedMessage(mavlink.MAVLink_message):  # type: ignore[misc]
+    """A message pymavlink's common dialect lacks (PROTOCOL_VERSION), framed from its id, CRC
+    extra and little-endian payload by pymavlink's own framing (sequence, signing, v2 trimming)."""
+
+    def __init__(self, msg_id: int, name: str, crc_extra: int, payload: bytes) -> None:
+        super().__init__(msg_id, name)
+        self._crc_extra = crc_extra
+        self._payload_bytes = payload
+
+    def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
+        data: bytes = self._pack(mav, self._crc_extra, self._payload_bytes, force_mavlink1=force_mavlink1)
+        return data
+
+
+PROTOCOL_VERSION_ID = 300
+_PROTOCOL_VERSION_CRC = 217  # MAVLINK_MSG_ID_PROTOCOL_VERSION_CRC (mavlink/c_library_v2)
+
+
+def _protocol_version(mav: Any, m: ProtocolVersion) -> Any:
+    payload = struct.pack("<HHH8s8s", m.version, m.min_version, m.max_version, bytes(8), bytes(8))
+    return _PackedMessage(PROTOCOL_VERSION_ID, "PROTOCOL_VERSION", _PROTOCOL_VERSION_CRC, payload)
+
 
 # Frames whose x / y are latitude / longitude (MISSION_ITEM carries them as float degrees).
 _GLOBAL_FRAMES = (0, 3, 5, 6, 10, 11)
@@ -161,6 +186,7 @@ EXTRA_ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
         _e7(m.lat_deg), _e7(m.lon_deg), int(round(m.alt_amsl_m * 1000)), m.time_usec),
     TimesyncOut: lambda mav, m: mav.timesync_encode(m.tc1, m.ts1),
     SystemTime: lambda mav, m: mav.system_time_encode(m.time_unix_usec, _u32(m.time_boot_ms)),
+    ProtocolVersion: _protocol_version,
     LogEntry: lambda mav, m: mav.log_entry_encode(m.id, m.num_logs, m.last_log_num, m.time_utc, m.size),
     PingOut: lambda mav, m: mav.ping_encode(m.time_usec, m.seq, m.target_system, m.target_component),
     RadioStatus: lambda mav, m: mav.radio_status_encode(
@@ -178,6 +204,7 @@ EXTRA_MSG_IDS: dict[type, int] = {
     GpsGlobalOrigin: mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN,
     SystemTime: mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,
     MissionCurrent: mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
+    ProtocolVersion: PROTOCOL_VERSION_ID,
 }
 
 EXTRA_CAPABILITIES = (

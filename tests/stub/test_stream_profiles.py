@@ -3,10 +3,12 @@
 
 from __future__ import annotations
 
+import struct
 from collections import Counter
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
+from pymavlink.generator.mavcrc import x25crc
 
 from sitl_stub.fleet import VehicleSpec
 from sitl_stub.messages import AutopilotVersion, Command
@@ -48,3 +50,18 @@ def test_autopilot_version_reports_the_middleware_version_as_px4_does() -> None:
     (version,) = [s.msg for s in sends if isinstance(s.msg, AutopilotVersion)]
     (decoded,) = mavlink.MAVLink(None).parse_buffer(h.vehicle.codec.encode(version))
     assert decoded.middleware_sw_version == decoded.flight_sw_version != 0
+
+
+def test_protocol_version_on_request_as_px4_sends_it() -> None:
+    h = Harness()
+    sends = h.deliver(Command(1, 1, int(Cmd.REQUEST_MESSAGE), 300, *[0.0] * 6))
+    acks = [s.msg for s in sends if type(s.msg).__name__ == "CommandAck"]
+    assert acks and acks[0].result == 0
+    (frame,) = [h.vehicle.codec.encode(s.msg) for s in sends if type(s.msg).__name__ == "ProtocolVersion"]
+    # No pymavlink dialect has id 300: check the MAVLink 2 frame by hand (CRC extra 217).
+    assert frame[0] == 0xFD and frame[7:10] == bytes((44, 1, 0))  # msgid 300, little-endian
+    payload = frame[10:10 + frame[1]] + bytes(22 - frame[1])  # MAVLink 2 trims trailing zeros
+    crc = x25crc(frame[1:10 + frame[1]])
+    crc.accumulate(bytes((217,)))
+    assert frame[10 + frame[1]:12 + frame[1]] == struct.pack("<H", crc.crc)
+    assert struct.unpack("<HHH", payload[:6]) == (200, 100, 200)
