@@ -48,6 +48,7 @@ from .stream_messages import (
     TimesyncOut,
 )
 
+
 class _PackedMessage(mavlink.MAVLink_message):  # type: ignore[misc]
     """A message pymavlink's common dialect lacks (PROTOCOL_VERSION), framed from its id, CRC
     extra and little-endian payload by pymavlink's own framing (sequence, signing, v2 trimming)."""
