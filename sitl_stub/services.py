@@ -8,20 +8,36 @@ PINGs) are not ours to answer.
 LOG_REQUEST_LIST is answered as PX4's MavlinkLogHandler answers it with no logs on the SD card
 (the stub writes none): one LOG_ENTRY with num_logs 0, which MAVSDK's log_files reads as an empty
 list. LOG_REQUEST_DATA for a log that does not exist is ignored, as PX4 ignores it (id >= num_logs).
+SERIAL_CONTROL goes to the MAVLink shell (shell.py).
 """
 
 from __future__ import annotations
 
 from .messages import Received
-from .stream_messages import LogEntry, LogRequestList, PingIn, PingOut, TimesyncIn, TimesyncOut
+from .shell import Shell
+from .stream_messages import (
+    LogEntry,
+    LogRequestList,
+    PingIn,
+    PingOut,
+    SerialControlIn,
+    SerialControlOut,
+    TimesyncIn,
+    TimesyncOut,
+)
 
 
 class TimeServices:
-    def __init__(self, sysid: int) -> None:
+    def __init__(self, sysid: int, shell: Shell | None = None) -> None:
         self.sysid = sysid
+        self.shell = shell  # SERIAL_CONTROL's nsh (shell.py)
 
-    def on_message(self, received: Received, now_wall_s: float) -> list[TimesyncOut | PingOut | LogEntry]:
+    def on_message(
+        self, received: Received, now_wall_s: float
+    ) -> list[TimesyncOut | PingOut | LogEntry | SerialControlOut]:
         msg = received.msg
+        if isinstance(msg, SerialControlIn):
+            return [] if self.shell is None else list(self.shell.on_input(msg.device, msg.data))
         if isinstance(msg, LogRequestList):
             return [LogEntry(id=0, num_logs=0, last_log_num=0, time_utc=0, size=0)]
         if isinstance(msg, TimesyncIn):

@@ -71,7 +71,16 @@ class LogRequestList:
     end: int
 
 
-LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn | LogRequestList
+@dataclass(frozen=True)
+class SerialControlIn:
+    device: int
+    flags: int
+    data: bytes  # the first `count` bytes only
+
+
+LinkIncoming = (
+    TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn | LogRequestList | SerialControlIn
+)
 
 # ----- sent ---------------------------------------------------------------------------------
 
@@ -145,6 +154,13 @@ class ProtocolVersion:
 
 
 @dataclass(frozen=True)
+class SerialControlOut:
+    device: int
+    flags: int
+    data: bytes  # at most 70 bytes
+
+
+@dataclass(frozen=True)
 class TimesyncOut:
     tc1: int
     ts1: int
@@ -179,6 +195,6 @@ class RadioStatus:
 
 StreamOutgoing = (
     LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
-    | SystemTime | PingOut | RadioStatus | LogEntry | ProtocolVersion
+    | SystemTime | PingOut | RadioStatus | LogEntry | ProtocolVersion | SerialControlOut
 )
 

@@ -54,10 +54,12 @@ from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
 from .services import TimeServices
+from .shell import Shell, ShellState
 from .stream_messages import (
     LogRequestList,
     ManualControlIn,
     PingIn,
+    SerialControlIn,
     SetPositionTargetLocalNed,
     SetupSigning,
     TimesyncIn,
@@ -141,7 +143,8 @@ class Vehicle:
         self.commander = Commander(self.params, self.kin, self.battery, self.origin)
         self.param_server = ParamServer(self.params)
         self.mission_server = MissionServer(self.commander.nav.store)
-        self.services = TimeServices(config.sysid)
+        self.services = TimeServices(config.sysid, Shell(self.params, config.sysid, lambda: ShellState(
+            self.commander.armed, self.commander.mode.name, not self.commander.in_air)))
         self.ftp = FtpServer(self.params, config.sysid)
         self._unix_offset_s = time.time() - clock.wall_s()  # SYSTEM_TIME: unix time = wall clock + offset
         self.codec = Codec(config.sysid, signing_key=config.signing_key, unix_s=self._unix_s())
@@ -172,6 +175,7 @@ class Vehicle:
             ManualControlIn: self._on_manual_control,
             SetupSigning: self._on_setup_signing,
             FtpIn: self._on_ftp,
+            SerialControlIn: self._on_time_service,
         }
 
     def sync_clock(self) -> None:

@@ -41,6 +41,8 @@ from .stream_messages import (
     PingOut,
     ProtocolVersion,
     RadioStatus,
+    SerialControlIn,
+    SerialControlOut,
     SetPositionTargetLocalNed,
     SetupSigning,
     SystemTime,
@@ -124,6 +126,7 @@ EXTRA_DECODERS: dict[str, Callable[[Any], Any]] = {
     "SETUP_SIGNING": lambda m: SetupSigning(m.target_system, m.target_component, bytes(m.secret_key),
                                             int(m.initial_timestamp)),
     "LOG_REQUEST_LIST": lambda m: LogRequestList(m.target_system, m.target_component, int(m.start), int(m.end)),
+    "SERIAL_CONTROL": lambda m: SerialControlIn(m.device, m.flags, bytes(m.data[: max(0, min(70, m.count))])),
     "MANUAL_CONTROL": lambda m: ManualControlIn(m.target, int(m.x), int(m.y), int(m.z), int(m.r)),
     "FILE_TRANSFER_PROTOCOL": lambda m: FtpIn(m.target_network, m.target_system, m.target_component,
                                               bytes(m.payload)),
@@ -188,6 +191,8 @@ EXTRA_ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     TimesyncOut: lambda mav, m: mav.timesync_encode(m.tc1, m.ts1),
     SystemTime: lambda mav, m: mav.system_time_encode(m.time_unix_usec, _u32(m.time_boot_ms)),
     ProtocolVersion: _protocol_version,
+    SerialControlOut: lambda mav, m: mav.serial_control_encode(
+        m.device, m.flags, 0, 0, len(m.data), list(m.data) + [0] * (70 - len(m.data))),
     LogEntry: lambda mav, m: mav.log_entry_encode(m.id, m.num_logs, m.last_log_num, m.time_utc, m.size),
     PingOut: lambda mav, m: mav.ping_encode(m.time_usec, m.seq, m.target_system, m.target_component),
     RadioStatus: lambda mav, m: mav.radio_status_encode(

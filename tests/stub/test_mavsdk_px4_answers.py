@@ -10,6 +10,7 @@ from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureTy
 from mavsdk.asyncio.plugins.log_files import LogFilesAsync, LogFilesError
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
 from mavsdk.asyncio.plugins.param import ParamError
+from mavsdk.asyncio.plugins.shell import Device, ShellAsync
 from mavsdk.asyncio.plugins.telemetry import FlightMode
 
 from sitl_stub.pytest_plugin import StubFactory
@@ -88,3 +89,28 @@ async def test_mavsdk_unknown_parameter_is_does_not_exist_at_once(px4_stub: Stub
             await bounded(d.param.set_param_float("FLW_TGT_HT", 3.0))
         assert loop.time() - start_s < 1.0  # PARAM_ERROR, not MAVSDK's timeout and retries
         assert stub.call(lambda fleet: "FLW_TGT_HT" not in fleet.vehicle(1).params)
+
+
+async def test_mavsdk_shell_answers_param_show_with_the_true_value(px4_stub: StubFactory) -> None:
+    stub = px4_stub(params={"RTL_RETURN_ALT": 42.0})
+    async with ground_station(stub.ports) as (_, drones):
+        shell = ShellAsync(drones[1].system)
+        received: list[str] = []
+
+        async def collect() -> None:
+            async for reply in shell.subscribe_receive():
+                received.append(reply.data)
+
+        task = asyncio.ensure_future(collect())
+        try:
+            await asyncio.sleep(0.2)
+            await bounded(shell.send("param show RTL_RETURN_ALT", Device.SHELL))
+            loop = asyncio.get_running_loop()
+            end_s = loop.time() + 5.0
+            while "parameters used" not in "".join(received) and loop.time() < end_s:
+                await asyncio.sleep(0.05)
+        finally:
+            task.cancel()
+        out = "".join(received)
+        assert "RTL_RETURN_ALT" in out and ": 42.0000" in out
+        assert stub.call(lambda fleet: fleet.vehicle(1).params["RTL_RETURN_ALT"]) == 42.0
