@@ -46,6 +46,7 @@ from .failsafe_actions import (
     update_pending,
 )
 from .geo import GeoOrigin
+from .guided import change_speed, reposition
 from .manual_control import MANUAL_MODES, ManualSignal, refuse_arming, refuse_manual_mode, stick_setpoint, update_manual
 from .messages import Command, StatusText
 from .mission_exec import MissionState
@@ -53,6 +54,7 @@ from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, 
 from .mpc_limits import mode_limits
 from .navigator import Navigator, fence_refs, update_geofence, update_mission
 from .offboard import OffboardSignal
+from .orbit import DO_ORBIT, Orbit, orbit_setpoint, start_orbit
 from .params import ParamStore
 from .physics import Kinematics, Limits, Setpoint
 from .stream_messages import SetPositionTargetLocalNed
@@ -121,6 +123,7 @@ class Commander:
         self.wall_s = 0.0
         self.offboard = OffboardSignal()
         self.manual = ManualSignal()
+        self.orbit: Orbit | None = None  # DO_ORBIT's circle while in ORBIT (orbit.py)
         self.motors_failed = False  # INJECT_FAILURE motor OFF (extra_commands.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
@@ -244,47 +247,6 @@ class Commander:
         if mode is None:
             return MavResult.DENIED
         return self.request_mode(mode)
-
-    def _cmd_change_speed(self, cmd: Command) -> MavResult:
-        if not _finite(cmd.p2) or not (_is(cmd.p1, 0) or _is(cmd.p1, 1)):
-            return MavResult.DENIED
-        if _is(cmd.p2, -1):
-            return MavResult.ACCEPTED
-        if _is(cmd.p2, -2):
-            self.speed_override_m_s = None
-            return MavResult.ACCEPTED
-        if not 0 < cmd.p2 <= self.params["MPC_XY_VEL_MAX"]:
-            return MavResult.DENIED
-        self.speed_override_m_s = cmd.p2
-        self.xy_speed_m_s = None
-        return MavResult.ACCEPTED
-
-    def _cmd_reposition(self, cmd: Command) -> MavResult:
-        if not self.armed or not self.in_air:
-            return MavResult.DENIED
-        if not self.gps_ok:
-            return MavResult.DENIED
-        s = self.kin.state
-        x_m, y_m, z_m = s.x_m, s.y_m, s.z_m
-        if _finite(cmd.p5) and _finite(cmd.p6):
-            if not (-90 <= cmd.p5 <= 90 and -180 <= cmd.p6 <= 180):
-                return MavResult.DENIED
-            x_m, y_m, _ = self.origin.to_local(cmd.p5, cmd.p6, 0.0)
-        if _finite(cmd.p7):
-            # MAV_FRAME_GLOBAL_RELATIVE_ALT(_INT) = 3 / 6: relative to home; otherwise AMSL.
-            relative = cmd.frame in (3, 6)
-            z_m = cmd.p7 + self.home.z_m if relative else cmd.p7 - self.origin.alt_amsl_m
-            if z_m < 0:
-                return MavResult.DENIED
-        if _finite(cmd.p1) and cmd.p1 > 0:
-            self.xy_speed_m_s = min(cmd.p1, self.params["MPC_XY_VEL_MAX"])
-        else:
-            self.xy_speed_m_s = None
-        yaw = cmd.p4 if _finite(cmd.p4) else s.yaw_rad
-        self._cancel_pending()
-        self.mode = FlightMode.HOLD
-        self.target = Target(x_m, y_m, z_m, yaw)
-        return MavResult.ACCEPTED
 
     # ----- modes ----------------------------------------------------------------------------
 
@@ -463,6 +425,8 @@ class Commander:
         if not self.armed or self.motors_failed:
             return None
         t = self.target
+        if (circle := orbit_setpoint(self)) is not None:
+            return circle
         if (sticks := stick_setpoint(self)) is not None:
             return Setpoint(t.x_m, t.y_m, t.z_m, None, self.limits(), velocity_m_s=sticks[0], yaw_rate_rad_s=sticks[1])
         mission_flying = self.mode == FlightMode.MISSION and self.nav.runner.state == MissionState.ACTIVE
@@ -489,7 +453,8 @@ _COMMAND_HANDLERS: dict[int, Callable[[Commander, Command], MavResult]] = {
     Cmd.NAV_LAND: Commander._cmd_land,
     Cmd.NAV_RETURN_TO_LAUNCH: Commander._cmd_rtl,
     Cmd.DO_SET_MODE: Commander._cmd_set_mode,
-    Cmd.DO_CHANGE_SPEED: Commander._cmd_change_speed,
-    Cmd.DO_REPOSITION: Commander._cmd_reposition,
+    Cmd.DO_CHANGE_SPEED: change_speed,
+    Cmd.DO_REPOSITION: reposition,
     DO_SET_HOME: set_home,
+    DO_ORBIT: start_orbit,
 }

@@ -14,6 +14,7 @@ class FlightMode(Enum):
     MANUAL = (1, 0)
     ALTCTL = (2, 0)
     POSCTL = (3, 0)
+    ORBIT = (3, 1)  # PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT; entered by DO_ORBIT only (orbit.py)
     TAKEOFF = (4, 2)
     HOLD = (4, 3)  # AUTO.LOITER
     MISSION = (4, 4)
@@ -55,6 +56,7 @@ _BASE_MODE_FLAGS: dict[FlightMode, int] = {
     FlightMode.ALTCTL: MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED,
     FlightMode.POSCTL: MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED
     | MAV_MODE_FLAG_GUIDED_ENABLED,
+    FlightMode.ORBIT: _AUTO_FLAGS,
     FlightMode.TAKEOFF: _AUTO_FLAGS,
     FlightMode.HOLD: _AUTO_FLAGS,
     FlightMode.MISSION: _AUTO_FLAGS,

@@ -13,7 +13,7 @@ __all__ = ["mode_limits"]
 
 def mode_limits(p: ParamStore, mode: FlightMode, cruise_m_s: float) -> Limits:
     """The speeds and accelerations `mode` flies with at the horizontal cruise speed asked."""
-    if mode == FlightMode.OFFBOARD:
+    if mode in (FlightMode.OFFBOARD, FlightMode.ORBIT):
         cruise_m_s = p["MPC_XY_VEL_MAX"]  # offboard setpoints go to the controller unsmoothed
     elif mode in (FlightMode.POSCTL, FlightMode.ALTCTL):
         cruise_m_s = p["MPC_VEL_MANUAL"]  # full stick (manual_control.py), under MPC_XY_VEL_MAX

@@ -4,8 +4,10 @@ answer at all: a radius-0 fence circle, set_home, failure injection and the log 
 from __future__ import annotations
 
 import asyncio
+import math
 
 import pytest
+from mavsdk.asyncio.plugins.action import OrbitYawBehavior
 from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
 from mavsdk.asyncio.plugins.log_files import LogFilesAsync, LogFilesError
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
@@ -114,3 +116,25 @@ async def test_mavsdk_shell_answers_param_show_with_the_true_value(px4_stub: Stu
         out = "".join(received)
         assert "RTL_RETURN_ALT" in out and ": 42.0000" in out
         assert stub.call(lambda fleet: fleet.vehicle(1).params["RTL_RETURN_ALT"]) == 42.0
+
+
+async def test_mavsdk_do_orbit_circles_the_centre(px4_stub: StubFactory) -> None:
+    stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0})
+    async with ground_station(stub.ports) as (_, drones):
+        d = drones[1]
+        await bounded(d.action.arm())
+        await bounded(d.action.takeoff())
+        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        here = stub.state(1)
+        lat, lon = offset_deg(here.lat_deg, here.lon_deg, 8.0, 0.0)
+        await bounded(d.action.do_orbit(4.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon,
+                                        here.alt_amsl_m))
+        assert stub.state(1).mode.name == "ORBIT"
+        await asyncio.sleep(15.0 / 5.0)  # 15 simulated s: on the circle
+        radii = []
+        for _ in range(20):
+            t = stub.state(1)
+            radii.append(math.hypot(t.x_m - here.x_m, t.y_m - (here.y_m + 8.0)))
+            await asyncio.sleep(0.1)
+        assert max(abs(r - 4.0) for r in radii) < 0.5, radii
+        assert stub.state(1).mode.name == "ORBIT"
