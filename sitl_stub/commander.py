@@ -56,8 +56,8 @@ from .navigator import Navigator, fence_refs, update_geofence, update_mission
 from .offboard import OffboardSignal
 from .orbit import DO_ORBIT, Orbit, orbit_setpoint, start_orbit
 from .params import ParamStore
-from .physics import Kinematics, Limits, Setpoint
-from .stream_messages import SetPositionTargetLocalNed
+from .physics import Kinematics, Limits, Setpoint, thrust_acceleration
+from .stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 
 _TAKEOFF_REACHED_M = 0.2
 _HOME_REACHED_M = 0.5
@@ -392,7 +392,7 @@ class Commander:
         if text is not None:
             self._texts.append(text)
 
-    def on_offboard_setpoint(self, msg: SetPositionTargetLocalNed, wall_s: float) -> None:
+    def on_offboard_setpoint(self, msg: SetPositionTargetLocalNed | SetAttitudeTarget, wall_s: float) -> None:
         refused = self.offboard.on_setpoint(msg, self.kin.state.yaw_rad, wall_s)
         if refused is not None:
             self._say(Severity.CRITICAL, refused)
@@ -436,6 +436,9 @@ class Commander:
             return None
         if offboard and self.offboard.target is not None:
             o = self.offboard.target
+            if o.attitude is not None:
+                return Setpoint(t.x_m, t.y_m, t.z_m, o.attitude[2], self.limits(),
+                                acceleration_m_s2=thrust_acceleration(*o.attitude, self.params["MPC_THR_HOVER"]))
             # A yaw rate without a yaw turns at that rate (PX4: yawspeed feed-forward, yaw NaN).
             turn = o.yaw_rad is None and o.yaw_rate_rad_s is not None
             return Setpoint(t.x_m, t.y_m, t.z_m, None if turn else t.yaw_rad, self.limits(),

@@ -28,7 +28,10 @@ speed with a yaw rate flies a circle); yaw rate is used whenever its bit is clea
 force setpoints and messages that control nothing are refused with PX4's critical texts. The stub
 flies a position only when all three axes are given, a velocity likewise (PX4 mixes single axes).
 Acceleration setpoints are not flown: a setpoint with nothing but accelerations is refused here
-(the stub's text says so) rather than accepted and ignored.
+(the stub's text says so) rather than accepted and ignored. SET_ATTITUDE_TARGET (decode_attitude)
+keeps the offboard signal alive like any setpoint; its attitude and thrust are flown by a simple
+model (physics.thrust_acceleration: the commanded tilt at once, thrust scaled by MPC_THR_HOVER,
+linear drag); body-rate setpoints are refused with a stub text.
 Like COM_DL_LOSS_T, COM_OF_LOSS_T is measured in wall seconds (a client streams in wall time).
 """
 
@@ -38,7 +41,7 @@ import math
 from dataclasses import dataclass
 
 from .failsafe import Reaction
-from .stream_messages import SetPositionTargetLocalNed
+from .stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 
 MAV_FRAME_LOCAL_NED = 1
 MAV_FRAME_BODY_NED = 8
@@ -59,6 +62,8 @@ class OffboardTarget:
     velocity_m_s: tuple[float, float, float] | None
     yaw_rad: float | None
     yaw_rate_rad_s: float | None = None  # NED sense: positive turns clockwise seen from above
+    # SET_ATTITUDE_TARGET: (roll, pitch, yaw) rad and thrust 0..1, flown by physics.thrust_acceleration.
+    attitude: tuple[float, float, float, float] | None = None
 
 
 def _finite(*values: float) -> bool:
@@ -96,6 +101,33 @@ def decode_setpoint(msg: SetPositionTargetLocalNed, heading_rad: float) -> Offbo
     return OffboardTarget(position, velocity, yaw, rate)
 
 
+_IGNORE_ROLL_RATE = 1
+_IGNORE_PITCH_RATE = 2
+_IGNORE_THROTTLE = 64
+_IGNORE_ATTITUDE = 128
+
+
+def decode_attitude(msg: SetAttitudeTarget) -> OffboardTarget | str:
+    """SET_ATTITUDE_TARGET as MavlinkReceiver::handle_message_set_attitude_target reads it: the
+    attitude unless its bit is set (thrust with it unless the throttle bit is set: then none),
+    else body rates when roll and pitch rates are given. The stub flies the attitude only."""
+    mask = msg.type_mask
+    if not mask & _IGNORE_ATTITUDE:
+        w, x, y, z = msg.q
+        norm = math.sqrt(w * w + x * x + y * y + z * z)
+        if not (_finite(w, x, y, z) and norm > 1e-6):
+            return "sitl_stub: SET_ATTITUDE_TARGET quaternion not finite"
+        w, x, y, z = w / norm, x / norm, y / norm, z / norm
+        roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+        pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+        yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        thrust = 0.0 if mask & _IGNORE_THROTTLE or not math.isfinite(msg.thrust) else msg.thrust
+        return OffboardTarget(None, None, None, None, (roll, pitch, yaw, max(0.0, min(1.0, thrust))))
+    if not mask & _IGNORE_ROLL_RATE and not mask & _IGNORE_PITCH_RATE:
+        return "sitl_stub: body-rate setpoints not emulated"
+    return "sitl_stub: SET_ATTITUDE_TARGET sets nothing"
+
+
 @dataclass
 class OffboardSignal:
     """The last usable setpoint and when (wall seconds) it arrived."""
@@ -104,10 +136,11 @@ class OffboardSignal:
     received_wall_s: float | None = None
     refused_wall_s: float = -math.inf  # when a refusal was last said
 
-    def on_setpoint(self, msg: SetPositionTargetLocalNed, heading_rad: float, wall_s: float) -> str | None:
+    def on_setpoint(self, msg: SetPositionTargetLocalNed | SetAttitudeTarget, heading_rad: float,
+                    wall_s: float) -> str | None:
         """Take the setpoint; return the refusal text when it is not flown, at most once a second
         (PX4 logs every one; a client streams at 20 Hz and one line a second says the same)."""
-        target = decode_setpoint(msg, heading_rad)
+        target = decode_attitude(msg) if isinstance(msg, SetAttitudeTarget) else decode_setpoint(msg, heading_rad)
         if isinstance(target, str):
             if wall_s - self.refused_wall_s < _REFUSAL_PERIOD_S:
                 return None

@@ -25,6 +25,23 @@ _SNAP_M = 1e-4
 # PX4's multicopter rate limit for a commanded yaw rate: MC_YAWRATE_MAX, default 200 deg/s
 # (src/modules/mc_att_control/mc_att_control_params.c). The stub has no MC_* parameters.
 YAW_RATE_MAX_RAD_S = math.radians(200.0)
+# Linear drag of the attitude model (1/s, every axis): the stub's choice, so a held tilt ends at a
+# speed (30 degrees at hover thrust: about 11 m/s) and hover thrust stops a climb.
+DRAG_1_S = 0.5
+
+
+def thrust_acceleration(roll_rad: float, pitch_rad: float, yaw_rad: float, thrust: float,
+                        hover_thrust: float) -> tuple[float, float, float]:
+    """(east, north, up) acceleration of a multicopter at this attitude and collective thrust
+    (0..1), the thrust scaled so that hover_thrust (MPC_THR_HOVER) holds 1 g: thrust along the
+    body's up axis, gravity down."""
+    g_per_thrust = GRAVITY_M_S2 * thrust / max(hover_thrust, 1e-3)
+    cr, sr, cp, sp, cy, sy = (math.cos(roll_rad), math.sin(roll_rad), math.cos(pitch_rad), math.sin(pitch_rad),
+                              math.cos(yaw_rad), math.sin(yaw_rad))
+    north = -g_per_thrust * (cy * sp * cr + sy * sr)
+    east = -g_per_thrust * (sy * sp * cr - cy * sr)
+    up = g_per_thrust * cp * cr - GRAVITY_M_S2
+    return east, north, up
 
 
 @dataclass(frozen=True)
@@ -57,6 +74,8 @@ class Setpoint:
     limits: Limits
     land: bool = False
     velocity_m_s: tuple[float, float, float] | None = None
+    # (east, north, up) m/s^2 from the thrust (offboard attitude): integrated with DRAG_1_S, no controller.
+    acceleration_m_s2: tuple[float, float, float] | None = None
     # With yaw_rad None: turn at this rate (rad/s, clockwise from above), up to OFFBOARD_YAW_RATE_MAX.
     yaw_rate_rad_s: float | None = None
 
@@ -138,6 +157,9 @@ class Kinematics:
         if sp.velocity_m_s is not None:
             self._step_velocity(sp)
             return
+        if sp.acceleration_m_s2 is not None:
+            self._step_acceleration(sp)
+            return
         if dist > _SNAP_M:
             speed = _profile_speed(dist, lim.xy_speed_m_s, lim.xy_accel_m_s2)
             want_vx, want_vy = dx / dist * speed, dy / dist * speed
@@ -178,6 +200,22 @@ class Kinematics:
         dvz = want_vz - s.vz_m_s
         max_dvz = (lim.up_accel_m_s2 if dvz > 0 else lim.down_accel_m_s2) * dt
         s.vz_m_s += max(-max_dvz, min(max_dvz, dvz))
+        self._integrate_z()
+        self._turn(sp)
+
+    def _step_acceleration(self, sp: Setpoint) -> None:
+        s, dt = self.state, PHYSICS_DT_S
+        assert sp.acceleration_m_s2 is not None
+        ax, ay, az = sp.acceleration_m_s2
+        if s.on_ground and az <= 0.0:
+            self._stop()  # not enough thrust to lift off
+            return
+        s.ax_m_s2, s.ay_m_s2 = ax, ay  # the tilt's acceleration: attitude_rad() reports the tilt
+        s.vx_m_s += (ax - DRAG_1_S * s.vx_m_s) * dt
+        s.vy_m_s += (ay - DRAG_1_S * s.vy_m_s) * dt
+        s.x_m += s.vx_m_s * dt
+        s.y_m += s.vy_m_s * dt
+        s.vz_m_s += (az - DRAG_1_S * s.vz_m_s) * dt
         self._integrate_z()
         self._turn(sp)
 

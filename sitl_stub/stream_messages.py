@@ -43,6 +43,18 @@ class SetPositionTargetLocalNed:
 
 
 @dataclass(frozen=True)
+class SetAttitudeTarget:
+    """SET_ATTITUDE_TARGET: q (w, x, y, z) body to NED, body rates rad/s, thrust 0..1."""
+
+    target_system: int
+    target_component: int
+    type_mask: int
+    q: tuple[float, float, float, float]
+    body_rates_rad_s: tuple[float, float, float]
+    thrust: float
+
+
+@dataclass(frozen=True)
 class SetupSigning:
     """SETUP_SIGNING: a 32-byte key (all zero with timestamp 0: signing off) and its initial timestamp."""
 
@@ -80,6 +92,7 @@ class SerialControlIn:
 
 LinkIncoming = (
     TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn | LogRequestList | SerialControlIn
+    | SetAttitudeTarget
 )
 
 # ----- sent ---------------------------------------------------------------------------------

@@ -60,6 +60,7 @@ from .stream_messages import (
     ManualControlIn,
     PingIn,
     SerialControlIn,
+    SetAttitudeTarget,
     SetPositionTargetLocalNed,
     SetupSigning,
     TimesyncIn,
@@ -172,6 +173,7 @@ class Vehicle:
             PingIn: self._on_time_service,
             LogRequestList: self._on_time_service,
             SetPositionTargetLocalNed: self._on_offboard_setpoint,
+            SetAttitudeTarget: self._on_offboard_setpoint,
             ManualControlIn: self._on_manual_control,
             SetupSigning: self._on_setup_signing,
             FtpIn: self._on_ftp,
@@ -226,7 +228,7 @@ class Vehicle:
 
     def _on_offboard_setpoint(self, received: Received, sender: Address) -> list[Send]:
         msg = received.msg
-        assert isinstance(msg, SetPositionTargetLocalNed)
+        assert isinstance(msg, SetPositionTargetLocalNed | SetAttitudeTarget)
         if msg.target_component in (0, 1) and not self.faults.refusing(self.clock.sim_s()):
             self.commander.on_offboard_setpoint(msg, self.clock.wall_s())
         return []

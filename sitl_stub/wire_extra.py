@@ -43,6 +43,7 @@ from .stream_messages import (
     RadioStatus,
     SerialControlIn,
     SerialControlOut,
+    SetAttitudeTarget,
     SetPositionTargetLocalNed,
     SetupSigning,
     SystemTime,
@@ -126,6 +127,9 @@ EXTRA_DECODERS: dict[str, Callable[[Any], Any]] = {
     "SETUP_SIGNING": lambda m: SetupSigning(m.target_system, m.target_component, bytes(m.secret_key),
                                             int(m.initial_timestamp)),
     "LOG_REQUEST_LIST": lambda m: LogRequestList(m.target_system, m.target_component, int(m.start), int(m.end)),
+    "SET_ATTITUDE_TARGET": lambda m: SetAttitudeTarget(
+        m.target_system, m.target_component, m.type_mask, tuple(_f(v) for v in m.q),  # type: ignore[arg-type]
+        (_f(m.body_roll_rate), _f(m.body_pitch_rate), _f(m.body_yaw_rate)), _f(m.thrust)),
     "SERIAL_CONTROL": lambda m: SerialControlIn(m.device, m.flags, bytes(m.data[: max(0, min(70, m.count))])),
     "MANUAL_CONTROL": lambda m: ManualControlIn(m.target, int(m.x), int(m.y), int(m.z), int(m.r)),
     "FILE_TRANSFER_PROTOCOL": lambda m: FtpIn(m.target_network, m.target_system, m.target_component,
