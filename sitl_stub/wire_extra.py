@@ -223,5 +223,6 @@ EXTRA_CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET  # offboard.decode_attitude, as PX4 claims it
     | mavlink.MAV_PROTOCOL_CAPABILITY_FTP  # PX4 sets it on links started with FTP (-x), as SITL's are
 )
