@@ -325,8 +325,9 @@ class Commander:
         self.rtl_alt_m = max(s.z_m, self.home.z_m + self.params["RTL_RETURN_ALT"])
         self.xy_speed_m_s = None
         self.target = Target(s.x_m, s.y_m, self.rtl_alt_m, s.yaw_rad)
-        self._say(Severity.INFO, f"RTL: start return at {round(s.z_m):d} m "
-                                 f"({round(self.rtl_alt_m - self.home.z_m):d} m above destination)")
+        # rtl_direct.cpp: the return altitude AMSL, then its height above the destination, rounded up.
+        self._say(Severity.INFO, f"RTL: start return at {math.ceil(self.rtl_alt_m + self.origin.alt_amsl_m):d} m "
+                                 f"({math.ceil(self.rtl_alt_m - self.home.z_m - 1e-6):d} m above destination)")
 
     def _enter_land(self) -> None:
         s = self.kin.state

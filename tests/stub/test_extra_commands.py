@@ -86,3 +86,11 @@ def test_unmodelled_failures_are_unsupported() -> None:
     assert h.command(INJECT_FAILURE, 0, 1, 0) == MavResult.UNSUPPORTED  # gyro
     assert h.command(INJECT_FAILURE, 4, 2, 0) == MavResult.UNSUPPORTED  # GPS stuck
     assert h.command(INJECT_FAILURE, 100, 1, 0) == MavResult.UNSUPPORTED  # battery
+
+
+def test_rtl_text_gives_the_return_altitude_amsl_as_px4s_rtl_direct() -> None:
+    h = Harness(speed_factor=4.0)
+    h.takeoff_to(10.0)
+    assert h.command(20) == MavResult.ACCEPTED
+    # RTL_RETURN_ALT 30 above a home at 488 m AMSL
+    assert "RTL: start return at 518 m (30 m above destination)" in h.texts()
