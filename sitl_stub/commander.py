@@ -34,6 +34,7 @@ from dataclasses import dataclass
 from enum import Enum
 
 from .battery import Battery
+from .calibration import PREFLIGHT_CALIBRATION, Calibration, start_calibration, update_calibration
 from .extra_commands import DO_SET_HOME, set_home
 from .failsafe import BatteryLevel, DataLinkMonitor, Reaction
 from .failsafe_actions import (
@@ -124,6 +125,7 @@ class Commander:
         self.offboard = OffboardSignal()
         self.manual = ManualSignal()
         self.orbit: Orbit | None = None  # DO_ORBIT's circle while in ORBIT (orbit.py)
+        self.calibration: Calibration | None = None  # PREFLIGHT_CALIBRATION under way (calibration.py)
         self.motors_failed = False  # INJECT_FAILURE motor OFF (extra_commands.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
@@ -349,6 +351,7 @@ class Commander:
         self.wall_s = wall_s
         update_offboard(self, wall_s)
         update_manual(self)
+        update_calibration(self, wall_s)
         update_datalink(self, wall_s)
         update_battery(self)
         update_gps(self)
@@ -461,4 +464,5 @@ _COMMAND_HANDLERS: dict[int, Callable[[Commander, Command], MavResult]] = {
     Cmd.DO_REPOSITION: reposition,
     DO_SET_HOME: set_home,
     DO_ORBIT: start_orbit,
+    PREFLIGHT_CALIBRATION: start_calibration,
 }

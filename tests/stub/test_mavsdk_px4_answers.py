@@ -8,6 +8,7 @@ import math
 
 import pytest
 from mavsdk.asyncio.plugins.action import OrbitYawBehavior
+from mavsdk.asyncio.plugins.calibration import CalibrationAsync, CalibrationResult
 from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
 from mavsdk.asyncio.plugins.log_files import LogFilesAsync, LogFilesError
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
@@ -138,3 +139,17 @@ async def test_mavsdk_do_orbit_circles_the_centre(px4_stub: StubFactory) -> None
             await asyncio.sleep(0.1)
         assert max(abs(r - 4.0) for r in radii) < 0.5, radii
         assert stub.state(1).mode.name == "ORBIT"
+
+
+async def test_mavsdk_gyro_calibration_runs_to_success(px4_stub: StubFactory) -> None:
+    stub = px4_stub()
+    async with ground_station(stub.ports) as (_, drones):
+        progress = []
+        async for result, data in CalibrationAsync(drones[1].system).calibrate_gyro():
+            if data.has_progress:
+                progress.append(data.progress)
+            if result == CalibrationResult.SUCCESS:
+                break
+        assert progress and max(progress) >= 0.9
+        assert stub.call(lambda fleet: fleet.vehicle(1).commander.calibration) is None  # finished
+        assert not stub.state(1).armed

@@ -1,0 +1,79 @@
+"""PREFLIGHT_CALIBRATION (241): the calibrations a simulated vehicle can go through, reported as
+PX4's commander reports them (src/modules/commander/calibration_messages.h).
+
+- Gyro (param1 1), level horizon (param5 2) and baro (param3 1): ACCEPTED, then the status texts
+  "[cal] calibration started: 2 <sensor>", "[cal] progress <N>" (0..100) and "[cal] calibration
+  done: <sensor>", which QGC and MAVSDK's calibration plugin parse, over CALIBRATION_S wall
+  seconds. Only disarmed (armed: DENIED).
+- Accelerometer (param5 1 or 4) and magnetometer (param2 1) need the vehicle turned onto its sides
+  ("[cal] pending: ...", "<side> orientation detected"): a point mass cannot be, so these are
+  UNSUPPORTED rather than started and left waiting; so are ESC, airspeed and the rest.
+- A second request while one runs is TEMPORARILY_REJECTED; param1..7 all 0 cancels
+  ("[cal] calibration cancelled").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from .messages import Command
+from .modes import MavResult, Severity
+
+if TYPE_CHECKING:
+    from .commander import Commander
+
+PREFLIGHT_CALIBRATION = 241
+CALIBRATION_S = 2.0
+_PROGRESS_STEP = 10
+
+
+@dataclass
+class Calibration:
+    sensor: str
+    started_wall_s: float | None = None  # None: not started yet (the first update starts it)
+    reported: int = -1  # the last progress said
+
+
+def _is(value: float, wanted: float) -> bool:
+    return math.isfinite(value) and abs(value - wanted) < 1e-3
+
+
+def start_calibration(c: Commander, cmd: Command) -> MavResult:
+    if all(_is(p, 0.0) for p in cmd.params):
+        if c.calibration is not None:
+            c.calibration = None
+            c._say(Severity.CRITICAL, "[cal] calibration cancelled")
+        return MavResult.ACCEPTED
+    if c.armed:
+        return MavResult.DENIED
+    if c.calibration is not None:
+        return MavResult.TEMPORARILY_REJECTED
+    if _is(cmd.p1, 1.0):
+        sensor = "gyro"
+    elif _is(cmd.p5, 2.0):
+        sensor = "level"
+    elif _is(cmd.p3, 1.0):
+        sensor = "baro"
+    else:
+        return MavResult.UNSUPPORTED
+    c.calibration = Calibration(sensor)
+    return MavResult.ACCEPTED
+
+
+def update_calibration(c: Commander, wall_s: float) -> None:
+    cal = c.calibration
+    if cal is None:
+        return
+    if cal.started_wall_s is None:
+        cal.started_wall_s = wall_s
+        c._say(Severity.INFO, f"[cal] calibration started: 2 {cal.sensor}")
+    progress = min(100, int((wall_s - cal.started_wall_s) / CALIBRATION_S * 100))
+    step = progress - progress % _PROGRESS_STEP
+    if step > cal.reported:
+        cal.reported = step
+        c._say(Severity.INFO, f"[cal] progress <{step}>")
+    if progress >= 100:
+        c._say(Severity.INFO, f"[cal] calibration done: {cal.sensor}")
+        c.calibration = None

@@ -1,0 +1,37 @@
+"""PREFLIGHT_CALIBRATION with PX4's calibration texts (fake clock)."""
+
+from __future__ import annotations
+
+from sitl_stub.modes import MavResult
+from tests.stub.harness import Harness
+
+CAL = 241
+
+
+def cal_texts(h: Harness) -> list[str]:
+    return [t for t in h.texts() if t.startswith("[cal]")]
+
+
+def test_gyro_calibration_reports_started_progress_done() -> None:
+    h = Harness()
+    assert h.command(CAL, 1, 0, 0, 0, 0, 0, 0) == MavResult.ACCEPTED
+    assert h.command(CAL, 0, 0, 0, 0, 2, 0, 0) == MavResult.TEMPORARILY_REJECTED  # one at a time
+    h.run(3.0)
+    texts = cal_texts(h)
+    assert texts[0] == "[cal] calibration started: 2 gyro" and texts[-1] == "[cal] calibration done: gyro"
+    progress = [int(t[len("[cal] progress <"):-1]) for t in texts if t.startswith("[cal] progress")]
+    assert progress == sorted(progress) and progress[-1] == 100 and len(progress) >= 5
+
+
+def test_level_then_cancel_and_what_a_point_mass_cannot_do() -> None:
+    h = Harness()
+    assert h.command(CAL, 0, 0, 0, 0, 2, 0, 0) == MavResult.ACCEPTED
+    h.run(0.5)
+    assert h.command(CAL, 0, 0, 0, 0, 0, 0, 0) == MavResult.ACCEPTED
+    h.run(3.0)
+    texts = cal_texts(h)
+    assert texts[0] == "[cal] calibration started: 2 level" and texts[-1] == "[cal] calibration cancelled"
+    assert h.command(CAL, 0, 0, 0, 0, 1, 0, 0) == MavResult.UNSUPPORTED  # accelerometer: needs turning over
+    assert h.command(CAL, 0, 1, 0, 0, 0, 0, 0) == MavResult.UNSUPPORTED  # magnetometer
+    h.arm()
+    assert h.command(CAL, 1, 0, 0, 0, 0, 0, 0) == MavResult.DENIED
