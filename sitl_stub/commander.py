@@ -46,6 +46,7 @@ from .failsafe_actions import (
     update_offboard,
     update_pending,
 )
+from .follow_target import FollowTarget, follow_setpoint
 from .geo import GeoOrigin
 from .guided import change_speed, reposition
 from .manual_control import MANUAL_MODES, ManualSignal, refuse_arming, refuse_manual_mode, stick_setpoint, update_manual
@@ -125,6 +126,7 @@ class Commander:
         self.offboard = OffboardSignal()
         self.manual = ManualSignal()
         self.orbit: Orbit | None = None  # DO_ORBIT's circle while in ORBIT (orbit.py)
+        self.follow = FollowTarget()  # the FOLLOW_TARGET beacon's last position (follow_target.py)
         self.calibration: Calibration | None = None  # PREFLIGHT_CALIBRATION under way (calibration.py)
         self.motors_failed = False  # INJECT_FAILURE motor OFF (extra_commands.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
@@ -268,6 +270,13 @@ class Commander:
             return MavResult.ACCEPTED
         if mode in _HOLD_MODES:
             self._cancel_pending()  # a mode change during the failsafe hold is the user taking over
+            self._enter_hold()
+            self.mode = mode
+            return MavResult.ACCEPTED
+        if mode == FlightMode.FOLLOW_TARGET:
+            if not (self.armed and self.in_air and self.gps_ok):
+                return MavResult.DENIED
+            self._cancel_pending()
             self._enter_hold()
             self.mode = mode
             return MavResult.ACCEPTED
@@ -431,6 +440,8 @@ class Commander:
         t = self.target
         if (circle := orbit_setpoint(self)) is not None:
             return circle
+        if (follow := follow_setpoint(self)) is not None:
+            return follow
         if (sticks := stick_setpoint(self)) is not None:
             return Setpoint(t.x_m, t.y_m, t.z_m, None, self.limits(), velocity_m_s=sticks[0], yaw_rate_rad_s=sticks[1])
         mission_flying = self.mode == FlightMode.MISSION and self.nav.runner.state == MissionState.ACTIVE

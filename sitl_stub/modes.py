@@ -20,6 +20,7 @@ class FlightMode(Enum):
     MISSION = (4, 4)
     RTL = (4, 5)
     LAND = (4, 6)
+    FOLLOW_TARGET = (4, 8)  # AUTO.FOLLOW_TARGET (follow_target.py)
     OFFBOARD = (6, 0)
 
     @property
@@ -62,6 +63,7 @@ _BASE_MODE_FLAGS: dict[FlightMode, int] = {
     FlightMode.MISSION: _AUTO_FLAGS,
     FlightMode.RTL: _AUTO_FLAGS,
     FlightMode.LAND: _AUTO_FLAGS,
+    FlightMode.FOLLOW_TARGET: _AUTO_FLAGS,
     FlightMode.OFFBOARD: _AUTO_FLAGS,
 }
 

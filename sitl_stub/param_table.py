@@ -279,4 +279,11 @@ PX4_PARAMS: tuple[ParamDef, ...] = (
     # modes (MPC_Z_VEL_MAX_UP/DN are for manual modes and offboard).
     _f("MPC_Z_V_AUTO_UP", 3.0, 0.5, 8.0),
     _f("MPC_Z_V_AUTO_DN", 1.5, 0.5, 4.0),
+    # --- follow target (issue 24: MAVSDK's follow_me sets them; follow_target.py reads them)
+    _f("FLW_TGT_RS", 0.1, 0.0, 1.0),
+    _f("FLW_TGT_HT", 8.0, 8.0),
+    _f("FLW_TGT_DST", 8.0, 1.0),
+    _f("FLW_TGT_FA", 180.0, -180.0, 180.0),
+    _i("FLW_TGT_ALT_M", 0, 0, 2),
+    _f("FLW_TGT_MAX_VEL", 5.0, 0.0, 20.0),
 )

@@ -84,6 +84,17 @@ class LogRequestList:
 
 
 @dataclass(frozen=True)
+class FollowTargetIn:
+    """FOLLOW_TARGET (144) from a target beacon: position (degrees, AMSL metres) and NED velocity."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    vel_n_m_s: float
+    vel_e_m_s: float
+
+
+@dataclass(frozen=True)
 class SerialControlIn:
     device: int
     flags: int
@@ -92,7 +103,7 @@ class SerialControlIn:
 
 LinkIncoming = (
     TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn | LogRequestList | SerialControlIn
-    | SetAttitudeTarget
+    | SetAttitudeTarget | FollowTargetIn
 )
 
 # ----- sent ---------------------------------------------------------------------------------

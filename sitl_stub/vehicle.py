@@ -56,6 +56,7 @@ from .physics import Kinematics
 from .services import TimeServices
 from .shell import Shell, ShellState
 from .stream_messages import (
+    FollowTargetIn,
     LogRequestList,
     ManualControlIn,
     PingIn,
@@ -174,6 +175,7 @@ class Vehicle:
             LogRequestList: self._on_time_service,
             SetPositionTargetLocalNed: self._on_offboard_setpoint,
             SetAttitudeTarget: self._on_offboard_setpoint,
+            FollowTargetIn: self._on_manual_control,
             ManualControlIn: self._on_manual_control,
             SetupSigning: self._on_setup_signing,
             FtpIn: self._on_ftp,
@@ -234,9 +236,11 @@ class Vehicle:
         return []
 
     def _on_manual_control(self, received: Received, sender: Address) -> list[Send]:
+        """A joystick's MANUAL_CONTROL, or a follow-me beacon's FOLLOW_TARGET (no target field)."""
         msg = received.msg
-        assert isinstance(msg, ManualControlIn)
-        if msg.target in (0, self.sysid):
+        if isinstance(msg, FollowTargetIn):
+            self.commander.follow.on_message(msg, self.origin, self.clock.wall_s())
+        elif isinstance(msg, ManualControlIn) and msg.target in (0, self.sysid):
             self.commander.manual.on_message(msg, self.clock.wall_s(), int(self.params["COM_RC_IN_MODE"]))
         return []
 

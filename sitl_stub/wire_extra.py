@@ -30,6 +30,7 @@ from .mission_messages import (
 from .stream_messages import (
     Altitude,
     AttitudeQuaternion,
+    FollowTargetIn,
     GpsGlobalOrigin,
     HighresImu,
     LocalPositionNed,
@@ -130,6 +131,7 @@ EXTRA_DECODERS: dict[str, Callable[[Any], Any]] = {
     "SET_ATTITUDE_TARGET": lambda m: SetAttitudeTarget(
         m.target_system, m.target_component, m.type_mask, tuple(_f(v) for v in m.q),  # type: ignore[arg-type]
         (_f(m.body_roll_rate), _f(m.body_pitch_rate), _f(m.body_yaw_rate)), _f(m.thrust)),
+    "FOLLOW_TARGET": lambda m: FollowTargetIn(m.lat * 1e-7, m.lon * 1e-7, _f(m.alt), _f(m.vel[0]), _f(m.vel[1])),
     "SERIAL_CONTROL": lambda m: SerialControlIn(m.device, m.flags, bytes(m.data[: max(0, min(70, m.count))])),
     "MANUAL_CONTROL": lambda m: ManualControlIn(m.target, int(m.x), int(m.y), int(m.z), int(m.r)),
     "FILE_TRANSFER_PROTOCOL": lambda m: FtpIn(m.target_network, m.target_system, m.target_component,

@@ -10,6 +10,8 @@ import pytest
 from mavsdk.asyncio.plugins.action import OrbitYawBehavior
 from mavsdk.asyncio.plugins.calibration import CalibrationAsync, CalibrationResult
 from mavsdk.asyncio.plugins.failure import FailureAsync, FailureError, FailureType, FailureUnit
+from mavsdk.asyncio.plugins.follow_me import Config as FollowConfig
+from mavsdk.asyncio.plugins.follow_me import FollowMeAsync, TargetLocation
 from mavsdk.asyncio.plugins.log_files import LogFilesAsync, LogFilesError
 from mavsdk.asyncio.plugins.mission_raw import MissionItem, MissionRawAsync
 from mavsdk.asyncio.plugins.param import ParamError
@@ -153,3 +155,28 @@ async def test_mavsdk_gyro_calibration_runs_to_success(px4_stub: StubFactory) ->
         assert progress and max(progress) >= 0.9
         assert stub.call(lambda fleet: fleet.vehicle(1).commander.calibration) is None  # finished
         assert not stub.state(1).armed
+
+
+async def test_mavsdk_follow_me_flies_behind_the_target(px4_stub: StubFactory) -> None:
+    stub = px4_stub(speed_factor=4.0, params={"MIS_TAKEOFF_ALT": 5.0})
+    async with ground_station(stub.ports) as (_, drones):
+        d = drones[1]
+        follow = FollowMeAsync(d.system)
+        await bounded(d.action.arm())
+        await bounded(d.action.takeoff())
+        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        config = FollowConfig(8.0, 5.0, 0.1, FollowConfig.FollowAltitudeMode.CONSTANT, 5.0, 180.0)
+        await bounded(follow.set_config(config))
+        assert stub.call(lambda fleet: fleet.vehicle(1).params["FLW_TGT_DST"]) == 5.0
+        await bounded(follow.start())
+        assert stub.state(1).mode.name == "FOLLOW_TARGET"
+        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.FOLLOW_ME, 5, "FOLLOW_ME seen")
+        home = stub.state(1)
+        for step in range(12):  # the target walks north at 2 m/s (simulated), a fix every wall 0.5 s
+            lat, lon = offset_deg(home.home_lat_deg, home.home_lon_deg, 10.0 + 4.0 * step, 0.0)
+            await bounded(follow.set_target_location(TargetLocation(lat, lon, home.home_alt_amsl_m, 2.0, 0.0, 0.0)))
+            await asyncio.sleep(0.5)
+        t = stub.state(1)
+        target_north_m = 10.0 + 4.0 * 11
+        assert abs(t.y_m - (target_north_m - 5.0)) < 3.0 and abs(t.x_m - home.x_m) < 1.0, (t.y_m, t.x_m)
+        assert abs(t.relative_alt_m - 8.0) < 0.5

@@ -107,6 +107,9 @@ PINNED: dict[str, tuple[ParamType, float]] = {
     # src/lib/battery/battery_params_common.c @08ac0ca9
     "BAT_LOW_THR": (F, 0.15), "BAT_CRIT_THR": (F, 0.07), "BAT_EMERGEN_THR": (F, 0.05), "BAT_AVG_I_MC": (F, -1.0),
     "BAT_AVG_I_FW": (F, -1.0),
+    # src/modules/flight_mode_manager/tasks/AutoFollowTarget/follow_target_params.yaml @02e5d22e
+    "FLW_TGT_RS": (F, 0.1), "FLW_TGT_HT": (F, 8.0), "FLW_TGT_DST": (F, 8.0), "FLW_TGT_FA": (F, 180.0),
+    "FLW_TGT_ALT_M": (N, 0), "FLW_TGT_MAX_VEL": (F, 5.0),
 }
 
 # Names PX4 main no longer defines (the files above): the stub must stay silent about them too.
