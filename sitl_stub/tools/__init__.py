@@ -1,0 +1,1 @@
+"""Developer tools for the stub (not imported by it)."""
