@@ -185,6 +185,18 @@ class SerialControlOut:
 
 
 @dataclass(frozen=True)
+class AvailableMode:
+    """AVAILABLE_MODES (435): one of the vehicle's modes (requests.py)."""
+
+    number_modes: int
+    mode_index: int  # 1-based
+    standard_mode: int  # MAV_STANDARD_MODE, 0 non-standard
+    custom_mode: int
+    properties: int  # MAV_MODE_PROPERTY bits
+    mode_name: str  # for non-standard modes
+
+
+@dataclass(frozen=True)
 class TimesyncOut:
     tc1: int
     ts1: int
@@ -219,6 +231,6 @@ class RadioStatus:
 
 StreamOutgoing = (
     LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
-    | SystemTime | PingOut | RadioStatus | LogEntry | ProtocolVersion | SerialControlOut
+    | SystemTime | PingOut | RadioStatus | LogEntry | ProtocolVersion | SerialControlOut | AvailableMode
 )
 

@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 from .battery import HOME_RADIUS_M, Battery
 from .clock import Clock
 from .commander import Commander
-from .extra_commands import DO_SET_HOME, INJECT_FAILURE, inject_failure
+from .extra_commands import INJECT_FAILURE, inject_failure
 from .failsafe import BatteryLevel
 from .faults import ActiveFaults, Fault, FaultKind
 from .ftp import FtpServer
@@ -28,7 +28,6 @@ from .messages import (
     FtpIn,
     Heartbeat,
     HeartbeatOut,
-    HomePosition,
     ParamRequestList,
     ParamRequestRead,
     ParamSet,
@@ -53,6 +52,7 @@ from .navigator import fence_refs
 from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
+from .requests import followups, link_command
 from .services import TimeServices
 from .shell import Shell, ShellState
 from .stream_messages import (
@@ -274,7 +274,7 @@ class Vehicle:
             return []
         sends = [Send(CommandAck(cmd.command, int(result), received.src_system, received.src_component), sender)]
         if result == MavResult.ACCEPTED:
-            sends.extend(self._command_followups(cmd, sender))
+            sends.extend(followups(self, cmd, sender))
         return sends + [Send(t, None) for t in self.commander.take_texts()]
 
     def _command_result(self, received: Received, cmd: Command, sender: Address) -> MavResult | None:
@@ -292,7 +292,7 @@ class Vehicle:
 
     def _execute(self, cmd: Command, now_wall_s: float) -> MavResult | None:
         if cmd.command in _LINK_COMMANDS:
-            return self._link_command(cmd, now_wall_s)
+            return link_command(self, cmd, now_wall_s)
         if cmd.command == DO_SET_MISSION_CURRENT:
             ok = math.isfinite(cmd.p1) and self.commander.nav.runner.set_current(int(cmd.p1))
             return MavResult.ACCEPTED if ok else MavResult.DENIED
@@ -305,30 +305,6 @@ class Vehicle:
         if cmd.command == INJECT_FAILURE:
             return inject_failure(self, cmd)
         return self.commander.handle(cmd)
-
-    def _link_command(self, cmd: Command, now_wall_s: float) -> MavResult:
-        if not math.isfinite(cmd.p1) or cmd.p1 < 0:
-            return MavResult.DENIED
-        msg_id = int(cmd.p1)
-        if cmd.command == Cmd.SET_MESSAGE_INTERVAL:
-            ok = self.streams.set_interval(msg_id, cmd.p2, now_wall_s)
-            return MavResult.ACCEPTED if ok else MavResult.UNSUPPORTED
-        if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
-            return MavResult.ACCEPTED
-        return MavResult.ACCEPTED if msg_id in BUILDERS else MavResult.UNSUPPORTED
-
-    def _command_followups(self, cmd: Command, sender: Address) -> list[Send]:
-        """The message a REQUEST_MESSAGE asked for, sent after its ACK."""
-        if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
-            msg_id = 148
-        elif cmd.command == Cmd.REQUEST_MESSAGE:
-            msg_id = int(cmd.p1)
-        elif cmd.command == DO_SET_HOME:
-            msg_id = MSG_ID[HomePosition]  # PX4 publishes the new home at once
-        else:
-            return []
-        built = BUILDERS[msg_id](self.snapshot())
-        return [] if built is None else [Send(built, sender)]
 
     def _on_param_read(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestRead)

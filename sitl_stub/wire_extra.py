@@ -30,6 +30,7 @@ from .mission_messages import (
 from .stream_messages import (
     Altitude,
     AttitudeQuaternion,
+    AvailableMode,
     FollowTargetIn,
     GpsGlobalOrigin,
     HighresImu,
@@ -54,7 +55,7 @@ from .stream_messages import (
 
 
 class _PackedMessage(mavlink.MAVLink_message):  # type: ignore[misc]
-    """A message pymavlink's common dialect lacks (PROTOCOL_VERSION), framed from its id, CRC
+    """A message pymavlink's common dialect lacks (PROTOCOL_VERSION, AVAILABLE_MODES), framed from its id, CRC
     extra and little-endian payload by pymavlink's own framing (sequence, signing, v2 trimming)."""
 
     def __init__(self, msg_id: int, name: str, crc_extra: int, payload: bytes) -> None:
@@ -74,6 +75,15 @@ _PROTOCOL_VERSION_CRC = 217  # MAVLINK_MSG_ID_PROTOCOL_VERSION_CRC (mavlink/c_li
 def _protocol_version(mav: Any, m: ProtocolVersion) -> Any:
     payload = struct.pack("<HHH8s8s", m.version, m.min_version, m.max_version, bytes(8), bytes(8))
     return _PackedMessage(PROTOCOL_VERSION_ID, "PROTOCOL_VERSION", _PROTOCOL_VERSION_CRC, payload)
+
+
+_AVAILABLE_MODES_CRC = 134  # common.xml AVAILABLE_MODES, as pymavlink's 'all' dialect has it
+
+
+def _available_mode(mav: Any, m: AvailableMode) -> Any:
+    payload = struct.pack("<IIBBB35s", m.custom_mode, m.properties, m.number_modes, m.mode_index, m.standard_mode,
+                          m.mode_name.encode("ascii")[:35])
+    return _PackedMessage(435, "AVAILABLE_MODES", _AVAILABLE_MODES_CRC, payload)
 
 
 # Frames whose x / y are latitude / longitude (MISSION_ITEM carries them as float degrees).
@@ -197,6 +207,7 @@ EXTRA_ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     TimesyncOut: lambda mav, m: mav.timesync_encode(m.tc1, m.ts1),
     SystemTime: lambda mav, m: mav.system_time_encode(m.time_unix_usec, _u32(m.time_boot_ms)),
     ProtocolVersion: _protocol_version,
+    AvailableMode: _available_mode,
     SerialControlOut: lambda mav, m: mav.serial_control_encode(
         m.device, m.flags, 0, 0, len(m.data), list(m.data) + [0] * (70 - len(m.data))),
     LogEntry: lambda mav, m: mav.log_entry_encode(m.id, m.num_logs, m.last_log_num, m.time_utc, m.size),

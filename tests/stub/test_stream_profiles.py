@@ -65,3 +65,23 @@ def test_protocol_version_on_request_as_px4_sends_it() -> None:
     crc.accumulate(bytes((217,)))
     assert frame[10 + frame[1]:12 + frame[1]] == struct.pack("<H", crc.crc)
     assert struct.unpack("<HHH", payload[:6]) == (200, 100, 200)
+
+
+def test_available_modes_one_per_mode_or_the_one_asked_for() -> None:
+    from pymavlink.dialects.v20 import all as full
+
+    h = Harness()
+    sends = h.deliver(Command(1, 1, int(Cmd.REQUEST_MESSAGE), 435, 0, *[0.0] * 5))
+    assert [s.msg.result for s in sends if type(s.msg).__name__ == "CommandAck"] == [0]
+    reader = full.MAVLink(None)
+    modes = [reader.parse_buffer(h.vehicle.codec.encode(s.msg))[0] for s in sends
+             if type(s.msg).__name__ == "AvailableMode"]
+    assert [m.mode_index for m in modes] == list(range(1, len(modes) + 1)) and modes[0].number_modes == len(modes)
+    by_custom = {m.custom_mode: m for m in modes}
+    position = by_custom[3 << 16]
+    assert position.standard_mode == 1 and position.properties == 0  # POSITION_HOLD
+    assert by_custom[4 << 16 | 3 << 24].mode_name == "Hold"
+    assert by_custom[1 << 16].properties == 2  # MANUAL: refused here, not user selectable
+    (one,) = [s.msg for s in h.deliver(Command(1, 1, int(Cmd.REQUEST_MESSAGE), 435, 3, *[0.0] * 5))
+              if type(s.msg).__name__ == "AvailableMode"]
+    assert one.mode_index == 3
