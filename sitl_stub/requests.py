@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING
 
+from .extra_commands import DO_SET_HOME
 from .messages import Command, HomePosition, Send
 from .modes import Cmd, FlightMode, MavResult
 from .stream_messages import AvailableMode
@@ -23,7 +24,6 @@ from .wire import MSG_ID
 if TYPE_CHECKING:
     from .vehicle import Address, Vehicle
 
-DO_SET_HOME = 179
 AVAILABLE_MODES_ID = 435
 _NOT_USER_SELECTABLE = 2  # MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
 # (mode, MAV_STANDARD_MODE, PX4 name) in PX4's nav_state order.
