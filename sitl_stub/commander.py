@@ -17,7 +17,9 @@ Mode requests (DO_SET_MODE and the NAV_* commands), the rules PX4 applies:
   RTL        armed, in the air         climb to RTL_RETURN_ALT, fly home, land, disarm
   LAND       armed                     descend (PX4 landing speeds) and disarm on touchdown
   MISSION    a mission uploaded        fly it (mission_exec.py); on the ground it starts once armed
-  OFFBOARD   setpoints streaming       fly SET_POSITION_TARGET_LOCAL_NED; loss -> COM_OBL_RC_ACT (offboard.py)
+  OFFBOARD   setpoints streaming       fly SET_POSITION_TARGET_LOCAL_NED / SET_ATTITUDE_TARGET; loss -> COM_OBL_RC_ACT
+  FOLLOW_TGT armed, in the air         follow FOLLOW_TARGET beacons (follow_target.py)
+  ORBIT      DO_ORBIT only             circle its centre (orbit.py)
   MANUAL     -                         refused: not emulated (manual_control.py)
 
 Arming: denied in the air, without GPS, at critical battery, or while the GCS link is lost
