@@ -11,14 +11,16 @@ Mode requests (DO_SET_MODE and the NAV_* commands), the rules PX4 applies:
 
   mode       needs                     does
   HOLD       -                         hold here (on the ground: just the mode)
-  POSCTL     -                         hold here (the stub has no RC sticks)
-  ALTCTL     -                         hold here
+  POSCTL     sticks (armed)            fly MANUAL_CONTROL's sticks (manual_control.py); centred: hold
+  ALTCTL     sticks (armed)            likewise
   TAKEOFF    armed, on the ground      climb to MIS_TAKEOFF_ALT (or NAV_TAKEOFF p7, AMSL), then HOLD
   RTL        armed, in the air         climb to RTL_RETURN_ALT, fly home, land, disarm
   LAND       armed                     descend (PX4 landing speeds) and disarm on touchdown
   MISSION    a mission uploaded        fly it (mission_exec.py); on the ground it starts once armed
-  OFFBOARD   setpoints streaming       fly SET_POSITION_TARGET_LOCAL_NED; loss -> COM_OBL_RC_ACT (offboard.py)
-  MANUAL     -                         denied: no RC
+  OFFBOARD   setpoints streaming       fly SET_POSITION_TARGET_LOCAL_NED / SET_ATTITUDE_TARGET; loss -> COM_OBL_RC_ACT
+  FOLLOW_TGT armed, in the air         follow FOLLOW_TARGET beacons (follow_target.py)
+  ORBIT      DO_ORBIT only             circle its centre (orbit.py)
+  MANUAL     -                         refused: not emulated (manual_control.py)
 
 Arming: denied in the air, without GPS, at critical battery, or while the GCS link is lost
 (unless forced with 21196).
@@ -34,6 +36,8 @@ from dataclasses import dataclass
 from enum import Enum
 
 from .battery import Battery
+from .calibration import PREFLIGHT_CALIBRATION, Calibration, start_calibration, update_calibration
+from .extra_commands import DO_SET_HOME, set_home
 from .failsafe import BatteryLevel, DataLinkMonitor, Reaction
 from .failsafe_actions import (
     link_blocks_arming,
@@ -44,21 +48,24 @@ from .failsafe_actions import (
     update_offboard,
     update_pending,
 )
+from .follow_target import FollowTarget, follow_setpoint
 from .geo import GeoOrigin
+from .guided import change_speed, reposition
+from .manual_control import MANUAL_MODES, ManualSignal, refuse_arming, refuse_manual_mode, stick_setpoint, update_manual
 from .messages import Command, StatusText
 from .mission_exec import MissionState
 from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
 from .mpc_limits import mode_limits
 from .navigator import Navigator, fence_refs, update_geofence, update_mission
 from .offboard import OffboardSignal
+from .orbit import DO_ORBIT, Orbit, orbit_setpoint, start_orbit
 from .params import ParamStore
-from .physics import Kinematics, Limits, Setpoint
-from .stream_messages import SetPositionTargetLocalNed
+from .physics import Kinematics, Limits, Setpoint, thrust_acceleration
+from .stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 
 _TAKEOFF_REACHED_M = 0.2
 _HOME_REACHED_M = 0.5
 _HOLD_MODES = (FlightMode.HOLD, FlightMode.POSCTL, FlightMode.ALTCTL)
-_DENIED_MODES = (FlightMode.MANUAL,)
 
 
 class RtlPhase(Enum):
@@ -119,6 +126,11 @@ class Commander:
         self.sim_s = 0.0
         self.wall_s = 0.0
         self.offboard = OffboardSignal()
+        self.manual = ManualSignal()
+        self.orbit: Orbit | None = None  # DO_ORBIT's circle while in ORBIT (orbit.py)
+        self.follow = FollowTarget()  # the FOLLOW_TARGET beacon's last position (follow_target.py)
+        self.calibration: Calibration | None = None  # PREFLIGHT_CALIBRATION under way (calibration.py)
+        self.motors_failed = False  # INJECT_FAILURE motor OFF (extra_commands.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
         self._limits: tuple[tuple[object, ...], Limits] | None = None
@@ -181,6 +193,8 @@ class Commander:
             if self.battery_level >= BatteryLevel.CRITICAL:
                 self._say(Severity.CRITICAL, "Arming denied: battery level too low")
                 return MavResult.DENIED
+            if refuse_arming(self):
+                return MavResult.DENIED
             if link_blocks_arming(self):
                 self._say(Severity.WARNING, "Preflight Fail: No connection to the ground control station")
                 self._say(Severity.CRITICAL, "Arming denied: Resolve system health failures first")
@@ -240,52 +254,11 @@ class Commander:
             return MavResult.DENIED
         return self.request_mode(mode)
 
-    def _cmd_change_speed(self, cmd: Command) -> MavResult:
-        if not _finite(cmd.p2) or not (_is(cmd.p1, 0) or _is(cmd.p1, 1)):
-            return MavResult.DENIED
-        if _is(cmd.p2, -1):
-            return MavResult.ACCEPTED
-        if _is(cmd.p2, -2):
-            self.speed_override_m_s = None
-            return MavResult.ACCEPTED
-        if not 0 < cmd.p2 <= self.params["MPC_XY_VEL_MAX"]:
-            return MavResult.DENIED
-        self.speed_override_m_s = cmd.p2
-        self.xy_speed_m_s = None
-        return MavResult.ACCEPTED
-
-    def _cmd_reposition(self, cmd: Command) -> MavResult:
-        if not self.armed or not self.in_air:
-            return MavResult.DENIED
-        if not self.gps_ok:
-            return MavResult.DENIED
-        s = self.kin.state
-        x_m, y_m, z_m = s.x_m, s.y_m, s.z_m
-        if _finite(cmd.p5) and _finite(cmd.p6):
-            if not (-90 <= cmd.p5 <= 90 and -180 <= cmd.p6 <= 180):
-                return MavResult.DENIED
-            x_m, y_m, _ = self.origin.to_local(cmd.p5, cmd.p6, 0.0)
-        if _finite(cmd.p7):
-            # MAV_FRAME_GLOBAL_RELATIVE_ALT(_INT) = 3 / 6: relative to home; otherwise AMSL.
-            relative = cmd.frame in (3, 6)
-            z_m = cmd.p7 + self.home.z_m if relative else cmd.p7 - self.origin.alt_amsl_m
-            if z_m < 0:
-                return MavResult.DENIED
-        if _finite(cmd.p1) and cmd.p1 > 0:
-            self.xy_speed_m_s = min(cmd.p1, self.params["MPC_XY_VEL_MAX"])
-        else:
-            self.xy_speed_m_s = None
-        yaw = cmd.p4 if _finite(cmd.p4) else s.yaw_rad
-        self._cancel_pending()
-        self.mode = FlightMode.HOLD
-        self.target = Target(x_m, y_m, z_m, yaw)
-        return MavResult.ACCEPTED
-
     # ----- modes ----------------------------------------------------------------------------
 
     def request_mode(self, mode: FlightMode, takeoff_alt_m: float | None = None) -> MavResult:
-        if mode in _DENIED_MODES:
-            return MavResult.DENIED
+        if mode in MANUAL_MODES and (refused := refuse_manual_mode(self, mode)) is not None:
+            return refused
         s = self.kin.state
         self.offboard_fallback_mode = None  # a mode change is the user taking over
         if mode == FlightMode.OFFBOARD:
@@ -299,6 +272,13 @@ class Commander:
             return MavResult.ACCEPTED
         if mode in _HOLD_MODES:
             self._cancel_pending()  # a mode change during the failsafe hold is the user taking over
+            self._enter_hold()
+            self.mode = mode
+            return MavResult.ACCEPTED
+        if mode == FlightMode.FOLLOW_TARGET:
+            if not (self.armed and self.in_air and self.gps_ok):
+                return MavResult.DENIED
+            self._cancel_pending()
             self._enter_hold()
             self.mode = mode
             return MavResult.ACCEPTED
@@ -358,8 +338,9 @@ class Commander:
         self.rtl_alt_m = max(s.z_m, self.home.z_m + self.params["RTL_RETURN_ALT"])
         self.xy_speed_m_s = None
         self.target = Target(s.x_m, s.y_m, self.rtl_alt_m, s.yaw_rad)
-        self._say(Severity.INFO, f"RTL: start return at {round(s.z_m):d} m "
-                                 f"({round(self.rtl_alt_m - self.home.z_m):d} m above destination)")
+        # rtl_direct.cpp: the return altitude AMSL, then its height above the destination, rounded up.
+        self._say(Severity.INFO, f"RTL: start return at {math.ceil(self.rtl_alt_m + self.origin.alt_amsl_m):d} m "
+                                 f"({math.ceil(self.rtl_alt_m - self.home.z_m - 1e-6):d} m above destination)")
 
     def _enter_land(self) -> None:
         s = self.kin.state
@@ -380,6 +361,8 @@ class Commander:
         self._update_auto_disarm(dt_s)
         self.wall_s = wall_s
         update_offboard(self, wall_s)
+        update_manual(self)
+        update_calibration(self, wall_s)
         update_datalink(self, wall_s)
         update_battery(self)
         update_gps(self)
@@ -424,8 +407,10 @@ class Commander:
         if text is not None:
             self._texts.append(text)
 
-    def on_offboard_setpoint(self, msg: SetPositionTargetLocalNed, wall_s: float) -> None:
-        self.offboard.on_setpoint(msg, self.kin.state.yaw_rad, wall_s)
+    def on_offboard_setpoint(self, msg: SetPositionTargetLocalNed | SetAttitudeTarget, wall_s: float) -> None:
+        refused = self.offboard.on_setpoint(msg, self.kin.state.yaw_rad, wall_s)
+        if refused is not None:
+            self._say(Severity.CRITICAL, refused)
 
     def follow_offboard(self) -> None:
         """Steer to the latest offboard setpoint (position; a velocity is tracked in setpoint())."""
@@ -452,17 +437,30 @@ class Commander:
 
     def setpoint(self) -> Setpoint | None:
         """Where to steer now; None means motors off (disarmed) or idling on the ground."""
-        if not self.armed:
+        if not self.armed or self.motors_failed:
             return None
+        t = self.target
+        if (circle := orbit_setpoint(self)) is not None:
+            return circle
+        if (follow := follow_setpoint(self)) is not None:
+            return follow
+        if (sticks := stick_setpoint(self)) is not None:
+            return Setpoint(t.x_m, t.y_m, t.z_m, None, self.limits(), velocity_m_s=sticks[0], yaw_rate_rad_s=sticks[1])
         mission_flying = self.mode == FlightMode.MISSION and self.nav.runner.state == MissionState.ACTIVE
         offboard = self.mode == FlightMode.OFFBOARD
         if not self.in_air and not (self.mode == FlightMode.TAKEOFF or offboard
                                     or (mission_flying and not self.mission_land)):
             return None
-        t = self.target
-        if offboard and self.offboard.target is not None and self.offboard.target.position_m is None:
-            velocity = self.offboard.target.velocity_m_s
-            return Setpoint(t.x_m, t.y_m, t.z_m, t.yaw_rad, self.limits(), velocity_m_s=velocity)
+        if offboard and self.offboard.target is not None:
+            o = self.offboard.target
+            if o.attitude is not None:
+                return Setpoint(t.x_m, t.y_m, t.z_m, o.attitude[2], self.limits(),
+                                acceleration_m_s2=thrust_acceleration(*o.attitude, self.params["MPC_THR_HOVER"]))
+            # A yaw rate without a yaw turns at that rate (PX4: yawspeed feed-forward, yaw NaN).
+            turn = o.yaw_rad is None and o.yaw_rate_rad_s is not None
+            return Setpoint(t.x_m, t.y_m, t.z_m, None if turn else t.yaw_rad, self.limits(),
+                            velocity_m_s=o.velocity_m_s if o.position_m is None else None,
+                            yaw_rate_rad_s=o.yaw_rate_rad_s if turn else None)
         land = self._landing
         if self.mode == FlightMode.RTL and self.rtl_phase == RtlPhase.LAND:
             t = Target(self.home.x_m, self.home.y_m, 0.0, t.yaw_rad)
@@ -475,6 +473,9 @@ _COMMAND_HANDLERS: dict[int, Callable[[Commander, Command], MavResult]] = {
     Cmd.NAV_LAND: Commander._cmd_land,
     Cmd.NAV_RETURN_TO_LAUNCH: Commander._cmd_rtl,
     Cmd.DO_SET_MODE: Commander._cmd_set_mode,
-    Cmd.DO_CHANGE_SPEED: Commander._cmd_change_speed,
-    Cmd.DO_REPOSITION: Commander._cmd_reposition,
+    Cmd.DO_CHANGE_SPEED: change_speed,
+    Cmd.DO_REPOSITION: reposition,
+    DO_SET_HOME: set_home,
+    DO_ORBIT: start_orbit,
+    PREFLIGHT_CALIBRATION: start_calibration,
 }

@@ -14,11 +14,13 @@ class FlightMode(Enum):
     MANUAL = (1, 0)
     ALTCTL = (2, 0)
     POSCTL = (3, 0)
+    ORBIT = (3, 1)  # PX4_CUSTOM_SUB_MODE_POSCTL_ORBIT; entered by DO_ORBIT only (orbit.py)
     TAKEOFF = (4, 2)
     HOLD = (4, 3)  # AUTO.LOITER
     MISSION = (4, 4)
     RTL = (4, 5)
     LAND = (4, 6)
+    FOLLOW_TARGET = (4, 8)  # AUTO.FOLLOW_TARGET (follow_target.py)
     OFFBOARD = (6, 0)
 
     @property
@@ -55,11 +57,13 @@ _BASE_MODE_FLAGS: dict[FlightMode, int] = {
     FlightMode.ALTCTL: MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED,
     FlightMode.POSCTL: MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | MAV_MODE_FLAG_STABILIZE_ENABLED
     | MAV_MODE_FLAG_GUIDED_ENABLED,
+    FlightMode.ORBIT: _AUTO_FLAGS,
     FlightMode.TAKEOFF: _AUTO_FLAGS,
     FlightMode.HOLD: _AUTO_FLAGS,
     FlightMode.MISSION: _AUTO_FLAGS,
     FlightMode.RTL: _AUTO_FLAGS,
     FlightMode.LAND: _AUTO_FLAGS,
+    FlightMode.FOLLOW_TARGET: _AUTO_FLAGS,
     FlightMode.OFFBOARD: _AUTO_FLAGS,
 }
 

@@ -43,6 +43,18 @@ class SetPositionTargetLocalNed:
 
 
 @dataclass(frozen=True)
+class SetAttitudeTarget:
+    """SET_ATTITUDE_TARGET: q (w, x, y, z) body to NED, body rates rad/s, thrust 0..1."""
+
+    target_system: int
+    target_component: int
+    type_mask: int
+    q: tuple[float, float, float, float]
+    body_rates_rad_s: tuple[float, float, float]
+    thrust: float
+
+
+@dataclass(frozen=True)
 class SetupSigning:
     """SETUP_SIGNING: a 32-byte key (all zero with timestamp 0: signing off) and its initial timestamp."""
 
@@ -52,7 +64,47 @@ class SetupSigning:
     initial_timestamp: int
 
 
-LinkIncoming = TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning
+@dataclass(frozen=True)
+class ManualControlIn:
+    """MANUAL_CONTROL as sent: axes in [-1000, 1000] (z: [0, 1000]), INT16_MAX = axis invalid."""
+
+    target: int
+    x: int
+    y: int
+    z: int
+    r: int
+
+
+@dataclass(frozen=True)
+class LogRequestList:
+    target_system: int
+    target_component: int
+    start: int
+    end: int
+
+
+@dataclass(frozen=True)
+class FollowTargetIn:
+    """FOLLOW_TARGET (144) from a target beacon: position (degrees, AMSL metres) and NED velocity."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_amsl_m: float
+    vel_n_m_s: float
+    vel_e_m_s: float
+
+
+@dataclass(frozen=True)
+class SerialControlIn:
+    device: int
+    flags: int
+    data: bytes  # the first `count` bytes only
+
+
+LinkIncoming = (
+    TimesyncIn | PingIn | SetPositionTargetLocalNed | SetupSigning | ManualControlIn | LogRequestList | SerialControlIn
+    | SetAttitudeTarget | FollowTargetIn
+)
 
 # ----- sent ---------------------------------------------------------------------------------
 
@@ -108,6 +160,43 @@ class GpsGlobalOrigin:
 
 
 @dataclass(frozen=True)
+class LogEntry:
+    id: int
+    num_logs: int
+    last_log_num: int
+    time_utc: int
+    size: int
+
+
+@dataclass(frozen=True)
+class ProtocolVersion:
+    """PROTOCOL_VERSION (300): MAVLink versions x 100. The stub has no spec / library hashes: zeros."""
+
+    version: int
+    min_version: int
+    max_version: int
+
+
+@dataclass(frozen=True)
+class SerialControlOut:
+    device: int
+    flags: int
+    data: bytes  # at most 70 bytes
+
+
+@dataclass(frozen=True)
+class AvailableMode:
+    """AVAILABLE_MODES (435): one of the vehicle's modes (requests.py)."""
+
+    number_modes: int
+    mode_index: int  # 1-based
+    standard_mode: int  # MAV_STANDARD_MODE, 0 non-standard
+    custom_mode: int
+    properties: int  # MAV_MODE_PROPERTY bits
+    mode_name: str  # for non-standard modes
+
+
+@dataclass(frozen=True)
 class TimesyncOut:
     tc1: int
     ts1: int
@@ -142,6 +231,6 @@ class RadioStatus:
 
 StreamOutgoing = (
     LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
-    | SystemTime | PingOut | RadioStatus
+    | SystemTime | PingOut | RadioStatus | LogEntry | ProtocolVersion | SerialControlOut | AvailableMode
 )
 

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from .battery import HOME_RADIUS_M, Battery
 from .clock import Clock
 from .commander import Commander
+from .extra_commands import INJECT_FAILURE, inject_failure
 from .failsafe import BatteryLevel
 from .faults import ActiveFaults, Fault, FaultKind
 from .ftp import FtpServer
@@ -30,6 +31,7 @@ from .messages import (
     ParamRequestList,
     ParamRequestRead,
     ParamSet,
+    ParamValue,
     Received,
     Send,
     StatusText,
@@ -50,9 +52,21 @@ from .navigator import fence_refs
 from .param_server import ParamServer
 from .params import ParamStore
 from .physics import Kinematics
+from .requests import followups, link_command
 from .services import TimeServices
-from .stream_messages import PingIn, SetPositionTargetLocalNed, SetupSigning, TimesyncIn
-from .telemetry import BUILDERS, GpsNoise, Snapshot, StreamSchedule
+from .shell import Shell, ShellState
+from .stream_messages import (
+    FollowTargetIn,
+    LogRequestList,
+    ManualControlIn,
+    PingIn,
+    SerialControlIn,
+    SetAttitudeTarget,
+    SetPositionTargetLocalNed,
+    SetupSigning,
+    TimesyncIn,
+)
+from .telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, Snapshot, StreamSchedule
 from .wire import MSG_ID, Codec
 
 # MAVSDK resends an unanswered command 4 times, 0.5 s apart, with identical bytes: copies that
@@ -93,6 +107,7 @@ class VehicleTruth:
     home_lat_deg: float
     home_lon_deg: float
     home_alt_amsl_m: float
+    yaw_deg: float = 0.0  # heading, clockwise from north, -180..180
 
 
 @dataclass
@@ -113,6 +128,7 @@ class VehicleConfig:
     seed: int = 0
     params: dict[str, float] = field(default_factory=dict)
     signing_key: bytes | None = None  # 32 bytes: MAVLink 2 signing on (signing.py)
+    stream_profile: str = "fleet"  # telemetry.STREAM_PROFILES: "fleet" (trimmed) or PX4's "onboard" rates
 
 
 class Vehicle:
@@ -129,11 +145,13 @@ class Vehicle:
         self.commander = Commander(self.params, self.kin, self.battery, self.origin)
         self.param_server = ParamServer(self.params)
         self.mission_server = MissionServer(self.commander.nav.store)
-        self.services = TimeServices(config.sysid)
+        self.services = TimeServices(config.sysid, Shell(self.params, config.sysid, lambda: ShellState(
+            self.commander.armed, self.commander.mode.name, not self.commander.in_air)))
         self.ftp = FtpServer(self.params, config.sysid)
         self._unix_offset_s = time.time() - clock.wall_s()  # SYSTEM_TIME: unix time = wall clock + offset
         self.codec = Codec(config.sysid, signing_key=config.signing_key, unix_s=self._unix_s())
-        self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137)
+        self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137,
+                                      rates_hz=STREAM_PROFILES[config.stream_profile])
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
         self._last_sim_s = clock.sim_s()
         self.last_heartbeat_sent_wall_s: float | None = None
@@ -154,9 +172,14 @@ class Vehicle:
             MissionSetCurrent: self._on_mission_set_current,
             TimesyncIn: self._on_time_service,
             PingIn: self._on_time_service,
+            LogRequestList: self._on_time_service,
             SetPositionTargetLocalNed: self._on_offboard_setpoint,
+            SetAttitudeTarget: self._on_offboard_setpoint,
+            FollowTargetIn: self._on_manual_control,
+            ManualControlIn: self._on_manual_control,
             SetupSigning: self._on_setup_signing,
             FtpIn: self._on_ftp,
+            SerialControlIn: self._on_time_service,
         }
 
     def sync_clock(self) -> None:
@@ -207,9 +230,18 @@ class Vehicle:
 
     def _on_offboard_setpoint(self, received: Received, sender: Address) -> list[Send]:
         msg = received.msg
-        assert isinstance(msg, SetPositionTargetLocalNed)
+        assert isinstance(msg, SetPositionTargetLocalNed | SetAttitudeTarget)
         if msg.target_component in (0, 1) and not self.faults.refusing(self.clock.sim_s()):
             self.commander.on_offboard_setpoint(msg, self.clock.wall_s())
+        return []
+
+    def _on_manual_control(self, received: Received, sender: Address) -> list[Send]:
+        """A joystick's MANUAL_CONTROL, or a follow-me beacon's FOLLOW_TARGET (no target field)."""
+        msg = received.msg
+        if isinstance(msg, FollowTargetIn):
+            self.commander.follow.on_message(msg, self.origin, self.clock.wall_s())
+        elif isinstance(msg, ManualControlIn) and msg.target in (0, self.sysid):
+            self.commander.manual.on_message(msg, self.clock.wall_s(), int(self.params["COM_RC_IN_MODE"]))
         return []
 
     def _on_setup_signing(self, received: Received, sender: Address) -> list[Send]:
@@ -242,7 +274,7 @@ class Vehicle:
             return []
         sends = [Send(CommandAck(cmd.command, int(result), received.src_system, received.src_component), sender)]
         if result == MavResult.ACCEPTED:
-            sends.extend(self._command_followups(cmd, sender))
+            sends.extend(followups(self, cmd, sender))
         return sends + [Send(t, None) for t in self.commander.take_texts()]
 
     def _command_result(self, received: Received, cmd: Command, sender: Address) -> MavResult | None:
@@ -260,7 +292,7 @@ class Vehicle:
 
     def _execute(self, cmd: Command, now_wall_s: float) -> MavResult | None:
         if cmd.command in _LINK_COMMANDS:
-            return self._link_command(cmd, now_wall_s)
+            return link_command(self, cmd, now_wall_s)
         if cmd.command == DO_SET_MISSION_CURRENT:
             ok = math.isfinite(cmd.p1) and self.commander.nav.runner.set_current(int(cmd.p1))
             return MavResult.ACCEPTED if ok else MavResult.DENIED
@@ -270,33 +302,14 @@ class Vehicle:
         if refusing == "nack":
             return MavResult.DENIED
         self.commander.gps_ok = not self.faults.gps_lost(self.clock.sim_s())
+        if cmd.command == INJECT_FAILURE:
+            return inject_failure(self, cmd)
         return self.commander.handle(cmd)
-
-    def _link_command(self, cmd: Command, now_wall_s: float) -> MavResult:
-        if not math.isfinite(cmd.p1) or cmd.p1 < 0:
-            return MavResult.DENIED
-        msg_id = int(cmd.p1)
-        if cmd.command == Cmd.SET_MESSAGE_INTERVAL:
-            ok = self.streams.set_interval(msg_id, cmd.p2, now_wall_s)
-            return MavResult.ACCEPTED if ok else MavResult.UNSUPPORTED
-        if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
-            return MavResult.ACCEPTED
-        return MavResult.ACCEPTED if msg_id in BUILDERS else MavResult.UNSUPPORTED
-
-    def _command_followups(self, cmd: Command, sender: Address) -> list[Send]:
-        """The message a REQUEST_MESSAGE asked for, sent after its ACK."""
-        if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
-            msg_id = 148
-        elif cmd.command == Cmd.REQUEST_MESSAGE:
-            msg_id = int(cmd.p1)
-        else:
-            return []
-        built = BUILDERS[msg_id](self.snapshot())
-        return [] if built is None else [Send(built, sender)]
 
     def _on_param_read(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestRead)
-        return [Send(v, sender) for v in self.param_server.on_read(received.msg)]
+        src = (received.src_system, received.src_component)
+        return [Send(v, sender) for v in self.param_server.on_read(received.msg, src)]
 
     def _on_param_list(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestList)
@@ -304,8 +317,10 @@ class Vehicle:
 
     def _on_param_set(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamSet)
-        # PX4 broadcasts the changed value so every GCS on the link sees it.
-        return [Send(v, None) for v in self.param_server.on_set(received.msg)]
+        src = (received.src_system, received.src_component)
+        # PX4 broadcasts the changed value so every GCS on the link sees it; an error goes to the sender.
+        return [Send(v, None if isinstance(v, ParamValue) else sender)
+                for v in self.param_server.on_set(received.msg, src)]
 
     # ----- time -----------------------------------------------------------------------------
 
@@ -454,4 +469,5 @@ class Vehicle:
             home_lat_deg=home_lat,
             home_lon_deg=home_lon,
             home_alt_amsl_m=home_alt,
+            yaw_deg=math.degrees(s.yaw_rad),
         )

@@ -4,6 +4,7 @@ setpoints. Split from `wire.py` to keep modules small; like it, the only other p
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Callable
 from typing import Any
 
@@ -29,19 +30,61 @@ from .mission_messages import (
 from .stream_messages import (
     Altitude,
     AttitudeQuaternion,
+    AvailableMode,
+    FollowTargetIn,
     GpsGlobalOrigin,
     HighresImu,
     LocalPositionNed,
+    LogEntry,
+    LogRequestList,
+    ManualControlIn,
     Odometry,
     PingIn,
     PingOut,
+    ProtocolVersion,
     RadioStatus,
+    SerialControlIn,
+    SerialControlOut,
+    SetAttitudeTarget,
     SetPositionTargetLocalNed,
     SetupSigning,
     SystemTime,
     TimesyncIn,
     TimesyncOut,
 )
+
+
+class _PackedMessage(mavlink.MAVLink_message):  # type: ignore[misc]
+    """A message pymavlink's common dialect lacks (PROTOCOL_VERSION, AVAILABLE_MODES), framed from its id, CRC
+    extra and little-endian payload by pymavlink's own framing (sequence, signing, v2 trimming)."""
+
+    def __init__(self, msg_id: int, name: str, crc_extra: int, payload: bytes) -> None:
+        super().__init__(msg_id, name)
+        self._crc_extra = crc_extra
+        self._payload_bytes = payload
+
+    def pack(self, mav: Any, force_mavlink1: bool = False) -> bytes:
+        data: bytes = self._pack(mav, self._crc_extra, self._payload_bytes, force_mavlink1=force_mavlink1)
+        return data
+
+
+PROTOCOL_VERSION_ID = 300
+_PROTOCOL_VERSION_CRC = 217  # MAVLINK_MSG_ID_PROTOCOL_VERSION_CRC (mavlink/c_library_v2)
+
+
+def _protocol_version(mav: Any, m: ProtocolVersion) -> Any:
+    payload = struct.pack("<HHH8s8s", m.version, m.min_version, m.max_version, bytes(8), bytes(8))
+    return _PackedMessage(PROTOCOL_VERSION_ID, "PROTOCOL_VERSION", _PROTOCOL_VERSION_CRC, payload)
+
+
+_AVAILABLE_MODES_CRC = 134  # common.xml AVAILABLE_MODES, as pymavlink's 'all' dialect has it
+
+
+def _available_mode(mav: Any, m: AvailableMode) -> Any:
+    payload = struct.pack("<IIBBB35s", m.custom_mode, m.properties, m.number_modes, m.mode_index, m.standard_mode,
+                          m.mode_name.encode("ascii")[:35])
+    return _PackedMessage(435, "AVAILABLE_MODES", _AVAILABLE_MODES_CRC, payload)
+
 
 # Frames whose x / y are latitude / longitude (MISSION_ITEM carries them as float degrees).
 _GLOBAL_FRAMES = (0, 3, 5, 6, 10, 11)
@@ -94,6 +137,13 @@ EXTRA_DECODERS: dict[str, Callable[[Any], Any]] = {
     "SET_POSITION_TARGET_LOCAL_NED": _set_position_target,
     "SETUP_SIGNING": lambda m: SetupSigning(m.target_system, m.target_component, bytes(m.secret_key),
                                             int(m.initial_timestamp)),
+    "LOG_REQUEST_LIST": lambda m: LogRequestList(m.target_system, m.target_component, int(m.start), int(m.end)),
+    "SET_ATTITUDE_TARGET": lambda m: SetAttitudeTarget(
+        m.target_system, m.target_component, m.type_mask, tuple(_f(v) for v in m.q),  # type: ignore[arg-type]
+        (_f(m.body_roll_rate), _f(m.body_pitch_rate), _f(m.body_yaw_rate)), _f(m.thrust)),
+    "FOLLOW_TARGET": lambda m: FollowTargetIn(m.lat * 1e-7, m.lon * 1e-7, _f(m.alt), _f(m.vel[0]), _f(m.vel[1])),
+    "SERIAL_CONTROL": lambda m: SerialControlIn(m.device, m.flags, bytes(m.data[: max(0, min(70, m.count))])),
+    "MANUAL_CONTROL": lambda m: ManualControlIn(m.target, int(m.x), int(m.y), int(m.z), int(m.r)),
     "FILE_TRANSFER_PROTOCOL": lambda m: FtpIn(m.target_network, m.target_system, m.target_component,
                                               bytes(m.payload)),
 }
@@ -156,6 +206,11 @@ EXTRA_ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
         _e7(m.lat_deg), _e7(m.lon_deg), int(round(m.alt_amsl_m * 1000)), m.time_usec),
     TimesyncOut: lambda mav, m: mav.timesync_encode(m.tc1, m.ts1),
     SystemTime: lambda mav, m: mav.system_time_encode(m.time_unix_usec, _u32(m.time_boot_ms)),
+    ProtocolVersion: _protocol_version,
+    AvailableMode: _available_mode,
+    SerialControlOut: lambda mav, m: mav.serial_control_encode(
+        m.device, m.flags, 0, 0, len(m.data), list(m.data) + [0] * (70 - len(m.data))),
+    LogEntry: lambda mav, m: mav.log_entry_encode(m.id, m.num_logs, m.last_log_num, m.time_utc, m.size),
     PingOut: lambda mav, m: mav.ping_encode(m.time_usec, m.seq, m.target_system, m.target_component),
     RadioStatus: lambda mav, m: mav.radio_status_encode(
         m.rssi, m.remrssi, m.txbuf_percent, m.noise, m.remnoise, m.rxerrors, m.fixed),
@@ -172,6 +227,7 @@ EXTRA_MSG_IDS: dict[type, int] = {
     GpsGlobalOrigin: mavlink.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN,
     SystemTime: mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,
     MissionCurrent: mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
+    ProtocolVersion: PROTOCOL_VERSION_ID,
 }
 
 EXTRA_CAPABILITIES = (
@@ -180,5 +236,6 @@ EXTRA_CAPABILITIES = (
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_FENCE
     | mavlink.MAV_PROTOCOL_CAPABILITY_MISSION_RALLY
     | mavlink.MAV_PROTOCOL_CAPABILITY_SET_POSITION_TARGET_LOCAL_NED
+    | mavlink.MAV_PROTOCOL_CAPABILITY_SET_ATTITUDE_TARGET  # offboard.decode_attitude, as PX4 claims it
     | mavlink.MAV_PROTOCOL_CAPABILITY_FTP  # PX4 sets it on links started with FTP (-x), as SITL's are
 )
