@@ -325,12 +325,18 @@ def _any_move(start: Mapping[str, Point], targets: Mapping[str, Point], master: 
         p = _plan_leg(start, targets, master, base, range_m, cruise_m_s, **kw, straight=False)
         if p.rule == "retracted":
             return p
+    walked = None if not walk else tw.walk(start, {u: [*corners.get(u, ()), t] for u, t in targets.items()}, master,
+                                           base, range_m, cruise_m_s, kw, kept)
+    if walked is not None:
+        return walked
+    # uncertified: one stage straight to the nodes (fly_route rounds the boxes), not the stops of
+    # a failed sequence: a UAV cut off at a stop waits there unheard until the round times out,
+    # where one flying on reaches its node and the chain there
+    order = [u for u in start if u in targets]
+    speeds, t_s = stage_speeds_m_s(start, dict(start) | dict(targets), order, cruise_m_s, kw["accel_m_s2"],
+                                   kw["min_speed_m_s"])
     assert first is not None
-    if not walk:
-        return first
-    walked = tw.walk(start, {u: [*corners.get(u, ()), t] for u, t in targets.items()}, master, base, range_m,
-                   cruise_m_s, kw, kept)
-    return walked or first
+    return TransitionPlan((Stage(tuple(order), speeds, t_s),), "uncertified", first.links)
 
 
 _LINKS_ORDER = ("none", "horizontal", "3d")

@@ -13,7 +13,8 @@ other ways to hand the same nodes to the same UAVs (the master and the busy UAVs
 every one of them when there are at most `MAX_PERMUTED` UAVs to hand them to, else the reversed
 hop order and the least-travel one; cheapest straight travel first, the first certified wins,
 and one that keeps every UAV in the mesh beats one that keeps the master's chain alone (a spare
-cut off is unheard, and PX4 flies it home by itself). Failing that, the spares hold at the nodes
+cut off is unheard, and PX4 flies it home by itself); none may leave a UAV out of the mesh at
+the nodes when the given one does not. Failing that, the spares hold at the nodes
 they are at while the chain moves (they cover nothing new this round, but stay heard).
 When none is, the given assignment is flown one UAV at a time if that is certified (the
 transition rule's slowest resort, `walk`), else its uncertified move stands. Pure: the caller passes the
@@ -61,6 +62,8 @@ def certified_assignment(plan: RoundPlan, start: Mapping[str, Point], goal_of: C
         for order in itertools.islice(_alternatives(free, nodes, start, goal_of, plan.chain), tries):
             assignment = dict(plan.assignment) | dict(zip(free, order, strict=True))
             t = transition(start, {u: goal_of(u, n) for u, n in assignment.items() if u in start}, False)
+            if first.mesh and not t.mesh:
+                continue  # it would leave somebody out of the mesh at the nodes themselves
             if _grade(t) > _grade(best[1]):
                 best = (replace(plan, assignment=assignment), t)
                 if _grade(t) == 2:
@@ -68,7 +71,7 @@ def certified_assignment(plan: RoundPlan, start: Mapping[str, Point], goal_of: C
     held = _spares_hold(plan, best[0], nodes_now or {}, start)
     if held is not None:  # the spares stay where they are (still in the mesh), the chain moves
         t = transition(start, {u: goal_of(u, n) for u, n in held.assignment.items() if u in start}, False)
-        if _grade(t) > _grade(best[1]):
+        if _grade(t) > _grade(best[1]) and (t.mesh or not first.mesh):
             return held, t
     if _grade(best[1]) == 0:  # the given nodes one UAV at a time (many stages) before giving up
         walked = transition(start, goals, True)
