@@ -18,7 +18,7 @@ from typing import TypeVar
 from mavsdk.asyncio import ComponentType, Configuration, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.param import ParamAsync
-from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
+from mavsdk.asyncio.plugins.telemetry import FlightMode, TelemetryAsync
 
 T = TypeVar("T")
 EARTH_RADIUS_M = 6371008.8
@@ -128,3 +128,10 @@ class Stopwatch:
 
     def mark(self, what: str) -> None:
         print(f"[{time.monotonic() - self._start_s:7.2f} s] {what}")
+
+
+async def take_off_to_hold(d: Drone) -> None:
+    """Arm, take off, and wait for the HOLD that PX4 switches to once the take-off is done."""
+    await bounded(d.action.arm())
+    await bounded(d.action.takeoff())
+    await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")

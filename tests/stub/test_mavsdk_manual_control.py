@@ -12,7 +12,7 @@ from mavsdk.asyncio.plugins.manual_control import ManualControlAsync, ManualCont
 from mavsdk.asyncio.plugins.telemetry import FlightMode
 
 from sitl_stub.pytest_plugin import StubFactory
-from tests.stub.mavsdk_helpers import bounded, first, ground_station
+from tests.stub.mavsdk_helpers import bounded, first, ground_station, take_off_to_hold
 
 SPEED_FACTOR = 4.0
 
@@ -47,9 +47,7 @@ async def test_mavsdk_position_control_flies_the_sticks(px4_stub: StubFactory) -
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
         manual = ManualControlAsync(d.system)
-        await bounded(d.action.arm())
-        await bounded(d.action.takeoff())
-        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await take_off_to_hold(d)
         with pytest.raises(ManualControlError):  # armed without sticks: TEMPORARILY_REJECTED
             await bounded(manual.start_position_control())
         assert stub.state(1).mode.name == "HOLD"

@@ -8,10 +8,9 @@ import asyncio
 import math
 
 from mavsdk.asyncio.plugins.offboard import Attitude, OffboardAsync, VelocityBodyYawspeed
-from mavsdk.asyncio.plugins.telemetry import FlightMode
 
 from sitl_stub.pytest_plugin import StubFactory
-from tests.stub.mavsdk_helpers import bounded, first, ground_station
+from tests.stub.mavsdk_helpers import bounded, first, ground_station, take_off_to_hold
 
 SPEED_FACTOR = 4.0
 
@@ -21,9 +20,7 @@ async def test_mavsdk_velocity_body_with_yaw_rate_circles_back(px4_stub: StubFac
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
         offboard = OffboardAsync(d.system)
-        await bounded(d.action.arm())
-        await bounded(d.action.takeoff())
-        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await take_off_to_hold(d)
         await bounded(offboard.set_velocity_body(VelocityBodyYawspeed(0.0, 0.0, 0.0, 0.0)))
         await bounded(offboard.start())
         start = stub.state(1)
@@ -52,9 +49,7 @@ async def test_mavsdk_offboard_attitude_tilts_the_vehicle_where_it_flies(px4_stu
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
         offboard = OffboardAsync(d.system)
-        await bounded(d.action.arm())
-        await bounded(d.action.takeoff())
-        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await take_off_to_hold(d)
         await asyncio.sleep(2.0 / SPEED_FACTOR)  # settled: the attitude model keeps any climb rate it starts with
         await bounded(offboard.set_attitude(Attitude(0.0, 0.0, 0.0, hover)))
         await bounded(offboard.start())

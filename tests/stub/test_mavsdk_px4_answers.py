@@ -19,7 +19,7 @@ from mavsdk.asyncio.plugins.shell import Device, ShellAsync
 from mavsdk.asyncio.plugins.telemetry import FlightMode
 
 from sitl_stub.pytest_plugin import StubFactory
-from tests.stub.mavsdk_helpers import bounded, first, ground_station, offset_deg
+from tests.stub.mavsdk_helpers import bounded, first, ground_station, offset_deg, take_off_to_hold
 
 
 async def test_mavsdk_fence_circle_of_radius_zero_is_accepted(px4_stub: StubFactory) -> None:
@@ -48,9 +48,7 @@ async def test_mavsdk_set_home_moves_where_rtl_lands(px4_stub: StubFactory) -> N
     stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0, "RTL_RETURN_ALT": 5.0})
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
-        await bounded(d.action.arm())
-        await bounded(d.action.takeoff())
-        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await take_off_to_hold(d)
         here = stub.state(1)
         lat, lon = offset_deg(here.home_lat_deg, here.home_lon_deg, 15.0, 0.0)
         await bounded(d.action.set_home(False, lat, lon, here.home_alt_amsl_m))
@@ -72,9 +70,7 @@ async def test_mavsdk_failure_injection_needs_sys_failure_en_then_gps_off_lands(
         assert stub.state(1).mode.name == "HOLD"
         await bounded(d.param.set_param_int("SYS_FAILURE_EN", 1))
         failure = FailureAsync(d.system)  # a fresh plugin: the first one keeps the SYS_FAILURE_EN it read
-        await bounded(d.action.arm())
-        await bounded(d.action.takeoff())
-        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await take_off_to_hold(d)
         await bounded(failure.inject(FailureUnit.SENSOR_GPS, FailureType.OFF, 0))
         await first(d.telemetry.subscribe_armed, lambda armed: not armed, 30, "landed without GPS")
         assert stub.state(1).mode.name == "LAND"
@@ -125,9 +121,7 @@ async def test_mavsdk_do_orbit_circles_the_centre(px4_stub: StubFactory) -> None
     stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0})
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
-        await bounded(d.action.arm())
-        await bounded(d.action.takeoff())
-        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await take_off_to_hold(d)
         here = stub.state(1)
         lat, lon = offset_deg(here.lat_deg, here.lon_deg, 8.0, 0.0)
         await bounded(d.action.do_orbit(4.0, 2.0, OrbitYawBehavior.HOLD_FRONT_TO_CIRCLE_CENTER, lat, lon,
@@ -162,9 +156,7 @@ async def test_mavsdk_follow_me_flies_behind_the_target(px4_stub: StubFactory) -
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
         follow = FollowMeAsync(d.system)
-        await bounded(d.action.arm())
-        await bounded(d.action.takeoff())
-        await first(d.telemetry.subscribe_flight_mode, lambda m: m == FlightMode.HOLD, 20, "takeoff done")
+        await take_off_to_hold(d)
         config = FollowConfig(8.0, 5.0, 0.1, FollowConfig.FollowAltitudeMode.CONSTANT, 5.0, 180.0)
         await bounded(follow.set_config(config))
         assert stub.call(lambda fleet: fleet.vehicle(1).params["FLW_TGT_DST"]) == 5.0
