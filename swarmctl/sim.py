@@ -27,7 +27,7 @@ exists (the radio links joining them cross no box at all), so routing cannot fai
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
@@ -43,7 +43,7 @@ from .core.roles import UavState
 from .core.rotation import Rotation, waves_of
 from .core.rounds import RoundPlan, RoundPlanner
 from .core.route import LayerRouter, Route, Router, path_length_m
-from .core.transition_assign import certified_assignment, corners_of
+from .core.transition_assign import certified_assignment, routed_rule, straight_of
 from .link_reach import TURN_MARGIN_M, vehicle_asynchrony
 from .mission import Event, radios
 from .records import area_record, header_record, round_record, sim_summary_record, visit_stats
@@ -175,17 +175,10 @@ def _staged(world: World, plan: RoundPlan, positions: dict[str, int], layers_m: 
     def route_of(u: str, a: tr.Point, b: tr.Point) -> Route:
         return routers[u].route(a[:2], b[:2])
 
-    def clear(u: str, a: tr.Point, b: tr.Point) -> bool:
-        try:
-            return len(route_of(u, a, b)) == 1
-        except ValueError:
-            return False
-
-    def transition(s: Mapping[str, tr.Point], g: Mapping[str, tr.Point], walk: bool) -> tr.TransitionPlan:
-        return tr.plan_transition(s, g, str(plan.master), (bx, by, c.base_antenna_m), c.range_m, f.speed_m_s,
-                                  accel_m_s2=acc, min_separation_m=f.min_separation_m, segment_free=clear,
-                                  asynchrony=vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, acc, speed_factor),
-                                  boxes=world.graph.boxes, routes=corners_of(route_of, s, g), walk=walk)
+    transition = routed_rule(str(plan.master), (bx, by, c.base_antenna_m), c.range_m, f.speed_m_s, route_of,
+                             straight_of(route_of), accel_m_s2=acc, min_separation_m=f.min_separation_m,
+                             asynchrony=vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, acc, speed_factor),
+                             boxes=world.graph.boxes)
 
     def goal_of(u: str, n: int) -> tr.Point:
         return float(xy[n][0]), float(xy[n][1]), layers_m[u]

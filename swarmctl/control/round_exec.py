@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import asyncio
 import math
-from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from typing import Literal
 
@@ -31,7 +30,7 @@ from ..core.roles import UavState
 from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
 from ..core.route import Route
-from ..core.transition_assign import certified_assignment, corners_of
+from ..core.transition_assign import RouteOf, certified_assignment, corners_of, routed_rule, straight_of
 from ..link_reach import vehicle_asynchrony
 from ..mission import radios
 from ..records import round_record
@@ -310,16 +309,14 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
     f, xy = fc.mission.flight, fc.world.graph.xy_m
     # the layer routers are built here, in the loop, so the planning thread only reads them
     routers = {u: fc.router.layer(fc.table[u].layer_alt_m) for u in start}
-    clear = leg_check(fc, start)
 
     def route_of(u: str, a: tr.Point, b: tr.Point) -> Route:
         return routers[u].route((a[0], a[1]), (b[0], b[1]))
+    clear = leg_check(fc, route_of)
 
-    def transition(s: Mapping[str, tr.Point], g: Mapping[str, tr.Point], walk: bool) -> tr.TransitionPlan:
-        return tr.plan_transition(s, g, str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s,
-                                  accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m, segment_free=clear,
-                                  asynchrony=asynchrony(fc), boxes=fc.world.graph.boxes,
-                                  routes=corners_of(route_of, s, g), walk=walk)
+    transition = routed_rule(str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s, route_of,
+                             clear, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
+                             asynchrony=asynchrony(fc), boxes=fc.world.graph.boxes)
 
     def goal_of(u: str, n: int) -> tr.Point:
         return float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m
@@ -368,20 +365,13 @@ async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.Transiti
     return merged
 
 
-def leg_check(fc: FlightContext, uavs: Iterable[str]) -> tr.SegmentFree:
+def leg_check(fc: FlightContext, route_of: RouteOf) -> tr.SegmentFree:
     """Whether a UAV's straight leg a -> b at its layer crosses no box too tall for it and ends
-    inside the geofence (the legs of a retracted move end off the map's nodes). The layer
-    routers are built here, in the loop, so the planning thread only reads them."""
-    layer = {u: (fc.router.layer(fc.table[u].layer_alt_m), fc.table[u].layer_alt_m) for u in uavs}
-    fence = fc.geofence
+    inside the geofence (the legs of a retracted move end off the map's nodes)."""
+    straight, fence = straight_of(route_of), fc.geofence
 
     def clear(uav: str, a: tr.Point, b: tr.Point) -> bool:
-        router, alt = layer[uav]
-        try:
-            straight = len(router.route((a[0], a[1]), (b[0], b[1]))) == 1
-        except ValueError:  # an end inside a box
-            return False
-        return straight and fence.violation(b[0], b[1], alt) is None
+        return straight(uav, a, b) and fence.violation(b[0], b[1], fc.table[uav].layer_alt_m) is None
     return clear
 
 

@@ -27,14 +27,15 @@ import itertools
 import math
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from .rounds import RoundPlan
-from .transition import Point, TransitionPlan
+from .transition import Point, SegmentFree, TransitionPlan, plan_transition
 
-__all__ = ["MAX_PERMUTED", "MAX_TRIED", "RouteOf", "certified_assignment", "corners_of"]
+__all__ = ["MAX_PERMUTED", "MAX_TRIED", "RouteOf", "certified_assignment", "corners_of", "routed_rule", "straight_of"]
 
 MAX_PERMUTED = 5  # 120 assignments at most; above it the few structured alternatives
 MAX_TRIED = 24  # transition plans per uncertified round, at most (4 free UAVs: every order)
@@ -149,3 +150,24 @@ def corners_of(route_of: RouteOf, start: Mapping[str, Point], goals: Mapping[str
         if legs:
             out[u] = [(float(x), float(y), g[2]) for x, y in legs]
     return out
+
+
+def straight_of(route_of: RouteOf) -> SegmentFree:
+    """Whether a UAV's straight leg is clear: its route is that leg alone (an end inside a box
+    has no clear leg)."""
+    def clear(u: str, a: Point, b: Point) -> bool:
+        try:
+            return len(route_of(u, a, b)) == 1
+        except ValueError:
+            return False
+    return clear
+
+
+def routed_rule(master: str, base: Point, range_m: float, cruise_m_s: float, route_of: RouteOf,
+                segment_free: SegmentFree, **settings: Any) -> Transition:
+    """The transition rule as `certified_assignment` asks for it: `plan_transition` with the
+    round's settings, every mover's route round the boxes from `route_of`."""
+    def rule(start: Mapping[str, Point], goals: Mapping[str, Point], walk: bool) -> TransitionPlan:
+        return plan_transition(start, goals, master, base, range_m, cruise_m_s, segment_free=segment_free,
+                               routes=corners_of(route_of, start, goals), walk=walk, **settings)
+    return rule
