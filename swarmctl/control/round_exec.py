@@ -338,7 +338,8 @@ async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.Transiti
         return await fly_stage(fc, movers, {})
     f = fc.mission.flight
     fc.log_event("transition", round=fc.plan.round if fc.plan else None, rule=plan.rule, links=plan.links,
-                 pace=plan.pace, everyone=plan.everyone, mesh=plan.mesh, stages=[list(s.movers) for s in plan.stages])
+                 pace=plan.pace, everyone=plan.everyone, mesh=plan.mesh, slack=plan.slack,
+                 stages=[list(s.movers) for s in plan.stages])
     planned = {u for st in plan.stages for u in st.movers}
     unplanned = {u: n for u, n in movers.items() if u not in planned}  # no position: fly with the first stage
     merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)

@@ -24,7 +24,8 @@ the master is (the new round's master: the chain must reach whoever will hold it
      are connected in it (with the altitude layers above ~range/2 the 3D chain often cannot hold
      even at arrival: a UAV on a 12 m layer never reaches a 12 m radio on the ground, so the
      layer-blind chain is the one there is to keep); else there is nothing to keep and the move is
-     one synchronised stage (`rule="direct"`).
+     one synchronised stage (`rule="direct"`). With an asynchrony, ends that hold only with less
+     of its slack in hand are still kept, with the slack they leave (`_judged`, `plan.slack`).
   2. Else the one-stage move if it is certified (`"direct"`).
   3. Else two stages: stage 1 moves a subset S of the movers while the others hold, stage 2
      moves the rest; both must be certified. With at most `MAX_SUBSET_MOVERS` movers every
@@ -115,6 +116,7 @@ RETRACT_FACTORS = (0.75, 0.5, 0.3, 0.15, 0.05)  # largest first: the least detou
 # with an asynchrony, slower stages lag less (the lag bound goes with the square of the average
 # speed): a move no rule certifies at cruise speed is tried again at these shares of it
 PACES = (1.0, 0.5, 0.25)
+SLACKS = ("full", "motion", "schedule")  # what a certificate keeps in hand, most first (_judged)
 
 
 def hop_holders(chain: Sequence[int], assignment: Mapping[str, int], pool: Iterable[str],
@@ -373,7 +375,8 @@ def _routed(start: Mapping[str, Point], steps: Sequence[Mapping[str, Point]], ma
     certified = (all(p.rule != "uncertified" and (p.everyone or not everyone) for p in plans)
                  and (kept == "none" or links != "none"))
     return TransitionPlan(tuple(stages), "routed" if certified else "uncertified", links,
-                          min(p.pace for p in plans), all(p.everyone for p in plans))
+                          min(p.pace for p in plans), all(p.everyone for p in plans),
+                          slack=max((p.slack for p in plans), key=SLACKS.index))
 
 
 def _plan_leg(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, base: Point,
@@ -391,46 +394,65 @@ def _plan_leg(start: Mapping[str, Point], targets: Mapping[str, Point], master: 
     end_d = dict(start) | {u: targets[u] for u in order}
     a, b = as_array(start, names), as_array(end_d, names)
     mi = names.index(master) if master in start else -1
-    n = len(names)
     keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
     sep = min_separation_m if keep_sep else 0.0
     bs = np.array(base, dtype=np.float64)
-    probe, flat = (Ends(a, b, bs, range_m, False, sep, asynchrony=asynchrony, boxes=radio_boxes),
-                   Ends(a, b, bs, range_m, True, sep, asynchrony=asynchrony, boxes=radio_boxes))
-    zero, one = np.zeros(n, dtype=bool), np.ones(n, dtype=bool)
-    # the whole mesh where both ends have it (every UAV heard), else the chain to the master
-    everyone = Ends(a, b, bs, range_m, False, sep, asynchrony=asynchrony, keep_all=True, boxes=radio_boxes)
-    keep_all = mi >= 0 and everyone.connected(zero, mi) and everyone.connected(one, mi)
-    # the whole mesh first, in one stage or a few; failing that the chain to the master alone,
-    # retracted if it must be (a retraction that keeps everyone is a long way round)
-    attempts = ([(True, everyone, False)] if keep_all else []) + [(False, probe, retract)]
-    in_3d = in_plane = False
+    # the links between the radios' real positions where the ends have them, with the most slack in
+    # hand the ends allow, else on the plane (`_judged`); at each, the whole mesh where both ends have
+    # it (every UAV heard; in 3D only), else the chain to the master, retracted if it must be (a
+    # retraction that keeps everyone is a long way round)
+    attempts = [(keep, retract and not keep, j) for planar in (False, True) for slack in SLACKS
+                for keep in ((False,) if planar else (True, False))
+                if (j := _judged(a, b, bs, range_m, sep, asynchrony, keep, radio_boxes, mi, slack, planar))]
+    if not attempts:  # nothing to keep
+        attempts = [(False, retract, ("none", "full", asynchrony, Ends(a, b, bs, range_m, False, sep,
+                                                                          asynchrony=asynchrony, boxes=radio_boxes)))]
     links = "none"
     direct: TransitionPlan | None = None
-    for keep, first, retract in attempts:
-        in_3d = mi >= 0 and first.connected(zero, mi) and first.connected(one, mi)
-        in_plane = mi >= 0 and not in_3d and flat.connected(zero, mi) and flat.connected(one, mi)  # 3D first
-        links = "3d" if in_3d else "horizontal" if in_plane else "none"
-        paces = PACES if asynchrony is not None and asynchrony.accel_m_s2 else PACES[:1]
+    for keep, retract, (links, slack, asy0, first) in attempts:
+        in_plane = links == "horizontal"
+        paces = PACES if asy0 is not None and asy0.accel_m_s2 else PACES[:1]
         for pace in paces:
-            asy = None if asynchrony is None else replace(asynchrony, cruise_m_s=asynchrony.cruise_m_s * pace)
-            r = _Rule(names, order, a, b, base, mi, range_m, in_plane, in_3d or in_plane, sep,
+            asy = None if asy0 is None else replace(asy0, cruise_m_s=asy0.cruise_m_s * pace)
+            r = _Rule(names, order, a, b, base, mi, range_m, in_plane, links != "none", sep,
                       cruise_m_s * pace, accel_m_s2, min_speed_m_s, asy, keep, radio_boxes)
             if direct is None:
-                direct = TransitionPlan((r.stage(a, b, order),), "direct", links)
+                direct = TransitionPlan((r.stage(a, b, order),), "direct", links, slack=slack)
             if not (r.keep_links or r.min_separation_m > 0) and straight:
-                return TransitionPlan((r.stage(a, b, order),), "direct", links)
+                return TransitionPlan((r.stage(a, b, order),), "direct", links, slack=slack)
             # at cruise speed the links are already measured
-            e = r.ends(a, b) if pace != 1.0 else first if in_3d else flat if in_plane else r.ends(a, b)
+            e = first if pace == 1.0 else r.ends(a, b)
             found = search(e, r.movers(a, b), mi, names, r.duration(a, b)) if straight else None
             if found is not None:
-                return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links, pace, keep)
+                return TransitionPlan(_stages(r, a, b, found, final=True), found[0], links, pace, keep, slack=slack)
             for factor in RETRACT_FACTORS if retract else ():
                 stages = _retracted(r, factor, segment_free)
                 if stages is not None:
-                    return TransitionPlan(stages, "retracted", links, pace, keep)
+                    return TransitionPlan(stages, "retracted", links, pace, keep, slack=slack)
     assert direct is not None
     return TransitionPlan(direct.stages, "uncertified", links)
+
+
+def _judged(a: NDArray[np.float64], b: NDArray[np.float64], base: NDArray[np.float64], range_m: float, sep: float,
+            asynchrony: Asynchrony | None, keep_all: bool, boxes: tuple[Box, ...], master: int,
+            slack: str, planar: bool) -> tuple[str, str, Asynchrony | None, Ends] | None:
+    """(links, slack, the asynchrony to certify with, the ends judged so) of a leg a -> b when its
+    links (`planar`: on the plane, else in 3D) join the base to the master (`keep_all`: everyone)
+    at both ends with `slack` in hand, else None. `"full"`: the whole asynchrony's; `"motion"`:
+    only that of motion, lag and late gotos (the ends hold, but not by the arrival tolerance and
+    tracking error); `"schedule"`: none. Without an asynchrony only `"full"` (there is no slack to
+    give up). Where the ends hold at all there is a chain to keep: judged to keep nothing, a leg
+    flies one unchecked stage, and on an 11 m radio less 1.5 m of slack at each end every round
+    whose chain had one of the planner's 8.9 m links was such a stage (the chain broke in one)."""
+    if asynchrony is None and slack != "full":
+        return None
+    asy = {"full": asynchrony, "motion": asynchrony and replace(asynchrony, arrive_m=0.0, tracking_m=0.0),
+           "schedule": None}[slack]
+    zero, one = np.zeros(len(a), dtype=bool), np.ones(len(a), dtype=bool)
+    e = Ends(a, b, base, range_m, planar, sep, asynchrony=asy, keep_all=keep_all, boxes=boxes)
+    if master >= 0 and e.connected(zero, master) and e.connected(one, master):
+        return "horizontal" if planar else "3d", slack, asy, e
+    return None
 
 
 def _stages(r: _Rule, a: NDArray[np.float64], b: NDArray[np.float64], found: tuple[str, list[list[int]]],

@@ -33,6 +33,7 @@ class TransitionPlan:
     pace: float = 1.0  # the share of the cruise speed the stages were planned at (PACES)
     everyone: bool = False  # the stages keep every UAV joined to the base, not the master alone
     mesh: bool = False  # both ends have every UAV joined: keeping everyone was asked for
+    slack: str = "full"  # what the certificate kept in hand: full, motion, schedule (transition._judged)
 
 
 def as_array(points: Mapping[str, Point], names: Sequence[str]) -> NDArray[np.float64]:

@@ -8,6 +8,9 @@ the stub's own kinematics (PX4's speed and acceleration limits, 50 Hz): no socke
    tolerance off their place and whose gotos leave up to the skew apart, and the chain (links
    within the radio's range in 3D) joins the base to the master at every physics step.
 3. Without the allowance the same flights break the chain: the test can fail.
+4. Ends that hold only with less slack than the allowance still have a chain to keep: the plan
+   keeps it with the slack the ends leave (`TransitionPlan.slack`), where judging it with the
+   whole allowance left nothing to keep and one unchecked stage broke it.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sitl_stub.physics import PHYSICS_DT_S, Kinematics, KinematicState, Limits, Setpoint
-from swarmctl.core.transition import Asynchrony, Point, plan_transition, stage_speeds_m_s
+from swarmctl.core.transition import Asynchrony, Point, Stage, TransitionPlan, plan_transition, stage_speeds_m_s
 
 CRUISE, ACC = 5.0, 3.0
 FLIGHT = Asynchrony(arrive_m=1.0, tracking_m=0.5, skew_s=0.1, cruise_m_s=CRUISE, accel_m_s2=ACC, brake_m_s2=0.8 * ACC)
@@ -87,7 +90,7 @@ def fly(a: dict[str, Point], b: dict[str, Point], master: str, asynchrony: Async
     ("certified" when the plan keeps the links in 3D, else its rule; whether the chain held at
     every step)."""
     plan = plan_transition(a, b, master, BASE, RANGE_M, CRUISE, accel_m_s2=ACC, asynchrony=asynchrony)
-    certified = plan.rule != "uncertified" and plan.links == "3d"
+    certified = plan.rule != "uncertified" and plan.links == "3d" and plan.slack == "full"
     names = list(a)
     state = {}
     for u, p in a.items():  # where the vehicle really is: within the arrival tolerance of its place
@@ -157,8 +160,75 @@ def test_without_the_allowance_certified_flights_break_the_chain() -> None:
         rule, held = fly(a, b, f"u{n - 1}", None, rng)
         certified += rule == "certified"
         broken += rule == "certified" and not held
-        # with the allowance such a chain is not taken for one that holds (its links are too
-        # long for vehicles off their places: nothing to keep)
-        assert plan_transition(a, b, f"u{n - 1}", BASE, RANGE_M, CRUISE, accel_m_s2=ACC,
-                               asynchrony=FLIGHT).links == "none"
+        # with the allowance such a chain is not taken for one that holds: its links are too long
+        # for vehicles off their places, so the plan keeps them on the schedule alone, and says so
+        plan = plan_transition(a, b, f"u{n - 1}", BASE, RANGE_M, CRUISE, accel_m_s2=ACC, asynchrony=FLIGHT)
+        assert (plan.links, plan.slack) == ("3d", "schedule"), plan
     assert certified == 20 and broken >= 10
+
+
+def reached(pts: dict[str, Point], master: str, planar: bool, base: Point, range_m: float) -> bool:
+    """Flood fill from the base over links within range (on the plane, or in 3D)."""
+    def dist(p: Point, q: Point) -> float:
+        return math.dist(p[:2], q[:2]) if planar else math.dist(p, q)
+
+    seen, todo = set(), [base]
+    while todo:
+        here = todo.pop()
+        for u, p in pts.items():
+            if u not in seen and dist(here, p) <= range_m:
+                seen.add(u)
+                todo.append(p)
+    return master in seen
+
+
+def on_schedule_holds(plan: TransitionPlan, a: dict[str, Point], b: dict[str, Point], master: str,
+                      planar: bool, base: Point, range_m: float, samples: int = 100) -> bool:
+    """Every stage flown exactly on its schedule (synchronised straight lines, sampled) keeps a
+    chain of links within range from the base to the master: the brute-force oracle."""
+    here = dict(a)
+    for stage in plan.stages:
+        goal = here | {u: stage.waypoints_m.get(u, b[u]) for u in stage.movers}
+        for k in range(samples + 1):
+            s = k / samples
+            pts = {u: (here[u][0] + s * (goal[u][0] - here[u][0]), here[u][1] + s * (goal[u][1] - here[u][1]),
+                       here[u][2] + s * (goal[u][2] - here[u][2])) for u in here}
+            if not reached(pts, master, planar, base, range_m):
+                return False
+        here = goal
+    return True
+
+
+def test_ends_that_hold_only_without_the_whole_allowance_still_keep_their_chain() -> None:
+    """The flight test's mission (a 4 m grid, an 11 m radio, the base on the ground, layers 2, 4,
+    6 m) with the flight's allowance (1 m arrival + 0.5 m tracking at each end leaves 8 m of an
+    11 m link): random rounds whose chains hold at both ends in 3D but not with the whole slack.
+    Each is planned to keep its chain with the slack its ends leave, and every plan the rule
+    calls certified keeps it on the schedule; the one unchecked stage flown before breaks it in
+    some of them (the test can fail)."""
+    rng = random.Random(3)
+    base: Point = (2.0, 2.0, 0.0)
+    range_m = 11.0
+    asy = Asynchrony(arrive_m=1.0, tracking_m=0.5, skew_s=0.1, cruise_m_s=3.0, accel_m_s2=3.0)
+    nodes = [(2.0 + 4 * i, 2.0 + 4 * j) for i in range(6) for j in range(6)]
+
+    def config() -> dict[str, Point]:
+        xy = rng.sample(nodes, 3)
+        return {f"uav{i + 1}": (x, y, 2.0 * (i + 1)) for i, (x, y) in enumerate(xy)}
+
+    reduced = direct_broke = 0
+    for _ in range(3000):
+        a, b = config(), config()
+        if not (reached(a, "uav1", False, base, range_m) and reached(b, "uav1", False, base, range_m)):
+            continue
+        plan = plan_transition(a, b, "uav1", base, range_m, 3.0, accel_m_s2=3.0, asynchrony=asy)
+        if plan.slack == "full" and plan.links == "3d":
+            continue
+        reduced += 1
+        assert plan.links == "3d", plan  # the ends hold in 3D: never "nothing to keep"
+        if plan.rule != "uncertified":
+            assert on_schedule_holds(plan, a, b, "uav1", False, base, range_m), (a, b, plan)
+        speeds, t_s = stage_speeds_m_s(a, b, list(a), 3.0, 3.0)
+        one = TransitionPlan((Stage(tuple(a), speeds, t_s),), "direct")
+        direct_broke += not on_schedule_holds(one, a, b, "uav1", False, base, range_m)
+    assert reduced >= 30 and direct_broke >= 5, (reduced, direct_broke)
