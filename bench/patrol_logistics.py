@@ -37,10 +37,10 @@ import yaml
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-import swarmctl.sim as sim  # noqa: E402
+import swarmctl.sim.run as sim  # noqa: E402
 from swarmctl.control.decide.loop import IdleLook, IdleWatch  # noqa: E402
 from swarmctl.core.energy import PX4_DEFAULTS, RESERVE_PERCENT, landing_percent  # noqa: E402
-from swarmctl.link_reach import Radios, default_margin_m, range_for_reach_m  # noqa: E402
+from swarmctl.core.link_reach import Radios, default_margin_m, range_for_reach_m  # noqa: E402
 from swarmctl.mission import parse_mission  # noqa: E402
 from swarmctl.world import build_world, deepest_hop, logistics, rotation_gap_s  # noqa: E402
 

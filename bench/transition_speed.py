@@ -33,7 +33,7 @@ sys.path.insert(0, str(ROOT))
 from swarmctl.bench.controller import bench_mission  # noqa: E402
 from swarmctl.core import transition as ours  # noqa: E402
 from swarmctl.core.rounds import RoundPlanner  # noqa: E402
-from swarmctl.sim import layer_altitudes_m  # noqa: E402
+from swarmctl.sim.run import layer_altitudes_m  # noqa: E402
 from swarmctl.world import parse_world  # noqa: E402
 
 Case = tuple[dict[str, ours.Point], dict[str, ours.Point], str, ours.Point, float, float, float]

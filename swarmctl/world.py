@@ -16,13 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from .core.energy import PX4_DEFAULTS, RESERVE_PERCENT, Recharge, landing_percent
+from .core.geo import LocalFrame
 from .core.geometry import Area, Box, points_in_polygon, random_boxes
 from .core.graph import LinearCommModel, MapGraph, build_map_graph, grid_points_m, tether_lower_bound
+from .core.link_reach import plane_warning, planning_range_m
 from .core.polygons import PolygonObstacle
 from .core.rotation import flight_per_battery_s, leave_gap_s, nominal_trip_s, resolve_rule
 from .core.rounds import PlannerConfig, TargetSpec
-from .geo import LocalFrame
-from .link_reach import plane_warning, planning_range_m
 from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
 __all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",

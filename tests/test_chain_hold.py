@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from swarmctl.report.chain_hold import chain_hold
-from swarmctl.report.runfile import Run
+from swarmctl.runlog.reader import Run
 
 
 def run(master_x_m: float, relay: bool = False) -> Run:

@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl.cli import main, parse_seeds
+from swarmctl.cli import main
+from swarmctl.cli.app import parse_seeds
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "missions" / "demo.yaml"
@@ -188,8 +189,8 @@ def test_validate_warns_about_nodes_beyond_reach(tmp_path, capsys):
 
 
 def test_the_help_text_exit_table_is_the_exit_code_module():
-    import swarmctl.cli as cli
-    from swarmctl.exitcodes import ExitCode, help_table
+    import swarmctl.cli.app as cli
+    from swarmctl.errors import ExitCode, help_table
 
     table = cli.__doc__.split("Exit codes", 1)[1].split("\n", 1)[1].rstrip("\n")
     assert table == help_table()

@@ -10,7 +10,8 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl.cli import _parser, main
+from swarmctl.cli import main
+from swarmctl.cli.app import _parser
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -6,10 +6,10 @@ import json
 
 import pytest
 
-from swarmctl.foxglove_topics import TopicMapper, schema_for
-from swarmctl.geo import LocalFrame
-from swarmctl.mcap_export import run_messages
-from swarmctl.report.runfile import Run
+from swarmctl.core.geo import LocalFrame
+from swarmctl.exchange.foxglove_topics import TopicMapper, schema_for
+from swarmctl.exchange.mcap import run_messages
+from swarmctl.runlog.reader import Run
 
 ORIGIN = {"lat_deg": 44.4056, "lon_deg": 8.9463, "alt_amsl_m": 50.0}
 HEADER = {"type": "header", "mission": "t", "mode": "flight", "uavs": ["a", "b"], "base": 0, "origin": ORIGIN,

@@ -20,8 +20,8 @@ from unittest import mock
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from swarmctl import world, yamlsafe
-from swarmctl.mission import MissionError
+from swarmctl import world
+from swarmctl.mission import MissionError, yamlsafe
 
 REPO = Path(__file__).resolve().parents[1]
 SOURCES = [p.read_text() for p in sorted((REPO / "missions").glob("*.yaml"))]
@@ -111,7 +111,7 @@ def check(text: str) -> str:
         assert graph.n_edges * work <= 2 * world.MAX_LINK_BOX_CHECKS  # directed: two per link
         return graph
 
-    with mock.patch("swarmctl.mission.load_yaml", counting_load), \
+    with mock.patch("swarmctl.mission.model.load_yaml", counting_load), \
             mock.patch.object(world, "build_map_graph", bounded_build):
         try:
             world.parse_world(text, "f.yaml")

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 
 _A = 6378137.0
 _E2 = (1 / 298.257223563) * (2 - 1 / 298.257223563)

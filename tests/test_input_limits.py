@@ -8,9 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl import yamlsafe
 from swarmctl.cli import main
-from swarmctl.mission import MissionError
+from swarmctl.mission import MissionError, yamlsafe
 from swarmctl.world import parse_world
 
 REPO = Path(__file__).resolve().parents[1]

@@ -72,7 +72,7 @@ def test_init_and_doctor_decide_without_io(mod: str) -> None:
 
 def test_only_mavsdk_link_imports_mavsdk() -> None:
     users = sorted(m for m, p in modules().items() if any(i == "mavsdk" or i.startswith("mavsdk.") for i in imports(p)))
-    assert users == ["swarmctl.control.mavsdk_link"]
+    assert users == ["swarmctl.control.mavlink.mavsdk_link"]
 
 
 def test_no_import_circle_in_swarmctl() -> None:

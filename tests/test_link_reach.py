@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmctl.cli import main
-from swarmctl.link_reach import planning_range_m, vertical_gap_m
+from swarmctl.core.link_reach import planning_range_m, vertical_gap_m
 from swarmctl.mission import Mission, MissionError, parse_mission, radios
 from swarmctl.world import build_world
 
@@ -62,7 +62,7 @@ def test_3d_reach_is_pythagoras_over_the_largest_height_gap() -> None:
 def test_range_for_reach_gives_that_reach(reach_m: float, antenna_m: float, n_uavs: int) -> None:
     from dataclasses import replace
 
-    from swarmctl.link_reach import range_for_reach_m
+    from swarmctl.core.link_reach import range_for_reach_m
 
     r = radios(mission(n_uavs, range_m=100.0, base_antenna_m=antenna_m))
     assert math.isclose(planning_range_m(replace(r, range_m=range_for_reach_m(r, reach_m))), reach_m)
@@ -144,7 +144,7 @@ def test_validate_warns_when_planned_links_break_in_the_air(tmp_path, capsys) ->
 
 
 def test_no_warning_when_the_layers_are_small_beside_the_range() -> None:
-    from swarmctl.link_reach import Radios, plane_shortfall_m, plane_warning
+    from swarmctl.core.link_reach import Radios, plane_shortfall_m, plane_warning
 
     long_radio = Radios(2000.0, "horizontal", 0.0, 10.0, 2.0, 5)  # 18 m of height on 2 km: 0.08 m
     assert plane_warning(long_radio) is None and 0 < plane_shortfall_m(long_radio) < 0.1

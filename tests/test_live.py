@@ -12,12 +12,12 @@ import re
 from collections.abc import AsyncIterator
 from pathlib import Path
 
+from swarmctl.cli.run import _print_events, format_status
 from swarmctl.control import events as ev
-from swarmctl.control.runner import _print_events, format_status
 from swarmctl.control.swarm import UavStatus
-from swarmctl.live import status_table
 from swarmctl.mission import load_mission
-from swarmctl.sweep import SweepSpec, run_sweep
+from swarmctl.report.live import status_table
+from swarmctl.sim.sweep import SweepSpec, run_sweep
 
 REPO = Path(__file__).resolve().parents[1]
 ANSI = re.compile(r"\x1b\[[0-9;?]*[A-Za-z]")

@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from pydantic import ValidationError
 
 from swarmctl.cli import main
-from swarmctl.link_reach import planning_range_m
+from swarmctl.core.link_reach import planning_range_m
 from swarmctl.mission import MissionError, load_mission, parse_mission, radios
 from swarmctl.world import load_world, parse_world
 

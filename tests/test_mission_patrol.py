@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl import mission as mission_mod
-from swarmctl import mission_patrol
 from swarmctl.cli import main
+from swarmctl.mission import model as mission_mod
+from swarmctl.mission import patrol as mission_patrol
 from swarmctl.world import load_world
 
 REPO = Path(__file__).resolve().parents[1]

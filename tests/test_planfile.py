@@ -14,10 +14,10 @@ from hypothesis import event, given, settings
 from hypothesis import strategies as st
 
 from swarmctl.cli import main
+from swarmctl.core.geo import LocalFrame
 from swarmctl.core.polygons import segment_polygon_distance_m
-from swarmctl.geo import LocalFrame
+from swarmctl.exchange.planfile import export_plan, import_plan, json_pointer, mission_yaml
 from swarmctl.mission import MissionError
-from swarmctl.planfile import export_plan, import_plan, json_pointer, mission_yaml
 from swarmctl.runlog import RunLog, read_log
 from swarmctl.sim import simulate
 from swarmctl.world import load_world, parse_world

@@ -9,9 +9,10 @@ from pathlib import Path
 import numpy as np
 
 from swarmctl.mission import load_mission
-from swarmctl.records import counts_record, flight_summary_record, sim_summary_record, visit_stats
 from swarmctl.runlog import RunLog, read_log
-from swarmctl.sim import JSON_KEYS, PATROL_KEYS, simulate
+from swarmctl.runlog.records import counts_record, flight_summary_record, sim_summary_record, visit_stats
+from swarmctl.sim import simulate
+from swarmctl.sim.run import JSON_KEYS, PATROL_KEYS
 from swarmctl.world import build_world
 
 DEMO = Path(__file__).resolve().parents[1] / "missions" / "demo.yaml"

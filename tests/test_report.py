@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from swarmctl.cli import main
-from swarmctl.report.runfile import load_run
 from swarmctl.runlog import read_log
+from swarmctl.runlog.reader import load_run
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from report_tools import assert_not_blank, chromium, console_lines, needs_chromium, png_pixels  # noqa: E402

@@ -14,7 +14,7 @@ import pytest
 
 from swarmctl.cli import main
 from swarmctl.report.idleness import node_idleness
-from swarmctl.report.runfile import load_run
+from swarmctl.runlog.reader import load_run
 
 REPO = Path(__file__).resolve().parents[1]
 STEP_S = 0.25

@@ -6,9 +6,9 @@ from __future__ import annotations
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
+from swarmctl.exchange.planfile import import_plan, read_plan
 from swarmctl.mission import PX4_SITL_HOME
-from swarmctl.planfile import import_plan, read_plan
 from swarmctl.setup.checks import layer_check, line, port_check, vehicle_checks
 from swarmctl.setup.heard import PortHeard, Vehicle, note, parse_ports, port_problems
 from swarmctl.setup.write import Found, layers, mission_text, plan_mission_text, template_text

@@ -16,7 +16,8 @@ from swarmctl.core.geometry import Box, blocking_boxes, segments_cross_boxes
 from swarmctl.core.route import Router, path_length_m
 from swarmctl.mission import load_mission, parse_mission
 from swarmctl.runlog import read_log
-from swarmctl.sim import JSON_KEYS, simulate
+from swarmctl.sim import simulate
+from swarmctl.sim.run import JSON_KEYS
 from swarmctl.world import build_world, mission_boxes
 
 REPO = Path(__file__).resolve().parents[1]

@@ -15,7 +15,8 @@ from swarmctl.core.rounds import RoundPlanner
 from swarmctl.core.route import Router
 from swarmctl.mission import load_mission
 from swarmctl.runlog import RunLog, read_log
-from swarmctl.sim import JSON_KEYS, simulate
+from swarmctl.sim import simulate
+from swarmctl.sim.run import JSON_KEYS
 from swarmctl.world import build_world
 
 REPO = Path(__file__).resolve().parents[1]

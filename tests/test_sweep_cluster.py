@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl import sweep
 from swarmctl.cli import main
+from swarmctl.sim import sweep
 
 distributed = pytest.importorskip("distributed")
 

@@ -138,7 +138,7 @@ class Timings:
 
 
 def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
-    from ..control.mavsdk_link import MavsdkHub, MavsdkUavLink
+    from ..control.mavlink.mavsdk_link import MavsdkHub, MavsdkUavLink
 
     class TimedLink(MavsdkUavLink):
         async def goto(self, lat_deg: float, lon_deg: float, alt_amsl_m: float, yaw_deg: float) -> None:
@@ -177,8 +177,9 @@ def dispatch_ms(plans_wall: list[float], gotos: list[tuple[float, float, bool]])
 
 async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, speed_factor: float) -> dict[str, Any]:
     from ..control import events as ev
-    from ..control import mavsdk_link, round_exec
+    from ..control import round_exec
     from ..control.clock import ScaledClock
+    from ..control.mavlink import mavsdk_link
     from ..control.swarm import Swarm
     from ..world import load_world
 
@@ -263,7 +264,7 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
 
 # --- the reference: plain MAVSDK ------------------------------------------------------------------
 async def reference(mission_path: str, stub_pid: int) -> dict[str, Any]:
-    from ..control.mavsdk_link import dropped_callbacks, plain_ground_station
+    from ..control.mavlink.mavsdk_link import dropped_callbacks, plain_ground_station
     from ..world import load_world
 
     mission = load_world(mission_path).mission

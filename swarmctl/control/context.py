@@ -13,10 +13,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
+from ..core.link_reach import TURN_MARGIN_M
 from ..core.roles import UavState
 from ..core.rounds import RoundPlan, RoundPlanner
 from ..core.route import Router
-from ..link_reach import TURN_MARGIN_M
 from ..mission import Mission
 from ..world import World
 from . import events as ev

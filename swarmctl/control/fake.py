@@ -17,7 +17,7 @@ from collections.abc import Callable, Coroutine
 from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
-from ..geo import LocalFrame
+from ..core.geo import LocalFrame
 from ..mission import Mission
 from .clock import Clock
 from .link import LinkError, SetupError, Telemetry, UavLink

@@ -12,7 +12,7 @@ from collections.abc import Awaitable, Callable
 from dataclasses import replace
 from functools import partial
 
-from ..link_reach import plane_warning
+from ..core.link_reach import plane_warning
 from ..mission import radios
 from .commands import bounded
 from .context import POLL_WALL_S, FlightContext

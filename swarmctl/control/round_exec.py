@@ -24,6 +24,7 @@ import numpy as np
 
 from ..core import transition as tr
 from ..core.energy import Recharge, must_leave
+from ..core.link_reach import vehicle_asynchrony
 from ..core.mesh import keep_spares_in_mesh
 from ..core.plan_events import MasterChange, TargetDiscovery
 from ..core.roles import UavState
@@ -31,9 +32,8 @@ from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
 from ..core.route import Route
 from ..core.transition_assign import RouteOf, certified_assignment, corners_of, routed_rule, straight_of
-from ..link_reach import vehicle_asynchrony
 from ..mission import radios
-from ..records import round_record
+from ..runlog.records import round_record
 from ..world import rotation_gap_s, uav_endurance_s
 from . import events as ev
 from .commands import CORNER_TOLERANCE_M, bounded, fly_route

@@ -15,10 +15,10 @@ import math
 from sitl_stub import Fleet, RadioSettings, VehicleSpec
 from sitl_stub.radio import Box as RadioBox
 
-from ..geo import LocalFrame
+from ..core.geo import LocalFrame
 from ..mission import Mission, read_signing_key
 from ..world import mission_boxes, uav_endurance_s
-from .census import udp_listen_address
+from .mavlink.census import udp_listen_address
 
 __all__ = ["fleet_for_mission", "radio_for_mission", "stand_offsets_m"]
 

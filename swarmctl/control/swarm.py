@@ -29,7 +29,14 @@ from typing import Any
 from ..core.roles import UavState
 from ..core.rounds import RoundPlanner
 from ..mission import Mission
-from ..records import area_record, counts_record, flight_summary_record, header_record, patrol_record, visit_stats
+from ..runlog.records import (
+    area_record,
+    counts_record,
+    flight_summary_record,
+    header_record,
+    patrol_record,
+    visit_stats,
+)
 from ..world import World, build_world, load_world
 from . import events as ev
 from .bus import EventBus
@@ -87,7 +94,7 @@ def flight_world(world: World, policy: str | None = None) -> World:
 
 
 def _mavsdk_hub(mission: Mission, clock: Clock) -> Hub:
-    from .mavsdk_link import MavsdkHub  # MAVSDK loads only when a real swarm flies
+    from .mavlink.mavsdk_link import MavsdkHub  # MAVSDK loads only when a real swarm flies
 
     return MavsdkHub(mission, clock)
 

@@ -16,7 +16,7 @@ import math
 from collections import defaultdict
 from dataclasses import dataclass
 
-from .runfile import Run
+from ..runlog.reader import Run
 
 __all__ = ["ChainHold", "chain_hold", "joined"]
 

@@ -19,7 +19,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch, Polygon, Rectangle  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from .runfile import ROLES, Run  # noqa: E402
+from ..runlog.reader import ROLES, Run  # noqa: E402
 
 __all__ = ["map_figure", "node_map", "cost_figure", "coverage_figure", "timeline_figure", "battery_figure",
            "ROLE_COLOURS"]

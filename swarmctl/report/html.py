@@ -18,9 +18,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from ..runlog.reader import Run
 from . import figures, idleness
 from .chain_hold import chain_hold
-from .runfile import Run
 
 __all__ = ["write_report", "page", "STYLE", "png_tag"]
 
@@ -215,7 +215,7 @@ def write_report(run: Run, out_dir: str | Path) -> Path:
             "timeline": figures.timeline_figure(run, out / "timeline.png")}
     battery = figures.battery_figure(run, out / "battery.png")
     if run.frame is not None:
-        from ..geojson import run_geojson
+        from ..exchange.geojson import run_geojson
 
         (out / "map.geojson").write_text(json.dumps(run_geojson(run)), encoding="utf-8")
     data = json.dumps(_data(run), separators=(",", ":")).replace("</", "<\\/")

@@ -22,8 +22,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
+from ..runlog.reader import Run  # noqa: E402
 from .figures import DPI, _save, node_map  # noqa: E402
-from .runfile import Run  # noqa: E402
 
 __all__ = ["NodeIdleness", "node_idleness", "series_figure", "map_figure", "rows"]
 

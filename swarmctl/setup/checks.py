@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..geo import LocalFrame
+from ..core.geo import LocalFrame
 from ..mission import Mission
 from .heard import PortHeard, Vehicle
 

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ..exitcodes import EXIT_CHECKS_FAILED, EXIT_INPUT, EXIT_OK, EXIT_SETUP
+from ..errors import EXIT_CHECKS_FAILED, EXIT_INPUT, EXIT_OK, EXIT_SETUP
 from .heard import DEFAULT_PORTS, PortHeard, parse_ports, port_problems
 
 __all__ = ["add_parsers", "cmd_init", "cmd_doctor"]
@@ -56,7 +56,7 @@ def _check_listen_s(value: float) -> str | None:
 
 
 def cmd_init(args: argparse.Namespace) -> int:
-    from ..planfile import PlanError, import_plan, read_plan
+    from ..exchange.planfile import PlanError, import_plan, read_plan
     from .write import Found, mission_text, plan_mission_text, px4_sitl_fleet, template_text
 
     if args.out.exists():
@@ -112,7 +112,7 @@ def cmd_init(args: argparse.Namespace) -> int:
 
 
 def _write_checked(out: Path, text: str, heard: list[PortHeard]) -> int:
-    from ..control.census import udp_listen_address
+    from ..control.mavlink.census import udp_listen_address
     from ..mission import MissionError
     from ..world import parse_world, validate_warnings
     from .checks import line, vehicle_checks
@@ -169,7 +169,7 @@ def _print_found(heard: list[PortHeard]) -> None:
 
 
 def cmd_doctor(args: argparse.Namespace) -> int:
-    from ..control.census import udp_listen_address
+    from ..control.mavlink.census import udp_listen_address
     from ..world import load_world
     from .checks import Check, layer_check, line, port_check, vehicle_checks
     from .probe import environment_checks, port_holder

@@ -55,7 +55,7 @@ def _packages() -> list[Check]:
 
 def _mavsdk_native() -> Check:
     try:
-        from ..control.mavsdk_link import native_library_path
+        from ..control.mavlink.mavsdk_link import native_library_path
 
         return Check("ok", "mavsdk native library", f"loads ({native_library_path()})")
     except Exception as exc:  # noqa: BLE001 - whatever stops it loading is the verdict

@@ -15,7 +15,7 @@ from typing import Any
 
 import yaml
 
-from ..link_reach import Radios, default_margin_m, planning_range_m, range_for_reach_m
+from ..core.link_reach import Radios, default_margin_m, planning_range_m, range_for_reach_m
 from ..mission import PX4_SITL_HOME
 from ..world import parse_world
 

@@ -23,9 +23,9 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl.link_reach import Radios, default_margin_m, range_for_reach_m
+from swarmctl.core.link_reach import Radios, default_margin_m, range_for_reach_m
 from swarmctl.report.chain_hold import chain_hold
-from swarmctl.report.runfile import load_run
+from swarmctl.runlog.reader import load_run
 
 from .harness import flight, make_mission, read, repo_mission
 

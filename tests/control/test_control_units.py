@@ -8,12 +8,12 @@ import socket
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from swarmctl.control.census import take_census, udp_listen_address
 from swarmctl.control.decide.verdicts import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
 from swarmctl.control.geofence import Geofence
 from swarmctl.control.link import Telemetry
+from swarmctl.control.mavlink.census import take_census, udp_listen_address
 from swarmctl.control.sitl import fleet_for_mission, stand_offsets_m
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 
 from .harness import make_mission
 

@@ -15,7 +15,7 @@ import pytest
 from mcap.reader import make_reader
 
 from swarmctl.cli import main
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 
 from .harness import check_log, flight, make_mission
 

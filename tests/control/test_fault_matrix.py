@@ -19,7 +19,7 @@ import pytest
 from swarmctl.control import events as ev
 from swarmctl.control.clock import ScaledClock
 from swarmctl.control.swarm import Swarm
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 from swarmctl.mission import Mission
 
 from .harness import check_log, flight, make_mission

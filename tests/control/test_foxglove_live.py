@@ -20,7 +20,7 @@ import pytest
 import yaml
 
 from swarmctl.cli import main
-from swarmctl.control.foxglove_live import FoxgloveLive, parse_foxglove_address
+from swarmctl.exchange.foxglove_live import FoxgloveLive, parse_foxglove_address
 
 from .harness import SMALL
 

@@ -21,9 +21,9 @@ import yaml
 from pymavlink.dialects.v20 import common as mavlink2
 
 from sitl_stub import Fleet
-from swarmctl.control.gcs import FleetMirror
+from swarmctl.control.mavlink.gcs import FleetMirror
 from swarmctl.control.sitl import fleet_for_mission
-from swarmctl.mission_gcs import Gcs
+from swarmctl.mission.gcs import Gcs
 
 from .harness import SMALL, flight, make_mission
 

@@ -9,9 +9,9 @@ import socket
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
-from swarmctl.control.census import take_census
-from swarmctl.control.gcs import gcs_address, targets_of
-from swarmctl.control.runner import with_gcs
+from swarmctl.cli.run import with_gcs
+from swarmctl.control.mavlink.census import take_census
+from swarmctl.control.mavlink.gcs import gcs_address, targets_of
 from swarmctl.mission import MissionError, parse_mission
 
 from .harness import SMALL, make_mission

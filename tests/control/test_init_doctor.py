@@ -16,7 +16,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 from swarmctl.mission import PX4_SITL_HOME
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]

@@ -10,8 +10,8 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.clock import ManualClock
 from swarmctl.control.context import FlightContext
-from swarmctl.control.guard import LinkGuard, is_ping_request
-from swarmctl.control.mavsdk_telemetry import UNUSED_STREAMS, USED_RATES_HZ, rate_plan
+from swarmctl.control.mavlink.guard import LinkGuard, is_ping_request
+from swarmctl.control.mavlink.telemetry import UNUSED_STREAMS, USED_RATES_HZ, rate_plan
 
 MAVSDK = mavlink2.MAVLink(None, srcSystem=245, srcComponent=190)
 

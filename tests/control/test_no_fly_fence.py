@@ -18,9 +18,9 @@ from swarmctl.control.decide.safety import (
     readback_problems,
     safety_plan,
 )
+from swarmctl.core.geo import LocalFrame
 from swarmctl.core.geometry import Box
 from swarmctl.core.polygons import PolygonObstacle
-from swarmctl.geo import LocalFrame
 
 from .harness import check_log, flight, make_mission, read
 

@@ -15,7 +15,7 @@ from swarmctl.control.clock import ScaledClock
 from swarmctl.control.link import SetupError
 from swarmctl.control.sitl import fleet_for_mission
 from swarmctl.control.swarm import Swarm
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 from swarmctl.mission import PX4_SITL_HOME
 
 from .harness import check_log, flight, make_mission, read

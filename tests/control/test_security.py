@@ -12,7 +12,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control import events as ev
-from swarmctl.control.census import udp_listen_address
+from swarmctl.control.mavlink.census import udp_listen_address
 
 from .harness import check_log, flight, make_mission
 from .test_flight import _rounds_done, _run_with

@@ -15,7 +15,7 @@ import yaml
 
 from sitl_stub.radio import Box as RadioBox
 from swarmctl.control.sitl import radio_for_mission
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 from tests.stub.mavsdk_helpers import bounded, first, ground_station, wait_until
 from tests.stub.test_mavsdk_link import ConnectionLog
 from tests.stub.test_mavsdk_radio import take_off

@@ -11,10 +11,10 @@ from collections.abc import Callable
 import pytest
 
 from sitl_stub import Fleet, grid_specs
-from swarmctl.control import mavsdk_link
 from swarmctl.control.clock import ScaledClock
+from swarmctl.control.mavlink import mavsdk_link
 from swarmctl.control.swarm import Swarm
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 
 from .harness import flight, make_mission
 

@@ -23,9 +23,9 @@ import pytest
 
 from sitl_stub import Fleet, VehicleSpec
 from swarmctl.control import round_exec
-from swarmctl.control.census import udp_listen_address
+from swarmctl.control.mavlink.census import udp_listen_address
 from swarmctl.control.sitl import stand_offsets_m
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 from swarmctl.mission import Mission
 
 from .harness import flight, make_mission, read

@@ -13,7 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ...geo import LocalFrame
+from ...core.geo import LocalFrame
 from ..link import Telemetry
 
 __all__ = ["Home", "PlacementReport", "home_of", "frame_for_homes", "check_placement"]

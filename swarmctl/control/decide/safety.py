@@ -29,9 +29,9 @@ from dataclasses import dataclass
 
 import shapely
 
+from ...core.geo import LocalFrame
 from ...core.geometry import Box, blocks_layer
 from ...core.polygons import PolygonObstacle
-from ...geo import LocalFrame
 
 __all__ = ["SafetyPlan", "safety_plan", "readback_problems", "no_fly_polygons", "homes_in_no_fly", "GF_ACTION",
            "NAV_DLL_ACT", "FENCE_ITEMS_MAX"]

@@ -10,7 +10,7 @@ import pytest
 from swarmctl.control.clock import ManualClock, ScaledClock
 from swarmctl.control.fake import FakeLink
 from swarmctl.control.link import LinkError
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 
 
 async def test_manual_clock_wakes_sleepers_in_deadline_order() -> None:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from swarmctl.control.runner import exit_code
+from swarmctl.cli.run import exit_code
 
 from ..harness import make_mission
 from .fakeflight import run_fake
@@ -80,7 +80,7 @@ async def test_with_everyone_at_the_base_for_a_long_swap_the_patrol_waits_and_fl
 
 
 def _line(e):
-    from swarmctl.control.runner import event_line
+    from swarmctl.cli.run import event_line
 
     return event_line(e)
 

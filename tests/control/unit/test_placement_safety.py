@@ -15,7 +15,7 @@ from swarmctl.control.decide.safety import GF_ACTION, NAV_DLL_ACT, readback_prob
 from swarmctl.control.fake import FakeHub
 from swarmctl.control.link import SetupError
 from swarmctl.control.swarm import Swarm
-from swarmctl.geo import LocalFrame
+from swarmctl.core.geo import LocalFrame
 from swarmctl.mission import PX4_SITL_HOME, Mission
 
 from ..harness import make_mission

@@ -316,7 +316,7 @@ async def test_a_log_that_cannot_be_written_never_stops_the_flight(tmp_path: Pat
     assert s.records_lost == ("log",)
     assert any(isinstance(e, ev.RecordsLost) and e.what == "log" for e in ff.seen)
     assert "can no longer be written: [Errno 28] No space left on device" in capsys.readouterr().err
-    from swarmctl.control.runner import exit_code
+    from swarmctl.cli.run import exit_code
 
     assert int(exit_code(s, interrupted=False)) == 6
 
@@ -353,7 +353,7 @@ async def test_a_goal_out_of_reach_ends_the_run_after_the_wait(tmp_path: Path) -
     assert note["pool"] == 1 and note["nodes"] and all(hops[n] > 1 for n in note["nodes"])
     ended = ff.records("summary")[0]["t_s"]
     assert ended - note["t_s"] >= 40.0
-    from swarmctl.control.runner import exit_code
+    from swarmctl.cli.run import exit_code
 
     assert int(exit_code(s, interrupted=False)) == 5
 

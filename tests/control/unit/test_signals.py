@@ -9,7 +9,7 @@ import signal
 
 import pytest
 
-from swarmctl.control.runner import STOP_SIGNALS, _Stopper
+from swarmctl.cli.run import STOP_SIGNALS, _Stopper
 
 
 class _Swarm:

@@ -9,8 +9,8 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.clock import ManualClock
-from swarmctl.control.guard import LinkGuard
-from swarmctl.control.signing import LinkSigner, now_10us
+from swarmctl.control.mavlink.guard import LinkGuard
+from swarmctl.control.mavlink.signing import LinkSigner, now_10us
 from swarmctl.mission import read_signing_key, signing_key_problem
 
 KEY = bytes(range(32))

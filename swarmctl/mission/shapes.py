@@ -10,7 +10,7 @@ from typing import Annotated
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from .core.polygons import polygon_problem
+from ..core.polygons import polygon_problem
 
 __all__ = ["PolygonSpec", "RallyPoint", "check_polygon", "MAX_POLYGONS"]
 

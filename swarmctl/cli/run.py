@@ -18,7 +18,14 @@ from typing import Any, TextIO
 
 from pydantic import ValidationError
 
-from ..exitcodes import (
+from ..control import events as ev
+from ..control.checkpoint import CheckpointError
+from ..control.clock import ScaledClock
+from ..control.link import SetupError
+from ..control.mavlink.census import udp_listen_address
+from ..control.recorder import OutputPathError
+from ..control.swarm import RunSummary, Swarm
+from ..errors import (
     EXIT_DATA_LOST,
     EXIT_INPUT,
     EXIT_INTERRUPTED,
@@ -29,18 +36,11 @@ from ..exitcodes import (
     EXIT_UNREACHABLE,
     ExitCode,
 )
+from ..exchange.foxglove_live import FoxgloveLive, parse_foxglove_address
 from ..mission import Mission
-from ..mission_gcs import Gcs, gcs_problem
-from ..schema_errors import clean_message
+from ..mission.gcs import Gcs, gcs_problem
+from ..mission.schema_errors import clean_message
 from ..world import World, load_world
-from . import events as ev
-from .census import udp_listen_address
-from .checkpoint import CheckpointError
-from .clock import ScaledClock
-from .foxglove_live import FoxgloveLive, parse_foxglove_address
-from .link import SetupError
-from .recorder import OutputPathError
-from .swarm import RunSummary, Swarm
 
 __all__ = ["run_from_cli", "sitl_from_cli", "format_status"]
 
@@ -89,7 +89,7 @@ async def _print_events(swarm: Swarm, out: TextIO) -> None:
 
 
 async def _live_events(swarm: Swarm, out: TextIO, refresh_s: float = 0.5) -> None:
-    from ..live import LiveStatus
+    from ..report.live import LiveStatus
 
     async def refresh(view: LiveStatus) -> None:  # battery and distances move between rounds too
         while True:
@@ -169,7 +169,7 @@ async def _run(world: World, args: Any, speed_factor: float) -> int:
 
 
 async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) -> int:
-    from .sitl import fleet_for_mission
+    from ..control.sitl import fleet_for_mission
 
     mission = world.mission
     async with contextlib.AsyncExitStack() as stack:
@@ -295,8 +295,8 @@ def run_from_cli(args: Any) -> int:
 
 
 async def _sitl(mission: Mission, speed_factor: float | None, radio: bool = True) -> int:
-    from .gcs import FleetMirror
-    from .sitl import fleet_for_mission
+    from ..control.mavlink.gcs import FleetMirror
+    from ..control.sitl import fleet_for_mission
 
     stop = asyncio.Event()
     loop = asyncio.get_running_loop()

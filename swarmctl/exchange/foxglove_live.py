@@ -20,7 +20,7 @@ import logging
 from collections import deque
 from typing import Any
 
-from ..foxglove_topics import Message, TopicMapper, schema_for, stamp_ns
+from .foxglove_topics import Message, TopicMapper, schema_for, stamp_ns
 
 __all__ = ["FoxgloveLive", "parse_foxglove_address", "FoxgloveUnavailable"]
 

@@ -15,7 +15,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from .exitcodes import EXIT_INPUT, EXIT_OK
+from ..errors import EXIT_INPUT, EXIT_OK
 
 __all__ = ["add_parsers", "COMMANDS"]
 
@@ -61,8 +61,8 @@ def _text_of(path: Path) -> str:
 
 
 def cmd_import_plan(args: argparse.Namespace) -> int:
-    from .planfile import PlanError, import_plan, mission_yaml, read_plan, with_line
-    from .world import parse_world
+    from ..exchange.planfile import PlanError, import_plan, mission_yaml, read_plan, with_line
+    from ..world import parse_world
 
     if not 0.1 <= args.spacing_m <= 100_000:
         return _fail("import-plan", f"--spacing-m: {args.spacing_m} (0.1 to 100000 m)")
@@ -85,8 +85,8 @@ def cmd_import_plan(args: argparse.Namespace) -> int:
 
 def _rounds_of(world: Any, uav: str, rounds: int) -> list[int]:
     """The nodes `uav` flies to in the first `rounds` offline rounds (repeats dropped)."""
-    from .runlog import RunLog, read_log
-    from .sim import simulate
+    from ..runlog import RunLog, read_log
+    from ..sim import simulate
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "plan.jsonl"
@@ -101,9 +101,9 @@ def _rounds_of(world: Any, uav: str, rounds: int) -> list[int]:
 
 
 def cmd_export_plan(args: argparse.Namespace) -> int:
-    from .planfile import export_plan, mission_items
-    from .sim import layer_altitudes_m
-    from .world import load_world
+    from ..exchange.planfile import export_plan, mission_items
+    from ..sim.run import layer_altitudes_m
+    from ..world import load_world
 
     world = load_world(args.mission)
     m = world.mission
@@ -128,7 +128,7 @@ def cmd_export_plan(args: argparse.Namespace) -> int:
 
 
 def _read_run(command: str, path: Path) -> Any:
-    from .report.runfile import RunFileError, load_run
+    from ..runlog.reader import RunFileError, load_run
 
     try:
         return load_run(path)
@@ -138,7 +138,7 @@ def _read_run(command: str, path: Path) -> Any:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
-    from .report.html import write_report
+    from ..report.html import write_report
 
     run = _read_run("report", args.log)
     if run is None:
@@ -149,7 +149,7 @@ def cmd_report(args: argparse.Namespace) -> int:
 
 
 def cmd_export_geojson(args: argparse.Namespace) -> int:
-    from .geojson import run_geojson
+    from ..exchange.geojson import run_geojson
 
     run = _read_run("export-geojson", args.log)
     if run is None:
@@ -163,7 +163,7 @@ def cmd_export_geojson(args: argparse.Namespace) -> int:
 
 
 def cmd_export_mcap(args: argparse.Namespace) -> int:
-    from .mcap_export import write_mcap
+    from ..exchange.mcap import write_mcap
 
     run = _read_run("export-mcap", args.log)
     if run is None:

@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.geo import LocalFrame
 from ..core.graph import bfs_hops
-from ..geo import LocalFrame
-from ..runlog import read_log
+from .writer import read_log
 
 __all__ = ["Run", "RunFileError", "load_run", "ROLES"]
 

@@ -10,8 +10,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-from .geo import LocalFrame
-from .report.runfile import Run
+from ..core.geo import LocalFrame
+from ..runlog.reader import Run
 
 __all__ = ["run_geojson", "lonlat", "ring", "feature_collection"]
 

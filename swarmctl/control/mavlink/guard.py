@@ -23,8 +23,8 @@ import logging
 import socket
 from collections.abc import Callable
 
-from .clock import Clock
-from .decide.pinning import Alert, PortPin, split_frames
+from ..clock import Clock
+from ..decide.pinning import Alert, PortPin, split_frames
 from .signing import LinkSigner
 
 __all__ = ["LinkGuard", "is_ping_request", "PING_EVERY_WALL_S"]

@@ -35,15 +35,15 @@ from mavsdk.exceptions import MavsdkError
 from mavsdk.plugins.telemetry import Telemetry as SyncTelemetry
 from mavsdk.plugins.telemetry import TelemetryError
 
-from ..mission import Mission, read_signing_key
+from ...mission import Mission, read_signing_key
+from ..clock import Clock
+from ..decide.pinning import Alert
+from ..link import LinkError, SetupError, Telemetry, UavLink
 from .census import PortCensus, take_census, udp_listen_address
-from .clock import Clock
-from .decide.pinning import Alert
 from .gcs import GcsPort, MavsdkRelay
 from .guard import LinkGuard
-from .link import LinkError, SetupError, Telemetry, UavLink
-from .mavsdk_telemetry import PositionSource, Reader
 from .signing import LinkSigner
+from .telemetry import PositionSource, Reader
 
 __all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError", "dropped_callbacks", "native_library_path",
            "plain_ground_station"]

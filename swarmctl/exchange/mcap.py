@@ -11,8 +11,8 @@ from pathlib import Path
 
 from mcap.writer import CompressionType, Writer
 
+from ..runlog.reader import Run
 from .foxglove_topics import GEOJSON_SCHEMA, LOCATION_FIX_SCHEMA, Message, TopicMapper, schema_for, stamp_ns
-from .report.runfile import Run
 
 __all__ = ["write_mcap", "run_messages", "LOCATION_FIX_SCHEMA", "GEOJSON_SCHEMA"]
 

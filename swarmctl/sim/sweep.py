@@ -21,10 +21,10 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
-from .mission import Mission
-from .runlog import RunLog
-from .sim import SimResult, simulate
-from .world import build_world
+from ..mission import Mission
+from ..runlog import RunLog
+from ..world import build_world
+from .run import SimResult, simulate
 
 __all__ = ["ClusterError", "SweepSpec", "run_sweep", "print_table", "print_patrol_table", "summarise"]
 
@@ -102,7 +102,7 @@ def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, cluster: str 
     """Every (beta, seed) run, in that order. `cluster`: a Dask scheduler address
     (tcp://HOST:8786) to run them on instead of `jobs` local processes. `progress`: rich's bar
     on `out` (the CLI asks for it only when stderr is a terminal)."""
-    from .live import SweepProgress
+    from ..report.live import SweepProgress
 
     tasks = [(b, s) for b in spec.betas for s in spec.seeds]
     bar = SweepProgress(len(tasks), progress, out)
@@ -132,7 +132,7 @@ def run_sweep(mission: Mission, spec: SweepSpec, *, jobs: int = 1, cluster: str 
 
 
 def write_plots(mission: Mission, spec: SweepSpec, results: list[SimResult]) -> list[Path]:
-    from .report.plots import chain_cost_plot, visit_heatmap
+    from ..report.plots import chain_cost_plot, visit_heatmap
 
     plots = spec.plots
     assert plots is not None  # run_sweep calls this only when plots are asked for

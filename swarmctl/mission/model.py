@@ -19,13 +19,13 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from ..core.link_reach import Radios, default_margin_m, reach_problem
 from .field_checks import read_signing_key, signing_key_problem, url_port
-from .link_reach import Radios, default_margin_m, reach_problem
-from .mission_gcs import Gcs, gcs_problem
-from .mission_patrol import Coverage, Fleet
-from .mission_shapes import MAX_POLYGONS, PolygonSpec, RallyPoint, check_polygon
+from .gcs import Gcs, gcs_problem
+from .patrol import Coverage, Fleet
 from .problems import LineMap, MissionError, MissionProblem, Problem, dotted, line_for, mission_error
 from .schema_errors import allowed_for, clean_message
+from .shapes import MAX_POLYGONS, PolygonSpec, RallyPoint, check_polygon
 from .yamlsafe import MAX_FILE_BYTES, load_yaml
 
 __all__ = [
@@ -399,7 +399,7 @@ def _inside(area: Area, xy_m: Sequence[tuple[float, float]]) -> list[bool]:
     flags = [min_x <= x <= max_x and min_y <= y <= max_y for x, y in xy_m]
     if area.polygon is None:
         return flags
-    from .core.geometry import points_in_polygon
+    from ..core.geometry import points_in_polygon
 
     in_poly = points_in_polygon(list(xy_m), area.polygon)
     return [f and bool(p) for f, p in zip(flags, in_poly, strict=True)]

@@ -14,9 +14,9 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from .core.graph import MapGraph
-from .core.plan_events import PlanEvent
-from .core.rounds import RoundPlan, RoundPlanner
+from ..core.graph import MapGraph
+from ..core.plan_events import PlanEvent
+from ..core.rounds import RoundPlan, RoundPlanner
 
 __all__ = [
     "area_record",

@@ -37,7 +37,7 @@ from urllib.parse import urlsplit
 
 from pymavlink.dialects.v20 import common as mavlink2
 
-from .decide.pinning import split_frames
+from ..decide.pinning import split_frames
 from .guard import PING_EVERY_WALL_S, is_ping_request
 
 __all__ = ["GcsPort", "MavsdkRelay", "FleetMirror", "gcs_address", "targets_of", "REPORT_EVERY_S"]

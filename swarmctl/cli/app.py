@@ -25,9 +25,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from .exitcodes import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_UNCOVERED, help_table
-from .mission import DAY_S, MissionError
-from .world import MapBuildError, load_world, validate_warnings
+from ..errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_UNCOVERED, help_table
+from ..mission import MissionError
+from ..mission.model import DAY_S
+from ..world import MapBuildError, load_world, validate_warnings
 
 __all__ = ["main"]
 
@@ -186,9 +187,9 @@ def _parser() -> argparse.ArgumentParser:
                                  "radio medium drops those of vehicles beyond comm.range_m of the base and of "
                                  "every relay, in 3-D)")
 
-    from .bench import add_parser as add_bench_parser
-    from .doors_cli import add_parsers as add_door_parsers
-    from .setup.commands import add_parsers as add_setup_parsers
+    from ..bench import add_parser as add_bench_parser
+    from ..setup.commands import add_parsers as add_setup_parsers
+    from .doors import add_parsers as add_door_parsers
 
     add_setup_parsers(sub)
     add_bench_parser(sub)
@@ -216,7 +217,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from .sweep import ClusterError, SweepSpec, print_patrol_table, print_table, run_sweep
+    from ..sim.sweep import ClusterError, SweepSpec, print_patrol_table, print_table, run_sweep
 
     m = load_world(args.mission).mission  # the sweep builds a world per beta and seed
     if args.max_rounds is not None and args.max_rounds < 1:
@@ -252,8 +253,8 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         print(f"swarmctl simulate: --cluster: {exc}", file=sys.stderr)
         return EXIT_RUNTIME
     if args.report is not None:
-        from .report.sweep import write_sweep_report
-        from .sweep import summarise
+        from ..sim.report import write_sweep_report
+        from ..sim.sweep import summarise
 
         index = write_sweep_report(m.name, spec.policy, spec.solver, results, summarise(results), args.report)
         print(f"swarmctl simulate: sweep report in {index}", file=sys.stderr)
@@ -272,32 +273,32 @@ def check_duration(duration_s: float | None) -> None:
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    from .control.runner import run_from_cli
+    from .run import run_from_cli
 
     check_duration(args.duration)
     return run_from_cli(args)
 
 
 def cmd_sitl(args: argparse.Namespace) -> int:
-    from .control.runner import sitl_from_cli
+    from .run import sitl_from_cli
 
     return sitl_from_cli(args)
 
 
 def cmd_bench(args: argparse.Namespace) -> int:
-    from .bench import run
+    from ..bench import run
 
     return run(args)
 
 
 def cmd_init(args: argparse.Namespace) -> int:
-    from .setup.commands import cmd_init as init
+    from ..setup.commands import cmd_init as init
 
     return init(args)
 
 
 def cmd_doctor(args: argparse.Namespace) -> int:
-    from .setup.commands import cmd_doctor as doctor
+    from ..setup.commands import cmd_doctor as doctor
 
     return doctor(args)
 
@@ -307,7 +308,7 @@ COMMANDS = {"validate": cmd_validate, "simulate": cmd_simulate, "run": cmd_run, 
 
 
 def _door(args: argparse.Namespace) -> int:
-    from .doors_cli import COMMANDS as DOORS
+    from .doors import COMMANDS as DOORS
 
     return DOORS[args.command](args)
 

@@ -29,9 +29,9 @@ import logging
 import math
 from typing import Any, Protocol
 
-from .clock import Clock
-from .decide.verdicts import implausible_fix
-from .link import Telemetry
+from ..clock import Clock
+from ..decide.verdicts import implausible_fix
+from ..link import Telemetry
 
 __all__ = ["Reader", "PositionSource", "CountedPositions", "rate_plan", "USED_RATES_HZ", "UNUSED_STREAMS",
            "FAST_WALL_S", "SLOW_WALL_S"]

@@ -23,8 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from ..runlog.reader import Run
 from .geojson import chain_feature, feature_collection, map_features, node_features
-from .report.runfile import Run
 
 __all__ = ["TopicMapper", "Message", "schema_for", "LOCATION_FIX_SCHEMA", "GEOJSON_SCHEMA", "RECORD_TYPES",
            "stamp_ns"]

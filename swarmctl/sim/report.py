@@ -16,8 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..sim import JSON_KEYS, SimResult  # noqa: E402
-from .html import page, png_tag  # noqa: E402
+from ..report.html import page, png_tag  # noqa: E402
+from .run import JSON_KEYS, SimResult  # noqa: E402
 
 __all__ = ["write_sweep_report"]
 

@@ -27,8 +27,8 @@ from typing import Any
 import json_source_map
 import yaml
 
-from .geo import LocalFrame
-from .world import World
+from ..core.geo import LocalFrame
+from ..world import World
 
 __all__ = ["PlanError", "import_plan", "mission_yaml", "export_plan", "read_plan", "circle_polygon", "with_line",
            "json_pointer"]

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .core.transition_check import Asynchrony
+from .transition_check import Asynchrony
 
 __all__ = ["TRACKING_M", "TURN_MARGIN_M", "GOTO_SKEW_WALL_S", "Radios", "default_margin_m", "vehicle_asynchrony",
            "vertical_gap_m",

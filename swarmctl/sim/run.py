@@ -34,21 +34,22 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .control.decide.loop import IdleWatch, end_reason
-from .core import transition as tr
-from .core.energy import PX4_DEFAULTS, Recharge
-from .core.mesh import keep_spares_in_mesh
-from .core.plan_events import TargetDiscovery
-from .core.roles import UavState
-from .core.rotation import Rotation, waves_of
-from .core.rounds import RoundPlan, RoundPlanner
-from .core.route import LayerRouter, Route, Router, path_length_m
-from .core.transition_assign import certified_assignment, routed_rule, straight_of
-from .link_reach import TURN_MARGIN_M, vehicle_asynchrony
-from .mission import Event, radios
-from .records import area_record, header_record, round_record, sim_summary_record, visit_stats
-from .runlog import RunLog
-from .world import World, rotation_gap_s, uav_endurance_s
+from ..control.decide.loop import IdleWatch, end_reason
+from ..core import transition as tr
+from ..core.energy import PX4_DEFAULTS, Recharge
+from ..core.link_reach import TURN_MARGIN_M, vehicle_asynchrony
+from ..core.mesh import keep_spares_in_mesh
+from ..core.plan_events import TargetDiscovery
+from ..core.roles import UavState
+from ..core.rotation import Rotation, waves_of
+from ..core.rounds import RoundPlan, RoundPlanner
+from ..core.route import LayerRouter, Route, Router, path_length_m
+from ..core.transition_assign import certified_assignment, routed_rule, straight_of
+from ..mission import radios
+from ..mission.model import Event
+from ..runlog import RunLog
+from ..runlog.records import area_record, header_record, round_record, sim_summary_record, visit_stats
+from ..world import World, rotation_gap_s, uav_endurance_s
 
 # round_record moved to records.py; listed here so `from swarmctl.sim import round_record` keeps working
 __all__ = ["SimResult", "simulate", "round_record"]
