@@ -29,9 +29,9 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from swarmctl.cli.app import parse_seeds  # noqa: E402
 from swarmctl.mission import load_mission  # noqa: E402
 from swarmctl.sim import simulate  # noqa: E402
+from swarmctl.sim.seeds import parse_seeds  # noqa: E402
 from swarmctl.world import build_world  # noqa: E402
 
 TERMS: dict[str, dict[str, object]] = {

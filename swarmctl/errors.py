@@ -1,14 +1,20 @@
-"""The exit codes of the `swarmctl` command, in one place for the CLI and the flight runner.
+"""What can go wrong for a user, in one place: the exit codes of the `swarmctl` command and the
+one error type, `SwarmctlError`, whose kinds (a bad mission file, a bad command line, vehicles
+that are not what the mission says, ...) each carry their exit code and the lines to print.
+The CLI maps every one of them in one handler (`cli.app.main`).
 
-Scripts branch on these numbers (README documents them), so they never change; each member's
+Scripts branch on the numbers (README documents them), so they never change; each member's
 docstring is the line the CLI's help text gives for it (a test keeps the two equal).
 """
 
 from __future__ import annotations
 
 from enum import IntEnum
+from typing import ClassVar
 
 __all__ = [
+    "SwarmctlError",
+    "UsageError",
     "ExitCode",
     "EXIT_OK",
     "EXIT_RUNTIME",
@@ -57,3 +63,24 @@ EXIT_INTERRUPTED = ExitCode.INTERRUPTED
 def help_table() -> str:
     """The exit-code table as the CLI's docstring writes it (two-space indent, code, text)."""
     return "\n".join(f"  {int(c):<2} {c.__doc__}" for c in ExitCode)
+
+
+class SwarmctlError(Exception):
+    """An error a user can act on, not a crash: `lines` are printed on stderr (one per problem),
+    and the command ends with `exit_code`. Every kind of it is a subclass that sets the code
+    (and, where its text names its own file, prints it bare)."""
+
+    exit_code: ClassVar[ExitCode] = ExitCode.RUNTIME
+    prefixed: ClassVar[bool] = True  # print as `swarmctl COMMAND: line`
+
+    def lines(self, command: str, source: str = "") -> list[str]:
+        """What to print when `command` (a subcommand's name) given the input file `source` fails
+        with this error."""
+        lines = str(self).splitlines() or [type(self).__name__]
+        return [f"swarmctl {command}: {line}" for line in lines] if self.prefixed else lines
+
+
+class UsageError(SwarmctlError):
+    """A command line that cannot be run (a bad option value, options that do not go together)."""
+
+    exit_code = ExitCode.INPUT

@@ -23,6 +23,7 @@ from .core.link_reach import plane_warning, planning_range_m
 from .core.polygons import PolygonObstacle
 from .core.rotation import flight_per_battery_s, leave_gap_s, nominal_trip_s, resolve_rule
 from .core.rounds import PlannerConfig, TargetSpec
+from .errors import ExitCode, SwarmctlError
 from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
 __all__ = ["World", "MapBuildError", "build_world", "load_world", "parse_world", "MAX_GRID_NODES", "MAX_GRID_EDGES",
@@ -37,8 +38,13 @@ MAX_GRID_EDGES = 20_000_000
 MAX_LINK_BOX_CHECKS = 200_000_000
 
 
-class MapBuildError(ValueError):
+class MapBuildError(SwarmctlError, ValueError):
     """The mission (with this seed offset) gives no usable map: bad input, not a crash."""
+
+    exit_code = ExitCode.INPUT
+
+    def lines(self, command: str, source: str = "") -> list[str]:
+        return [f"{source}: obstacles: cannot build the map: {self} (other seeds, or fewer / smaller random obstacles)"]
 
 
 @dataclass(frozen=True)

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from swarmctl.cli import main
-from swarmctl.cli.app import parse_seeds
+from swarmctl.sim.seeds import parse_seeds
 
 REPO = Path(__file__).resolve().parents[1]
 DEMO = REPO / "missions" / "demo.yaml"

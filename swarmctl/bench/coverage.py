@@ -35,13 +35,13 @@ from typing import Any
 
 import numpy as np
 
-from ..cli.app import parse_seeds
 from ..core.cover_bound import cover_bound
 from ..core.energy import PX4_DEFAULTS
 from ..core.pocket_bound import pocket_bound_of
 from ..mission import Mission, parse_mission
 from ..mission.yamlsafe import load_yaml
 from ..sim import simulate
+from ..sim.seeds import parse_seeds
 from ..world import build_world
 
 __all__ = ["add_arguments", "main", "family_mission", "FAMILIES", "run_case"]

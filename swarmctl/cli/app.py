@@ -25,40 +25,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from ..errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_RUNTIME, EXIT_UNCOVERED, help_table
-from ..mission import MissionError
+from ..errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNCOVERED, SwarmctlError, UsageError, help_table
 from ..mission.model import DAY_S
-from ..world import MapBuildError, load_world, validate_warnings
+from ..sim.seeds import parse_seeds
+from ..world import load_world, validate_warnings
 
 __all__ = ["main"]
-
-
-class UsageError(Exception):
-    pass
-
-
-def parse_seeds(text: str) -> list[int]:
-    """'3' -> [3]; '0-9' -> [0..9]; '0,2,5' -> [0, 2, 5]."""
-    seeds: list[int] = []
-    try:
-        for part in text.split(","):
-            part = part.strip()
-            if "-" in part[1:]:
-                lo, hi = part.split("-", 1) if not part.startswith("-") else part[1:].split("-", 1)
-                lo_i, hi_i = int(lo), int(hi)
-                if hi_i < lo_i:
-                    raise ValueError
-                seeds.extend(range(lo_i, hi_i + 1))
-            else:
-                seeds.append(int(part))
-    except ValueError:
-        raise UsageError(f"--seeds: {text!r} is not a seed list (e.g. 3, 0-9, 0,2,5)") from None
-    if any(s < 0 for s in seeds):
-        raise UsageError(f"--seeds: {text!r} has a negative seed (seeds are >= 0)")
-    if len(set(seeds)) != len(seeds):
-        # two runs of one seed would write the same log file and count twice in the medians
-        raise UsageError(f"--seeds: {text!r} names a seed twice (each seed once)")
-    return seeds
 
 
 ABOUT = """\
@@ -217,7 +189,7 @@ def cmd_validate(args: argparse.Namespace) -> int:
 
 
 def cmd_simulate(args: argparse.Namespace) -> int:
-    from ..sim.sweep import ClusterError, SweepSpec, print_patrol_table, print_table, run_sweep
+    from ..sim.sweep import SweepSpec, print_patrol_table, print_table, run_sweep
 
     m = load_world(args.mission).mission  # the sweep builds a world per beta and seed
     if args.max_rounds is not None and args.max_rounds < 1:
@@ -246,12 +218,9 @@ def cmd_simulate(args: argparse.Namespace) -> int:
         plots=args.plots,
         duration_s=args.duration,
     )
-    try:
-        results = run_sweep(m, spec, jobs=args.jobs, cluster=args.cluster,
-                            progress=not args.no_progress and sys.stderr.isatty())
-    except ClusterError as exc:
-        print(f"swarmctl simulate: --cluster: {exc}", file=sys.stderr)
-        return EXIT_RUNTIME
+    # a scheduler that cannot be used: ClusterError, `swarmctl simulate: --cluster: why`, exit 1
+    results = run_sweep(m, spec, jobs=args.jobs, cluster=args.cluster,
+                        progress=not args.no_progress and sys.stderr.isatty())
     if args.report is not None:
         from ..sim.report import write_sweep_report
         from ..sim.sweep import summarise
@@ -325,17 +294,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INPUT if exc.code else EXIT_OK
     try:
         return COMMANDS[args.command](args)
-    except MissionError as exc:
-        for problem in exc.problems:
-            print(problem, file=sys.stderr)
-        return EXIT_INPUT
-    except UsageError as exc:
-        print(f"swarmctl {args.command}: {exc}", file=sys.stderr)
-        return EXIT_INPUT
-    except MapBuildError as exc:  # a seed offset whose random obstacles leave no usable map
-        print(f"{getattr(args, 'mission', '')}: obstacles: cannot build the map: {exc} "
-              "(other seeds, or fewer / smaller random obstacles)", file=sys.stderr)
-        return EXIT_INPUT
+    except SwarmctlError as exc:  # every error a user can act on, mapped here and only here
+        for line in exc.lines(args.command, str(getattr(args, "mission", "") or "")):
+            print(line, file=sys.stderr)
+        return exc.exit_code
     except KeyboardInterrupt:
         print("swarmctl: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

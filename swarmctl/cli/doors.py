@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
-from ..errors import EXIT_INPUT, EXIT_OK
+from ..errors import EXIT_OK, UsageError
 
 __all__ = ["add_parsers", "COMMANDS"]
 
@@ -47,9 +46,9 @@ def add_parsers(sub: Any) -> None:
     m.add_argument("--out", type=Path, required=True, help="the .mcap file to write")
 
 
-def _fail(command: str, message: str) -> int:
-    print(f"swarmctl {command}: {message}", file=sys.stderr)
-    return EXIT_INPUT
+def _fail(message: str) -> NoReturn:
+    """Stop the command with one line (the CLI prints it as `swarmctl COMMAND: message`, exit 2)."""
+    raise UsageError(message)
 
 
 def _text_of(path: Path) -> str:
@@ -65,13 +64,12 @@ def cmd_import_plan(args: argparse.Namespace) -> int:
     from ..world import parse_world
 
     if not 0.1 <= args.spacing_m <= 100_000:
-        return _fail("import-plan", f"--spacing-m: {args.spacing_m} (0.1 to 100000 m)")
+        _fail(f"--spacing-m: {args.spacing_m} (0.1 to 100000 m)")
     try:
         data = import_plan(read_plan(args.plan), file=str(args.plan), name=args.plan.stem or "plan",
                            uavs=args.uavs, spacing_m=args.spacing_m)
     except PlanError as exc:
-        print(with_line(exc, _text_of(args.plan)), file=sys.stderr)
-        return EXIT_INPUT
+        raise PlanError(with_line(exc, _text_of(args.plan))) from exc
     text = mission_yaml(data, args.plan.name)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(text, encoding="utf-8")
@@ -108,14 +106,14 @@ def cmd_export_plan(args: argparse.Namespace) -> int:
     world = load_world(args.mission)
     m = world.mission
     if m.origin.auto:
-        return _fail("export-plan", f"{args.mission}: origin: auto has no position on the map until the vehicles "
-                     "report their homes (give origin.lat_deg / lon_deg)")
+        _fail(f"{args.mission}: origin: auto has no position on the map until the vehicles "
+              "report their homes (give origin.lat_deg / lon_deg)")
     items: list[dict[str, Any]] = []
     if args.uav is not None:
         if args.uav not in m.uav_ids:
-            return _fail("export-plan", f"--uav: unknown UAV {args.uav!r} (one of {', '.join(m.uav_ids)})")
+            _fail(f"--uav: unknown UAV {args.uav!r} (one of {', '.join(m.uav_ids)})")
         if not 1 <= args.rounds <= 10_000:
-            return _fail("export-plan", f"--rounds: {args.rounds} (1 to 10000)")
+            _fail(f"--rounds: {args.rounds} (1 to 10000)")
         nodes = _rounds_of(world, args.uav, args.rounds)
         items = mission_items(world, nodes, layer_altitudes_m(world)[args.uav])
     plan = export_plan(world, items=items)
@@ -127,22 +125,16 @@ def cmd_export_plan(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _read_run(command: str, path: Path) -> Any:
-    from ..runlog.reader import RunFileError, load_run
+def _read_run(path: Path) -> Any:
+    from ..runlog.reader import load_run
 
-    try:
-        return load_run(path)
-    except RunFileError as exc:
-        _fail(command, str(exc))
-        return None
+    return load_run(path)  # RunFileError: one line, exit 2
 
 
 def cmd_report(args: argparse.Namespace) -> int:
     from ..report.html import write_report
 
-    run = _read_run("report", args.log)
-    if run is None:
-        return EXIT_INPUT
+    run = _read_run(args.log)
     index = write_report(run, args.out)
     print(f"{index}: report of {args.log} ({len(run.rounds)} rounds)")
     return EXIT_OK
@@ -151,11 +143,9 @@ def cmd_report(args: argparse.Namespace) -> int:
 def cmd_export_geojson(args: argparse.Namespace) -> int:
     from ..exchange.geojson import run_geojson
 
-    run = _read_run("export-geojson", args.log)
-    if run is None:
-        return EXIT_INPUT
+    run = _read_run(args.log)
     if run.frame is None:
-        return _fail("export-geojson", f"{args.log}: the log has no origin (logs of this version have one)")
+        _fail(f"{args.log}: the log has no origin (logs of this version have one)")
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(run_geojson(run)), encoding="utf-8")
     print(f"{args.out}: GeoJSON of {args.log}")
@@ -165,9 +155,7 @@ def cmd_export_geojson(args: argparse.Namespace) -> int:
 def cmd_export_mcap(args: argparse.Namespace) -> int:
     from ..exchange.mcap import write_mcap
 
-    run = _read_run("export-mcap", args.log)
-    if run is None:
-        return EXIT_INPUT
+    run = _read_run(args.log)
     counts = write_mcap(run, args.out)
     print(f"{args.out}: " + ", ".join(f"{n} on {topic}" for topic, n in counts.items()))
     return EXIT_OK

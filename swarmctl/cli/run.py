@@ -19,15 +19,12 @@ from typing import Any, TextIO
 from pydantic import ValidationError
 
 from ..control import events as ev
-from ..control.checkpoint import CheckpointError
 from ..control.clock import ScaledClock
 from ..control.link import SetupError
 from ..control.mavlink.census import udp_listen_address
-from ..control.recorder import OutputPathError
 from ..control.swarm import RunSummary, Swarm
 from ..errors import (
     EXIT_DATA_LOST,
-    EXIT_INPUT,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_RUNTIME,
@@ -35,6 +32,7 @@ from ..errors import (
     EXIT_UNCOVERED,
     EXIT_UNREACHABLE,
     ExitCode,
+    UsageError,
 )
 from ..exchange.foxglove_live import FoxgloveLive, parse_foxglove_address
 from ..mission import Mission
@@ -184,24 +182,16 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
             try:
                 live.start()
             except OSError as exc:
-                print(f"swarmctl run: --foxglove {args.foxglove}: {exc}", file=sys.stderr)
-                return EXIT_SETUP
+                raise SetupError([f"--foxglove {args.foxglove}: {exc}"]) from exc
             stack.callback(live.close)
             print(f"swarmctl: Foxglove live stream on ws://{live.host}:{live.port} (open it in Foxglove: "
                   "Open connection, Foxglove WebSocket)", file=sys.stderr)
         swarm = Swarm(world, clock=ScaledClock(speed_factor), log_path=args.log, checkpoint_path=args.checkpoint,
                       resume=args.resume, max_rounds=args.max_rounds, policy=args.policy,
                       max_time_s=getattr(args, "duration", None), record_tap=live.offer if live else None)
-        try:
-            await stack.enter_async_context(swarm)
-        except SetupError as exc:
-            for p in exc.problems:
-                print(f"swarmctl run: {p}", file=sys.stderr)
-            return EXIT_SETUP
-        except (CheckpointError, OutputPathError) as exc:
-            for line in str(exc).splitlines():
-                print(f"swarmctl run: {line}", file=sys.stderr)
-            return EXIT_INPUT
+        # vehicles that are not the mission's (SetupError), a checkpoint or an output that cannot
+        # be used: raised before anything flies, printed by the CLI's one handler
+        await stack.enter_async_context(swarm)
         stopper.attach(swarm)
         async with asyncio.TaskGroup() as tg:
             printer = tg.create_task(_print_events(swarm, sys.stderr)) if not args.quiet else None
@@ -251,12 +241,11 @@ def with_gcs(mission: Mission, url: str | None, allow_commands: bool) -> Mission
     return mission.model_copy(update={"gcs": gcs})
 
 
-def _gcs_or_exit(mission: Mission, args: Any, command: str) -> Mission | None:
+def _gcs_or_exit(mission: Mission, args: Any) -> Mission:
     try:
         return with_gcs(mission, getattr(args, "gcs", None), bool(getattr(args, "gcs_allow_commands", False)))
     except ValueError as exc:
-        print(f"swarmctl {command}: {exc}", file=sys.stderr)
-        return None
+        raise UsageError(str(exc)) from None
 
 
 def _foxglove_problem(address: str | None) -> str | None:
@@ -276,19 +265,14 @@ def _foxglove_problem(address: str | None) -> str | None:
 def run_from_cli(args: Any) -> int:
     why = _foxglove_problem(getattr(args, "foxglove", None))
     if why is not None:
-        print(f"swarmctl run: {why}", file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError(why)
     world = load_world(args.mission)
-    mission = _gcs_or_exit(world.mission, args, "run")
-    if mission is None:
-        return EXIT_INPUT
+    mission = _gcs_or_exit(world.mission, args)
     world = replace(world, mission=mission)
     if args.resume and args.checkpoint is None:
-        print("swarmctl run: --resume needs --checkpoint FILE", file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError("--resume needs --checkpoint FILE")
     if args.speed_factor is not None and not args.speed_factor > 0:
-        print("swarmctl run: --speed-factor must be > 0", file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError("--speed-factor must be > 0")
     # the controller's mission clock must run at the simulator's speed
     speed = args.speed_factor if args.speed_factor is not None else (mission.sitl.speed_factor if args.sitl else 1.0)
     return asyncio.run(_run(world, args, speed))
@@ -329,10 +313,7 @@ async def _sitl(mission: Mission, speed_factor: float | None, radio: bool = True
 
 
 def sitl_from_cli(args: Any) -> int:
-    mission = _gcs_or_exit(load_world(args.mission).mission, args, "sitl")
-    if mission is None:
-        return EXIT_INPUT
+    mission = _gcs_or_exit(load_world(args.mission).mission, args)
     if args.speed_factor is not None and not args.speed_factor > 0:
-        print("swarmctl sitl: --speed-factor must be > 0", file=sys.stderr)
-        return EXIT_INPUT
+        raise UsageError("--speed-factor must be > 0")
     return asyncio.run(_sitl(mission, args.speed_factor, radio=not args.no_radio))

@@ -25,6 +25,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ..core.plan_events import PlanEvent
 from ..core.roles import UavState
+from ..errors import ExitCode, SwarmctlError
 from ..world import World
 
 __all__ = ["save_checkpoint", "load_checkpoint", "CheckpointError", "CHECKPOINT_VERSION", "fingerprint"]
@@ -33,8 +34,10 @@ CHECKPOINT_VERSION = 2  # 2: a fingerprint of the world it belongs to
 MAX_CHECKPOINT_BYTES = 64 * 1024 * 1024
 
 
-class CheckpointError(Exception):
-    pass
+class CheckpointError(SwarmctlError):
+    """A checkpoint that cannot be resumed from (or written): found before anything flies."""
+
+    exit_code = ExitCode.INPUT
 
 
 def _digest(value: Any) -> str:

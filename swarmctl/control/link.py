@@ -3,56 +3,37 @@
 `UavLink` is a Protocol so tests of pure logic can hand in something small; the implementation
 that flies (in production and in the end-to-end tests) is `mavsdk_link.MavsdkUavLink`.
 Every command either returns once the vehicle accepted it or raises `LinkError`; the caller
-bounds it with a timeout. Telemetry is a snapshot of the latest values, read without awaiting.
+bounds it with a timeout. Telemetry is a snapshot of the latest values, read without awaiting (its type is the
+decisions' own, `decide.observations`: they read it, the links fill it).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Coroutine
-from dataclasses import dataclass
 from typing import Any, Protocol
+
+from ..errors import ExitCode, SwarmctlError
+from .decide.observations import Telemetry
 
 __all__ = ["Telemetry", "UavLink", "LinkError", "Hub", "SetupError"]
 
 
-class SetupError(Exception):
+class SetupError(SwarmctlError):
     """The vehicles are not what the mission says; `problems` has one line per UAV or port."""
+
+    exit_code = ExitCode.SETUP
 
     def __init__(self, problems: list[str]):
         self.problems = problems
         super().__init__("\n".join(problems))
 
 
-class LinkError(Exception):
+class LinkError(SwarmctlError):
     """A command the vehicle refused, or that got no answer. `reason` is a short word."""
 
     def __init__(self, uav: str, command: str, reason: str, detail: str = ""):
         self.uav, self.command, self.reason, self.detail = uav, command, reason, detail
         super().__init__(f"{uav}: {command} failed: {reason}" + (f" ({detail})" if detail else ""))
-
-
-@dataclass(frozen=True)
-class Telemetry:
-    """The latest known state of a vehicle. `*_t_s` are controller clock times of receipt."""
-
-    connected: bool = False
-    lat_deg: float | None = None
-    lon_deg: float | None = None
-    alt_amsl_m: float | None = None
-    rel_alt_m: float | None = None  # height above home (PX4: barometric, precise; AMSL is GPS, metres off)
-    home_lat_deg: float | None = None  # HOME_POSITION: where it took off (or will)
-    home_lon_deg: float | None = None
-    home_alt_amsl_m: float | None = None
-    position_t_s: float | None = None
-    armed: bool = False
-    in_air: bool = False
-    landed_state: str = "unknown"  # on_ground, taking_off, in_air, landing, unknown
-    flight_mode: str = "unknown"  # hold, mission, return_to_launch, land, takeoff, ...
-    battery_percent: float | None = None
-    health_ok: bool = False
-    connected_t_s: float | None = None  # when `connected` last changed
-    refused_fixes: int = 0  # position fixes not believed (out of range, impossible jumps)
-    position_fixes: int = 0  # position fixes believed: their count over time is the stream's rate
 
 
 class UavLink(Protocol):

@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+from ..errors import ExitCode, SwarmctlError
 from ..runlog import RunLog
 from .checkpoint import save_checkpoint
 
@@ -39,8 +40,10 @@ def has_header(path: Path | None) -> bool:
         return False
 
 
-class OutputPathError(Exception):
+class OutputPathError(SwarmctlError):
     """An output file that could not be written: found before anything connects (exit 2)."""
+
+    exit_code = ExitCode.INPUT
 
 
 def output_path_problem(path: Path, what: str) -> str | None:

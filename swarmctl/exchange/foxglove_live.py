@@ -20,6 +20,7 @@ import logging
 from collections import deque
 from typing import Any
 
+from ..errors import ExitCode, SwarmctlError
 from .foxglove_topics import Message, TopicMapper, schema_for, stamp_ns
 
 __all__ = ["FoxgloveLive", "parse_foxglove_address", "FoxgloveUnavailable"]
@@ -30,8 +31,10 @@ QUEUE_RECORDS = 2000  # a few minutes of 2 Hz samples of a large swarm; older on
 BACKLOG_MESSAGES = 1000  # per connected client, inside the SDK
 
 
-class FoxgloveUnavailable(RuntimeError):
+class FoxgloveUnavailable(SwarmctlError, RuntimeError):
     """The foxglove-sdk package is not installed."""
+
+    exit_code = ExitCode.INPUT
 
 
 def parse_foxglove_address(text: str) -> tuple[str, int]:

@@ -28,6 +28,7 @@ import json_source_map
 import yaml
 
 from ..core.geo import LocalFrame
+from ..errors import ExitCode, SwarmctlError
 from ..world import World
 
 __all__ = ["PlanError", "import_plan", "mission_yaml", "export_plan", "read_plan", "circle_polygon", "with_line",
@@ -45,9 +46,12 @@ CIRCLE_SIDES = 32  # a circle becomes a polygon of this many sides
 XY = tuple[float, float]
 
 
-class PlanError(ValueError):
+class PlanError(SwarmctlError, ValueError):
     """A .plan file we cannot use: `str()` is one line `FILE: field.path: what is wrong (fix)`;
     `path`: the field's path in the JSON (None for the file as a whole), see `with_line`."""
+
+    exit_code = ExitCode.INPUT
+    prefixed = False  # its line names its file
 
     def __init__(self, message: str, path: str | None = None):
         super().__init__(message)

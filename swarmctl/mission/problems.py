@@ -13,6 +13,8 @@ from typing import Any
 
 import yaml
 
+from ..errors import ExitCode, SwarmctlError
+
 __all__ = ["Loc", "LineMap", "Problem", "MissionProblem", "MissionError", "line_map", "line_for", "dotted",
            "mission_error"]
 
@@ -32,8 +34,12 @@ class MissionProblem:
         return f"{self.file}:{self.line}: {self.path}: {self.message}"
 
 
-class MissionError(Exception):
-    """A mission file that cannot be used; `problems` holds one entry per problem."""
+class MissionError(SwarmctlError):
+    """A mission file that cannot be used; `problems` holds one entry per problem (each names
+    its file and line: printed bare)."""
+
+    exit_code = ExitCode.INPUT
+    prefixed = False
 
     def __init__(self, problems: list[MissionProblem]):
         self.problems = problems

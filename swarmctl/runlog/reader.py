@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 
 from ..core.geo import LocalFrame
 from ..core.graph import bfs_hops
+from ..errors import ExitCode, SwarmctlError
 from .writer import read_log
 
 __all__ = ["Run", "RunFileError", "load_run", "ROLES"]
@@ -25,8 +26,10 @@ __all__ = ["Run", "RunFileError", "load_run", "ROLES"]
 ROLES = ("master", "relay", "spare", "busy", "out")
 
 
-class RunFileError(ValueError):
+class RunFileError(SwarmctlError, ValueError):
     """Not a run log we can read: one line naming the file and what is wrong."""
+
+    exit_code = ExitCode.INPUT
 
 
 @dataclass

@@ -7,9 +7,10 @@ import argparse
 import asyncio
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
-from ..errors import EXIT_CHECKS_FAILED, EXIT_INPUT, EXIT_OK, EXIT_SETUP
+from ..control.link import SetupError
+from ..errors import EXIT_CHECKS_FAILED, EXIT_INPUT, EXIT_OK, EXIT_SETUP, UsageError
 from .heard import DEFAULT_PORTS, PortHeard, parse_ports, port_problems
 
 __all__ = ["add_parsers", "cmd_init", "cmd_doctor"]
@@ -46,9 +47,10 @@ def add_parsers(sub: Any) -> None:
                    help=f"longest wait for the vehicles, wall-clock seconds (default {LISTEN_S:g})")
 
 
-def _fail(command: str, message: str, code: int = EXIT_INPUT) -> int:
-    print(f"swarmctl {command}: {message}", file=sys.stderr)
-    return code
+def _fail(message: str, code: int = EXIT_INPUT) -> NoReturn:
+    """Stop the command with one line: a bad command line (exit 2), or vehicles that are not what
+    they should be (`EXIT_SETUP`, 4); the CLI prints it as `swarmctl COMMAND: message`."""
+    raise (SetupError([message]) if code == EXIT_SETUP else UsageError(message))
 
 
 def _check_listen_s(value: float) -> str | None:
@@ -56,22 +58,18 @@ def _check_listen_s(value: float) -> str | None:
 
 
 def cmd_init(args: argparse.Namespace) -> int:
-    from ..exchange.planfile import PlanError, import_plan, read_plan
+    from ..exchange.planfile import import_plan, read_plan
     from .write import Found, mission_text, plan_mission_text, px4_sitl_fleet, template_text
 
     if args.out.exists():
-        return _fail("init", f"--out: {args.out} exists (remove it or name another file)")
+        _fail(f"--out: {args.out} exists (remove it or name another file)")
     if (bad := _check_listen_s(args.listen_s)) is not None:
-        return _fail("init", bad)
+        _fail(bad)
     if args.area_m is not None and not all(1 <= x <= 100_000 for x in args.area_m):
-        return _fail("init", f"--area-m: {args.area_m[0]:g} {args.area_m[1]:g} (each 1 to 100000 m)")
+        _fail(f"--area-m: {args.area_m[0]:g} {args.area_m[1]:g} (each 1 to 100000 m)")
     plan = None
     if args.plan is not None:
-        try:
-            plan = import_plan(read_plan(args.plan), file=str(args.plan), name=args.plan.stem or "plan")
-        except PlanError as exc:
-            print(exc, file=sys.stderr)
-            return EXIT_INPUT
+        plan = import_plan(read_plan(args.plan), file=str(args.plan), name=args.plan.stem or "plan")
     heard: list[PortHeard] = []
     if args.discover is None and plan is None:
         text = template_text()
@@ -84,26 +82,24 @@ def cmd_init(args: argparse.Namespace) -> int:
         try:
             ports = parse_ports(args.discover)
         except ValueError as exc:
-            return _fail("init", f"--discover: {exc}")
+            _fail(f"--discover: {exc}")
         heard = asyncio.run(_listen(ports, args.listen_s))
         _print_found(heard)
         for h in heard:
             if h.bind_error is not None:
-                return _fail("init", f"UDP {h.port}: cannot listen ({h.bind_error}): another program holds it (stop "
-                             "it, or leave the port out of --discover; `swarmctl doctor` names it)", EXIT_SETUP)
+                _fail(f"UDP {h.port}: cannot listen ({h.bind_error}): another program holds it (stop "
+                      "it, or leave the port out of --discover; `swarmctl doctor` names it)", EXIT_SETUP)
         problems = port_problems(heard)
-        for p in problems:
-            print(f"swarmctl init: {p}", file=sys.stderr)
         if problems:
-            return EXIT_SETUP
+            raise SetupError(problems)
         vehicles = [(h.port, v) for h in heard for v in h.vehicles.values()]
         if not vehicles:
-            return _fail("init", f"no autopilot heard on UDP {args.discover} in {args.listen_s:g} s (start the "
-                         "vehicles or PX4 SITL first; PX4 instance i sends to 14540+i)", EXIT_SETUP)
+            _fail(f"no autopilot heard on UDP {args.discover} in {args.listen_s:g} s (start the "
+                  "vehicles or PX4 SITL first; PX4 instance i sends to 14540+i)", EXIT_SETUP)
         lost = [f"sysid {v.sysid} (UDP {p})" for p, v in vehicles if v.launch_deg_m is None]
         if lost:
-            return _fail("init", f"{', '.join(lost)}: no home or position heard (wait for a GPS fix and run "
-                         "again, or a longer --listen-s)", EXIT_SETUP)
+            _fail(f"{', '.join(lost)}: no home or position heard (wait for a GPS fix and run "
+                  "again, or a longer --listen-s)", EXIT_SETUP)
         found = sorted((Found(p, v.sysid, v.launch_deg_m) for p, v in vehicles if v.launch_deg_m), key=lambda f: f.port)
         source = f"the {len(found)} vehicles heard on UDP {args.discover}"
         text = (plan_mission_text(found, plan, source=f"{source} and {args.plan}") if plan is not None
@@ -113,16 +109,10 @@ def cmd_init(args: argparse.Namespace) -> int:
 
 def _write_checked(out: Path, text: str, heard: list[PortHeard]) -> int:
     from ..control.mavlink.census import udp_listen_address
-    from ..mission import MissionError
     from ..world import parse_world, validate_warnings
     from .checks import line, vehicle_checks
 
-    try:
-        world = parse_world(text, str(out))
-    except MissionError as exc:  # a .plan or an area this fleet cannot fly: say why, write nothing
-        for p in exc.problems:
-            print(p, file=sys.stderr)
-        return EXIT_INPUT
+    world = parse_world(text, str(out))  # a .plan or an area this fleet cannot fly: MissionError, nothing written
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text, encoding="utf-8")
     g = world.graph
@@ -175,7 +165,7 @@ def cmd_doctor(args: argparse.Namespace) -> int:
     from .probe import environment_checks, port_holder
 
     if (bad := _check_listen_s(args.listen_s)) is not None:
-        return _fail("doctor", bad)
+        _fail(bad)
     checks = environment_checks()
     if args.mission is not None:
         m = load_world(args.mission).mission  # a bad file: its problems, exit 2, as validate

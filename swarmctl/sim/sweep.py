@@ -21,6 +21,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
+from ..errors import SwarmctlError
 from ..mission import Mission
 from ..runlog import RunLog
 from ..world import build_world
@@ -31,8 +32,11 @@ __all__ = ["ClusterError", "SweepSpec", "run_sweep", "print_table", "print_patro
 CLUSTER_TIMEOUT_S = 30.0  # connecting to the scheduler
 
 
-class ClusterError(RuntimeError):
+class ClusterError(SwarmctlError, RuntimeError):
     """The Dask scheduler could not be used (not installed, unreachable, wrong address)."""
+
+    def lines(self, command: str, source: str = "") -> list[str]:
+        return [f"swarmctl {command}: --cluster: {self}"]
 
 
 @dataclass(frozen=True)

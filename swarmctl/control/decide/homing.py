@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..link import Telemetry
+from .observations import Telemetry
 from .supervise import HOMING_MODES
 
 __all__ = ["Homing", "HomingReport", "Layering", "RESEND_WALL_S", "at_leg", "homing_deadline_s"]

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from ...core.geo import LocalFrame
-from ..link import Telemetry
+from .observations import Telemetry
 
 __all__ = ["Home", "PlacementReport", "home_of", "frame_for_homes", "check_placement"]
 

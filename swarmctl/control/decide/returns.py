@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 from ...core.energy import PX4_DEFAULTS, Recharge, must_leave
 from ...core.roles import UavState
-from ..link import Telemetry
+from .observations import Telemetry
 
 __all__ = ["WayBack", "ready_in_s", "soonest_ready_s"]
 

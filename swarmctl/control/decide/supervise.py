@@ -15,7 +15,7 @@ from typing import Literal
 
 from ...core.energy import may_rejoin, must_leave
 from ...core.roles import UavState
-from ..link import Telemetry
+from .observations import Telemetry
 from .table import UavRow
 
 __all__ = ["Idle", "Post", "GoHome", "BringBack", "SupervisorAction", "supervise", "HOMING_MODES"]

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..link import Telemetry
+from .observations import Telemetry
 
 __all__ = [
     "link_verdict", "arrived", "ProgressWatch", "LINK_GRACE_WALL_S", "STALE_WALL_S",
