@@ -43,9 +43,10 @@ def install_entry_point(pytester: pytest.Pytester, monkeypatch: pytest.MonkeyPat
 
 
 def readme_example() -> str:
-    """The example test of the README's section on testing your own MAVSDK code."""
-    text = (REPO / "README.md").read_text()
-    section = text.split("## Testing your own MAVSDK code against sitl_stub", 1)[1]
+    """The example test of the manual's page on testing your own MAVSDK code (it was the
+    README's section before the manual moved to docs/)."""
+    text = (REPO / "docs" / "testing-your-code.md").read_text()
+    section = text.split("# Testing your own MAVSDK code against sitl_stub", 1)[1]
     match = re.search(r"```python\n(.*?)```", section, re.S)
-    assert match is not None, "the README section has no python example"
+    assert match is not None, "the page has no python example"
     return match.group(1)
