@@ -17,7 +17,7 @@ import pytest
 import yaml
 from pydantic import BaseModel
 
-from swarmctl.cli import COMMANDS
+from swarmctl.cli.app import COMMANDS
 from swarmctl.mission import Mission
 
 REPO = Path(__file__).resolve().parent.parent
