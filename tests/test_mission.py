@@ -169,7 +169,7 @@ BAD = [
      [("seed: -1\nuavs", "planner.seed: Input should be greater than or equal to 0 (>= 0 and <= 4294967295)")]),
     ("min-above-max", "min_size_m: 2", "min_size_m: 4",
      [("random:", "obstacles.random: min_size_m must not exceed max_size_m "
-                  "(see the mission file reference in README)")]),
+                  "(see docs/mission-reference.md)")]),
     ("duplicate-sysid", "sysid: 3,", "sysid: 1,",
      [("id: uav3", "uavs[2].sysid: sysid 1 is already used by 'uav1' (MAVSDK merges vehicles with equal "
                    "sysids; give each UAV its own)")]),

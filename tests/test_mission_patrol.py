@@ -78,23 +78,23 @@ BAD = [
      [f"{LINE}: coverage.duration_s: Input should be greater than 0 (> 0 and <= 86400)"]),
     ("revisit-text", with_("revisit_s: often"),
      [f"{LINE}: coverage.revisit_s: must be seconds, or a list of regions [{{polygon: [[x_m, y_m], ...], "
-      "revisit_s: S}] (see the mission file reference in README)"]),
+      "revisit_s: S}] (see docs/mission-reference.md)"]),
     ("revisit-negative", with_("revisit_s: -5"),
      [f"{LINE}: coverage.revisit_s: -5 s is no revisit period: seconds > 0 and <= 86400 "
-      "(see the mission file reference in README)"]),
+      "(see docs/mission-reference.md)"]),
     ("region-two-vertices", with_("revisit_s: [{polygon: [[0, 0], [9, 9]], revisit_s: 5}]"),
      [f"{LINE}: coverage.revisit_s[0]: a polygon needs at least 3 [x_m, y_m] vertices "
-      "(see the mission file reference in README)"]),
+      "(see docs/mission-reference.md)"]),
     ("two-rests", with_("revisit_s: [{revisit_s: 5}, {revisit_s: 6}]"),
      [f"{LINE}: coverage.revisit_s: more than one region without a polygon (at most one: it is the rest of "
-      "the area) (see the mission file reference in README)"]),
+      "the area) (see docs/mission-reference.md)"]),
     ("region-period-missing", with_("revisit_s: [{polygon: [[0, 0], [9, 0], [0, 9]]}]"),
      [f"{LINE}: coverage.revisit_s[0].revisit_s: Field required (required)"]),
     ("polygon-off-the-map", with_("revisit_s: [{polygon: [[200, 200], [210, 200], [200, 210]], revisit_s: 5}]"),
      [f"{LINE}: coverage.revisit_s[0].polygon: holds no node of the map (a polygon round at least one grid node)"]),
     ("swap-and-charge", with_(fleet="{swap_s: 5, charge_s: 100}"),
      [f"{FLEET}: fleet: give swap_s (a battery swap) or charge_s (a charger), not both "
-      "(see the mission file reference in README)"]),
+      "(see docs/mission-reference.md)"]),
     ("fleet-typo", with_(fleet="{endurance: 5}"),
      [f"{FLEET}: fleet.endurance: Extra inputs are not permitted "
       "(did you mean endurance_s? allowed keys: endurance_s, swap_s, charge_s, rotation)"]),

@@ -51,7 +51,7 @@ def test_a_crossing_polygon_is_one_line_with_file_line_and_field(tmp_path, capsy
     assert code == 2
     assert out.err.splitlines() == [
         f"{path}:8: obstacles.polygons[0]: edges 1 and 3 cross or touch: give a simple polygon, whose edges meet "
-        "only at shared vertices (edge k runs from vertex k to k+1) (see the mission file reference in README)"]
+        "only at shared vertices (edge k runs from vertex k to k+1) (see docs/mission-reference.md)"]
 
 
 def test_polygon_fields_are_checked_like_every_other(tmp_path, capsys):

@@ -78,7 +78,7 @@ POLICY_HELP = ("planner policy (default: the mission's planner.policy): `default
                "for covering an area; `reach` near the tether bound on every map shape and the best patrols "
                "(idleness in seconds, revisit compliance), slower to plan; `chapter` the chapter's loop as "
                "written, only to reproduce its tables (many more rounds to cover)")
-MISSION_HELP = "the mission file (YAML; see README, Mission file)"
+MISSION_HELP = "the mission file (YAML; see docs/mission-file.md)"
 
 
 class _Parser(argparse.ArgumentParser):

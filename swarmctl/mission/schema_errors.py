@@ -59,7 +59,7 @@ def allowed_for(root: Any, error: dict[str, Any], loc: tuple[Any, ...]) -> str:
     if kind in ("tuple_type", "list_type"):
         return "a list"
     if kind == "value_error":
-        return "see the mission file reference in README"
+        return "see docs/mission-reference.md"
     return kind
 
 
