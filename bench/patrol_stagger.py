@@ -5,9 +5,9 @@ Simulates a patrol mission with batteries (seeds = maps) once per spread s: UAV 
 a battery (in id order) takes its *first* leave at `battery_leave_percent` + s * i / (n - 1),
 then follows the plain rule (`core.energy.must_leave`), so the swarm's trips stay spread out in
 time. s = 0 is the rule as it is. The stagger is patched into `core.rotation.Rotation.due_home`
-for the measurement only: it is not a mission option (it measured worse; README, "Long-term
-patrol"). Prints, per spread, the median and worst over the maps of the steady-state worst
-idleness in rounds over the map's single-coverage tether bound.
+for the measurement only: it is not a mission option (it measured worse; docs/patrol.md).
+Prints, per spread, the median and worst over the maps of the steady-state worst idleness in
+rounds over the map's single-coverage tether bound.
 
     python3 bench/patrol_stagger.py missions/patrol_70x70.yaml --seeds 0-4 [--spreads 0 20 40 60] [--json]
 """

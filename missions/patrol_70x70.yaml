@@ -25,7 +25,7 @@ uavs:
   - {id: uav4, sysid: 4, url: "udpin://0.0.0.0:14543"}
   - {id: uav5, sysid: 5, url: "udpin://0.0.0.0:14544"}
 # `swarmctl validate` warns that these five batteries rotate together and the sky empties for about
-# 87 s of every 980 s: true, and the point of this mission (README, Long-term patrol, measures the
+# 87 s of every 980 s: true, and the point of this mission (docs/patrol.md, measures the
 # swarm rotating through the base together); six UAVs or longer batteries would spread the trips.
 fleet: {endurance_s: 1200, swap_s: 60}
 flight: {altitude_m: 10, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30}

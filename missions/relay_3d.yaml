@@ -1,6 +1,6 @@
 # A chain that holds in 3D: every planned link is within radio range between the radios' real
 # positions (base antenna 2 m above the ground, UAV layers 10 to 18 m), not only on the map plane.
-# comm.link_model: 3d plans on a horizontal reach of sqrt((34 - 4)^2 - 16^2) = 25.4 m (README, "Links in 3D"):
+# comm.link_model: 3d plans on a horizontal reach of sqrt((34 - 4)^2 - 16^2) = 25.4 m (docs/controller.md, "Links in 3D"):
 # a 34 m radio less the default 4 m link margin (arrival, PX4's tracking, motion). The mission had a
 # 30 m radio from before that margin; with the margin its reach fell to 20.5 m, the map's far
 # corners went beyond what a chain of 5 reaches and `validate` warned, truly. 34 m gives back the

@@ -7,7 +7,7 @@ cover every target, played in order, keeps every target's idleness at or below L
 patrol's worst idleness is, at best, the length of the shortest cover one can find, and chasing
 the stalest nodes round by round does not find one: `reach` did that before, and on edge-corridor
 seed 1 it patrolled at 37 rounds where its own single coverage took 35 and this cycle takes 34
-(README, "Long-term patrol").
+(docs/patrol.md).
 
 The cycle for a pool of k UAVs, made once per pool size:
 

@@ -67,7 +67,7 @@ class LinearCommModel:
     `penalty_reference` says what "within penalty_radius_m of the link" is measured from:
     "segment" (the whole link, the literal reading of the issue) or "midpoint" (the link's
     midpoint, the variant chapter-results.md reports near the chapter's naive row). See
-    the README ("Reproducing the chapter") for the measured difference.
+    docs/chapter.md for the measured difference.
     """
 
     range_m: float = 12.0

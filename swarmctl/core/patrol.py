@@ -13,7 +13,7 @@ visit count plays in `visits` mode: the policy steers to the lowest level (the s
 and the chain's term is c_cov = beta * level(destination). Levels never grow with the length of
 the run, which is the chapter's concern about counts in long-term operation (it suggests
 normalising the counts or a sliding window; `bench/patrol_terms.py` measures those against this
-term, and this one won: README, "Long-term patrol").
+term, and this one won: docs/patrol.md).
 
 Nodes that are no coverage target (the base, nodes beyond the mission's reach) sit at the top
 level, as if just visited: nothing is gained there (a spare would otherwise park on them).

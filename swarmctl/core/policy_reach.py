@@ -5,7 +5,7 @@ K - j + 1 UAVs at hop j or more, so the rounds go where far nodes are covered, a
 are covered on the way by relays. The planner asks `configuration` first: core.tree_plan picks
 the chain (relays included, chosen for coverage rather than by the chain solver) and the spares
 together, each least-visited node worth its ring pressure. Measured on the map family
-(`swarmctl bench coverage`, README "Long-term patrol").
+(`swarmctl bench coverage`, docs/patrol.md).
 
 On maps of at most MAX_CYCLE_TARGETS targets in reach the rounds are the trees of the pool's
 cover cycle (core.cover_cycle): a short cover of the map, made once per pool size out of these

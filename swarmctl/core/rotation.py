@@ -21,7 +21,7 @@ later (the threshold is a safety rule), so that leaves fall in waves at least a 
            waves of that surplus, a trip apart, so a wave is back before the next goes
   auto     spread when that keeps the deepest hop's UAVs up on average, else joint
 
-Chosen by measurement (`bench/patrol_logistics.py`, README "Long-term patrol"). A patrol's
+Chosen by measurement (`bench/patrol_logistics.py`, docs/patrol.md). A patrol's
 worst idleness is its farthest ring's, and that ring needs `deepest_hop` UAVs up at once. A
 fleet that cannot keep that many up through the trips loses the ring for most of each battery
 cycle when its trips are spread out, and for one trip when it rotates together: joint is

@@ -61,7 +61,7 @@ def _stamp(t_s: float) -> dict[str, int]:
 
 def _record_schema(kind: str) -> dict[str, Any]:
     return {"title": f"swarmctl.{kind}", "description": f"a `{kind}` line of the swarmctl run log "
-            "(the README's run log format)", "type": "object", "properties": {"type": {"const": kind}}}
+            "(docs/run-log.md)", "type": "object", "properties": {"type": {"const": kind}}}
 
 
 def schema_for(topic: str) -> tuple[str, dict[str, Any]]:

@@ -47,9 +47,9 @@ __all__ = [
 ]
 
 # Every number has a physical range, tight enough that nothing computed from a valid mission can
-# overflow (grid sizes, c_comm sums, task rounds, WGS84 conversions, timeouts): the README's
-# mission-file table lists them. Strict: YAML `true` or a quoted "5" is a typing mistake, not a
-# number (ints still pass as floats).
+# overflow (grid sizes, c_comm sums, task rounds, WGS84 conversions, timeouts): the mission
+# file reference (docs/mission-reference.md, generated from these models) lists them. Strict:
+# YAML `true` or a quoted "5" is a typing mistake, not a number (ints still pass as floats).
 MAP_M = 100_000.0  # 100 km: coordinates and lengths on the map; a tethered swarm spans a few km
 DAY_S = 86_400.0  # durations: a day
 MAX_COST = 1e6  # costs and weights: sums over chains and visit counts stay far below float range

@@ -1,8 +1,8 @@
 """The run log's records, built in one place for the offline simulator and for flight.
 
-The log is a file format that scripts and the README's checks read: every function here
-returns its keys in the order they have always been written, rounded as they have always
-been (see runlog.py for the line types). The flight adds its own keys to a round record
+The log is a file format that scripts and the manual's checks (docs/run-log.md) read: every
+function here returns its keys in the order they have always been written, rounded as they have
+always been (see runlog.py for the line types). The flight adds its own keys to a round record
 (times, positions) and writes its samples and events itself.
 """
 

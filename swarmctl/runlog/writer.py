@@ -1,6 +1,6 @@
 """The run log: JSON Lines, append-only, one object per line, flushed as it is written.
 
-Line types (the README documents every field):
+Line types (docs/run-log.md documents every field):
   header   once, first: the settings and the whole map (nodes and edges with c_comm)
   round    one per round: master, chain, assignment, visits counted, costs, events
   sample   (flight only) a UAV's position at a moment

@@ -138,7 +138,7 @@ FAMS = {f["name"]: f for f in load_families(FAMILIES)}
 
 
 def test_the_integer_programme_shortens_the_greedy_on_a_corridor_map():
-    """edge-corridor seed 1 (README, "Long-term patrol"): the greedy covers in 35 rounds, the
+    """edge-corridor seed 1 (docs/patrol.md): the greedy covers in 35 rounds, the
     cycle from the cover programme's columns in 34 (the cover bound proves 33 at least)."""
     g = build_world(family_mission(FAMS["edge-corridor"], 1), 0, policy="reach").graph
     k = 8
