@@ -1,10 +1,17 @@
 """The house rules, checked from the source: the planning core and the flight core do no I/O,
 only `mavsdk_link` imports MAVSDK, and no two modules of swarmctl import each other (directly
-or round a circle), not even lazily inside a function."""
+or round a circle), not even lazily inside a function. The layers themselves are import-linter's
+contracts in pyproject.toml (`lint-imports`, run by CI); the last tests here prove that gate
+bites: an import that climbs a floor, or a circle, fails it. A module is as long as its one idea
+needs: there is no line count."""
 
 from __future__ import annotations
 
 import ast
+import os
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import networkx as nx
@@ -86,11 +93,43 @@ def test_no_import_circle_in_swarmctl() -> None:
     assert cycles == []
 
 
-def test_no_module_is_over_500_lines() -> None:
-    files = [*PKG.rglob("*.py"), *(PKG.parent / "sitl_stub").rglob("*.py")]
-    long = {str(p.relative_to(PKG.parent)): n for p in files if (n := len(p.read_text().splitlines())) > 500}
-    assert long == {}
+def _lint_imports(root: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-c", "from importlinter.cli import lint_imports_command; "
+                           "lint_imports_command()", "--no-cache"], cwd=root, capture_output=True, text=True,
+                          env={**os.environ, "PYTHONPATH": str(root)}, timeout=120)
 
 
-def test_the_swarm_module_is_lifecycle_and_operator_api_only() -> None:
-    assert len((PKG / "control" / "swarm.py").read_text().splitlines()) < 400
+@pytest.fixture(scope="module")
+def house_copy(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The packages and the contracts, copied where an import can be planted."""
+    root = tmp_path_factory.mktemp("house")
+    for name in ("swarmctl", "sitl_stub"):
+        shutil.copytree(PKG.parent / name, root / name, ignore=shutil.ignore_patterns("__pycache__"))
+    shutil.copy(PKG.parent / "pyproject.toml", root / "pyproject.toml")
+    return root
+
+
+def test_the_contracts_hold_on_the_code() -> None:
+    got = _lint_imports(PKG.parent)
+    assert got.returncode == 0, got.stdout[-3000:]
+
+
+@pytest.mark.parametrize(("module", "planted", "contract", "verdict"), [
+    ("core/geometry.py", "from ..mission import Mission", "every import runs down",
+     "swarmctl.core is not allowed to import swarmctl.mission"),
+    ("control/decide/table.py", "from ..swarm import Swarm", "are pure",
+     "swarmctl.control.decide is not allowed to import swarmctl.control.swarm"),
+    ("mission/patrol.py", "from . import model", "no circle", "No cycles are allowed in swarmctl.mission"),
+])
+def test_the_contracts_fail_on_a_planted_import(house_copy: Path, module: str, planted: str,
+                                                 contract: str, verdict: str) -> None:
+    path = house_copy / "swarmctl" / module
+    original = path.read_text()
+    try:
+        path.write_text(original + f"\n{planted}  # noqa\n")
+        got = _lint_imports(house_copy)
+    finally:
+        path.write_text(original)
+    assert got.returncode != 0, got.stdout[-2000:]
+    broken = got.stdout.split("Broken contracts", 1)[-1]
+    assert contract in broken and verdict in broken, got.stdout[-2000:]
