@@ -23,6 +23,7 @@ from .core.link_reach import plane_warning, planning_range_m
 from .core.polygons import PolygonObstacle
 from .core.rotation import flight_per_battery_s, leave_gap_s, nominal_trip_s, resolve_rule
 from .core.rounds import PlannerConfig, TargetSpec
+from .core.vocab import Solver
 from .errors import ExitCode, SwarmctlError
 from .mission import Mission, Problem, parse_located, radios, read_mission_text
 
@@ -110,7 +111,7 @@ def build_world(
     *,
     beta: float | None = None,
     policy: str | None = None,
-    solver: str | None = None,
+    solver: Solver | None = None,
     min_visits: int | None = None,
 ) -> World:
     """Build the map for `mission`; a seed offset shifts both the random obstacles and the planner.

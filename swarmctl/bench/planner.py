@@ -38,6 +38,7 @@ from ..core.geometry import random_boxes
 from ..core.graph import LinearCommModel, MapGraph, build_map_graph
 from ..core.policy import DefaultPolicy, StepContext, reachable_candidates
 from ..core.rounds import PlannerConfig, RoundPlanner
+from ..core.vocab import Solver
 from .planner_reference import ReferenceMap, reference_round
 
 __all__ = ["add_arguments", "main", "run_case", "build_map"]
@@ -46,7 +47,7 @@ NODES = (196, 2_500, 10_000, 40_000)
 RANGES_M = (12.0, 25.0)
 UAVS = (5, 20, 50)
 POLICIES = ("default", "chapter")
-SOLVERS = ("exact", "dual-ascent")
+SOLVERS: tuple[Solver, ...] = ("exact", "dual-ascent")
 SPACING_M = 5.0
 DUAL_ASCENT_MAX_NODES = 2_500
 DEFAULT_REFERENCE_MAX_NODES = 2_500
@@ -94,7 +95,7 @@ def _round_inputs(p: RoundPlanner) -> tuple[list[int], np.ndarray, int]:
     return reachable_candidates(ctx, others).tolist(), DefaultPolicy()._wanted(ctx), len(pool)
 
 
-def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, solver: str, rounds: int,
+def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, solver: Solver, rounds: int,
              reference_rounds: int, seed: int = 0, budget_s: float = math.inf) -> dict[str, Any]:
     g = built.graph
     row: dict[str, Any] = {"nodes": g.n_nodes, "range_m": g.range_m, "uavs": uavs, "policy": policy, "solver": solver,

@@ -27,11 +27,13 @@ from ..core.energy import Recharge, must_leave
 from ..core.link_reach import vehicle_asynchrony
 from ..core.mesh import keep_spares_in_mesh
 from ..core.plan_events import MasterChange, TargetDiscovery
+from ..core.px4 import PX4_DEFAULTS
 from ..core.roles import UavState
 from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
 from ..core.route import Route
 from ..core.transition_assign import RouteOf, certified_assignment, corners_of, routed_rule, straight_of
+from ..core.vocab import EndReason
 from ..mission import radios
 from ..runlog.records import round_record
 from ..world import rotation_gap_s, uav_endurance_s
@@ -52,7 +54,7 @@ __all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "
 
 TRANSITION: Literal["chain", "legacy"] = "chain"
 SPEED_SYNC_WALL_S = 0.5
-ACC_HOR_M_S2 = 3.0  # PX4's MPC_ACC_HOR default (and the stub's): the speed-up/brake time of a move
+ACC_HOR_M_S2 = PX4_DEFAULTS.accel_m_s2  # MPC_ACC_HOR (and the stub's): the speed-up/brake time of a move
 
 
 def asynchrony(fc: FlightContext) -> tr.Asynchrony:
@@ -62,7 +64,7 @@ def asynchrony(fc: FlightContext) -> tr.Asynchrony:
     return vehicle_asynchrony(f.arrive_tolerance_m, f.speed_m_s, ACC_HOR_M_S2, fc.clock.speed_factor)
 
 
-async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None) -> str:
+async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None) -> EndReason:
     idle = IdleWatch()
     try:
         return await _run_rounds(fc, max_rounds, max_time_s, idle)
@@ -71,7 +73,8 @@ async def run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | Non
             fc.empty_sky_s += fc.now_s() - idle.since_s
 
 
-async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None, idle: IdleWatch) -> str:
+async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | None,
+                      idle: IdleWatch) -> EndReason:
     reach = ReachWatch(fc.mission.flight.unreachable_wait_s)
     rotation = Rotating.of(fc)
     while True:

@@ -28,6 +28,7 @@ from typing import Any
 
 from ..core.roles import UavState
 from ..core.rounds import RoundPlanner
+from ..core.vocab import EndReason, RequestKind
 from ..mission import Mission
 from ..runlog.records import (
     area_record,
@@ -61,7 +62,7 @@ RESTART_WALL_S = 1.0
 
 @dataclass(frozen=True)
 class RunSummary:
-    reason: str  # covered, round_limit, time_limit, unreachable, no_uav (nobody left to fly), aborted
+    reason: EndReason  # no_uav: nobody left to fly
     rounds: int
     covered: bool
     max_visits: int
@@ -281,7 +282,7 @@ class Swarm:
         return self._fc.bus.events()
 
     # --- operator calls: each is a request the round loop applies in order ------------------------
-    def _request(self, uid: str, kind: str) -> None:
+    def _request(self, uid: str, kind: RequestKind) -> None:
         if uid not in self.table:
             raise KeyError(f"unknown UAV {uid!r} (one of {list(self.table)})")
         self._post(Request(uid, kind, "operator", "operator"))
@@ -352,7 +353,7 @@ class Swarm:
     # --- the run ---------------------------------------------------------------------------------
     async def run(self) -> RunSummary:
         fc = self._fc
-        reason = "aborted"
+        reason: EndReason = "aborted"
         try:
             await preflight(fc)
             reason = await run_rounds(fc, self.max_rounds, self.max_time_s)
@@ -368,7 +369,7 @@ class Swarm:
                                                          "empty_sky_s": round(fc.empty_sky_s, 3)}))
         return summary
 
-    def _summary(self, reason: str, landed: tuple[str, ...], not_landed: tuple[str, ...],
+    def _summary(self, reason: EndReason, landed: tuple[str, ...], not_landed: tuple[str, ...],
                  lost: tuple[str, ...]) -> RunSummary:
         max_visits, avg_visits = visit_stats(self.planner.counts.total, self.planner.counts.targets())
         return RunSummary(reason, self.planner.round, self.planner.covered(), max_visits, avg_visits,

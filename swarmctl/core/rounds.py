@@ -52,6 +52,7 @@ from .policy_reach import ReachPolicy
 from .roles import UavState, next_state
 from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
+from .vocab import Solver
 
 __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "TargetSpec"]
 
@@ -67,7 +68,7 @@ class TargetSpec:
 class PlannerConfig:
     beta: float = 1.0
     policy: str = "default"
-    solver: str = "dual-ascent"
+    solver: Solver = "dual-ascent"
     seed: int = 0
     min_visits: int = 1
     normalise: bool = False

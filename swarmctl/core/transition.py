@@ -90,6 +90,7 @@ from .route import path_length_m
 from .transition_check import Asynchrony, Ends
 from .transition_search import MAX_SUBSET_MOVERS, search
 from .transition_stage import MOVE_EPS_M, Point, Stage, TransitionPlan, as_array, as_point, move_s, stage_speeds_m_s
+from .vocab import Links, Slack
 
 __all__ = [
     "Asynchrony",
@@ -116,7 +117,7 @@ RETRACT_FACTORS = (0.75, 0.5, 0.3, 0.15, 0.05)  # largest first: the least detou
 # with an asynchrony, slower stages lag less (the lag bound goes with the square of the average
 # speed): a move no rule certifies at cruise speed is tried again at these shares of it
 PACES = (1.0, 0.5, 0.25)
-SLACKS = ("full", "motion", "schedule")  # what a certificate keeps in hand, most first (_judged)
+SLACKS: tuple[Slack, ...] = ("full", "motion", "schedule")  # what a certificate keeps in hand, most first
 
 
 def hop_holders(chain: Sequence[int], assignment: Mapping[str, int], pool: Iterable[str],
@@ -341,7 +342,7 @@ def _any_move(start: Mapping[str, Point], targets: Mapping[str, Point], master: 
     return TransitionPlan((Stage(tuple(order), speeds, t_s),), "uncertified", first.links)
 
 
-_LINKS_ORDER = ("none", "horizontal", "3d")
+_LINKS_ORDER: tuple[Links, ...] = ("none", "horizontal", "3d")
 def _routed(start: Mapping[str, Point], steps: Sequence[Mapping[str, Point]], master: str, base: Point,
             range_m: float, cruise_m_s: float, kw: dict[str, Any], kept: str, whole: bool = True,
             everyone: bool = False) -> TransitionPlan:
@@ -398,16 +399,18 @@ def _plan_leg(start: Mapping[str, Point], targets: Mapping[str, Point], master: 
     sep = min_separation_m if keep_sep else 0.0
     bs = np.array(base, dtype=np.float64)
     # the links between the radios' real positions where the ends have them, with the most slack in
-    # hand the ends allow, else on the plane (`_judged`); at each, the whole mesh where both ends have
-    # it (every UAV heard; in 3D only), else the chain to the master, retracted if it must be (a
-    # retraction that keeps everyone is a long way round)
-    attempts = [(keep, retract and not keep, j) for planar in (False, True) for slack in SLACKS
-                for keep in ((False,) if planar else (True, False))
-                if (j := _judged(a, b, bs, range_m, sep, asynchrony, keep, radio_boxes, mi, slack, planar))]
+    # hand the ends allow (`_judged`); at each slack, the whole mesh where both ends have it (every
+    # UAV heard), else the chain to the master, retracted if it must be (a retraction that keeps
+    # everyone is a long way round); only where the ends hold in 3D at no slack, on the plane
+    attempts = [(keep, retract and not keep, j) for slack in SLACKS for keep in (True, False)
+                if (j := _judged(a, b, bs, range_m, sep, asynchrony, keep, radio_boxes, mi, slack, False))]
+    if not any(not keep for keep, _, _ in attempts):  # the chain does not hold in 3D: the plane's, if it does
+        attempts += [(False, retract, j) for slack in SLACKS
+                     if (j := _judged(a, b, bs, range_m, sep, asynchrony, False, radio_boxes, mi, slack, True))]
     if not attempts:  # nothing to keep
         attempts = [(False, retract, ("none", "full", asynchrony, Ends(a, b, bs, range_m, False, sep,
                                                                           asynchrony=asynchrony, boxes=radio_boxes)))]
-    links = "none"
+    links: Links = "none"
     direct: TransitionPlan | None = None
     for keep, retract, (links, slack, asy0, first) in attempts:
         in_plane = links == "horizontal"
@@ -435,7 +438,7 @@ def _plan_leg(start: Mapping[str, Point], targets: Mapping[str, Point], master: 
 
 def _judged(a: NDArray[np.float64], b: NDArray[np.float64], base: NDArray[np.float64], range_m: float, sep: float,
             asynchrony: Asynchrony | None, keep_all: bool, boxes: tuple[Box, ...], master: int,
-            slack: str, planar: bool) -> tuple[str, str, Asynchrony | None, Ends] | None:
+            slack: Slack, planar: bool) -> tuple[Links, Slack, Asynchrony | None, Ends] | None:
     """(links, slack, the asynchrony to certify with, the ends judged so) of a leg a -> b when its
     links (`planar`: on the plane, else in 3D) join the base to the master (`keep_all`: everyone)
     at both ends with `slack` in hand, else None. `"full"`: the whole asynchrony's; `"motion"`:

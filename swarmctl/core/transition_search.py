@@ -9,6 +9,7 @@ from collections.abc import Callable, Iterable, Sequence
 import numpy as np
 
 from .transition_check import Ends, Mask
+from .vocab import TransitionRule
 
 __all__ = ["MAX_SUBSET_MOVERS", "search", "path_uavs"]
 
@@ -23,7 +24,7 @@ def _mask(n: int, idx: Iterable[int]) -> Mask:
 
 
 def search(e: Ends, movers: Sequence[int], master: int, names: Sequence[str],
-           duration_s: Callable[[Sequence[int]], float]) -> tuple[str, list[list[int]]] | None:
+           duration_s: Callable[[Sequence[int]], float]) -> tuple[TransitionRule, list[list[int]]] | None:
     """("direct" | "staged" | "sequential", the movers of each stage) or None when none of the
     three is certified. `duration_s(movers)`: how long one stage of those movers takes."""
     n = len(e.a)

@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from .vocab import Links, Slack, TransitionRule
+
 __all__ = ["MOVE_EPS_M", "Point", "Stage", "TransitionPlan", "as_array", "as_point", "move_s", "stage_speeds_m_s"]
 
 Point = tuple[float, float, float]  # east, north, up (m)
@@ -28,12 +30,12 @@ class Stage:
 @dataclass(frozen=True)
 class TransitionPlan:
     stages: tuple[Stage, ...]
-    rule: str  # direct, staged, sequential, retracted, routed, walked, uncertified
-    links: str = "3d"  # how the links were judged: 3d, horizontal, none (nothing to keep)
+    rule: TransitionRule
+    links: Links = "3d"  # how the links were judged (none: nothing to keep)
     pace: float = 1.0  # the share of the cruise speed the stages were planned at (PACES)
     everyone: bool = False  # the stages keep every UAV joined to the base, not the master alone
     mesh: bool = False  # both ends have every UAV joined: keeping everyone was asked for
-    slack: str = "full"  # what the certificate kept in hand: full, motion, schedule (transition._judged)
+    slack: Slack = "full"  # what the certificate kept in hand (transition._judged)
 
 
 def as_array(points: Mapping[str, Point], names: Sequence[str]) -> NDArray[np.float64]:

@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from .geometry import Box
 from .transition_check import Ends
 from .transition_stage import MOVE_EPS_M, Point, Stage, TransitionPlan, as_array, as_point, stage_speeds_m_s
+from .vocab import Links
 
 __all__ = ["WALK_SHARES", "WALK_STAGES_PER_UAV", "everyone_joined", "kept_links", "step_orders", "stops_joined",
            "walk"]
@@ -47,7 +48,7 @@ def step_orders(start: Mapping[str, Point], targets: Mapping[str, Point],
 
 
 def kept_links(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, base: Point,
-                range_m: float, boxes: tuple[Box, ...]) -> str:
+                range_m: float, boxes: tuple[Box, ...]) -> Links:
     """How a move's links are judged (the module's step 1): "3d" when the base and the master are
     joined in 3D at both its ends, else "horizontal" when they are on the plane, else "none"."""
     if master not in start:
@@ -56,7 +57,8 @@ def kept_links(start: Mapping[str, Point], targets: Mapping[str, Point], master:
     names = list(start)
     a, b, bs = as_array(start, names), as_array(end, names), np.array(base, dtype=np.float64)
     mi, zero, one = names.index(master), np.zeros(len(names), dtype=bool), np.ones(len(names), dtype=bool)
-    for links, planar in (("3d", False), ("horizontal", True)):
+    models: tuple[tuple[Links, bool], ...] = (("3d", False), ("horizontal", True))
+    for links, planar in models:
         e = Ends(a, b, bs, range_m, planar, 0.0, boxes=boxes)
         if e.connected(zero, mi) and e.connected(one, mi):
             return links
@@ -154,7 +156,7 @@ def stops_joined(start: Mapping[str, Point], steps: Sequence[Mapping[str, Point]
 
 
 def walk(start: Mapping[str, Point], ways: Mapping[str, Sequence[Point]], master: str, base: Point,
-          range_m: float, cruise_m_s: float, kw: dict[str, Any], kept: str) -> TransitionPlan | None:
+          range_m: float, cruise_m_s: float, kw: dict[str, Any], kept: Links) -> TransitionPlan | None:
     """The last resort: one UAV at a time, each stage certified, a mover flies as far along its
     way (its route's legs, the target last) as keeps the links: the whole rest of its current
     leg, else a share of it (`WALK_SHARES`); the first UAV in mission order that can go, goes.

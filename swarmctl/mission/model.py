@@ -20,6 +20,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from ..core.link_reach import Radios, default_margin_m, reach_problem
+from ..core.vocab import LinkModel, Policy, Solver
 from .field_checks import read_signing_key, signing_key_problem, url_port
 from .gcs import Gcs, gcs_problem
 from .patrol import Coverage, Fleet
@@ -186,15 +187,15 @@ class Comm(_Model):
     # 3d: every planned link holds between the radios' real positions, layers and base antenna
     # included, with link_margin_m to spare (see link_reach); horizontal: links as the chapter
     # draws them, on the map plane, which breaks in the air when the layers are high
-    link_model: Literal["horizontal", "3d"] = "3d"
+    link_model: LinkModel = "3d"
     base_antenna_m: Annotated[float, _f(ge=0, le=1_000.0)] = 0.0  # above the launch ground
     # default: 2 x (flight.arrive_tolerance_m + link_reach.TRACKING_M + link_reach.MOTION_M)
     link_margin_m: Annotated[float, _f(ge=0, le=1_000.0)] | None = None
 
 
 class Planner(_Model):
-    policy: Literal["default", "chapter", "reach"] = "default"
-    solver: Literal["dual-ascent", "exact"] = "dual-ascent"
+    policy: Policy = "default"
+    solver: Solver = "dual-ascent"
     seed: Seed = 0
     max_rounds: Rounds = 5000
     # The offline simulator has no clock: a target's task_s becomes ceil(task_s / sim_round_s) rounds.
@@ -253,7 +254,7 @@ class Safety(_Model):
 class Event(_Model):
     round: Annotated[int, Field(strict=True, ge=0, le=MAX_ROUNDS)]
     uav: str
-    kind: Literal["busy", "free", "missing", "rejoin", "leave"]
+    kind: Literal["busy", "free", "missing", "rejoin", "leave"]  # a RequestKind a mission may schedule
     rounds: Rounds | None = None  # busy only: how long; absent = until "free"
 
 

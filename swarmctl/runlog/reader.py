@@ -17,13 +17,13 @@ from numpy.typing import NDArray
 
 from ..core.geo import LocalFrame
 from ..core.graph import bfs_hops
+from ..core.vocab import ROLES
 from ..errors import ExitCode, SwarmctlError
 from .writer import read_log
 
 __all__ = ["Run", "RunFileError", "load_run", "ROLES"]
 
 # what a UAV does in a round, as the report colours it
-ROLES = ("master", "relay", "spare", "busy", "out")
 
 
 class RunFileError(SwarmctlError, ValueError):

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +45,7 @@ from ..core.rotation import Rotation, waves_of
 from ..core.rounds import RoundPlan, RoundPlanner
 from ..core.route import LayerRouter, Route, Router, path_length_m
 from ..core.transition_assign import certified_assignment, routed_rule, straight_of
+from ..core.vocab import EndReason, Solver
 from ..mission import radios
 from ..mission.model import Event
 from ..runlog import RunLog
@@ -70,7 +71,7 @@ class SimResult:
     beta: float
     seed: int
     policy: str
-    solver: str
+    solver: Solver
     rounds: int
     covered: bool
     max_visits: int
@@ -87,7 +88,7 @@ class SimResult:
     leaves: int = 0  # applied leave and rejoin events (battery and scheduled)
     rejoins: int = 0
     mode: str = "visits"
-    reason: str = ""  # why the run ended: covered, round_limit, time_limit, no_uav
+    reason: EndReason | Literal[""] = ""  # why the run ended ("" until it has)
     coverage_s: float | None = None  # mission seconds to the first full coverage (every target once)
     idleness_mean_s: float = 0.0
     steady_from_round: int | None = None
@@ -254,7 +255,7 @@ def simulate(
     applied_round = -1
     nobody_up = IdleWatch()
     waits, empty_sky_s = 0, 0.0  # spells with nobody to fly, and their mission seconds
-    reason = ""
+    reason: EndReason | Literal[""] = ""
     leavers: list[str] = []
     # patrols and battery runs fly as the flight does: each relay hop kept by its holder, the
     # moves in certified stages (core.transition); visits runs keep the planner's own

@@ -21,6 +21,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, TextIO
 
+from ..core.vocab import Policy, Solver
 from ..errors import SwarmctlError
 from ..mission import Mission
 from ..runlog import RunLog
@@ -44,8 +45,8 @@ class SweepSpec:
     mission_path: str
     betas: tuple[float, ...]
     seeds: tuple[int, ...]
-    policy: str
-    solver: str
+    policy: Policy
+    solver: Solver
     min_visits: int | None = None
     max_rounds: int | None = None
     log: Path | None = None

@@ -192,7 +192,7 @@ def test_certified_plans_keep_the_chain_in_every_sample(moves, m, sep) -> None: 
     plan = plan_transition(start, targets, master, BASE, R, 5.0, min_separation_m=1.5 if sep else 0.0)
     flown = list(itertools.chain.from_iterable(s.movers for s in plan.stages))
     assert set(flown) == set(names) and arrival(plan, start, targets) == targets
-    if plan.rule != "retracted":  # only a retracted move stops anyone short of its target
+    if plan.rule not in ("retracted", "walked"):  # only these stop anyone short of its target
         assert sorted(flown) == sorted(names) and not any(s.waypoints_m for s in plan.stages)
     both = oracle_connected(start, master) and oracle_connected(targets, master)
     if both and plan.rule != "uncertified":

@@ -7,13 +7,15 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from ...core.vocab import EndReason
+
 __all__ = ["end_reason", "IdleWatch", "IdleLook", "ReachWatch", "unreachable_targets", "NO_UAV_GIVE_UP_S"]
 
 NO_UAV_GIVE_UP_S = 120.0  # mission seconds with nobody to fly before the run ends (reason no_uav)
 
 
 def end_reason(*, aborted: bool, covered: bool, rounds: int, max_rounds: int, now_s: float,
-               max_time_s: float | None) -> str | None:
+               max_time_s: float | None) -> EndReason | None:
     """Why the run ends before planning another round, or None to go on. Order matters: an
     abort wins over everything, coverage over the limits."""
     if aborted:

@@ -14,6 +14,7 @@ from typing import Any, Literal
 
 from ...core.roles import UavState
 from ...core.rounds import RoundPlanner
+from ...core.vocab import REQUEST_KINDS, RequestKind
 from .table import UavTable
 from .verdicts import LINK_REASONS
 
@@ -23,14 +24,13 @@ __all__ = ["Request", "TargetRequest", "StateChanged", "SendHome", "Note", "Effe
 # a UAV taken out for refusing commands or not moving is not trusted again at once: without a
 # pause it would rejoin, fail the same way and flap in and out of the pool every round
 REJOIN_COOLDOWN_S = 30.0  # mission seconds
-REQUEST_KINDS = frozenset({"missing", "leave", "rejoin", "busy", "free", "release", "add"})
 Origin = Literal["supervisor", "operator", "timer", "controller"]
 
 
 @dataclass(frozen=True)
 class Request:
     uav: str
-    kind: str  # one of REQUEST_KINDS
+    kind: RequestKind
     reason: str
     origin: Origin = "operator"
 
