@@ -9,7 +9,6 @@ from __future__ import annotations
 import math
 import random
 from collections.abc import Callable
-from dataclasses import dataclass
 
 from .messages import (
     Attitude,
@@ -25,6 +24,7 @@ from .messages import (
 )
 from .mission_messages import MissionCurrent
 from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED, MAV_STATE_ACTIVE, MAV_STATE_STANDBY
+from .snapshot import Snapshot
 from .stream_messages import (
     Altitude,
     AttitudeQuaternion,
@@ -36,14 +36,14 @@ from .stream_messages import (
     SystemTime,
 )
 from .telemetry_local import (
-    _altitude,
-    _attitude_quaternion,
-    _gps_global_origin,
-    _highres_imu,
-    _local_ned,
-    _mission_current,
-    _odometry,
-    _system_time,
+    altitude,
+    attitude_quaternion,
+    gps_global_origin,
+    highres_imu,
+    local_ned,
+    mission_current,
+    odometry,
+    system_time,
 )
 from .wire import CAPABILITIES, MSG_ID
 
@@ -96,48 +96,6 @@ PX4_ONBOARD_RATES_HZ: dict[int, float] = {
 }
 STREAM_PROFILES: dict[str, dict[int, float]] = {"fleet": DEFAULT_RATES_HZ, "onboard": PX4_ONBOARD_RATES_HZ}
 MAX_RATE_HZ = 50.0
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """Everything the streams report, taken once per tick."""
-
-    time_boot_ms: int
-    lat_deg: float
-    lon_deg: float
-    alt_amsl_m: float
-    relative_alt_m: float
-    vn_m_s: float
-    ve_m_s: float
-    vd_m_s: float
-    roll_rad: float
-    pitch_rad: float
-    yaw_rad: float
-    custom_mode: int
-    mode_flags: int
-    armed: bool
-    landed_state: int
-    battery_remaining: float
-    battery_voltage_v: float
-    battery_current_a: float
-    battery_consumed_mah: float
-    battery_charge_state: int
-    gps_ok: bool
-    armable: bool
-    home_lat_deg: float
-    home_lon_deg: float
-    home_alt_amsl_m: float
-    sysid: int
-    x_m: float = 0.0  # local east, north, up from the spawn point
-    y_m: float = 0.0
-    z_m: float = 0.0
-    an_m_s2: float = 0.0
-    ae_m_s2: float = 0.0
-    origin_lat_deg: float = 0.0
-    origin_lon_deg: float = 0.0
-    origin_alt_amsl_m: float = 0.0
-    time_unix_usec: int = 0
-    mission_current: MissionCurrent | None = None
 
 
 def _heartbeat(s: Snapshot) -> Outgoing:
@@ -216,14 +174,14 @@ BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
     MSG_ID[GpsRawInt]: _gps_raw,
     MSG_ID[HomePosition]: _home,
     MSG_ID[AutopilotVersion]: _autopilot_version,
-    MSG_ID[LocalPositionNed]: _local_ned,
-    MSG_ID[AttitudeQuaternion]: _attitude_quaternion,
-    MSG_ID[Altitude]: _altitude,
-    MSG_ID[HighresImu]: _highres_imu,
-    MSG_ID[Odometry]: _odometry,
-    MSG_ID[GpsGlobalOrigin]: _gps_global_origin,
-    MSG_ID[SystemTime]: _system_time,
-    MSG_ID[MissionCurrent]: _mission_current,
+    MSG_ID[LocalPositionNed]: local_ned,
+    MSG_ID[AttitudeQuaternion]: attitude_quaternion,
+    MSG_ID[Altitude]: altitude,
+    MSG_ID[HighresImu]: highres_imu,
+    MSG_ID[Odometry]: odometry,
+    MSG_ID[GpsGlobalOrigin]: gps_global_origin,
+    MSG_ID[SystemTime]: system_time,
+    MSG_ID[MissionCurrent]: mission_current,
     # PX4 on a MAVLink 2 link (mavlink_main.cpp send_protocol_version): version 200, min 100, max
     # 200; its spec hash is zero, its library hash the c_library's git hash (the stub: zero).
     MSG_ID[ProtocolVersion]: lambda s: ProtocolVersion(200, 100, 200),

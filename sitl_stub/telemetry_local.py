@@ -10,9 +10,9 @@ dynamics); pressure follows the ISA at the altitude.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from .messages import Outgoing
+from .snapshot import Snapshot
 from .stream_messages import (
     Altitude,
     AttitudeQuaternion,
@@ -22,9 +22,6 @@ from .stream_messages import (
     Odometry,
     SystemTime,
 )
-
-if TYPE_CHECKING:
-    from .telemetry import Snapshot
 
 GRAVITY_M_S2 = 9.80665
 
@@ -38,7 +35,7 @@ def quaternion(roll_rad: float, pitch_rad: float, yaw_rad: float) -> tuple[float
             cr * cp * sy - sr * sp * cy)
 
 
-def _local_ned(s: Snapshot) -> Outgoing:
+def local_ned(s: Snapshot) -> Outgoing:
     return LocalPositionNed(s.time_boot_ms, s.y_m, s.x_m, -s.z_m, s.vn_m_s, s.ve_m_s, s.vd_m_s)
 
 
@@ -47,16 +44,16 @@ def _body_velocity(s: Snapshot) -> tuple[float, float, float]:
     return (c * s.vn_m_s + sn * s.ve_m_s, -sn * s.vn_m_s + c * s.ve_m_s, s.vd_m_s)
 
 
-def _odometry(s: Snapshot) -> Outgoing:
+def odometry(s: Snapshot) -> Outgoing:
     return Odometry(s.time_boot_ms * 1000, (s.y_m, s.x_m, -s.z_m), quaternion(s.roll_rad, s.pitch_rad, s.yaw_rad),
                     _body_velocity(s))
 
 
-def _attitude_quaternion(s: Snapshot) -> Outgoing:
+def attitude_quaternion(s: Snapshot) -> Outgoing:
     return AttitudeQuaternion(s.time_boot_ms, quaternion(s.roll_rad, s.pitch_rad, s.yaw_rad))
 
 
-def _altitude(s: Snapshot) -> Outgoing:
+def altitude(s: Snapshot) -> Outgoing:
     return Altitude(s.time_boot_ms * 1000, s.alt_amsl_m, s.z_m, s.relative_alt_m)
 
 
@@ -65,7 +62,7 @@ def _pressure_hpa(alt_amsl_m: float) -> float:
     return float(1013.25 * ratio**5.25588)
 
 
-def _highres_imu(s: Snapshot) -> Outgoing:
+def highres_imu(s: Snapshot) -> Outgoing:
     # Specific force in NED: the commanded horizontal acceleration, and -g vertically (hovering).
     fn, fe, fd = s.an_m_s2, s.ae_m_s2, -GRAVITY_M_S2
     c, sn = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
@@ -76,13 +73,13 @@ def _highres_imu(s: Snapshot) -> Outgoing:
                       _pressure_hpa(s.alt_amsl_m))
 
 
-def _gps_global_origin(s: Snapshot) -> Outgoing:
+def gps_global_origin(s: Snapshot) -> Outgoing:
     return GpsGlobalOrigin(s.origin_lat_deg, s.origin_lon_deg, s.origin_alt_amsl_m, s.time_boot_ms * 1000)
 
 
-def _system_time(s: Snapshot) -> Outgoing:
+def system_time(s: Snapshot) -> Outgoing:
     return SystemTime(s.time_unix_usec, s.time_boot_ms)
 
 
-def _mission_current(s: Snapshot) -> Outgoing | None:
+def mission_current(s: Snapshot) -> Outgoing | None:
     return s.mission_current

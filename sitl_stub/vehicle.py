@@ -55,6 +55,7 @@ from .physics import Kinematics
 from .requests import followups, link_command
 from .services import TimeServices
 from .shell import Shell, ShellState
+from .snapshot import Snapshot
 from .stream_messages import (
     FollowTargetIn,
     LogRequestList,
@@ -66,7 +67,7 @@ from .stream_messages import (
     SetupSigning,
     TimesyncIn,
 )
-from .telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, Snapshot, StreamSchedule
+from .telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, StreamSchedule
 from .wire import MSG_ID, Codec
 
 # MAVSDK resends an unanswered command 4 times, 0.5 s apart, with identical bytes: copies that
