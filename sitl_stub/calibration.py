@@ -16,13 +16,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
+from .flight import FlightView
 from .messages import Command
 from .modes import MavResult, Severity
-
-if TYPE_CHECKING:
-    from .commander import Commander
 
 PREFLIGHT_CALIBRATION = 241
 CALIBRATION_S = 2.0
@@ -40,11 +38,17 @@ def _is(value: float, wanted: float) -> bool:
     return math.isfinite(value) and abs(value - wanted) < 1e-3
 
 
-def start_calibration(c: Commander, cmd: Command) -> MavResult:
+class CalibrationFlight(FlightView, Protocol):
+    """The flight state with the calibration under way."""
+
+    calibration: Calibration | None
+
+
+def start_calibration(c: CalibrationFlight, cmd: Command) -> MavResult:
     if all(_is(p, 0.0) for p in cmd.params):
         if c.calibration is not None:
             c.calibration = None
-            c._say(Severity.CRITICAL, "[cal] calibration cancelled")
+            c.say(Severity.CRITICAL, "[cal] calibration cancelled")
         return MavResult.ACCEPTED
     if c.armed:
         return MavResult.DENIED
@@ -62,18 +66,18 @@ def start_calibration(c: Commander, cmd: Command) -> MavResult:
     return MavResult.ACCEPTED
 
 
-def update_calibration(c: Commander, wall_s: float) -> None:
+def update_calibration(c: CalibrationFlight, wall_s: float) -> None:
     cal = c.calibration
     if cal is None:
         return
     if cal.started_wall_s is None:
         cal.started_wall_s = wall_s
-        c._say(Severity.INFO, f"[cal] calibration started: 2 {cal.sensor}")
+        c.say(Severity.INFO, f"[cal] calibration started: 2 {cal.sensor}")
     progress = min(100, int((wall_s - cal.started_wall_s) / CALIBRATION_S * 100))
     step = progress - progress % _PROGRESS_STEP
     if step > cal.reported:
         cal.reported = step
-        c._say(Severity.INFO, f"[cal] progress <{step}>")
+        c.say(Severity.INFO, f"[cal] progress <{step}>")
     if progress >= 100:
-        c._say(Severity.INFO, f"[cal] calibration done: {cal.sensor}")
+        c.say(Severity.INFO, f"[cal] calibration done: {cal.sensor}")
         c.calibration = None

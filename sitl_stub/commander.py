@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 from enum import Enum
 
 from .battery import Battery
@@ -40,7 +39,6 @@ from .calibration import PREFLIGHT_CALIBRATION, Calibration, start_calibration, 
 from .extra_commands import DO_SET_HOME, set_home
 from .failsafe import BatteryLevel, DataLinkMonitor, Reaction
 from .failsafe_actions import (
-    link_blocks_arming,
     on_link_lost_and_armed,
     update_battery,
     update_datalink,
@@ -48,10 +46,19 @@ from .failsafe_actions import (
     update_offboard,
     update_pending,
 )
+from .flight import Target
 from .follow_target import FollowTarget, follow_setpoint
 from .geo import GeoOrigin
 from .guided import change_speed, reposition
-from .manual_control import MANUAL_MODES, ManualSignal, refuse_arming, refuse_manual_mode, stick_setpoint, update_manual
+from .manual_control import (
+    MANUAL_MODES,
+    ManualSignal,
+    link_blocks_arming,
+    refuse_arming,
+    refuse_manual_mode,
+    stick_setpoint,
+    update_manual,
+)
 from .messages import Command, StatusText
 from .mission_exec import MissionState
 from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
@@ -72,14 +79,6 @@ class RtlPhase(Enum):
     CLIMB = "climb"
     RETURN = "return"
     LAND = "land"
-
-
-@dataclass
-class Target:
-    x_m: float
-    y_m: float
-    z_m: float
-    yaw_rad: float | None = None
 
 
 def _finite(value: float) -> bool:
@@ -130,7 +129,7 @@ class Commander:
         self.orbit: Orbit | None = None  # DO_ORBIT's circle while in ORBIT (orbit.py)
         self.follow = FollowTarget()  # the FOLLOW_TARGET beacon's last position (follow_target.py)
         self.calibration: Calibration | None = None  # PREFLIGHT_CALIBRATION under way (calibration.py)
-        self.motors_failed = False  # INJECT_FAILURE motor OFF (extra_commands.py): no thrust
+        self.motors_failed = False  # INJECT_FAILURE motor OFF (failure_injection.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
         self._limits: tuple[tuple[object, ...], Limits] | None = None
@@ -162,8 +161,11 @@ class Commander:
         texts, self._texts = self._texts, []
         return texts
 
-    def _say(self, severity: Severity, text: str) -> None:
+    def say(self, severity: Severity, text: str) -> None:
         self._texts.append(StatusText(severity, text))
+
+    def tell(self, text: StatusText) -> None:
+        self._texts.append(text)
 
     # ----- commands -------------------------------------------------------------------------
 
@@ -188,16 +190,16 @@ class Commander:
             return MavResult.DENIED
         if not forced:
             if not self.gps_ok:
-                self._say(Severity.CRITICAL, "Arming denied: no valid global position")
+                self.say(Severity.CRITICAL, "Arming denied: no valid global position")
                 return MavResult.DENIED
             if self.battery_level >= BatteryLevel.CRITICAL:
-                self._say(Severity.CRITICAL, "Arming denied: battery level too low")
+                self.say(Severity.CRITICAL, "Arming denied: battery level too low")
                 return MavResult.DENIED
             if refuse_arming(self):
                 return MavResult.DENIED
             if link_blocks_arming(self):
-                self._say(Severity.WARNING, "Preflight Fail: No connection to the ground control station")
-                self._say(Severity.CRITICAL, "Arming denied: Resolve system health failures first")
+                self.say(Severity.WARNING, "Preflight Fail: No connection to the ground control station")
+                self.say(Severity.CRITICAL, "Arming denied: Resolve system health failures first")
                 return MavResult.DENIED
         self.armed = True
         self.flew_since_arm = False
@@ -207,7 +209,7 @@ class Commander:
         self.on_ground_for_s = 0.0
         s = self.kin.state
         self.home = Target(s.x_m, s.y_m, s.z_m)
-        self._say(Severity.INFO, "Armed by external command")
+        self.say(Severity.INFO, "Armed by external command")
         if self.mode == FlightMode.MISSION:
             self.nav.runner.start(on_ground=True)
         on_link_lost_and_armed(self)  # forced while the link is lost: PX4 reacts on its first armed update
@@ -217,11 +219,11 @@ class Commander:
         if not self.armed:
             return MavResult.ACCEPTED
         if self.in_air and not forced:
-            self._say(Severity.CRITICAL, "Disarming denied: not landed")
+            self.say(Severity.CRITICAL, "Disarming denied: not landed")
             return MavResult.DENIED
         self.armed = False
         self.pending_reaction = Reaction.NONE
-        self._say(Severity.INFO, f"Disarmed by {reason}")
+        self.say(Severity.INFO, f"Disarmed by {reason}")
         return MavResult.ACCEPTED
 
     def _cmd_takeoff(self, cmd: Command) -> MavResult:
@@ -233,10 +235,10 @@ class Commander:
             alt_m = cmd.p7 - self.origin.alt_amsl_m - self.home.z_m
             if alt_m < min_alt_m:
                 if alt_m < min_alt_m - 0.1 and self.armed and not self.in_air:
-                    self._say(Severity.CRITICAL, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
+                    self.say(Severity.CRITICAL, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
                 alt_m = min_alt_m
         elif self.armed and not self.in_air:
-            self._say(Severity.INFO, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
+            self.say(Severity.INFO, f"Using minimum takeoff altitude: {min_alt_m:.2f} m")
         return self.request_mode(FlightMode.TAKEOFF, takeoff_alt_m=alt_m)
 
     def _cmd_land(self, cmd: Command) -> MavResult:
@@ -265,42 +267,42 @@ class Commander:
             # offboardCheck.cpp: OFFBOARD can run only while setpoints arrive (within COM_OF_LOSS_T).
             if not (self.gps_ok and self.offboard.available(self.wall_s, self.params["COM_OF_LOSS_T"])):
                 return MavResult.DENIED
-            self._cancel_pending()
+            self.cancel_pending()
             self.xy_speed_m_s = None
             self.mode = FlightMode.OFFBOARD
             self.follow_offboard()
             return MavResult.ACCEPTED
         if mode in _HOLD_MODES:
-            self._cancel_pending()  # a mode change during the failsafe hold is the user taking over
-            self._enter_hold()
+            self.cancel_pending()  # a mode change during the failsafe hold is the user taking over
+            self.enter_hold()
             self.mode = mode
             return MavResult.ACCEPTED
         if mode == FlightMode.FOLLOW_TARGET:
             if not (self.armed and self.in_air and self.gps_ok):
                 return MavResult.DENIED
-            self._cancel_pending()
-            self._enter_hold()
+            self.cancel_pending()
+            self.enter_hold()
             self.mode = mode
             return MavResult.ACCEPTED
         if mode == FlightMode.TAKEOFF:
             if not self.armed:
-                self._say(Severity.CRITICAL, "Takeoff denied: disarmed")
+                self.say(Severity.CRITICAL, "Takeoff denied: disarmed")
                 return MavResult.DENIED
             if self.in_air:
                 return MavResult.TEMPORARILY_REJECTED
             if not self.gps_ok:
                 return MavResult.DENIED
             alt_m = self.params["MIS_TAKEOFF_ALT"] if takeoff_alt_m is None else takeoff_alt_m
-            self._cancel_pending()
+            self.cancel_pending()
             self.mode = FlightMode.TAKEOFF
             self.target = Target(s.x_m, s.y_m, self.home.z_m + alt_m, s.yaw_rad)
             return MavResult.ACCEPTED
         if mode == FlightMode.MISSION:
             self.nav.sync(fence_refs(self))
             if not self.nav.runner.has_mission:
-                self._say(Severity.CRITICAL, "Mode not available: no valid mission")
+                self.say(Severity.CRITICAL, "Mode not available: no valid mission")
                 return MavResult.DENIED
-            self._cancel_pending()
+            self.cancel_pending()
             if self.mode != FlightMode.MISSION:
                 self.mission_land = False
                 if self.armed:
@@ -310,18 +312,18 @@ class Commander:
         if mode == FlightMode.RTL:
             if not (self.armed and self.in_air):
                 return MavResult.DENIED
-            self._cancel_pending()
-            self._enter_rtl()
+            self.cancel_pending()
+            self.enter_rtl()
             return MavResult.ACCEPTED
         if mode == FlightMode.LAND:
             if not self.armed:
                 return MavResult.DENIED
-            self._cancel_pending()
-            self._enter_land()
+            self.cancel_pending()
+            self.enter_land()
             return MavResult.ACCEPTED
         return MavResult.DENIED
 
-    def _enter_hold(self) -> None:
+    def enter_hold(self) -> None:
         s = self.kin.state
         self.mode = FlightMode.HOLD
         self.xy_speed_m_s = None
@@ -331,7 +333,7 @@ class Commander:
         ux, uy = (s.vx_m_s / speed, s.vy_m_s / speed) if speed > 0 else (0.0, 0.0)
         self.target = Target(s.x_m + ux * brake_m, s.y_m + uy * brake_m, s.z_m, s.yaw_rad)
 
-    def _enter_rtl(self) -> None:
+    def enter_rtl(self) -> None:
         s = self.kin.state
         self.mode = FlightMode.RTL
         self.rtl_phase = RtlPhase.CLIMB
@@ -339,15 +341,15 @@ class Commander:
         self.xy_speed_m_s = None
         self.target = Target(s.x_m, s.y_m, self.rtl_alt_m, s.yaw_rad)
         # rtl_direct.cpp: the return altitude AMSL, then its height above the destination, rounded up.
-        self._say(Severity.INFO, f"RTL: start return at {math.ceil(self.rtl_alt_m + self.origin.alt_amsl_m):d} m "
+        self.say(Severity.INFO, f"RTL: start return at {math.ceil(self.rtl_alt_m + self.origin.alt_amsl_m):d} m "
                                  f"({math.ceil(self.rtl_alt_m - self.home.z_m - 1e-6):d} m above destination)")
 
-    def _enter_land(self) -> None:
+    def enter_land(self) -> None:
         s = self.kin.state
         self.mode = FlightMode.LAND
         self.target = Target(s.x_m, s.y_m, 0.0, s.yaw_rad)
 
-    def _cancel_pending(self) -> None:
+    def cancel_pending(self) -> None:
         self.pending_reaction = Reaction.NONE
 
     # ----- time -----------------------------------------------------------------------------
@@ -383,7 +385,7 @@ class Commander:
                 at_home = math.hypot(s.x_m - self.home.x_m, s.y_m - self.home.y_m) < _HOME_REACHED_M
                 if at_home and s.ground_speed_m_s < 0.3:
                     self.rtl_phase = RtlPhase.LAND
-                    self._say(Severity.INFO, "RTL: land at destination")
+                    self.say(Severity.INFO, "RTL: land at destination")
         if self.in_air:
             self.flew_since_arm = True
 
@@ -395,7 +397,7 @@ class Commander:
         if self.flew_since_arm:
             limit_s = self.params["COM_DISARM_LAND"]
             if limit_s > 0 and self.on_ground_for_s >= limit_s:
-                self._say(Severity.INFO, "Landing detected")
+                self.say(Severity.INFO, "Landing detected")
                 self.disarm(reason="auto disarm on land")
         else:
             limit_s = self.params["COM_DISARM_PRFLT"]
@@ -410,7 +412,7 @@ class Commander:
     def on_offboard_setpoint(self, msg: SetPositionTargetLocalNed | SetAttitudeTarget, wall_s: float) -> None:
         refused = self.offboard.on_setpoint(msg, self.kin.state.yaw_rad, wall_s)
         if refused is not None:
-            self._say(Severity.CRITICAL, refused)
+            self.say(Severity.CRITICAL, refused)
 
     def follow_offboard(self) -> None:
         """Steer to the latest offboard setpoint (position; a velocity is tracked in setpoint())."""

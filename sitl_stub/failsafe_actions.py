@@ -23,14 +23,14 @@ framework does (src/modules/commander/failsafe/failsafe.cpp and framework.cpp, P
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import Protocol
 
-from .failsafe import BATTERY_TEXTS, Reaction, battery_level, battery_reaction
+from .battery import Battery
+from .failsafe import BATTERY_TEXTS, BatteryLevel, DataLinkMonitor, Reaction, battery_level, battery_reaction
+from .flight import Flight
+from .messages import StatusText
 from .modes import FlightMode, Severity
-from .offboard import LINK_LOSS_REACTIONS, offboard_loss_reaction
-
-if TYPE_CHECKING:
-    from .commander import Commander
+from .offboard import LINK_LOSS_REACTIONS, OffboardSignal, offboard_loss_reaction
 
 _DELAY_MIN_S = 0.1  # PX4 framework.cpp: the hold delay applies only when COM_FAIL_ACT_T > 0.1 s
 _DLL_EXCEPT_MISSION = 1
@@ -39,7 +39,25 @@ _DLL_EXCEPT_OFFBOARD = 4
 _AUTO_MODES = (FlightMode.HOLD, FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.RTL)
 
 
-def _dll_ignored(c: Commander) -> bool:
+class FailsafeFlight(Flight, Protocol):
+    """The flight state with the monitors and the pending reaction these failsafes own."""
+
+    battery: Battery
+    battery_level: BatteryLevel
+    datalink: DataLinkMonitor
+    gps_failsafe: bool
+    pending_reaction: Reaction
+    pending_for_s: float
+    pending_on_ground: bool
+    offboard: OffboardSignal
+    offboard_fallback_mode: FlightMode | None
+
+    def tell(self, text: StatusText) -> None: ...
+
+    def follow_offboard(self) -> None: ...
+
+
+def _dll_ignored(c: FailsafeFlight) -> bool:
     if not c.armed or c.mode == FlightMode.LAND:
         return True
     mask = int(c.params["COM_DLL_EXCEPT"])
@@ -48,30 +66,21 @@ def _dll_ignored(c: Commander) -> bool:
                 or (mask & _DLL_EXCEPT_OFFBOARD and c.mode == FlightMode.OFFBOARD))
 
 
-def update_datalink(c: Commander, wall_s: float) -> None:
+def update_datalink(c: FailsafeFlight, wall_s: float) -> None:
     text = c.datalink.check(wall_s, c.params["COM_DL_LOSS_T"])
     if text is None:
         return
-    c._texts.append(text)
+    c.tell(text)
     on_link_lost_and_armed(c)
 
 
-def on_link_lost_and_armed(c: Commander) -> None:
+def on_link_lost_and_armed(c: FailsafeFlight) -> None:
     """The link-loss reaction, unless PX4 ignores the loss in this state."""
     if c.datalink.lost and not _dll_ignored(c):
         react(c, LINK_LOSS_REACTIONS.get(int(c.params["NAV_DLL_ACT"]), Reaction.NONE), on_ground=True)
 
 
-def link_blocks_arming(c: Commander) -> bool:
-    """rcAndDataLinkCheck.cpp: without a data link, arming needs manual control (MAVLink sticks
-    younger than COM_RC_LOSS_T, or none needed with COM_RC_IN_MODE 4) and NAV_DLL_ACT disabled."""
-    if not c.datalink.lost:
-        return False
-    sticks = c.manual.available(c.wall_s, c.params["COM_RC_LOSS_T"])
-    return (int(c.params["COM_RC_IN_MODE"]) != 4 and not sticks) or int(c.params["NAV_DLL_ACT"]) > 0
-
-
-def update_battery(c: Commander) -> None:
+def update_battery(c: FailsafeFlight) -> None:
     p = c.params
     level = battery_level(c.battery.remaining, p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"])
     if level == c.battery_level:
@@ -80,24 +89,24 @@ def update_battery(c: Commander) -> None:
     c.battery_level = level
     if not rising:
         return
-    c._texts.append(BATTERY_TEXTS[level])
+    c.tell(BATTERY_TEXTS[level])
     react(c, battery_reaction(level, int(p["COM_LOW_BAT_ACT"])))
 
 
-def update_gps(c: Commander) -> None:
+def update_gps(c: FailsafeFlight) -> None:
     lost = not c.gps_ok
     if lost and not c.gps_failsafe:
         c.gps_failsafe = True
-        c._say(Severity.CRITICAL, "Failsafe activated: no global position")
+        c.say(Severity.CRITICAL, "Failsafe activated: no global position")
         if c.armed and c.in_air and c.mode != FlightMode.LAND:
-            c._cancel_pending()
-            c._enter_land()
+            c.cancel_pending()
+            c.enter_land()
     elif not lost and c.gps_failsafe:
         c.gps_failsafe = False
-        c._say(Severity.INFO, "Global position regained")
+        c.say(Severity.INFO, "Global position regained")
 
 
-def react(c: Commander, reaction: Reaction, on_ground: bool = False) -> None:
+def react(c: FailsafeFlight, reaction: Reaction, on_ground: bool = False) -> None:
     """Start a failsafe reaction (armed; in the air unless `on_ground`), with PX4's hold delay
     where it applies."""
     if reaction == Reaction.NONE or not c.armed or not (c.in_air or on_ground):
@@ -107,22 +116,22 @@ def react(c: Commander, reaction: Reaction, on_ground: bool = False) -> None:
     if reaction == Reaction.RETURN and c.mode == FlightMode.RTL:
         return  # framework.cpp: already in RTL, do not hold and restart it
     if reaction in (Reaction.TERMINATE, Reaction.DISARM, Reaction.HOLD):
-        c._say(Severity.CRITICAL, "Failsafe activated")
+        c.say(Severity.CRITICAL, "Failsafe activated")
         execute(c, reaction)
         return
     delay_s = c.params["COM_FAIL_ACT_T"]
     if delay_s <= _DELAY_MIN_S:
-        c._say(Severity.CRITICAL, "Failsafe activated")
+        c.say(Severity.CRITICAL, "Failsafe activated")
         execute(c, reaction)
         return
-    c._say(Severity.CRITICAL, f"Failsafe activated: entering Hold for {round(delay_s):d} seconds")
-    c._enter_hold()
+    c.say(Severity.CRITICAL, f"Failsafe activated: entering Hold for {round(delay_s):d} seconds")
+    c.enter_hold()
     c.pending_reaction = reaction
     c.pending_for_s = 0.0
     c.pending_on_ground = on_ground
 
 
-def update_pending(c: Commander, dt_s: float) -> None:
+def update_pending(c: FailsafeFlight, dt_s: float) -> None:
     if c.pending_reaction == Reaction.NONE:
         return
     c.pending_for_s += dt_s
@@ -133,22 +142,22 @@ def update_pending(c: Commander, dt_s: float) -> None:
         execute(c, reaction)
 
 
-def execute(c: Commander, reaction: Reaction) -> None:
-    c._cancel_pending()
+def execute(c: FailsafeFlight, reaction: Reaction) -> None:
+    c.cancel_pending()
     if reaction == Reaction.HOLD:
-        c._enter_hold()
+        c.enter_hold()
     elif reaction == Reaction.RETURN:
-        c._enter_rtl()
+        c.enter_rtl()
     elif reaction == Reaction.LAND:
-        c._enter_land()
+        c.enter_land()
     elif reaction == Reaction.TERMINATE:
-        c._say(Severity.EMERGENCY, "Flight termination active")
+        c.say(Severity.EMERGENCY, "Flight termination active")
         c.disarm(forced=True, reason="flight termination")
     elif reaction == Reaction.DISARM:
         c.disarm(forced=True, reason="failsafe lockdown")
 
 
-def update_offboard(c: Commander, wall_s: float) -> None:
+def update_offboard(c: FailsafeFlight, wall_s: float) -> None:
     """OFFBOARD: follow the stream; on loss fall back at once; on resumption return to OFFBOARD."""
     available = c.offboard.available(wall_s, c.params["COM_OF_LOSS_T"]) and c.gps_ok
     if c.mode == FlightMode.OFFBOARD:
@@ -157,9 +166,9 @@ def update_offboard(c: Commander, wall_s: float) -> None:
             return
         c.offboard_fallback_mode = None
         reaction = offboard_loss_reaction(int(c.params["COM_OBL_RC_ACT"]), int(c.params["NAV_RCL_ACT"]))
-        c._say(Severity.CRITICAL, "Failsafe activated: offboard signal lost")
+        c.say(Severity.CRITICAL, "Failsafe activated: offboard signal lost")
         if reaction == Reaction.NONE or not c.armed:
-            c._enter_hold()  # nothing to fly: hold where it is
+            c.enter_hold()  # nothing to fly: hold where it is
         else:
             execute(c, reaction)
         if c.armed and c.mode != FlightMode.OFFBOARD:

@@ -16,14 +16,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
+from .flight import FlightView, Target
 from .geo import GeoOrigin
+from .modes import FlightMode
 from .physics import Setpoint
 from .stream_messages import FollowTargetIn
-
-if TYPE_CHECKING:
-    from .commander import Commander
 
 TARGET_TIMEOUT_S = 2.5  # wall seconds without FOLLOW_TARGET before the vehicle stops following
 _MOVING_M_S = 0.5
@@ -61,10 +60,14 @@ def follow_point(target: FollowTarget, distance_m: float, angle_deg: float, heig
             (tz if three_d else home_z_m) + height_m)
 
 
-def follow_setpoint(c: Commander) -> Setpoint | None:
-    """The follow point to fly to in FOLLOW_TARGET (None in any other mode)."""
-    from .modes import FlightMode
+class FollowFlight(FlightView, Protocol):
+    """The flight state with the beacon it follows."""
 
+    follow: FollowTarget
+
+
+def follow_setpoint(c: FollowFlight) -> Setpoint | None:
+    """The follow point to fly to in FOLLOW_TARGET (None in any other mode)."""
     if c.mode != FlightMode.FOLLOW_TARGET:
         return None
     t = c.follow
@@ -74,6 +77,6 @@ def follow_setpoint(c: Commander) -> Setpoint | None:
     p = c.params
     x, y, z = follow_point(t, p["FLW_TGT_DST"], p["FLW_TGT_FA"], p["FLW_TGT_HT"], c.home.z_m,
                            int(p["FLW_TGT_ALT_M"]) == 2)
-    c.target = type(c.target)(s.x_m, s.y_m, s.z_m, s.yaw_rad)  # where it stops if the target goes quiet
+    c.target = Target(s.x_m, s.y_m, s.z_m, s.yaw_rad)  # where it stops if the target goes quiet
     yaw = math.atan2(t.position_m[0] - s.x_m, t.position_m[1] - s.y_m)
     return Setpoint(x, y, z, yaw, c.limits())

@@ -8,13 +8,18 @@ the cruise speed, NaN / negative / above MPC_XY_VEL_MAX denied).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
+from .flight import Flight, Target
 from .messages import Command
 from .modes import FlightMode, MavResult
 
-if TYPE_CHECKING:
-    from .commander import Commander
+
+class GuidedFlight(Flight, Protocol):
+    """The flight state with the speeds these commands set."""
+
+    speed_override_m_s: float | None
+    xy_speed_m_s: float | None  # DO_REPOSITION's ground speed, for that leg only
 
 
 def _finite(value: float) -> bool:
@@ -25,7 +30,7 @@ def _is(value: float, wanted: int) -> bool:
     return math.isfinite(value) and round(value) == wanted and abs(value - wanted) < 1e-3
 
 
-def change_speed(c: Commander, cmd: Command) -> MavResult:
+def change_speed(c: GuidedFlight, cmd: Command) -> MavResult:
     if not _finite(cmd.p2) or not (_is(cmd.p1, 0) or _is(cmd.p1, 1)):
         return MavResult.DENIED
     if _is(cmd.p2, -1):
@@ -40,7 +45,7 @@ def change_speed(c: Commander, cmd: Command) -> MavResult:
     return MavResult.ACCEPTED
 
 
-def reposition(c: Commander, cmd: Command) -> MavResult:
+def reposition(c: GuidedFlight, cmd: Command) -> MavResult:
     if not c.armed or not c.in_air:
         return MavResult.DENIED
     if not c.gps_ok:
@@ -62,7 +67,7 @@ def reposition(c: Commander, cmd: Command) -> MavResult:
     else:
         c.xy_speed_m_s = None
     yaw = cmd.p4 if _finite(cmd.p4) else s.yaw_rad
-    c._cancel_pending()
+    c.cancel_pending()
     c.mode = FlightMode.HOLD
-    c.target = type(c.target)(x_m, y_m, z_m, yaw)  # commander.Target, which imports this module
+    c.target = Target(x_m, y_m, z_m, yaw)
     return MavResult.ACCEPTED

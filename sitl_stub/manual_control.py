@@ -31,17 +31,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from .failsafe import Reaction
-from .failsafe_actions import react
+from .failsafe_actions import FailsafeFlight, react
 from .modes import FlightMode, MavResult, Severity
 from .offboard import LINK_LOSS_REACTIONS
 from .params import ParamStore
 from .stream_messages import ManualControlIn
-
-if TYPE_CHECKING:
-    from .commander import Commander
 
 MANUAL_MODES = (FlightMode.POSCTL, FlightMode.ALTCTL, FlightMode.MANUAL)
 STICK_MODES = (FlightMode.POSCTL, FlightMode.ALTCTL)  # the manual modes the stub flies
@@ -117,34 +114,49 @@ class ManualSignal:
         return self.received_wall_s is not None and wall_s - self.received_wall_s < loss_timeout_s
 
 
-def has_sticks(c: Commander) -> bool:
+class ManualFlight(FailsafeFlight, Protocol):
+    """The flight state with the sticks it flies."""
+
+    manual: ManualSignal
+
+
+def has_sticks(c: ManualFlight) -> bool:
     return c.manual.available(c.wall_s, c.params["COM_RC_LOSS_T"])
 
 
-def refuse_manual_mode(c: Commander, mode: FlightMode) -> MavResult | None:
+def refuse_manual_mode(c: ManualFlight, mode: FlightMode) -> MavResult | None:
     """The answer to a switch into a manual mode PX4 would not make now, or None to go ahead."""
     if mode == FlightMode.MANUAL or (c.armed and not has_sticks(c)):
-        c._say(Severity.CRITICAL, f"Switching to {_MODE_NAMES[mode]} is currently not available")
+        c.say(Severity.CRITICAL, f"Switching to {_MODE_NAMES[mode]} is currently not available")
         return MavResult.TEMPORARILY_REJECTED
     return None
 
 
-def refuse_arming(c: Commander) -> bool:
+def refuse_arming(c: ManualFlight) -> bool:
     """A manual mode without manual control cannot be armed in (its mode requirement fails)."""
     if c.mode in MANUAL_MODES and not has_sticks(c):
-        c._say(Severity.CRITICAL, "Arming denied: No manual control input")
+        c.say(Severity.CRITICAL, "Arming denied: No manual control input")
         return True
     return False
 
 
-def stick_setpoint(c: Commander) -> tuple[tuple[float, float, float], float] | None:
+def link_blocks_arming(c: ManualFlight) -> bool:
+    """rcAndDataLinkCheck.cpp: without a data link, arming needs manual control (MAVLink sticks
+    younger than COM_RC_LOSS_T, or none needed with COM_RC_IN_MODE 4) and NAV_DLL_ACT disabled."""
+    if not c.datalink.lost:
+        return False
+    sticks = c.manual.available(c.wall_s, c.params["COM_RC_LOSS_T"])
+    return (int(c.params["COM_RC_IN_MODE"]) != 4 and not sticks) or int(c.params["NAV_DLL_ACT"]) > 0
+
+
+def stick_setpoint(c: ManualFlight) -> tuple[tuple[float, float, float], float] | None:
     """The velocity and yaw rate to fly now, when a stick mode is flown by live sticks."""
     if c.mode not in STICK_MODES or c.manual.sticks is None or not has_sticks(c):
         return None
     return stick_velocity(c.manual.sticks, c.kin.state.yaw_rad, c.params)
 
 
-def update_manual(c: Commander) -> None:
+def update_manual(c: ManualFlight) -> None:
     """Manual control lost in a manual mode while armed: NAV_RCL_ACT (failsafe.cpp)."""
     if has_sticks(c):
         c.manual.lost_reported = False
@@ -152,9 +164,9 @@ def update_manual(c: Commander) -> None:
     if c.mode not in STICK_MODES or not c.armed or c.manual.lost_reported:
         return
     c.manual.lost_reported = True
-    c._say(Severity.CRITICAL, "Manual control lost")
+    c.say(Severity.CRITICAL, "Manual control lost")
     reaction = LINK_LOSS_REACTIONS.get(int(c.params["NAV_RCL_ACT"]), Reaction.NONE)
     if reaction == Reaction.NONE:
-        c._enter_hold()  # the mode cannot run without sticks: hold where it is
+        c.enter_hold()  # the mode cannot run without sticks: hold where it is
         return
     react(c, reaction, on_ground=True)

@@ -13,9 +13,9 @@ import asyncio
 import logging
 import time
 
-from .messages import Send
+from .messages import Address, Send
 from .radio_link import RadioPort
-from .vehicle import Address, Vehicle
+from .vehicle import Vehicle
 
 _log = logging.getLogger(__name__)
 # A peer that sent nothing for this long stops getting streams (the GCS address always gets them).

@@ -11,6 +11,8 @@ from dataclasses import dataclass, field
 from .mission_messages import MissionIncoming, MissionOutgoing
 from .stream_messages import LinkIncoming, StreamOutgoing
 
+Address = tuple[str, int]  # (host, UDP port)
+
 # ----- received -----------------------------------------------------------------------------
 
 
@@ -246,4 +248,4 @@ class Send:
     """An outgoing message and where it goes: `reply_to` an address, or every peer when None."""
 
     msg: Outgoing
-    reply_to: tuple[str, int] | None = field(default=None)
+    reply_to: Address | None = field(default=None)

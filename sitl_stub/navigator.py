@@ -9,18 +9,16 @@ geofence updates the commander runs (`update_mission`, `update_geofence`).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 from .failsafe import Reaction
+from .flight import Flight, Target
 from .geo import GeoOrigin
 from .geofence import Breach, Geofence, GfAction
 from .mission_exec import MissionRunner, MissionState
 from .mission_messages import MissionCurrent, MissionType
 from .mission_protocol import MissionStore
 from .modes import FlightMode, Severity
-
-if TYPE_CHECKING:
-    from .commander import Commander
 
 _NO_MISSION_TOTAL = 0xFFFF  # PX4 sends UINT16_MAX as MISSION_CURRENT.total when no mission is stored
 
@@ -86,7 +84,16 @@ class Navigator:
         return MissionState.UNKNOWN
 
 
-def fence_refs(c: Commander) -> tuple[tuple[float, float], tuple[float, float] | None]:
+class MissionFlight(Flight, Protocol):
+    """The flight state with the mission and fence it flies by."""
+
+    nav: Navigator
+    mission_land: bool  # the current mission item is a NAV_LAND descent
+    xy_speed_m_s: float | None
+    sim_s: float
+
+
+def fence_refs(c: MissionFlight) -> tuple[tuple[float, float], tuple[float, float] | None]:
     """(home, the current position when flying with a GF_ACTION): what a new fence's areas must
     pass (PX4's checkHomeRequirementsForGeofence / checkCurrentPositionRequirementsForGeofence)."""
     s = c.kin.state
@@ -94,9 +101,8 @@ def fence_refs(c: Commander) -> tuple[tuple[float, float], tuple[float, float] |
     return (c.home.x_m, c.home.y_m), ((s.x_m, s.y_m) if flying else None)
 
 
-def update_mission(c: Commander, dt_s: float) -> None:
+def update_mission(c: MissionFlight, dt_s: float) -> None:
     """MISSION mode for one tick: pick up uploads, step the runner, steer to its target."""
-    from .commander import Target  # the commander imports this module
     runner = c.nav.runner
     if c.nav.pending() and c.nav.sync(fence_refs(c)) and c.mode == FlightMode.MISSION and c.armed:
         runner.start(on_ground=not c.in_air)  # a new upload restarts the mission at item 0
@@ -115,7 +121,7 @@ def update_mission(c: Commander, dt_s: float) -> None:
                        p["MIS_TAKEOFF_ALT"])
     if step.rtl:
         c.mission_land = False
-        c._enter_rtl()
+        c.enter_rtl()
         return
     c.mission_land = step.land
     c.xy_speed_m_s = step.speed_m_s
@@ -126,10 +132,10 @@ def update_mission(c: Commander, dt_s: float) -> None:
     c.target = Target(step.x_m, step.y_m, step.z_m, yaw)
 
 
-def update_geofence(c: Commander) -> None:
+def update_geofence(c: MissionFlight) -> None:
     """Check the fence while armed in the air; react once per breach (GF_ACTION)."""
     while c.nav.geofence.rejected:
-        c._say(Severity.CRITICAL, c.nav.geofence.rejected.pop(0))
+        c.say(Severity.CRITICAL, c.nav.geofence.rejected.pop(0))
     if not (c.armed and c.in_air):
         c.nav.geofence.breached = False
         return
@@ -138,20 +144,20 @@ def update_geofence(c: Commander) -> None:
                                           p["GF_MAX_VER_DIST"], c.sim_s)
     action = GfAction(int(p["GF_ACTION"]))
     if text is not None and action != GfAction.NONE:
-        c._say(Severity.CRITICAL, text)
+        c.say(Severity.CRITICAL, text)
     if not new or breach is None:
         return
     if action == GfAction.TERMINATE:
-        c._say(Severity.EMERGENCY, "Flight termination active")
+        c.say(Severity.EMERGENCY, "Flight termination active")
         c.disarm(forced=True, reason="flight termination")
         return
     reaction = GF_REACTIONS[action]
     if reaction == Reaction.HOLD:
-        c._cancel_pending()
-        c._enter_hold()
+        c.cancel_pending()
+        c.enter_hold()
     elif reaction == Reaction.RETURN and c.mode != FlightMode.RTL:
-        c._cancel_pending()
-        c._enter_rtl()
+        c.cancel_pending()
+        c.enter_rtl()
     elif reaction == Reaction.LAND and c.mode != FlightMode.LAND:
-        c._cancel_pending()
-        c._enter_land()
+        c.cancel_pending()
+        c.enter_land()

@@ -16,14 +16,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import Protocol
 
+from .flight import Flight
 from .messages import Command
 from .modes import FlightMode, MavResult
 from .physics import Setpoint
-
-if TYPE_CHECKING:
-    from .commander import Commander
 
 DO_ORBIT = 34
 _RADIAL_GAIN_1_S = 1.0
@@ -43,7 +41,13 @@ class Orbit:
     initial_yaw_rad: float
 
 
-def start_orbit(c: Commander, cmd: Command) -> MavResult:
+class OrbitFlight(Flight, Protocol):
+    """The flight state with the circle it flies in ORBIT."""
+
+    orbit: Orbit | None
+
+
+def start_orbit(c: OrbitFlight, cmd: Command) -> MavResult:
     if not (c.armed and c.in_air and c.gps_ok):
         return MavResult.TEMPORARILY_REJECTED
     s = c.kin.state
@@ -61,7 +65,7 @@ def start_orbit(c: Commander, cmd: Command) -> MavResult:
     speed_m_s = max(-limit_m_s, min(limit_m_s, speed_m_s))
     z_m = cmd.p7 - c.origin.alt_amsl_m if math.isfinite(cmd.p7) else s.z_m
     behaviour = int(cmd.p3) if math.isfinite(cmd.p3) else 0
-    c._cancel_pending()
+    c.cancel_pending()
     c.orbit = Orbit(x_m, y_m, max(z_m, 0.5), radius_m, speed_m_s, behaviour, s.yaw_rad)
     c.mode = FlightMode.ORBIT
     return MavResult.ACCEPTED
@@ -93,7 +97,7 @@ def orbit_velocity(o: Orbit, x_m: float, y_m: float, z_m: float, yaw_rad: float,
     return (vx, vy, vz), yaw
 
 
-def orbit_setpoint(c: Commander) -> Setpoint | None:
+def orbit_setpoint(c: OrbitFlight) -> Setpoint | None:
     if c.mode != FlightMode.ORBIT or c.orbit is None:
         return None
     s = c.kin.state

@@ -12,17 +12,15 @@ NOT_USER_SELECTABLE. A mode index past the list is answered with nothing, after 
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from collections.abc import Callable
 
 from .extra_commands import DO_SET_HOME
-from .messages import Command, HomePosition, Send
+from .messages import Address, Command, HomePosition, Send
 from .modes import Cmd, FlightMode, MavResult
+from .snapshot import Snapshot
 from .stream_messages import AvailableMode
-from .telemetry import BUILDERS
+from .telemetry import BUILDERS, StreamSchedule
 from .wire import MSG_ID
-
-if TYPE_CHECKING:
-    from .vehicle import Address, Vehicle
 
 AVAILABLE_MODES_ID = 435
 _NOT_USER_SELECTABLE = 2  # MAV_MODE_PROPERTY_NOT_USER_SELECTABLE
@@ -49,20 +47,21 @@ def available_modes(index: int) -> list[AvailableMode]:
                           _NOT_USER_SELECTABLE if _MODES[i][0] in _REFUSED else 0, _MODES[i][2]) for i in picked]
 
 
-def link_command(v: Vehicle, cmd: Command, now_wall_s: float) -> MavResult:
+def link_command(streams: StreamSchedule, cmd: Command, now_wall_s: float) -> MavResult:
     if not math.isfinite(cmd.p1) or cmd.p1 < 0:
         return MavResult.DENIED
     msg_id = int(cmd.p1)
     if cmd.command == Cmd.SET_MESSAGE_INTERVAL:
-        ok = v.streams.set_interval(msg_id, cmd.p2, now_wall_s)
+        ok = streams.set_interval(msg_id, cmd.p2, now_wall_s)
         return MavResult.ACCEPTED if ok else MavResult.UNSUPPORTED
     if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
         return MavResult.ACCEPTED
     return MavResult.ACCEPTED if msg_id in BUILDERS or msg_id == AVAILABLE_MODES_ID else MavResult.UNSUPPORTED
 
 
-def followups(v: Vehicle, cmd: Command, sender: Address) -> list[Send]:
-    """The message(s) a REQUEST_MESSAGE asked for, sent after its ACK."""
+def followups(cmd: Command, sender: Address, snapshot: Callable[[], Snapshot]) -> list[Send]:
+    """The message(s) a REQUEST_MESSAGE asked for, sent after its ACK (`snapshot`: the vehicle's
+    state now, taken only when a message is built from it)."""
     if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
         msg_id = 148
     elif cmd.command == Cmd.REQUEST_MESSAGE:
@@ -74,5 +73,5 @@ def followups(v: Vehicle, cmd: Command, sender: Address) -> list[Send]:
         msg_id = MSG_ID[HomePosition]  # PX4 publishes the new home at once
     else:
         return []
-    built = BUILDERS[msg_id](v.snapshot())
+    built = BUILDERS[msg_id](snapshot())
     return [] if built is None else [Send(built, sender)]

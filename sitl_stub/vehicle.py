@@ -16,12 +16,13 @@ from dataclasses import dataclass, field
 from .battery import HOME_RADIUS_M, Battery
 from .clock import Clock
 from .commander import Commander
-from .extra_commands import INJECT_FAILURE, inject_failure
 from .failsafe import BatteryLevel
+from .failure_injection import INJECT_FAILURE, inject_failure
 from .faults import ActiveFaults, Fault, FaultKind
 from .ftp import FtpServer
 from .geo import GeoOrigin
 from .messages import (
+    Address,
     Command,
     CommandAck,
     ExtendedSysState,
@@ -81,7 +82,6 @@ DO_SET_MISSION_CURRENT = 224
 _CHARGE_STATE = {BatteryLevel.OK: 1, BatteryLevel.LOW: 2, BatteryLevel.CRITICAL: 3, BatteryLevel.EMERGENCY: 4}
 _CHARGING = 7  # MAV_BATTERY_CHARGE_STATE_CHARGING
 
-Address = tuple[str, int]
 _HEARTBEAT_ID = MSG_ID[HeartbeatOut]
 _EXT_SYS_STATE_ID = MSG_ID[ExtendedSysState]
 
@@ -275,7 +275,7 @@ class Vehicle:
             return []
         sends = [Send(CommandAck(cmd.command, int(result), received.src_system, received.src_component), sender)]
         if result == MavResult.ACCEPTED:
-            sends.extend(followups(self, cmd, sender))
+            sends.extend(followups(cmd, sender, self.snapshot))
         return sends + [Send(t, None) for t in self.commander.take_texts()]
 
     def _command_result(self, received: Received, cmd: Command, sender: Address) -> MavResult | None:
@@ -293,7 +293,7 @@ class Vehicle:
 
     def _execute(self, cmd: Command, now_wall_s: float) -> MavResult | None:
         if cmd.command in _LINK_COMMANDS:
-            return link_command(self, cmd, now_wall_s)
+            return link_command(self.streams, cmd, now_wall_s)
         if cmd.command == DO_SET_MISSION_CURRENT:
             ok = math.isfinite(cmd.p1) and self.commander.nav.runner.set_current(int(cmd.p1))
             return MavResult.ACCEPTED if ok else MavResult.DENIED
@@ -304,8 +304,20 @@ class Vehicle:
             return MavResult.DENIED
         self.commander.gps_ok = not self.faults.gps_lost(self.clock.sim_s())
         if cmd.command == INJECT_FAILURE:
-            return inject_failure(self, cmd)
+            return self._inject_failure(cmd)
         return self.commander.handle(cmd)
+
+    def _inject_failure(self, cmd: Command) -> MavResult:
+        injection = inject_failure(self.params, cmd)
+        if isinstance(injection, MavResult):
+            return injection
+        if injection.fault is None:
+            self.commander.motors_failed = injection.off
+        elif injection.off:
+            self.inject(Fault(injection.fault, self.sysid, at_s=self.clock.sim_s(), direction=injection.direction))
+        else:
+            self.faults.clear(injection.fault)
+        return MavResult.ACCEPTED
 
     def _on_param_read(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestRead)
