@@ -27,12 +27,12 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from .geo import GeoOrigin
-from .mission_messages import MissionItem
-from .mission_protocol import (
+from .mission_messages import (
     FENCE_CIRCLE_EXCLUSION,
     FENCE_CIRCLE_INCLUSION,
     FENCE_POLYGON_EXCLUSION,
     FENCE_POLYGON_INCLUSION,
+    MissionItem,
 )
 
 RANGE_WARNING_INTERVAL_S = 5.0

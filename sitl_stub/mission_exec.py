@@ -22,8 +22,7 @@ from dataclasses import dataclass
 from enum import IntEnum
 
 from .geo import GeoOrigin
-from .mission_messages import MissionItem
-from .mission_protocol import FRAME_GLOBAL
+from .mission_messages import FRAME_GLOBAL, MissionItem
 
 NAV_WAYPOINT = 16
 NAV_LOITER_UNLIM = 17

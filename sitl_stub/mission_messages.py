@@ -40,6 +40,19 @@ class MissionResult(IntEnum):
     OPERATION_CANCELLED = 15
 
 
+# MAV_FRAME: the global frames PX4 takes for position items, and MAV_FRAME_MISSION for the rest.
+FRAME_GLOBAL = (0, 5)
+FRAME_RELATIVE = (3, 6)
+FRAME_MISSION = 2
+# MAV_CMD of the fence and rally items.
+FENCE_RETURN_POINT = 5000
+FENCE_POLYGON_INCLUSION = 5001
+FENCE_POLYGON_EXCLUSION = 5002
+FENCE_CIRCLE_INCLUSION = 5003
+FENCE_CIRCLE_EXCLUSION = 5004
+RALLY_POINT = 5100
+
+
 @dataclass(frozen=True)
 class MissionItem:
     """One stored item, MISSION_ITEM_INT's fields (seq, mission_type and current come from context)."""

@@ -26,13 +26,19 @@ A deprecated float MISSION_REQUEST / MISSION_ITEM partner is answered in kind, a
 
 from __future__ import annotations
 
-import struct
-import zlib
 from dataclasses import dataclass, field
 from enum import Enum
 
 from .messages import Received, Send, StatusText
 from .mission_messages import (
+    FENCE_CIRCLE_EXCLUSION,
+    FENCE_POLYGON_EXCLUSION,
+    FENCE_POLYGON_INCLUSION,
+    FENCE_RETURN_POINT,
+    FRAME_GLOBAL,
+    FRAME_MISSION,
+    FRAME_RELATIVE,
+    RALLY_POINT,
     MissionAckIn,
     MissionAckOut,
     MissionClearAll,
@@ -47,6 +53,7 @@ from .mission_messages import (
     MissionResult,
     MissionType,
 )
+from .mission_store import MissionStore
 from .modes import Severity
 
 PROTOCOL_TIMEOUT_S = 5.0
@@ -55,22 +62,12 @@ MAX_ITEMS: dict[MissionType, int] = {MissionType.MISSION: 500, MissionType.FENCE
 
 Address = tuple[str, int]
 
-# MAV_FRAME: the global frames PX4 takes for position items, and MAV_FRAME_MISSION for the rest.
-FRAME_GLOBAL = (0, 5)
-FRAME_RELATIVE = (3, 6)
-FRAME_MISSION = 2
 _POSITION_FRAMES = (*FRAME_GLOBAL, *FRAME_RELATIVE, 10, 11)
 # MAV_CMD values a PX4 mission may carry in MAV_FRAME_MISSION (DO_* / CONDITION_* / NAV_DELAY ...).
 _MISSION_FRAME_COMMANDS = frozenset({
     20, 93, 112, 114, 115, 177, 178, 179, 183, 184, 189, 195, 197, 200, 201, 203, 205, 206, 211,
     214, 216, 220, 224, 530, 531, 1000, 1001, 2000, 2001, 2003, 2004, 2500, 2501, 3000, 42600,
 })
-FENCE_RETURN_POINT = 5000
-FENCE_POLYGON_INCLUSION = 5001
-FENCE_POLYGON_EXCLUSION = 5002
-FENCE_CIRCLE_INCLUSION = 5003
-FENCE_CIRCLE_EXCLUSION = 5004
-RALLY_POINT = 5100
 
 
 class _State(Enum):
@@ -90,31 +87,6 @@ class _Transfer:
     items: list[MissionItem] = field(default_factory=list)
     last_heard_wall_s: float = 0.0
     last_request_wall_s: float = 0.0
-
-
-@dataclass
-class MissionStore:
-    """The vehicle's three lists. `version` moves on every change (the executor watches it)."""
-
-    lists: dict[MissionType, list[MissionItem]] = field(
-        default_factory=lambda: {t: [] for t in (MissionType.MISSION, MissionType.FENCE, MissionType.RALLY)}
-    )
-    version: int = 0
-
-    def replace(self, mission_type: MissionType, items: list[MissionItem]) -> None:
-        self.lists[mission_type] = list(items)
-        self.version += 1
-
-    def opaque_id(self, mission_type: MissionType) -> int:
-        """A checksum of the list (0 when empty), like PX4's mission / fence / rally ids."""
-        items = self.lists[mission_type]
-        if not items:
-            return 0
-        crc = 0
-        for it in items:
-            crc = zlib.crc32(struct.pack("<HHB4fiif", it.command, it.frame, it.autocontinue,
-                                         it.p1, it.p2, it.p3, it.p4, it.x, it.y, it.z), crc)
-        return crc or 1
 
 
 def validate_item(item: MissionItem, mission_type: MissionType) -> MissionResult:
