@@ -3,11 +3,11 @@
 The stub imports nothing from swarmctl: it is a vehicle, not a client.
 """
 
+from .autopilot import Vehicle, VehicleTruth
 from .faults import Fault, FaultKind, parse_fault
 from .fleet import DEFAULT_HOME, Fleet, VehicleSpec, grid_specs
-from .modes import FlightMode, LandedState
 from .radio_link import RadioSettings
-from .vehicle import Vehicle, VehicleTruth
+from .wire.modes import FlightMode, LandedState
 
 __all__ = [
     "DEFAULT_HOME",

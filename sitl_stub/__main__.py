@@ -14,7 +14,7 @@ from typing import Any
 from .control import ControlChannel
 from .fleet import DEFAULT_HOME, Fleet, grid_specs
 from .radio_link import RadioSettings
-from .signing import parse_hex_key
+from .wire.signing import parse_hex_key
 
 
 def _home(text: str) -> tuple[float, float, float]:

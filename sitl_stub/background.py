@@ -25,13 +25,13 @@ import threading
 from collections.abc import Callable, Coroutine, Iterable, Mapping
 from typing import Any, TypeVar
 
+from .autopilot import VehicleTruth
 from .faults import Fault, FaultKind
 from .fleet import DEFAULT_HOME, Fleet, grid_specs
 from .ports import PortLease, lease_udp_ports
 from .radio import Route
 from .radio_link import RadioCounts, RadioSettings
 from .sim_clock import SimClock
-from .vehicle import VehicleTruth
 
 T = TypeVar("T")
 CALL_TIMEOUT_S = 10.0  # a call into the fleet's thread waits at most this long (it takes microseconds)

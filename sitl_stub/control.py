@@ -17,8 +17,8 @@ import json
 from dataclasses import asdict
 from typing import Any
 
+from .autopilot import VehicleTruth
 from .fleet import Fleet
-from .vehicle import VehicleTruth
 
 
 def truth_to_json(truth: VehicleTruth) -> dict[str, Any]:

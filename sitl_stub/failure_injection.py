@@ -17,9 +17,9 @@ import math
 from dataclasses import dataclass
 
 from .faults import FaultKind
-from .messages import Command
-from .modes import MavResult
-from .params import ParamStore
+from .vehicle.params import ParamStore
+from .wire.messages import Command
+from .wire.modes import MavResult
 
 INJECT_FAILURE = 420
 FAILURE_UNIT_SENSOR_GPS = 4

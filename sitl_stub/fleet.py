@@ -19,15 +19,15 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from .autopilot import Vehicle, VehicleConfig, VehicleTruth
 from .clock import ScaledClock
 from .faults import Fault, FaultKind, parse_fault
-from .geo import GeoOrigin
 from .mavlink_io import VehicleEndpoint
 from .radio import Route
 from .radio_link import RADIO_COMPONENT_ID, RadioCounts, RadioMedium, RadioPort, RadioSettings, homes_of
-from .signing import SIGNING_KEY_LEN
-from .vehicle import Vehicle, VehicleConfig, VehicleTruth
-from .wire import Codec
+from .vehicle.geo import GeoOrigin
+from .wire.codec import Codec
+from .wire.signing import SIGNING_KEY_LEN
 
 _log = logging.getLogger(__name__)
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # PX4 SITL's default spawn point

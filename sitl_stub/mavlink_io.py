@@ -13,9 +13,9 @@ import asyncio
 import logging
 import time
 
-from .messages import Address, Send
+from .autopilot import Vehicle
 from .radio_link import RadioPort
-from .vehicle import Vehicle
+from .wire.messages import Address, Send
 
 _log = logging.getLogger(__name__)
 # A peer that sent nothing for this long stops getting streams (the GCS address always gets them).

@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 from enum import Enum
 from typing import Any, Generic, TypeVar
 
-from .geo import GeoOrigin
 from .radio import Box, Point, RadioModel, Route, routes, sik_noise, sik_rssi
-from .stream_messages import RadioStatus
+from .vehicle.geo import GeoOrigin
+from .wire.stream_messages import RadioStatus
 
 T = TypeVar("T")
 QUEUE_LIMIT = 512  # datagrams in flight per vehicle and direction; more are dropped (overflow)

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sitl_stub.physics import Limits, landing_speed_m_s
+from sitl_stub.vehicle.physics import Limits, landing_speed_m_s
 from swarmctl.core.energy import PX4_DEFAULTS, Airframe, Battery, Recharge, landing_percent, may_rejoin, must_leave
 
 

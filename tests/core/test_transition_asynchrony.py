@@ -19,7 +19,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sitl_stub.physics import PHYSICS_DT_S, Kinematics, KinematicState, Limits, Setpoint
+from sitl_stub.vehicle.physics import PHYSICS_DT_S, Kinematics, KinematicState, Limits, Setpoint
 from swarmctl.core.transition import Asynchrony, Point, plan_transition, stage_speeds_m_s
 
 CRUISE, ACC = 5.0, 3.0

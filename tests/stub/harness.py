@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 
+from sitl_stub.autopilot import Vehicle, VehicleConfig
 from sitl_stub.clock import FakeClock
-from sitl_stub.geo import GeoOrigin
-from sitl_stub.messages import Command, CommandAck, Heartbeat, Received, Send, StatusText
-from sitl_stub.modes import MAV_TYPE_GCS, Cmd
-from sitl_stub.vehicle import Vehicle, VehicleConfig
+from sitl_stub.vehicle.geo import GeoOrigin
+from sitl_stub.wire.messages import Command, CommandAck, Heartbeat, Received, Send, StatusText
+from sitl_stub.wire.modes import MAV_TYPE_GCS, Cmd
 
 GCS = ("127.0.0.1", 50000)
 NAN = math.nan

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import pytest
 
-from sitl_stub.battery import Battery
-from sitl_stub.messages import BatteryStatus
-from sitl_stub.modes import Cmd
+from sitl_stub.vehicle.battery import Battery
+from sitl_stub.wire.messages import BatteryStatus
+from sitl_stub.wire.modes import Cmd
 from tests.stub.harness import Harness
 
 ACCEPTED = 0

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sitl_stub.modes import MavResult
+from sitl_stub.wire.modes import MavResult
 from tests.stub.harness import Harness
 
 CAL = 241

@@ -7,9 +7,9 @@ import math
 import pytest
 
 from sitl_stub.faults import Fault, FaultKind
-from sitl_stub.messages import Command, HeartbeatOut, ParamSet
-from sitl_stub.modes import Cmd, FlightMode, LandedState, MavResult
-from sitl_stub.params import ParamType
+from sitl_stub.vehicle.params import ParamType
+from sitl_stub.wire.messages import Command, HeartbeatOut, ParamSet
+from sitl_stub.wire.modes import Cmd, FlightMode, LandedState, MavResult
 from tests.stub.harness import NAN, Harness
 
 ACCEPTED, DENIED, UNSUPPORTED = int(MavResult.ACCEPTED), int(MavResult.DENIED), int(MavResult.UNSUPPORTED)

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from sitl_stub.modes import Cmd, FlightMode, MavResult
-from sitl_stub.stream_messages import ManualControlIn
+from sitl_stub.wire.modes import Cmd, FlightMode, MavResult
+from sitl_stub.wire.stream_messages import ManualControlIn
 from tests.stub.harness import Harness
 
 

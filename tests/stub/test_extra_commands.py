@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from sitl_stub.messages import HomePosition
-from sitl_stub.modes import FlightMode, MavResult
+from sitl_stub.wire.messages import HomePosition
+from sitl_stub.wire.modes import FlightMode, MavResult
 from tests.stub.harness import ORIGIN, Harness
 
 NAN = math.nan

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import math
 
-from sitl_stub.modes import FlightMode, MavResult
-from sitl_stub.stream_messages import FollowTargetIn
+from sitl_stub.wire.modes import FlightMode, MavResult
+from sitl_stub.wire.stream_messages import FollowTargetIn
 from tests.stub.harness import ORIGIN, Harness
 
 

@@ -13,7 +13,7 @@ from mavsdk.asyncio.plugins.ftp import FilesystemEntry, FtpAsync, FtpError, FtpR
 from pymavlink import mavutil
 
 from sitl_stub import Fleet, grid_specs
-from sitl_stub.param_table import PX4_PARAMS, ParamType
+from sitl_stub.vehicle.param_table import PX4_PARAMS, ParamType
 from tests.stub.mavsdk_helpers import bounded, ground_station
 
 ACK, NAK = 128, 129

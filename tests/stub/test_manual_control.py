@@ -7,11 +7,11 @@ import math
 
 import pytest
 
-from sitl_stub.manual_control import Sticks, decode_sticks, expo_deadzone, stick_velocity
-from sitl_stub.modes import Cmd, FlightMode, MavResult
-from sitl_stub.params import ParamStore
-from sitl_stub.stream_messages import ManualControlIn
-from sitl_stub.wire import Codec
+from sitl_stub.vehicle.manual_control import Sticks, decode_sticks, expo_deadzone, stick_velocity
+from sitl_stub.vehicle.params import ParamStore
+from sitl_stub.wire.codec import Codec
+from sitl_stub.wire.modes import Cmd, FlightMode, MavResult
+from sitl_stub.wire.stream_messages import ManualControlIn
 from tests.stub.harness import Harness
 
 CENTRED = ManualControlIn(0, 0, 0, 500, 0)

@@ -17,8 +17,8 @@ import pytest
 from pymavlink import mavutil
 
 from sitl_stub import Fleet, grid_specs
-from sitl_stub.modes import FlightMode
-from sitl_stub.param_table import PX4_PARAMS
+from sitl_stub.vehicle.param_table import PX4_PARAMS
+from sitl_stub.wire.modes import FlightMode
 
 pytest.importorskip("MAVProxy", reason="MAVProxy is not installed (pip install MAVProxy, in the test extra)")
 

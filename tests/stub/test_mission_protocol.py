@@ -7,8 +7,9 @@ import math
 
 import pytest
 
-from sitl_stub.messages import CommandAck, Send, StatusText
-from sitl_stub.mission_messages import (
+from sitl_stub.wire.codec import MSG_ID
+from sitl_stub.wire.messages import CommandAck, Send, StatusText
+from sitl_stub.wire.mission_messages import (
     MissionAckIn,
     MissionAckOut,
     MissionClearAll,
@@ -24,9 +25,8 @@ from sitl_stub.mission_messages import (
     MissionRequestOut,
     MissionResult,
 )
-from sitl_stub.modes import Cmd, FlightMode, MavResult
-from sitl_stub.stream_messages import GpsGlobalOrigin, LocalPositionNed, PingIn, PingOut, TimesyncIn, TimesyncOut
-from sitl_stub.wire import MSG_ID
+from sitl_stub.wire.modes import Cmd, FlightMode, MavResult
+from sitl_stub.wire.stream_messages import GpsGlobalOrigin, LocalPositionNed, PingIn, PingOut, TimesyncIn, TimesyncOut
 from tests.stub.harness import ORIGIN, Harness
 
 ACCEPTED = int(MavResult.ACCEPTED)

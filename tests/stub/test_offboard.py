@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import math
 
-from sitl_stub.failsafe import Reaction
-from sitl_stub.modes import Cmd, FlightMode
-from sitl_stub.offboard import offboard_loss_reaction
-from sitl_stub.stream_messages import SetPositionTargetLocalNed
+from sitl_stub.vehicle.failsafe import Reaction
+from sitl_stub.vehicle.offboard import offboard_loss_reaction
+from sitl_stub.wire.modes import Cmd, FlightMode
+from sitl_stub.wire.stream_messages import SetPositionTargetLocalNed
 from tests.stub.harness import Harness
 
 NAN = math.nan

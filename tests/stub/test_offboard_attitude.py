@@ -7,10 +7,10 @@ import math
 
 import pytest
 
-from sitl_stub.modes import FlightMode
-from sitl_stub.offboard import OffboardTarget, decode_attitude
-from sitl_stub.physics import GRAVITY_M_S2, thrust_acceleration
-from sitl_stub.stream_messages import SetAttitudeTarget
+from sitl_stub.vehicle.offboard import OffboardTarget, decode_attitude
+from sitl_stub.vehicle.physics import GRAVITY_M_S2, thrust_acceleration
+from sitl_stub.wire.modes import FlightMode
+from sitl_stub.wire.stream_messages import SetAttitudeTarget
 from tests.stub.harness import Harness
 from tests.stub.test_offboard import set_offboard, stream
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import math
 
-from sitl_stub.modes import FlightMode, Severity
-from sitl_stub.offboard import OffboardTarget, decode_setpoint
-from sitl_stub.stream_messages import SetPositionTargetLocalNed
+from sitl_stub.vehicle.offboard import OffboardTarget, decode_setpoint
+from sitl_stub.wire.modes import FlightMode, Severity
+from sitl_stub.wire.stream_messages import SetPositionTargetLocalNed
 from tests.stub.harness import Harness
 from tests.stub.test_offboard import set_offboard, stream
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 
-from sitl_stub.modes import FlightMode, MavResult
+from sitl_stub.wire.modes import FlightMode, MavResult
 from tests.stub.harness import ORIGIN, Harness
 
 NAN = math.nan

@@ -9,7 +9,7 @@ is in the comment. Adding a parameter to the table without pinning it here fails
 
 from __future__ import annotations
 
-from sitl_stub.param_table import PX4_PARAMS, ParamType
+from sitl_stub.vehicle.param_table import PX4_PARAMS, ParamType
 
 N, F = ParamType.INT32, ParamType.REAL32  # iNteger, Float
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from sitl_stub.autopilot import Vehicle, VehicleConfig
 from sitl_stub.clock import FakeClock
-from sitl_stub.vehicle import Vehicle, VehicleConfig
 from tests.stub.harness import GCS, ORIGIN
 
 

@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sitl_stub.physics import PHYSICS_DT_S, Kinematics, KinematicState, Limits, Setpoint, landing_speed_m_s
+from sitl_stub.vehicle.physics import PHYSICS_DT_S, Kinematics, KinematicState, Limits, Setpoint, landing_speed_m_s
 
 LIMITS = Limits(
     xy_speed_m_s=5.0,

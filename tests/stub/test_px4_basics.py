@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from sitl_stub.messages import HeartbeatOut, ParamRequestList, ParamRequestRead, ParamValue
-from sitl_stub.modes import Cmd, FlightMode, LandedState, MavResult
-from sitl_stub.param_table import PX4_PARAMS, ParamType
-from sitl_stub.stream_messages import ManualControlIn
+from sitl_stub.vehicle.param_table import PX4_PARAMS, ParamType
+from sitl_stub.wire.messages import HeartbeatOut, ParamRequestList, ParamRequestRead, ParamValue
+from sitl_stub.wire.modes import Cmd, FlightMode, LandedState, MavResult
+from sitl_stub.wire.stream_messages import ManualControlIn
 from tests.stub.harness import ORIGIN, Harness
 
 ACCEPTED = int(MavResult.ACCEPTED)

@@ -12,7 +12,7 @@ import asyncio
 from pymavlink.dialects.v20 import common as mavlink
 
 from sitl_stub import Fleet, grid_specs
-from sitl_stub.param_table import PX4_PARAMS
+from sitl_stub.vehicle.param_table import PX4_PARAMS
 from tests.stub.test_pymavlink_gcs import MavutilGcs
 
 HOME = (47.397742, 8.545594, 488.0)

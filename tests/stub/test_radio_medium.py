@@ -11,7 +11,6 @@ from typing import Any
 import pytest
 
 from sitl_stub.fleet import DEFAULT_HOME
-from sitl_stub.geo import GeoOrigin
 from sitl_stub.radio import sik_noise, sik_rssi
 from sitl_stub.radio_link import (
     QUEUE_LIMIT,
@@ -21,6 +20,7 @@ from sitl_stub.radio_link import (
     RadioPort,
     RadioSettings,
 )
+from sitl_stub.vehicle.geo import GeoOrigin
 
 GROUND = GeoOrigin(*DEFAULT_HOME)
 

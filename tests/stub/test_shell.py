@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sitl_stub.stream_messages import SerialControlIn, SerialControlOut
+from sitl_stub.wire.stream_messages import SerialControlIn, SerialControlOut
 from tests.stub.harness import Harness
 
 

@@ -13,11 +13,11 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from sitl_stub import Fleet, grid_specs
 from sitl_stub.__main__ import build_parser
+from sitl_stub.autopilot import Vehicle, VehicleConfig
 from sitl_stub.clock import FakeClock
-from sitl_stub.messages import Command, Heartbeat, HeartbeatOut
-from sitl_stub.signing import signing_ticks
-from sitl_stub.vehicle import Vehicle, VehicleConfig
-from sitl_stub.wire import Codec
+from sitl_stub.wire.codec import Codec
+from sitl_stub.wire.messages import Command, Heartbeat, HeartbeatOut
+from sitl_stub.wire.signing import signing_ticks
 from tests.stub.harness import ORIGIN
 
 KEY = bytes(range(1, 33))

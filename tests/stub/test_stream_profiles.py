@@ -11,8 +11,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from pymavlink.generator.mavcrc import x25crc
 
 from sitl_stub.fleet import VehicleSpec
-from sitl_stub.messages import AutopilotVersion, Command
-from sitl_stub.modes import Cmd
+from sitl_stub.wire.messages import AutopilotVersion, Command
+from sitl_stub.wire.modes import Cmd
 from tests.stub.harness import Harness
 
 

@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 import statistics
 
-from sitl_stub.messages import (
+from sitl_stub.vehicle.params import PX4_PARAMS, ParamType, decode_bytewise
+from sitl_stub.wire.messages import (
     AutopilotVersion,
     CommandAck,
     ExtendedSysState,
@@ -17,8 +18,7 @@ from sitl_stub.messages import (
     ParamRequestRead,
     SysStatus,
 )
-from sitl_stub.modes import Cmd
-from sitl_stub.params import PX4_PARAMS, ParamType, decode_bytewise
+from sitl_stub.wire.modes import Cmd
 from tests.stub.harness import ORIGIN, Harness
 
 

@@ -9,9 +9,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink
 
-from sitl_stub.messages import CommandAck
-from sitl_stub.modes import Cmd
-from sitl_stub.param_table import PX4_PARAMS
+from sitl_stub.vehicle.param_table import PX4_PARAMS
+from sitl_stub.wire.messages import CommandAck
+from sitl_stub.wire.modes import Cmd
 from tests.stub.harness import GCS, Harness
 
 GCS_MAV = mavlink.MAVLink(None, srcSystem=245, srcComponent=190)

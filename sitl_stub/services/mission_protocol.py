@@ -29,8 +29,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 
-from .messages import Received, Send, StatusText
-from .mission_messages import (
+from ..vehicle.mission_store import MissionStore
+from ..wire.messages import Received, Send, StatusText
+from ..wire.mission_messages import (
     FENCE_CIRCLE_EXCLUSION,
     FENCE_POLYGON_EXCLUSION,
     FENCE_POLYGON_INCLUSION,
@@ -53,8 +54,7 @@ from .mission_messages import (
     MissionResult,
     MissionType,
 )
-from .mission_store import MissionStore
-from .modes import Severity
+from ..wire.modes import Severity
 
 PROTOCOL_TIMEOUT_S = 5.0
 RETRY_TIMEOUT_S = 0.25

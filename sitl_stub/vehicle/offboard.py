@@ -40,8 +40,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..wire.stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 from .failsafe import Reaction
-from .stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 
 MAV_FRAME_LOCAL_NED = 1
 MAV_FRAME_BODY_NED = 8

@@ -13,9 +13,8 @@ SERIAL_CONTROL goes to the MAVLink shell (shell.py).
 
 from __future__ import annotations
 
-from .messages import Received
-from .shell import Shell
-from .stream_messages import (
+from ..wire.messages import Received
+from ..wire.stream_messages import (
     LogEntry,
     LogRequestList,
     PingIn,
@@ -25,6 +24,7 @@ from .stream_messages import (
     TimesyncIn,
     TimesyncOut,
 )
+from .shell import Shell
 
 
 class TimeServices:

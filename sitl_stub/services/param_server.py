@@ -8,8 +8,8 @@ by index, and for PARAM_SET, instead of the silence of PX4 releases before PARAM
 
 from __future__ import annotations
 
-from .messages import ParamError, ParamRequestList, ParamRequestRead, ParamSet, ParamValue
-from .params import ParamStore, decode_bytewise, encode_bytewise
+from ..vehicle.params import ParamStore, decode_bytewise, encode_bytewise
+from ..wire.messages import ParamError, ParamRequestList, ParamRequestRead, ParamSet, ParamValue
 
 MAV_PARAM_ERROR_DOES_NOT_EXIST = 1
 

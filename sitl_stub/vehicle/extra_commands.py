@@ -14,9 +14,9 @@ from __future__ import annotations
 
 import math
 
+from ..wire.messages import Command
+from ..wire.modes import MavResult
 from .flight import FlightView, Target
-from .messages import Command
-from .modes import MavResult
 
 DO_SET_HOME = 179
 

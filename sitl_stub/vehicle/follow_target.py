@@ -18,11 +18,11 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from ..wire.modes import FlightMode
+from ..wire.stream_messages import FollowTargetIn
 from .flight import FlightView, Target
 from .geo import GeoOrigin
-from .modes import FlightMode
 from .physics import Setpoint
-from .stream_messages import FollowTargetIn
 
 TARGET_TIMEOUT_S = 2.5  # wall seconds without FOLLOW_TARGET before the vehicle stops following
 _MOVING_M_S = 0.5

@@ -34,6 +34,9 @@ import math
 from collections.abc import Callable
 from enum import Enum
 
+from ..wire.messages import Command, StatusText
+from ..wire.modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
+from ..wire.stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 from .battery import Battery
 from .calibration import PREFLIGHT_CALIBRATION, Calibration, start_calibration, update_calibration
 from .extra_commands import DO_SET_HOME, set_home
@@ -59,16 +62,13 @@ from .manual_control import (
     stick_setpoint,
     update_manual,
 )
-from .messages import Command, StatusText
 from .mission_exec import MissionState
-from .modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
 from .mpc_limits import mode_limits
 from .navigator import Navigator, fence_refs, update_geofence, update_mission
 from .offboard import OffboardSignal
 from .orbit import DO_ORBIT, Orbit, orbit_setpoint, start_orbit
 from .params import ParamStore
 from .physics import Kinematics, Limits, Setpoint, thrust_acceleration
-from .stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 
 _TAKEOFF_REACHED_M = 0.2
 _HOME_REACHED_M = 0.5

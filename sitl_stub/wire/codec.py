@@ -13,6 +13,7 @@ from typing import Any
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from .codec_extra import EXTRA_CAPABILITIES, EXTRA_DECODERS, EXTRA_ENCODERS, EXTRA_MSG_IDS
 from .messages import (
     Attitude,
     AutopilotVersion,
@@ -38,7 +39,6 @@ from .messages import (
 )
 from .modes import MAV_AUTOPILOT_PX4, MAV_TYPE_QUADROTOR
 from .signing import SIGNING_LINK_ID, UNSIGNED_ALLOWED_MSG_IDS, check_key, signing_ticks
-from .wire_extra import EXTRA_CAPABILITIES, EXTRA_DECODERS, EXTRA_ENCODERS, EXTRA_MSG_IDS
 
 _MAGIC_V2 = 0xFD
 _MAGIC_V1 = 0xFE

@@ -11,14 +11,14 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
+from ..wire.mission_messages import MissionCurrent, MissionType
+from ..wire.modes import FlightMode, Severity
 from .failsafe import Reaction
 from .flight import Flight, Target
 from .geo import GeoOrigin
 from .geofence import Breach, Geofence, GfAction
 from .mission_exec import MissionRunner, MissionState
-from .mission_messages import MissionCurrent, MissionType
 from .mission_store import MissionStore
-from .modes import FlightMode, Severity
 
 _NO_MISSION_TOTAL = 0xFFFF  # PX4 sends UINT16_MAX as MISSION_CURRENT.total when no mission is stored
 

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 from enum import IntEnum
 from urllib.parse import parse_qsl
 
-from .messages import FtpIn, FtpOut
-from .params import PX4_PARAMS, ParamDef, ParamStore, ParamType
+from ..vehicle.params import PX4_PARAMS, ParamDef, ParamStore, ParamType
+from ..wire.messages import FtpIn, FtpOut
 
 MAX_DATA = 239  # kMaxDataLength: the 251-byte payload minus the 12-byte header
 _HEADER = struct.Struct("<HBBBBBBI")

@@ -33,12 +33,12 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from ..wire.modes import FlightMode, MavResult, Severity
+from ..wire.stream_messages import ManualControlIn
 from .failsafe import Reaction
 from .failsafe_actions import FailsafeFlight, react
-from .modes import FlightMode, MavResult, Severity
 from .offboard import LINK_LOSS_REACTIONS
 from .params import ParamStore
-from .stream_messages import ManualControlIn
 
 MANUAL_MODES = (FlightMode.POSCTL, FlightMode.ALTCTL, FlightMode.MANUAL)
 STICK_MODES = (FlightMode.POSCTL, FlightMode.ALTCTL)  # the manual modes the stub flies

@@ -9,8 +9,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import Enum, IntEnum
 
-from .messages import StatusText
-from .modes import Severity
+from ..wire.messages import StatusText
+from ..wire.modes import Severity
 
 
 class Reaction(Enum):

@@ -7,7 +7,7 @@ import struct
 import zlib
 from dataclasses import dataclass, field
 
-from .mission_messages import MissionItem, MissionType
+from ..wire.mission_messages import MissionItem, MissionType
 
 
 @dataclass

@@ -10,7 +10,8 @@ import math
 import random
 from collections.abc import Callable
 
-from .messages import (
+from ..wire.codec import CAPABILITIES, MSG_ID
+from ..wire.messages import (
     Attitude,
     AutopilotVersion,
     BatteryStatus,
@@ -22,10 +23,14 @@ from .messages import (
     Outgoing,
     SysStatus,
 )
-from .mission_messages import MissionCurrent
-from .modes import MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, MAV_MODE_FLAG_SAFETY_ARMED, MAV_STATE_ACTIVE, MAV_STATE_STANDBY
-from .snapshot import Snapshot
-from .stream_messages import (
+from ..wire.mission_messages import MissionCurrent
+from ..wire.modes import (
+    MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+    MAV_MODE_FLAG_SAFETY_ARMED,
+    MAV_STATE_ACTIVE,
+    MAV_STATE_STANDBY,
+)
+from ..wire.stream_messages import (
     Altitude,
     AttitudeQuaternion,
     GpsGlobalOrigin,
@@ -35,6 +40,7 @@ from .stream_messages import (
     ProtocolVersion,
     SystemTime,
 )
+from .snapshot import Snapshot
 from .telemetry_local import (
     altitude,
     attitude_quaternion,
@@ -45,7 +51,6 @@ from .telemetry_local import (
     odometry,
     system_time,
 )
-from .wire import CAPABILITIES, MSG_ID
 
 # MAV_SYS_STATUS_SENSOR bits: gyro, accel, mag, baro, GPS, motors, AHRS, battery, pre-arm checks.
 SENSOR_GPS = 0x20

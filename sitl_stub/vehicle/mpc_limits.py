@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 
-from .modes import FlightMode
+from ..wire.modes import FlightMode
 from .params import ParamStore
 from .physics import Limits
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+from ..wire.modes import FlightMode, MavResult, Severity
 from .geo import GeoOrigin
-from .modes import FlightMode, MavResult, Severity
 from .params import ParamStore
 from .physics import Kinematics, Limits
 

@@ -26,14 +26,14 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
-from .geo import GeoOrigin
-from .mission_messages import (
+from ..wire.mission_messages import (
     FENCE_CIRCLE_EXCLUSION,
     FENCE_CIRCLE_INCLUSION,
     FENCE_POLYGON_EXCLUSION,
     FENCE_POLYGON_INCLUSION,
     MissionItem,
 )
+from .geo import GeoOrigin
 
 RANGE_WARNING_INTERVAL_S = 5.0
 

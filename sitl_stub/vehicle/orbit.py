@@ -18,9 +18,9 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from ..wire.messages import Command
+from ..wire.modes import FlightMode, MavResult
 from .flight import Flight
-from .messages import Command
-from .modes import FlightMode, MavResult
 from .physics import Setpoint
 
 DO_ORBIT = 34

@@ -21,8 +21,8 @@ import math
 from dataclasses import dataclass
 from enum import IntEnum
 
+from ..wire.mission_messages import FRAME_GLOBAL, MissionItem
 from .geo import GeoOrigin
-from .mission_messages import FRAME_GLOBAL, MissionItem
 
 NAV_WAYPOINT = 16
 NAV_LOITER_UNLIM = 17

@@ -13,15 +13,26 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from .battery import HOME_RADIUS_M, Battery
 from .clock import Clock
-from .commander import Commander
-from .failsafe import BatteryLevel
 from .failure_injection import INJECT_FAILURE, inject_failure
 from .faults import ActiveFaults, Fault, FaultKind
-from .ftp import FtpServer
-from .geo import GeoOrigin
-from .messages import (
+from .services.ftp import FtpServer
+from .services.mission_protocol import MissionServer
+from .services.param_server import ParamServer
+from .services.requests import followups, link_command
+from .services.shell import Shell, ShellState
+from .services.snapshot import Snapshot
+from .services.telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, StreamSchedule
+from .services.time_services import TimeServices
+from .vehicle.battery import HOME_RADIUS_M, Battery
+from .vehicle.commander import Commander
+from .vehicle.failsafe import BatteryLevel
+from .vehicle.geo import GeoOrigin
+from .vehicle.navigator import fence_refs
+from .vehicle.params import ParamStore
+from .vehicle.physics import Kinematics
+from .wire.codec import MSG_ID, Codec
+from .wire.messages import (
     Address,
     Command,
     CommandAck,
@@ -37,7 +48,7 @@ from .messages import (
     Send,
     StatusText,
 )
-from .mission_messages import (
+from .wire.mission_messages import (
     MissionAckIn,
     MissionClearAll,
     MissionCount,
@@ -47,17 +58,8 @@ from .mission_messages import (
     MissionRequestList,
     MissionSetCurrent,
 )
-from .mission_protocol import MissionServer
-from .modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult, Severity
-from .navigator import fence_refs
-from .param_server import ParamServer
-from .params import ParamStore
-from .physics import Kinematics
-from .requests import followups, link_command
-from .services import TimeServices
-from .shell import Shell, ShellState
-from .snapshot import Snapshot
-from .stream_messages import (
+from .wire.modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult, Severity
+from .wire.stream_messages import (
     FollowTargetIn,
     LogRequestList,
     ManualControlIn,
@@ -68,8 +70,6 @@ from .stream_messages import (
     SetupSigning,
     TimesyncIn,
 )
-from .telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, StreamSchedule
-from .wire import MSG_ID, Codec
 
 # MAVSDK resends an unanswered command 4 times, 0.5 s apart, with identical bytes: copies that
 # arrive within this window of the previous copy of an accepted command are the same command,

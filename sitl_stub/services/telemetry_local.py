@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import math
 
-from .messages import Outgoing
-from .snapshot import Snapshot
-from .stream_messages import (
+from ..wire.messages import Outgoing
+from ..wire.stream_messages import (
     Altitude,
     AttitudeQuaternion,
     GpsGlobalOrigin,
@@ -22,6 +21,7 @@ from .stream_messages import (
     Odometry,
     SystemTime,
 )
+from .snapshot import Snapshot
 
 GRAVITY_M_S2 = 9.80665
 

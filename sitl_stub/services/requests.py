@@ -14,13 +14,13 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from .extra_commands import DO_SET_HOME
-from .messages import Address, Command, HomePosition, Send
-from .modes import Cmd, FlightMode, MavResult
+from ..vehicle.extra_commands import DO_SET_HOME
+from ..wire.codec import MSG_ID
+from ..wire.messages import Address, Command, HomePosition, Send
+from ..wire.modes import Cmd, FlightMode, MavResult
+from ..wire.stream_messages import AvailableMode
 from .snapshot import Snapshot
-from .stream_messages import AvailableMode
 from .telemetry import BUILDERS, StreamSchedule
-from .wire import MSG_ID
 
 AVAILABLE_MODES_ID = 435
 _NOT_USER_SELECTABLE = 2  # MAV_MODE_PROPERTY_NOT_USER_SELECTABLE

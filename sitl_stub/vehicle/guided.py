@@ -10,9 +10,9 @@ from __future__ import annotations
 import math
 from typing import Protocol
 
+from ..wire.messages import Command
+from ..wire.modes import FlightMode, MavResult
 from .flight import Flight, Target
-from .messages import Command
-from .modes import FlightMode, MavResult
 
 
 class GuidedFlight(Flight, Protocol):

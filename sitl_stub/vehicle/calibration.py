@@ -18,9 +18,9 @@ import math
 from dataclasses import dataclass
 from typing import Protocol
 
+from ..wire.messages import Command
+from ..wire.modes import MavResult, Severity
 from .flight import FlightView
-from .messages import Command
-from .modes import MavResult, Severity
 
 PREFLIGHT_CALIBRATION = 241
 CALIBRATION_S = 2.0

@@ -25,11 +25,11 @@ from __future__ import annotations
 
 from typing import Protocol
 
+from ..wire.messages import StatusText
+from ..wire.modes import FlightMode, Severity
 from .battery import Battery
 from .failsafe import BATTERY_TEXTS, BatteryLevel, DataLinkMonitor, Reaction, battery_level, battery_reaction
 from .flight import Flight
-from .messages import StatusText
-from .modes import FlightMode, Severity
 from .offboard import LINK_LOSS_REACTIONS, OffboardSignal, offboard_loss_reaction
 
 _DELAY_MIN_S = 0.1  # PX4 framework.cpp: the hold delay applies only when COM_FAIL_ACT_T > 0.1 s

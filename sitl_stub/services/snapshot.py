@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .mission_messages import MissionCurrent
+from ..wire.mission_messages import MissionCurrent
 
 
 @dataclass(frozen=True)

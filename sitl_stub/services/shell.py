@@ -19,8 +19,8 @@ import fnmatch
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from .params import ParamStore
-from .stream_messages import SerialControlOut
+from ..vehicle.params import ParamStore
+from ..wire.stream_messages import SerialControlOut
 
 SERIAL_CONTROL_DEV_SHELL = 10
 SERIAL_CONTROL_FLAG_REPLY = 1
