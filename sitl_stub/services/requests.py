@@ -1,5 +1,5 @@
 """The link commands: SET_MESSAGE_INTERVAL, REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES, and
-the messages sent after an ACK (split from vehicle.py).
+the messages sent after an ACK (split from the Vehicle, autopilot.py).
 
 REQUEST_MESSAGE answers every message the vehicle can build (telemetry.BUILDERS) and
 AVAILABLE_MODES (435) as PX4's streams/AVAILABLE_MODES.hpp does: param2 0 sends one message per

@@ -11,7 +11,8 @@ framework does (src/modules/commander/failsafe/failsafe.cpp and framework.cpp, P
   not climb from the ground either) or the disarm. Armed while the link is already lost (forced),
   the action follows at once, as the condition holds on PX4's first armed update.
 - Disarmed, a lost link blocks arming (rcAndDataLinkCheck.cpp: "No connection to the ground control
-  station", when NAV_DLL_ACT > 0 or there is no manual control, i.e. always unless COM_RC_IN_MODE 4).
+  station", when NAV_DLL_ACT > 0 or there is no manual control, i.e. always unless COM_RC_IN_MODE 4;
+  the check reads the sticks, so it is `manual_control.link_blocks_arming`).
 - Return and Land (data link, battery) first hold for COM_FAIL_ACT_T ("Failsafe activated:
   entering Hold for N seconds"; with COM_FAIL_ACT_T <= 0.1 s at once, "Failsafe activated").
   Hold, Terminate and Disarm are never delayed. Already in RTL, a Return only warns.

@@ -1,5 +1,5 @@
 """Codec entries for the mission protocol, local-frame streams, time services and offboard
-setpoints. Split from `wire.py` to keep modules small; like it, the only other pymavlink user."""
+setpoints. Split from `codec.py` to keep modules small; like it, the only other pymavlink user."""
 
 from __future__ import annotations
 

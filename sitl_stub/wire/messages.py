@@ -1,6 +1,6 @@
-"""Typed MAVLink messages, plain data on both sides of the wire codec (`wire.py`).
+"""Typed MAVLink messages, plain data on both sides of the wire codec (`codec.py`).
 
-Only the fields the stub reads or writes are here; `wire.py` fills the rest with zeros.
+Only the fields the stub reads or writes are here; `codec.py` fills the rest with zeros.
 Angles in radians, positions in degrees / metres, speeds in m/s, unlike the wire's scaled ints.
 """
 

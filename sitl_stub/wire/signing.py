@@ -15,7 +15,7 @@
   like any other unsigned frame). All-zero key with timestamp 0 turns signing off.
 - PX4 signs on its MAVLink instance's link id; the stub has one link per vehicle: link id 0.
 
-This module holds the rules; `wire.py` wires them into pymavlink's own signing support.
+This module holds the rules; `codec.py` wires them into pymavlink's own signing support.
 """
 
 from __future__ import annotations
