@@ -1,4 +1,5 @@
-"""The MAVLink services a vehicle answers: mission protocol, parameters, FTP, streams, requests, time, shell.
+"""The MAVLink services a vehicle answers: mission protocol, parameters, FTP, streams, requests,
+time, shell.
 
-See ../README.md, "Layout", for what lives where and which way the imports go.
+Imports only `vehicle/` and `wire/` (see ../README.md, "Layout").
 """

@@ -1,4 +1,5 @@
-"""One simulated vehicle's flight: commander, modes, failsafes, physics, battery, parameters, mission and fence.
+"""One simulated vehicle's flight, sans-IO: commander, modes, failsafes, physics, battery,
+parameters, mission and fence.
 
-See ../README.md, "Layout", for what lives where and which way the imports go.
+Imports only `wire/` (see ../README.md, "Layout").
 """

@@ -44,7 +44,7 @@ class Navigator:
 
     def sync(self, fence_refs: tuple[tuple[float, float], tuple[float, float] | None] | None = None) -> bool:
         """Pick up uploads; True if the mission changed. `fence_refs`: (home, current position or
-        None) that a new fence's areas must pass (Commander.fence_refs)."""
+        None) that a new fence's areas must pass (fence_refs below)."""
         home, current = fence_refs if fence_refs is not None else (None, None)
         self._synced_version = self.store.version
         self.geofence.load(self.store.lists[MissionType.FENCE], self.store.version, home, current)

@@ -1,4 +1,4 @@
 """The MAVLink wire: typed messages, their codec (the only pymavlink user), the enums, signing.
 
-See ../README.md, "Layout", for what lives where and which way the imports go.
+The bottom layer: imports nothing else of sitl_stub (see ../README.md, "Layout").
 """
