@@ -1,0 +1,53 @@
+"""The vehicle side of the MAVLink PARAM protocol: read by name or index, list, set with echo.
+
+A name or index the vehicle does not have is answered as PX4 main's MavlinkParametersManager
+answers it (src/modules/mavlink/mavlink_parameters.cpp, send_error): PARAM_ERROR with
+MAV_PARAM_ERROR_DOES_NOT_EXIST to the sender, for PARAM_REQUEST_READ by name (param_index -1) or
+by index, and for PARAM_SET, instead of the silence of PX4 releases before PARAM_ERROR existed.
+"""
+
+from __future__ import annotations
+
+from ..vehicle.params import ParamStore, decode_bytewise, encode_bytewise
+from ..wire.messages import ParamError, ParamRequestList, ParamRequestRead, ParamSet, ParamValue
+
+MAV_PARAM_ERROR_DOES_NOT_EXIST = 1
+
+
+class ParamServer:
+    def __init__(self, store: ParamStore) -> None:
+        self.store = store
+
+    def value_message(self, name: str) -> ParamValue:
+        definition = self.store.definition(name)
+        assert definition is not None
+        return ParamValue(
+            name,
+            encode_bytewise(self.store[name], definition.type),
+            int(definition.type),
+            self.store.count,
+            self.store.index_of(name),
+        )
+
+    def on_read(self, msg: ParamRequestRead, src: tuple[int, int]) -> list[ParamValue | ParamError]:
+        if msg.param_index >= 0:
+            definition = self.store.by_index(msg.param_index)
+            if definition is None:
+                return [ParamError(*src, "", msg.param_index, MAV_PARAM_ERROR_DOES_NOT_EXIST)]
+            return [self.value_message(definition.name)]
+        if msg.param_id not in self.store:
+            return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_DOES_NOT_EXIST)]
+        return [self.value_message(msg.param_id)]
+
+    def on_list(self, msg: ParamRequestList) -> list[ParamValue]:
+        return [self.value_message(self.store.by_index(i).name) for i in range(self.store.count)]  # type: ignore[union-attr]
+
+    def on_set(self, msg: ParamSet, src: tuple[int, int]) -> list[ParamValue | ParamError]:
+        definition = self.store.definition(msg.param_id)
+        if definition is None:
+            return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_DOES_NOT_EXIST)]
+        value = decode_bytewise(msg.param_value, msg.param_type)
+        if value is not None:
+            self.store.set(msg.param_id, value)
+        # Echo the value now in force, changed or not: that is how the client learns the outcome.
+        return [self.value_message(msg.param_id)]
