@@ -213,200 +213,260 @@ def simulate(
     on_round: Callable[[int], None] | None = None,
     speed_factor: float = 1.0,
 ) -> SimResult:
-    mission = world.mission
-    cfg = world.planner
-    uavs = mission.uav_ids
-    planner = RoundPlanner(world.graph, uavs, cfg)
-    cap = max_rounds if max_rounds is not None else mission.planner.max_rounds
-    limit_s = duration_s if duration_s is not None else mission.coverage.duration_s
-    patrol = cfg.mode == "patrol"
-    base = world.graph.base
-    positions = {u: base for u in uavs}
-    layers_m = layer_altitudes_m(world)
-    router = Router(world.graph, mission.flight.obstacle_clearance_m, margin_m=TURN_MARGIN_M)
-    routers = {u: router.layer(alt_m) for u, alt_m in layers_m.items()}
-    xy_m = world.graph.xy_m
-    speed_m_s = mission.flight.speed_m_s
-    rot = _rotation(world)
-    flown_m = straight_total_m = 0.0
-    schedule: dict[int, list[Event]] = {}
-    for e in mission.events:
-        schedule.setdefault(e.round, []).append(e)
-    if log is not None:
-        log.write(header_record(
+    """Run the mission offline to its end (see the module); its steps are the flight's round
+    loop's (`control.round_exec`): the round's events and the batteries, the end rule, a wait
+    while nobody can fly, then plan, fly and record one round."""
+    run = SimRun(world, max_rounds, duration_s, log, speed_factor)
+    while True:
+        run.apply_events()
+        reason = run.end_reason()
+        if reason is not None:
+            break
+        if run.nobody_can_fly():
+            if run.wait_for_a_uav():
+                reason = "no_uav"
+                break
+            continue
+        run.fly_round()
+        if on_round is not None:
+            on_round(run.planner.round)
+    return run.finish(reason)
+
+
+class SimRun:
+    """One offline run's state between rounds: the planner, where every UAV is, the batteries on
+    their trips, the model clock and what the summary adds up."""
+
+    def __init__(self, world: World, max_rounds: int | None, duration_s: float | None, log: RunLog | None,
+                 speed_factor: float):
+        self.world, self.log, self.speed_factor = world, log, speed_factor
+        mission = self.mission = world.mission
+        cfg = self.cfg = world.planner
+        self.uavs = mission.uav_ids
+        self.planner = RoundPlanner(world.graph, self.uavs, cfg)
+        self.cap = max_rounds if max_rounds is not None else mission.planner.max_rounds
+        self.limit_s = duration_s if duration_s is not None else mission.coverage.duration_s
+        self.patrol = cfg.mode == "patrol"
+        self.base = world.graph.base
+        self.positions = {u: self.base for u in self.uavs}
+        self.layers_m = layer_altitudes_m(world)
+        router = Router(world.graph, mission.flight.obstacle_clearance_m, margin_m=TURN_MARGIN_M)
+        self.routers = {u: router.layer(alt_m) for u, alt_m in self.layers_m.items()}
+        self.xy_m = world.graph.xy_m
+        self.speed_m_s = mission.flight.speed_m_s
+        self.rot = _rotation(world)
+        self.flown_m = self.straight_total_m = 0.0
+        self.schedule: dict[int, list[Event]] = {}
+        for e in mission.events:
+            self.schedule.setdefault(e.round, []).append(e)
+        self.costs: list[float] = []
+        self.bottlenecks: list[float] = []
+        self.fallbacks = 0
+        self.t_s = self.airborne_s = 0.0
+        self.coverage_s: float | None = 0.0 if self.planner.covered() else None
+        self.task_until_s: dict[str, float] = {}
+        self.applied_round = -1
+        self.nobody_up = IdleWatch()
+        self.waits, self.empty_sky_s = 0, 0.0  # spells with nobody to fly, and their mission seconds
+        self.leavers: list[str] = []
+        # patrols and battery runs fly as the flight does: each relay hop kept by its holder, the
+        # moves in certified stages (core.transition); visits runs keep the planner's own
+        # assignment, so that the chapter's figures stand as they were
+        self.as_flown = self.patrol or bool(self.rot.batteries)
+        self.prev_plan: RoundPlan | None = None
+        if log is not None:
+            log.write(self._header())
+
+    def _header(self) -> dict[str, Any]:
+        world, mission, cfg = self.world, self.mission, self.cfg
+        return header_record(
             world.graph, policy=cfg.policy, solver=cfg.solver, beta=cfg.beta, normalise=cfg.normalise,
-            window=cfg.window_rounds, uavs=list(uavs), mission=mission.name, seed=cfg.seed,
+            window=cfg.window_rounds, uavs=list(self.uavs), mission=mission.name, seed=cfg.seed,
             min_visits=cfg.min_visits, lower_bound=world.lower_bound, mode="simulate",
-            obstacle_tops_m=[b.top_m for b in world.graph.boxes], layers_m=layers_m,
+            obstacle_tops_m=[b.top_m for b in world.graph.boxes], layers_m=self.layers_m,
             obstacle_clearance_m=mission.flight.obstacle_clearance_m, turn_margin_m=TURN_MARGIN_M,
             area=area_record(mission.area.bounds_m, mission.area.polygon),
             targets=sorted({t.node for t in cfg.targets}),
             origin={"lat_deg": world.frame.lat_deg, "lon_deg": world.frame.lon_deg,
                     "alt_amsl_m": world.frame.alt_amsl_m},
-            coverage_mode=cfg.mode, revisit_s=list(cfg.revisit_s) or None, duration_s=limit_s,
-            endurance_s=rot.endurance_s or None,
-        ))
-    costs: list[float] = []
-    bottlenecks: list[float] = []
-    fallbacks = 0
-    t_s = airborne_s = 0.0
-    coverage_s: float | None = 0.0 if planner.covered() else None
-    task_until_s: dict[str, float] = {}
-    applied_round = -1
-    nobody_up = IdleWatch()
-    waits, empty_sky_s = 0, 0.0  # spells with nobody to fly, and their mission seconds
-    reason: EndReason | Literal[""] = ""
-    leavers: list[str] = []
-    # patrols and battery runs fly as the flight does: each relay hop kept by its holder, the
-    # moves in certified stages (core.transition); visits runs keep the planner's own
-    # assignment, so that the chapter's figures stand as they were
-    as_flown = patrol or bool(rot.batteries)
-    prev_plan: RoundPlan | None = None
+            coverage_mode=cfg.mode, revisit_s=list(cfg.revisit_s) or None, duration_s=self.limit_s,
+            endurance_s=self.rot.endurance_s or None,
+        )
 
-    def send_home(us: list[str], at_s: float) -> float:
+    def _up(self) -> list[str]:
+        return [u for u in self.uavs if self.planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
+
+    def send_home(self, us: list[str], at_s: float) -> float:
         """Start the leavers' trips through the base at `at_s`; their airborne seconds."""
         air_s = 0.0
         for u in us:
-            trip = rot.send_home(u, at_s, _home_m(routers[u], xy_m, positions[u], base), speed_m_s, layers_m[u])
-            air_s += trip.landed_s - at_s - PX4_DEFAULTS.disarm_s + PX4_DEFAULTS.takeoff_s(layers_m[u])
-            positions[u] = base
+            trip = self.rot.send_home(u, at_s, _home_m(self.routers[u], self.xy_m, self.positions[u], self.base),
+                                      self.speed_m_s, self.layers_m[u])
+            air_s += trip.landed_s - at_s - PX4_DEFAULTS.disarm_s + PX4_DEFAULTS.takeoff_s(self.layers_m[u])
+            self.positions[u] = self.base
         us.clear()
         return air_s
 
-    while True:
-        if applied_round != planner.round:  # a round waited for (nobody up) applies its events once
-            applied_round = planner.round
-            for e in schedule.get(planner.round, []):
+    def apply_events(self) -> None:
+        """The round's scheduled events (once: a round waited for applies them once), the UAVs
+        back from a battery swap, and those whose battery sends them home."""
+        planner, rot = self.planner, self.rot
+        if self.applied_round != planner.round:
+            self.applied_round = planner.round
+            for e in self.schedule.get(planner.round, []):
                 if planner.apply_event(e.uav, e.kind, e.rounds, reason="scheduled") and e.kind == "rejoin":
-                    positions[e.uav] = base
+                    self.positions[e.uav] = self.base
                     rot.refill(e.uav)
-        for u in rot.back(t_s):
+        for u in rot.back(self.t_s):
             if planner.apply_event(u, "rejoin", reason="battery swapped"):
-                positions[u] = base
-        for u in rot.due_home([u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)], t_s):
+                self.positions[u] = self.base
+        for u in rot.due_home(self._up(), self.t_s):
             if planner.apply_event(u, "leave", reason=f"battery {rot.percent(u):.0f}%"):
-                leavers.append(u)
-        why = end_reason(aborted=False, covered=planner.covered() and not patrol, rounds=planner.round,
-                         max_rounds=cap, now_s=t_s, max_time_s=limit_s)
-        if why is not None:
-            reason = why
-            break
-        pool = [u for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
-        if not pool and leavers:
-            airborne_s += send_home(leavers, t_s)  # no round to hold them through: home at once
-        if not pool and rot.trips:
-            # nobody can fly until a battery trip is over: the flight waits for it however long
-            # it takes (the loop's own rule), spending no round, up to the mission's time
-            nxt = rot.next_ready_s()
-            assert nxt is not None  # trips are pending
-            look = nobody_up.nobody(t_s, nxt - t_s)
-            if look.give_up:
-                gave_up_at_s = (nobody_up.unknown_since_s or t_s) + nobody_up.give_up_s
-                empty_sky_s += max(gave_up_at_s - t_s, 0.0)
-                t_s, reason = max(t_s, gave_up_at_s), "no_uav"
-                break
-            until_s = nxt if limit_s is None else min(nxt, max(limit_s, t_s))
-            if look.first:
-                waits += 1
-                if log is not None:
-                    first = min(rot.trips.values(), key=lambda tr_: (tr_.ready_s, tr_.uav))
-                    log.write({"type": "event", "t_s": round(t_s, 3), "kind": "no_uav_wait",
-                               "uav": first.uav, "ready_in_s": round(nxt - t_s, 3)})
-            empty_sky_s += until_s - t_s
-            t_s = max(t_s, until_s)
-            continue
-        nobody_up.somebody()
-        flying = {u: positions[u] for u in uavs if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)}
-        plan = planner.plan(flying)
-        if as_flown:
-            plan = tr.chain_ordered(plan, prev_plan, planner.last_nodes, xy_m)
+                self.leavers.append(u)
+
+    def end_reason(self) -> EndReason | None:
+        """The flight's own end rule (`control.decide.loop.end_reason`)."""
+        p = self.planner
+        return end_reason(aborted=False, covered=p.covered() and not self.patrol, rounds=p.round,
+                          max_rounds=self.cap, now_s=self.t_s, max_time_s=self.limit_s)
+
+    def nobody_can_fly(self) -> bool:
+        """Nobody is in the pool and a battery trip is pending (leavers with no round to hold them
+        through go home at once)."""
+        pool = self._up()
+        if not pool and self.leavers:
+            self.airborne_s += self.send_home(self.leavers, self.t_s)
+        return not pool and bool(self.rot.trips)
+
+    def wait_for_a_uav(self) -> bool:
+        """Nobody can fly until a battery trip is over: the flight waits for it however long it
+        takes (the loop's own rule, `IdleWatch`), spending no round, up to the mission's time.
+        True when the wait gives up (the run ends `no_uav`)."""
+        rot, t_s, limit_s = self.rot, self.t_s, self.limit_s
+        nxt = rot.next_ready_s()
+        assert nxt is not None  # trips are pending
+        look = self.nobody_up.nobody(t_s, nxt - t_s)
+        if look.give_up:
+            gave_up_at_s = (self.nobody_up.unknown_since_s or t_s) + self.nobody_up.give_up_s
+            self.empty_sky_s += max(gave_up_at_s - t_s, 0.0)
+            self.t_s = max(t_s, gave_up_at_s)
+            return True
+        until_s = nxt if limit_s is None else min(nxt, max(limit_s, t_s))
+        if look.first:
+            self.waits += 1
+            if self.log is not None:
+                first = min(rot.trips.values(), key=lambda tr_: (tr_.ready_s, tr_.uav))
+                self.log.write({"type": "event", "t_s": round(t_s, 3), "kind": "no_uav_wait",
+                                "uav": first.uav, "ready_in_s": round(nxt - t_s, 3)})
+        self.empty_sky_s += until_s - t_s
+        self.t_s = max(t_s, until_s)
+        return False
+
+    def plan_round(self) -> RoundPlan:
+        """The planner's round for the UAVs up, ordered and meshed as the flight orders it."""
+        self.nobody_up.somebody()
+        mission, planner, xy_m = self.mission, self.planner, self.xy_m
+        plan = planner.plan({u: self.positions[u] for u in self._up()})
+        if self.as_flown:
+            plan = tr.chain_ordered(plan, self.prev_plan, planner.last_nodes, xy_m)
             if mission.comm.link_model == "3d":  # the spares where the base hears them, as flown
-                bx, by = (float(v) for v in xy_m[base])
+                bx, by = (float(v) for v in xy_m[self.base])
                 plan, _ = keep_spares_in_mesh(plan, xy_m, np.ones(len(xy_m), dtype=bool),
-                                              (bx, by, mission.comm.base_antenna_m), layers_m,
+                                              (bx, by, mission.comm.base_antenna_m), self.layers_m,
                                               mission.comm.range_m - radios(mission).margin_m, planner.last_nodes,
-                                              world.graph.boxes)
+                                              self.world.graph.boxes)
+        return plan
+
+    def fly_round(self) -> None:
+        """Plan one round, fly its moves (in the flight's stages when flown as the flight flies),
+        drain the batteries, commit it and record it."""
+        plan = self.plan_round()
+        planner, t_s = self.planner, self.t_s
         staged_s = stops_m = 0.0
-        if as_flown:
-            plan, staged_s, stops_m = _staged(world, plan, positions, layers_m, routers, speed_factor)
-        moves = [(u, positions[u], n) for u, n in plan.assignment.items() if positions[u] != n]
-        round_m, straight_m, slowest_s = _moves(routers, xy_m, moves, speed_m_s)
+        if self.as_flown:
+            plan, staged_s, stops_m = _staged(self.world, plan, self.positions, self.layers_m, self.routers,
+                                              self.speed_factor)
+        moves = [(u, self.positions[u], n) for u, n in plan.assignment.items() if self.positions[u] != n]
+        round_m, straight_m, slowest_s = _moves(self.routers, self.xy_m, moves, self.speed_m_s)
         slowest_s, round_m = max(slowest_s, staged_s), round_m + stops_m
-        end_s = max(t_s + slowest_s, _task_end_s(planner, task_until_s))
-        prev_plan = plan
+        end_s = max(t_s + slowest_s, _task_end_s(planner, self.task_until_s))
+        self.prev_plan = plan
         up = [u for u in plan.assignment if planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
         # the round is planned without the leavers, and they hold where they are while it flies
         # (a relay among them keeps the chain up): home once it is over, as the flight does
-        rot.fly(up + leavers, end_s - t_s)
-        airborne_s += (end_s - t_s) * len(up + leavers) + send_home(leavers, end_s)
+        self.rot.fly(up + self.leavers, end_s - t_s)
+        self.airborne_s += (end_s - t_s) * len(up + self.leavers) + self.send_home(self.leavers, end_s)
         outcome = planner.commit(plan, dict(plan.assignment), t_s=end_s)
         for found in outcome.events:
             if isinstance(found, TargetDiscovery) and found.uav is not None:
-                task_until_s[found.uav] = end_s + found.task_s
-        flown_m += round_m
-        straight_total_m += straight_m
-        positions.update(plan.assignment)
+                self.task_until_s[found.uav] = end_s + found.task_s
+        self.flown_m += round_m
+        self.straight_total_m += straight_m
+        self.positions.update(plan.assignment)
         if plan.chain:
-            costs.append(plan.comm_cost)
-            bottlenecks.append(plan.bottleneck_cost)
-        fallbacks += plan.solver == "exact-fallback"
-        if coverage_s is None and planner.counts.covered(1):
-            coverage_s = end_s
-        if log is not None:
+            self.costs.append(plan.comm_cost)
+            self.bottlenecks.append(plan.bottleneck_cost)
+        self.fallbacks += plan.solver == "exact-fallback"
+        if self.coverage_s is None and planner.counts.covered(1):
+            self.coverage_s = end_s
+        if self.log is not None:
+            rot = self.rot
             idle_r, idle_s = planner.idleness.current()
-            log.write(round_record(plan, outcome.visits, list(plan.events) + list(outcome.events),
-                                   distance_m=round_m, extra={
-                                       "t_s": round(t_s, 3), "arrived_t_s": round(end_s, 3),
-                                       "idleness_max_rounds": idle_r, "idleness_max_s": round(idle_s, 3),
-                                       **({"battery": {u: round(p, 2) for u in uavs
-                                                       if (p := rot.percent(u)) is not None}}
-                                          if rot.batteries else {})}))
-        t_s = end_s
-        if on_round is not None:
-            on_round(planner.round)
-    counts = planner.counts.total
-    max_visits, avg_visits = visit_stats(counts, planner.counts.targets())
-    idle = planner.idleness.stats(steady=patrol)
-    landed = [t.landed_percent for t in rot.done] + [t.landed_percent for t in rot.trips.values()]
-    result = SimResult(
-        beta=cfg.beta,
-        seed=world.seed_offset,
-        policy=cfg.policy,
-        solver=cfg.solver,
-        rounds=planner.round,
-        covered=bool(planner.covered()),
-        max_visits=max_visits,
-        avg_visits=avg_visits,
-        comm_cost_mean=round(float(np.mean(costs)), 4) if costs else 0.0,
-        comm_cost_max=round(float(np.max(costs)), 4) if costs else 0.0,
-        bottleneck_max=round(float(np.max(bottlenecks)), 4) if bottlenecks else 0.0,
-        lower_bound=world.lower_bound,
-        mission_s=round(t_s, 3),
-        idleness_mean_rounds=idle.mean_rounds,
-        idleness_max_rounds=idle.max_rounds,
-        idleness_max_s=idle.max_s,
-        revisit_ok_fraction=idle.revisit_ok_fraction,
-        leaves=planner.leaves,
-        rejoins=planner.rejoins,
-        mode=cfg.mode,
-        reason=reason,
-        coverage_s=None if coverage_s is None else round(coverage_s, 3),
-        idleness_mean_s=idle.mean_s,
-        steady_from_round=idle.from_round if idle.steady else None,
-        steady_from_s=idle.from_s if idle.steady else None,
-        airborne_s=round(airborne_s, 3),
-        battery_swaps=len(rot.done),
-        min_landing_percent=round(min(landed), 3) if landed else None,
-        uav_waits=waits,
-        empty_sky_s=round(empty_sky_s, 3),
-        solver_fallbacks=fallbacks,
-        flight_distance_m=round(flown_m, 3),
-        detour_m=round(max(flown_m - straight_total_m, 0.0), 3),  # never negative from rounding
-        comm_costs=costs,
-        counts=counts.tolist(),
-    )
-    if log is not None:
-        log.write(sim_summary_record(result.row(), result.solver_fallbacks, counts, {
-            "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m,
-            **result.patrol_extra()}))
-    return result
+            self.log.write(round_record(plan, outcome.visits, list(plan.events) + list(outcome.events),
+                                        distance_m=round_m, extra={
+                                            "t_s": round(t_s, 3), "arrived_t_s": round(end_s, 3),
+                                            "idleness_max_rounds": idle_r, "idleness_max_s": round(idle_s, 3),
+                                            **({"battery": {u: round(p, 2) for u in self.uavs
+                                                            if (p := rot.percent(u)) is not None}}
+                                               if rot.batteries else {})}))
+        self.t_s = end_s
+
+    def finish(self, reason: EndReason) -> SimResult:
+        """The run's result (and the log's summary record)."""
+        planner, cfg, rot, costs = self.planner, self.cfg, self.rot, self.costs
+        counts = planner.counts.total
+        max_visits, avg_visits = visit_stats(counts, planner.counts.targets())
+        idle = planner.idleness.stats(steady=self.patrol)
+        landed = [t.landed_percent for t in rot.done] + [t.landed_percent for t in rot.trips.values()]
+        result = SimResult(
+            beta=cfg.beta,
+            seed=self.world.seed_offset,
+            policy=cfg.policy,
+            solver=cfg.solver,
+            rounds=planner.round,
+            covered=bool(planner.covered()),
+            max_visits=max_visits,
+            avg_visits=avg_visits,
+            comm_cost_mean=round(float(np.mean(costs)), 4) if costs else 0.0,
+            comm_cost_max=round(float(np.max(costs)), 4) if costs else 0.0,
+            bottleneck_max=round(float(np.max(self.bottlenecks)), 4) if self.bottlenecks else 0.0,
+            lower_bound=self.world.lower_bound,
+            mission_s=round(self.t_s, 3),
+            idleness_mean_rounds=idle.mean_rounds,
+            idleness_max_rounds=idle.max_rounds,
+            idleness_max_s=idle.max_s,
+            revisit_ok_fraction=idle.revisit_ok_fraction,
+            leaves=planner.leaves,
+            rejoins=planner.rejoins,
+            mode=cfg.mode,
+            reason=reason,
+            coverage_s=None if self.coverage_s is None else round(self.coverage_s, 3),
+            idleness_mean_s=idle.mean_s,
+            steady_from_round=idle.from_round if idle.steady else None,
+            steady_from_s=idle.from_s if idle.steady else None,
+            airborne_s=round(self.airborne_s, 3),
+            battery_swaps=len(rot.done),
+            min_landing_percent=round(min(landed), 3) if landed else None,
+            uav_waits=self.waits,
+            empty_sky_s=round(self.empty_sky_s, 3),
+            solver_fallbacks=self.fallbacks,
+            flight_distance_m=round(self.flown_m, 3),
+            detour_m=round(max(self.flown_m - self.straight_total_m, 0.0), 3),  # never negative from rounding
+            comm_costs=costs,
+            counts=counts.tolist(),
+        )
+        if self.log is not None:
+            self.log.write(sim_summary_record(result.row(), result.solver_fallbacks, counts, {
+                "flight_distance_m": result.flight_distance_m, "detour_m": result.detour_m,
+                **result.patrol_extra()}))
+        return result
