@@ -40,15 +40,8 @@ from ..wire.stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
 from .battery import Battery
 from .calibration import PREFLIGHT_CALIBRATION, Calibration, start_calibration, update_calibration
 from .extra_commands import DO_SET_HOME, set_home
-from .failsafe import BatteryLevel, DataLinkMonitor, Reaction
-from .failsafe_actions import (
-    on_link_lost_and_armed,
-    update_battery,
-    update_datalink,
-    update_gps,
-    update_offboard,
-    update_pending,
-)
+from .failsafe import BatteryLevel, DataLinkMonitor
+from .failsafe_actions import Failsafe, update_offboard
 from .flight import Target
 from .follow_target import FollowTarget, follow_setpoint
 from .geo import GeoOrigin
@@ -113,12 +106,7 @@ class Commander:
         self.flew_since_arm = False
         self.armed_for_s = 0.0
         self.on_ground_for_s = 0.0
-        self.datalink = DataLinkMonitor()
-        self.battery_level = BatteryLevel.OK
-        self.pending_reaction: Reaction = Reaction.NONE
-        self.pending_for_s = 0.0
-        self.pending_on_ground = False  # the pending reaction also runs on the ground (data link)
-        self.gps_failsafe = False
+        self.failsafe = Failsafe()
         self._texts: list[StatusText] = []
         self.nav = Navigator(origin)
         self.mission_land = False  # the current mission item is a NAV_LAND descent
@@ -212,7 +200,7 @@ class Commander:
         self.say(Severity.INFO, "Armed by external command")
         if self.mode == FlightMode.MISSION:
             self.nav.runner.start(on_ground=True)
-        on_link_lost_and_armed(self)  # forced while the link is lost: PX4 reacts on its first armed update
+        self.failsafe.on_link_lost_and_armed(self)  # forced, link lost: PX4 reacts on its first armed update
         return MavResult.ACCEPTED
 
     def disarm(self, forced: bool = False, reason: str = "external command") -> MavResult:
@@ -222,7 +210,7 @@ class Commander:
             self.say(Severity.CRITICAL, "Disarming denied: not landed")
             return MavResult.DENIED
         self.armed = False
-        self.pending_reaction = Reaction.NONE
+        self.failsafe.cancel()
         self.say(Severity.INFO, f"Disarmed by {reason}")
         return MavResult.ACCEPTED
 
@@ -350,7 +338,17 @@ class Commander:
         self.target = Target(s.x_m, s.y_m, 0.0, s.yaw_rad)
 
     def cancel_pending(self) -> None:
-        self.pending_reaction = Reaction.NONE
+        self.failsafe.cancel()
+
+    @property
+    def datalink(self) -> DataLinkMonitor:
+        """The ground station link as the failsafes watch it (arming and telemetry read it)."""
+        return self.failsafe.datalink
+
+    @property
+    def battery_level(self) -> BatteryLevel:
+        """The battery level the failsafes last warned of."""
+        return self.failsafe.battery_level
 
     # ----- time -----------------------------------------------------------------------------
 
@@ -365,10 +363,7 @@ class Commander:
         update_offboard(self, wall_s)
         update_manual(self)
         update_calibration(self, wall_s)
-        update_datalink(self, wall_s)
-        update_battery(self)
-        update_gps(self)
-        update_pending(self, dt_s)
+        self.failsafe.update(self, dt_s, wall_s)
 
     def _update_phases(self, dt_s: float) -> None:
         s = self.kin.state

@@ -1,7 +1,8 @@
 """The commander's failsafe reactions: data-link loss, battery, GPS loss, offboard signal loss.
 
-`failsafe.py` detects conditions; this module decides what the vehicle does, as PX4's failsafe
-framework does (src/modules/commander/failsafe/failsafe.cpp and framework.cpp, PX4 main 2026):
+`failsafe.py` detects conditions; this module's `Failsafe`, which owns the failsafes' state (the
+link monitor, the battery level warned of, the GPS failsafe, the reaction waiting out its hold),
+decides what the vehicle does, as PX4's failsafe framework does (src/modules/commander/failsafe/failsafe.cpp and framework.cpp, PX4 main 2026):
 
 - Data link (NAV_DLL_ACT): 0 disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Disarm; 4 (and
   any other value) is no action (PX4's switch default). Only while armed, in the air *and on the
@@ -41,15 +42,10 @@ _AUTO_MODES = (FlightMode.HOLD, FlightMode.TAKEOFF, FlightMode.LAND, FlightMode.
 
 
 class FailsafeFlight(Flight, Protocol):
-    """The flight state with the monitors and the pending reaction these failsafes own."""
+    """What the failsafes read of the flight and may do to it (the failsafes' own state is
+    theirs: `Failsafe`)."""
 
     battery: Battery
-    battery_level: BatteryLevel
-    datalink: DataLinkMonitor
-    gps_failsafe: bool
-    pending_reaction: Reaction
-    pending_for_s: float
-    pending_on_ground: bool
     offboard: OffboardSignal
     offboard_fallback_mode: FlightMode | None
 
@@ -67,80 +63,101 @@ def _dll_ignored(c: FailsafeFlight) -> bool:
                 or (mask & _DLL_EXCEPT_OFFBOARD and c.mode == FlightMode.OFFBOARD))
 
 
-def update_datalink(c: FailsafeFlight, wall_s: float) -> None:
-    text = c.datalink.check(wall_s, c.params["COM_DL_LOSS_T"])
-    if text is None:
-        return
-    c.tell(text)
-    on_link_lost_and_armed(c)
+class Failsafe:
+    """The commander's failsafes with the state they own: the data-link monitor, the battery
+    level last warned of, whether the GPS failsafe is active, and the reaction waiting out PX4's
+    hold delay. The commander calls `update` once a step and `cancel` when the user (a mode
+    change, a disarm) takes over; it reads `datalink` and `battery_level` for arming and
+    telemetry."""
 
+    def __init__(self) -> None:
+        self.datalink = DataLinkMonitor()
+        self.battery_level = BatteryLevel.OK
+        self.gps_lost = False
+        self.pending = Reaction.NONE
+        self.pending_for_s = 0.0
+        self.pending_on_ground = False  # the pending reaction also runs on the ground (data link)
 
-def on_link_lost_and_armed(c: FailsafeFlight) -> None:
-    """The link-loss reaction, unless PX4 ignores the loss in this state."""
-    if c.datalink.lost and not _dll_ignored(c):
-        react(c, LINK_LOSS_REACTIONS.get(int(c.params["NAV_DLL_ACT"]), Reaction.NONE), on_ground=True)
+    def update(self, c: FailsafeFlight, dt_s: float, wall_s: float) -> None:
+        """One step of the data-link, battery and GPS failsafes, then the pending reaction."""
+        self.update_datalink(c, wall_s)
+        self.update_battery(c)
+        self.update_gps(c)
+        self.update_pending(c, dt_s)
 
+    def cancel(self) -> None:
+        """The pending reaction is dropped (the user took over, or the vehicle disarmed)."""
+        self.pending = Reaction.NONE
 
-def update_battery(c: FailsafeFlight) -> None:
-    p = c.params
-    level = battery_level(c.battery.remaining, p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"])
-    if level == c.battery_level:
-        return
-    rising = level > c.battery_level
-    c.battery_level = level
-    if not rising:
-        return
-    c.tell(BATTERY_TEXTS[level])
-    react(c, battery_reaction(level, int(p["COM_LOW_BAT_ACT"])))
+    def update_datalink(self, c: FailsafeFlight, wall_s: float) -> None:
+        text = self.datalink.check(wall_s, c.params["COM_DL_LOSS_T"])
+        if text is None:
+            return
+        c.tell(text)
+        self.on_link_lost_and_armed(c)
 
+    def on_link_lost_and_armed(self, c: FailsafeFlight) -> None:
+        """The link-loss reaction, unless PX4 ignores the loss in this state."""
+        if self.datalink.lost and not _dll_ignored(c):
+            self.react(c, LINK_LOSS_REACTIONS.get(int(c.params["NAV_DLL_ACT"]), Reaction.NONE), on_ground=True)
 
-def update_gps(c: FailsafeFlight) -> None:
-    lost = not c.gps_ok
-    if lost and not c.gps_failsafe:
-        c.gps_failsafe = True
-        c.say(Severity.CRITICAL, "Failsafe activated: no global position")
-        if c.armed and c.in_air and c.mode != FlightMode.LAND:
-            c.cancel_pending()
-            c.enter_land()
-    elif not lost and c.gps_failsafe:
-        c.gps_failsafe = False
-        c.say(Severity.INFO, "Global position regained")
+    def update_battery(self, c: FailsafeFlight) -> None:
+        p = c.params
+        level = battery_level(c.battery.remaining, p["BAT_LOW_THR"], p["BAT_CRIT_THR"], p["BAT_EMERGEN_THR"])
+        if level == self.battery_level:
+            return
+        rising = level > self.battery_level
+        self.battery_level = level
+        if not rising:
+            return
+        c.tell(BATTERY_TEXTS[level])
+        self.react(c, battery_reaction(level, int(p["COM_LOW_BAT_ACT"])))
 
+    def update_gps(self, c: FailsafeFlight) -> None:
+        lost = not c.gps_ok
+        if lost and not self.gps_lost:
+            self.gps_lost = True
+            c.say(Severity.CRITICAL, "Failsafe activated: no global position")
+            if c.armed and c.in_air and c.mode != FlightMode.LAND:
+                c.cancel_pending()
+                c.enter_land()
+        elif not lost and self.gps_lost:
+            self.gps_lost = False
+            c.say(Severity.INFO, "Global position regained")
 
-def react(c: FailsafeFlight, reaction: Reaction, on_ground: bool = False) -> None:
-    """Start a failsafe reaction (armed; in the air unless `on_ground`), with PX4's hold delay
-    where it applies."""
-    if reaction == Reaction.NONE or not c.armed or not (c.in_air or on_ground):
-        return
-    if c.mode == FlightMode.LAND and reaction in (Reaction.LAND, Reaction.RETURN, Reaction.HOLD):
-        return
-    if reaction == Reaction.RETURN and c.mode == FlightMode.RTL:
-        return  # framework.cpp: already in RTL, do not hold and restart it
-    if reaction in (Reaction.TERMINATE, Reaction.DISARM, Reaction.HOLD):
-        c.say(Severity.CRITICAL, "Failsafe activated")
-        execute(c, reaction)
-        return
-    delay_s = c.params["COM_FAIL_ACT_T"]
-    if delay_s <= _DELAY_MIN_S:
-        c.say(Severity.CRITICAL, "Failsafe activated")
-        execute(c, reaction)
-        return
-    c.say(Severity.CRITICAL, f"Failsafe activated: entering Hold for {round(delay_s):d} seconds")
-    c.enter_hold()
-    c.pending_reaction = reaction
-    c.pending_for_s = 0.0
-    c.pending_on_ground = on_ground
+    def react(self, c: FailsafeFlight, reaction: Reaction, on_ground: bool = False) -> None:
+        """Start a failsafe reaction (armed; in the air unless `on_ground`), with PX4's hold delay
+        where it applies."""
+        if reaction == Reaction.NONE or not c.armed or not (c.in_air or on_ground):
+            return
+        if c.mode == FlightMode.LAND and reaction in (Reaction.LAND, Reaction.RETURN, Reaction.HOLD):
+            return
+        if reaction == Reaction.RETURN and c.mode == FlightMode.RTL:
+            return  # framework.cpp: already in RTL, do not hold and restart it
+        if reaction in (Reaction.TERMINATE, Reaction.DISARM, Reaction.HOLD):
+            c.say(Severity.CRITICAL, "Failsafe activated")
+            execute(c, reaction)
+            return
+        delay_s = c.params["COM_FAIL_ACT_T"]
+        if delay_s <= _DELAY_MIN_S:
+            c.say(Severity.CRITICAL, "Failsafe activated")
+            execute(c, reaction)
+            return
+        c.say(Severity.CRITICAL, f"Failsafe activated: entering Hold for {round(delay_s):d} seconds")
+        c.enter_hold()
+        self.pending = reaction
+        self.pending_for_s = 0.0
+        self.pending_on_ground = on_ground
 
-
-def update_pending(c: FailsafeFlight, dt_s: float) -> None:
-    if c.pending_reaction == Reaction.NONE:
-        return
-    c.pending_for_s += dt_s
-    if c.pending_for_s < c.params["COM_FAIL_ACT_T"]:
-        return
-    reaction, c.pending_reaction = c.pending_reaction, Reaction.NONE
-    if c.armed and (c.in_air or c.pending_on_ground):
-        execute(c, reaction)
+    def update_pending(self, c: FailsafeFlight, dt_s: float) -> None:
+        if self.pending == Reaction.NONE:
+            return
+        self.pending_for_s += dt_s
+        if self.pending_for_s < c.params["COM_FAIL_ACT_T"]:
+            return
+        reaction, self.pending = self.pending, Reaction.NONE
+        if c.armed and (c.in_air or self.pending_on_ground):
+            execute(c, reaction)
 
 
 def execute(c: FailsafeFlight, reaction: Reaction) -> None:

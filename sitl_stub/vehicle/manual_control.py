@@ -36,7 +36,7 @@ from typing import Protocol
 from ..wire.modes import FlightMode, MavResult, Severity
 from ..wire.stream_messages import ManualControlIn
 from .failsafe import Reaction
-from .failsafe_actions import FailsafeFlight, react
+from .failsafe_actions import Failsafe, FailsafeFlight
 from .offboard import LINK_LOSS_REACTIONS
 from .params import ParamStore
 
@@ -115,9 +115,10 @@ class ManualSignal:
 
 
 class ManualFlight(FailsafeFlight, Protocol):
-    """The flight state with the sticks it flies."""
+    """The flight state with the sticks it flies, and the failsafes an RC loss reacts through."""
 
     manual: ManualSignal
+    failsafe: Failsafe
 
 
 def has_sticks(c: ManualFlight) -> bool:
@@ -143,7 +144,7 @@ def refuse_arming(c: ManualFlight) -> bool:
 def link_blocks_arming(c: ManualFlight) -> bool:
     """rcAndDataLinkCheck.cpp: without a data link, arming needs manual control (MAVLink sticks
     younger than COM_RC_LOSS_T, or none needed with COM_RC_IN_MODE 4) and NAV_DLL_ACT disabled."""
-    if not c.datalink.lost:
+    if not c.failsafe.datalink.lost:
         return False
     sticks = c.manual.available(c.wall_s, c.params["COM_RC_LOSS_T"])
     return (int(c.params["COM_RC_IN_MODE"]) != 4 and not sticks) or int(c.params["NAV_DLL_ACT"]) > 0
@@ -169,4 +170,4 @@ def update_manual(c: ManualFlight) -> None:
     if reaction == Reaction.NONE:
         c.enter_hold()  # the mode cannot run without sticks: hold where it is
         return
-    react(c, reaction, on_ground=True)
+    c.failsafe.react(c, reaction, on_ground=True)
