@@ -13,7 +13,6 @@ import contextlib
 import itertools
 import json
 import math
-import sys
 from collections.abc import AsyncIterator
 from pathlib import Path
 from typing import Any
@@ -22,9 +21,7 @@ from swarmctl.control.clock import ScaledClock
 from swarmctl.control.sitl import fleet_for_mission
 from swarmctl.control.swarm import Swarm
 from swarmctl.mission import Mission, parse_mission
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from conftest import free_udp_ports  # noqa: E402
+from tests.conftest import free_udp_ports
 
 SMALL = """
 name: test-20x20

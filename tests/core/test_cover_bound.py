@@ -8,13 +8,14 @@ from __future__ import annotations
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from map_strategies import configurations, exact_rounds, small_maps
 from scipy.optimize import linprog
 
 from swarmctl.core.cover_bound import best_connected_set, cover_bound
 from swarmctl.core.geometry import Box
 from swarmctl.core.graph import LinearCommModel, MapGraph, build_map_graph, tether_lower_bound
 from swarmctl.core.pocket_bound import pocket_bound_of
+
+from .map_strategies import configurations, exact_rounds, small_maps
 
 maps = small_maps(cols=(2, 4), rows=(1, 3), ranges_m=(5.5, 7.5), max_boxes=3)
 

@@ -9,7 +9,6 @@ import itertools
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from map_strategies import configurations, small_maps
 
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
 from swarmctl.core import policy_reach
@@ -20,6 +19,8 @@ from swarmctl.core.policy_reach import ReachPolicy
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.core.tree_plan import Layers, Tree
 from swarmctl.world import build_world
+
+from .map_strategies import configurations, small_maps
 
 maps = small_maps(cols=(2, 5), rows=(2, 4), ranges_m=(5.5, 7.5), max_boxes=2)
 

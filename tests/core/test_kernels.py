@@ -6,13 +6,14 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_chain import SETTINGS, csr, graphs
-from test_policy import BOXED, plain_grow
 
 from swarmctl.core import exact, kernels
 from swarmctl.core.graph import LinearCommModel, build_map_graph
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.core.spares import FAR_SCALE, far_cm
+
+from .test_chain import SETTINGS, csr, graphs
+from .test_policy import BOXED, plain_grow
 
 pytestmark = pytest.mark.skipif(not kernels.ENABLED, reason="numba is not installed")
 

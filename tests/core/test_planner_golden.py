@@ -12,9 +12,10 @@ import json
 from functools import cache
 
 import pytest
-from golden_planner import FIXTURE, FULL_ROUNDS, Case, MapSpec, cases, run_case
 
 from swarmctl.core.graph import MapGraph
+
+from .golden_planner import FIXTURE, FULL_ROUNDS, Case, MapSpec, cases, run_case
 
 GOLDEN = json.loads(FIXTURE.read_text())["cases"]
 CASES = {c.name: c for c in cases()}

@@ -4,8 +4,6 @@ hop-weighted gain), on small hand-built maps."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
 from unittest import mock
 
 import numpy as np
@@ -19,8 +17,7 @@ from swarmctl.core.policy import DefaultPolicy
 from swarmctl.core.policy_reach import ReachPolicy
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from test_policy import GRID, ctx_for  # noqa: E402
+from .test_policy import GRID, ctx_for
 
 GRID6 = build_map_graph((30, 30), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5))
 

@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_transition import arrival, fly
 
 from swarmctl.core.transition import (
     Point,
@@ -23,6 +22,8 @@ from swarmctl.core.transition import (
     stops_extra_m,
 )
 from swarmctl.core.transition_check import Ends
+
+from .test_transition import arrival, fly
 
 R = 10.0
 

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from test_transition import fly
 
 from swarmctl.core.geometry import Box, segments_cross_boxes
 from swarmctl.core.link_reach import vehicle_asynchrony
@@ -20,6 +19,8 @@ from swarmctl.core.route import LayerRouter
 from swarmctl.core.transition import Point, TransitionPlan, plan_transition
 from swarmctl.core.transition_assign import certified_assignment, corners_of
 from swarmctl.core.transition_walk import step_orders, walk
+
+from .test_transition import fly
 
 BOX = Box(14.0, 14.0, 4.0, 4.0)  # the bundled demo's, taller than every layer
 BASE = (2.5, 2.5, 9.0)

@@ -10,12 +10,13 @@ import itertools
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from map_strategies import small_maps
 
 from swarmctl.core.geometry import Box
 from swarmctl.core.graph import LinearCommModel, MapGraph, build_map_graph
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.core.tree_plan import Layers, best_paths, chain_of, grow_tree, node_rank, plan_tree, ring_value
+
+from .map_strategies import small_maps
 
 maps = small_maps(cols=(2, 6), rows=(2, 6), ranges_m=(5.5, 7.5, 10.5), max_boxes=2)
 

@@ -1,0 +1,41 @@
+"""`swarmctl bench controller` on its smallest case, end to end (its three processes): the JSON
+has the issue's keys and values that make sense. Speed is the bench's business, not this test's."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from swarmctl.bench.controller import KEYS, bench_mission
+
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(420)]
+
+
+def test_bench_controller_prints_the_cases_json_with_sane_values():
+    root = Path(__file__).resolve().parents[3]
+    done = subprocess.run([sys.executable, "-m", "swarmctl", "bench", "controller", "--uavs", "3", "--rounds", "2",
+                           "--speed-factor", "4", "--json"], capture_output=True, text=True, cwd=root, timeout=400)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (case,) = json.loads(done.stdout)["cases"]
+    assert list(case)[:len(KEYS)] == list(KEYS) and "error" not in case
+    assert case["uavs"] == 3 and case["rounds"] == 2 and case["gotos"] >= 6
+    assert 0 < case["dispatch_ms_median"] < 60_000
+    # MAVSDK's 3 s without HEARTBEAT, then the shell's 2 s grace, less up to a heartbeat period
+    assert 2.0 <= case["link_loss_detect_s"] <= 30.0
+    assert 0 < case["cpu_pct"] < 200 and 0 < case["cpu_pct_idle"] < 200
+    assert 10 < case["rss_mb"] < 4000
+    assert 5 <= case["telemetry_hz_min"] <= 15  # the 10 Hz position the controller asks for
+    assert case["dropped_callbacks"] == 0 and case["false_verdicts"] == 0
+    assert case["reference_systems"] == 3 and case["reference_cpu_pct_idle"] > 0
+
+
+def test_bench_mission_is_a_valid_mission_for_every_size():
+    from swarmctl.mission import parse_mission
+
+    for n in (1, 5, 100):
+        m = parse_mission(bench_mission(n, 20000, 1.0), "bench.yaml")
+        assert len(m.uavs) == n and m.uavs[-1].url == f"udpin://127.0.0.1:{20000 + n - 1}"

@@ -1,0 +1,67 @@
+"""A patrol flown end to end (issue #13): the real controller, real MAVSDK, the real sitl_stub with
+its base service, on UDP loopback; batteries short enough to rotate twice in ten mission minutes.
+
+The full version (5 UAVs, 20 min batteries, 2 h of mission time) is `bench/patrol_flight.py`;
+this is the same code on the small demo map, checked against the stub's own truth and the
+simulator's prediction of the same mission.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[3]
+sys.path.insert(0, str(REPO / "bench"))
+import patrol_flight  # noqa: E402
+
+# serial: its idleness is compared with the simulator's within 20 %, and beside three other
+# xdist workers the stub's speed factor 10 slips (seen in CI: 1.26 and a late landing)
+pytestmark = [pytest.mark.slow, pytest.mark.serial, pytest.mark.timeout(600)]
+
+MISSION = """
+name: patrol-test-30x30
+origin: {lat_deg: 44.4056, lon_deg: 8.9463, alt_amsl_m: 50.0}
+area: {width_m: 30, height_m: 30}
+grid: {spacing_m: 5}
+base: {x_m: 2.5, y_m: 2.5}
+obstacles:
+  boxes: [{x_m: 14, y_m: 14, width_m: 4, height_m: 4}]
+comm: {range_m: 19, base_antenna_m: 4, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
+coverage: {beta: 1.0, mode: patrol, duration_s: 600, revisit_s: 120}
+planner: {policy: default, seed: 0}
+uavs:
+  - {id: uav1, sysid: 1, url: "udpin://127.0.0.1:14540"}
+  - {id: uav2, sysid: 2, url: "udpin://127.0.0.1:14541"}
+  - {id: uav3, sysid: 3, url: "udpin://127.0.0.1:14542"}
+  - {id: uav4, sysid: 4, url: "udpin://127.0.0.1:14543"}
+  - {id: uav5, sysid: 5, url: "udpin://127.0.0.1:14544"}
+fleet: {endurance_s: 300, swap_s: 20}
+flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30,
+         battery_leave_percent: 50, battery_rejoin_percent: 80, connect_timeout_s: 10}
+"""
+
+
+def test_a_patrol_rotates_its_batteries_through_the_base_and_matches_the_simulator(tmp_path):
+    path = tmp_path / "patrol.yaml"
+    path.write_text(MISSION)
+    # speed factor 5, not 10: the shell's wall-clock waits (telemetry at 10 Hz of wall time, 0.2 s
+    # supervisor looks, the landing gate's checks) cost twice the mission seconds at 10, which the
+    # simulator does not fly; seen at 10: idleness 1.25 and 1.50x the prediction, at 5: 1.08, 1.15
+    # radio medium off: a round no rule certifies (a chain swinging across a box's radio shadow,
+    # no hand-round of the nodes and no walk keeping it joined) is flown uncertified and a UAV can
+    # drop out of the mesh; test_chain_in_air flies the demo through the medium (issue 21)
+    out = patrol_flight.run(path, speed_factor=5.0, duration_s=None, log=tmp_path / "run.jsonl", radio=False)
+    flight, sim, checks = out["flight"], out["simulator"], out["checks"]
+    assert checks["ran_its_time"] and checks["everyone_landed"], out
+    assert checks["chain_every_round"], out  # base -> master in every round flown
+    assert flight["battery_swaps"] >= 5 and flight["leaves"] >= 5 and flight["rejoins"] >= 5, out
+    assert checks["above_reserve"], out  # every landing (stub truth) at 15 % or more
+    # leavers land and rejoiners take off through the lower layers while the others fly: the
+    # columns over the homes keep everyone min_separation_m apart (0.84-1.50 m without them)
+    assert checks["separation_kept"], out
+    assert sim["leaves"] >= 5 and sim["battery_swaps"] >= 5, out
+    # ten mission minutes are a short patrol: the bench holds the 20 % on two hours
+    assert out["idleness_ratio"] == pytest.approx(1.0, abs=0.35), out
