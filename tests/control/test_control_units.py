@@ -6,6 +6,7 @@ import asyncio
 import math
 import socket
 
+import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.decide.verdicts import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
@@ -35,7 +36,7 @@ def test_link_verdict_flags_stale_or_absent_positions():
 
 
 def test_geofence_allows_the_area_plus_margin_and_refuses_the_rest():
-    mission = make_mission(2)
+    mission = make_mission(2, ports=[24001, 24002])  # never bound: the fence reads only the area
     fence = Geofence.for_mission(mission)
     m = mission.flight.geofence_margin_m
     assert fence.violation(10, 10, 6) is None
@@ -112,6 +113,7 @@ async def test_census_reports_a_port_someone_else_holds(udp_ports):
     assert c.bind_error and not c.sysids
 
 
+@pytest.mark.flight  # runs the stub's Fleet on real ports
 async def test_mission_sitl_section_sets_speed_and_schedules_faults_by_uav_name():
     mission = make_mission(2, sitl={"speed_factor": 20.0, "faults": [
         {"uav": "uav2", "at_s": 10.0, "kind": "battery", "percent": 42.0}]})

@@ -14,6 +14,8 @@ from swarmctl.sim import sweep
 
 distributed = pytest.importorskip("distributed")
 
+pytestmark = pytest.mark.flight  # a real scheduler on loopback TCP: sockets, so not a unit test
+
 MISSION = str(Path(__file__).resolve().parents[2] / "missions" / "paper_70x70.yaml")
 SWEEP = [MISSION, "--beta", "0", "1", "--seeds", "0-1", "--max-rounds", "12", "--policy", "default",
          "--solver", "exact", "--json", "--no-progress"]
