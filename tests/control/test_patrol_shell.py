@@ -1,6 +1,6 @@
 """A patrol through the real Swarm shell against fake vehicles (issue #13): it does not stop at
 coverage, ends at its duration with exit 0, and its log carries the idleness series and figures.
-Its twin over MAVSDK and the stub is tests/control/test_patrol_flight.py."""
+Its twin over MAVSDK and the stub is tests/control/flight/test_patrol_flight.py."""
 
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """The controller's behaviours, end to end through the real Swarm shell, against fake vehicles
 under a manual clock: no socket, no sleep, the same outcome every run. Each scenario here has a
-twin over real MAVSDK and the sitl_stub in tests/control/test_flight.py / test_faults.py."""
+twin over real MAVSDK and the sitl_stub in tests/control/flight/test_flight.py / test_faults.py."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """`swarmctl init` and `doctor`'s decisions, pure: what a listen heard, the mission written from
-it, and the verdict lines (the real processes: tests/control/test_init_doctor.py)."""
+it, and the verdict lines (the real processes: tests/control/flight/test_init_doctor.py)."""
 
 from __future__ import annotations
 

@@ -90,7 +90,7 @@ async def test_resume_after_kill_continues_with_the_same_counts(tmp_path):
     assert [summary["counts"][str(i)] for i in range(len(counts))] == counts
 
 
-# SIGHUP takes the same handler (tests/control/unit/test_signals.py proves it is installed and
+# SIGHUP takes the same handler (tests/control/test_signals.py proves it is installed and
 # aborts the swarm); a real process is flown here for Ctrl-C and for a service manager's TERM
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=lambda s: s.name)
 async def test_stop_signals_land_everyone_and_exit_130(tmp_path, sig):
