@@ -2,7 +2,8 @@
 
 `failsafe.py` detects conditions; this module's `Failsafe`, which owns the failsafes' state (the
 link monitor, the battery level warned of, the GPS failsafe, the reaction waiting out its hold),
-decides what the vehicle does, as PX4's failsafe framework does (src/modules/commander/failsafe/failsafe.cpp and framework.cpp, PX4 main 2026):
+decides what the vehicle does, as PX4's failsafe framework does
+(src/modules/commander/failsafe/failsafe.cpp and framework.cpp, PX4 main 2026):
 
 - Data link (NAV_DLL_ACT): 0 disabled, 1 Hold, 2 Return, 3 Land, 5 Terminate, 6 Disarm; 4 (and
   any other value) is no action (PX4's switch default). Only while armed, in the air *and on the
