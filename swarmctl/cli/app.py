@@ -143,6 +143,13 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--foxglove", metavar="[HOST:]PORT",
                    help="stream the run live to Foxglove (WebSocket server; host default 127.0.0.1): the topics "
                         "export-mcap writes; needs the foxglove-sdk package (extra `foxglove`; default: off)")
+    r.add_argument("--console", metavar="[HOST:]PORT",
+                   help="serve the operator's console beside the flight (a page and an HTTP API; host default "
+                        "127.0.0.1; port 0: any free one): it prints `console: URL` with the run's token once; "
+                        "needs the extra `console` (default: off)")
+    r.add_argument("--console-token-file", type=Path, metavar="FILE",
+                   help="the console's token (first line of FILE, 16-256 characters) instead of a random one; "
+                        "needed to bind the console to anything but loopback (default: a new random token per run)")
 
     t = sub.add_parser("sitl", help="run the bundled sitl_stub: one vehicle per mission UAV, at the base")
     t.add_argument("mission", help=MISSION_HELP)

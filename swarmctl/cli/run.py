@@ -14,6 +14,7 @@ import importlib.util
 import signal
 import sys
 from dataclasses import replace
+from pathlib import Path
 from typing import Any, TextIO
 
 from pydantic import ValidationError
@@ -189,6 +190,9 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
         swarm = Swarm(world, clock=ScaledClock(speed_factor), log_path=args.log, checkpoint_path=args.checkpoint,
                       resume=args.resume, max_rounds=args.max_rounds, policy=args.policy,
                       max_time_s=getattr(args, "duration", None), record_tap=live.offer if live else None)
+        console = _console(swarm, args) if getattr(args, "console", None) is not None else None
+        if console is not None:
+            stack.callback(console.close)
         # vehicles that are not the mission's (SetupError), a checkpoint or an output that cannot
         # be used: raised before anything flies, printed by the CLI's one handler
         await stack.enter_async_context(swarm)
@@ -196,14 +200,36 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
         async with asyncio.TaskGroup() as tg:
             printer = tg.create_task(_print_events(swarm, sys.stderr)) if not args.quiet else None
             streamer = tg.create_task(live.run()) if live is not None else None
+            serving = tg.create_task(console.run()) if console is not None else None
+            if console is not None:
+                print(f"console: {console.url}", file=sys.stderr, flush=True)
             summary = await swarm.run()
             if live is not None:
                 await live.drain()
-            for task in (printer, streamer):
+            for task in (printer, streamer, serving):
                 if task is not None:
                     task.cancel()
     print(_summary_text(summary))
+    if console is not None:
+        print(f"  console: {console.check.refused} requests refused (no or wrong token), "
+              f"{console.limit.limited} rate-limited" + (f"; it stopped: {console.failed}" if console.failed else ""))
     return exit_code(summary, interrupted=bool(stopper.signals))
+
+
+def _console(swarm: Swarm, args: Any) -> Any:
+    """The console, its port taken before anything flies (a taken port is a set-up error)."""
+    from ..console.address import parse_console_address
+    from ..console.auth import new_token, read_token_file
+    from ..console.server import Console
+
+    host, port = parse_console_address(args.console)
+    token = read_token_file(args.console_token_file) if args.console_token_file is not None else new_token()
+    console = Console(swarm, host, port, token)
+    try:
+        console.bind()
+    except OSError as exc:
+        raise SetupError([f"--console {args.console}: cannot serve there: {exc.strerror or exc}"]) from exc
+    return console
 
 
 def exit_code(summary: RunSummary, *, interrupted: bool) -> ExitCode:
@@ -262,8 +288,33 @@ def _foxglove_problem(address: str | None) -> str | None:
     return None
 
 
+def _console_problem(address: str | None, token_file: Path | None) -> str | None:
+    """Why `--console ADDRESS` cannot work here (bad address, a field network without a token
+    file, an unusable token file, no packages), checked before anything flies."""
+    if address is None:
+        return "--console-token-file needs --console [HOST:]PORT" if token_file is not None else None
+    missing = [name for name in ("fastapi", "uvicorn") if importlib.util.find_spec(name) is None]
+    if missing:
+        return (f"--console needs the {' and '.join(missing)} package{'s' if len(missing) > 1 else ''}: "
+                "pip install 'swarmctl[console]'")
+    from ..console.address import is_loopback, parse_console_address
+    from ..console.auth import read_token_file
+
+    try:
+        host, _ = parse_console_address(address)
+        if token_file is not None:
+            read_token_file(token_file)
+    except ValueError as exc:
+        return str(exc)
+    if not is_loopback(host) and token_file is None:
+        return (f"--console {address}: serving beyond this machine needs --console-token-file FILE "
+                "(a token you hand to the operators), so that no console opens by accident on a field network")
+    return None
+
+
 def run_from_cli(args: Any) -> int:
-    why = _foxglove_problem(getattr(args, "foxglove", None))
+    why = (_foxglove_problem(getattr(args, "foxglove", None))
+           or _console_problem(getattr(args, "console", None), getattr(args, "console_token_file", None)))
     if why is not None:
         raise UsageError(why)
     world = load_world(args.mission)

@@ -177,6 +177,10 @@ class FlightContext:
         while not self.requests.empty():
             req = self.requests.get_nowait()
             self.apply(apply_request(self.planner, self.table, req, self.now_s()))
+            if isinstance(req, TargetRequest):
+                self.bus.emit(ev.RequestApplied(self.now_s(), "target", node=req.node))
+            elif req.origin == "operator":
+                self.bus.emit(ev.RequestApplied(self.now_s(), req.kind, uav=req.uav))
         for req in timer_requests(self.table, self.now_s()):
             self.apply(apply_request(self.planner, self.table, req, self.now_s()))
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 __all__ = [
     "SwarmEvent", "RoundPlanned", "RoundCompleted", "UavStateChanged", "MasterChanged",
     "TargetFound", "CoverageReached", "MissionEnded", "EventsDropped", "GoalUnreachable", "WaitingForUav",
-    "RecordsLost",
+    "RecordsLost", "RequestApplied",
     "EVENT_QUEUE_SIZE",
 ]
 
@@ -100,3 +100,14 @@ class RecordsLost(SwarmEvent):
 
     what: str  # log or checkpoint
     reason: str
+
+
+@dataclass(frozen=True)
+class RequestApplied(SwarmEvent):
+    """The round loop applied an operator's call at its safe point (requests are queued, so a
+    caller learns here when, not at the call): a target, busy / free / release / add, pause or
+    resume."""
+
+    kind: str  # target, busy, free, release, add, pause, resume
+    uav: str | None = None
+    node: int | None = None

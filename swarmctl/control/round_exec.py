@@ -82,6 +82,7 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
             return "aborted"
         if not fc.running.is_set():
             fc.log_event("paused")
+            fc.bus.emit(ev.RequestApplied(fc.now_s(), "pause"))
             while not fc.running.is_set():
                 fc.drain_requests()
                 await send_leavers_home(fc)
@@ -89,6 +90,7 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
             if fc.abort.is_set():
                 return "aborted"
             fc.log_event("resumed")
+            fc.bus.emit(ev.RequestApplied(fc.now_s(), "resume"))
         fc.drain_requests()
         rotation.send_early(fc)
         patrol = fc.world.planner.mode == "patrol"  # no coverage goal: the time or round limit ends it

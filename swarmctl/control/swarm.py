@@ -350,6 +350,15 @@ class Swarm:
                                  tel.battery_percent if tel else None, node, dist))
         return out
 
+    def position(self, uid: str) -> tuple[float, float, float] | None:
+        """Where the UAV was last heard: east and north of the origin and height above its home
+        (metres), None before its first fix."""
+        return self._fc.local(uid)
+
+    @property
+    def paused(self) -> bool:
+        return not self._fc.running.is_set()
+
     # --- the run ---------------------------------------------------------------------------------
     async def run(self) -> RunSummary:
         fc = self._fc

@@ -22,7 +22,7 @@ from ..runlog.reader import Run
 from . import figures, idleness
 from .chain_hold import chain_hold
 
-__all__ = ["write_report", "page", "STYLE", "png_tag"]
+__all__ = ["write_report", "page", "STYLE", "png_tag", "MAP_SCRIPT", "map_data"]
 
 STYLE = """
 body{font-family:system-ui,-apple-system,'Segoe UI',Roboto,sans-serif;margin:0;color:#222;background:#fafafa}
@@ -39,15 +39,14 @@ th{background:#f0f0f0}td:first-child,th:first-child{text-align:left}
 
 # Draws the map for the round the slider picks: counts are summed from the rounds' visits, so
 # the page carries each round once, not a table of counts per round.
-SCRIPT = r"""
+# The map's drawing, shared by the report's page and the live console (console/): area,
+# obstacles, a cell per node (coloured by `paint`), the base, the targets, a chain polyline and a
+# layer for the UAVs; data as `map_data` shapes it.
+MAP_SCRIPT = r"""
 'use strict';
-(function () {
-  const D = JSON.parse(document.getElementById('run-data').textContent);
-  const svg = document.getElementById('map');
-  const slider = document.getElementById('round');
-  const info = document.getElementById('info');
+function swarmMap(svg, D, W) {
   const NS = 'http://www.w3.org/2000/svg';
-  const W = 560, PAD = 16;
+  const PAD = 16;
   const xs = D.nodes.map(n => n[0]).concat(D.area.map(p => p[0]));
   const ys = D.nodes.map(n => n[1]).concat(D.area.map(p => p[1]));
   const x0 = Math.min(...xs), x1 = Math.max(...xs), y0 = Math.min(...ys), y1 = Math.max(...ys);
@@ -56,6 +55,7 @@ SCRIPT = r"""
   svg.setAttribute('viewBox', '0 0 ' + W + ' ' + H);
   svg.setAttribute('width', W); svg.setAttribute('height', H);
   const X = x => PAD + (x - x0) * k, Y = y => H - PAD - (y - y0) * k;
+  const unX = px => x0 + (px - PAD) / k, unY = py => y0 + (H - PAD - py) / k;
   function el(tag, attrs, parent) {
     const e = document.createElementNS(NS, tag);
     for (const a in attrs) e.setAttribute(a, attrs[a]);
@@ -74,17 +74,40 @@ SCRIPT = r"""
     return 'rgb(' + c.join(',') + ')';
   }
   const side = Math.max(2, D.spacing * k * 0.8);
-  const cells = D.nodes.map(n => el('rect', {x: X(n[0]) - side / 2, y: Y(n[1]) - side / 2, width: side,
-                                             height: side, rx: 1}));
+  const cells = D.nodes.map((n, i) => el('rect', {x: X(n[0]) - side / 2, y: Y(n[1]) - side / 2, width: side,
+                                                  height: side, rx: 1, 'data-node': i}));
   const labels = D.nodes.length <= 400 ? D.nodes.map(n => el('text', {x: X(n[0]), y: Y(n[1]) + 3,
-      'font-size': Math.min(10, side * 0.6), 'text-anchor': 'middle', fill: '#fff'})) : [];
-  const chain = el('polyline', {fill: 'none', stroke: '#e41a1c', 'stroke-width': 3, 'stroke-linejoin': 'round'});
-  const uavLayer = el('g', {});
+      'font-size': Math.min(10, side * 0.6), 'text-anchor': 'middle', fill: '#fff', 'pointer-events': 'none'})) : [];
+  const chain = el('polyline', {fill: 'none', stroke: '#e41a1c', 'stroke-width': 3, 'stroke-linejoin': 'round',
+                                'pointer-events': 'none'});
+  const uavLayer = el('g', {'pointer-events': 'none'});
   const b = D.nodes[D.base];
-  el('text', {x: X(b[0]), y: Y(b[1]) + 7, 'font-size': 22, 'text-anchor': 'middle', fill: '#e41a1c'}).textContent =
-    '\u2605';
+  el('text', {x: X(b[0]), y: Y(b[1]) + 7, 'font-size': 22, 'text-anchor': 'middle', fill: '#e41a1c',
+              'pointer-events': 'none'}).textContent = '\u2605';
   D.targets.forEach(t => el('circle', {cx: X(D.nodes[t][0]), cy: Y(D.nodes[t][1]), r: side * 0.7, fill: 'none',
-                                        stroke: '#ff00ff', 'stroke-width': 2.5}));
+                                        stroke: '#ff00ff', 'stroke-width': 2.5, 'pointer-events': 'none'}));
+  function paint(counts) {
+    const top = Math.max(1, ...counts);
+    cells.forEach((e, i) => e.setAttribute('fill', colour(counts[i] / top)));
+    labels.forEach((e, i) => { e.textContent = counts[i]; });
+  }
+  function drawChain(nodes) {
+    chain.setAttribute('points', nodes.map(n => X(D.nodes[n][0]) + ',' + Y(D.nodes[n][1])).join(' '));
+  }
+  return {svg, el, X, Y, unX, unY, cells, chain, uavLayer, paint, drawChain};
+}
+"""
+
+# Draws the map for the round the slider picks: counts are summed from the rounds' visits, so
+# the page carries each round once, not a table of counts per round.
+SCRIPT = r"""
+'use strict';
+(function () {
+  const D = JSON.parse(document.getElementById('run-data').textContent);
+  const slider = document.getElementById('round');
+  const info = document.getElementById('info');
+  const M = swarmMap(document.getElementById('map'), D, 560);
+  const el = M.el, X = M.X, Y = M.Y, uavLayer = M.uavLayer;
   const counts = new Array(D.nodes.length).fill(0);
   let upto = -1;
   function countsAt(r) {
@@ -95,10 +118,9 @@ SCRIPT = r"""
   }
   function show(r) {
     if (!D.rounds.length) { info.textContent = 'no rounds in this log'; return; }
-    const R = D.rounds[r], c = countsAt(r), top = Math.max(1, ...c);
-    cells.forEach((e, i) => e.setAttribute('fill', colour(c[i] / top)));
-    labels.forEach((e, i) => { e.textContent = c[i]; });
-    chain.setAttribute('points', R.chain.map(n => X(D.nodes[n][0]) + ',' + Y(D.nodes[n][1])).join(' '));
+    const R = D.rounds[r];
+    M.paint(countsAt(r));
+    M.drawChain(R.chain);
     while (uavLayer.firstChild) uavLayer.removeChild(uavLayer.firstChild);
     Object.keys(R.assignment).forEach(u => {
       const n = D.nodes[R.assignment[u]], m = u === R.master;
@@ -159,14 +181,20 @@ def page(title: str, subtitle: str, sections: list[tuple[str, str]], script: str
             f"{script}</body></html>\n")
 
 
+def map_data(xy_m: Any, base: int, *, area: list[list[float]], boxes: list[list[float]],
+             polygons: list[list[list[float]]], targets: list[int], spacing_m: float) -> dict[str, Any]:
+    """The map as MAP_SCRIPT draws it (a run log's, or a flying swarm's)."""
+    return {"nodes": [[round(float(x), 3), round(float(y), 3)] for x, y in xy_m], "base": int(base),
+            "area": area, "boxes": boxes, "polygons": polygons, "targets": list(targets), "spacing": spacing_m}
+
+
 def _data(run: Run) -> dict[str, Any]:
     def kinds(r: dict[str, Any]) -> list[str]:
         return [f"{e.get('kind')}" + (f" {e['uav']}" if e.get("uav") else "") for e in r.get("events", [])]
 
     return {
-        "nodes": [[round(float(x), 3), round(float(y), 3)] for x, y in run.xy_m], "base": run.base,
-        "area": run.area, "boxes": run.boxes, "polygons": run.polygons, "targets": run.targets,
-        "spacing": run.spacing_m,
+        **map_data(run.xy_m, run.base, area=run.area, boxes=run.boxes, polygons=run.polygons,
+                   targets=run.targets, spacing_m=run.spacing_m),
         "rounds": [{"round": r.get("round", i), "master": r.get("master"), "chain": r.get("chain", []),
                     "assignment": r.get("assignment", {}), "visits": r.get("visits", []),
                     "comm_cost": r.get("comm_cost"), "bottleneck_cost": r.get("bottleneck_cost"),
@@ -244,7 +272,8 @@ def write_report(run: Run, out_dir: str | Path) -> Path:
     if run.mode == "flight" or run.events:  # a simulation logs its waits for a UAV as events
         sections.append(("Flight events" if run.mode == "flight" else "Events", _events_table(run)))
     subtitle = f"{run.mode} log {run.path.name}: {len(run.rounds)} rounds, {len(run.uavs)} UAVs"
-    script = f"<script id=\"run-data\" type=\"application/json\">{data}</script><script>{SCRIPT}</script>"
+    script = (f"<script id=\"run-data\" type=\"application/json\">{data}</script>"
+              f"<script>{MAP_SCRIPT}{SCRIPT}</script>")
     index = out / "index.html"
     index.write_text(page(f"swarmctl report: {run.name}", subtitle, sections, script), encoding="utf-8")
     return index
