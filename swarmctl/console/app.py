@@ -18,6 +18,7 @@ from typing import Any
 from urllib.parse import parse_qs
 
 from fastapi import FastAPI, WebSocket, WebSocketDisconnect
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse
 from starlette.requests import Request
 
@@ -109,6 +110,12 @@ def build_app(view: ConsoleView, check: TokenCheck, limit: RateLimit) -> ASGIApp
     @api.exception_handler(Refused)
     async def refused(_: Request, exc: Refused) -> JSONResponse:
         return JSONResponse({"detail": str(exc)}, status_code=exc.status)
+
+    @api.exception_handler(RequestValidationError)
+    async def invalid(_: Request, exc: RequestValidationError) -> JSONResponse:
+        # the reasons without the inputs: an input may be NaN or a megabyte, neither goes back
+        reasons = [{"loc": list(e.get("loc", ())), "msg": str(e.get("msg", ""))} for e in exc.errors()[:10]]
+        return JSONResponse({"detail": reasons}, status_code=422)
 
     @api.get("/", response_class=HTMLResponse, include_in_schema=False)
     async def index() -> HTMLResponse:
