@@ -206,6 +206,8 @@ async def _fly(world: World, args: Any, speed_factor: float, stopper: _Stopper) 
             summary = await swarm.run()
             if live is not None:
                 await live.drain()
+            if console is not None:
+                await console.stop()
             for task in (printer, streamer, serving):
                 if task is not None:
                     task.cancel()

@@ -175,6 +175,9 @@ def build_app(view: ConsoleView, check: TokenCheck, limit: RateLimit) -> ASGIApp
         try:
             while True:
                 item = await sub.queue.get()
+                if item is None:
+                    await ws.close(1001)
+                    return
                 await asyncio.wait_for(ws.send_text(json.dumps(item)), SEND_TIMEOUT_S)
         except (WebSocketDisconnect, TimeoutError, OSError, RuntimeError) as exc:
             if isinstance(exc, TimeoutError):

@@ -59,6 +59,7 @@ class Console:
         self._token = token
         self._sock: socket.socket | None = None
         self._server: Any = None
+        self._serving: asyncio.Task[None] | None = None
         self.failed: str | None = None
 
     @property
@@ -94,7 +95,7 @@ class Console:
         try:
             async with asyncio.TaskGroup() as tg:
                 tg.create_task(self._contained(self.view.pump(), "event pump"))
-                tg.create_task(self._contained(self._server.serve(sockets=[self._sock]), "server"))
+                self._serving = tg.create_task(self._contained(self._server.serve(sockets=[self._sock]), "server"))
         finally:
             self._server.should_exit = True
 
@@ -106,6 +107,14 @@ class Console:
         except (Exception, SystemExit) as exc:  # noqa: BLE001 - a broken console must not end the flight (uvicorn exits on some start-up errors)
             self.failed = f"{what}: {type(exc).__name__}: {exc}"
             _log.error("console %s stopped (the flight goes on): %s", what, self.failed)
+
+    async def stop(self, timeout_s: float = 3.0) -> None:
+        """Let uvicorn close its connections (stream clients are told first), at most `timeout_s`."""
+        self.view.close_streams()
+        if self._server is not None:
+            self._server.should_exit = True
+        if self._serving is not None:
+            await asyncio.wait({self._serving}, timeout=timeout_s)
 
     def close(self) -> None:
         if self._server is not None:

@@ -45,11 +45,13 @@ def event_json(e: ev.SwarmEvent) -> dict[str, Any]:
 
 
 class Subscriber:
+    """One stream client's events; None in the queue: the console is closing."""
+
     def __init__(self, size: int = SUBSCRIBER_QUEUE) -> None:
-        self.queue: asyncio.Queue[dict[str, Any]] = asyncio.Queue(size)
+        self.queue: asyncio.Queue[dict[str, Any] | None] = asyncio.Queue(size)
         self.dropped = 0
 
-    def offer(self, item: dict[str, Any]) -> None:
+    def offer(self, item: dict[str, Any] | None) -> None:
         if self.queue.full():
             self.queue.get_nowait()
             self.dropped += 1
@@ -179,6 +181,10 @@ class ConsoleView:
 
     def unsubscribe(self, sub: Subscriber) -> None:
         self.subscribers.discard(sub)
+
+    def close_streams(self) -> None:
+        for sub in self.subscribers:
+            sub.offer(None)
 
     def feed(self, e: ev.SwarmEvent) -> None:
         if isinstance(e, ev.RoundPlanned):
