@@ -29,6 +29,7 @@ nav:
       - Mission file: mission-file.md
       - Offline simulation: simulate.md
       - Flying a mission: flying.md
+      - The operator's console: console.md
       - Policies: policies.md
       - Long-term patrol: patrol.md
   - Reference:

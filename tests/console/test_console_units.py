@@ -198,3 +198,17 @@ def test_events_become_typed_json() -> None:
                                             "chain": [0, 4], "assignment": {"uav1": 4}}
     applied = event_json(ev.RequestApplied(1.0, "busy", uav="uav2"))
     assert applied == {"type": "RequestApplied", "t_s": 1.0, "kind": "busy", "uav": "uav2", "node": None}
+
+
+@pytest.mark.parametrize("crash", [RuntimeError("boom"), SystemExit(1)])
+async def test_a_crash_of_the_server_ends_the_console_not_its_caller(crash, caplog) -> None:
+    from swarmctl.console.server import Console
+
+    console = Console(None, "127.0.0.1", 0, TOKEN)  # type: ignore[arg-type]  # the swarm is never reached
+
+    async def serve() -> None:
+        raise crash
+
+    await console._contained(serve(), "server")  # returns: nothing propagates to the flight's task group
+    assert console.failed is not None and console.failed.startswith("server: ")
+    assert any("the flight goes on" in r.message for r in caplog.records)
