@@ -132,11 +132,14 @@ def _read_run(path: Path) -> Any:
 
 
 def cmd_report(args: argparse.Namespace) -> int:
+    from ..console.replay import write_replay
     from ..report.html import write_report
 
     run = _read_run(args.log)
     index = write_report(run, args.out)
-    print(f"{index}: report of {args.log} ({len(run.rounds)} rounds)")
+    # the console's page, read-only, over the same log (no server, no console packages needed)
+    write_replay(run, index.parent / "console.html")
+    print(f"{index}: report of {args.log} ({len(run.rounds)} rounds); the console's view: console.html")
     return EXIT_OK
 
 

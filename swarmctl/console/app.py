@@ -13,7 +13,6 @@ import asyncio
 import json
 import logging
 from collections.abc import Awaitable, Callable, MutableMapping
-from importlib import resources
 from typing import Any
 from urllib.parse import parse_qs
 
@@ -22,9 +21,9 @@ from fastapi.exceptions import RequestValidationError
 from fastapi.responses import HTMLResponse, JSONResponse
 from starlette.requests import Request
 
-from ..report.html import MAP_SCRIPT
 from .auth import RateLimit, TokenCheck
 from .models import MAX_BODY_BYTES, Accepted, TargetBody, UavCall
+from .page import page_html
 from .view import ConsoleView, Refused
 
 __all__ = ["build_app", "Guard", "SEND_TIMEOUT_S"]
@@ -90,14 +89,6 @@ async def _refuse(scope: Scope, receive: Receive, send: Send, status: int, reaso
                 "headers": [(b"content-type", b"application/json"), (b"content-length", str(len(body)).encode()),
                             *extra]})
     await send({"type": "http.response.body", "body": body})
-
-
-def page_html() -> str:
-    files = resources.files(__package__).joinpath("static")
-    html = files.joinpath("index.html").read_text(encoding="utf-8")
-    css = files.joinpath("console.css").read_text(encoding="utf-8")
-    js = files.joinpath("console.js").read_text(encoding="utf-8")
-    return html.replace("/*STYLE*/", css).replace("/*SCRIPT*/", MAP_SCRIPT + js)
 
 
 def build_app(view: ConsoleView, check: TokenCheck, limit: RateLimit) -> ASGIApp:

@@ -1,13 +1,21 @@
 (function () {
   // The token comes once in the address (?token=); it is kept in memory only and sent as a
   // header, never as a cookie, and the address bar forgets it.
+  // a finished run (swarmctl report's console.html): its data is in the page, nothing to steer
+  const embedded = document.getElementById('console-data');
+  const REPLAY = embedded ? JSON.parse(embedded.textContent) : null;
   const params = new URLSearchParams(location.search);
   const TOKEN = params.get('token') || '';
-  history.replaceState(null, '', location.pathname);
+  if (!REPLAY) history.replaceState(null, '', location.pathname);
   const $ = id => document.getElementById(id);
   let M = null, D = null, ended = null;
 
   async function call(method, path, body) {
+    if (REPLAY) {
+      const got = {'/api/status': REPLAY.status, '/api/uavs': REPLAY.uavs, '/api/map': REPLAY.map}[path];
+      if (method !== 'GET' || got === undefined) throw new Error('read-only: a finished run');
+      return got;
+    }
     const init = {method, headers: {'Authorization': 'Bearer ' + TOKEN}, cache: 'no-store'};
     if (body !== undefined) {
       init.headers['Content-Type'] = 'application/json';
@@ -91,24 +99,35 @@
     }
   }
 
+  function addEvent(e) {
+    const li = document.createElement('li');
+    const rest = Object.entries(e).filter(([k]) => k !== 'type' && k !== 't_s')
+      .map(([k, v]) => k + '=' + JSON.stringify(v)).join(' ');
+    li.textContent = 't=' + Number(e.t_s || 0).toFixed(1) + ' ' + e.type + ' ' + rest;
+    const list = $('events');
+    list.insertBefore(li, list.firstChild);
+    while (list.children.length > 500) list.removeChild(list.lastChild);
+  }
+
   function stream() {
+    if (REPLAY) { REPLAY.events.forEach(addEvent); return; }
     const proto = location.protocol === 'https:' ? 'wss:' : 'ws:';
     const ws = new WebSocket(proto + '//' + location.host + '/api/events?token=' + encodeURIComponent(TOKEN));
-    ws.onmessage = m => {
-      const e = JSON.parse(m.data), li = document.createElement('li');
-      const rest = Object.entries(e).filter(([k]) => k !== 'type' && k !== 't_s')
-        .map(([k, v]) => k + '=' + JSON.stringify(v)).join(' ');
-      li.textContent = 't=' + e.t_s.toFixed(1) + ' ' + e.type + ' ' + rest;
-      const list = $('events');
-      list.insertBefore(li, list.firstChild);
-      while (list.children.length > 200) list.removeChild(list.lastChild);
-    };
+    ws.onmessage = m => addEvent(JSON.parse(m.data));
     ws.onclose = () => { if (!ended) setTimeout(stream, 2000); };
   }
 
   async function start() {
     D = await call('GET', '/api/map');
     M = swarmMap($('map'), D, 620);
+    if (REPLAY) {
+      document.body.classList.add('readonly');
+      $('readonly-note').textContent = 'A finished run, read-only: the final visits, the last round and where each ' +
+        'UAV was last. ';
+      await refresh();
+      stream();
+      return;
+    }
     M.svg.addEventListener('click', ev => {
       const node = ev.target.getAttribute && ev.target.getAttribute('data-node');
       if (node !== null && node !== undefined) { post('/api/target', {node: Number(node)}); return; }
