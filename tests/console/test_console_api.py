@@ -52,6 +52,7 @@ def _stalled_websocket(port: int, token: str) -> socket.socket:
 
 
 @pytest.mark.slow
+@pytest.mark.serial  # its flood measures the flight's beat: alone, like the other timing-sensitive flights
 @pytest.mark.timeout(420)
 async def test_tokens_fuzz_flood_and_a_stalled_stream_leave_the_flight_alone(tmp_path: Path) -> None:
     run = ConsoleRun(tmp_path, mission_file(tmp_path, 3, coverage={"beta": 1.0, "min_visits": 8}))
@@ -141,6 +142,7 @@ async def test_tokens_fuzz_flood_and_a_stalled_stream_leave_the_flight_alone(tmp
 
     assert code == 0, "".join(run.err_lines)[-3000:]  # covered: nothing the console took stopped it
     assert f"console: {refused} requests refused" in out
+    print(f"console flood: {codes}; RSS {rss_start} -> {rss_end} KiB")
     assert rss_end - rss_start < 40_000, (rss_start, rss_end)  # KiB: no unbounded queue grew
     recs = run.records()
     assert recs[-1]["type"] == "summary" and recs[-1]["covered"] is True
