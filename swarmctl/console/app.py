@@ -72,8 +72,8 @@ class Guard:
         if scope["type"] != "http" or scope.get("method") not in ("POST", "PUT", "PATCH"):
             return None
         length = headers.get("content-length")
-        if length is None:
-            return 411, "a body needs a Content-Length"
+        if length is None:  # no body at all (curl -X POST) is fine; a body of unknown length is not
+            return (411, "a body needs a Content-Length") if "transfer-encoding" in headers else None
         if not length.isdigit() or int(length) > MAX_BODY_BYTES:
             return 413, f"a body may have at most {MAX_BODY_BYTES} bytes"
         return None

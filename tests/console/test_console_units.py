@@ -132,6 +132,11 @@ async def test_the_guard_refuses_before_anything_reaches_a_route() -> None:
         chunked = await c.post("/api/target", content=pieces(), headers=auth)  # no Content-Length
         assert chunked.status_code == 411
         assert reached == []  # none of them reached the app
+        request = c.build_request("POST", "/api/pause", headers=auth)
+        del request.headers["content-length"]  # as curl -X POST sends it: no body, no length
+        bare = await c.send(request)
+        assert bare.status_code == 200 and reached == ["/api/pause"]
+        reached.clear()
         assert (await c.post("/api/abort", content=b"{}", headers=auth)).status_code == 200
         assert (await c.get(f"/api/status?token={TOKEN}")).status_code == 200
         assert reached == ["/api/abort", "/api/status"]
