@@ -156,3 +156,23 @@ async def test_tokens_fuzz_flood_and_a_stalled_stream_leave_the_flight_alone(tmp
         ts = [s["t_s"] for s in recs if s["type"] == "sample" and s["uav"] == uav and t_flood0 <= s["t_s"] <= t_flood1]
         assert len(ts) >= 2 * (t_flood1 - t_flood0) * 0.9, (uav, len(ts), t_flood1 - t_flood0)
         assert max(b - a for a, b in zip(ts, ts[1:], strict=False)) < 1.5
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+async def test_ctrl_c_still_lands_everyone_with_the_console_serving(tmp_path: Path) -> None:
+    import signal
+
+    run = ConsoleRun(tmp_path, mission_file(tmp_path, 2, coverage={"beta": 1.0, "min_visits": 50}))
+    try:
+        async with httpx.AsyncClient(base_url=run.base, timeout=10, headers=run.auth) as c:
+            while (await c.get("/api/status")).json()["round"] < 1:
+                await asyncio.sleep(0.2)
+        run.proc.send_signal(signal.SIGINT)  # the flight's handler, not the web server's, takes it
+        code, out = await asyncio.to_thread(run.wait, 120)
+    finally:
+        run.stop()
+    assert code == 130, "".join(run.err_lines)[-3000:]
+    summary = run.records()[-1]
+    assert summary["reason"] == "aborted" and sorted(summary["landed"]) == ["uav1", "uav2"]
+    assert "console: 0 requests refused" in out
