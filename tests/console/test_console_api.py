@@ -17,6 +17,8 @@ from typing import Any
 
 import pytest
 
+from swarmctl.core.geo import LocalFrame
+
 from .console_run import ConsoleRun, mission_file, rss_kib
 
 httpx = pytest.importorskip("httpx")
@@ -129,10 +131,12 @@ async def test_tokens_fuzz_flood_and_a_stalled_stream_leave_the_flight_alone(tmp
             t_flood1 = (await c.get("/api/status", headers=run.auth)).json()["t_s"]
             assert codes.get(429, 0) > codes.get(200, 0) > 0, codes  # the bucket held
 
-            # the console still serves, and a valid call still goes through
-            ok = await c.post("/api/target", headers={**run.auth, "content-type": "application/json"},
-                              content=b'{"x_m": 12.5, "y_m": 12.5}')
+            # the console still serves, and a valid call still goes through: a WGS84 point, to the node there
+            lat, lon, _ = LocalFrame(44.4056, 8.9463, 50.0).to_global(12.6, 7.4)  # the mission's origin
+            ok = await c.post("/api/target", headers=run.auth, json={"lat_deg": lat, "lon_deg": lon})
             assert ok.status_code == 202, ok.text
+            nodes = (await c.get("/api/map", headers=run.auth)).json()["nodes"]
+            assert nodes[ok.json()["ticket"]["node"]] == [12.5, 7.5]
             rss_end = rss_kib(run.proc.pid)
         code, out = await asyncio.to_thread(run.wait, 240)
     finally:
