@@ -18,8 +18,7 @@ from urllib.parse import parse_qs, urlsplit
 
 import yaml
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-from conftest import free_tcp_ports, free_udp_ports  # noqa: E402
+from tests.conftest import free_tcp_ports, free_udp_ports
 
 ROOT = Path(__file__).resolve().parents[2]
 

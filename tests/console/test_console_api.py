@@ -23,6 +23,7 @@ from .console_run import ConsoleRun, mission_file, rss_kib
 
 httpx = pytest.importorskip("httpx")
 websockets = pytest.importorskip("websockets")
+pytestmark = pytest.mark.flight  # a real server and real clients: sockets
 
 
 def _bad_bodies(seed: int = 0, count: int = 60) -> list[bytes]:

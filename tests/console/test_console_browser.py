@@ -24,6 +24,7 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
          "--disable-component-update", "--disable-sync", "--no-first-run"]
 # where the manual's screenshot is refreshed from (docs/console.md): CONSOLE_SCREENSHOT=docs/console.png
 SCREENSHOT = os.environ.get("CONSOLE_SCREENSHOT")
+pytestmark = pytest.mark.flight  # a real server and real clients: sockets
 
 
 def _until(what: str, check: Any, timeout_s: float = 60.0, every_s: float = 0.2) -> Any:

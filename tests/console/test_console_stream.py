@@ -12,14 +12,15 @@ import time
 import pytest
 
 from swarmctl.control import events as ev
+from tests.conftest import free_tcp_ports
 
-from .console_run import free_tcp_ports
 from .test_console_api import _stalled_websocket
 
 websockets = pytest.importorskip("websockets")
 pytest.importorskip("uvicorn")
 
 TOKEN = "stream-test-token-0123456789abcdef"
+pytestmark = pytest.mark.flight  # a real server and real clients: sockets
 
 
 @pytest.mark.timeout(120)
