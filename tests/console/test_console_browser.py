@@ -92,12 +92,14 @@ def test_the_page_steers_the_master_marks_busy_pauses_and_aborts(tmp_path: Path)
             _until("a round after the pause", lambda: sum(r["type"] == "event" and r["kind"] == "resumed"
                                                           for r in run.records()) and True, timeout_s=30)
 
-            # 4. abort: everyone home
+            # 4. abort: everyone home (then the server goes, and the page's polls with it)
+            failed_before_abort = [x for x in problems if x.startswith("failed ")]
             page.click("#abort")
             code, out = run.wait(180)
             events = page.locator("#events li").count()
             browser.close()
-        assert problems == [] and offsite == []
+        assert failed_before_abort == [] and offsite == []
+        assert [x for x in problems if not x.startswith("failed ")] == []  # no script error, ever
         assert shot.stat().st_size > 20_000  # a page, not a blank
         if SCREENSHOT:
             shutil.copy(shot, SCREENSHOT)
