@@ -22,7 +22,7 @@ from fastapi.responses import HTMLResponse, JSONResponse
 from starlette.requests import Request
 
 from .auth import RateLimit, TokenCheck
-from .models import MAX_BODY_BYTES, Accepted, TargetBody, UavCall
+from .models import MAX_BODY_BYTES, Accepted, MapView, Status, TargetBody, Uav, UavCall
 from .page import page_html
 from .view import ConsoleView, Refused
 
@@ -115,15 +115,18 @@ def build_app(view: ConsoleView, check: TokenCheck, limit: RateLimit) -> ASGIApp
                                            "style-src 'unsafe-inline'; img-src 'self' data:; "
                                            "connect-src 'self'; frame-ancestors 'none'"})
 
-    @api.get("/api/status", summary="the run: mission time, round, master, paused, the plan, the tickets")
+    @api.get("/api/status", response_model=Status,
+             summary="the run: mission time, round, master, paused, the plan, the tickets")
     async def status() -> dict[str, Any]:
         return view.status()
 
-    @api.get("/api/map", summary="the map: nodes, base, area, obstacles, targets, visits per node")
+    @api.get("/api/map", response_model=MapView,
+             summary="the map: nodes, base, area, obstacles, targets, visits per node")
     async def map_() -> dict[str, Any]:
         return view.map()
 
-    @api.get("/api/uavs", summary="every UAV: role, state, layer, battery, link, target, position")
+    @api.get("/api/uavs", response_model=list[Uav],
+             summary="every UAV: role, state, layer, battery, link, target, position")
     async def uavs() -> list[dict[str, Any]]:
         return view.uavs()
 

@@ -7,7 +7,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["TargetBody", "Accepted", "Ticket", "MAX_BODY_BYTES", "UavCall", "UAV_CALLS"]
+__all__ = ["TargetBody", "Accepted", "Ticket", "MAX_BODY_BYTES", "UavCall", "UAV_CALLS", "Status", "Plan",
+           "Uav", "MapView"]
 
 MAX_BODY_BYTES = 4096  # the largest body is a few numbers; more is refused (413) unread
 UavCall = Literal["busy", "free", "release", "add"]
@@ -56,3 +57,47 @@ class Ticket(BaseModel):
 
 class Accepted(BaseModel):
     ticket: Ticket
+
+
+# --- what the GET routes answer (the OpenAPI document describes them) ---------------------------
+class Plan(BaseModel):
+    round: int | None
+    master: str | None
+    chain: list[int]
+    assignment: dict[str, int]
+
+
+class Status(BaseModel):
+    mission: str
+    t_s: float  # mission seconds since the run started
+    round: int
+    master: str | None
+    paused: bool
+    ended: str | None  # the end reason once the run has ended
+    plan: Plan | None  # the round under way (or the last one)
+    tickets: list[Ticket]
+
+
+class Uav(BaseModel):
+    uav: str
+    role: str  # master, relay, spare, idle, busy, missing, left, ...
+    state: str  # the planner's state: active, busy, low, missing, ...
+    layer: int  # 0-based altitude layer
+    layer_alt_m: float | None  # its height above the launch ground
+    link: str  # ok or why not
+    battery_percent: float | None
+    target_node: int | None
+    released: bool
+    position_m: list[float] | None  # east, north of the origin and height above home
+
+
+class MapView(BaseModel):
+    nodes: list[list[float]]  # [x_m, y_m] per node
+    base: int
+    area: list[list[float]]  # the outline's corners
+    boxes: list[list[float]]  # [x_m, y_m, width_m, height_m]
+    polygons: list[list[list[float]]]
+    targets: list[int]
+    spacing: float  # metres between nodes
+    visits: list[int]  # per node
+    bounds_m: list[float]  # min x, min y, max x, max y

@@ -72,6 +72,7 @@ async def test_tokens_fuzz_flood_and_a_stalled_stream_leave_the_flight_alone(tmp
             spec = (await c.get("/openapi.json", headers=run.auth)).json()
             assert {"/api/status", "/api/map", "/api/uavs", "/api/target", "/api/uavs/{uav}/{call}",
                     "/api/pause", "/api/resume", "/api/abort"} <= set(spec["paths"])
+            assert {"Status", "Uav", "MapView", "Ticket", "TargetBody"} <= set(spec["components"]["schemas"])
 
             # 1. no token, a wrong one, the wrong scheme: 401, counted, nothing queued
             wrong = {"Authorization": "Bearer " + run.token[:-1] + ("A" if run.token[-1] != "A" else "B")}
