@@ -119,7 +119,7 @@
 
   async function start() {
     D = await call('GET', '/api/map');
-    M = swarmMap($('map'), D, 620);
+    M = swarmMap($('map'), D, 520);
     if (REPLAY) {
       document.body.classList.add('readonly');
       $('readonly-note').textContent = 'A finished run, read-only: the final visits, the last round and where each ' +
