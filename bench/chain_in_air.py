@@ -108,16 +108,20 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--speed-factor", type=float, default=3.0)
     ap.add_argument("--runs", type=int, default=1)
+    ap.add_argument("--keep-logs", type=Path, default=None, help="write the flight logs into this directory")
     ap.add_argument("--missions", nargs="+", default=["demo.yaml", "relay_3d.yaml", "paper_70x70.yaml",
                                                       "px4_sitl.yaml"])
     a = ap.parse_args()
-    for name in a.missions:
-        for _ in range(a.runs):
+    for k, name in enumerate(a.missions):
+        for i in range(a.runs):
             mission = load(name)
             with tempfile.TemporaryDirectory() as tmp:
-                log = Path(tmp) / "run.jsonl"
+                folder = a.keep_logs or Path(tmp)
+                folder.mkdir(parents=True, exist_ok=True)
+                log = folder / f"{k}-{Path(name).stem}-{i}.jsonl"
                 drops = asyncio.run(fly(mission, a.rounds, a.speed_factor, log))
-                print(json.dumps(analyse(mission, log, drops)), flush=True)
+                print(json.dumps({**analyse(mission, log, drops), "log": str(log) if a.keep_logs else None}),
+                      flush=True)
 
 
 if __name__ == "__main__":
