@@ -7,6 +7,11 @@ of behaviour is intended, and say so in the commit:
 
     python3 -m tests.core.golden_planner --write   (from the repository root)
 
+Cases added later are recorded from the planner of their day, before the change they guard,
+without touching the recorded ones (`ADDED` names the commit they were recorded from):
+
+    python3 -m tests.core.golden_planner --add
+
 Each round is recorded as its chain in clear plus a digest of everything else the planner
 decided: master, master node, assignment, spares, solver, the three costs (exact floats), the
 plan's and the outcome's events, the nodes counted and the whole visit-count vector after the
@@ -126,7 +131,21 @@ def cases() -> list[Case]:
                                                                      seed=9), 12, miss_every=4))
         out.append(Case(f"city-{policy}-20uav", CITY, 20, PlannerConfig(beta=1.0, policy=policy, solver="exact"),
                         12))
+        # issue 25 (dual ascent compiled): the default solver on every map size
+        out.append(Case(f"paper3-{policy}-dual-b0.5", PAPER3, 5,
+                        PlannerConfig(beta=0.5, policy=policy, solver="dual-ascent", seed=3), 400))
+        out.append(Case(f"mid25-{policy}-dual", MID25, 20, PlannerConfig(beta=1.0, policy=policy, seed=7), 40))
+        out.append(Case(f"big-{policy}-50uav-dual", BIG, 50, PlannerConfig(beta=1.0, policy=policy, seed=9), 12,
+                        miss_every=4))
+        out.append(Case(f"city-{policy}-20uav-dual", CITY, 20, PlannerConfig(beta=1.0, policy=policy), 12))
     return out
+
+
+# the cases above that were recorded after the fixture (`--add`), and the code they came from
+ADDED = {"main at 865ee32, before issue 25": ("paper3-default-dual-b0.5", "paper3-chapter-dual-b0.5",
+                                            "mid25-default-dual", "mid25-chapter-dual",
+                                            "big-default-50uav-dual", "big-chapter-50uav-dual",
+                                            "city-default-20uav-dual", "city-chapter-20uav-dual")}
 
 
 PATROL_KEYS = ("idleness", "leaves_rejoins")
@@ -199,7 +218,23 @@ def write(path: Path = FIXTURE) -> None:
     path.write_text(json.dumps(data, separators=(",", ":")) + "\n")
 
 
+def add(path: Path = FIXTURE) -> None:
+    """Record the cases the fixture lacks, leaving the recorded ones as they are."""
+    data = json.loads(path.read_text())
+    data.setdefault("added", {}).update({k: list(v) for k, v in ADDED.items()})
+    graphs: dict[MapSpec, MapGraph] = {}
+    for case in cases():
+        if case.name not in data["cases"]:
+            g = graphs.setdefault(case.map, case.map.build())
+            data["cases"][case.name] = run_case(case, g)
+            print(case.name, data["cases"][case.name]["rounds"], file=sys.stderr)
+    path.write_text(json.dumps(data, separators=(",", ":")) + "\n")
+
+
 if __name__ == "__main__":
-    if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python3 -m tests.core.golden_planner --write")
-    write()
+    if sys.argv[1:] == ["--write"]:
+        write()
+    elif sys.argv[1:] == ["--add"]:
+        add()
+    else:
+        sys.exit("usage: python3 -m tests.core.golden_planner --write | --add")
