@@ -6,6 +6,7 @@ source ... target; its hops are len(nodes) - 1, one UAV per non-source node.
 
 - `dual_ascent`: the chapter's Algorithm 1 (Dijkstra MLMC tree + dual ascent on alpha). It
   can return a suboptimal chain or fail while a feasible one exists (see bench/dual_ascent_gap.py).
+  Its two loops, the tree and the dual step, are mlmc.py's (compiled, with their twins).
 - `exact` / `exact_all`: layered Bellman-Ford, exact, vectorised and windowed (exact.py);
   `exact_all` gives the best chain with <= k hops to every node for every k <= K in one pass.
 - `reference_networkx`: slow and plain, for tests.
@@ -25,19 +26,13 @@ import networkx as nx
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import mlmc
 from .exact import Chain, ChainTable, EdgeArrayWeights, chain_cost, in_edges, layered_table
 
 __all__ = ["Chain", "ChainTable", "DualAscentOutcome", "chain_cost", "csr_to_networkx", "dual_ascent",
            "dual_ascent_detailed", "exact", "exact_all", "mlmc_tree", "reference_networkx"]
 
-# Dual ascent makes progress only through ties (after alpha += eps, the new shorter chain costs
-# exactly as much as the old one in real arithmetic), so label costs a, b are treated as equal
-# when |a - b| <= TIE_REL_TOL * max(a, b) + TIE_ABS_TOL. Costs are sums of O(10) numbers of
-# magnitude O(1..100); rounding errors are ~1e-14 relative, far below 1e-9, while genuinely
-# different chain costs on our maps differ by far more than 1e-9 relative.
-TIE_REL_TOL = 1e-9
-TIE_ABS_TOL = 1e-12
-
+mlmc_tree = mlmc.mlmc_tree  # the tree's Python twin, where it always was
 
 def _check_inputs(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int,
                   max_hops: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
@@ -70,88 +65,32 @@ class DualAscentOutcome:
     alpha: float
 
 
-def mlmc_tree(indptr_l: list[int], indices_l: list[int], w_l: list[float], n: int, source: int,
-              alpha: float) -> tuple[list[float], list[int], list[int]]:
-    """Dijkstra over labels (y, q) = (cost with every edge raised by alpha, hops), ordered cost
-    first then hops, over the whole graph. Returns y, q (-1 if unreachable) and predecessors.
-
-    Ties use the tolerance above. Because the heap orders labels exactly while comparisons are
-    tolerant, a node may be improved (by a tie with fewer hops) after it was expanded; it is
-    then simply pushed and expanded again (label correcting), which keeps the tree consistent.
-    """
-    inf = math.inf
-    unreached = n + 1  # a depth larger than any real one, so "fewer hops" tests need no branch
-    y = [inf] * n
-    q = [unreached] * n
-    pred = [-1] * n
-    y[source] = 0.0
-    q[source] = 0
-    heap: list[tuple[float, int, int]] = [(0.0, 0, source)]
-    pop, push = heapq.heappop, heapq.heappush
-    rel, eps_abs = TIE_REL_TOL, TIE_ABS_TOL
-    while heap:
-        yu, qu, u = pop(heap)
-        if yu != y[u] or qu != q[u]:
-            continue  # stale entry
-        q1 = qu + 1
-        for e in range(indptr_l[u], indptr_l[u + 1]):
-            v = indices_l[e]
-            cand = yu + (w_l[e] + alpha)
-            yv = y[v]
-            if cand < yv:
-                # Accept unless it is only a tie (within tolerance) without fewer hops. An
-                # unreached v has q = n + 1, so it is always accepted (no inf arithmetic).
-                if q1 >= q[v] and yv - cand <= rel * yv + eps_abs:
-                    continue
-            elif not (q1 < q[v] and cand - yv <= rel * cand + eps_abs):
-                continue  # dearer, or a tie without fewer hops: keep the current label
-            if v == source:
-                continue
-            y[v] = cand
-            q[v] = q1
-            pred[v] = u
-            push(heap, (cand, q1, v))
-    return y, [d if d != unreached else -1 for d in q], pred
-
-
-def _tree_path(pred: list[int], source: int, target: int, n: int) -> tuple[int, ...] | None:
-    path = [target]
-    while path[-1] != source:
-        u = pred[path[-1]]
-        if u < 0 or len(path) > n:
-            return None  # broken or cyclic predecessor chain (cannot happen; guarded anyway)
-        path.append(u)
-    return tuple(reversed(path))
-
-
 def dual_ascent_detailed(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: int,
                          target: int, max_hops: int, alpha0: float = 0.0) -> DualAscentOutcome:
-    """Algorithm 1 with its reason for stopping. See `dual_ascent`."""
+    """Algorithm 1 with its reason for stopping. See `dual_ascent`; its loops are mlmc.py's."""
     indptr, indices, w = _check_inputs(indptr, indices, w, source, max_hops)
-    n = len(indptr) - 1
     if source == target:
         return DualAscentOutcome(Chain((source,), 0.0), "source", 0, alpha0)
-    indptr_l, indices_l, w_l = indptr.tolist(), indices.tolist(), w.tolist()
-    tails = np.repeat(np.arange(n, dtype=np.int64), np.diff(indptr))
     if alpha0 < 0:
         raise ValueError("alpha0 must be >= 0 (negative edge costs would break Dijkstra)")
     alpha = float(alpha0)
     iterations = 0
     prev_depth_sum: int | None = None
     while True:
-        y_l, q_l, pred = mlmc_tree(indptr_l, indices_l, w_l, n, source, alpha)
+        # the tree up to the target's chain first: that is all a round reads when it is short
+        # enough (mlmc.py), and the whole tree only when S is needed
+        y, q, pred = mlmc.tree(indptr, indices, w, source, alpha, target)
         iterations += 1
-        if q_l[target] < 0:
+        if q[target] < 0:
             return DualAscentOutcome(None, "unreachable", iterations, alpha)
-        path = _tree_path(pred, source, target, n)
+        path = mlmc.tree_path(pred, source, target)
         if path is not None and len(path) - 1 <= max_hops:
             cost = chain_cost(indptr, indices, w, path)  # in the original w, not w + alpha
             return DualAscentOutcome(Chain(path, cost), "found", iterations, alpha)
-        y = np.asarray(y_l)
-        q = np.asarray(q_l, dtype=np.int64)
+        y, q, _ = mlmc.tree(indptr, indices, w, source, alpha)
         # S: edges that would shorten a tree chain, q[n'] > q[n] + 1 (tails reachable only).
-        in_s = (q[tails] >= 0) & (q[indices] > q[tails] + 1)
-        if not in_s.any():
+        has_s, depth_sum, eps = mlmc.dual_step(indptr, indices, w, y, q, alpha)
+        if not has_s:
             return DualAscentOutcome(None, "no-improving-edge", iterations, alpha)
         # Termination guard. As alpha grows, every node's tree depth can only fall (the
         # parametric cost min_pi cost(pi) + alpha*hops(pi) is concave in alpha and the
@@ -159,13 +98,9 @@ def dual_ascent_detailed(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, so
         # edge tight, lowering at least one depth. So the sum of depths over reachable nodes
         # strictly decreases: at most sum(q) iterations. If floating point ever breaks this,
         # stop rather than loop.
-        depth_sum = int(q[q > 0].sum())
         if prev_depth_sum is not None and depth_sum >= prev_depth_sum:
             return DualAscentOutcome(None, "stalled", iterations, alpha)
         prev_depth_sum = depth_sum
-        u_s, v_s = tails[in_s], indices[in_s]
-        slack = (y[u_s] + (w[in_s] + alpha)) - y[v_s]
-        eps = float(np.min(slack / (q[v_s] - (q[u_s] + 1))))
         alpha += max(eps, 0.0)  # eps >= 0 up to rounding: tree labels are optimal
 
 

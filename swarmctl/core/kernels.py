@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ENABLED", "layered_pass", "grow_untied", "warm"]
+__all__ = ["ENABLED", "compiled", "layered_pass", "grow_untied", "warm"]
 
 # numba is imported, and the kernels compiled (or loaded from numba's cache on disk), when a
 # kernel is first called: a process that never plans never pays for it. warm() does it now.
@@ -35,11 +35,16 @@ _COMPILED: dict[Any, Any] = {}
 
 
 def _compiled(fn: Any) -> Any:
+    """fn compiled (once a process; numba's disk cache across processes), for this module's
+    kernels and those of modules with loops of their own (mlmc.py)."""
     got = _COMPILED.get(fn)
     if got is None:
         numba = importlib.import_module("numba")
         got = _COMPILED[fn] = numba.njit(cache=True, nogil=True)(fn)
     return got
+
+
+compiled = _compiled
 
 
 def _layered_pass(out_indptr: Any, out_indices: Any, in_indptr: Any, in_tails: Any, base_in: Any, term: Any,

@@ -6,7 +6,8 @@ Why a module of its own (performance, issue 12; no change of behaviour):
   by head and c_comm in that order.
 - What changes is a handful of counts, so a round builds no whole-map edge array: the layered
   pass reads c_comm[e] + beta * count[head] for the edges it visits (`exact.HeadTermWeights`),
-  and only dual ascent, which reads every edge, gets the full array (`full_weights`).
+  and only dual ascent, which reads every edge, gets the full array (`full_weights`), kept
+  from round to round and rewritten only where the counts changed (issue 25).
 - The pass itself is windowed (`exact.layered_table`): layer k visits the nodes that layer k-1
   improved and their out-neighbours, not the whole map; its predecessor table is the kernel's,
   reused round after round (a round's table is valid for that round only).
@@ -42,6 +43,38 @@ class ChainKernel:
         self.edges = in_edges(graph.indptr, graph.indices)
         self.c_comm_in: NDArray[np.float64] = graph.c_comm[self.edges.order]
         self.workspace = Workspace(graph.n_nodes)  # one round's table at a time
+        self._full: NDArray[np.float64] | None = None  # c_tot of every edge for _full_term
+        self._full_term: NDArray[np.float64] | None = None
+        self._c_comm = graph.c_comm.view()
+        self._c_comm.flags.writeable = False
+
+    def full_weights(self, term: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """c_comm + term[head] for every edge (CSR order), read-only and valid for one round.
+
+        Kept from round to round and rewritten only for the in-edges of the heads whose term
+        changed (a round changes the counts of a few nodes): each entry is the same
+        c_comm[e] + term[head] as the whole-map expression, for ~1/1000 of its work on the 1 km map.
+        """
+        if term is None:
+            return self._c_comm
+        g = self.graph
+        if self._full is None or self._full_term is None:
+            self._full, self._full_term = g.c_comm + term[g.indices], term.copy()
+        else:
+            heads = np.flatnonzero(term != self._full_term)
+            if len(heads) > g.n_nodes // 8:
+                np.add(g.c_comm, term[g.indices], out=self._full)
+            elif len(heads):
+                starts = self.edges.indptr[heads]
+                counts = self.edges.indptr[heads + 1] - starts
+                offsets = np.cumsum(counts) - counts
+                by_head = np.repeat(starts - offsets, counts) + np.arange(int(counts.sum()))
+                edge = self.edges.order[by_head]
+                self._full[edge] = g.c_comm[edge] + term[np.repeat(heads, counts)]
+            self._full_term[heads] = term[heads]
+        full = self._full.view()
+        full.flags.writeable = False
+        return full
 
 
 class RoundChains:
@@ -86,10 +119,10 @@ class RoundChains:
         return self.table().nodes_to(node)
 
     def full_weights(self) -> NDArray[np.float64]:
-        """c_tot of every edge (CSR order), as coverage.VisitCounts.edge_weights gives it."""
+        """c_tot of every edge (CSR order), as coverage.VisitCounts.edge_weights gives it
+        (ChainKernel.full_weights: read-only, valid for this round)."""
         if self._full is None:
-            g = self.graph
-            self._full = g.c_comm.copy() if self.term is None else g.c_comm + self.term[g.indices]
+            self._full = self.kernel.full_weights(self.term)
         return self._full
 
     def path_cost(self, nodes: tuple[int, ...]) -> float:
