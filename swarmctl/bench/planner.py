@@ -18,6 +18,10 @@ thousands of Dijkstra trees there, bench/bench_chain.py), the reference of the d
 beyond 2,500 nodes (a state Dijkstra per candidate), and any reference round estimated at more
 than a minute (REFERENCE_MAX_WORK); a case also stops its reference rounds after a minute in
 all, and its own rounds after `--budget-s`. `--quick` is the smallest map only.
+
+Then the end-to-end cases (planner_simulate.py): `simulate` on the reference map and the 1 km
+map with no policy or solver named, planning ms / round against the rest of the round
+(`--simulate-rounds`, 0 for none; `--quick` runs the reference map's only).
 """
 
 from __future__ import annotations
@@ -40,6 +44,7 @@ from ..core.policy import DefaultPolicy, StepContext, reachable_candidates
 from ..core.rounds import PlannerConfig, RoundPlanner
 from ..core.vocab import Solver
 from .planner_reference import ReferenceMap, reference_round
+from .planner_simulate import SIM_MISSIONS, run_simulate_case
 
 __all__ = ["add_arguments", "main", "run_case", "build_map"]
 
@@ -168,6 +173,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="of those, rounds the reference also does (default 5)")
     p.add_argument("--budget-s", type=float, default=300.0,
                    help="stop timing a case after this long (it reports how many rounds it did; default 300)")
+    p.add_argument("--simulate-rounds", type=int, default=20,
+                   help="rounds timed per end-to-end `simulate` case after the first (default 20; 0: no such cases)")
 
 
 def _print_row(row: dict[str, Any], out: Any) -> None:
@@ -185,8 +192,9 @@ def main(args: argparse.Namespace) -> int:
     nodes = (NODES[0],) if args.quick else tuple(args.nodes or NODES)
     ranges = (RANGES_M[0],) if args.quick else tuple(args.range_m or RANGES_M)
     uavs = tuple(args.uavs or ((5,) if args.quick else UAVS))
-    if args.rounds < 1 or args.reference_rounds < 0 or any(u < 1 for u in uavs):
-        print("swarmctl bench planner: --rounds and --uavs must be >= 1, --reference-rounds >= 0", file=sys.stderr)
+    if args.rounds < 1 or args.reference_rounds < 0 or args.simulate_rounds < 0 or any(u < 1 for u in uavs):
+        print("swarmctl bench planner: --rounds and --uavs must be >= 1, --reference-rounds and --simulate-rounds"
+              " >= 0", file=sys.stderr)
         return 2
     rows: list[dict[str, Any]] = []
     out = sys.stderr if args.json else sys.stdout
@@ -204,6 +212,17 @@ def main(args: argparse.Namespace) -> int:
                                        budget_s=args.budget_s)
                         rows.append(row)
                         _print_row(row, out)
+    sim_rows = []
+    if args.simulate_rounds > 0:
+        out.write(f"\n{'simulate, default path':<38} {'nodes':>7} {'uavs':>4} {'ms/round':>9} {'planning':>9} "
+                  f"{'rest':>9} {'rest/planning':>13}\n")
+        for name in tuple(SIM_MISSIONS)[:1] if args.quick else tuple(SIM_MISSIONS):
+            sim = run_simulate_case(name, args.simulate_rounds)
+            sim_rows.append(sim)
+            out.write(f"{sim['case'] + ' ' + sim['policy'] + '/' + sim['solver']:<38} {sim['nodes']:>7} "
+                      f"{sim['uavs']:>4} {sim['round_ms_median'] or 0:>9.3f} {sim['planning_ms_median'] or 0:>9.3f} "
+                      f"{sim['rest_ms_median'] or 0:>9.3f} {sim.get('rest_over_planning') or 0:>13.3f}\n")
+            out.flush()
     if args.json:
-        print(json.dumps({"cases": rows}, indent=1))
+        print(json.dumps({"cases": rows, "simulate": sim_rows}, indent=1))
     return 0

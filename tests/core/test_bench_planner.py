@@ -19,8 +19,15 @@ KEYS = {"nodes", "range_m", "uavs", "policy", "solver", "build_s", "build_mb", "
 
 
 def test_quick_bench_prints_the_issue_json(capsys):
-    assert main(["bench", "planner", "--quick", "--json", "--rounds", "3", "--reference-rounds", "2"]) == 0
-    cases = json.loads(capsys.readouterr().out)["cases"]
+    assert main(["bench", "planner", "--quick", "--json", "--rounds", "3", "--reference-rounds", "2",
+                 "--simulate-rounds", "4"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    cases = out["cases"]
+    (sim,) = out["simulate"]  # the end-to-end case on the reference map, on the default path
+    assert (sim["case"], sim["nodes"], sim["uavs"], sim["policy"], sim["solver"]) == (
+        "simulate reference", 169, 5, "default", "dual-ascent")
+    assert sim["rounds_measured"] == 4 and sim["planning_ms_median"] > 0 and sim["rest_ms_median"] > 0
+    assert sim["round_ms_median"] >= sim["planning_ms_median"]
     assert [(c["policy"], c["solver"]) for c in cases] == [
         ("default", "exact"), ("default", "dual-ascent"), ("chapter", "exact"), ("chapter", "dual-ascent")]
     for c in cases:
@@ -38,6 +45,9 @@ def test_bench_filters_and_bad_counts(capsys):
                  "--reference-rounds", "0", "--json"]) == 0
     (case,) = json.loads(capsys.readouterr().out)["cases"]
     assert case["reference_round_ms_median"] is None and "note" not in case
+    assert main(["bench", "planner", "--quick", "--rounds", "1", "--reference-rounds", "0", "--simulate-rounds", "0",
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["simulate"] == []
     assert main(["bench", "planner", "--quick", "--rounds", "0"]) == 2
 
 
@@ -55,3 +65,23 @@ def test_the_reference_finds_the_planners_chain_cost(policy):
         assert math.isfinite(got)
         assert got == pytest.approx(plan.total_cost, rel=1e-12, abs=1e-12)
         p.commit(plan, dict(plan.assignment))
+
+
+def test_the_simulate_case_flies_the_reference_mission_on_the_defaults():
+    """Its mission is missions/paper_70x70.yaml without the planner section: the same map, the
+    default policy and solver; the timing leaves RoundPlanner as it was."""
+    from pathlib import Path
+
+    from swarmctl.bench.planner_simulate import mission_text, run_simulate_case
+    from swarmctl.sim import simulate
+    from swarmctl.world import load_world, parse_world
+
+    paper = load_world(Path(__file__).resolve().parents[2] / "missions" / "paper_70x70.yaml")
+    ours = parse_world(mission_text("reference"))
+    assert ours.graph.n_nodes == paper.graph.n_nodes and (ours.graph.c_comm == paper.graph.c_comm).all()
+    assert (ours.planner.policy, ours.planner.solver) == ("default", "dual-ascent")
+    plan, commit = RoundPlanner.plan, RoundPlanner.commit
+    row = run_simulate_case("reference", 3)
+    assert (RoundPlanner.plan, RoundPlanner.commit) == (plan, commit)
+    assert row["rounds_measured"] == 3 and not row["covered"]
+    assert simulate(ours, max_rounds=4).rounds == 4
