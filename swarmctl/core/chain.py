@@ -76,10 +76,12 @@ def dual_ascent_detailed(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, so
     alpha = float(alpha0)
     iterations = 0
     prev_depth_sum: int | None = None
+    whole = False
     while True:
-        # the tree up to the target's chain first: that is all a round reads when it is short
-        # enough (mlmc.py), and the whole tree only when S is needed
-        y, q, pred = mlmc.tree(indptr, indices, w, source, alpha, target)
+        # The tree up to the target's chain first: that is all a round reads when the chain is
+        # short enough (mlmc.py). Once alpha has to step, S needs whole trees, and every tree
+        # from then on is grown whole at once (its chain is the stopped tree's).
+        y, q, pred = mlmc.tree(indptr, indices, w, source, alpha, -1 if whole else target)
         iterations += 1
         if q[target] < 0:
             return DualAscentOutcome(None, "unreachable", iterations, alpha)
@@ -87,7 +89,9 @@ def dual_ascent_detailed(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, so
         if path is not None and len(path) - 1 <= max_hops:
             cost = chain_cost(indptr, indices, w, path)  # in the original w, not w + alpha
             return DualAscentOutcome(Chain(path, cost), "found", iterations, alpha)
-        y, q, _ = mlmc.tree(indptr, indices, w, source, alpha)
+        if not whole:
+            y, q, _ = mlmc.tree(indptr, indices, w, source, alpha)
+            whole = True
         # S: edges that would shorten a tree chain, q[n'] > q[n] + 1 (tails reachable only).
         has_s, depth_sum, eps = mlmc.dual_step(indptr, indices, w, y, q, alpha)
         if not has_s:

@@ -23,8 +23,8 @@ only to cand < y_v or to a tie, cand - y_v <= TIE_REL_TOL * cand + TIE_ABS_TOL. 
 y_u * (1 - 3 rel) > Y + 3 abs, with Y the dearest label on the target's chain, neither can
 happen to any node of that chain (the factor 3 covers the rounding of both tests), and a
 node's predecessor changes only with its label, so the chain, its hops and its cost are
-final. When the chain has too many hops, dual ascent needs the whole tree (S reads every edge)
-and computes it again without the stop: at most twice the work in those rare steps.
+final. When the chain has too many hops, dual ascent needs the whole tree (S reads every edge):
+it grows that tree once without the stop, and from then on grows whole trees only.
 """
 
 from __future__ import annotations
