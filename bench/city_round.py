@@ -5,8 +5,7 @@ reference of the same rounds where it takes seconds (the chapter policy).
     python3 bench/city_round.py
 
 A thin wrapper of `swarmctl bench planner` (swarmctl/bench/planner.py), which runs every map
-size, range, swarm size, policy and solver. Dual ascent is left out on purpose: at this size one
-solve can take minutes (bench_chain.py).
+size, range, swarm size, policy and solver, dual ascent (the default solver) included.
 """
 
 from __future__ import annotations

@@ -13,8 +13,11 @@ is reported, with the reference's median over the first `--reference-rounds` of 
 reference round is checked: its best chain to the node the planner chose costs what the
 planner's chain costs (exact solver; dual ascent may be dearer by design).
 
-Null where it would take minutes: dual ascent beyond 2,500 nodes (one solve steps through
-thousands of Dijkstra trees there, bench/bench_chain.py), the reference of the default policy
+Dual ascent runs on every map since it is compiled (core/mlmc.py, issue 25); a round whose chain
+needs nearly every UAV still steps alpha through hundreds of whole-map trees (seconds on the
+largest maps with 50 UAVs): the median hides them, `round_ms_max` shows them.
+
+Null where it would take minutes: the reference of the default policy
 beyond 2,500 nodes (a state Dijkstra per candidate), and any reference round estimated at more
 than a minute (REFERENCE_MAX_WORK); a case also stops its reference rounds after a minute in
 all, and its own rounds after `--budget-s`. `--quick` is the smallest map only.
@@ -54,7 +57,6 @@ UAVS = (5, 20, 50)
 POLICIES = ("default", "chapter")
 SOLVERS: tuple[Solver, ...] = ("exact", "dual-ascent")
 SPACING_M = 5.0
-DUAL_ASCENT_MAX_NODES = 2_500
 DEFAULT_REFERENCE_MAX_NODES = 2_500
 # The reference's state Dijkstra relaxes up to nodes * (K + 1) * degree edges per chain, about
 # 4 million a second here: a round estimated beyond this (about a minute) is not run, and a case
@@ -106,9 +108,6 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
     row: dict[str, Any] = {"nodes": g.n_nodes, "range_m": g.range_m, "uavs": uavs, "policy": policy, "solver": solver,
                            "build_s": round(built.build_s, 3), "build_mb": round(built.build_mb, 1),
                            "round_ms_median": None, "reference_round_ms_median": None}
-    if solver == "dual-ascent" and g.n_nodes > DUAL_ASCENT_MAX_NODES:
-        row["note"] = f"dual ascent skipped beyond {DUAL_ASCENT_MAX_NODES} nodes (minutes per solve)"
-        return row
     p = RoundPlanner(g, tuple(f"u{i + 1}" for i in range(uavs)), PlannerConfig(beta=1.0, policy=policy, solver=solver,
                                                                                seed=seed))
     times_ms: list[float] = []
@@ -148,6 +147,7 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
         row["note"] = f"{len(times_ms)} rounds within the {budget_s:g} s budget of a case"
     if times_ms:
         row["round_ms_median"] = round(statistics.median(times_ms), 3)
+        row["round_ms_max"] = round(max(times_ms), 3)
     if ref_ms:
         row["reference_round_ms_median"] = round(statistics.median(ref_ms), 3)
         row["reference_rounds"] = len(ref_ms)

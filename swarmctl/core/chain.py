@@ -42,7 +42,9 @@ def _check_inputs(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, source: i
     n = len(indptr) - 1
     if w.shape != indices.shape or indptr[-1] != len(indices):
         raise ValueError("w and indices must have one entry per edge (indptr[-1])")
-    if np.any(~np.isfinite(w)) or np.any(w < 0):
+    # finite and >= 0 as two reductions, no temporaries (a NaN makes the minimum NaN): this runs
+    # once a round over every link of the map (3 million on the 1 km map at 25 m)
+    if len(w) and not (w.min() >= 0.0 and w.max() < math.inf):
         raise ValueError("edge weights must be finite and nonnegative")
     if not 0 <= source < n:
         raise ValueError(f"source {source} is not a node")
