@@ -30,7 +30,7 @@ from . import mlmc
 from .exact import Chain, ChainTable, EdgeArrayWeights, chain_cost, in_edges, layered_table
 
 __all__ = ["Chain", "ChainTable", "DualAscentOutcome", "chain_cost", "csr_to_networkx", "dual_ascent",
-           "dual_ascent_detailed", "exact", "exact_all", "mlmc_tree", "reference_networkx"]
+           "dual_ascent_detailed", "dual_ascent_prechecked", "exact", "exact_all", "mlmc_tree", "reference_networkx"]
 
 mlmc_tree = mlmc.mlmc_tree  # the tree's Python twin, where it always was
 
@@ -71,6 +71,15 @@ def dual_ascent_detailed(indptr: ArrayLike, indices: ArrayLike, w: ArrayLike, so
                          target: int, max_hops: int, alpha0: float = 0.0) -> DualAscentOutcome:
     """Algorithm 1 with its reason for stopping. See `dual_ascent`; its loops are mlmc.py's."""
     indptr, indices, w = _check_inputs(indptr, indices, w, source, max_hops)
+    return dual_ascent_prechecked(indptr, indices, w, source, target, max_hops, alpha0)
+
+
+def dual_ascent_prechecked(indptr: NDArray[np.int64], indices: NDArray[np.int64], w: NDArray[np.float64],
+                           source: int, target: int, max_hops: int, alpha0: float = 0.0) -> DualAscentOutcome:
+    """`dual_ascent_detailed` for a caller whose CSR and weights are valid by construction (int64
+    arrays, one finite weight >= 0 per edge, a source node, max_hops >= 0), as a round's are
+    (round_chains: the graph's c_comm, checked when built, plus a term it checks): the check
+    reads every link, 40% of a chapter round on the 1 km map."""
     if source == target:
         return DualAscentOutcome(Chain((source,), 0.0), "source", 0, alpha0)
     if alpha0 < 0:

@@ -141,7 +141,8 @@ class RoundChains:
         """The round's chain to `target` and the solver that produced it (after any fallback)."""
         g = self.graph
         if solver == "dual-ascent":
-            found = chain_mod.dual_ascent(g.indptr, g.indices, self.full_weights(), g.base, target, self.max_hops)
+            found = chain_mod.dual_ascent_prechecked(g.indptr, g.indices, self.full_weights(), g.base, target,
+                                                     self.max_hops).chain
             if found is not None:
                 return found.nodes, "dual-ascent"
             # Algorithm 1 fails when S empties before a short enough chain appears although one
