@@ -4,6 +4,8 @@ Algorithm 1 as it was before them (all in Python over whole trees), result for r
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -18,6 +20,22 @@ from .test_chain import SETTINGS, csr, graphs
 
 needs_numba = pytest.mark.skipif(not kernels.ENABLED, reason="numba is not installed")
 ALPHAS = st.one_of(st.just(0.0), st.sampled_from([0.1, 1 / 3, 2.5]), st.floats(0, 20, allow_nan=False))
+# weights whose sums tie only within the tolerance (0.1 + 0.2 > 0.3, a hair below 0.3 + 1 ulp),
+# where the tie-break, not the arithmetic, picks the label
+NEAR_TIES = st.sampled_from([0.0, 0.1, 0.2, 0.3, 0.1 + 0.2, math.nextafter(0.3, 1.0), math.nextafter(0.3, 0.0),
+                             0.4, 0.5, 0.7, 1 / 3, 2 / 3, 1.0])
+
+
+@st.composite
+def tie_graphs(draw, max_n=10):
+    """Random digraphs with self loops and near-tie weights (test_chain.graphs' shape)."""
+    n = draw(st.integers(1, max_n))
+    pairs = [(u, v) for u in range(n) for v in range(n)]
+    chosen = draw(st.lists(st.sampled_from(pairs), unique=True, max_size=len(pairs)))
+    return n, [(u, v, draw(NEAR_TIES)) for u, v in chosen], draw(st.integers(0, n - 1)), draw(st.integers(1, 5))
+
+
+GRAPHS = st.one_of(graphs(min_n=1, max_n=12, self_loops=True), tie_graphs())
 
 
 def plain_dual_ascent(indptr, indices, w, source, target, max_hops, alpha0=0.0) -> DualAscentOutcome:
@@ -64,7 +82,7 @@ def assert_same_tree(a, b):
 
 @needs_numba
 @SETTINGS
-@given(graphs(min_n=1, max_n=12, self_loops=True), ALPHAS, st.integers(-1, 11))
+@given(GRAPHS, ALPHAS, st.integers(-1, 11))
 def test_compiled_tree_is_the_python_tree(case, alpha, target):
     """Labels, depths and predecessors, bit for bit, with and without the stop at a target."""
     n, edges, source, _ = case
@@ -76,7 +94,7 @@ def test_compiled_tree_is_the_python_tree(case, alpha, target):
 
 
 @SETTINGS
-@given(graphs(min_n=1, max_n=12, self_loops=True), ALPHAS, st.data())
+@given(GRAPHS, ALPHAS, st.data())
 def test_the_stopped_tree_has_the_whole_trees_chain(case, alpha, data):
     n, edges, source, _ = case
     indptr, indices, w = csr(n, edges)
@@ -95,7 +113,7 @@ def test_the_stopped_tree_has_the_whole_trees_chain(case, alpha, data):
 
 @needs_numba
 @SETTINGS
-@given(graphs(min_n=1, max_n=12, self_loops=True), ALPHAS)
+@given(GRAPHS, ALPHAS)
 def test_compiled_step_is_the_numpy_step(case, alpha):
     n, edges, source, _ = case
     indptr, indices, w = csr(n, edges)
@@ -110,7 +128,7 @@ def test_compiled_step_is_the_numpy_step(case, alpha):
 
 
 @SETTINGS
-@given(graphs(min_n=1, max_n=12, self_loops=True), st.data())
+@given(GRAPHS, st.data())
 def test_dual_ascent_is_the_plain_algorithm(case, data):
     """Chain, cost, reason, iterations and alpha, as exact floats, compiled or not."""
     n, edges, source, k = case
@@ -170,3 +188,21 @@ def test_the_weights_kept_between_rounds_are_the_whole_map_expression():
         plan = p.plan()
         p.commit(plan, dict(plan.assignment))
     assert len(seen) >= 10  # the weights did change from round to round
+
+
+@needs_numba
+@pytest.mark.parametrize("policy", ["default", "chapter"])
+def test_a_dual_ascent_planner_plans_the_same_with_and_without_numba(policy, monkeypatch):
+    g = build_map_graph((70, 70), 5, (32.5, 32.5), (), LinearCommModel(range_m=12))
+    runs = []
+    for enabled in (True, False):
+        monkeypatch.setattr(kernels, "ENABLED", enabled)
+        p = RoundPlanner(g, ("a", "b", "c", "d", "e", "f"), PlannerConfig(beta=1.0, policy=policy, seed=4))
+        plans = []
+        for _ in range(40):
+            plan = p.plan()
+            p.commit(plan, dict(plan.assignment))
+            plans.append((plan.chain, plan.solver, sorted(plan.assignment.items()), plan.spares, plan.total_cost))
+        runs.append((plans, p.snapshot()))
+    assert runs[0] == runs[1]
+    assert {solver for _, solver, *_ in runs[0][0]} == {"dual-ascent"}
