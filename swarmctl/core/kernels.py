@@ -11,7 +11,8 @@ numpy / Python twin does, so either can run (tests/core/test_kernels.py compares
 Why compiled: on the reference map a round is ~40 candidate trees of a few spares each and a
 five-layer pass over 2,600 edges, and numpy's cost there is the call, not the arithmetic
 (~1.3 ms a round in numpy and Python, ~0.5 ms with these; see BENCHMARKS.md).
-Without numba (or with ENABLED set False, as the tests do) the twins run instead.
+Without numba (or with ENABLED set False, as the tests do) the twins run instead. Dual ascent's
+loops (the MLMC tree and the dual step) are compiled the same way, in mlmc.py, with this switch.
 
 The floating-point operations are the twins' own, in the same order: a candidate cost is
 cur[tail] + (c_comm[edge] + term[head]), minima and comparisons are exact, and no fast-math.
