@@ -13,11 +13,18 @@ is reported, with the reference's median over the first `--reference-rounds` of 
 reference round is checked: its best chain to the node the planner chose costs what the
 planner's chain costs (exact solver; dual ascent may be dearer by design).
 
-Null where it would take minutes: dual ascent beyond 2,500 nodes (one solve steps through
-thousands of Dijkstra trees there, bench/bench_chain.py), the reference of the default policy
+Dual ascent runs on every map since it is compiled (core/mlmc.py, issue 25); a round whose chain
+needs nearly every UAV still steps alpha through hundreds of whole-map trees (seconds on the
+largest maps with 50 UAVs): the median hides them, `round_ms_max` shows them.
+
+Null where it would take minutes: the reference of the default policy
 beyond 2,500 nodes (a state Dijkstra per candidate), and any reference round estimated at more
 than a minute (REFERENCE_MAX_WORK); a case also stops its reference rounds after a minute in
 all, and its own rounds after `--budget-s`. `--quick` is the smallest map only.
+
+Then the end-to-end cases (planner_simulate.py): `simulate` on the reference map and the 1 km
+map with no policy or solver named, planning ms / round against the rest of the round
+(`--simulate-rounds`, 0 for none; `--quick` runs the reference map's only).
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ from ..core.policy import DefaultPolicy, StepContext, reachable_candidates
 from ..core.rounds import PlannerConfig, RoundPlanner
 from ..core.vocab import Solver
 from .planner_reference import ReferenceMap, reference_round
+from .planner_simulate import SIM_MISSIONS, run_simulate_case
 
 __all__ = ["add_arguments", "main", "run_case", "build_map"]
 
@@ -49,7 +57,6 @@ UAVS = (5, 20, 50)
 POLICIES = ("default", "chapter")
 SOLVERS: tuple[Solver, ...] = ("exact", "dual-ascent")
 SPACING_M = 5.0
-DUAL_ASCENT_MAX_NODES = 2_500
 DEFAULT_REFERENCE_MAX_NODES = 2_500
 # The reference's state Dijkstra relaxes up to nodes * (K + 1) * degree edges per chain, about
 # 4 million a second here: a round estimated beyond this (about a minute) is not run, and a case
@@ -101,9 +108,6 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
     row: dict[str, Any] = {"nodes": g.n_nodes, "range_m": g.range_m, "uavs": uavs, "policy": policy, "solver": solver,
                            "build_s": round(built.build_s, 3), "build_mb": round(built.build_mb, 1),
                            "round_ms_median": None, "reference_round_ms_median": None}
-    if solver == "dual-ascent" and g.n_nodes > DUAL_ASCENT_MAX_NODES:
-        row["note"] = f"dual ascent skipped beyond {DUAL_ASCENT_MAX_NODES} nodes (minutes per solve)"
-        return row
     p = RoundPlanner(g, tuple(f"u{i + 1}" for i in range(uavs)), PlannerConfig(beta=1.0, policy=policy, solver=solver,
                                                                                seed=seed))
     times_ms: list[float] = []
@@ -143,6 +147,7 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
         row["note"] = f"{len(times_ms)} rounds within the {budget_s:g} s budget of a case"
     if times_ms:
         row["round_ms_median"] = round(statistics.median(times_ms), 3)
+        row["round_ms_max"] = round(max(times_ms), 3)
     if ref_ms:
         row["reference_round_ms_median"] = round(statistics.median(ref_ms), 3)
         row["reference_rounds"] = len(ref_ms)
@@ -168,6 +173,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="of those, rounds the reference also does (default 5)")
     p.add_argument("--budget-s", type=float, default=300.0,
                    help="stop timing a case after this long (it reports how many rounds it did; default 300)")
+    p.add_argument("--simulate-rounds", type=int, default=20,
+                   help="rounds timed per end-to-end `simulate` case after the first (default 20; 0: no such cases)")
 
 
 def _print_row(row: dict[str, Any], out: Any) -> None:
@@ -185,8 +192,9 @@ def main(args: argparse.Namespace) -> int:
     nodes = (NODES[0],) if args.quick else tuple(args.nodes or NODES)
     ranges = (RANGES_M[0],) if args.quick else tuple(args.range_m or RANGES_M)
     uavs = tuple(args.uavs or ((5,) if args.quick else UAVS))
-    if args.rounds < 1 or args.reference_rounds < 0 or any(u < 1 for u in uavs):
-        print("swarmctl bench planner: --rounds and --uavs must be >= 1, --reference-rounds >= 0", file=sys.stderr)
+    if args.rounds < 1 or args.reference_rounds < 0 or args.simulate_rounds < 0 or any(u < 1 for u in uavs):
+        print("swarmctl bench planner: --rounds and --uavs must be >= 1, --reference-rounds and --simulate-rounds"
+              " >= 0", file=sys.stderr)
         return 2
     rows: list[dict[str, Any]] = []
     out = sys.stderr if args.json else sys.stdout
@@ -204,6 +212,17 @@ def main(args: argparse.Namespace) -> int:
                                        budget_s=args.budget_s)
                         rows.append(row)
                         _print_row(row, out)
+    sim_rows = []
+    if args.simulate_rounds > 0:
+        out.write(f"\n{'simulate, default path':<38} {'nodes':>7} {'uavs':>4} {'ms/round':>9} {'planning':>9} "
+                  f"{'rest':>9} {'rest/planning':>13}\n")
+        for name in tuple(SIM_MISSIONS)[:1] if args.quick else tuple(SIM_MISSIONS):
+            sim = run_simulate_case(name, args.simulate_rounds)
+            sim_rows.append(sim)
+            out.write(f"{sim['case'] + ' ' + sim['policy'] + '/' + sim['solver']:<38} {sim['nodes']:>7} "
+                      f"{sim['uavs']:>4} {sim['round_ms_median'] or 0:>9.3f} {sim['planning_ms_median'] or 0:>9.3f} "
+                      f"{sim['rest_ms_median'] or 0:>9.3f} {sim.get('rest_over_planning') or 0:>13.3f}\n")
+            out.flush()
     if args.json:
-        print(json.dumps({"cases": rows}, indent=1))
+        print(json.dumps({"cases": rows, "simulate": sim_rows}, indent=1))
     return 0

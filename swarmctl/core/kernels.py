@@ -11,7 +11,8 @@ numpy / Python twin does, so either can run (tests/core/test_kernels.py compares
 Why compiled: on the reference map a round is ~40 candidate trees of a few spares each and a
 five-layer pass over 2,600 edges, and numpy's cost there is the call, not the arithmetic
 (~1.3 ms a round in numpy and Python, ~0.5 ms with these; see BENCHMARKS.md).
-Without numba (or with ENABLED set False, as the tests do) the twins run instead.
+Without numba (or with ENABLED set False, as the tests do) the twins run instead. Dual ascent's
+loops (the MLMC tree and the dual step) are compiled the same way, in mlmc.py, with this switch.
 
 The floating-point operations are the twins' own, in the same order: a candidate cost is
 cur[tail] + (c_comm[edge] + term[head]), minima and comparisons are exact, and no fast-math.
@@ -26,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["ENABLED", "layered_pass", "grow_untied", "warm"]
+__all__ = ["ENABLED", "compiled", "layered_pass", "grow_untied", "warm"]
 
 # numba is imported, and the kernels compiled (or loaded from numba's cache on disk), when a
 # kernel is first called: a process that never plans never pays for it. warm() does it now.
@@ -35,11 +36,16 @@ _COMPILED: dict[Any, Any] = {}
 
 
 def _compiled(fn: Any) -> Any:
+    """fn compiled (once a process; numba's disk cache across processes), for this module's
+    kernels and those of modules with loops of their own (mlmc.py)."""
     got = _COMPILED.get(fn)
     if got is None:
         numba = importlib.import_module("numba")
         got = _COMPILED[fn] = numba.njit(cache=True, nogil=True)(fn)
     return got
+
+
+compiled = _compiled
 
 
 def _layered_pass(out_indptr: Any, out_indices: Any, in_indptr: Any, in_tails: Any, base_in: Any, term: Any,
