@@ -21,6 +21,7 @@ from dataclasses import dataclass
 
 from ..vehicle.params import ParamStore
 from ..wire.stream_messages import SerialControlOut
+from . import px4_version
 
 SERIAL_CONTROL_DEV_SHELL = 10
 SERIAL_CONTROL_FLAG_REPLY = 1
@@ -72,8 +73,11 @@ class Shell:
         return f"nsh: {words[0]}: command not found\n"
 
     def _ver(self) -> str:
+        number = px4_version.FLIGHT_SW_VERSION
         return ("HW arch: PX4_SITL\n"
-                "PX4 version: 1.14.0 c0 (17694975)\n"
+                f"FW git-hash: {px4_version.RELEASE_GIT_HASH}\n"
+                f"FW version: {number >> 24}.{number >> 16 & 0xFF}.{number >> 8 & 0xFF} {number & 0xFF:x} ({number})\n"
+                f"FW git tag: {px4_version.RELEASE_TAG}\n"
                 "OS: Linux\n"
                 "Build datetime: (sitl_stub)\n"
                 "Build variant: default\n"

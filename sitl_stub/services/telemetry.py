@@ -40,6 +40,7 @@ from ..wire.stream_messages import (
     ProtocolVersion,
     SystemTime,
 )
+from . import px4_version
 from .snapshot import Snapshot
 from .telemetry_local import (
     altitude,
@@ -164,9 +165,13 @@ def _home(s: Snapshot) -> Outgoing:
 
 
 def _autopilot_version(s: Snapshot) -> Outgoing:
-    # flight_sw_version 1.14.0 release, as PX4 encodes it (major, minor, patch, type 0xFF); PX4's
-    # send_autopilot_capabilities() (mavlink_main.cpp) reports the same number as middleware_sw_version.
-    return AutopilotVersion(CAPABILITIES, 0x010E00FF, 0x5354554200000000 | s.sysid)
+    # a PX4 SITL build of the release tag px4_version names (the module says where each number comes from)
+    return AutopilotVersion(
+        CAPABILITIES, px4_version.FLIGHT_SW_VERSION, 0x5354554200000000 | s.sysid,
+        middleware_sw_version=px4_version.FLIGHT_SW_VERSION, os_sw_version=px4_version.OS_SW_VERSION,
+        board_version=px4_version.BOARD_VERSION, flight_custom_version=px4_version.FLIGHT_CUSTOM_VERSION,
+        middleware_custom_version=px4_version.FLIGHT_CUSTOM_VERSION,
+    )
 
 
 BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {

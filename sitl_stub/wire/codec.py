@@ -321,9 +321,9 @@ def _enc_home(mav: Any, m: HomePosition) -> Any:
 
 
 def _enc_autopilot_version(mav: Any, m: AutopilotVersion) -> Any:
-    zeros8 = [0] * 8
     return mav.autopilot_version_encode(
-        m.capabilities, m.flight_sw_version, m.flight_sw_version, 0, 0, zeros8, zeros8, zeros8, 0, 0, m.uid
+        m.capabilities, m.flight_sw_version, m.middleware_sw_version, m.os_sw_version, m.board_version,
+        list(m.flight_custom_version), list(m.middleware_custom_version), list(m.os_custom_version), 0, 0, m.uid,
     )
 
 
@@ -344,10 +344,14 @@ _ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     **EXTRA_ENCODERS,
 }
 
+# PX4's send_autopilot_capabilities() (mavlink_main.cpp) sets exactly these: no
+# PARAM_ENCODE_BYTEWISE (PX4 encodes parameters bytewise without saying so), and bit 1024,
+# SET_ACTUATOR_TARGET in PX4's MAVLink headers, RESERVED3 in today's common.xml (pymavlink's name),
+# although PX4 main no longer handles SET_ACTUATOR_CONTROL_TARGET (nor does the stub).
 CAPABILITIES = (
     mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
     | mavlink.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
-    | mavlink.MAV_PROTOCOL_CAPABILITY_PARAM_ENCODE_BYTEWISE
     | mavlink.MAV_PROTOCOL_CAPABILITY_MAVLINK2
+    | mavlink.MAV_PROTOCOL_CAPABILITY_RESERVED3
     | EXTRA_CAPABILITIES
 )

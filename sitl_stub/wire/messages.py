@@ -211,6 +211,12 @@ class AutopilotVersion:
     capabilities: int
     flight_sw_version: int
     uid: int
+    middleware_sw_version: int = 0
+    os_sw_version: int = 0
+    board_version: int = 0
+    flight_custom_version: bytes = bytes(8)
+    middleware_custom_version: bytes = bytes(8)
+    os_custom_version: bytes = bytes(8)
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,8 @@ def _qgc_sequence(gcs: MavutilGcs) -> None:
     # AUTOPILOT_VERSION: QGC asks with REQUEST_MESSAGE (older: REQUEST_AUTOPILOT_CAPABILITIES).
     gcs.conn.mav.command_long_send(1, 1, 512, 0, 148, 0, 0, 0, 0, 0, 0)
     av = gcs.recv("AUTOPILOT_VERSION", 3.0)
-    for cap in ("MISSION_INT", "MISSION_FENCE", "MISSION_RALLY", "PARAM_ENCODE_BYTEWISE", "COMMAND_INT", "MAVLINK2"):
+    # PX4 does not set PARAM_ENCODE_BYTEWISE (QGC knows PX4 encodes bytewise): the stub neither
+    for cap in ("MISSION_INT", "MISSION_FENCE", "MISSION_RALLY", "FTP", "COMMAND_INT", "MAVLINK2"):
         assert av.capabilities & getattr(mavlink, f"MAV_PROTOCOL_CAPABILITY_{cap}"), cap
     # The whole parameter list, counted by index.
     gcs.conn.mav.param_request_list_send(1, 1)

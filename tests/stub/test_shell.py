@@ -32,7 +32,8 @@ def test_commander_status_follows_the_vehicle() -> None:
 def test_ver_all_unknown_commands_and_a_line_in_pieces() -> None:
     h = Harness()
     assert "HW arch: PX4_SITL" in typed(h, "ver all\n")
+    assert "FW version: 1.15.0 ff (17760511)" in typed(h, "ver all\n")
     assert typed(h, "ver ") == ""  # no newline yet: nothing to run
-    assert "PX4 version:" in typed(h, "all\n")
+    assert "FW git tag: v1.15.0" in typed(h, "all\n")
     assert "nsh: reboot: command not found" in typed(h, "reboot\n")
     assert typed(h, "ver all\n", device=0) == ""  # a serial port, not the shell: not emulated
