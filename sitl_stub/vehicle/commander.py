@@ -37,6 +37,7 @@ from enum import Enum
 from ..wire.messages import Command, StatusText
 from ..wire.modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
 from ..wire.stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
+from .actuator_set import DO_SET_ACTUATOR, set_actuator, unset_actuators
 from .battery import Battery
 from .calibration import PREFLIGHT_CALIBRATION, Calibration, start_calibration, update_calibration
 from .extra_commands import DO_SET_HOME, set_home
@@ -117,6 +118,7 @@ class Commander:
         self.orbit: Orbit | None = None  # DO_ORBIT's circle while in ORBIT (orbit.py)
         self.follow = FollowTarget()  # the FOLLOW_TARGET beacon's last position (follow_target.py)
         self.calibration: Calibration | None = None  # PREFLIGHT_CALIBRATION under way (calibration.py)
+        self.actuator_set = unset_actuators()  # DO_SET_ACTUATOR's Offboard Actuator Set 1..6 (actuator_set.py)
         self.motors_failed = False  # INJECT_FAILURE motor OFF (failure_injection.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
@@ -473,6 +475,7 @@ _COMMAND_HANDLERS: dict[int, Callable[[Commander, Command], MavResult]] = {
     Cmd.DO_CHANGE_SPEED: change_speed,
     Cmd.DO_REPOSITION: reposition,
     DO_SET_HOME: set_home,
+    DO_SET_ACTUATOR: set_actuator,
     DO_ORBIT: start_orbit,
     PREFLIGHT_CALIBRATION: start_calibration,
 }
