@@ -5,9 +5,10 @@ PX4's commander reports them (src/modules/commander/calibration_messages.h).
   "[cal] calibration started: 2 <sensor>", "[cal] progress <N>" (0..100) and "[cal] calibration
   done: <sensor>", which QGC and MAVSDK's calibration plugin parse, over CALIBRATION_S wall
   seconds. Only disarmed (armed: DENIED).
-- Accelerometer (param5 1 or 4) and magnetometer (param2 1) need the vehicle turned onto its sides
-  ("[cal] pending: ...", "<side> orientation detected"): a point mass cannot be, so these are
-  UNSUPPORTED rather than started and left waiting; so are ESC, airspeed and the rest.
+- Accelerometer (param5 1) and magnetometer (param2 1): "[cal] calibration started: 2 accel" /
+  "2 mag", then PX4's six-side walk with a simulated user turning the vehicle
+  (`calibration_sides.py`), then "[cal] calibration done: accel" / "mag". The quick accelerometer
+  calibration (param5 4), ESC, airspeed and the rest are UNSUPPORTED.
 - A second request while one runs is TEMPORARILY_REJECTED; param1..7 all 0 cancels
   ("[cal] calibration cancelled").
 """
@@ -20,6 +21,7 @@ from typing import Protocol
 
 from ..wire.messages import Command
 from ..wire.modes import MavResult, Severity
+from .calibration_sides import SideWalk, step_sides
 from .flight import FlightView
 
 PREFLIGHT_CALIBRATION = 241
@@ -32,6 +34,7 @@ class Calibration:
     sensor: str
     started_wall_s: float | None = None  # None: not started yet (the first update starts it)
     reported: int = -1  # the last progress said
+    sides: SideWalk | None = None  # accel / mag: the six-side walk instead of a timed progress
 
 
 def _is(value: float, wanted: float) -> bool:
@@ -60,6 +63,10 @@ def start_calibration(c: CalibrationFlight, cmd: Command) -> MavResult:
         sensor = "level"
     elif _is(cmd.p3, 1.0):
         sensor = "baro"
+    elif _is(cmd.p5, 1.0) or _is(cmd.p2, 1.0):
+        sensor = "accel" if _is(cmd.p5, 1.0) else "mag"
+        c.calibration = Calibration(sensor, sides=SideWalk(sensor))
+        return MavResult.ACCEPTED
     else:
         return MavResult.UNSUPPORTED
     c.calibration = Calibration(sensor)
@@ -73,6 +80,11 @@ def update_calibration(c: CalibrationFlight, wall_s: float) -> None:
     if cal.started_wall_s is None:
         cal.started_wall_s = wall_s
         c.say(Severity.INFO, f"[cal] calibration started: 2 {cal.sensor}")
+    if cal.sides is not None:
+        if step_sides(c, cal.sides, wall_s):
+            c.say(Severity.INFO, f"[cal] calibration done: {cal.sensor}")
+            c.calibration = None
+        return
     progress = min(100, int((wall_s - cal.started_wall_s) / CALIBRATION_S * 100))
     step = progress - progress % _PROGRESS_STEP
     if step > cal.reported:

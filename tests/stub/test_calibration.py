@@ -31,7 +31,32 @@ def test_level_then_cancel_and_what_a_point_mass_cannot_do() -> None:
     h.run(3.0)
     texts = cal_texts(h)
     assert texts[0] == "[cal] calibration started: 2 level" and texts[-1] == "[cal] calibration cancelled"
-    assert h.command(CAL, 0, 0, 0, 0, 1, 0, 0) == MavResult.UNSUPPORTED  # accelerometer: needs turning over
-    assert h.command(CAL, 0, 1, 0, 0, 0, 0, 0) == MavResult.UNSUPPORTED  # magnetometer
+    assert h.command(CAL, 0, 0, 0, 0, 4, 0, 0) == MavResult.UNSUPPORTED  # the quick accelerometer one
     h.arm()
     assert h.command(CAL, 1, 0, 0, 0, 0, 0, 0) == MavResult.DENIED
+
+
+def test_accelerometer_walks_the_six_sides_in_px4s_order() -> None:
+    h = Harness()
+    assert h.command(CAL, 0, 0, 0, 0, 1, 0, 0) == MavResult.ACCEPTED
+    h.run(4.0)
+    texts = cal_texts(h)
+    assert texts[0] == "[cal] calibration started: 2 accel" and texts[-1] == "[cal] calibration done: accel"
+    assert texts[1] == "[cal] pending: back front left right up down"
+    assert "[cal] pending: up down" in texts
+    detected = [t.split()[1] for t in texts if t.endswith("orientation detected")]
+    assert detected == [side for side in ("back", "front", "left", "right", "up", "down") for _ in range(2)]
+    progress = [int(t[len("[cal] progress <"):-1]) for t in texts if t.startswith("[cal] progress")]
+    assert progress == [16, 33, 50, 66, 83, 100]
+    assert h.vehicle.commander.calibration is None
+
+
+def test_magnetometer_cancelled_between_sides() -> None:
+    h = Harness()
+    assert h.command(CAL, 0, 1, 0, 0, 0, 0, 0) == MavResult.ACCEPTED
+    h.run(1.0)
+    assert h.command(CAL, 0, 0, 0, 0, 0, 0, 0) == MavResult.ACCEPTED
+    h.run(2.0)
+    texts = cal_texts(h)
+    assert texts[0] == "[cal] calibration started: 2 mag" and texts[-1] == "[cal] calibration cancelled"
+    assert not any(t.startswith("[cal] calibration done") for t in texts)

@@ -151,6 +151,25 @@ async def test_mavsdk_gyro_calibration_runs_to_success(px4_stub: StubFactory) ->
         assert not stub.state(1).armed
 
 
+@pytest.mark.parametrize("sensor", ["accelerometer", "magnetometer"])
+async def test_mavsdk_six_side_calibration_runs_to_success(px4_stub: StubFactory, sensor: str) -> None:
+    stub = px4_stub()
+    async with ground_station(stub.ports) as (_, drones):
+        calibrate = getattr(CalibrationAsync(drones[1].system), f"calibrate_{sensor}")
+        progress, instructions, final = [], [], None
+        async for result, data in calibrate():
+            if data.has_progress:
+                progress.append(data.progress)
+            if data.has_status_text:
+                instructions.append(data.status_text)
+            if result != CalibrationResult.NEXT:
+                final = result
+                break
+        assert final == CalibrationResult.SUCCESS, (final, instructions)
+        assert progress and max(progress) >= 0.99
+        assert stub.call(lambda fleet: fleet.vehicle(1).commander.calibration) is None
+
+
 async def test_mavsdk_follow_me_flies_behind_the_target(px4_stub: StubFactory) -> None:
     stub = px4_stub(speed_factor=4.0, params={"MIS_TAKEOFF_ALT": 5.0})
     async with ground_station(stub.ports) as (_, drones):
