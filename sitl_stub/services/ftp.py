@@ -23,8 +23,9 @@ What PX4 does and the stub does too:
   TerminateSession (NAK InvalidSession without one), None (ACK), unknown opcodes (NAK
   UnknownCommand), size > 239 (NAK InvalidDataSize), ".." in a path (NAK FailFileProtected).
 
-Not emulated: a real file system. The stub's root holds only an empty `log` directory (PX4
-SITL's storage log directory, `@MAV_LOG`); every other path is not found, and writes outside
+Not emulated: a real file system. The stub's root holds an empty `log` directory (PX4
+SITL's storage log directory, `@MAV_LOG`) and `etc/extras/component_general.json.xz`, the general
+component metadata (component_metadata.py); every other path is not found, and writes outside
 `@PARAM/param.pck` (create, remove, rename, truncate, mkdir, rmdir) are refused as PX4 refuses
 them outside its storage directory (FailFileProtected). A parameter upload is applied when the
 session is terminated, not entry by entry as it arrives.
@@ -40,6 +41,7 @@ from urllib.parse import parse_qsl
 
 from ..vehicle.params import PX4_PARAMS, ParamDef, ParamStore, ParamType
 from ..wire.messages import FtpIn, FtpOut
+from .component_metadata import FILES
 
 MAX_DATA = 239  # kMaxDataLength: the 251-byte payload minus the 12-byte header
 _HEADER = struct.Struct("<HBBBBBBI")
@@ -49,7 +51,9 @@ PARAM_PATH = "@PARAM/param.pck"
 _MAGIC, _MAGIC_DEFAULTS = 0x671B, 0x671C
 _TYPE_INT32, _TYPE_FLOAT = 3, 4
 _ENOENT, _EISDIR, _EINVAL = 2, 21, 22
-_DIRS: dict[str, tuple[str, ...]] = {"/": ("log",), "/log": ()}  # directory -> its subdirectories
+_DIRS: dict[str, tuple[str, ...]] = {  # directory -> its subdirectories
+    "/": ("etc", "log"), "/etc": ("extras",), "/etc/extras": (), "/log": (),
+}
 
 
 class Op(IntEnum):
@@ -302,6 +306,10 @@ class FtpServer:
         if path not in _DIRS:
             raise FtpError(Err.FILE_NOT_FOUND)
         entries = [b"D" + (f"{d}\t0\t0" if with_time else d).encode() + b"\0" for d in _DIRS[path]]
+        for file_path, content in FILES.items():
+            folder, _, name = file_path.rpartition("/")
+            if (folder or "/") == path:
+                entries.append(f"F{name}\t{len(content)}{chr(9) + '0' if with_time else ''}".encode() + b"\0")
         out = bytearray()
         for entry in entries[offset:]:
             if len(out) + len(entry) > MAX_DATA:
@@ -327,7 +335,9 @@ class FtpServer:
             path = self._path(text)
             if for_write:
                 raise FtpError(Err.FAIL_FILE_PROTECTED)
-            raise FtpError(Err.FAIL_ERRNO, _EISDIR if path in _DIRS else _ENOENT)
+            if path not in FILES:
+                raise FtpError(Err.FAIL_ERRNO, _EISDIR if path in _DIRS else _ENOENT)
+            session = Session(data=FILES[path])
         self.session = session
         return self._ack(req, struct.pack("<I", len(session.data)), session=0)
 

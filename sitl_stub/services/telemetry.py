@@ -33,6 +33,8 @@ from ..wire.modes import (
 from ..wire.stream_messages import (
     Altitude,
     AttitudeQuaternion,
+    ComponentInformation,
+    ComponentMetadata,
     GpsGlobalOrigin,
     HighresImu,
     LocalPositionNed,
@@ -40,7 +42,7 @@ from ..wire.stream_messages import (
     ProtocolVersion,
     SystemTime,
 )
-from . import px4_version
+from . import component_metadata, px4_version
 from .snapshot import Snapshot
 from .telemetry_local import (
     altitude,
@@ -195,10 +197,17 @@ BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
     # PX4 on a MAVLink 2 link (mavlink_main.cpp send_protocol_version): version 200, min 100, max
     # 200; its spec hash is zero, its library hash the c_library's git hash (the stub: zero).
     MSG_ID[ProtocolVersion]: lambda s: ProtocolVersion(200, 100, 200),
+    # PX4's streams/COMPONENT_METADATA.hpp / COMPONENT_INFORMATION.hpp (component_metadata.py)
+    MSG_ID[ComponentMetadata]: lambda s: ComponentMetadata(
+        s.time_boot_ms, component_metadata.GENERAL_CRC, component_metadata.GENERAL_URI),
+    MSG_ID[ComponentInformation]: lambda s: ComponentInformation(
+        s.time_boot_ms, component_metadata.GENERAL_CRC, component_metadata.GENERAL_URI),
 }
 
 
-_ON_REQUEST_ONLY = (MSG_ID[AutopilotVersion], MSG_ID[ProtocolVersion])
+_ON_REQUEST_ONLY = (
+    MSG_ID[AutopilotVersion], MSG_ID[ProtocolVersion], MSG_ID[ComponentMetadata], MSG_ID[ComponentInformation]
+)
 
 
 class StreamSchedule:

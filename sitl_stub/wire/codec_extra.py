@@ -31,6 +31,8 @@ from .stream_messages import (
     Altitude,
     AttitudeQuaternion,
     AvailableMode,
+    ComponentInformation,
+    ComponentMetadata,
     FollowTargetIn,
     GpsGlobalOrigin,
     HighresImu,
@@ -75,6 +77,27 @@ _PROTOCOL_VERSION_CRC = 217  # MAVLINK_MSG_ID_PROTOCOL_VERSION_CRC (mavlink/c_li
 def _protocol_version(mav: Any, m: ProtocolVersion) -> Any:
     payload = struct.pack("<HHH8s8s", m.version, m.min_version, m.max_version, bytes(8), bytes(8))
     return _PackedMessage(PROTOCOL_VERSION_ID, "PROTOCOL_VERSION", _PROTOCOL_VERSION_CRC, payload)
+
+
+# pymavlink 2.4.50 has neither message; their CRC_EXTRA computed from the definitions as mavgen does
+# (COMPONENT_METADATA in development.xml: 182; COMPONENT_INFORMATION in common.xml: 0)
+COMPONENT_METADATA_ID, _COMPONENT_METADATA_CRC = 397, 182
+COMPONENT_INFORMATION_ID, _COMPONENT_INFORMATION_CRC = 395, 0
+
+
+def _uri(text: str) -> bytes:
+    return text.encode()[:99]  # char[100], NUL-terminated as PX4's strncpy(..., size - 1) leaves it
+
+
+def _component_metadata(mav: Any, m: ComponentMetadata) -> Any:
+    payload = struct.pack("<II100s", m.time_boot_ms & 0xFFFFFFFF, m.file_crc, _uri(m.uri))
+    return _PackedMessage(COMPONENT_METADATA_ID, "COMPONENT_METADATA", _COMPONENT_METADATA_CRC, payload)
+
+
+def _component_information(mav: Any, m: ComponentInformation) -> Any:
+    payload = struct.pack("<III100s100s", m.time_boot_ms & 0xFFFFFFFF, m.general_metadata_file_crc, 0,
+                          _uri(m.general_metadata_uri), b"")
+    return _PackedMessage(COMPONENT_INFORMATION_ID, "COMPONENT_INFORMATION", _COMPONENT_INFORMATION_CRC, payload)
 
 
 _AVAILABLE_MODES_CRC = 134  # common.xml AVAILABLE_MODES, as pymavlink's 'all' dialect has it
@@ -207,6 +230,8 @@ EXTRA_ENCODERS: dict[type, Callable[[Any, Any], Any]] = {
     TimesyncOut: lambda mav, m: mav.timesync_encode(m.tc1, m.ts1),
     SystemTime: lambda mav, m: mav.system_time_encode(m.time_unix_usec, _u32(m.time_boot_ms)),
     ProtocolVersion: _protocol_version,
+    ComponentMetadata: _component_metadata,
+    ComponentInformation: _component_information,
     AvailableMode: _available_mode,
     SerialControlOut: lambda mav, m: mav.serial_control_encode(
         m.device, m.flags, 0, 0, len(m.data), list(m.data) + [0] * (70 - len(m.data))),
@@ -228,6 +253,8 @@ EXTRA_MSG_IDS: dict[type, int] = {
     SystemTime: mavlink.MAVLINK_MSG_ID_SYSTEM_TIME,
     MissionCurrent: mavlink.MAVLINK_MSG_ID_MISSION_CURRENT,
     ProtocolVersion: PROTOCOL_VERSION_ID,
+    ComponentMetadata: COMPONENT_METADATA_ID,
+    ComponentInformation: COMPONENT_INFORMATION_ID,
 }
 
 EXTRA_CAPABILITIES = (

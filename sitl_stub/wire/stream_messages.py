@@ -229,8 +229,27 @@ class RadioStatus:
     fixed: int
 
 
+@dataclass(frozen=True)
+class ComponentMetadata:
+    """COMPONENT_METADATA (397): where the general metadata file is, and its CRC32."""
+
+    time_boot_ms: int
+    file_crc: int
+    uri: str
+
+
+@dataclass(frozen=True)
+class ComponentInformation:
+    """COMPONENT_INFORMATION (395, deprecated in common.xml): the same, for older clients."""
+
+    time_boot_ms: int
+    general_metadata_file_crc: int
+    general_metadata_uri: str
+
+
 StreamOutgoing = (
     LocalPositionNed | AttitudeQuaternion | Altitude | HighresImu | Odometry | GpsGlobalOrigin | TimesyncOut
     | SystemTime | PingOut | RadioStatus | LogEntry | ProtocolVersion | SerialControlOut | AvailableMode
+    | ComponentMetadata | ComponentInformation
 )
 

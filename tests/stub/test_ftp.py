@@ -13,6 +13,7 @@ from mavsdk.asyncio.plugins.ftp import FilesystemEntry, FtpAsync, FtpError, FtpR
 from pymavlink import mavutil
 
 from sitl_stub import Fleet, grid_specs
+from sitl_stub.services import component_metadata
 from sitl_stub.vehicle.param_table import PX4_PARAMS, ParamType
 from tests.stub.mavsdk_helpers import bounded, ground_station
 
@@ -126,7 +127,7 @@ async def test_px4_ftp_answers_over_pymavlink(udp_ports) -> None:  # type: ignor
     (seq, session, _op, size, req_opcode, _bc, _pad, _ofs), data = s["missing"]  # type: ignore[misc]
     assert (seq, session, size, req_opcode, data) == (1, 55, 1, OPEN_RO, bytes([FILE_NOT_FOUND]))
     header, data = s["list_root"]  # type: ignore[misc]
-    assert header[2] == ACK and data == b"Dlog\0"
+    assert header[2] == ACK and data == b"Detc\0Dlog\0"
     assert nak("list_log") == bytes([EOF])  # the empty log directory (@MAV_LOG)
     assert nak("list_missing") == bytes([FILE_NOT_FOUND])
     assert nak("traversal") == bytes([PROTECTED])
@@ -172,7 +173,12 @@ async def test_mavsdk_ftp_plugin_lists_and_downloads_the_parameter_file(udp_port
         async with ground_station([port]) as (_, drones):
             ftp = FtpAsync(drones[1].system)
             listing = await bounded(ftp.list_directory("/"))
-            assert [(e.name, e.entry_type) for e in listing.entries] == [("log", FilesystemEntry.EntryType.DIRECTORY)]
+            dirs = [(e.name, e.entry_type) for e in listing.entries]
+            assert dirs == [("etc", FilesystemEntry.EntryType.DIRECTORY), ("log", FilesystemEntry.EntryType.DIRECTORY)]
+            extras = await bounded(ftp.list_directory("/etc/extras"))
+            size = len(component_metadata.GENERAL_XZ)
+            assert [(e.name, e.entry_type, e.size_bytes) for e in extras.entries] == [
+                ("component_general.json.xz", FilesystemEntry.EntryType.FILE, size)]
             for use_burst in (True, False):
                 async for _progress in ftp.download("@PARAM/param.pck?withdefaults=1", str(tmp_path), use_burst):
                     pass
