@@ -10,6 +10,8 @@ the course is the direction of the target's velocity when it moves faster than 0
 last course otherwise (north at first); no target estimator (FLW_TGT_RS), no orbit-angle
 trajectory (FLW_TGT_MAX_VEL), no terrain mode (1 is taken as 0). The mode needs to be armed in
 the air (DENIED otherwise); without a FOLLOW_TARGET younger than 2.5 s the vehicle holds where it is.
+A follow point less than 1 m above home (a 3-D target below home) is raised to 1 m, where PX4's task
+stops and climbs back (its emergency ascent): the vehicle never lands itself in FOLLOW_TARGET.
 """
 
 from __future__ import annotations
@@ -25,6 +27,9 @@ from .geo import GeoOrigin
 from .physics import Setpoint
 
 TARGET_TIMEOUT_S = 2.5  # wall seconds without FOLLOW_TARGET before the vehicle stops following
+# FlightTaskAutoFollowTarget.hpp: below this height above home the task stops moving horizontally
+# and climbs (EMERGENCY_ASCENT_SPEED); the stub keeps the follow point at least this high instead
+MINIMUM_SAFETY_ALTITUDE_M = 1.0
 _MOVING_M_S = 0.5
 
 
@@ -77,6 +82,7 @@ def follow_setpoint(c: FollowFlight) -> Setpoint | None:
     p = c.params
     x, y, z = follow_point(t, p["FLW_TGT_DST"], p["FLW_TGT_FA"], p["FLW_TGT_HT"], c.home.z_m,
                            int(p["FLW_TGT_ALT_M"]) == 2)
+    z = max(z, c.home.z_m + MINIMUM_SAFETY_ALTITUDE_M)  # a target below home must not land it
     c.target = Target(s.x_m, s.y_m, s.z_m, s.yaw_rad)  # where it stops if the target goes quiet
     yaw = math.atan2(t.position_m[0] - s.x_m, t.position_m[1] - s.y_m)
     return Setpoint(x, y, z, yaw, c.limits())

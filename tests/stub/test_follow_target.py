@@ -50,3 +50,17 @@ def test_without_fresh_beacons_it_holds_and_a_side_angle_is_honoured() -> None:
     h.run(20.0)  # beacons stop: it stays where it was
     assert math.hypot(h.truth.y_m - 10.0, h.truth.x_m - 8.0) < 0.5
     assert h.truth.mode == FlightMode.FOLLOW_TARGET
+
+
+def test_a_3d_target_below_home_keeps_it_a_metre_up_as_px4s_safety_altitude() -> None:
+    # the MAVSDK-Python example's target: 480 m AMSL, 8 m above it, 8 m below a 488 m home
+    h = Harness(speed_factor=4.0)
+    h.vehicle.params.set("FLW_TGT_ALT_M", 2)
+    h.takeoff_to(5.0)
+    assert follow(h) == MavResult.ACCEPTED
+    lat, lon, _ = ORIGIN.to_global(0.0, 10.0, 0.0)
+    for _ in range(15):
+        h.deliver(FollowTargetIn(lat, lon, ORIGIN.alt_amsl_m - 8.0, 0.0, 0.0))
+        h.run(2.0)
+    assert h.truth.armed and h.truth.mode == FlightMode.FOLLOW_TARGET
+    assert abs(h.truth.relative_alt_m - 1.0) < 0.2
