@@ -390,7 +390,8 @@ class Commander:
         if not self.armed:
             return
         self.armed_for_s += dt_s
-        self.on_ground_for_s = 0.0 if self.in_air or self.mode == FlightMode.TAKEOFF else self.on_ground_for_s + dt_s
+        resting = not (self.in_air or self.mode == FlightMode.TAKEOFF or self._throttle_high())
+        self.on_ground_for_s = self.on_ground_for_s + dt_s if resting else 0.0
         if self.flew_since_arm:
             limit_s = self.params["COM_DISARM_LAND"]
             if limit_s > 0 and self.on_ground_for_s >= limit_s:
@@ -400,6 +401,15 @@ class Commander:
             limit_s = self.params["COM_DISARM_PRFLT"]
             if limit_s > 0 and self.on_ground_for_s >= limit_s:
                 self.disarm(reason="auto preflight disarming")
+
+    def _throttle_high(self) -> bool:
+        """PX4's land detector calls a vehicle landed only at low throttle (MulticopterLandDetector: at most
+        MPC_THR_MIN + LNDMC_LOW_T_THR, 0.3, of the way to MPC_THR_HOVER); only attitude offboard sets one here."""
+        o = self.offboard.target
+        if self.mode != FlightMode.OFFBOARD or o is None or o.attitude is None:
+            return False
+        low, hover = self.params["MPC_THR_MIN"], self.params["MPC_THR_HOVER"]
+        return o.attitude[3] > low + (hover - low) * 0.3
 
     def on_gcs_heartbeat(self, wall_s: float) -> None:
         text = self.datalink.on_heartbeat(wall_s)

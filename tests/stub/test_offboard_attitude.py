@@ -60,3 +60,16 @@ def test_attitude_offboard_hovers_rolls_east_and_a_body_rate_stream_is_refused()
     stream(h2, attitude(0, 0, 0, 0.5, mask=128), 0.5)
     assert set_offboard(h2) == 2
     assert "sitl_stub: body-rate setpoints not emulated" in h2.texts()
+
+
+def test_touching_down_under_thrust_is_not_landing_as_px4s_land_detector() -> None:
+    # MAVSDK-Python's offboard_attitude: up at 0.7, roll +-30 at 0.6 (below hover: it sinks), 0.6
+    h = Harness()
+    h.arm()
+    stream(h, attitude(0, 0, 0, 0.0), 0.3)
+    assert set_offboard(h) == 0
+    for roll_deg, thrust in ((0, 0.7), (30, 0.6), (-30, 0.6), (0, 0.6)):
+        stream(h, attitude(roll_deg, 0, 0, thrust), 2.0)
+    assert h.truth.relative_alt_m < 0.05 and h.truth.armed  # on the ground, throttle high: not landed
+    stream(h, attitude(0, 0, 0, 0.1), 3.0)  # low throttle: landed, disarmed after COM_DISARM_LAND
+    assert not h.truth.armed and "Landing detected" in h.texts()
