@@ -33,6 +33,8 @@ from ..wire.modes import (
 from ..wire.stream_messages import (
     Altitude,
     AttitudeQuaternion,
+    ComponentInformation,
+    ComponentMetadata,
     GpsGlobalOrigin,
     HighresImu,
     LocalPositionNed,
@@ -40,6 +42,7 @@ from ..wire.stream_messages import (
     ProtocolVersion,
     SystemTime,
 )
+from . import component_metadata, px4_version
 from .snapshot import Snapshot
 from .telemetry_local import (
     altitude,
@@ -164,9 +167,13 @@ def _home(s: Snapshot) -> Outgoing:
 
 
 def _autopilot_version(s: Snapshot) -> Outgoing:
-    # flight_sw_version 1.14.0 release, as PX4 encodes it (major, minor, patch, type 0xFF); PX4's
-    # send_autopilot_capabilities() (mavlink_main.cpp) reports the same number as middleware_sw_version.
-    return AutopilotVersion(CAPABILITIES, 0x010E00FF, 0x5354554200000000 | s.sysid)
+    # a PX4 SITL build of the release tag px4_version names (the module says where each number comes from)
+    return AutopilotVersion(
+        CAPABILITIES, px4_version.FLIGHT_SW_VERSION, 0x5354554200000000 | s.sysid,
+        middleware_sw_version=px4_version.FLIGHT_SW_VERSION, os_sw_version=px4_version.OS_SW_VERSION,
+        board_version=px4_version.BOARD_VERSION, flight_custom_version=px4_version.FLIGHT_CUSTOM_VERSION,
+        middleware_custom_version=px4_version.FLIGHT_CUSTOM_VERSION,
+    )
 
 
 BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
@@ -190,10 +197,17 @@ BUILDERS: dict[int, Callable[[Snapshot], Outgoing | None]] = {
     # PX4 on a MAVLink 2 link (mavlink_main.cpp send_protocol_version): version 200, min 100, max
     # 200; its spec hash is zero, its library hash the c_library's git hash (the stub: zero).
     MSG_ID[ProtocolVersion]: lambda s: ProtocolVersion(200, 100, 200),
+    # PX4's streams/COMPONENT_METADATA.hpp / COMPONENT_INFORMATION.hpp (component_metadata.py)
+    MSG_ID[ComponentMetadata]: lambda s: ComponentMetadata(
+        s.time_boot_ms, component_metadata.GENERAL_CRC, component_metadata.GENERAL_URI),
+    MSG_ID[ComponentInformation]: lambda s: ComponentInformation(
+        s.time_boot_ms, component_metadata.GENERAL_CRC, component_metadata.GENERAL_URI),
 }
 
 
-_ON_REQUEST_ONLY = (MSG_ID[AutopilotVersion], MSG_ID[ProtocolVersion])
+_ON_REQUEST_ONLY = (
+    MSG_ID[AutopilotVersion], MSG_ID[ProtocolVersion], MSG_ID[ComponentMetadata], MSG_ID[ComponentInformation]
+)
 
 
 class StreamSchedule:

@@ -37,6 +37,7 @@ from enum import Enum
 from ..wire.messages import Command, StatusText
 from ..wire.modes import FORCE_DISARM_MAGIC, Cmd, FlightMode, LandedState, MavResult, Severity
 from ..wire.stream_messages import SetAttitudeTarget, SetPositionTargetLocalNed
+from .actuator_set import DO_SET_ACTUATOR, set_actuator, unset_actuators
 from .battery import Battery
 from .calibration import PREFLIGHT_CALIBRATION, Calibration, start_calibration, update_calibration
 from .extra_commands import DO_SET_HOME, set_home
@@ -117,6 +118,7 @@ class Commander:
         self.orbit: Orbit | None = None  # DO_ORBIT's circle while in ORBIT (orbit.py)
         self.follow = FollowTarget()  # the FOLLOW_TARGET beacon's last position (follow_target.py)
         self.calibration: Calibration | None = None  # PREFLIGHT_CALIBRATION under way (calibration.py)
+        self.actuator_set = unset_actuators()  # DO_SET_ACTUATOR's Offboard Actuator Set 1..6 (actuator_set.py)
         self.motors_failed = False  # INJECT_FAILURE motor OFF (failure_injection.py): no thrust
         # While set, OFFBOARD is the user's mode and this mode its loss fallback (offboard.py).
         self.offboard_fallback_mode: FlightMode | None = None
@@ -388,7 +390,8 @@ class Commander:
         if not self.armed:
             return
         self.armed_for_s += dt_s
-        self.on_ground_for_s = 0.0 if self.in_air or self.mode == FlightMode.TAKEOFF else self.on_ground_for_s + dt_s
+        resting = not (self.in_air or self.mode == FlightMode.TAKEOFF or self._throttle_high())
+        self.on_ground_for_s = self.on_ground_for_s + dt_s if resting else 0.0
         if self.flew_since_arm:
             limit_s = self.params["COM_DISARM_LAND"]
             if limit_s > 0 and self.on_ground_for_s >= limit_s:
@@ -398,6 +401,15 @@ class Commander:
             limit_s = self.params["COM_DISARM_PRFLT"]
             if limit_s > 0 and self.on_ground_for_s >= limit_s:
                 self.disarm(reason="auto preflight disarming")
+
+    def _throttle_high(self) -> bool:
+        """PX4's land detector calls a vehicle landed only at low throttle (MulticopterLandDetector: at most
+        MPC_THR_MIN + LNDMC_LOW_T_THR, 0.3, of the way to MPC_THR_HOVER); only attitude offboard sets one here."""
+        o = self.offboard.target
+        if self.mode != FlightMode.OFFBOARD or o is None or o.attitude is None:
+            return False
+        low, hover = self.params["MPC_THR_MIN"], self.params["MPC_THR_HOVER"]
+        return o.attitude[3] > low + (hover - low) * 0.3
 
     def on_gcs_heartbeat(self, wall_s: float) -> None:
         text = self.datalink.on_heartbeat(wall_s)
@@ -473,6 +485,7 @@ _COMMAND_HANDLERS: dict[int, Callable[[Commander, Command], MavResult]] = {
     Cmd.DO_CHANGE_SPEED: change_speed,
     Cmd.DO_REPOSITION: reposition,
     DO_SET_HOME: set_home,
+    DO_SET_ACTUATOR: set_actuator,
     DO_ORBIT: start_orbit,
     PREFLIGHT_CALIBRATION: start_calibration,
 }
