@@ -24,6 +24,9 @@ from hypothesis import strategies as st
 
 from sitl_stub.vehicle.physics import PHYSICS_DT_S, Kinematics, KinematicState, Limits, Setpoint
 from swarmctl.core.transition import Asynchrony, Point, Stage, TransitionPlan, plan_transition, stage_speeds_m_s
+from swarmctl.report.chain_hold import joined as chain_joined
+
+from .test_transition import fly as fly_samples
 
 CRUISE, ACC = 5.0, 3.0
 FLIGHT = Asynchrony(arrive_m=1.0, tracking_m=0.5, skew_s=0.1, cruise_m_s=CRUISE, accel_m_s2=ACC, brake_m_s2=0.8 * ACC)
@@ -167,36 +170,11 @@ def test_without_the_allowance_certified_flights_break_the_chain() -> None:
     assert certified == 20 and broken >= 10
 
 
-def reached(pts: dict[str, Point], master: str, planar: bool, base: Point, range_m: float) -> bool:
-    """Flood fill from the base over links within range (on the plane, or in 3D)."""
-    def dist(p: Point, q: Point) -> float:
-        return math.dist(p[:2], q[:2]) if planar else math.dist(p, q)
-
-    seen, todo = set(), [base]
-    while todo:
-        here = todo.pop()
-        for u, p in pts.items():
-            if u not in seen and dist(here, p) <= range_m:
-                seen.add(u)
-                todo.append(p)
-    return master in seen
-
-
 def on_schedule_holds(plan: TransitionPlan, a: dict[str, Point], b: dict[str, Point], master: str,
-                      planar: bool, base: Point, range_m: float, samples: int = 100) -> bool:
+                      base: Point, range_m: float) -> bool:
     """Every stage flown exactly on its schedule (synchronised straight lines, sampled) keeps a
-    chain of links within range from the base to the master: the brute-force oracle."""
-    here = dict(a)
-    for stage in plan.stages:
-        goal = here | {u: stage.waypoints_m.get(u, b[u]) for u in stage.movers}
-        for k in range(samples + 1):
-            s = k / samples
-            pts = {u: (here[u][0] + s * (goal[u][0] - here[u][0]), here[u][1] + s * (goal[u][1] - here[u][1]),
-                       here[u][2] + s * (goal[u][2] - here[u][2])) for u in here}
-            if not reached(pts, master, planar, base, range_m):
-                return False
-        here = goal
-    return True
+    chain of links within range in 3D from the base to the master: the brute-force oracle."""
+    return all(chain_joined(pts, base, master, range_m) for pts in fly_samples(plan, a, b, steps=100))
 
 
 def test_ends_that_hold_only_without_the_whole_allowance_still_keep_their_chain() -> None:
@@ -219,7 +197,7 @@ def test_ends_that_hold_only_without_the_whole_allowance_still_keep_their_chain(
     reduced = direct_broke = 0
     for _ in range(3000):
         a, b = config(), config()
-        if not (reached(a, "uav1", False, base, range_m) and reached(b, "uav1", False, base, range_m)):
+        if not (chain_joined(a, base, "uav1", range_m) and chain_joined(b, base, "uav1", range_m)):
             continue
         plan = plan_transition(a, b, "uav1", base, range_m, 3.0, accel_m_s2=3.0, asynchrony=asy)
         if plan.slack == "full" and plan.links == "3d":
@@ -227,8 +205,8 @@ def test_ends_that_hold_only_without_the_whole_allowance_still_keep_their_chain(
         reduced += 1
         assert plan.links == "3d", plan  # the ends hold in 3D: never "nothing to keep"
         if plan.rule != "uncertified":
-            assert on_schedule_holds(plan, a, b, "uav1", False, base, range_m), (a, b, plan)
+            assert on_schedule_holds(plan, a, b, "uav1", base, range_m), (a, b, plan)
         speeds, t_s = stage_speeds_m_s(a, b, list(a), 3.0, 3.0)
         one = TransitionPlan((Stage(tuple(a), speeds, t_s),), "direct")
-        direct_broke += not on_schedule_holds(one, a, b, "uav1", False, base, range_m)
+        direct_broke += not on_schedule_holds(one, a, b, "uav1", base, range_m)
     assert reduced >= 30 and direct_broke >= 5, (reduced, direct_broke)
