@@ -25,30 +25,17 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from sitl_stub.ports import PortLease, lease_udp_ports  # noqa: E402
+from transition_connectivity import load  # noqa: E402  (a bundled mission on fresh loopback ports)
+
 from swarmctl.control.clock import ScaledClock  # noqa: E402
 from swarmctl.control.sitl import fleet_for_mission  # noqa: E402
 from swarmctl.control.swarm import Swarm  # noqa: E402
-from swarmctl.mission import Mission, parse_mission  # noqa: E402
+from swarmctl.mission import Mission  # noqa: E402
 from swarmctl.report.chain_hold import chain_hold  # noqa: E402
 from swarmctl.runlog.reader import load_run  # noqa: E402
-
-_LEASES: list[PortLease] = []  # a lease's tokens close when it is collected: kept for the run
-
-
-def load(name: str) -> Mission:
-    """A bundled mission on fresh loopback ports."""
-    path = ROOT / "missions" / name
-    data = yaml.safe_load(path.read_text())
-    _LEASES.append(lease_udp_ports(len(data["uavs"])))
-    for u, p in zip(data["uavs"], _LEASES[-1].ports, strict=True):
-        u["url"] = f"udpin://127.0.0.1:{p}"
-    return parse_mission(yaml.safe_dump(data), str(path))
 
 
 async def fly(mission: Mission, rounds: int, speed_factor: float, log: Path) -> list[tuple[float, int, int]]:
