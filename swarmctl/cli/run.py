@@ -269,7 +269,7 @@ def with_gcs(mission: Mission, url: str | None, allow_commands: bool) -> Mission
     return mission.model_copy(update={"gcs": gcs})
 
 
-def _gcs_or_exit(mission: Mission, args: Any) -> Mission:
+def _with_gcs_options(mission: Mission, args: Any) -> Mission:
     try:
         return with_gcs(mission, getattr(args, "gcs", None), bool(getattr(args, "gcs_allow_commands", False)))
     except ValueError as exc:
@@ -320,7 +320,7 @@ def run_from_cli(args: Any) -> int:
     if why is not None:
         raise UsageError(why)
     world = load_world(args.mission)
-    mission = _gcs_or_exit(world.mission, args)
+    mission = _with_gcs_options(world.mission, args)
     world = replace(world, mission=mission)
     if args.resume and args.checkpoint is None:
         raise UsageError("--resume needs --checkpoint FILE")
@@ -366,7 +366,7 @@ async def _sitl(mission: Mission, speed_factor: float | None, radio: bool = True
 
 
 def sitl_from_cli(args: Any) -> int:
-    mission = _gcs_or_exit(load_world(args.mission).mission, args)
+    mission = _with_gcs_options(load_world(args.mission).mission, args)
     if args.speed_factor is not None and not args.speed_factor > 0:
         raise UsageError("--speed-factor must be > 0")
     return asyncio.run(_sitl(mission, args.speed_factor, radio=not args.no_radio))
