@@ -215,18 +215,20 @@ def simulate(
 ) -> SimResult:
     """Run the mission offline to its end (see the module); its steps are the flight's round
     loop's (`control.round_exec`): the round's events and the batteries, the end rule, a wait
-    while nobody can fly, then plan, fly and record one round."""
+    while nobody is up and a battery trip is pending, then plan, fly and record one round."""
     run = SimRun(world, max_rounds, duration_s, log, speed_factor)
     while True:
         run.apply_events()
         reason = run.end_reason()
         if reason is not None:
             break
-        if run.nobody_can_fly():
-            if run.wait_for_a_uav():
-                reason = "no_uav"
-                break
-            continue
+        if not run.up():
+            run.send_leavers_home()  # no round to hold them through: home at once
+            if run.rot.trips:
+                if run.wait_for_a_uav():
+                    reason = "no_uav"
+                    break
+                continue
         run.fly_round()
         if on_round is not None:
             on_round(run.planner.round)
@@ -293,7 +295,8 @@ class SimRun:
             endurance_s=self.rot.endurance_s or None,
         )
 
-    def _up(self) -> list[str]:
+    def up(self) -> list[str]:
+        """The UAVs in the pool (active or busy), in mission order."""
         return [u for u in self.uavs if self.planner.states[u] in (UavState.ACTIVE, UavState.BUSY)]
 
     def send_home(self, us: list[str], at_s: float) -> float:
@@ -320,7 +323,7 @@ class SimRun:
         for u in rot.back(self.t_s):
             if planner.apply_event(u, "rejoin", reason="battery swapped"):
                 self.positions[u] = self.base
-        for u in rot.due_home(self._up(), self.t_s):
+        for u in rot.due_home(self.up(), self.t_s):
             if planner.apply_event(u, "leave", reason=f"battery {rot.percent(u):.0f}%"):
                 self.leavers.append(u)
 
@@ -330,13 +333,9 @@ class SimRun:
         return end_reason(aborted=False, covered=p.covered() and not self.patrol, rounds=p.round,
                           max_rounds=self.cap, now_s=self.t_s, max_time_s=self.limit_s)
 
-    def nobody_can_fly(self) -> bool:
-        """Nobody is in the pool and a battery trip is pending (leavers with no round to hold them
-        through go home at once)."""
-        pool = self._up()
-        if not pool and self.leavers:
-            self.airborne_s += self.send_home(self.leavers, self.t_s)
-        return not pool and bool(self.rot.trips)
+    def send_leavers_home(self) -> None:
+        """The UAVs whose battery sent them home start their trips now."""
+        self.airborne_s += self.send_home(self.leavers, self.t_s)
 
     def wait_for_a_uav(self) -> bool:
         """Nobody can fly until a battery trip is over: the flight waits for it however long it
@@ -366,7 +365,7 @@ class SimRun:
         """The planner's round for the UAVs up, ordered and meshed as the flight orders it."""
         self.nobody_up.somebody()
         mission, planner, xy_m = self.mission, self.planner, self.xy_m
-        plan = planner.plan({u: self.positions[u] for u in self._up()})
+        plan = planner.plan({u: self.positions[u] for u in self.up()})
         if self.as_flown:
             plan = tr.chain_ordered(plan, self.prev_plan, planner.last_nodes, xy_m)
             if mission.comm.link_model == "3d":  # the spares where the base hears them, as flown
