@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import Literal
 
@@ -26,13 +27,13 @@ from ..core import transition as tr
 from ..core.energy import Recharge, must_leave
 from ..core.link_reach import vehicle_asynchrony
 from ..core.mesh import keep_spares_in_mesh
-from ..core.plan_events import MasterChange, TargetDiscovery
+from ..core.plan_events import MasterChange, ShortStep, TargetDiscovery
 from ..core.px4 import PX4_DEFAULTS
 from ..core.roles import UavState
 from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
 from ..core.route import Route
-from ..core.transition_assign import RouteOf, certified_assignment, corners_of, routed_rule, straight_of
+from ..core.transition_assign import RouteOf, certified_round, corners_of, routed_rule, straight_of
 from ..core.vocab import EndReason
 from ..mission import radios
 from ..runlog.records import round_record
@@ -265,9 +266,9 @@ def commit_round(fc: FlightContext, plan: RoundPlan, watch: RoundWatch, t_sent: 
                 fc.log_event("target_task", uav=e.uav, node=e.node, task_s=e.task_s)
 
 
-def in_mesh(fc: FlightContext, plan: RoundPlan) -> RoundPlan:
+def in_mesh(fc: FlightContext, plan: RoundPlan, log: bool = True) -> RoundPlan:
     """With links planned in the air, the round's spares go where the base still hears them
-    (core.mesh); each spare moved is logged."""
+    (core.mesh); each spare moved is logged (`log`: False for a round that may not be flown)."""
     if fc.mission.comm.link_model != "3d":
         return plan
     g = fc.world.graph
@@ -275,9 +276,18 @@ def in_mesh(fc: FlightContext, plan: RoundPlan) -> RoundPlan:
     usable_m = fc.mission.comm.range_m - radios(fc.mission).margin_m
     kept, moved = keep_spares_in_mesh(plan, g.xy_m, np.ones(len(g.xy_m), dtype=bool), base_point(fc), layers,
                                       usable_m, fc.planner.last_nodes, g.boxes)
-    for m in moved:
+    for m in moved if log else ():
         fc.log_event("kept_in_mesh", round=plan.round, uav=m.uav, planned_node=m.planned_node, node=m.node)
     return kept
+
+
+def short_steps(fc: FlightContext, plan: RoundPlan) -> Iterator[RoundPlan]:
+    """The planner's one-node steps for `plan` (core.rounds.RoundPlanner.short_steps), each
+    made ready to fly as the policy's round is (hop order kept, spares in the mesh); drawn in
+    the planning thread only when the policy's round cannot keep everyone heard."""
+    for other in fc.planner.short_steps(plan):
+        other = tr.chain_ordered(other, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
+        yield in_mesh(fc, other, log=False)
 
 
 def link_margin(fc: FlightContext, plan: RoundPlan, positions: dict[str, list[float] | None]) -> float | None:
@@ -325,8 +335,14 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
 
     def goal_of(u: str, n: int) -> tr.Point:
         return float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m
-    handed, moves = await fc.think(certified_assignment, plan, start, goal_of, transition, dict(fc.planner.last_nodes))
-    if handed.assignment != plan.assignment:
+    others = short_steps(fc, plan) if TRANSITION == "chain" else iter(())
+    handed, moves = await fc.think(certified_round, plan, others, start, goal_of, transition,
+                                   dict(fc.planner.last_nodes))
+    step = next((e for e in handed.events if isinstance(e, ShortStep)), None)
+    if step is not None:
+        fc.log_event("short_step", round=plan.round, uav=step.uav, planned_node=step.planned_node, node=step.node,
+                     chain=list(handed.chain), assignment=dict(handed.assignment))
+    elif handed.assignment != plan.assignment:
         fc.log_event("handed_round", round=plan.round, planned=dict(plan.assignment),
                      assignment=dict(handed.assignment))
     goals = {u: goal_of(u, n) for u, n in handed.assignment.items() if u in start}

@@ -27,6 +27,7 @@ __all__ = [
     "NoChain",
     "EmptyPool",
     "TargetDiscovery",
+    "ShortStep",
 ]
 
 
@@ -184,6 +185,25 @@ class TargetDiscovery(PlanEvent):
         return cls(d["node"], d["uav"])
 
 
+@dataclass(frozen=True)
+class ShortStep(PlanEvent):
+    """The flight could not fly the round the policy planned with every UAV heard, and flew a
+    one-node step of the master instead (RoundPlanner.short_steps): from the policy's node
+    `planned_node` to `node`."""
+
+    kind: ClassVar[str] = "short_step"
+    uav: str
+    planned_node: int
+    node: int
+
+    def record(self) -> dict[str, Any]:
+        return {"kind": self.kind, "uav": self.uav, "planned_node": self.planned_node, "node": self.node}
+
+    @classmethod
+    def _from_fields(cls, d: Mapping[str, Any]) -> Self:
+        return cls(d["uav"], d["planned_node"], d["node"])
+
+
 _BY_KIND: dict[str, type[PlanEvent]] = {
     MasterChange.kind: MasterChange,
     MasterAssignment.kind: MasterAssignment,
@@ -192,4 +212,5 @@ _BY_KIND: dict[str, type[PlanEvent]] = {
     NoChain.kind: NoChain,
     EmptyPool.kind: EmptyPool,
     TargetDiscovery.kind: TargetDiscovery,
+    ShortStep.kind: ShortStep,
 }

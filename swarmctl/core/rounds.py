@@ -26,7 +26,8 @@ replays rounds recorded before them.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from collections.abc import Iterator
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -43,6 +44,7 @@ from .plan_events import (
     NoChain,
     OperatorTarget,
     PlanEvent,
+    ShortStep,
     TargetDiscovery,
     UavEvent,
     UnreachableOperatorTarget,
@@ -54,7 +56,9 @@ from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
 from .vocab import Solver
 
-__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "TargetSpec"]
+__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_STEPS", "TargetSpec"]
+
+SHORT_STEPS = 4  # neighbours tried by `short_steps`: the least visited few (each a chain solve)
 
 
 @dataclass(frozen=True)
@@ -240,6 +244,15 @@ class RoundPlanner:
             term = beta * np.asarray(levels, dtype=np.float64) if beta else None
         return RoundChains(self._kernel, term, max_hops)
 
+    def _round_terms(self, k: int) -> tuple[np.ndarray | None, np.ndarray | None, np.ndarray, RoundChains]:
+        """(period-weighted idleness or None, its levels or None, what the policy reads as
+        counts, the round's chains for a pool of k)."""
+        weighted = self._patrol_weighted()
+        levels = None if weighted is None else patrol.levels_of(weighted, self.idleness.targets,
+                                                                 self.config.patrol_levels)
+        counts = self.counts.total if levels is None else levels
+        return weighted, levels, counts, self._chains(k, levels)
+
     def plan(self, uav_nodes: dict[str, int] | None = None) -> RoundPlan:
         """Plan the next round. `uav_nodes` gives observed nodes (missing entries: last known)."""
         for u, n in (uav_nodes or {}).items():
@@ -260,11 +273,7 @@ class RoundPlanner:
             self.master = master
         chain_pool = pool + ([master] if master_busy else [])
         k = len(chain_pool)
-        weighted = self._patrol_weighted()
-        levels = None if weighted is None else patrol.levels_of(weighted, self.idleness.targets,
-                                                                 self.config.patrol_levels)
-        counts = self.counts.total if levels is None else levels
-        chains = self._chains(k, levels)
+        weighted, levels, counts, chains = self._round_terms(k)
         here = self.last_nodes[master]
         tree: Tree | None = None
 
@@ -327,11 +336,59 @@ class RoundPlanner:
             events=tuple(events),
         )
 
+    def short_steps(self, plan: RoundPlan, limit: int = SHORT_STEPS) -> Iterator[RoundPlan]:
+        """Other rounds to fly instead of `plan` when its move cannot be flown with every UAV
+        heard (the flight's transition rule says so; the simulator never asks): the master steps
+        to a neighbour of the node it is at, the chapter's one-node step, instead of the
+        policy's node; the chain is solved to it as `plan()` solves, and every spare stays at
+        the node it is at (the chain moves little, so the spares it joined stay joined).
+
+        Why: the policy may send the master, or hand the role to another UAV, far across the
+        map; the swarm then swings across it, and with the spares spread on the far side no
+        order of moves may keep them all in the mesh (a spare cut off is unheard, and PX4
+        returns it home by itself). A one-node step is a small move from a joined configuration
+        to a joined one. Candidates, at most `limit`: the least visited neighbours first (the
+        levels in patrol mode), then the nearest the master's node now, the nearest the
+        policy's node, the lowest id. None for a busy master (its node is its task's) or when
+        `plan` has no master. Reads the planner's state and does not change it: `commit` takes
+        whichever round is flown."""
+        if plan.master is None or plan.master_node is None or plan.master in self.busy or not plan.chain:
+            return
+        g = self.graph
+        here = self.last_nodes[plan.master]
+        k = len(plan.available)
+        _, _, counts, chains = self._round_terms(k)
+        xy = g.xy_m
+        wanted = [int(n) for n in g.neighbors(here)
+                  if n != g.base and n != plan.master_node and g.hop_from_base[n] <= k]
+        wanted.sort(key=lambda n: (float(counts[n]), float(np.linalg.norm(xy[n] - xy[here])),
+                                   float(np.linalg.norm(xy[n] - xy[plan.master_node])), n))
+        chains.want(wanted[:limit])
+        holders = {u: n for u, n in plan.assignment.items() if u not in plan.available}  # busy: at their task
+        positions = {u: self.last_nodes[u] for u in plan.available}
+        for node in wanted[:limit]:
+            nodes, solver_used = chains.solve(self.config.solver, node)
+            if nodes is None or len(nodes) - 1 > k:
+                continue
+            relays = list(nodes[1:-1])
+            # the relays go to the UAVs nearest them (least travel); whoever is left holds
+            assignment = assign_nodes(xy, positions, plan.master, node, relays)
+            held = {u: positions[u] for u in plan.available if u not in assignment}
+            assignment = assignment | held | holders
+            hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
+            yield replace(plan, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
+                          relays=tuple(relays), spares=tuple(sorted(held.values())),
+                          comm_cost=float(sum(hop_costs)), total_cost=chains.path_cost(nodes),
+                          bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0, solver=solver_used,
+                          events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))
+
     def commit(self, plan: RoundPlan, reached: dict[str, int], t_s: float | None = None) -> RoundOutcome:
         """Record the round: `reached` maps each UAV that got to a node to that node; `t_s` is the
         mission time the round ended at (idleness; without it a round counts as one second)."""
         for u, n in reached.items():
             self.note_position(u, n)
+        if plan.master_node is not None:
+            self.last_master_node = plan.master_node  # the round flown (a short step, say)
         visits = self.counts.add_round(list(reached.values()))
         self.idleness.visit(visits, float(self.round + 1) if t_s is None else t_s)
         events: list[PlanEvent] = []

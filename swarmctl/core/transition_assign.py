@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import replace
 from typing import Any
 
@@ -35,7 +35,8 @@ from scipy.optimize import linear_sum_assignment
 from .rounds import RoundPlan
 from .transition import Point, SegmentFree, TransitionPlan, plan_transition
 
-__all__ = ["MAX_PERMUTED", "MAX_TRIED", "RouteOf", "certified_assignment", "corners_of", "routed_rule", "straight_of"]
+__all__ = ["MAX_PERMUTED", "MAX_TRIED", "RouteOf", "certified_assignment", "certified_round", "corners_of", "grade",
+           "routed_rule", "straight_of"]
 
 MAX_PERMUTED = 5  # 120 assignments at most; above it the few structured alternatives
 MAX_TRIED = 24  # transition plans per uncertified round, at most (4 free UAVs: every order)
@@ -54,7 +55,7 @@ def certified_assignment(plan: RoundPlan, start: Mapping[str, Point], goal_of: C
     round's settings); `tries`: how many other hand-rounds to plan at most."""
     goals = {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start}
     first = transition(start, goals, False)
-    if _grade(first) == 2:
+    if grade(first) == 2:
         return plan, first
     best = (plan, first)
     free = [u for u in plan.available if u in start and u != plan.master and u in plan.assignment]
@@ -65,19 +66,44 @@ def certified_assignment(plan: RoundPlan, start: Mapping[str, Point], goal_of: C
             t = transition(start, {u: goal_of(u, n) for u, n in assignment.items() if u in start}, False)
             if first.mesh and not t.mesh:
                 continue  # it would leave somebody out of the mesh at the nodes themselves
-            if _grade(t) > _grade(best[1]):
+            if grade(t) > grade(best[1]):
                 best = (replace(plan, assignment=assignment), t)
-                if _grade(t) == 2:
+                if grade(t) == 2:
                     return best
     held = _spares_hold(plan, best[0], nodes_now or {}, start)
     if held is not None:  # the spares stay where they are (still in the mesh), the chain moves
         t = transition(start, {u: goal_of(u, n) for u, n in held.assignment.items() if u in start}, False)
-        if _grade(t) > _grade(best[1]) and (t.mesh or not first.mesh):
+        if grade(t) > grade(best[1]) and (t.mesh or not first.mesh):
             return held, t
-    if _grade(best[1]) == 0:  # the given nodes one UAV at a time (many stages) before giving up
+    if grade(best[1]) == 0:  # the given nodes one UAV at a time (many stages) before giving up
         walked = transition(start, goals, True)
-        if _grade(walked) > 0:
+        if grade(walked) > 0:
             return plan, walked
+    return best
+
+
+def certified_round(plan: RoundPlan, others: Iterable[RoundPlan], start: Mapping[str, Point],
+                    goal_of: Callable[[str, int], Point], transition: Transition,
+                    nodes_now: Mapping[str, int] | None = None,
+                    tries: int = MAX_TRIED) -> tuple[RoundPlan, TransitionPlan]:
+    """`certified_assignment` of `plan`; when that cannot keep every UAV heard, the same for
+    each of `others` in turn (other rounds, e.g. `RoundPlanner.short_steps`, drawn only when
+    needed), and the first that keeps everyone wins, else the best graded, `plan` on ties.
+    Like the hand-rounds, another round may not leave a UAV out of the mesh at its nodes when
+    `plan`'s nodes keep them all. Each other round gets `tries // 4` hand-rounds (a round
+    that needs many is unlikely to be the one)."""
+    best = certified_assignment(plan, start, goal_of, transition, nodes_now, tries)
+    if grade(best[1]) == 2:
+        return best
+    mesh = best[1].mesh
+    for other in others:
+        got = certified_assignment(other, start, goal_of, transition, nodes_now, tries // 4)
+        if mesh and not got[1].mesh:
+            continue
+        if grade(got[1]) > grade(best[1]):
+            best = got
+            if grade(got[1]) == 2:
+                break
     return best
 
 
@@ -97,7 +123,7 @@ def _spares_hold(given: RoundPlan, best: RoundPlan, nodes_now: Mapping[str, int]
     return replace(best, assignment=held)
 
 
-def _grade(t: TransitionPlan) -> int:
+def grade(t: TransitionPlan) -> int:
     """2: certified, keeping every UAV the ends let it keep; 1: certified for the master's chain
     while a spare could have stayed in the mesh (it drops out, unheard); 0: uncertified."""
     if t.rule == "uncertified":

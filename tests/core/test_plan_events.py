@@ -14,6 +14,7 @@ from swarmctl.core.plan_events import (
     NoChain,
     OperatorTarget,
     PlanEvent,
+    ShortStep,
     TargetDiscovery,
     UavEvent,
     UnreachableOperatorTarget,
@@ -37,6 +38,7 @@ CASES = [
     (EmptyPool(), {"kind": "no_uav_available"}),
     (TargetDiscovery(4, "a", 30.0), {"kind": "target_found", "node": 4, "uav": "a"}),
     (TargetDiscovery(4, None), {"kind": "target_found", "node": 4, "uav": None}),
+    (ShortStep("b", 30, 12), {"kind": "short_step", "uav": "b", "planned_node": 30, "node": 12}),
 ]
 
 

@@ -307,3 +307,43 @@ def test_restore_rejects_another_mission():
         RoundPlanner(GRID, ("a", "b")).restore(snap)
     with pytest.raises(ValueError):
         RoundPlanner(LINE, UAVS).restore(snap)
+
+
+def test_short_steps_move_the_master_one_node_and_hold_the_spares():
+    """The flight's fallback rounds: the master goes to a neighbour of its node (least visited
+    first), the chain is a valid one to it, the spares stay where they are, and nothing in the
+    planner changes until one of them is committed."""
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    for _ in range(4):
+        step(planner)
+    plan = planner.plan()
+    before = json.dumps(planner.snapshot(), sort_keys=True)
+    steps = list(planner.short_steps(plan))
+    assert json.dumps(planner.snapshot(), sort_keys=True) == before
+    g = planner.graph
+    here = planner.last_nodes[plan.master]
+    assert 1 <= len(steps) <= 4
+    counts = planner.counts.total
+    for s in steps:
+        check_plan(planner, s)
+        assert s.master == plan.master and s.round == plan.round
+        assert s.master_node in set(g.neighbors(here).tolist()) and s.master_node != plan.master_node
+        on_chain = set(s.chain)
+        for u, n in s.assignment.items():
+            if u != s.master and n not in on_chain:
+                assert n == planner.last_nodes[u]  # a spare holds
+        assert records(s.events)[-1] == {"kind": "short_step", "uav": plan.master, "planned_node": plan.master_node,
+                                         "node": s.master_node}
+    assert [counts[s.master_node] for s in steps] == sorted(counts[s.master_node] for s in steps)
+    chosen = steps[-1]
+    planner.commit(chosen, dict(chosen.assignment))
+    assert planner.last_master_node == chosen.master_node
+
+
+def test_no_short_step_for_a_busy_master():
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default"))
+    step(planner)
+    planner.apply_event("b", "busy", rounds=3)
+    plan = planner.plan()
+    assert plan.master == "b"
+    assert list(planner.short_steps(plan)) == []

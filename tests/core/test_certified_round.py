@@ -1,0 +1,71 @@
+"""certified_round: the flight's choice between the policy's round and the planner's other rounds
+(short steps), on a fake transition rule that grades each set of goals as told."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Mapping
+
+from swarmctl.core.rounds import RoundPlan
+from swarmctl.core.transition import Point, Stage, TransitionPlan
+from swarmctl.core.transition_assign import certified_round, grade
+
+UAVS = ("a", "b")
+START: dict[str, Point] = {"a": (0.0, 0.0, 10.0), "b": (1.0, 0.0, 12.0)}
+
+
+def plan(master_node: int, spare_node: int) -> RoundPlan:
+    return RoundPlan(0, "a", master_node, (0, master_node), {"a": master_node, "b": spare_node}, (), (spare_node,),
+                     UAVS, 1.0, 1.0, 1.0, "test")
+
+
+def goal_of(u: str, n: int) -> Point:
+    return float(n), 0.0, 10.0
+
+
+def rule_for(outcomes: Mapping[int, tuple[str, bool, bool]]):  # type: ignore[no-untyped-def]
+    """A transition rule judging a move by the master's goal node alone: (rule, everyone, mesh)."""
+    asked: list[int] = []
+
+    def rule(start: Mapping[str, Point], goals: Mapping[str, Point], walk: bool) -> TransitionPlan:
+        node = int(goals["a"][0])
+        asked.append(node)
+        r, everyone, mesh = outcomes[node]
+        return TransitionPlan((Stage(tuple(goals), dict(goals), {}),), r, everyone=everyone, mesh=mesh)  # type: ignore[arg-type]
+    return rule, asked
+
+
+def drawn(plans: list[RoundPlan], seen: list[int]) -> Iterator[RoundPlan]:
+    for p in plans:
+        seen.append(p.master_node or -1)
+        yield p
+
+
+def test_a_round_that_keeps_everyone_draws_no_other() -> None:
+    rule, _ = rule_for({5: ("direct", True, True)})
+    seen: list[int] = []
+    got, moves = certified_round(plan(5, 6), drawn([plan(7, 6)], seen), START, goal_of, rule)
+    assert got.master_node == 5 and grade(moves) == 2 and seen == []
+
+
+def test_the_first_other_round_that_keeps_everyone_wins() -> None:
+    # the policy's round keeps the master's chain alone (a spare would drop out); the first
+    # short step is no better, the second keeps everyone, the third is never drawn
+    rule, _ = rule_for({5: ("direct", False, True), 7: ("staged", False, True), 8: ("direct", True, True),
+                        9: ("direct", True, True)})
+    seen: list[int] = []
+    got, moves = certified_round(plan(5, 6), drawn([plan(7, 6), plan(8, 6), plan(9, 6)], seen), START, goal_of, rule)
+    assert got.master_node == 8 and grade(moves) == 2 and seen == [7, 8]
+
+
+def test_an_other_round_may_not_leave_a_uav_out_of_the_mesh() -> None:
+    # the short step is graded 'everyone' only because its own nodes leave the spare unjoined
+    # (nothing to keep): the policy's round, whose nodes join everyone, is flown
+    rule, _ = rule_for({5: ("direct", False, True), 7: ("direct", False, False)})
+    got, moves = certified_round(plan(5, 6), iter([plan(7, 6)]), START, goal_of, rule)
+    assert got.master_node == 5 and grade(moves) == 1
+
+
+def test_when_nothing_keeps_everyone_the_best_graded_is_flown() -> None:
+    rule, _ = rule_for({5: ("uncertified", False, True), 7: ("uncertified", False, True), 8: ("direct", False, True)})
+    got, moves = certified_round(plan(5, 6), iter([plan(7, 6), plan(8, 6)]), START, goal_of, rule)
+    assert got.master_node == 8 and grade(moves) == 1
