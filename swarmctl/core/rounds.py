@@ -387,8 +387,8 @@ class RoundPlanner:
         mission time the round ended at (idleness; without it a round counts as one second)."""
         for u, n in reached.items():
             self.note_position(u, n)
-        if plan.master_node is not None:
-            self.last_master_node = plan.master_node  # the round flown (a short step, say)
+        if plan.chain and plan.master_node is not None:
+            self.last_master_node = plan.master_node  # the round flown (a short step, say), as plan() set it
         visits = self.counts.add_round(list(reached.values()))
         self.idleness.visit(visits, float(self.round + 1) if t_s is None else t_s)
         events: list[PlanEvent] = []

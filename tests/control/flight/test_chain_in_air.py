@@ -6,11 +6,10 @@ medium itself dropped:
 - random missions in the open: the master is joined to the base in every in-round sample,
   nobody goes missing without an injected fault, and the medium drops nothing to or from any
   vehicle;
-- the bundled demo, whose box stands in the middle: the master joined in every in-round sample
-  and nobody missing (moves round the box are certified leg by leg, nodes handed round, spares
-  held or moves walked when that is what keeps everyone heard), but not yet nothing dropped,
-  and not every run: a round no rule certifies is still flown `uncertified` (issue 21, left
-  open; marked xfail, not strict);
+- the bundled demo, whose box stands in the middle: the same, nothing dropped included (moves
+  round the box are certified leg by leg, nodes handed round, spares held or moves walked when
+  that is what keeps everyone heard, and a round none of that keeps whole is replaced by a
+  one-node step of the master, `RoundPlanner.short_steps`);
 - the same demo planned on the chapter's plane (a 12 m radio, a ground antenna, layers 10-18 m,
   as it was bundled before): the medium bites, vehicles go unheard (the samples of the master
   are those the controller still hears, so the log alone cannot show the chain's loss).
@@ -44,24 +43,19 @@ async def fly(mission, tmp_path: Path, rounds: int):  # type: ignore[no-untyped-
     return summary, counts, missing, chain_hold(load_run(tmp_path / "run.jsonl"))
 
 
-def held(summary, counts, missing, hold, mission, nothing_dropped: bool = True) -> None:  # type: ignore[no-untyped-def]
+def held(summary, counts, missing, hold, mission) -> None:  # type: ignore[no-untyped-def]
     assert set(summary.landed) == set(mission.uav_ids) and not summary.lost, summary
     assert not missing, missing
     assert counts, "the radio medium was not on"
-    if nothing_dropped:
-        assert all(c.dropped == 0 for c in counts.values()), {k: c.dropped for k, c in counts.items()}
+    assert all(c.dropped == 0 for c in counts.values()), {k: c.dropped for k, c in counts.items()}
     assert hold is not None and hold.looks >= 10 and hold.joined_3d == hold.looks, hold
 
 
-@pytest.mark.xfail(strict=False, reason="issue 21, open: a round whose chain swings across the demo's box can "
-                   "still find no certified move (no hand-round, hold or walk keeps it joined) and is flown "
-                   "uncertified, or certified for the master alone, and spares go unheard; failed in three of "
-                   "six runs on this 2-core machine (one run: 6 of 181 samples unjoined)")
 async def test_the_demo_keeps_its_chain_in_the_air(tmp_path: Path) -> None:
     mission = repo_mission("demo.yaml")
     summary, counts, missing, hold = await fly(mission, tmp_path, rounds=8)
     assert summary.rounds == 8 or summary.covered
-    held(summary, counts, missing, hold, mission, nothing_dropped=False)
+    held(summary, counts, missing, hold, mission)
 
 
 def random_mission(seed: int) -> tuple[str, int]:

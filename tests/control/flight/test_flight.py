@@ -52,10 +52,7 @@ def _states(recs: list[dict], uav: str) -> list[str]:
 
 async def test_demo_mission_reaches_coverage_finds_target_and_lands_everyone(tmp_path):
     mission = repo_mission("demo.yaml")
-    # radio medium off: a round no rule certifies (a chain swinging across a box's radio shadow,
-    # no hand-round of the nodes and no walk keeping it joined) is flown uncertified and a UAV can
-    # drop out of the mesh; test_chain_in_air flies the demo through the medium (issue 21)
-    async with flight(mission, tmp_path, radio=False) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         summary, seen = await _run_with(swarm, None)
         truths = {s.sysid: s for s in fleet.states()}
     assert summary.reason == "covered" and summary.covered

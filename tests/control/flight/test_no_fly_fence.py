@@ -82,10 +82,7 @@ async def test_preflight_uploads_the_no_fly_polygons_reads_them_back_and_the_fli
     frame = LocalFrame(mission.origin.lat_deg, mission.origin.lon_deg, mission.origin.alt_amsl_m)
     want = [shapely.box(14 + tol, 14 + tol, 18 - tol, 18 - tol),
             shapely.Polygon(TRIANGLE).buffer(-tol, join_style="mitre")]
-    # radio medium off: a round no rule certifies (a chain swinging across a box's radio shadow,
-    # no hand-round of the nodes and no walk keeping it joined) is flown uncertified and a UAV can
-    # drop out of the mesh; test_chain_in_air flies the demo through the medium (issue 21)
-    async with flight(mission, tmp_path, radio=False) as (fleet, swarm):
+    async with flight(mission, tmp_path) as (fleet, swarm):
         summary = await asyncio.wait_for(swarm.run(), 240)
         for sysid in (1, 2, 3):
             nav = fleet.vehicle(sysid).commander.nav

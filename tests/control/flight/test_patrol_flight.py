@@ -50,10 +50,7 @@ def test_a_patrol_rotates_its_batteries_through_the_base_and_matches_the_simulat
     # speed factor 5, not 10: the shell's wall-clock waits (telemetry at 10 Hz of wall time, 0.2 s
     # supervisor looks, the landing gate's checks) cost twice the mission seconds at 10, which the
     # simulator does not fly; seen at 10: idleness 1.25 and 1.50x the prediction, at 5: 1.08, 1.15
-    # radio medium off: a round no rule certifies (a chain swinging across a box's radio shadow,
-    # no hand-round of the nodes and no walk keeping it joined) is flown uncertified and a UAV can
-    # drop out of the mesh; test_chain_in_air flies the demo through the medium (issue 21)
-    out = patrol_flight.run(path, speed_factor=5.0, duration_s=None, log=tmp_path / "run.jsonl", radio=False)
+    out = patrol_flight.run(path, speed_factor=5.0, duration_s=None, log=tmp_path / "run.jsonl")
     flight, sim, checks = out["flight"], out["simulator"], out["checks"]
     assert checks["ran_its_time"] and checks["everyone_landed"], out
     assert checks["chain_every_round"], out  # base -> master in every round flown
