@@ -12,6 +12,7 @@ import struct
 from .param_table import PX4_PARAMS, ParamDef, ParamType
 
 _BY_NAME: dict[str, ParamDef] = {p.name: p for p in PX4_PARAMS}
+_INDEX: dict[str, int] = {p.name: i for i, p in enumerate(PX4_PARAMS)}
 
 
 def encode_bytewise(value: float, param_type: ParamType) -> float:
@@ -59,7 +60,7 @@ class ParamStore:
         return _BY_NAME.get(name)
 
     def index_of(self, name: str) -> int:
-        return PX4_PARAMS.index(_BY_NAME[name])
+        return _INDEX[name]
 
     def by_index(self, index: int) -> ParamDef | None:
         if 0 <= index < len(PX4_PARAMS):

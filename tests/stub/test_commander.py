@@ -208,6 +208,7 @@ def test_data_link_loss_failsafe_holds_then_returns() -> None:
 
 def test_data_link_loss_with_nav_dll_act_disabled_only_warns() -> None:
     h = Harness()
+    h.vehicle.params.set("NAV_DLL_ACT", 0)  # PX4's definition default (SITL gz_x500: 2, return)
     h.takeoff_to(5.0)
     h.gcs_heartbeats = False
     h.run(20.0)

@@ -44,6 +44,7 @@ def test_set_home_here_and_bad_coordinates() -> None:
 
 def test_inject_failure_needs_sys_failure_en() -> None:
     h = Harness()
+    h.vehicle.params.set("SYS_FAILURE_EN", 0)  # PX4's definition default (SITL's rcS: 1)
     assert h.command(INJECT_FAILURE, 4, 1, 0) == MavResult.DENIED
     assert h.vehicle.faults.history == []
 

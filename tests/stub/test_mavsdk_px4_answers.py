@@ -61,7 +61,8 @@ async def test_mavsdk_set_home_moves_where_rtl_lands(px4_stub: StubFactory) -> N
 
 
 async def test_mavsdk_failure_injection_needs_sys_failure_en_then_gps_off_lands(px4_stub: StubFactory) -> None:
-    stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0})
+    # SYS_FAILURE_EN 0 is PX4's definition default; SITL's rcS sets 1
+    stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0, "SYS_FAILURE_EN": 0})
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
         failure = FailureAsync(d.system)

@@ -22,10 +22,12 @@ def exchange(vehicle: Vehicle, build) -> list:  # type: ignore[no-untyped-def]
 
 def test_read_by_unknown_name_is_param_error_to_the_sender() -> None:
     v = Vehicle(VehicleConfig(sysid=1, origin=ORIGIN), FakeClock())
-    (reply,) = exchange(v, lambda m: m.param_request_read_encode(1, 1, b"SDLOG_MODE", -1))
+    (reply,) = exchange(v, lambda m: m.param_request_read_encode(1, 1, b"SDLOG_MODE_X", -1))
     assert reply.get_type() == "PARAM_ERROR"
     assert (reply.target_system, reply.target_component, reply.param_index, reply.error) == (245, 190, -1, 1)
-    assert reply.param_id == "SDLOG_MODE"
+    assert reply.param_id == "SDLOG_MODE_X"
+    (px4_only,) = exchange(v, lambda m: m.param_request_read_encode(1, 1, b"SDLOG_MODE", -1))
+    assert px4_only.get_type() == "PARAM_VALUE" and px4_only.param_id == "SDLOG_MODE"
 
 
 def test_read_by_unknown_index_and_set_of_unknown_name() -> None:

@@ -82,8 +82,8 @@ def test_param_list_and_read_by_index() -> None:
     assert dll.param_type == ParamType.INT32 and decode_bytewise(dll.wire_value, ParamType.INT32) == 10
     by_index = h.deliver(ParamRequestRead(1, 1, "", dll.param_index))
     assert by_index[0].msg == dll
-    (error,) = h.deliver(ParamRequestRead(1, 1, "", 999))  # PX4 main: PARAM_ERROR DOES_NOT_EXIST
-    assert error.msg.param_index == 999 and error.msg.error == 1
+    (error,) = h.deliver(ParamRequestRead(1, 1, "", 9999))  # PX4 main: PARAM_ERROR DOES_NOT_EXIST
+    assert error.msg.param_index == 9999 and error.msg.error == 1
 
 
 def _reported_offsets(seed: int, sigma_m: float) -> list[tuple[float, float]]:
