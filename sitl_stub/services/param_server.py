@@ -4,14 +4,23 @@ A name or index the vehicle does not have is answered as PX4 main's MavlinkParam
 answers it (src/modules/mavlink/mavlink_parameters.cpp, send_error): PARAM_ERROR with
 MAV_PARAM_ERROR_DOES_NOT_EXIST to the sender, for PARAM_REQUEST_READ by name (param_index -1) or
 by index, and for PARAM_SET, instead of the silence of PX4 releases before PARAM_ERROR existed.
+A PARAM_SET of a type other than INT32 / REAL32 is TYPE_UNSUPPORTED, one whose type is not the
+parameter's TYPE_MISMATCH, and `_HASH_CHECK` is READ_ONLY, in that order, as PX4 main
+(daa89a91) checks them in `MavlinkParametersManager::handle_message`. PX4 then sets any value;
+the stub refuses one outside the definition's min / max or not finite (echoing the value in
+force), so that its physics never reads one.
 """
 
 from __future__ import annotations
 
-from ..vehicle.params import ParamStore, decode_bytewise, encode_bytewise
+from ..vehicle.params import ParamStore, ParamType, decode_bytewise, encode_bytewise
 from ..wire.messages import ParamError, ParamRequestList, ParamRequestRead, ParamSet, ParamValue
 
 MAV_PARAM_ERROR_DOES_NOT_EXIST = 1
+MAV_PARAM_ERROR_READ_ONLY = 5
+MAV_PARAM_ERROR_TYPE_UNSUPPORTED = 6  # common.xml; pymavlink 2.4's dialect stops at 5
+MAV_PARAM_ERROR_TYPE_MISMATCH = 7
+HASH_PARAM = "_HASH_CHECK"
 
 
 class ParamServer:
@@ -43,9 +52,15 @@ class ParamServer:
         return [self.value_message(self.store.by_index(i).name) for i in range(self.store.count)]  # type: ignore[union-attr]
 
     def on_set(self, msg: ParamSet, src: tuple[int, int]) -> list[ParamValue | ParamError]:
+        if msg.param_id == HASH_PARAM:
+            return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_READ_ONLY)]
         definition = self.store.definition(msg.param_id)
         if definition is None:
             return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_DOES_NOT_EXIST)]
+        if msg.param_type not in (ParamType.INT32, ParamType.REAL32):
+            return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_TYPE_UNSUPPORTED)]
+        if msg.param_type != definition.type:
+            return [ParamError(*src, msg.param_id, -1, MAV_PARAM_ERROR_TYPE_MISMATCH)]
         value = decode_bytewise(msg.param_value, msg.param_type)
         if value is not None:
             self.store.set(msg.param_id, value)

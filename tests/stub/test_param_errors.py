@@ -38,3 +38,14 @@ def test_read_by_unknown_index_and_set_of_unknown_name() -> None:
     assert on_set.get_type() == "PARAM_ERROR" and on_set.param_id == "SDLOG_MODE_X"
     (known,) = exchange(v, lambda m: m.param_request_read_encode(1, 1, b"MIS_TAKEOFF_ALT", -1))
     assert known.get_type() == "PARAM_VALUE"
+
+
+def test_set_of_the_wrong_type_is_refused_as_px4_does() -> None:
+    v = Vehicle(VehicleConfig(sysid=1, origin=ORIGIN), FakeClock())
+    (mismatch,) = exchange(v, lambda m: m.param_set_encode(1, 1, b"NAV_DLL_ACT", 3.0, 9))  # INT32 sent as REAL32
+    assert (mismatch.get_type(), mismatch.param_id, mismatch.error) == ("PARAM_ERROR", "NAV_DLL_ACT", 7)
+    (unsupported,) = exchange(v, lambda m: m.param_set_encode(1, 1, b"NAV_DLL_ACT", 3.0, 5))  # UINT32
+    assert (unsupported.get_type(), unsupported.error) == ("PARAM_ERROR", 6)
+    (hash_check,) = exchange(v, lambda m: m.param_set_encode(1, 1, b"_HASH_CHECK", 0.0, 6))
+    assert (hash_check.get_type(), hash_check.error) == ("PARAM_ERROR", 5)
+    assert v.params["NAV_DLL_ACT"] == 2
