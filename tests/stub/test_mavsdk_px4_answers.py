@@ -86,11 +86,11 @@ async def test_mavsdk_unknown_parameter_is_does_not_exist_at_once(px4_stub: Stub
         loop = asyncio.get_running_loop()
         start_s = loop.time()
         with pytest.raises(ParamError, match="DOES_NOT_EXIST"):
-            await bounded(d.param.get_param_float("SDLOG_MODE"))
+            await bounded(d.param.get_param_float("NO_SUCH_PARAM"))
         with pytest.raises(ParamError, match="DOES_NOT_EXIST"):
-            await bounded(d.param.set_param_float("SDLOG_MODE", 3.0))
+            await bounded(d.param.set_param_float("NO_SUCH_PARAM", 3.0))
         assert loop.time() - start_s < 1.0  # PARAM_ERROR, not MAVSDK's timeout and retries
-        assert stub.call(lambda fleet: "SDLOG_MODE" not in fleet.vehicle(1).params)
+        assert stub.call(lambda fleet: "NO_SUCH_PARAM" not in fleet.vehicle(1).params)
 
 
 async def test_mavsdk_shell_answers_param_show_with_the_true_value(px4_stub: StubFactory) -> None:
