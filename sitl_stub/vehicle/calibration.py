@@ -7,8 +7,12 @@ PX4's commander reports them (src/modules/commander/calibration_messages.h).
   seconds. Only disarmed (armed: DENIED).
 - Accelerometer (param5 1) and magnetometer (param2 1): "[cal] calibration started: 2 accel" /
   "2 mag", then PX4's six-side walk with a simulated user turning the vehicle
-  (`calibration_sides.py`), then "[cal] calibration done: accel" / "mag". The quick accelerometer
-  calibration (param5 4), ESC, airspeed and the rest are UNSUPPORTED.
+  (`calibration_sides.py`), then "[cal] calibration done: accel" / "mag".
+- The quick accelerometer calibration (param5 4): ACCEPTED and silent, as PX4's commander runs
+  `do_accel_calibration_quick` (accelerometer_calibration.cpp: no "[cal]" text, only a tune):
+  it sets CAL_ACCn_*OFF to the mean reading less gravity rotated by the attitude, which for the
+  stub's bias-free accelerometer is the 0 they already hold, so nothing changes.
+- ESC, airspeed and the rest are UNSUPPORTED.
 - A second request while one runs is TEMPORARILY_REJECTED; param1..7 all 0 cancels
   ("[cal] calibration cancelled").
 """
@@ -63,6 +67,8 @@ def start_calibration(c: CalibrationFlight, cmd: Command) -> MavResult:
         sensor = "level"
     elif _is(cmd.p3, 1.0):
         sensor = "baro"
+    elif _is(cmd.p5, 4.0):
+        return MavResult.ACCEPTED  # quick accelerometer calibration: done at once (see above)
     elif _is(cmd.p5, 1.0) or _is(cmd.p2, 1.0):
         sensor = "accel" if _is(cmd.p5, 1.0) else "mag"
         c.calibration = Calibration(sensor, sides=SideWalk(sensor))

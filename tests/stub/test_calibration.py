@@ -31,7 +31,7 @@ def test_level_then_cancel_and_what_a_point_mass_cannot_do() -> None:
     h.run(3.0)
     texts = cal_texts(h)
     assert texts[0] == "[cal] calibration started: 2 level" and texts[-1] == "[cal] calibration cancelled"
-    assert h.command(CAL, 0, 0, 0, 0, 4, 0, 0) == MavResult.UNSUPPORTED  # the quick accelerometer one
+    assert h.command(CAL, 0, 0, 0, 0, 0, 0, 1) == MavResult.UNSUPPORTED  # ESC: a point mass has none
     h.arm()
     assert h.command(CAL, 1, 0, 0, 0, 0, 0, 0) == MavResult.DENIED
 
@@ -60,3 +60,14 @@ def test_magnetometer_cancelled_between_sides() -> None:
     texts = cal_texts(h)
     assert texts[0] == "[cal] calibration started: 2 mag" and texts[-1] == "[cal] calibration cancelled"
     assert not any(t.startswith("[cal] calibration done") for t in texts)
+
+
+def test_quick_accelerometer_calibration_is_accepted_and_silent_as_px4s() -> None:
+    h = Harness()
+    before = len(h.texts())
+    assert h.command(CAL, 0, 0, 0, 0, 4, 0, 0) == MavResult.ACCEPTED
+    h.run(1.0)
+    assert cal_texts(h) == [] and len(h.texts()) == before  # do_accel_calibration_quick says nothing
+    assert [h.vehicle.params[f"CAL_ACC0_{a}OFF"] for a in "XYZ"] == [0.0, 0.0, 0.0]
+    h.arm()
+    assert h.truth.armed  # nothing left running
