@@ -69,8 +69,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--seed", type=int, default=0, help="seed for the GPS noise (and the radio's soft edge)")
     parser.add_argument("--param", type=_param, action="append", default=[],
                         help="PX4 parameter override NAME=VALUE (repeatable)")
-    parser.add_argument("--stream-profile", choices=("fleet", "onboard"), default="fleet",
-                        help="default stream rates: fleet (trimmed, the default) or onboard (PX4 SITL's 14540 link)")
+    parser.add_argument("--stream-profile", choices=("onboard", "normal", "fleet"), default="onboard",
+                        help="stream rates: onboard (the default: PX4 SITL's link to 14540, MAVSDK's), normal (PX4's "
+                             "ground-station link, to 14550) or fleet (not PX4's: trimmed, a third of onboard's CPU)")
     parser.add_argument("--signing-key", type=_signing_key, default=None, metavar="HEX",
                         help="MAVLink 2 signing key, 64 hex digits (32 bytes), for every vehicle: frames are "
                              "signed, unsigned or wrongly signed ones dropped (as PX4 with a key)")

@@ -22,7 +22,7 @@ from .services.param_server import ParamServer
 from .services.requests import followups, link_command
 from .services.shell import Shell, ShellState
 from .services.snapshot import Snapshot
-from .services.telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, StreamSchedule
+from .services.telemetry import BUILDERS, DEFAULT_STREAM_PROFILE, STREAM_PROFILES, GpsNoise, StreamSchedule
 from .services.time_services import TimeServices
 from .vehicle.battery import HOME_RADIUS_M, Battery
 from .vehicle.commander import Commander
@@ -129,7 +129,7 @@ class VehicleConfig:
     seed: int = 0
     params: dict[str, float] = field(default_factory=dict)
     signing_key: bytes | None = None  # 32 bytes: MAVLink 2 signing on (signing.py)
-    stream_profile: str = "fleet"  # telemetry.STREAM_PROFILES: "fleet" (trimmed) or PX4's "onboard" rates
+    stream_profile: str = DEFAULT_STREAM_PROFILE  # telemetry.STREAM_PROFILES: PX4 "onboard" / "normal", "fleet"
 
 
 class Vehicle:

@@ -25,6 +25,7 @@ from .faults import Fault, FaultKind, parse_fault
 from .mavlink_io import VehicleEndpoint
 from .radio import Route
 from .radio_link import RADIO_COMPONENT_ID, RadioCounts, RadioMedium, RadioPort, RadioSettings, homes_of
+from .services.telemetry import DEFAULT_STREAM_PROFILE, STREAM_PROFILES
 from .vehicle.geo import GeoOrigin
 from .wire.codec import Codec
 from .wire.signing import SIGNING_KEY_LEN
@@ -53,7 +54,7 @@ class VehicleSpec:
     # every frame it sends, drops unsigned / wrongly signed / replayed ones (see signing.py).
     signing_key: bytes | None = field(default=None, repr=False)
     # Default stream rates: "fleet" (trimmed for big fleets) or "onboard" (PX4 SITL's 14540 link).
-    stream_profile: str = "fleet"
+    stream_profile: str = DEFAULT_STREAM_PROFILE
 
     def __post_init__(self) -> None:
         if not 1 <= self.sysid <= 250:
@@ -63,8 +64,8 @@ class VehicleSpec:
         for name in ("home_lat_deg", "home_lon_deg", "home_alt_amsl_m"):
             if not math.isfinite(getattr(self, name)):
                 raise ValueError(f"{name} must be finite")
-        if self.stream_profile not in ("fleet", "onboard"):
-            raise ValueError(f"stream_profile must be 'fleet' or 'onboard', got {self.stream_profile!r}")
+        if self.stream_profile not in STREAM_PROFILES:
+            raise ValueError(f"stream_profile must be one of {sorted(STREAM_PROFILES)}, got {self.stream_profile!r}")
         if self.signing_key is not None and len(self.signing_key) != SIGNING_KEY_LEN:
             raise ValueError(f"signing_key must be {SIGNING_KEY_LEN} bytes, got {len(self.signing_key)}")
 

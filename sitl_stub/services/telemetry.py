@@ -60,7 +60,8 @@ SENSOR_GPS = 0x20
 SENSOR_PREARM_CHECK = 0x10000000
 SENSORS_PRESENT = 0x1 | 0x2 | 0x4 | 0x8 | SENSOR_GPS | 0x8000 | 0x200000 | 0x2000000 | SENSOR_PREARM_CHECK
 
-# Default stream rates ("fleet" profile), Hz of wall time: PX4's "normal" link profile, trimmed for big fleets.
+# The "fleet" profile, Hz of wall time: not PX4's; trimmed for big fleets (about a third of the
+# onboard profile's CPU), chosen with VehicleSpec(stream_profile="fleet") / --stream-profile fleet.
 DEFAULT_RATES_HZ: dict[int, float] = {
     MSG_ID[HeartbeatOut]: 1.0,
     MSG_ID[GlobalPositionInt]: 10.0,
@@ -80,10 +81,11 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     MSG_ID[SystemTime]: 1.0,
     MSG_ID[MissionCurrent]: 1.0,
 }
-# PX4 main's onboard link (mavlink_main.cpp, streams_mode_onboard: `-m onboard`, the mode PX4 SITL
-# starts on the 14540 link MAVSDK uses) for the messages the stub sends. PX4's "unlimited" GPS_RAW_INT
-# follows its topic; here it is the tick rate. No message goes out more than once per tick (TICK_HZ
-# 25 in fleet.py), so the 30 / 50 / 100 Hz rates are delivered at 25 Hz.
+# PX4 main's onboard link (daa89a91, mavlink_main.cpp configure_streams_to_default,
+# MAVLINK_MODE_ONBOARD: `mavlink start ... -m onboard`, the mode px4-rc.mavlink starts on the link
+# to 14540 that MAVSDK uses), for the messages the stub sends: the default. PX4's "unlimited"
+# GPS_RAW_INT follows its topic; here it is the tick rate. No message goes out more than once per
+# tick (TICK_HZ 25 in fleet.py), so the 30 / 50 / 100 Hz rates are delivered at 25 Hz.
 PX4_ONBOARD_RATES_HZ: dict[int, float] = {
     MSG_ID[HeartbeatOut]: 1.0,
     MSG_ID[GlobalPositionInt]: 50.0,
@@ -102,7 +104,27 @@ PX4_ONBOARD_RATES_HZ: dict[int, float] = {
     MSG_ID[GpsGlobalOrigin]: 1.0,
     MSG_ID[MissionCurrent]: 1.0,
 }
-STREAM_PROFILES: dict[str, dict[int, float]] = {"fleet": DEFAULT_RATES_HZ, "onboard": PX4_ONBOARD_RATES_HZ}
+# PX4 main's normal link (MAVLINK_MODE_NORMAL, the mode px4-rc.mavlink starts on the ground
+# station's link to 14550), for the messages the stub sends. PX4 streams no HIGHRES_IMU, ODOMETRY
+# or SYSTEM_TIME there; MISSION_CURRENT comes from the mission manager on every link.
+PX4_NORMAL_RATES_HZ: dict[int, float] = {
+    MSG_ID[HeartbeatOut]: 1.0,
+    MSG_ID[GlobalPositionInt]: 5.0,
+    MSG_ID[Attitude]: 15.0,
+    MSG_ID[ExtendedSysState]: 1.0,
+    MSG_ID[SysStatus]: 1.0,
+    MSG_ID[BatteryStatus]: 0.5,
+    MSG_ID[GpsRawInt]: 5.0,
+    MSG_ID[HomePosition]: 0.5,
+    MSG_ID[LocalPositionNed]: 1.0,
+    MSG_ID[AttitudeQuaternion]: 10.0,
+    MSG_ID[Altitude]: 1.0,
+    MSG_ID[GpsGlobalOrigin]: 1.0,
+    MSG_ID[MissionCurrent]: 1.0,
+}
+STREAM_PROFILES: dict[str, dict[int, float]] = {
+    "onboard": PX4_ONBOARD_RATES_HZ, "normal": PX4_NORMAL_RATES_HZ, "fleet": DEFAULT_RATES_HZ}
+DEFAULT_STREAM_PROFILE = "onboard"  # PX4 SITL's link to 14540, where the stub's vehicles send
 MAX_RATE_HZ = 50.0
 
 

@@ -1,5 +1,6 @@
-"""Default stream rates: the trimmed fleet profile, and PX4 SITL's onboard-link profile
-(mavlink_main.cpp streams_mode_onboard), counted on a fake clock."""
+"""Stream rates: PX4 SITL's onboard-link profile (the default) and normal (ground-station) link
+profile (mavlink_main.cpp configure_streams_to_default), and the trimmed fleet profile, counted
+on a fake clock."""
 
 from __future__ import annotations
 
@@ -24,13 +25,20 @@ def rates_hz(h: Harness, wall_s: float = 4.0) -> Counter[str]:
     return Counter({name: round(n / wall_s, 1) for name, n in counts.items()})
 
 
-def test_fleet_profile_is_the_trimmed_default() -> None:
-    got = rates_hz(Harness())
+def test_fleet_profile_is_the_trimmed_one() -> None:
+    got = rates_hz(Harness(stream_profile="fleet"))
     assert got["GlobalPositionInt"] == 10 and got["Attitude"] == 10 and got["LocalPositionNed"] == 1
 
 
-def test_onboard_profile_is_px4s_onboard_link_capped_at_the_tick_rate() -> None:
-    got = rates_hz(Harness(stream_profile="onboard"))
+def test_normal_profile_is_px4s_ground_station_link() -> None:
+    got = rates_hz(Harness(stream_profile="normal"))
+    assert got["GlobalPositionInt"] == 5 and got["Attitude"] == 15 and got["AttitudeQuaternion"] == 10
+    assert got["GpsRawInt"] == 5 and got["SysStatus"] == 1 and got["LocalPositionNed"] == 1
+    assert got["HighresImu"] == got["Odometry"] == got["SystemTime"] == 0  # PX4 streams none there
+
+
+def test_onboard_profile_is_the_default_px4s_onboard_link_capped_at_the_tick_rate() -> None:
+    got = rates_hz(Harness())
     # PX4: GLOBAL_POSITION_INT 50, ATTITUDE 100, LOCAL_POSITION_NED / ODOMETRY 30, HIGHRES_IMU /
     # ATTITUDE_QUATERNION 50: one per 25 Hz tick here.
     for name in ("GlobalPositionInt", "Attitude", "LocalPositionNed", "Odometry", "HighresImu", "AttitudeQuaternion"):
