@@ -31,7 +31,7 @@ def test_stream_rates_are_wall_clock_whatever_the_speed_factor() -> None:
         h = Harness(speed_factor=factor)
         h.run(10.0 * factor)  # 10 s of wall time
         assert 9 <= count(h, HeartbeatOut) <= 11
-        assert 95 <= count(h, GlobalPositionInt) <= 105
+        assert 245 <= count(h, GlobalPositionInt) <= 255  # PX4's onboard 50 Hz, one per 25 Hz tick
         assert 4 <= count(h, HomePosition) <= 6
 
 
@@ -45,10 +45,10 @@ def test_set_message_interval_changes_disables_and_restores_a_stream() -> None:
     h.sent.clear()
     h.run(3.0)
     assert count(h, GlobalPositionInt) == 0
-    assert h.command(Cmd.SET_MESSAGE_INTERVAL, 33, 0) == 0  # back to the default 10 Hz
+    assert h.command(Cmd.SET_MESSAGE_INTERVAL, 33, 0) == 0  # back to the default (50 Hz, 25 delivered)
     h.sent.clear()
     h.run(2.0)
-    assert 18 <= count(h, GlobalPositionInt) <= 22
+    assert 45 <= count(h, GlobalPositionInt) <= 55
     assert h.command(Cmd.SET_MESSAGE_INTERVAL, 9999, 1000) == 3  # unknown message: UNSUPPORTED
 
 
