@@ -17,6 +17,7 @@ from .clock import Clock
 from .failure_injection import INJECT_FAILURE, inject_failure
 from .faults import ActiveFaults, Fault, FaultKind
 from .services.ftp import FtpServer
+from .services.imu_noise import ImuNoise
 from .services.mission_protocol import MissionServer
 from .services.param_server import ParamServer
 from .services.requests import followups, link_command
@@ -61,6 +62,7 @@ from .wire.mission_messages import (
 from .wire.modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult, Severity
 from .wire.stream_messages import (
     FollowTargetIn,
+    HighresImu,
     LogRequestList,
     ManualControlIn,
     PingIn,
@@ -154,6 +156,7 @@ class Vehicle:
         self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137,
                                       rates_hz=STREAM_PROFILES[config.stream_profile])
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
+        self.imu_noise = ImuNoise(config.seed, config.sysid)
         self._last_sim_s = clock.sim_s()
         self.last_heartbeat_sent_wall_s: float | None = None
         self._reported_state: tuple[FlightMode, bool, LandedState] | None = None
@@ -362,6 +365,8 @@ class Vehicle:
             snap = self.snapshot()
             for msg_id in due:
                 built = BUILDERS[msg_id](snap)
+                if isinstance(built, HighresImu):
+                    built = self.imu_noise.apply(built)
                 if built is not None:
                     sends.append(Send(built, None))
         sends = self._transmittable(sends)
