@@ -157,6 +157,7 @@ class Vehicle:
                                       rates_hz=STREAM_PROFILES[config.stream_profile])
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
         self.imu_noise = ImuNoise(config.seed, config.sysid)
+        self._param_list_to: Address | None = None  # who asked for the list being sent
         self._last_sim_s = clock.sim_s()
         self.last_heartbeat_sent_wall_s: float | None = None
         self._reported_state: tuple[FlightMode, bool, LandedState] | None = None
@@ -329,6 +330,7 @@ class Vehicle:
 
     def _on_param_list(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestList)
+        self._param_list_to = sender
         return [Send(v, sender) for v in self.param_server.on_list(received.msg)]
 
     def _on_param_set(self, received: Received, sender: Address) -> list[Send]:
@@ -357,6 +359,7 @@ class Vehicle:
         self.commander.update(dt_s, now_wall_s)
         sends = [Send(t, None) for t in self.commander.take_texts()]
         sends.extend(self.mission_server.tick(now_wall_s))
+        sends.extend(Send(v, self._param_list_to) for v in self.param_server.pump())
         sends.extend(Send(MissionItemReached(seq), None) for seq in self.commander.nav.runner.take_reached())
         due = self.streams.due(now_wall_s)
         due.extend(self._changed_state_messages(due))

@@ -21,11 +21,17 @@ MAV_PARAM_ERROR_READ_ONLY = 5
 MAV_PARAM_ERROR_TYPE_UNSUPPORTED = 6  # common.xml; pymavlink 2.4's dialect stops at 5
 MAV_PARAM_ERROR_TYPE_MISMATCH = 7
 HASH_PARAM = "_HASH_CHECK"
+# PX4 sends a requested list up to 20 PARAM_VALUEs a MAVLink main-loop pass on UDP
+# (MavlinkParametersManager::send), bounded by the link's free buffer: a few thousand a second.
+# The stub sends LIST_BATCH a 25 Hz tick, 2,500 a second, 1244 parameters in half a second,
+# each burst small enough for a client's default UDP receive buffer (about 200 datagrams).
+LIST_BATCH = 100
 
 
 class ParamServer:
     def __init__(self, store: ParamStore) -> None:
         self.store = store
+        self._list_next: int | None = None  # the index a list being sent goes on from
 
     def value_message(self, name: str) -> ParamValue:
         definition = self.store.definition(name)
@@ -49,7 +55,18 @@ class ParamServer:
         return [self.value_message(msg.param_id)]
 
     def on_list(self, msg: ParamRequestList) -> list[ParamValue]:
-        return [self.value_message(self.store.by_index(i).name) for i in range(self.store.count)]  # type: ignore[union-attr]
+        """Start (or restart, as PX4 does) sending the whole list; its first batch at once."""
+        self._list_next = 0
+        return self.pump()
+
+    def pump(self, batch: int = LIST_BATCH) -> list[ParamValue]:
+        """The list's next batch, if a list is being sent (called every tick)."""
+        if self._list_next is None:
+            return []
+        end = min(self._list_next + batch, self.store.count)
+        out = [self.value_message(self.store.by_index(i).name) for i in range(self._list_next, end)]  # type: ignore[union-attr]
+        self._list_next = None if end >= self.store.count else end
+        return out
 
     def on_set(self, msg: ParamSet, src: tuple[int, int]) -> list[ParamValue | ParamError]:
         if msg.param_id == HASH_PARAM:

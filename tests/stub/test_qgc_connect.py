@@ -35,7 +35,7 @@ def _qgc_sequence(gcs: MavutilGcs) -> None:
         pv = gcs.recv("PARAM_VALUE", 3.0)
         assert pv.param_count == len(PX4_PARAMS)
         seen[pv.param_index] = pv.param_id
-    assert seen[0] == "MIS_TAKEOFF_ALT" and "SYS_AUTOSTART" in seen.values()
+    assert seen[0] == PX4_PARAMS[0].name == min(seen.values()) and "SYS_AUTOSTART" in seen.values()  # PX4's order
     # Mission, fence, rally downloads (all empty at boot).
     for mission_type in (0, 1, 2):
         gcs.conn.mav.mission_request_list_send(1, 1, mission_type)

@@ -16,10 +16,11 @@ from sitl_stub.wire.messages import (
     HomePosition,
     ParamRequestList,
     ParamRequestRead,
+    ParamValue,
     SysStatus,
 )
 from sitl_stub.wire.modes import Cmd
-from tests.stub.harness import ORIGIN, Harness
+from tests.stub.harness import GCS, ORIGIN, Harness
 
 
 def count(h: Harness, kind: type) -> int:
@@ -74,8 +75,12 @@ def test_state_changes_are_reported_at_once() -> None:
 
 def test_param_list_and_read_by_index() -> None:
     h = Harness()
-    values = [s.msg for s in h.deliver(ParamRequestList(1, 1))]
+    first = [s.msg for s in h.deliver(ParamRequestList(1, 1))]
+    assert 0 < len(first) < len(PX4_PARAMS)  # a batch at once, the rest tick by tick, as PX4 paces it
+    h.run(2.0)
+    values = [s.msg for s in h.sent if isinstance(s.msg, ParamValue)]
     assert [v.param_id for v in values] == [p.name for p in PX4_PARAMS]
+    assert all(s.reply_to == GCS for s in h.sent if isinstance(s.msg, ParamValue))
     assert all(v.param_count == len(PX4_PARAMS) for v in values)
     assert sorted(v.param_index for v in values) == list(range(len(PX4_PARAMS)))
     dll = next(v for v in values if v.param_id == "COM_DL_LOSS_T")
