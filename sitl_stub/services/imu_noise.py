@@ -27,8 +27,10 @@ class ImuNoise:
 
     def apply(self, imu: HighresImu) -> HighresImu:
         g = self._rng.gauss
-        acc = tuple(a + g(0.0, s) for a, s in zip(imu.acc_m_s2, ACCEL_SIGMA_M_S2, strict=True))
-        gyro = tuple(w + g(0.0, GYRO_SIGMA_RAD_S) for w in imu.gyro_rad_s)
+        (ax, ay, az), (sx, sy, sz) = imu.acc_m_s2, ACCEL_SIGMA_M_S2
+        acc = (ax + g(0.0, sx), ay + g(0.0, sy), az + g(0.0, sz))
+        wx, wy, wz = imu.gyro_rad_s
+        gyro = (wx + g(0.0, GYRO_SIGMA_RAD_S), wy + g(0.0, GYRO_SIGMA_RAD_S), wz + g(0.0, GYRO_SIGMA_RAD_S))
         dp_hpa = g(0.0, PRESSURE_SIGMA_HPA)
         return replace(imu, acc_m_s2=acc, gyro_rad_s=gyro, abs_pressure_hpa=imu.abs_pressure_hpa + dp_hpa,
                        pressure_alt_m=imu.pressure_alt_m - dp_hpa / HPA_PER_M)

@@ -130,6 +130,15 @@ class RawClient:
     def send(self, data: bytes, address: tuple[str, int]) -> None:
         self.sock.sendto(data, address)
 
+    def drain(self) -> None:
+        """Drop what queued up unread: at PX4's onboard rates a socket left unread for a second
+        fills its receive buffer, and the kernel then drops what comes next (an ACK included)."""
+        while True:
+            try:
+                self.sock.recv(4096)
+            except BlockingIOError:
+                return
+
     def close(self) -> None:
         self.sock.close()
 
@@ -170,6 +179,7 @@ async def test_retransmitted_command_copies_all_acked_but_acted_once(udp_ports) 
             assert results == [0, 0, 0, 0]
             assert fleet.state(1).landed_state in (LandedState.TAKEOFF, LandedState.IN_AIR)
             await asyncio.sleep(1.5)
+            client.drain()
             client.send(takeoff, address)  # long after: a new command, refused in the air
             assert [a.result for a in await client.acks(0.5)] == [1]
         finally:
