@@ -34,11 +34,12 @@ async def main() -> None:
     parser.add_argument("--count", type=int, default=100)
     parser.add_argument("--speed-factor", type=float, default=1.0)
     parser.add_argument("--seconds", type=float, default=20.0)
+    parser.add_argument("--stream-profile", default="onboard", help="the stub's --stream-profile")
     args = parser.parse_args()
     base = consecutive_free_ports(free_udp_ports, args.count)
     stub = subprocess.Popen(
         [sys.executable, "-m", "sitl_stub", "--count", str(args.count), "--base-port", str(base),
-         "--speed-factor", str(args.speed_factor)],
+         "--speed-factor", str(args.speed_factor), "--stream-profile", args.stream_profile],
         cwd=Path(__file__).resolve().parents[2],
     )
     try:
@@ -63,12 +64,13 @@ async def main() -> None:
                     for d, h in zip(drones.values(), homes, strict=True)
                 )
             )
-            c0, t0 = cpu_s(stub.pid), time.monotonic()
+            c0, g0, t0 = cpu_s(stub.pid), cpu_s(os.getpid()), time.monotonic()
             await asyncio.sleep(args.seconds)
-            used = cpu_s(stub.pid) - c0
+            used, gcs_used = cpu_s(stub.pid) - c0, cpu_s(os.getpid()) - g0
             wall = time.monotonic() - t0
-            print(f"stub flying {len(drones)} vehicles with a MAVSDK GCS: "
-                  f"{used / wall * 100:.1f}% of one core over {wall:.1f} s")
+            print(f"stub flying {len(drones)} vehicles with a MAVSDK GCS ({args.stream_profile}): "
+                  f"{used / wall * 100:.1f}% of one core over {wall:.1f} s; "
+                  f"the MAVSDK GCS itself {gcs_used / wall * 100:.1f}%")
             positions = await asyncio.gather(*(bounded(d.telemetry.position(), 20) for d in drones.values()))
             airborne = sum(1 for p in positions if p.relative_altitude_m > 9.0)
             print(f"{airborne}/{len(drones)} vehicles at 10 m")

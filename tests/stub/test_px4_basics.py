@@ -89,15 +89,16 @@ def test_auto_modes_report_auto_guided_stabilize() -> None:
 def test_param_table_is_px4_sized_with_px4_defaults() -> None:
     h = Harness()
     names = [p.name for p in PX4_PARAMS]
-    assert len(names) == len(set(names)) >= 150
+    assert len(names) == len(set(names)) > 1000
     for prefix in ("SYS_", "COM_", "NAV_", "GF_", "RTL_", "MPC_", "MIS_", "BAT"):
         assert sum(n.startswith(prefix) for n in names) >= 2, prefix
     p = h.vehicle.params
     assert p["SYS_AUTOSTART"] == 4001  # gz_x500, PX4 SITL's multicopter (test_param_defaults pins the rest)
     assert p["GF_ACTION"] == 2 and p["GF_MAX_HOR_DIST"] == 0.0
     assert p["NAV_ACC_RAD"] == 2.0 and p["COM_OF_LOSS_T"] == 1.0 and p["RTL_DESCEND_ALT"] == 10.0
-    sent = h.deliver(ParamRequestList(1, 1))
-    values = [s.msg for s in sent if isinstance(s.msg, ParamValue)]
+    h.deliver(ParamRequestList(1, 1))
+    h.run(2.0)  # paced: a batch a tick
+    values = [s.msg for s in h.sent if isinstance(s.msg, ParamValue)]
     assert [v.param_id for v in values] == names
     assert {v.param_count for v in values} == {len(names)}
     (gf,) = [s.msg for s in h.deliver(ParamRequestRead(1, 1, "GF_ACTION", -1)) if isinstance(s.msg, ParamValue)]
