@@ -21,6 +21,7 @@ import yaml
 from pymavlink.dialects.v20 import common as mavlink2
 
 from sitl_stub import Fleet
+from sitl_stub.services.telemetry import DEFAULT_STREAM_PROFILE, STREAM_PROFILES
 from swarmctl.control.mavlink.gcs import FleetMirror
 from swarmctl.control.sitl import fleet_for_mission
 from swarmctl.mission.gcs import Gcs
@@ -170,7 +171,9 @@ async def test_a_mirrored_link_keeps_the_streams_a_ground_station_wants(udp_port
             await until(lambda: streams.interval_s(POSITION) == pytest.approx(0.1)
                         and streams.interval_s(HOME) == pytest.approx(2.0))
             await asyncio.sleep(1.0)  # unmirrored, attitude and GPS would be off by now
-            assert streams.interval_s(ATTITUDE) == pytest.approx(0.1) and streams.interval_s(GPS_RAW) is not None
+            attitude_default_s = 1.0 / STREAM_PROFILES[DEFAULT_STREAM_PROFILE][ATTITUDE]  # the vehicle's own
+            assert streams.interval_s(ATTITUDE) == pytest.approx(attitude_default_s)
+            assert streams.interval_s(GPS_RAW) is not None
 
 
 async def _mirror(fleet: Fleet, mission: Any, allow: bool) -> tuple[FleetMirror, asyncio.Task[None]]:
