@@ -87,7 +87,8 @@ def test_the_data_file_holds_what_the_board_builds_and_the_scripts_start(tmp_pat
         d = tmp_path / "src/modules" / module
         d.mkdir(parents=True, exist_ok=True)
         (d / "Kconfig").write_text(f"menuconfig MODULES_{module.upper()}\n  bool \"{module}\"\n")
-        (d / "CMakeLists.txt").write_text(f"px4_add_module(\n MODULE modules__{module}\n MAIN {module}\n DEPENDS {lib}\n)\n")
+        cmake = f"px4_add_module(\n MODULE modules__{module}\n MAIN {module}\n DEPENDS {lib}\n)\n"
+        (d / "CMakeLists.txt").write_text(cmake)
     (tmp_path / "src/modules/fw/fw_params.c").write_text(PARAMS_C.replace("MIS_TAKEOFF_ALT", "FW_ONLY"))
     (tmp_path / "src/lib/battery/CMakeLists.txt").write_text("px4_add_library(battery battery.cpp)\n")
     rcs = tmp_path / "ROMFS/px4fmu_common/init.d-posix/rcS"
