@@ -17,12 +17,13 @@ from .clock import Clock
 from .failure_injection import INJECT_FAILURE, inject_failure
 from .faults import ActiveFaults, Fault, FaultKind
 from .services.ftp import FtpServer
+from .services.imu_noise import ImuNoise
 from .services.mission_protocol import MissionServer
 from .services.param_server import ParamServer
 from .services.requests import followups, link_command
 from .services.shell import Shell, ShellState
 from .services.snapshot import Snapshot
-from .services.telemetry import BUILDERS, STREAM_PROFILES, GpsNoise, StreamSchedule
+from .services.telemetry import BUILDERS, DEFAULT_STREAM_PROFILE, STREAM_PROFILES, GpsNoise, StreamSchedule
 from .services.time_services import TimeServices
 from .vehicle.battery import HOME_RADIUS_M, Battery
 from .vehicle.commander import Commander
@@ -61,6 +62,7 @@ from .wire.mission_messages import (
 from .wire.modes import MAV_TYPE_GCS, Cmd, FlightMode, LandedState, MavResult, Severity
 from .wire.stream_messages import (
     FollowTargetIn,
+    HighresImu,
     LogRequestList,
     ManualControlIn,
     PingIn,
@@ -129,7 +131,7 @@ class VehicleConfig:
     seed: int = 0
     params: dict[str, float] = field(default_factory=dict)
     signing_key: bytes | None = None  # 32 bytes: MAVLink 2 signing on (signing.py)
-    stream_profile: str = "fleet"  # telemetry.STREAM_PROFILES: "fleet" (trimmed) or PX4's "onboard" rates
+    stream_profile: str = DEFAULT_STREAM_PROFILE  # telemetry.STREAM_PROFILES: PX4 "onboard" / "normal", "fleet"
 
 
 class Vehicle:
@@ -154,6 +156,8 @@ class Vehicle:
         self.streams = StreamSchedule(clock.wall_s(), phase_s=config.sysid * 0.0137,
                                       rates_hz=STREAM_PROFILES[config.stream_profile])
         self.noise = GpsNoise(config.gps_noise_m, seed=config.seed * 100003 + config.sysid)
+        self.imu_noise = ImuNoise(config.seed, config.sysid)
+        self._param_list_to: Address | None = None  # who asked for the list being sent
         self._last_sim_s = clock.sim_s()
         self.last_heartbeat_sent_wall_s: float | None = None
         self._reported_state: tuple[FlightMode, bool, LandedState] | None = None
@@ -326,6 +330,7 @@ class Vehicle:
 
     def _on_param_list(self, received: Received, sender: Address) -> list[Send]:
         assert isinstance(received.msg, ParamRequestList)
+        self._param_list_to = sender
         return [Send(v, sender) for v in self.param_server.on_list(received.msg)]
 
     def _on_param_set(self, received: Received, sender: Address) -> list[Send]:
@@ -354,6 +359,7 @@ class Vehicle:
         self.commander.update(dt_s, now_wall_s)
         sends = [Send(t, None) for t in self.commander.take_texts()]
         sends.extend(self.mission_server.tick(now_wall_s))
+        sends.extend(Send(v, self._param_list_to) for v in self.param_server.pump())
         sends.extend(Send(MissionItemReached(seq), None) for seq in self.commander.nav.runner.take_reached())
         due = self.streams.due(now_wall_s)
         due.extend(self._changed_state_messages(due))
@@ -362,6 +368,8 @@ class Vehicle:
             snap = self.snapshot()
             for msg_id in due:
                 built = BUILDERS[msg_id](snap)
+                if isinstance(built, HighresImu):
+                    built = self.imu_noise.apply(built)
                 if built is not None:
                     sends.append(Send(built, None))
         sends = self._transmittable(sends)

@@ -61,7 +61,8 @@ async def test_mavsdk_set_home_moves_where_rtl_lands(px4_stub: StubFactory) -> N
 
 
 async def test_mavsdk_failure_injection_needs_sys_failure_en_then_gps_off_lands(px4_stub: StubFactory) -> None:
-    stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0})
+    # SYS_FAILURE_EN 0 is PX4's definition default; SITL's rcS sets 1
+    stub = px4_stub(speed_factor=5.0, params={"MIS_TAKEOFF_ALT": 5.0, "SYS_FAILURE_EN": 0})
     async with ground_station(stub.ports) as (_, drones):
         d = drones[1]
         failure = FailureAsync(d.system)
@@ -85,11 +86,11 @@ async def test_mavsdk_unknown_parameter_is_does_not_exist_at_once(px4_stub: Stub
         loop = asyncio.get_running_loop()
         start_s = loop.time()
         with pytest.raises(ParamError, match="DOES_NOT_EXIST"):
-            await bounded(d.param.get_param_float("SDLOG_MODE"))
+            await bounded(d.param.get_param_float("NO_SUCH_PARAM"))
         with pytest.raises(ParamError, match="DOES_NOT_EXIST"):
-            await bounded(d.param.set_param_float("SDLOG_MODE", 3.0))
+            await bounded(d.param.set_param_float("NO_SUCH_PARAM", 3.0))
         assert loop.time() - start_s < 1.0  # PARAM_ERROR, not MAVSDK's timeout and retries
-        assert stub.call(lambda fleet: "SDLOG_MODE" not in fleet.vehicle(1).params)
+        assert stub.call(lambda fleet: "NO_SUCH_PARAM" not in fleet.vehicle(1).params)
 
 
 async def test_mavsdk_shell_answers_param_show_with_the_true_value(px4_stub: StubFactory) -> None:

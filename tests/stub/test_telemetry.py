@@ -16,10 +16,11 @@ from sitl_stub.wire.messages import (
     HomePosition,
     ParamRequestList,
     ParamRequestRead,
+    ParamValue,
     SysStatus,
 )
 from sitl_stub.wire.modes import Cmd
-from tests.stub.harness import ORIGIN, Harness
+from tests.stub.harness import GCS, ORIGIN, Harness
 
 
 def count(h: Harness, kind: type) -> int:
@@ -31,7 +32,7 @@ def test_stream_rates_are_wall_clock_whatever_the_speed_factor() -> None:
         h = Harness(speed_factor=factor)
         h.run(10.0 * factor)  # 10 s of wall time
         assert 9 <= count(h, HeartbeatOut) <= 11
-        assert 95 <= count(h, GlobalPositionInt) <= 105
+        assert 245 <= count(h, GlobalPositionInt) <= 255  # PX4's onboard 50 Hz, one per 25 Hz tick
         assert 4 <= count(h, HomePosition) <= 6
 
 
@@ -45,10 +46,10 @@ def test_set_message_interval_changes_disables_and_restores_a_stream() -> None:
     h.sent.clear()
     h.run(3.0)
     assert count(h, GlobalPositionInt) == 0
-    assert h.command(Cmd.SET_MESSAGE_INTERVAL, 33, 0) == 0  # back to the default 10 Hz
+    assert h.command(Cmd.SET_MESSAGE_INTERVAL, 33, 0) == 0  # back to the default (50 Hz, 25 delivered)
     h.sent.clear()
     h.run(2.0)
-    assert 18 <= count(h, GlobalPositionInt) <= 22
+    assert 45 <= count(h, GlobalPositionInt) <= 55
     assert h.command(Cmd.SET_MESSAGE_INTERVAL, 9999, 1000) == 3  # unknown message: UNSUPPORTED
 
 
@@ -74,16 +75,20 @@ def test_state_changes_are_reported_at_once() -> None:
 
 def test_param_list_and_read_by_index() -> None:
     h = Harness()
-    values = [s.msg for s in h.deliver(ParamRequestList(1, 1))]
+    first = [s.msg for s in h.deliver(ParamRequestList(1, 1))]
+    assert 0 < len(first) < len(PX4_PARAMS)  # a batch at once, the rest tick by tick, as PX4 paces it
+    h.run(2.0)
+    values = [s.msg for s in h.sent if isinstance(s.msg, ParamValue)]
     assert [v.param_id for v in values] == [p.name for p in PX4_PARAMS]
+    assert all(s.reply_to == GCS for s in h.sent if isinstance(s.msg, ParamValue))
     assert all(v.param_count == len(PX4_PARAMS) for v in values)
     assert sorted(v.param_index for v in values) == list(range(len(PX4_PARAMS)))
     dll = next(v for v in values if v.param_id == "COM_DL_LOSS_T")
     assert dll.param_type == ParamType.INT32 and decode_bytewise(dll.wire_value, ParamType.INT32) == 10
     by_index = h.deliver(ParamRequestRead(1, 1, "", dll.param_index))
     assert by_index[0].msg == dll
-    (error,) = h.deliver(ParamRequestRead(1, 1, "", 999))  # PX4 main: PARAM_ERROR DOES_NOT_EXIST
-    assert error.msg.param_index == 999 and error.msg.error == 1
+    (error,) = h.deliver(ParamRequestRead(1, 1, "", 9999))  # PX4 main: PARAM_ERROR DOES_NOT_EXIST
+    assert error.msg.param_index == 9999 and error.msg.error == 1
 
 
 def _reported_offsets(seed: int, sigma_m: float) -> list[tuple[float, float]]:
