@@ -46,7 +46,8 @@ from .cover_bound import cheap_sets, cover_matrix, pool_lp, priced_out
 from .graph import MapGraph
 from .tree_plan import Layers, Tree, plan_tree, ring_value
 
-__all__ = ["NODE_LIMIT", "MAX_LOOKS", "Steps", "cover_cycle", "cover_cycle_steps", "greedy_cover", "pick", "prune", "tree_nodes", "tree_of_set"]
+__all__ = ["NODE_LIMIT", "MAX_LOOKS", "Steps", "cover_cycle", "cover_cycle_steps", "greedy_cover",
+            "pick", "prune", "tree_nodes", "tree_of_set"]
 
 # measured on edge-corridor seeds 0-4: 50 nodes took 4-16 s a map, 1,000 nodes 4-78 s; 1,000 found
 # 27 on seed 4 where 50 found 29 (28 pruned), and on the others nothing shorter than 50 or the greedy

@@ -85,6 +85,13 @@ class ReachPolicy(DefaultPolicy):
             self._cycles[1][key] = cover_cycle(g, self._layers_of(g), k, targets)
         return self._cycles[1][key]
 
+    def playable_cycle(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> tuple[Tree, ...] | None:
+        """The cycle this round plays from (empty: no target in reach), or None to plan the round
+        on its own: a map with more than MAX_CYCLE_TARGETS targets in the pool's reach."""
+        if int((targets & (g.hop_from_base <= k)).sum()) > MAX_CYCLE_TARGETS:
+            return None
+        return self.cycle(g, k, targets)
+
     def _layers_of(self, g: MapGraph) -> Layers:
         if self._layers is None or self._layers[0] is not g:
             self._layers = (g, Layers.of(g))
@@ -96,8 +103,8 @@ class ReachPolicy(DefaultPolicy):
         g = ctx.graph
         targets = np.asarray(ctx.targets, dtype=bool)
         wanted = self._wanted(ctx)
-        if int((targets & (g.hop_from_base <= ctx.max_hops)).sum()) <= MAX_CYCLE_TARGETS:
-            cycle = self.cycle(g, ctx.max_hops, targets)
+        cycle = self.playable_cycle(g, ctx.max_hops, targets)
+        if cycle is not None:
             if not cycle:
                 return None
             if ctx.staleness:
@@ -110,7 +117,8 @@ class ReachPolicy(DefaultPolicy):
             if wanted[list(tree_nodes(cycle[i]))].any():
                 return cycle[i]
         if ctx.staleness:
-            # too big a map for a cycle: chase the stalest level, each node weighed by its hops
+            # no cycle to play (too big a map for one, or, reach-ahead, not made yet): chase the
+            # stalest level, each node weighed by its hops
             # (a few nodes that change every round: their ring pressure says little)
             value = np.where(wanted, g.hop_from_base, 0).astype(np.float64)
         else:

@@ -49,6 +49,7 @@ from .plan_events import (
 )
 from .policy import Policy, StepContext, make_policy
 from .policy_reach import ReachPolicy
+from .policy_reach_ahead import ReachAheadPolicy
 from .roles import UavState, next_state
 from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
@@ -146,7 +147,11 @@ class RoundPlanner:
         periods_s = patrol.node_periods_s(self.config.revisit_s, self.graph.n_nodes)
         self.idleness = Idleness(self.counts.targets(), periods_s)
         self.rng = np.random.default_rng(self.config.seed)
-        self.policy: Policy = ReachPolicy() if self.config.policy == "reach" else make_policy(self.config.policy)
+        trees = {"reach": ReachPolicy, "reach-ahead": ReachAheadPolicy}.get(self.config.policy)
+        self.policy: Policy = trees() if trees is not None else make_policy(self.config.policy)
+        prepare = getattr(self.policy, "prepare", None)
+        if prepare is not None:  # a policy that makes something ahead for the starting pool
+            prepare(self.graph, len(self.uav_ids), self.counts.targets())
         self._pending: list[PlanEvent] = []
         self._target_nodes = {t.node: t for t in self.config.targets}
         self._kernel: ChainKernel | None = None

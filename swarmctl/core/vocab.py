@@ -22,7 +22,7 @@ Links = Literal["3d", "horizontal", "none"]
 Slack = Literal["full", "motion", "schedule"]
 # the mission's planner settings (mission.model)
 Solver = Literal["dual-ascent", "exact"]
-Policy = Literal["default", "chapter", "reach"]
+Policy = Literal["default", "chapter", "reach", "reach-ahead"]
 LinkModel = Literal["horizontal", "3d"]
 
 END_REASONS: tuple[EndReason, ...] = get_args(EndReason)

@@ -1,0 +1,112 @@
+"""The `reach-ahead` policy: `reach`'s rounds, its cover cycle made off the round loop.
+
+`reach` makes a pool's cover cycle (core.cover_cycle) the first time it plans for that pool
+size, inside the round: measured on the map family, 0.2-8 s a map on the 2-core machine (the
+integer programme is most of it), and in a flight that stalls the round loop whenever the pool
+grows or shrinks (a battery swap, a lost UAV). Here the cycle is made in a worker thread, and
+the rounds go on meanwhile, each planned on its own (core.tree_plan, `reach`'s rule for maps too
+big for a cycle), until the cycle is played.
+
+When. The starting pool's cycle is asked for when the planner is made (before take-off, and
+again when a checkpoint is resumed) and played from the first round on, as `reach` plays it. A
+cycle asked for later, at the policy's n-th round (the pool grew or shrank), is played from its
+round n + AHEAD_ROUNDS on, never earlier and never later: the simulator then gives the same
+rounds on any machine and under any load (it waits for the worker at that round if need be; it
+has no clock to keep). In a flight those AHEAD_ROUNDS rounds are flown while the worker
+computes, so the round loop finds the cycle made: rounds take seconds (one move of a grid
+spacing at the least, then the settle), the cycles of the map family took at most 8 s, and a
+loop that would still have to wait waits only for what is left. Only rounds that ask the policy
+count (a busy master's round or an operator target's does not): the count is the same on every
+run. A cycle stays made for its pool size and targets (as `reach`'s), so a pool that shrinks and
+grows back plays its earlier cycle at once.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import Future, ThreadPoolExecutor
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .cover_cycle import cover_cycle
+from .graph import MapGraph
+from .policy import StepContext
+from .policy_reach import MAX_CYCLE_TARGETS, ReachPolicy
+from .tree_plan import Tree
+
+__all__ = ["AHEAD_ROUNDS", "ReachAheadPolicy"]
+
+# rounds planned on their own between asking for a cycle and playing it: 4 rounds of flight
+# (each one move of 5 m at 5 m/s and more) outlast the slowest cycle of the map family (8 s)
+AHEAD_ROUNDS = 4
+
+# one worker for every planner of the process: a cycle is plain numpy and HiGHS work that lets
+# the round loop's thread run (measured: the loop's 10 ms ticks stayed under 17 ms apart while
+# the slowest family cycle was made)
+_WORKER: ThreadPoolExecutor | None = None
+
+
+def _worker() -> ThreadPoolExecutor:
+    global _WORKER
+    if _WORKER is None:
+        _WORKER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cover-cycle")
+    return _WORKER
+
+
+class ReachAheadPolicy(ReachPolicy):
+    name = "reach-ahead"
+
+    def __init__(self) -> None:
+        super().__init__()
+        self._rounds = 0  # rounds this policy was asked to plan (configuration calls)
+        self._asked: dict[tuple[int, bytes], tuple[Future[tuple[Tree, ...]], int]] = {}
+        self._made: tuple[MapGraph, dict[tuple[int, bytes], tuple[Tree, ...]]] | None = None
+
+    def prepare(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> None:
+        """Ask for the starting pool's cycle ahead (the planner is made before take-off), to be
+        played from the first round on."""
+        if int((targets & (g.hop_from_base <= k)).sum()) <= MAX_CYCLE_TARGETS:
+            self._ask(g, k, targets, due=0)
+
+    def configuration(self, ctx: StepContext) -> Tree | None:
+        self._rounds += 1
+        return super().configuration(ctx)
+
+    def cycle(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> tuple[Tree, ...]:
+        """The cycle at once (a caller that wants it now: tests, benches); the rounds use
+        `playable_cycle`."""
+        made = self._ready(g, k, targets, wait=True)
+        assert made is not None  # waiting, it is always made
+        return made
+
+    def playable_cycle(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> tuple[Tree, ...] | None:
+        """The cycle once it is due (see the module), else None: this round is planned on its own."""
+        if int((targets & (g.hop_from_base <= k)).sum()) > MAX_CYCLE_TARGETS:
+            return None
+        return self._ready(g, k, targets, wait=False)
+
+    def _ask(self, g: MapGraph, k: int, targets: NDArray[np.bool_], due: int) -> None:
+        """Hand the cycle for (k, targets) to the worker, to be played from round `due` on."""
+        self._made_for(g)
+        layers = self._layers_of(g)  # made here: the worker only reads
+        job = _worker().submit(cover_cycle, g, layers, k, targets.copy())
+        self._asked[(k, targets.tobytes())] = (job, due)
+
+    def _made_for(self, g: MapGraph) -> dict[tuple[int, bytes], tuple[Tree, ...]]:
+        if self._made is None or self._made[0] is not g:
+            self._made, self._asked = (g, {}), {}
+        return self._made[1]
+
+    def _ready(self, g: MapGraph, k: int, targets: NDArray[np.bool_], wait: bool) -> tuple[Tree, ...] | None:
+        made = self._made_for(g)
+        key = (k, targets.tobytes())
+        if key in made:
+            return made[key]
+        if key not in self._asked:
+            self._ask(g, k, targets, due=self._rounds + AHEAD_ROUNDS)
+        job, due = self._asked[key]
+        if not wait and self._rounds < due:
+            return None
+        made[key] = job.result()  # at its due round whatever the machine: the same rounds every run
+        del self._asked[key]
+        return made[key]
