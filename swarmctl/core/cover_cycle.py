@@ -35,8 +35,6 @@ restored from a checkpoint picks exactly what the one before would have.
 from __future__ import annotations
 
 import math
-from collections.abc import Generator
-from typing import TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,26 +44,12 @@ from .cover_bound import cheap_sets, cover_matrix, pool_lp, priced_out
 from .graph import MapGraph
 from .tree_plan import Layers, Tree, plan_tree, ring_value
 
-__all__ = ["NODE_LIMIT", "MAX_LOOKS", "Steps", "cover_cycle", "cover_cycle_steps", "greedy_cover",
-            "pick", "prune", "tree_nodes", "tree_of_set"]
+__all__ = ["NODE_LIMIT", "MAX_LOOKS", "cover_cycle", "greedy_cover", "pick", "prune", "tree_nodes", "tree_of_set"]
 
 # measured on edge-corridor seeds 0-4: 50 nodes took 4-16 s a map, 1,000 nodes 4-78 s; 1,000 found
 # 27 on seed 4 where 50 found 29 (28 pruned), and on the others nothing shorter than 50 or the greedy
 NODE_LIMIT = 50
 MAX_LOOKS = 60  # column generation rounds (the family's maps need 14-20)
-
-T = TypeVar("T")
-# a computation in steps: yields None between bounded pieces of work, returns its result
-Steps = Generator[None, None, T]
-
-
-def _drain(steps: Steps[T]) -> T:
-    """Run a computation in steps to its end, at once."""
-    while True:
-        try:
-            next(steps)
-        except StopIteration as done:
-            return done.value  # type: ignore[no-any-return]
 
 
 def tree_nodes(t: Tree) -> frozenset[int]:
@@ -76,11 +60,6 @@ def tree_nodes(t: Tree) -> frozenset[int]:
 def greedy_cover(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_]) -> list[Tree]:
     """`reach`'s single coverage of `targets` from nothing: one tree per round until every target
     a tree can reach is held (a round that gains nothing ends it)."""
-    return _drain(_greedy_steps(g, layers, k, targets))
-
-
-def _greedy_steps(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_]) -> Steps[list[Tree]]:
-    """greedy_cover, yielding after each tree it plans (one core.tree_plan call a step)."""
     counts = np.zeros(g.n_nodes, dtype=np.int64)
     left = targets.copy()
     master = g.base
@@ -96,7 +75,6 @@ def _greedy_steps(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_
         counts[nodes] += 1
         left[nodes] = False
         master = t.chain[-1]
-        yield
     return out
 
 
@@ -145,12 +123,6 @@ def prune(trees: list[Tree], targets: NDArray[np.bool_]) -> list[Tree]:
 
 def _improve(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_], greedy: list[Tree]) -> list[Tree]:
     """A shorter cover from the programme's columns (see the module), else `greedy`."""
-    return _drain(_improve_steps(g, layers, k, targets, greedy))
-
-
-def _improve_steps(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_], greedy: list[Tree]
-                   ) -> Steps[list[Tree]]:
-    """_improve, yielding after each column generation round and before the integer programme."""
     tgt = np.flatnonzero(targets).astype(np.int64)
     depth_value = np.where(targets, g.hop_from_base, 0).astype(np.float64)
     pool = {tree_nodes(t) for t in greedy} | set(cheap_sets(g, layers, depth_value, k))
@@ -160,14 +132,12 @@ def _improve_steps(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool
         if not fresh:
             break
         pool.update(fresh)
-        yield
     else:  # stopped at the cap: the optimum of the pool as it now is
         optimum, _ = pool_lp(g, sorted(pool, key=sorted), tgt)
     if math.ceil(optimum - 1e-6) >= len(greedy):
         return greedy  # the greedy is already as short as these columns allow
     sets = sorted(pool, key=sorted)
     a = cover_matrix(sets, tgt)
-    yield
     res = milp(np.ones(len(sets)), constraints=LinearConstraint(a, np.ones(len(tgt)), np.inf),
                integrality=np.ones(len(sets), dtype=np.int64), bounds=Bounds(0, 1),
                options={"node_limit": NODE_LIMIT})
@@ -196,24 +166,15 @@ def cover_cycle(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_],
                 ) -> tuple[Tree, ...]:
     """The cycle of the module for a pool of k UAVs and the `targets` it can reach (empty when
     no tree reaches any)."""
-    return _drain(cover_cycle_steps(g, layers, k, targets, improve))
-
-
-def cover_cycle_steps(g: MapGraph, layers: Layers, k: int, targets: NDArray[np.bool_], improve: bool = True
-                      ) -> Steps[tuple[Tree, ...]]:
-    """cover_cycle in steps: a generator that yields (None) after each bounded piece of work (one
-    greedy tree, one column generation round) and once just before the integer programme, and
-    returns the cycle (StopIteration.value). Driven to its end it computes exactly cover_cycle;
-    a caller that must not stall (a round loop) runs a few steps a round."""
     reach = targets & (g.hop_from_base >= 1) & (g.hop_from_base <= k)
-    greedy = prune((yield from _greedy_steps(g, layers, k, reach)), reach)
+    greedy = prune(greedy_cover(g, layers, k, reach), reach)
     if not greedy:
         return ()
     covered = np.zeros(g.n_nodes, dtype=bool)
     for t in greedy:
         covered[list(tree_nodes(t))] = True
     reach &= covered  # the columns must cover what the programme asks for
-    best = prune((yield from _improve_steps(g, layers, k, reach, greedy)), reach) if improve else greedy
+    best = prune(_improve(g, layers, k, reach, greedy), reach) if improve else greedy
     return tuple(_order(g, best))
 
 
