@@ -1,9 +1,9 @@
 """The `reach-ahead` policy: `reach`'s rounds, its cover cycle made off the round loop.
 
 `reach` makes a pool's cover cycle (core.cover_cycle) the first time it plans for that pool
-size, inside the round: measured on the map family, 0.2-8 s a map on the 2-core machine (the
-integer programme is most of it), and in a flight that stalls the round loop whenever the pool
-grows or shrinks (a battery swap, a lost UAV). Here the cycle is made in a worker thread, and
+size, inside the round: measured on the map family, 0.1-13 s a map on the shared 2-core
+machine (the integer programme is most of it; bench/cycle_stall.py), and in a flight that
+stalls the round loop whenever the pool grows or shrinks (a battery swap, a lost UAV). Here the cycle is made in a worker thread, and
 the rounds go on meanwhile, each planned on its own (core.tree_plan, `reach`'s rule for maps too
 big for a cycle), until the cycle is played.
 
@@ -14,7 +14,7 @@ round n + AHEAD_ROUNDS on, never earlier and never later: the simulator then giv
 rounds on any machine and under any load (it waits for the worker at that round if need be; it
 has no clock to keep). In a flight those AHEAD_ROUNDS rounds are flown while the worker
 computes, so the round loop finds the cycle made: rounds take seconds (one move of a grid
-spacing at the least, then the settle), the cycles of the map family took at most 8 s, and a
+spacing at the least, then the settle), a smaller pool's cycle took at most 2.3 s, and a
 loop that would still have to wait waits only for what is left. Only rounds that ask the policy
 count (a busy master's round or an operator target's does not): the count is the same on every
 run. A cycle stays made for its pool size and targets (as `reach`'s), so a pool that shrinks and
@@ -37,7 +37,9 @@ from .tree_plan import Tree
 __all__ = ["AHEAD_ROUNDS", "ReachAheadPolicy"]
 
 # rounds planned on their own between asking for a cycle and playing it: 4 rounds of flight
-# (each one move of 5 m at 5 m/s and more) outlast the slowest cycle of the map family (8 s)
+# (each one move of a grid spacing and the settle, seconds) outlast the cycles of the map family
+# (up to 8-13 s for a starting pool on the shared 2-core machine, bench/cycle_stall.py; a pool
+# one smaller, after a leave, up to 2.3 s)
 AHEAD_ROUNDS = 4
 
 # one worker for every planner of the process: a cycle is plain numpy and HiGHS work that lets
