@@ -3,9 +3,9 @@
 `reach` makes a pool's cover cycle (core.cover_cycle) the first time it plans for that pool
 size, inside the round: measured on the map family, 0.1-13 s a map on the shared 2-core
 machine (the integer programme is most of it; bench/cycle_stall.py), and in a flight that
-stalls the round loop whenever the pool grows or shrinks (a battery swap, a lost UAV). Here the cycle is made in a worker thread, and
-the rounds go on meanwhile, each planned on its own (core.tree_plan, `reach`'s rule for maps too
-big for a cycle), until the cycle is played.
+stalls the round loop whenever the pool grows or shrinks (a battery swap, a lost UAV). Here
+the cycle is made in a worker thread, and the rounds go on meanwhile, each planned on its own
+(core.tree_plan, `reach`'s rule for maps too big for a cycle), until the cycle is played.
 
 When. The starting pool's cycle is asked for when the planner is made (before take-off, and
 again when a checkpoint is resumed) and played from the first round on, as `reach` plays it. A
