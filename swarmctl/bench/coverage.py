@@ -2,8 +2,9 @@
 
 Every (family, seed) of the family file (default: the repository's tests/data/families) is a
 map; each policy asked for covers it once (visits mode, min_visits 1) and the case reports its
-rounds, the tether lower bound of the map, their ratio, and the same in mission seconds against
-a time bound (the tether bound's rounds, each at least one move of one grid spacing), and the
+rounds, the tether lower bound of the map, their ratio, its mean chain c_comm (comm_cost_mean of
+`swarmctl simulate`; bench/chain_cost_labels.py says what it is made of), and the same ratio in
+mission seconds against a time bound (the tether bound's rounds, each at least one move of one grid spacing), and the
 rounds against the pocket bound (core/pocket_bound.py: the tether bound tightened by the pockets
 a chain to the far rings cannot pass through; no schedule of any policy needs fewer), and with
 `--cover-bound` against the cover bound (core/cover_bound.py: the set-cover LP over every
@@ -17,8 +18,8 @@ against the same single-coverage bound.
                             [--jobs 2] [--json]
 
 `--json` prints {"cases": [{"family", "seed", "uavs", "policy", "rounds", "lower_bound",
-"ratio", "pocket_bound", "pocket_ratio", ...}], "families": [per family and policy: median and
-worst ratio and pocket ratio, ...]}.
+"ratio", "pocket_bound", "pocket_ratio", "comm_cost_mean", ...}], "families": [per family and
+policy: median and worst ratio and pocket ratio, median comm_cost_mean, ...]}.
 """
 
 from __future__ import annotations
@@ -120,6 +121,7 @@ def run_case(fam: dict[str, Any], seed: int, policy: str, patrol_rounds: int | N
         "time_ratio": round(r.mission_s / time_bound_s, 4) if time_bound_s else None,
         "nodes": w.graph.n_nodes, "range_ratio": fam["range_ratio"],
         "pocket_bound": pocket, "pocket_ratio": round(r.rounds / pocket, 4) if pocket else None,
+        "comm_cost_mean": r.comm_cost_mean,
     }
     if cover_time_s is not None:
         cb = cover_bound(w.graph, len(m.uavs), w.planner.min_visits, time_limit_s=cover_time_s, now_s=time.monotonic)
@@ -160,7 +162,8 @@ def summarise(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
                    "ratio_max": round(max(ratios), 3),
                    "pocket_ratio_median": round(statistics.median(pockets), 3) if pockets else None,
                    "pocket_ratio_max": round(max(pockets), 3) if pockets else None,
-                   "time_ratio_median": round(statistics.median(c["time_ratio"] for c in cs), 3)}
+                   "time_ratio_median": round(statistics.median(c["time_ratio"] for c in cs), 3),
+                   "comm_cost_median": statistics.median(c["comm_cost_mean"] for c in cs)}
             covers = [c["cover_ratio"] for c in cs if c.get("cover_ratio") is not None]
             if covers:
                 row["cover_ratio_median"] = round(statistics.median(covers), 3)
@@ -217,7 +220,7 @@ def main(args: argparse.Namespace) -> int:
         print(json.dumps({"cases": cases, "families": table}, indent=1))
         return 0
     cols = ["family", "policy", "maps", "uavs", "covered", "ratio_median", "ratio_max", "pocket_ratio_median",
-            "pocket_ratio_max", "time_ratio_median"]
+            "pocket_ratio_max", "time_ratio_median", "comm_cost_median"]
     if args.cover_bound:
         cols += ["cover_ratio_median", "cover_ratio_max", "cover_exact", "best_ratio_median", "best_ratio_max"]
     if args.patrol:

@@ -67,8 +67,12 @@ def test_bench_coverage_json_has_the_issue_keys_and_ratios(capsys):
         assert c["pocket_ratio"] == pytest.approx(c["rounds"] / c["pocket_bound"], abs=1e-4)
         assert c["rounds"] >= c["lower_bound"]  # a lower bound
         assert c["time_ratio"] == pytest.approx(c["mission_s"] / c["time_bound_s"], abs=1e-3)
+        assert c["comm_cost_mean"] > 0  # every round of a coverage flies a chain
     assert {r["policy"] for r in doc["families"]} == {"default", "chapter"}
     assert np.isfinite([r["ratio_median"] for r in doc["families"]]).all()
+    for r in doc["families"]:
+        cs = [c["comm_cost_mean"] for c in doc["cases"] if c["policy"] == r["policy"] and c["family"] == r["family"]]
+        assert min(cs) <= r["comm_cost_median"] <= max(cs)
 
 
 def test_the_pocket_bound_sees_the_corridor_the_tether_bound_misses():
