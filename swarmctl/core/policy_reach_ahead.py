@@ -7,18 +7,25 @@ stalls the round loop whenever the pool grows or shrinks (a battery swap, a lost
 the cycle is made in a worker thread, and the rounds go on meanwhile, each planned on its own
 (core.tree_plan, `reach`'s rule for maps too big for a cycle), until the cycle is played.
 
-When. The starting pool's cycle is asked for when the planner is made (before take-off, and
-again when a checkpoint is resumed) and played from the first round on, as `reach` plays it. A
-cycle asked for later, at the policy's n-th round (the pool grew or shrank), is played from its
-round n + AHEAD_ROUNDS on, never earlier and never later: the simulator then gives the same
-rounds on any machine and under any load (it waits for the worker at that round if need be; it
-has no clock to keep). In a flight those AHEAD_ROUNDS rounds are flown while the worker
-computes, so the round loop finds the cycle made: rounds take seconds (one move of a grid
-spacing at the least, then the settle), a smaller pool's cycle took at most 2.3 s, and a
-loop that would still have to wait waits only for what is left. Only rounds that ask the policy
-count (a busy master's round or an operator target's does not): the count is the same on every
-run. A cycle stays made for its pool size and targets (as `reach`'s), so a pool that shrinks and
-grows back plays its earlier cycle at once.
+When. A cycle is played from a due round on (rounds counted as the policy plans them; a busy
+master's round or an operator target's does not ask it), never earlier, and from then on at
+once: a round that needs a cycle not due yet is planned on its own, and the first round that
+needs one that is due takes it, waiting for the worker if need be. So the simulator gives the
+same rounds on any machine and under any load (it has no clock to keep), and a flight's round
+loop finds the cycle made, the worker having had the rounds before the due one to make it
+(rounds take seconds: one move of a grid spacing at the least, then the settle).
+
+  ahead   when the planner is made (before take-off; again when a checkpoint is resumed) it
+          asks for the cycle of every pool size, the starting pool's first, due from round 0
+          (the take-off's time), then the pool j smaller due from round j * AHEAD_ROUNDS: a
+          battery swap or a lost UAV after that finds its pool's cycle made and plays it at
+          once, as `reach` does (same rounds, bit for bit), and a pool that shrinks and grows
+          back plays its earlier cycle;
+  later   a cycle not asked ahead (a policy whose planner did not prepare it), asked at the
+          policy's round n, is due from round n + AHEAD_ROUNDS.
+
+Measured (bench/cycle_stall.py): the cycles of the map family's pools one smaller than the
+start took up to 2.3 s, the starting pools' up to 13 s on the shared 2-core machine.
 """
 
 from __future__ import annotations
@@ -36,17 +43,14 @@ from .tree_plan import Tree
 
 __all__ = ["AHEAD_ROUNDS", "ReachAheadPolicy"]
 
-# rounds planned on their own between asking for a cycle and playing it: 4 rounds of flight
-# (each one move of a grid spacing and the settle, seconds) outlast the cycles of the map family
-# (up to 8-13 s for a starting pool on the shared 2-core machine, bench/cycle_stall.py; a pool
-# one smaller, after a leave, up to 2.3 s)
+# rounds of flight the worker has for each cycle: a pool j smaller than the start may play its
+# cycle from round j * AHEAD_ROUNDS; 4 rounds (each seconds long) outlast the smaller pools' cycles
 AHEAD_ROUNDS = 4
 
 # one worker for every planner of the process: a cycle is plain numpy and HiGHS work that lets
 # the round loop's thread run (measured: the loop's 10 ms ticks stayed under 17 ms apart while
 # the slowest family cycle was made)
 _WORKER: ThreadPoolExecutor | None = None
-
 
 def _worker() -> ThreadPoolExecutor:
     global _WORKER
@@ -60,19 +64,23 @@ class ReachAheadPolicy(ReachPolicy):
 
     def __init__(self) -> None:
         super().__init__()
-        self._rounds = 0  # rounds this policy was asked to plan (configuration calls)
+        self._rounds = 0  # rounds this policy planned before this one (configuration calls)
         self._asked: dict[tuple[int, bytes], tuple[Future[tuple[Tree, ...]], int]] = {}
         self._made: tuple[MapGraph, dict[tuple[int, bytes], tuple[Tree, ...]]] | None = None
 
     def prepare(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> None:
-        """Ask for the starting pool's cycle ahead (the planner is made before take-off), to be
-        played from the first round on."""
-        if int((targets & (g.hop_from_base <= k)).sum()) <= MAX_CYCLE_TARGETS:
-            self._ask(g, k, targets, due=0)
+        """Ask ahead (the planner is made before take-off) for the cycle of every pool size, the
+        starting pool's first, due from round 0, and each size j below it from round
+        j * AHEAD_ROUNDS (see the module)."""
+        for j, size in enumerate(range(k, 0, -1)):
+            if int((targets & (g.hop_from_base <= size)).sum()) <= MAX_CYCLE_TARGETS:
+                self._ask(g, size, targets, due=j * AHEAD_ROUNDS)
 
     def configuration(self, ctx: StepContext) -> Tree | None:
-        self._rounds += 1
-        return super().configuration(ctx)
+        try:
+            return super().configuration(ctx)
+        finally:
+            self._rounds += 1
 
     def cycle(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> tuple[Tree, ...]:
         """The cycle at once (a caller that wants it now: tests, benches); the rounds use

@@ -1,7 +1,8 @@
-"""The `reach-ahead` policy (core/policy_reach_ahead.py): `reach`'s rounds while the pool keeps its
-size; after a change, AHEAD_ROUNDS rounds planned on their own (checked against core.tree_plan on
-the planner's state) and then the new pool's cover cycle (checked against cover_cycle made at
-once); the round loop never waits for a cycle being made, and a slow worker changes no round."""
+"""The `reach-ahead` policy (core/policy_reach_ahead.py): `reach`'s rounds, bit for bit, while the
+pool keeps its size or changes it once that size's cycle is due; a pool size before its cycle is
+due planned on its own (checked against core.tree_plan on the planner's state) and then from
+the due round the cycle (checked against cover_cycle made at once); the round loop never waits
+for a cycle being made, and a slow worker changes no round."""
 
 from __future__ import annotations
 
@@ -33,13 +34,17 @@ def graph_of(family: str, seed: int) -> tuple[MapGraph, int]:
     return build_world(m, 0).graph, len(m.uavs)
 
 
-def fly(p: RoundPlanner, rounds: int, leave_at: int | None = None,
-        before: Callable[[int, RoundPlanner], None] = lambda r, p: None) -> list[RoundPlan]:
-    """Plan and commit `rounds` rounds (every UAV reaches its node), u2 leaving at `leave_at`."""
+def fly(p: RoundPlanner, rounds: int, leave_at: int | None = None, leaving: tuple[str, ...] = ("u1",),
+        before: Callable[[int, RoundPlanner], None] = lambda r, p: None,
+        rejoin_at: int | None = None) -> list[RoundPlan]:
+    """Plan and commit `rounds` rounds (every UAV reaches its node), `leaving` leaving at
+    `leave_at` and rejoining at `rejoin_at`."""
     plans = []
     for r in range(rounds):
-        if r == leave_at:
-            assert p.apply_event("u2", "leave")
+        for u in leaving if r == leave_at else ():
+            assert p.apply_event(u, "leave")
+        for u in leaving if r == rejoin_at else ():
+            assert p.apply_event(u, "rejoin")
         before(r, p)
         plan = p.plan()
         plans.append(plan)
@@ -75,51 +80,67 @@ def test_with_a_steady_pool_the_rounds_are_reachs(family, seed, mode):
     assert configs(fly(a, 40)) == configs(fly(b, 40))
 
 
-def test_a_new_pool_size_is_planned_on_its_own_then_plays_its_cycle():
-    """u2 leaves at round 3: rounds 3 .. 3 + AHEAD_ROUNDS - 1 are the round trees of tree_plan,
-    and from then on every round is a tree of the 6-UAV cycle, made at once here as the oracle."""
-    g, k = graph_of("corner-open", 2)
+@pytest.mark.parametrize("leaving", [("u1",), ("u1", "u3")])
+def test_a_pool_that_changes_size_once_its_cycle_is_due_flies_reachs_rounds(leaving):
+    """The cycles were made ahead: no round is planned on its own, at the leave or the rejoin (on
+    this map a round planned on its own is no round of `reach`'s: the test below)."""
+    g, k = graph_of("edge-open", 0)
+    uavs = tuple(f"u{i}" for i in range(k))
+    leave = len(leaving) * AHEAD_ROUNDS
+    a = fly(RoundPlanner(g, uavs, PlannerConfig(policy="reach", seed=0)), leave + 8, leave, leaving,
+            rejoin_at=leave + 4)
+    b = fly(RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=0)), leave + 8, leave, leaving,
+            rejoin_at=leave + 4)
+    assert [len(pl.available) for pl in b] == [k] * leave + [k - len(leaving)] * 4 + [k] * 4
+    assert configs(a) == configs(b)
+
+
+def test_a_pool_size_before_its_cycle_is_due_is_planned_on_its_own_then_plays_it():
+    """u1 leaves at round 1: rounds 1 .. AHEAD_ROUNDS - 1 are the round trees of tree_plan, and
+    from round AHEAD_ROUNDS on every round is a tree of the smaller pool's cycle, made at once
+    here as the oracle."""
+    g, k = graph_of("edge-open", 2)
     uavs = tuple(f"u{i}" for i in range(k))
     p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=2))
-    leave = 3
     own: dict[int, frozenset[int]] = {}
 
     def note(r: int, p: RoundPlanner) -> None:
-        if leave <= r < leave + AHEAD_ROUNDS:
+        if 1 <= r < AHEAD_ROUNDS:
             own[r] = round_tree_of(p)
 
-    plans = fly(p, 14, leave_at=leave, before=note)
+    plans = fly(p, 12, leave_at=1, before=note)
     cycle = {tree_nodes(t) for t in cover_cycle(g, Layers.of(g), k - 1, p.counts.targets())}
     got = [frozenset(pl.assignment.values()) - {g.base} for pl in plans]
-    for r in range(leave, leave + AHEAD_ROUNDS):
-        assert len(plans[r].available) == k - 1
+    assert [len(pl.available) for pl in plans] == [k] + [k - 1] * 11
+    for r in range(1, AHEAD_ROUNDS):
         assert got[r] == own[r], r
-    assert [got[r] in cycle for r in range(leave + AHEAD_ROUNDS, 14)] == [True] * (14 - leave - AHEAD_ROUNDS)
+    assert [got[r] in cycle for r in range(AHEAD_ROUNDS, 12)] == [True] * (12 - AHEAD_ROUNDS)
     # not trivially met: `reach`, which makes the cycle in the round, flies other rounds meanwhile
-    reach = fly(RoundPlanner(g, uavs, PlannerConfig(policy="reach", seed=2)), 14, leave_at=leave)
-    assert configs(reach[:leave]) == configs(plans[:leave])
-    assert configs(reach[leave:leave + AHEAD_ROUNDS]) != configs(plans[leave:leave + AHEAD_ROUNDS])
+    reach = fly(RoundPlanner(g, uavs, PlannerConfig(policy="reach", seed=2)), 12, leave_at=1)
+    assert configs(reach[:1]) == configs(plans[:1])
+    assert configs(reach[1:AHEAD_ROUNDS]) != configs(plans[1:AHEAD_ROUNDS])
 
 
 def test_the_round_loop_never_waits_for_a_cycle_being_made(monkeypatch):
-    """The worker is held (an event nobody sets until the end): the AHEAD_ROUNDS rounds after the
-    pool changes are planned at once all the same, and the round after them takes the cycle as
-    soon as the worker is let go."""
+    """The worker is held on the smaller pools' cycles (an event nobody sets until the end): the
+    rounds of a smaller pool before its cycle is due are planned at once all the same, and the
+    due round takes the cycle as soon as the worker is let go."""
     g, k = graph_of("corner-open", 0)
     uavs = tuple(f"u{i}" for i in range(k))
-    p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=0))
-    fly(p, 2)
     go = threading.Event()
     real = policy_reach_ahead.cover_cycle
 
-    def held(*args: Any) -> Any:
-        go.wait(60.0)
-        return real(*args)
+    def held(g: MapGraph, layers: Layers, size: int, targets: np.ndarray) -> Any:
+        if size < k:
+            go.wait(60.0)
+        return real(g, layers, size, targets)
 
     monkeypatch.setattr(policy_reach_ahead, "cover_cycle", held)
     try:
-        assert p.apply_event("u2", "leave")
-        for _ in range(AHEAD_ROUNDS):
+        p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=0))
+        fly(p, 1)
+        assert p.apply_event("u1", "leave")
+        for _ in range(1, AHEAD_ROUNDS):
             t0 = time.monotonic()
             plan = p.plan()
             assert time.monotonic() - t0 < 5.0 and not go.is_set()
@@ -132,19 +153,19 @@ def test_the_round_loop_never_waits_for_a_cycle_being_made(monkeypatch):
 
 
 def test_a_slow_worker_changes_no_round(monkeypatch):
-    """The cycle's round is fixed by the round count, not by when the worker is done."""
+    """A cycle's round is fixed by the round count, not by when the worker is done."""
     g, k = graph_of("corner-open", 1)
     uavs = tuple(f"u{i}" for i in range(k))
 
     def run() -> list[Any]:
         p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=1))
-        return configs(fly(p, 12, leave_at=2))
+        return configs(fly(p, 14, leave_at=2, leaving=("u1", "u3"), rejoin_at=9))
 
     fast = run()
     real = policy_reach_ahead.cover_cycle
 
     def slow(*args: Any) -> Any:
-        time.sleep(1.5)
+        time.sleep(0.5)
         return real(*args)
 
     monkeypatch.setattr(policy_reach_ahead, "cover_cycle", slow)
