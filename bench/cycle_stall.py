@@ -9,9 +9,9 @@ leaves, and the next AHEAD_ROUNDS + 2 rounds are planned; the figures are the fi
 between two plans (seconds: one move of a grid spacing at the least, then the settle; the
 simulator's rounds of the reference mission take 5.7 mission seconds each) and takes off between
 making the planner and its first plan: for reach-ahead, whose worker computes meanwhile, the
-bench waits --round-s wall seconds at those times (before the first plan and after each of the
-rounds from the leave to the cycle's round); `reach` computes in the round, so waiting changes
-nothing for it and it does not wait. Prints one line per map and the worst per policy.
+bench waits --round-s wall seconds at those times (before the first plan and before each plan up
+to the cycle's due round); `reach` computes in the round, so waiting changes nothing for it and
+it does not wait. Prints one line per map and the worst per policy.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ def stall_s(family: dict[str, Any], seed: int, policy: str, round_s: float) -> t
     first = 0.0
     longest = 0.0
     for r in range(3 + AHEAD_ROUNDS + 2):
-        if flies and 3 < r <= 3 + AHEAD_ROUNDS:
+        if flies and 0 < r <= 3 + AHEAD_ROUNDS:
             time.sleep(round_s)  # the round before this one is flown
         if r == 3:
             p.apply_event(m.uav_ids[1], "leave")
