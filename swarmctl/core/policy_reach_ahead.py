@@ -30,7 +30,11 @@ start took up to 2.3 s, the starting pools' up to 13 s on the shared 2-core mach
 
 from __future__ import annotations
 
-from concurrent.futures import Future, ThreadPoolExecutor
+import queue
+import threading
+from collections.abc import Callable
+from concurrent.futures import Future
+from typing import Any, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,20 +47,45 @@ from .tree_plan import Tree
 
 __all__ = ["AHEAD_ROUNDS", "ReachAheadPolicy"]
 
+T = TypeVar("T")
+
 # rounds of flight the worker has for each cycle: a pool j smaller than the start may play its
 # cycle from round j * AHEAD_ROUNDS; 4 rounds (each seconds long) outlast the smaller pools' cycles
 AHEAD_ROUNDS = 4
 
+class _Worker:
+    """One daemon thread running jobs in the order given. A daemon, unlike a ThreadPoolExecutor's
+    thread, does not keep a finished program waiting for cycles nobody will play."""
+
+    def __init__(self) -> None:
+        self._jobs: queue.SimpleQueue[tuple[Future[Any], Callable[..., Any], tuple[Any, ...]]] = queue.SimpleQueue()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()
+
+    def submit(self, fn: Callable[..., T], *args: Any) -> Future[T]:
+        job: Future[T] = Future()
+        self._jobs.put((job, fn, args))
+        with self._lock:
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, name="cover-cycle", daemon=True)
+                self._thread.start()
+        return job
+
+    def _run(self) -> None:
+        while True:
+            job, fn, args = self._jobs.get()
+            if not job.set_running_or_notify_cancel():
+                continue
+            try:
+                job.set_result(fn(*args))
+            except BaseException as exc:  # the round that plays it raises it (Future.result)
+                job.set_exception(exc)
+
+
 # one worker for every planner of the process: a cycle is plain numpy and HiGHS work that lets
 # the round loop's thread run (measured: the loop's 10 ms ticks stayed under 17 ms apart while
 # the slowest family cycle was made)
-_WORKER: ThreadPoolExecutor | None = None
-
-def _worker() -> ThreadPoolExecutor:
-    global _WORKER
-    if _WORKER is None:
-        _WORKER = ThreadPoolExecutor(max_workers=1, thread_name_prefix="cover-cycle")
-    return _WORKER
+_WORKER = _Worker()
 
 
 class ReachAheadPolicy(ReachPolicy):
@@ -99,7 +128,7 @@ class ReachAheadPolicy(ReachPolicy):
         """Hand the cycle for (k, targets) to the worker, to be played from round `due` on."""
         self._made_for(g)
         layers = self._layers_of(g)  # made here: the worker only reads
-        job = _worker().submit(cover_cycle, g, layers, k, targets.copy())
+        job = _WORKER.submit(cover_cycle, g, layers, k, targets.copy())
         self._asked[(k, targets.tobytes())] = (job, due)
 
     def _made_for(self, g: MapGraph) -> dict[tuple[int, bytes], tuple[Tree, ...]]:
