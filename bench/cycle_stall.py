@@ -22,6 +22,7 @@ import time
 from typing import Any
 
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
+from swarmctl.control.cycle_jobs import ThreadJobs
 from swarmctl.core.policy_reach_ahead import AHEAD_ROUNDS
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.sim.seeds import parse_seeds
@@ -32,8 +33,9 @@ def stall_s(family: dict[str, Any], seed: int, policy: str, round_s: float) -> t
     """(the first round's plan, the longest plan after the leave), wall seconds."""
     m = family_mission(family, seed)
     g = build_world(m, 0).graph
-    p = RoundPlanner(g, tuple(m.uav_ids), PlannerConfig(policy=policy, seed=seed))
     flies = policy == "reach-ahead"
+    # as a flight makes it (control.swarm): reach-ahead's cycles on a worker thread
+    p = RoundPlanner(g, tuple(m.uav_ids), PlannerConfig(policy=policy, seed=seed), jobs=ThreadJobs() if flies else None)
     if flies:
         time.sleep(round_s)  # the take-off
     first = 0.0

@@ -44,6 +44,7 @@ from .bus import EventBus
 from .checkpoint import load_checkpoint
 from .clock import Clock, ScaledClock
 from .context import FlightContext
+from .cycle_jobs import ThreadJobs
 from .decide.requests import Request, TargetRequest
 from .decide.table import UavRow, UavTable
 from .ending import return_all
@@ -130,7 +131,9 @@ class Swarm:
         table = UavTable([UavRow(u.id, u.sysid, i, f.altitude_m + i * f.layer_spacing_m)
                           for i, u in enumerate(m.uavs)])
         self._fc = FlightContext(
-            m, self.world, self.clock, RoundPlanner(self.graph, m.uav_ids, self.world.planner), table,
+            m, self.world, self.clock,
+            # reach-ahead's cycles are made beside the round loop while the rounds are flown
+            RoundPlanner(self.graph, m.uav_ids, self.world.planner, jobs=ThreadJobs()), table,
             Geofence.for_mission(m), Recorder(log_path, checkpoint_path, self._records_lost, record_tap),
             EventBus(lambda: self.now_s()),
         )

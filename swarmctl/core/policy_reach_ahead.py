@@ -4,14 +4,17 @@
 size, inside the round: measured on the map family, 0.1-13 s a map on the shared 2-core
 machine (the integer programme is most of it; bench/cycle_stall.py), and in a flight that
 stalls the round loop whenever the pool grows or shrinks (a battery swap, a lost UAV). Here
-the cycle is made in a worker thread, and the rounds go on meanwhile, each planned on its own
-(core.tree_plan, `reach`'s rule for maps too big for a cycle), until the cycle is played.
+the cycles are handed to `jobs` ahead: in a flight a worker thread (control.cycle_jobs, given
+by the shell) makes them while the rounds are flown; in the simulator (DeferredJobs, the
+default) each is made at the round that first plays it. A pool whose cycle is not due yet has
+its rounds planned each on its own (core.tree_plan, `reach`'s rule for maps too big for a
+cycle).
 
 When. A cycle is played from a due round on (rounds counted as the policy plans them; a busy
 master's round or an operator target's does not ask it), never earlier, and from then on at
 once: a round that needs a cycle not due yet is planned on its own, and the first round that
-needs one that is due takes it, waiting for the worker if need be. So the simulator gives the
-same rounds on any machine and under any load (it has no clock to keep), and a flight's round
+needs one that is due takes it, waiting for the worker if need be. So the rounds are the same
+on any machine, under any load and whichever `jobs` make the cycles, and a flight's round
 loop finds the cycle made, the worker having had the rounds before the due one to make it
 (rounds take seconds: one move of a grid spacing at the least, then the settle).
 
@@ -30,11 +33,8 @@ start took up to 2.3 s, the starting pools' up to 13 s on the shared 2-core mach
 
 from __future__ import annotations
 
-import queue
-import threading
 from collections.abc import Callable
-from concurrent.futures import Future
-from typing import Any, TypeVar
+from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,56 +45,55 @@ from .policy import StepContext
 from .policy_reach import MAX_CYCLE_TARGETS, ReachPolicy
 from .tree_plan import Tree
 
-__all__ = ["AHEAD_ROUNDS", "ReachAheadPolicy"]
+__all__ = ["AHEAD_ROUNDS", "DeferredJobs", "Job", "Jobs", "ReachAheadPolicy"]
 
 T = TypeVar("T")
+T_co = TypeVar("T_co", covariant=True)
 
 # rounds of flight the worker has for each cycle: a pool j smaller than the start may play its
 # cycle from round j * AHEAD_ROUNDS; 4 rounds (each seconds long) outlast the smaller pools' cycles
 AHEAD_ROUNDS = 4
 
-class _Worker:
-    """One daemon thread running jobs in the order given. A daemon, unlike a ThreadPoolExecutor's
-    thread, does not keep a finished program waiting for cycles nobody will play."""
-
-    def __init__(self) -> None:
-        self._jobs: queue.SimpleQueue[tuple[Future[Any], Callable[..., Any], tuple[Any, ...]]] = queue.SimpleQueue()
-        self._thread: threading.Thread | None = None
-        self._lock = threading.Lock()
-
-    def submit(self, fn: Callable[..., T], *args: Any) -> Future[T]:
-        job: Future[T] = Future()
-        self._jobs.put((job, fn, args))
-        with self._lock:
-            if self._thread is None:
-                self._thread = threading.Thread(target=self._run, name="cover-cycle", daemon=True)
-                self._thread.start()
-        return job
-
-    def _run(self) -> None:
-        while True:
-            job, fn, args = self._jobs.get()
-            if not job.set_running_or_notify_cancel():
-                continue
-            try:
-                job.set_result(fn(*args))
-            except BaseException as exc:  # the round that plays it raises it (Future.result)
-                job.set_exception(exc)
+class Job(Protocol[T_co]):
+    def result(self) -> T_co: ...
 
 
-# one worker for every planner of the process: a cycle is plain numpy and HiGHS work that lets
-# the round loop's thread run (measured: the loop's 10 ms ticks stayed under 17 ms apart while
-# the slowest family cycle was made)
-_WORKER = _Worker()
+class Jobs(Protocol):
+    """Where the cycles are made: `submit` hands a computation over and returns its job at once."""
+
+    def submit(self, fn: Callable[..., T], *args: Any) -> Job[T]: ...
+
+
+class _Deferred(Generic[T]):
+    """A computation run when its result is first asked for, in the caller's thread."""
+
+    def __init__(self, fn: Callable[..., T], args: tuple[Any, ...]):
+        self._fn, self._args = fn, args
+        self._done: tuple[T] | None = None
+
+    def result(self) -> T:
+        if self._done is None:
+            self._done = (self._fn(*self._args),)
+        return self._done[0]
+
+
+class DeferredJobs:
+    """The planner's own jobs, for the simulator and the tests: each runs at the round that first
+    plays it (the core starts no thread; a flight hands the planner control.cycle_jobs'). The
+    rounds are the same: only when a cycle is computed changes, never which round plays it."""
+
+    def submit(self, fn: Callable[..., T], *args: Any) -> Job[T]:
+        return _Deferred(fn, args)
 
 
 class ReachAheadPolicy(ReachPolicy):
     name = "reach-ahead"
 
-    def __init__(self) -> None:
+    def __init__(self, jobs: Jobs | None = None) -> None:
         super().__init__()
+        self._jobs: Jobs = jobs if jobs is not None else DeferredJobs()
         self._rounds = 0  # rounds this policy planned before this one (configuration calls)
-        self._asked: dict[tuple[int, bytes], tuple[Future[tuple[Tree, ...]], int]] = {}
+        self._asked: dict[tuple[int, bytes], tuple[Job[tuple[Tree, ...]], int]] = {}
         self._made: tuple[MapGraph, dict[tuple[int, bytes], tuple[Tree, ...]]] | None = None
 
     def prepare(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> None:
@@ -128,7 +127,7 @@ class ReachAheadPolicy(ReachPolicy):
         """Hand the cycle for (k, targets) to the worker, to be played from round `due` on."""
         self._made_for(g)
         layers = self._layers_of(g)  # made here: the worker only reads
-        job = _WORKER.submit(cover_cycle, g, layers, k, targets.copy())
+        job = self._jobs.submit(cover_cycle, g, layers, k, targets.copy())
         self._asked[(k, targets.tobytes())] = (job, due)
 
     def _made_for(self, g: MapGraph) -> dict[tuple[int, bytes], tuple[Tree, ...]]:

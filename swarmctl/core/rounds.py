@@ -49,7 +49,7 @@ from .plan_events import (
 )
 from .policy import Policy, StepContext, make_policy
 from .policy_reach import ReachPolicy
-from .policy_reach_ahead import ReachAheadPolicy
+from .policy_reach_ahead import Jobs, ReachAheadPolicy
 from .roles import UavState, next_state
 from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
@@ -121,6 +121,9 @@ class RoundPlanner:
     uav_ids: tuple[str, ...]
     config: PlannerConfig = PlannerConfig()
     round: int = 0
+    # where a policy makes what it computes ahead (reach-ahead's cycles): None, at the round that
+    # first plays it; a flight hands a worker thread (control.cycle_jobs)
+    jobs: Jobs | None = None
     states: dict[str, UavState] = field(init=False)
     master: str | None = field(init=False)
     last_master_node: int = field(init=False)
@@ -147,8 +150,12 @@ class RoundPlanner:
         periods_s = patrol.node_periods_s(self.config.revisit_s, self.graph.n_nodes)
         self.idleness = Idleness(self.counts.targets(), periods_s)
         self.rng = np.random.default_rng(self.config.seed)
-        trees = {"reach": ReachPolicy, "reach-ahead": ReachAheadPolicy}.get(self.config.policy)
-        self.policy: Policy = trees() if trees is not None else make_policy(self.config.policy)
+        if self.config.policy == "reach":
+            self.policy: Policy = ReachPolicy()
+        elif self.config.policy == "reach-ahead":
+            self.policy = ReachAheadPolicy(self.jobs)
+        else:
+            self.policy = make_policy(self.config.policy)
         prepare = getattr(self.policy, "prepare", None)
         if prepare is not None:  # a policy that makes something ahead for the starting pool
             prepare(self.graph, len(self.uav_ids), self.counts.targets())

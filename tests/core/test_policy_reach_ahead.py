@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
+from swarmctl.control.cycle_jobs import ThreadJobs
 from swarmctl.core import policy_reach_ahead
 from swarmctl.core.cover_cycle import cover_cycle, tree_nodes
 from swarmctl.core.graph import MapGraph
@@ -137,7 +138,7 @@ def test_the_round_loop_never_waits_for_a_cycle_being_made(monkeypatch):
 
     monkeypatch.setattr(policy_reach_ahead, "cover_cycle", held)
     try:
-        p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=0))
+        p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=0), jobs=ThreadJobs())
         fly(p, 1)
         assert p.apply_event("u1", "leave")
         for _ in range(1, AHEAD_ROUNDS):
@@ -153,15 +154,17 @@ def test_the_round_loop_never_waits_for_a_cycle_being_made(monkeypatch):
 
 
 def test_a_slow_worker_changes_no_round(monkeypatch):
-    """A cycle's round is fixed by the round count, not by when the worker is done."""
-    g, k = graph_of("corner-open", 1)
+    """A cycle's round is fixed by the round count, not by when or where it is made: the
+    planner's own jobs (made at the round that plays them), a worker thread, a slow one."""
+    g, k = graph_of("edge-open", 1)
     uavs = tuple(f"u{i}" for i in range(k))
 
-    def run() -> list[Any]:
-        p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=1))
+    def run(jobs: ThreadJobs | None) -> list[Any]:
+        p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", seed=1), jobs=jobs)
         return configs(fly(p, 14, leave_at=2, leaving=("u1", "u3"), rejoin_at=9))
 
-    fast = run()
+    fast = run(None)
+    assert run(ThreadJobs()) == fast
     real = policy_reach_ahead.cover_cycle
 
     def slow(*args: Any) -> Any:
@@ -169,7 +172,7 @@ def test_a_slow_worker_changes_no_round(monkeypatch):
         return real(*args)
 
     monkeypatch.setattr(policy_reach_ahead, "cover_cycle", slow)
-    assert run() == fast
+    assert run(ThreadJobs()) == fast
 
 
 def test_a_mission_naming_it_simulates_with_it():

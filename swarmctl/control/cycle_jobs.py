@@ -1,0 +1,48 @@
+"""The worker thread that makes the `reach-ahead` policy's cover cycles during a flight.
+
+The planning core starts no thread (it does no I/O, tests/house); the shell hands the planner
+this runner, so a cycle is made while the rounds are flown and the round loop, which waits for
+each plan, does not wait for it (core/policy_reach_ahead.py says which round plays it). One
+daemon thread runs the jobs in the order given: cycles are numpy and HiGHS work that lets the
+loop's thread run (measured: a 10 ms ticker stayed under 17 ms apart while the slowest family
+cycle was made), and a daemon does not keep a finished flight waiting for cycles nobody will
+play.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+from collections.abc import Callable
+from concurrent.futures import Future
+from typing import Any, TypeVar
+
+__all__ = ["ThreadJobs"]
+
+T = TypeVar("T")
+
+
+class ThreadJobs:
+    def __init__(self) -> None:
+        self._jobs: queue.SimpleQueue[tuple[Future[Any], Callable[..., Any], tuple[Any, ...]]] = queue.SimpleQueue()
+        self._thread: threading.Thread | None = None
+        self._lock = threading.Lock()
+
+    def submit(self, fn: Callable[..., T], *args: Any) -> Future[T]:
+        job: Future[T] = Future()
+        self._jobs.put((job, fn, args))
+        with self._lock:
+            if self._thread is None:
+                self._thread = threading.Thread(target=self._run, name="cover-cycle", daemon=True)
+                self._thread.start()
+        return job
+
+    def _run(self) -> None:
+        while True:
+            job, fn, args = self._jobs.get()
+            if not job.set_running_or_notify_cancel():
+                continue
+            try:
+                job.set_result(fn(*args))
+            except BaseException as exc:  # the round that plays it raises it (Future.result)
+                job.set_exception(exc)
