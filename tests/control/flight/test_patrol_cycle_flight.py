@@ -89,11 +89,14 @@ def test_reach_flies_its_cover_cycle_round_after_round(tmp_path):
     assert visited[targets].all()
 
 
-def test_reach_covers_the_map_once_along_its_cycle(tmp_path):
+@pytest.mark.parametrize("policy", ["reach", "reach-ahead"])
+def test_reach_covers_the_map_once_along_its_cycle(tmp_path, policy):
     """visits mode: the same cycle, each tree flown at most once, in order, until every target has
-    its visit; the run ends covered with everyone landed."""
+    its visit; the run ends covered with everyone landed. reach-ahead flies it too: its cycle made
+    by the flight's worker thread (control.cycle_jobs) from the planner's making on."""
     text = MISSION.replace("coverage: {beta: 1.0, mode: patrol, duration_s: 300}",
-                           "coverage: {beta: 1.0, min_visits: 1}")
+                           "coverage: {beta: 1.0, min_visits: 1}").replace("policy: reach,", f"policy: {policy},")
+    assert f"policy: {policy}," in text
     assert text != MISSION
     mission = patrol_flight.on_fresh_ports(text, "cover-cycle.yaml")
     g = build_world(mission).graph
