@@ -1,8 +1,8 @@
 """The `reach-ahead` policy: `reach`'s rounds, its cover cycle made off the round loop.
 
 `reach` makes a pool's cover cycle (core.cover_cycle) the first time it plans for that pool
-size, inside the round: measured on the map family, 0.1-13 s a map on the shared 2-core
-machine (the integer programme is most of it; bench/cycle_stall.py), and in a flight that
+size, inside the round: measured on the map family, up to 8.2 s a map on the 2-core machine
+(the integer programme is most of it; bench/cycle_stall.py), and in a flight that
 stalls the round loop whenever the pool grows or shrinks (a battery swap, a lost UAV). Here
 the cycles are handed to `jobs` ahead: in a flight a worker thread (control.cycle_jobs, given
 by the shell) makes them while the rounds are flown; in the simulator (DeferredJobs, the
@@ -27,8 +27,9 @@ loop finds the cycle made, the worker having had the rounds before the due one t
   later   a cycle not asked ahead (a policy whose planner did not prepare it), asked at the
           policy's round n, is due from round n + AHEAD_ROUNDS.
 
-Measured (bench/cycle_stall.py): the cycles of the map family's pools one smaller than the
-start took up to 2.3 s, the starting pools' up to 13 s on the shared 2-core machine.
+Measured (bench/cycle_stall.py, 18 maps of the family): `reach`'s longest plan after a UAV
+leaves 1.6 s, its first round up to 8.2 s; reach-ahead's 0.007 s and, 3 s of take-off given,
+up to 5.1 s (the first round plays the starting pool's cycle).
 """
 
 from __future__ import annotations
