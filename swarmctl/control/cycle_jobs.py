@@ -5,8 +5,9 @@ this runner, so a cycle is made while the rounds are flown and the round loop, w
 each plan, does not wait for it (core/policy_reach_ahead.py says which round plays it). One
 daemon thread runs the jobs in the order given: cycles are numpy and HiGHS work that lets the
 loop's thread run (measured: a 10 ms ticker stayed under 17 ms apart while the slowest family
-cycle was made), and a daemon does not keep a finished flight waiting for cycles nobody will
-play.
+cycle was made). The swarm closes its runner when it closes (`close`): the jobs not started are
+cancelled and the thread ends after the one it is making, so no worker outlives its swarm by
+more than one cycle (a daemon, so that one cycle does not hold the process's exit either).
 """
 
 from __future__ import annotations
@@ -24,14 +25,25 @@ T = TypeVar("T")
 
 class ThreadJobs:
     def __init__(self) -> None:
-        self._jobs: queue.SimpleQueue[tuple[Future[Any], Callable[..., Any], tuple[Any, ...]]] = queue.SimpleQueue()
+        self._jobs: queue.SimpleQueue[tuple[Future[Any], Callable[..., Any], tuple[Any, ...]] | None] = \
+            queue.SimpleQueue()
         self._thread: threading.Thread | None = None
         self._lock = threading.Lock()
+        self._closed = False
+
+    def close(self) -> None:
+        """Cancel the jobs not started and let the thread end after the current one."""
+        with self._lock:
+            self._closed = True
+            self._jobs.put(None)  # wakes the thread if it waits; it stops there
 
     def submit(self, fn: Callable[..., T], *args: Any) -> Future[T]:
         job: Future[T] = Future()
-        self._jobs.put((job, fn, args))
         with self._lock:
+            if self._closed:
+                job.cancel()  # a planner asking after its swarm closed: nobody will play it
+                return job
+            self._jobs.put((job, fn, args))
             if self._thread is None:
                 self._thread = threading.Thread(target=self._run, name="cover-cycle", daemon=True)
                 self._thread.start()
@@ -39,10 +51,25 @@ class ThreadJobs:
 
     def _run(self) -> None:
         while True:
-            job, fn, args = self._jobs.get()
+            item = self._jobs.get()
+            if item is None or self._closed:
+                if item is not None:
+                    item[0].cancel()
+                self._drain()
+                return
+            job, fn, args = item
             if not job.set_running_or_notify_cancel():
                 continue
             try:
                 job.set_result(fn(*args))
             except BaseException as exc:  # the round that plays it raises it (Future.result)
                 job.set_exception(exc)
+
+    def _drain(self) -> None:
+        while True:
+            try:
+                item = self._jobs.get_nowait()
+            except queue.Empty:
+                return
+            if item is not None:
+                item[0].cancel()

@@ -130,10 +130,11 @@ class Swarm:
         f = m.flight
         table = UavTable([UavRow(u.id, u.sysid, i, f.altitude_m + i * f.layer_spacing_m)
                           for i, u in enumerate(m.uavs)])
+        self._cycle_jobs = ThreadJobs()
         self._fc = FlightContext(
             m, self.world, self.clock,
             # reach-ahead's cycles are made beside the round loop while the rounds are flown
-            RoundPlanner(self.graph, m.uav_ids, self.world.planner, jobs=ThreadJobs()), table,
+            RoundPlanner(self.graph, m.uav_ids, self.world.planner, jobs=self._cycle_jobs), table,
             Geofence.for_mission(m), Recorder(log_path, checkpoint_path, self._records_lost, record_tap),
             EventBus(lambda: self.now_s()),
         )
@@ -205,6 +206,7 @@ class Swarm:
         if self._hub is not None:
             hub, self._hub = self._hub, None
             await hub.__aexit__(None, None, None)
+        self._cycle_jobs.close()
         self._fc.recorder.close()
         self._fc.bus.close()
 
