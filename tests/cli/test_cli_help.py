@@ -92,10 +92,17 @@ def test_the_bundled_missions_validate_without_a_warning(name, capsys):
     assert capsys.readouterr().err == ""
 
 
-def test_the_bundled_patrol_warns_only_of_its_deliberate_joint_rotation(capsys):
-    assert main(["validate", str(REPO / "missions" / "patrol_70x70.yaml")]) == 0
-    (err,) = capsys.readouterr().err.strip().splitlines()
-    assert "warning: fleet: all 5 batteries rotate together" in err
+def test_the_bundled_patrol_validates_without_a_warning_and_its_sixth_uav_is_why(capsys, tmp_path):
+    patrol = REPO / "missions" / "patrol_70x70.yaml"
+    assert main(["validate", str(patrol)]) == 0
+    out, err = capsys.readouterr()
+    assert err == "" and ", 6 UAVs, max hop 5," in out
+    # without uav6 the five batteries can only rotate together, and validate says what to add
+    five = tmp_path / "five.yaml"
+    five.write_text("".join(ln for ln in patrol.read_text().splitlines(keepends=True) if "id: uav6" not in ln))
+    assert main(["validate", str(five)]) == 0
+    (warning,) = capsys.readouterr().err.strip().splitlines()
+    assert "warning: fleet: all 5 batteries rotate together" in warning and "fix, if that matters: 6 UAVs" in warning
 
 
 def test_a_sweep_of_the_chapters_loop_says_so_above_its_table(capsys):

@@ -93,12 +93,14 @@ def run_validate(tmp_path: Path, text: str | bytes | None, capsys, name: str = "
 
 
 @pytest.mark.parametrize("path", MISSIONS, ids=lambda p: p.name)
-def test_bundled_missions_load_and_validate(path, capsys):
+def test_bundled_missions_load_and_validate_without_a_warning(path, capsys):
     m = load_mission(path)
-    assert len(m.uavs) == 5
+    # the chapter's five; the two-hour patrol flies a sixth so that its batteries can rotate apart
+    assert len(m.uavs) == (6 if path.name == "patrol_70x70.yaml" else 5)
     assert main(["validate", str(path)]) == 0
-    out = capsys.readouterr().out
+    out, err = capsys.readouterr()
     assert out.startswith(f"{path}: ok: {m.name}:")
+    assert err == ""
 
 
 def test_reference_mission_is_the_issue_scenario():

@@ -17,7 +17,9 @@ import pytest
 import yaml
 
 from swarmctl.core.geo import LocalFrame
+from swarmctl.exchange.planfile import import_plan, read_plan
 from swarmctl.mission import PX4_SITL_HOME
+from swarmctl.world import parse_world
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
 REPO = Path(__file__).resolve().parents[3]
@@ -78,6 +80,44 @@ def test_init_from_five_vehicles_then_doctor_then_run_to_coverage(tmp_path, udp_
         assert run.returncode == 0, run.stderr
         summary = yaml.safe_load((tmp_path / "run.jsonl").read_text().splitlines()[-1])
         assert summary["covered"] is True and sorted(summary["landed"]) == [f"uav{i}" for i in range(1, 6)]
+
+
+def test_init_from_vehicles_and_a_qgc_plan_validates_clean_and_flies_the_plans_area(tmp_path, udp_ports):
+    plan_file = REPO / "missions" / "genoa_field.plan"
+    plan = import_plan(read_plan(plan_file), file=str(plan_file), name=plan_file.stem)
+    o = plan["origin"]
+    base = udp_ports(5, consecutive=True)[0]
+    out = tmp_path / "field.yaml"
+    # the five stand at the plan's planned home, with sysids PX4 SITL's fallback (1-5) would not give
+    with stubs(["--count", "5", "--base-port", str(base), "--sysid-start", "7", "--speed-factor", "5",
+                "--home", f"{o['lat_deg']},{o['lon_deg']},{o['alt_amsl_m']}"]):
+        init = swarmctl("init", "--discover", f"{base}-{base + 4}", "--plan", str(plan_file), "--out", str(out))
+        assert init.returncode == 0, init.stderr
+        assert "vehicles heard" in init.stderr and "warning" not in init.stderr, init.stderr
+
+        m = yaml.safe_load(out.read_text())
+        assert [(u["sysid"], u["url"]) for u in m["uavs"]] == [(7 + i, f"udpin://0.0.0.0:{base + i}") for i in range(5)]
+        # the area, obstacles, base, origin and rally point are the plan's, not init's default square
+        assert m["area"] == plan["area"] and "polygon" in m["area"]
+        assert m["obstacles"] == plan["obstacles"] and len(m["obstacles"]["polygons"]) == 2
+        assert (m["origin"], m["base"]) == (plan["origin"], plan["base"])
+        assert m["safety"]["rally_points"] == plan["safety"]["rally_points"]
+
+        validate = swarmctl("validate", str(out))
+        assert (validate.returncode, validate.stderr) == (0, "")
+
+        run = swarmctl("run", str(out), "--speed-factor", "5", "--max-rounds", "3", "--quiet",
+                       "--log", str(tmp_path / "run.jsonl"))
+        assert run.returncode == 3, run.stderr  # the round cap, before coverage: EXIT_UNCOVERED
+        records = [yaml.safe_load(ln) for ln in (tmp_path / "run.jsonl").read_text().splitlines()]
+        summary = records[-1]
+        assert (summary["type"], summary["rounds"], summary["covered"]) == ("summary", 3, False), summary
+        assert sorted(summary["landed"]) == [f"uav{i}" for i in range(1, 6)]
+        assert len([r for r in records if r.get("type") == "round"]) == 3
+        # the visits are counted on the plan's field, node for node
+        nodes = parse_world(out.read_text()).graph.n_nodes
+        assert init.stdout.startswith(f"{out}: genoa_field: 5 UAVs, {nodes} nodes")
+        assert len(summary["counts"]) == nodes and sum(summary["counts"].values()) > 0
 
 
 def test_doctor_names_a_taken_port_a_wrong_sysid_and_a_vehicle_far_from_the_base(tmp_path, udp_ports):
