@@ -57,9 +57,11 @@ from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
 from .vocab import Solver
 
-__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_STEPS", "TargetSpec"]
+__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_CANDIDATES", "SHORT_STEPS",
+           "TargetSpec"]
 
-SHORT_STEPS = 4  # neighbours tried by `short_steps`: the least visited few (each a chain solve)
+SHORT_STEPS = 4  # rounds `short_steps` yields: the least travel few (each costs the flight a transition search)
+SHORT_CANDIDATES = 16  # neighbours it solves a chain to, the nearest first
 
 
 @dataclass(frozen=True)
@@ -352,18 +354,22 @@ class RoundPlanner:
         """Other rounds to fly instead of `plan` when its move cannot be flown with every UAV
         heard (the flight's transition rule says so; the simulator never asks): the master steps
         to a neighbour of the node it is at, the chapter's one-node step, instead of the
-        policy's node; the chain is solved to it as `plan()` solves, and every spare stays at
-        the node it is at (the chain moves little, so the spares it joined stay joined).
+        policy's node; the chain is solved to it as `plan()` solves, the relays go to the UAVs
+        nearest them (least travel), and every other UAV stays at the node it is at.
 
         Why: the policy may send the master, or hand the role to another UAV, far across the
         map; the swarm then swings across it, and with the spares spread on the far side no
         order of moves may keep them all in the mesh (a spare cut off is unheard, and PX4
         returns it home by itself). A one-node step is a small move from a joined configuration
-        to a joined one. Candidates, at most `limit`: the least visited neighbours first (the
-        levels in patrol mode), then the nearest the master's node now, the nearest the
-        policy's node, the lowest id. None for a busy master (its node is its task's) or when
-        `plan` has no master. Reads the planner's state and does not change it: `commit` takes
-        whichever round is flown."""
+        to a joined one, and the smaller the move the likelier the transition rule certifies it:
+        of the master's neighbours (the `SHORT_CANDIDATES` nearest), the rounds are yielded
+        least total travel first (every UAV's straight way from its node to its new one; then
+        the least visited, the levels in patrol mode; then the lowest id), at most `limit`.
+        Measured on a flown patrol round that nothing certified: of 13 neighbours, the one
+        round that kept everyone was the least travel (46 m against 87-115 m) and the 11th in
+        visit order. None for a busy master (its node is its task's) or when `plan` has no
+        master. Reads the planner's state and does not change it: `commit` takes whichever
+        round is flown."""
         if plan.master is None or plan.master_node is None or plan.master in self.busy or not plan.chain:
             return
         g = self.graph
@@ -371,28 +377,32 @@ class RoundPlanner:
         k = len(plan.available)
         _, _, counts, chains = self._round_terms(k)
         xy = g.xy_m
-        wanted = [int(n) for n in g.neighbors(here)
-                  if n != g.base and n != plan.master_node and g.hop_from_base[n] <= k]
-        wanted.sort(key=lambda n: (float(counts[n]), float(np.linalg.norm(xy[n] - xy[here])),
-                                   float(np.linalg.norm(xy[n] - xy[plan.master_node])), n))
-        chains.want(wanted[:limit])
+        near = [int(n) for n in g.neighbors(here) if n != g.base and n != plan.master_node and g.hop_from_base[n] <= k]
+        near.sort(key=lambda n: (float(np.linalg.norm(xy[n] - xy[here])), n))
+        near = near[:SHORT_CANDIDATES]
+        chains.want(near)
         holders = {u: n for u, n in plan.assignment.items() if u not in plan.available}  # busy: at their task
         positions = {u: self.last_nodes[u] for u in plan.available}
-        for node in wanted[:limit]:
+        ranked: list[tuple[float, float, int, RoundPlan]] = []
+        for node in near:
             nodes, solver_used = chains.solve(self.config.solver, node)
             if nodes is None or len(nodes) - 1 > k:
                 continue
             relays = list(nodes[1:-1])
-            # the relays go to the UAVs nearest them (least travel); whoever is left holds
             assignment = assign_nodes(xy, positions, plan.master, node, relays)
             held = {u: positions[u] for u in plan.available if u not in assignment}
             assignment = assignment | held | holders
+            travel_m = sum(float(np.linalg.norm(xy[n] - xy[positions[u]])) for u, n in assignment.items()
+                           if u in positions)
             hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
-            yield replace(plan, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
-                          relays=tuple(relays), spares=tuple(sorted(held.values())),
-                          comm_cost=float(sum(hop_costs)), total_cost=chains.path_cost(nodes),
-                          bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0, solver=solver_used,
-                          events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))
+            ranked.append((round(travel_m, 6), float(counts[node]), node, replace(
+                plan, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
+                relays=tuple(relays), spares=tuple(sorted(held.values())), comm_cost=float(sum(hop_costs)),
+                total_cost=chains.path_cost(nodes), bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0,
+                solver=solver_used, events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))))
+        ranked.sort(key=lambda r: r[:3])
+        for *_, step in ranked[:limit]:
+            yield step
 
     def commit(self, plan: RoundPlan, reached: dict[str, int], t_s: float | None = None) -> RoundOutcome:
         """Record the round: `reached` maps each UAV that got to a node to that node; `t_s` is the

@@ -310,9 +310,9 @@ def test_restore_rejects_another_mission():
 
 
 def test_short_steps_move_the_master_one_node_and_hold_the_spares():
-    """The flight's fallback rounds: the master goes to a neighbour of its node (least visited
-    first), the chain is a valid one to it, the spares stay where they are, and nothing in the
-    planner changes until one of them is committed."""
+    """The flight's fallback rounds: the master goes to a neighbour of its node (the smallest
+    moves first), the chain is a valid one to it, the spares stay where they are, and nothing in
+    the planner changes until one of them is committed."""
     planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
     for _ in range(4):
         step(planner)
@@ -323,7 +323,6 @@ def test_short_steps_move_the_master_one_node_and_hold_the_spares():
     g = planner.graph
     here = planner.last_nodes[plan.master]
     assert 1 <= len(steps) <= 4
-    counts = planner.counts.total
     for s in steps:
         check_plan(planner, s)
         assert s.master == plan.master and s.round == plan.round
@@ -334,7 +333,16 @@ def test_short_steps_move_the_master_one_node_and_hold_the_spares():
                 assert n == planner.last_nodes[u]  # a spare holds
         assert records(s.events)[-1] == {"kind": "short_step", "uav": plan.master, "planned_node": plan.master_node,
                                          "node": s.master_node}
-    assert [counts[s.master_node] for s in steps] == sorted(counts[s.master_node] for s in steps)
+    xy = g.xy_m
+
+    def travel(s):  # type: ignore[no-untyped-def]
+        return sum(float(np.linalg.norm(xy[n] - xy[planner.last_nodes[u]])) for u, n in s.assignment.items())
+    assert [travel(s) for s in steps] == sorted(travel(s) for s in steps)  # the smallest moves first
+    # brute force over every neighbour: none left out travels less than the last one yielded
+    every = list(planner.short_steps(plan, limit=100))
+    assert {s.master_node for s in steps} <= {s.master_node for s in every}
+    assert all(travel(s) >= travel(steps[-1]) - 1e-6 for s in every if s.master_node not in
+               {t.master_node for t in steps})
     chosen = steps[-1]
     planner.commit(chosen, dict(chosen.assignment))
     assert planner.last_master_node == chosen.master_node
