@@ -285,7 +285,7 @@ def short_steps(fc: FlightContext, plan: RoundPlan) -> Iterator[RoundPlan]:
     """The planner's one-node steps for `plan` (core.rounds.RoundPlanner.short_steps), each
     made ready to fly as the policy's round is (hop order kept, spares in the mesh); drawn in
     the planning thread only when the policy's round cannot keep everyone heard."""
-    for other in fc.planner.short_steps(plan):
+    for other in fc.planner.short_steps(plan, kept=fc.plan.chain if fc.plan is not None else ()):
         other = tr.chain_ordered(other, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
         yield in_mesh(fc, other, log=False)
 

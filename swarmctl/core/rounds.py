@@ -26,7 +26,7 @@ replays rounds recorded before them.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -350,7 +350,7 @@ class RoundPlanner:
             events=tuple(events),
         )
 
-    def short_steps(self, plan: RoundPlan, limit: int = SHORT_STEPS) -> Iterator[RoundPlan]:
+    def short_steps(self, plan: RoundPlan, limit: int = SHORT_STEPS, kept: Sequence[int] = ()) -> Iterator[RoundPlan]:
         """Other rounds to fly instead of `plan` when its move cannot be flown with every UAV
         heard (the flight's transition rule says so; the simulator never asks): the master steps
         to a neighbour of the node it is at, the chapter's one-node step, instead of the
@@ -367,7 +367,11 @@ class RoundPlanner:
         the least visited, the levels in patrol mode; then the lowest id), at most `limit`.
         Measured on a flown patrol round that nothing certified: of 13 neighbours, the one
         round that kept everyone was the least travel (46 m against 87-115 m) and the 11th in
-        visit order. None for a busy master (its node is its task's) or when `plan` has no
+        visit order. `kept`: the chain the swarm flies now (the last round's); each neighbour
+        its last relay links to is also offered with that chain kept and the master's hop alone
+        moved, the smallest move there is (where the cheapest chain to every neighbour runs on
+        the other side of a box, a solved one swings the relays through its radio shadow,
+        which no order of moves keeps joined). None for a busy master (its node is its task's) or when `plan` has no
         master. Reads the planner's state and does not change it: `commit` takes whichever
         round is flown."""
         if plan.master is None or plan.master_node is None or plan.master in self.busy or not plan.chain:
@@ -384,10 +388,19 @@ class RoundPlanner:
         holders = {u: n for u, n in plan.assignment.items() if u not in plan.available}  # busy: at their task
         positions = {u: self.last_nodes[u] for u in plan.available}
         ranked: list[tuple[float, float, int, RoundPlan]] = []
-        for node in near:
-            nodes, solver_used = chains.solve(self.config.solver, node)
-            if nodes is None or len(nodes) - 1 > k:
+        tried: set[tuple[int, ...]] = set()
+        keepable = len(kept) >= 2 and kept[0] == g.base and len(kept) - 1 <= k
+        for node, keep in [(n, False) for n in near] + [(n, True) for n in near if keepable]:
+            nodes: tuple[int, ...] | None
+            if keep:
+                if node in kept[:-1] or not g.has_edge(kept[-2], node):
+                    continue
+                nodes, solver_used = (*(int(n) for n in kept[:-1]), node), "kept"
+            else:
+                nodes, solver_used = chains.solve(self.config.solver, node)
+            if nodes is None or len(nodes) - 1 > k or tuple(nodes) in tried:
                 continue
+            tried.add(tuple(nodes))
             relays = list(nodes[1:-1])
             assignment = assign_nodes(xy, positions, plan.master, node, relays)
             held = {u: positions[u] for u in plan.available if u not in assignment}

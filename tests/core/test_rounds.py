@@ -355,3 +355,25 @@ def test_no_short_step_for_a_busy_master():
     plan = planner.plan()
     assert plan.master == "b"
     assert list(planner.short_steps(plan)) == []
+
+
+def test_a_short_step_may_keep_the_chain_flown_and_move_the_masters_hop_alone():
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    for _ in range(3):
+        last, _ = step(planner)
+    plan = planner.plan()
+    g = planner.graph
+    steps = list(planner.short_steps(plan, limit=100, kept=last.chain))
+    kept = [s for s in steps if s.solver == "kept"]
+    assert kept, "no neighbour of the master's node links to the chain's last relay"
+    here = planner.last_nodes[plan.master]
+    for s in kept:
+        check_plan(planner, s)
+        assert s.chain[:-1] == last.chain[:-1] and g.has_edge(s.chain[-2], s.chain[-1])
+        assert s.master_node in set(g.neighbors(here).tolist())
+        # the relays stay with the UAVs on them: only the master moves, and whoever takes the
+        # relay it leaves when the role was handed to a relay
+        moved = {u for u, n in s.assignment.items() if n != planner.last_nodes[u]} - {s.master}
+        assert all(s.assignment[u] == planner.last_nodes[s.master] for u in moved), moved
+        assert len(moved) <= 1
+    assert len({s.chain for s in steps}) == len(steps)  # a chain offered once
