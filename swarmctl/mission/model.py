@@ -78,6 +78,9 @@ MAX_BOXES = 1_000  # fixed boxes; map building time grows with boxes x links (wo
 MAX_VERTICES = 1_000
 MAX_TARGETS = 1_000
 MAX_UAVS = 250  # one sysid each, 1..250
+# The controller's own MAVLink system id, outside the vehicles' 1..MAX_UAVS: MAVSDK's default
+# (245) is a vehicle's id in a fleet of 245 or more, and MAVSDK never answered that vehicle
+GROUND_SYSID = 254
 MAX_EVENTS = 2_000
 MAX_FAULTS = 1_000
 

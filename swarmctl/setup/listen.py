@@ -16,11 +16,12 @@ from typing import cast
 
 from pymavlink.dialects.v20 import common as mavlink2
 
+from ..mission.model import GROUND_SYSID
 from .heard import PortHeard, note
 
 __all__ = ["listen"]
 
-_OUR_SYSID, _OUR_COMPID = 245, 190  # a ground station's ids (MAVSDK's default sysid, MAV_COMP_ID_MISSIONPLANNER)
+_OUR_SYSID, _OUR_COMPID = GROUND_SYSID, 190  # the controller's own ids (MAV_COMP_ID_MISSIONPLANNER)
 _ASK_EVERY_S = 1.0
 
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from mavsdk import logging as mavsdk_logging
-from mavsdk.asyncio import ComponentType, Configuration, ForwardingOption, Mavsdk
+from mavsdk.asyncio import Configuration, ForwardingOption, Mavsdk
 from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceData, Point, Polygon
 from mavsdk.asyncio.plugins.param import ParamAsync
@@ -36,6 +36,7 @@ from mavsdk.plugins.telemetry import Telemetry as SyncTelemetry
 from mavsdk.plugins.telemetry import TelemetryError
 
 from ...mission import Mission, read_signing_key
+from ...mission.model import GROUND_SYSID
 from ..clock import Clock
 from ..decide.pinning import Alert
 from ..link import LinkError, SetupError, Telemetry, UavLink
@@ -72,6 +73,15 @@ class _MavsdkLog:
             cls.dropped_callbacks = max(cls.dropped_callbacks, int(m.group(1)))
         _mavsdk_log.log(_LEVELS.get(int(level), logging.INFO), "%s", message)
         return True
+
+
+_MISSIONPLANNER_COMPID = 190  # MAV_COMP_ID_MISSIONPLANNER: MAVSDK a ground station by its ids
+
+
+def ground_station() -> Mavsdk:
+    """MAVSDK as a ground station (as `ComponentType.GROUND_STATION` sets it up: heartbeats once a
+    vehicle is heard) with the mission's ground sysid instead of MAVSDK's 245."""
+    return Mavsdk(Configuration.create_manual(GROUND_SYSID, _MISSIONPLANNER_COMPID, False))
 
 
 def dropped_callbacks() -> int:
@@ -205,7 +215,7 @@ class MavsdkHub:
     async def __aenter__(self) -> MavsdkHub:
         _size_executor(len(self.mission.uavs))
         mavsdk_logging.log_subscribe(_MavsdkLog.route)
-        self._mavsdk = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+        self._mavsdk = ground_station()
         return self
 
     async def __aexit__(self, *exc: object) -> None:
@@ -364,7 +374,7 @@ async def plain_ground_station(urls: list[str], timeout_s: float = 30.0) -> Asyn
     Yields the position fixes received so far, by sysid (kept up to date)."""
     _size_executor(len(urls))
     mavsdk_logging.log_subscribe(_MavsdkLog.route)
-    drone = Mavsdk(Configuration.create_with_component_type(ComponentType.GROUND_STATION))
+    drone = ground_station()
     fixes: dict[int, int] = {}
 
     async def follow(sysid: int, stream: Any, count: bool) -> None:

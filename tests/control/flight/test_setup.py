@@ -108,3 +108,14 @@ async def test_with_a_quorum_a_late_uav_joins_when_it_appears(tmp_path):
                 helper.cancel()
     assert summary.covered
     assert "uav3" in summary.landed
+
+
+async def test_a_vehicle_with_mavsdks_default_ground_sysid_flies_like_the_others(tmp_path):
+    # 245 is MAVSDK's own sysid as a ground station unless told otherwise: a vehicle with it
+    # connected, then never answered a parameter write (the 245th UAV of a 250-UAV fleet)
+    mission = _with_uavs(make_mission(2), uav2={"sysid": 245})
+    async with flight(mission, tmp_path, max_rounds=1) as (fleet, swarm):
+        summary = await asyncio.wait_for(swarm.run(), 90)
+        nav_dll = {s: fleet.vehicle(s).params["NAV_DLL_ACT"] for s in (1, 245)}
+    assert set(summary.landed) == {"uav1", "uav2"} and not summary.lost
+    assert nav_dll[245] == nav_dll[1]
