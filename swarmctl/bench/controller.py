@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import random
 import signal
@@ -46,6 +47,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def bench_mission(n: int, base_port: int, speed_factor: float) -> str:
+    # 5 m + 0.5 m a layer: 250 UAVs reach 129.5 m, above the 120 m cap the smaller cases keep
+    max_altitude_m = max(120, 10 * math.ceil((5.0 + 0.5 * (n - 1) + 5.0) / 10))
     uavs = "\n".join(f"  - {{id: uav{i + 1}, sysid: {i + 1}, url: \"udpin://127.0.0.1:{base_port + i}\"}}"
                      for i in range(n))
     return f"""# swarmctl bench controller: {n} UAVs
@@ -58,7 +61,7 @@ comm: {{range_m: 12, link_model: horizontal, max_cost: 10, obstacle_penalty: 2, 
 coverage: {{beta: 1.0, min_visits: 1}}
 planner: {{solver: dual-ascent, seed: 0}}
 flight: {{altitude_m: 5, layer_spacing_m: 0.5, min_separation_m: 0.5, speed_m_s: 5, arrive_tolerance_m: 1.0,
-         round_timeout_s: 30, max_altitude_m: 120, connect_timeout_s: 30}}
+         round_timeout_s: 30, max_altitude_m: {max_altitude_m}, connect_timeout_s: 30}}
 sitl: {{speed_factor: {speed_factor}}}
 uavs:
 {uavs}

@@ -207,6 +207,8 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
         taken_out: list[tuple[str, str]] = []
         cut: dict[str, float] = {}
         window: dict[str, Any] = {}
+        phases: dict[str, float] = {"connect_s": result["connect_s"], "idle_s": IDLE_SETTLE_WALL_S + idle["wall_s"]}
+        t_run = time.monotonic()
 
         async def watch() -> None:
             async for e in swarm.events():
@@ -216,10 +218,12 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
                         window["cpu"] = CpuWindow(stub_pid).start()
                         window["fixes"] = {u: link.telemetry().position_fixes for u, link in links.items()}
                         window["t"] = time.monotonic()
+                        phases["take_off_s"] = window["t"] - t_run
                 elif isinstance(e, ev.RoundCompleted) and e.round == rounds - 1 and "t" in window:
                     window["result"] = window["cpu"].stop()
                     fixes = {u: link.telemetry().position_fixes for u, link in links.items()}
                     window["hz"] = min_rate_hz(window["fixes"], fixes, time.monotonic() - window["t"])
+                    phases["rounds_s"] = time.monotonic() - window["t"]
                     await stub_request(control_port, {"kind": "link_loss", "sysid": victim.sysid,
                                                       "duration_s": LINK_CUT_WALL_S * speed_factor})
                     cut["t"] = time.monotonic()
@@ -239,10 +243,14 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
         async with asyncio.TaskGroup() as tg:
             watcher = tg.create_task(watch())
             detector = tg.create_task(detect())
+            t_run = time.monotonic()  # the tasks start at the first await
             summary = await swarm.run()
+            t_end = time.monotonic()
             await asyncio.sleep(0.5)  # the last events reach the watcher
             watcher.cancel()
             detector.cancel()
+    phases["home_s"] = t_end - t_run - phases.get("take_off_s", 0.0) - phases.get("rounds_s", 0.0)
+    phases["close_s"] = time.monotonic() - t_end
     disp = dispatch_ms(plans_wall, timings.gotos)
     result.update(window.get("result", {}))
     result.update({
@@ -257,6 +265,7 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
         "false_verdicts": sum(1 for u, _ in taken_out if u != victim.id),
         "taken_out": sorted({f"{u}: {why}" for u, why in taken_out})[:10],
         "rss_mb": round(status_kb(os.getpid(), "VmHWM") / 1024, 1),
+        "phases_wall_s": {k: round(v, 1) for k, v in phases.items()},
         "stub_rss_mb": round(status_kb(stub_pid, "VmHWM") / 1024, 1),
     })
     return result
