@@ -1,14 +1,16 @@
-"""`swarmctl bench controller`: the flight controller's shell at 5 to 100 stub UAVs.
+"""`swarmctl bench controller`: the flight controller's shell at 5 to 250 stub UAVs.
 
-Per case (`--uavs`), three processes, one after the other against one stub process
-(controller_case.py says what each measures and how):
+Per case (`--uavs`), three parts, one after the other (controller_case.py says what each
+measures and how):
 
-1. the stub: the mission's vehicles at the base, its fault channel open;
+1. the stub: the mission's vehicles at the base, their fault channels open; one stub process
+   per `--uavs-per-stub` vehicles (100: the cases up to 100 on one, 250 on three);
 2. the reference: plain MAVSDK following the same streams (idle window only);
-3. the controller: `Swarm` with its guards and MAVSDK, idle window, `--rounds` rounds, a cut link.
+3. the controller: `Swarm` with its guards and MAVSDK, idle window, `--rounds` rounds, a cut
+   link; the case ends at the controller's verdict on it (`--land`: once everyone has landed).
 
 The map is the issue's: 200 x 200 m at 5 m (1,600 nodes), base in a corner, range 12 m; layers
-0.5 m apart from 5 m (100 UAVs reach 54.5 m). Ports are a free run below the kernel's ephemeral
+0.5 m apart from 5 m (100 UAVs reach 54.5 m, 250 129.5 m). Ports are a free run below the kernel's ephemeral
 range (32768 up), where the stub's own sockets and other programs' could take one meanwhile.
 Measures and prints; asserts nothing about time.
 """
@@ -31,10 +33,11 @@ from typing import Any
 
 __all__ = ["add_arguments", "main", "bench_mission", "free_port_run", "run_case", "KEYS"]
 
-UAVS = (5, 20, 50, 100)
+UAVS = (5, 20, 50, 100, 250)
 KEYS = ("uavs", "dispatch_ms_median", "link_loss_detect_s", "cpu_pct", "rss_mb", "telemetry_hz_min",
         "dropped_callbacks")
 PORT_LOW, PORT_HIGH = 20000, 32000
+UAVS_PER_STUB = 100  # the cases up to 100 on one stub process, as they were measured before
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -44,6 +47,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--speed-factor", type=float, default=1.0,
                    help="stub and mission clock speed (telemetry rates are wall-clock; default: %(default)s)")
     p.add_argument("--no-reference", action="store_true", help="skip the plain-MAVSDK reference")
+    p.add_argument("--land", action="store_true",
+                   help="after the link loss verdict, fly everyone home and land (minutes more a case)")
+    p.add_argument("--uavs-per-stub", type=int, default=UAVS_PER_STUB,
+                   help="split each case's fleet over stub processes of at most this many vehicles "
+                        "(default: %(default)s)")
 
 
 def bench_mission(n: int, base_port: int, speed_factor: float) -> str:
@@ -105,48 +113,58 @@ def _part(part: str, mission: Path, *extra: str, timeout_s: float) -> dict[str, 
 
 
 def run_case(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
-             rng: random.Random, attempts: int = 3) -> dict[str, Any]:
+             rng: random.Random, attempts: int = 3, uavs_per_stub: int = UAVS_PER_STUB,
+             land: bool = False) -> dict[str, Any]:
     """One case; again on fresh ports when another program took one of them meanwhile (on a
     shared machine, test runs bind ports in this range too)."""
     case: dict[str, Any] = {}
     for _ in range(attempts):
-        case = _attempt(n, rounds=rounds, speed_factor=speed_factor, reference=reference, workdir=workdir, rng=rng)
+        case = _attempt(n, rounds=rounds, speed_factor=speed_factor, reference=reference, workdir=workdir, rng=rng,
+                        uavs_per_stub=uavs_per_stub, land=land)
         if "cannot listen on port" not in case.get("error", ""):
             break
     return case
 
 
 def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
-             rng: random.Random) -> dict[str, Any]:
-    base = free_port_run(n, rng)
-    control = base + n
+             rng: random.Random, uavs_per_stub: int, land: bool) -> dict[str, Any]:
+    stubs_n = max(1, math.ceil(n / uavs_per_stub))
+    base = free_port_run(n + stubs_n - 1, rng)
+    controls = [base + n + i for i in range(stubs_n)]  # the last stub serves the last UAV, the cut one
     mission = workdir / f"bench-{n}.yaml"
     mission.write_text(bench_mission(n, base, speed_factor))
-    stub = subprocess.Popen([sys.executable, "-m", "swarmctl.bench.controller_case", "stub", str(mission),
-                             "--control-port", str(control), "--speed-factor", str(speed_factor)],
-                            stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env())
+    stubs = [subprocess.Popen([sys.executable, "-m", "swarmctl.bench.controller_case", "stub", str(mission),
+                               "--control-port", str(port), "--speed-factor", str(speed_factor),
+                               "--share", f"{i}/{stubs_n}"],
+                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env())
+             for i, port in enumerate(controls)]
     case: dict[str, Any] = {"uavs": n}
     try:
-        assert stub.stdout is not None
-        if stub.stdout.readline().strip() != "ready":
-            raise RuntimeError(f"the stub did not start (exit code {stub.poll()})")
+        for stub in stubs:
+            assert stub.stdout is not None
+            if stub.stdout.readline().strip() != "ready":
+                raise RuntimeError(f"the stub did not start (exit code {stub.poll()})")
+        pids = ",".join(str(stub.pid) for stub in stubs)
         budget_s = 300.0 + 6.0 * n + 120.0 * rounds / speed_factor
         if reference:
-            case.update(_part("reference", mission, "--stub-pid", str(stub.pid), timeout_s=120.0 + n))
+            case.update(_part("reference", mission, "--stub-pid", pids, timeout_s=120.0 + n))
             time.sleep(2.0)  # the reference's ports are closed before the controller takes them
-        case.update(_part("fly", mission, "--control-port", str(control), "--stub-pid", str(stub.pid),
-                          "--rounds", str(rounds), "--speed-factor", str(speed_factor), timeout_s=budget_s))
+        case.update(_part("fly", mission, "--control-port", str(controls[-1]), "--stub-pid", pids,
+                          "--rounds", str(rounds), "--speed-factor", str(speed_factor), *(["--land"] if land else []),
+                          timeout_s=budget_s))
         if reference and case.get("reference_cpu_pct_idle"):
             case["cpu_idle_ratio"] = round(case["cpu_pct_idle"] / case["reference_cpu_pct_idle"], 2)
     except (RuntimeError, subprocess.TimeoutExpired) as exc:
         case["error"] = str(exc)
     finally:
-        stub.send_signal(signal.SIGINT)
-        try:
-            stub.wait(20)
-        except subprocess.TimeoutExpired:
-            stub.kill()
-            stub.wait()
+        for stub in stubs:
+            stub.send_signal(signal.SIGINT)
+        for stub in stubs:
+            try:
+                stub.wait(20)
+            except subprocess.TimeoutExpired:
+                stub.kill()
+                stub.wait()
     return {**{k: case.get(k) for k in KEYS}, **case}
 
 
@@ -168,8 +186,10 @@ def main(args: argparse.Namespace) -> int:
     except ValueError:
         print(f"swarmctl bench controller: --uavs {args.uavs}: expected numbers like 5,20", file=sys.stderr)
         return 2
-    if not sizes or any(not 1 <= n <= 250 for n in sizes) or args.rounds < 1 or not args.speed_factor > 0:
-        print("swarmctl bench controller: --uavs 1..250 each, --rounds >= 1, --speed-factor > 0", file=sys.stderr)
+    if not sizes or any(not 1 <= n <= 250 for n in sizes) or args.rounds < 1 or not args.speed_factor > 0 \
+            or args.uavs_per_stub < 1:
+        print("swarmctl bench controller: --uavs 1..250 each, --rounds >= 1, --speed-factor > 0, "
+              "--uavs-per-stub >= 1", file=sys.stderr)
         return 2
     rng = random.Random()
     cases = []
@@ -178,7 +198,8 @@ def main(args: argparse.Namespace) -> int:
             if not args.json:
                 print(f"swarmctl bench controller: {n} UAVs ...", file=sys.stderr, flush=True)
             cases.append(run_case(n, rounds=args.rounds, speed_factor=args.speed_factor,
-                                  reference=not args.no_reference, workdir=Path(tmp), rng=rng))
+                                  reference=not args.no_reference, workdir=Path(tmp), rng=rng,
+                                  uavs_per_stub=args.uavs_per_stub, land=args.land))
     if args.json:
         print(json.dumps({"cases": cases}, indent=1))
     else:

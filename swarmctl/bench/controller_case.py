@@ -1,12 +1,15 @@
 """One case of `swarmctl bench controller`, each part in its own process (controller.py runs them).
 
-    python -m swarmctl.bench.controller_case stub MISSION --control-port P [--speed-factor F]
-    python -m swarmctl.bench.controller_case fly MISSION --control-port P --stub-pid PID [--rounds R]
-    python -m swarmctl.bench.controller_case reference MISSION --stub-pid PID
+    python -m swarmctl.bench.controller_case stub MISSION --control-port P [--speed-factor F] [--share I/K]
+    python -m swarmctl.bench.controller_case fly MISSION --control-port P --stub-pid PID[,PID...] [--rounds R]
+    python -m swarmctl.bench.controller_case reference MISSION --stub-pid PID[,PID...]
 
 `stub` runs the bundled stub for the mission (as `swarmctl sitl` does) with its fault channel on
-`P`, and prints `ready` once its sockets are open. `fly` flies the real controller (Swarm, its
-guards and MAVSDK) against it and prints one JSON line of measurements:
+`P`, and prints `ready` once its sockets are open; with `--share I/K` only the I-th of K
+consecutive shares of the mission's UAVs (one stub process per share: one process's Python
+loop serves a few hundred vehicles' streams and commands, not the fleet's bursts). `fly`'s `P`
+is the fault channel of the stub that serves the mission's last UAV (the one whose link is cut).
+`fly` flies the real controller (Swarm, its guards and MAVSDK) against them and prints one JSON line of measurements:
 
 - idle: connected, on the ground, supervisors running, no round: the shell's cost of 10 Hz
   telemetry alone (`IDLE_WALL_S`);
@@ -18,7 +21,9 @@ guards and MAVSDK) against it and prints one JSON line of measurements:
 - link loss: once the last round is done, one UAV's link is cut at the stub (both directions,
   `LINK_CUT_WALL_S`) while the swarm flies home; the time until the controller's verdict for
   it is not "ok" (MAVSDK's 3 s without HEARTBEAT plus the shell's 2 s grace, by design).
-  A UAV taken out before that cut is a false verdict.
+  A UAV taken out before that cut is a false verdict. The run ends at that verdict (nothing
+  after it is measured; the vehicles are still flying home when the stub stops); `--land`
+  flies everyone home and lands them first (minutes at 100 UAVs and more: 129.5 m down).
 
 CPU is utime + stime from /proc over a window divided by its wall time (100 = one core), for
 the controller process (its loop thread and its other threads: MAVSDK's, the blocking calls',
@@ -31,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import contextlib
 import json
 import os
 import socket
@@ -62,25 +68,28 @@ def status_kb(pid: int, key: str) -> int:
 
 @dataclass
 class CpuWindow:
-    """CPU of this process (its main thread apart) and of the stub over one wall window."""
+    """CPU of this process (its main thread apart) and of the stub processes over one wall window."""
 
-    stub_pid: int
+    stub_pids: list[int]
     t0: float = 0.0
     own0: float = 0.0
     main0: float = 0.0
     stub0: float = 0.0
 
+    def _stubs_s(self) -> float:
+        return sum(cpu_s(Path(f"/proc/{pid}/stat")) for pid in self.stub_pids)
+
     def start(self) -> CpuWindow:
         self.t0 = time.monotonic()
         self.own0, self.main0 = cpu_s(Path("/proc/self/stat")), cpu_s(Path(f"/proc/self/task/{os.getpid()}/stat"))
-        self.stub0 = cpu_s(Path(f"/proc/{self.stub_pid}/stat"))
+        self.stub0 = self._stubs_s()
         return self
 
     def stop(self) -> dict[str, float]:
         wall = time.monotonic() - self.t0
         own = cpu_s(Path("/proc/self/stat")) - self.own0
         main = cpu_s(Path(f"/proc/self/task/{os.getpid()}/stat")) - self.main0
-        stub = cpu_s(Path(f"/proc/{self.stub_pid}/stat")) - self.stub0
+        stub = self._stubs_s() - self.stub0
 
         def pct(v: float) -> float:
             return round(100 * v / wall, 1) if wall > 0 else 0.0
@@ -95,7 +104,15 @@ def min_rate_hz(before: dict[str, int], after: dict[str, int], wall_s: float) ->
 
 
 # --- the stub ---------------------------------------------------------------------------------
-async def run_stub(mission_path: str, control_port: int, speed_factor: float | None) -> int:
+def stub_share(uav_ids: list[str], part: int, parts: int) -> list[str]:
+    """The UAVs stub `part` of `parts` serves: consecutive runs, the first ones one longer."""
+    size, extra = divmod(len(uav_ids), parts)
+    start = part * size + min(part, extra)
+    return uav_ids[start:start + size + (1 if part < extra else 0)]
+
+
+async def run_stub(mission_path: str, control_port: int, speed_factor: float | None, part: int = 0,
+                   parts: int = 1) -> int:
     import signal
 
     from sitl_stub.control import ControlChannel
@@ -110,7 +127,8 @@ async def run_stub(mission_path: str, control_port: int, speed_factor: float | N
         loop.add_signal_handler(sig, stop.set)
     # The bench measures the controller's own costs on a chain planned on the map plane, which
     # the stub's radio medium would break in the air: off until the controller plans 3-D links.
-    async with fleet_for_mission(mission, speed_factor=speed_factor, radio=False) as fleet:
+    only = stub_share(list(mission.uav_ids), part, parts)
+    async with fleet_for_mission(mission, speed_factor=speed_factor, radio=False, only=only) as fleet:
         channel = await ControlChannel.open(fleet, control_port)
         print("ready", flush=True)
         try:
@@ -175,7 +193,8 @@ def dispatch_ms(plans_wall: list[float], gotos: list[tuple[float, float, bool]])
     return out
 
 
-async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, speed_factor: float) -> dict[str, Any]:
+async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds: int,
+              speed_factor: float, land: bool = False) -> dict[str, Any]:
     from ..control import events as ev
     from ..control import round_exec
     from ..control.clock import ScaledClock
@@ -197,7 +216,7 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
         result["connect_s"] = round(time.monotonic() - t_connect, 1)
         await asyncio.sleep(IDLE_SETTLE_WALL_S)
         fixes0 = {u: link.telemetry().position_fixes for u, link in links.items()}
-        win = CpuWindow(stub_pid).start()
+        win = CpuWindow(stub_pids).start()
         await asyncio.sleep(IDLE_WALL_S)
         idle = win.stop()
         fixes1 = {u: link.telemetry().position_fixes for u, link in links.items()}
@@ -215,7 +234,7 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
                 if isinstance(e, ev.RoundPlanned):
                     plans_wall.append(e.t_s / clock.speed_factor + (time.monotonic() - clock.wall_s()))
                     if e.round == 0:
-                        window["cpu"] = CpuWindow(stub_pid).start()
+                        window["cpu"] = CpuWindow(stub_pids).start()
                         window["fixes"] = {u: link.telemetry().position_fixes for u, link in links.items()}
                         window["t"] = time.monotonic()
                         phases["take_off_s"] = window["t"] - t_run
@@ -244,7 +263,12 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
             watcher = tg.create_task(watch())
             detector = tg.create_task(detect())
             t_run = time.monotonic()  # the tasks start at the first await
-            summary = await swarm.run()
+            flight = tg.create_task(swarm.run())
+            if not land:  # nothing after the verdict is measured: the flight home ends there
+                await asyncio.wait({flight, detector}, return_when=asyncio.FIRST_COMPLETED)
+                flight.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await flight
             t_end = time.monotonic()
             await asyncio.sleep(0.5)  # the last events reach the watcher
             watcher.cancel()
@@ -254,7 +278,8 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
     disp = dispatch_ms(plans_wall, timings.gotos)
     result.update(window.get("result", {}))
     result.update({
-        "rounds": summary.rounds,
+        "rounds": swarm.planner.round,
+        "landed": land,
         "dispatch_ms_median": round(statistics.median(d for d, _ in disp), 1) if disp else None,
         "dispatch_ms_max": max(d for d, _ in disp) if disp else None,
         "dispatch_spread_ms_median": round(statistics.median(s for _, s in disp), 1) if disp else None,
@@ -266,13 +291,14 @@ async def fly(mission_path: str, control_port: int, stub_pid: int, rounds: int, 
         "taken_out": sorted({f"{u}: {why}" for u, why in taken_out})[:10],
         "rss_mb": round(status_kb(os.getpid(), "VmHWM") / 1024, 1),
         "phases_wall_s": {k: round(v, 1) for k, v in phases.items()},
-        "stub_rss_mb": round(status_kb(stub_pid, "VmHWM") / 1024, 1),
+        "stub_rss_mb": round(sum(status_kb(pid, "VmHWM") for pid in stub_pids) / 1024, 1),
+        "stubs": len(stub_pids),
     })
     return result
 
 
 # --- the reference: plain MAVSDK ------------------------------------------------------------------
-async def reference(mission_path: str, stub_pid: int) -> dict[str, Any]:
+async def reference(mission_path: str, stub_pids: list[int]) -> dict[str, Any]:
     from ..control.mavlink.mavsdk_link import dropped_callbacks, plain_ground_station
     from ..world import load_world
 
@@ -280,7 +306,7 @@ async def reference(mission_path: str, stub_pid: int) -> dict[str, Any]:
     async with plain_ground_station([u.url for u in mission.uavs]) as fixes:
         await asyncio.sleep(IDLE_SETTLE_WALL_S)
         before, d0 = {str(k): v for k, v in fixes.items()}, dropped_callbacks()
-        win = CpuWindow(stub_pid).start()
+        win = CpuWindow(stub_pids).start()
         await asyncio.sleep(IDLE_WALL_S)
         idle = win.stop()
         after = {str(k): v for k, v in fixes.items()}
@@ -294,16 +320,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("part", choices=["stub", "fly", "reference"])
     parser.add_argument("mission")
     parser.add_argument("--control-port", type=int, default=0)
-    parser.add_argument("--stub-pid", type=int, default=0)
+    parser.add_argument("--stub-pid", default="", help="the stub processes' pids, comma-separated")
+    parser.add_argument("--share", default="0/1", help="stub: which share of the mission's UAVs it serves, i/k")
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--speed-factor", type=float, default=1.0)
+    parser.add_argument("--land", action="store_true", help="fly: home and land after the link loss verdict")
     args = parser.parse_args(argv)
     if args.part == "stub":
-        return asyncio.run(run_stub(args.mission, args.control_port, args.speed_factor))
+        part, parts = (int(v) for v in args.share.split("/"))
+        return asyncio.run(run_stub(args.mission, args.control_port, args.speed_factor, part, parts))
+    stub_pids = [int(v) for v in args.stub_pid.split(",") if v]
     if args.part == "fly":
-        out = asyncio.run(fly(args.mission, args.control_port, args.stub_pid, args.rounds, args.speed_factor))
+        out = asyncio.run(fly(args.mission, args.control_port, stub_pids, args.rounds, args.speed_factor,
+                              args.land))
     else:
-        out = asyncio.run(reference(args.mission, args.stub_pid))
+        out = asyncio.run(reference(args.mission, stub_pids))
     print(json.dumps(out), flush=True)
     return 0
 

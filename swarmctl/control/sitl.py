@@ -11,6 +11,7 @@ relaying for each other; so a chain that does not hold in the air loses its far 
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 
 from sitl_stub import Fleet, RadioSettings, VehicleSpec
 from sitl_stub.radio import Box as RadioBox
@@ -45,10 +46,12 @@ def radio_for_mission(mission: Mission) -> RadioSettings:
 
 def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
                       battery_endurance_s: float = 1200.0, home_alt_amsl_m: float | None = None,
-                      radio: bool = True) -> Fleet:
+                      radio: bool = True, only: Collection[str] | None = None) -> Fleet:
     """`home_alt_amsl_m`: the ground's altitude where the vehicles stand (default: the mission
     origin's), e.g. PX4 SITL's 488 m under a mission whose origin says 0. `radio` False: every
-    datagram arrives, whatever the distance (`--no-radio`)."""
+    datagram arrives, whatever the distance (`--no-radio`). `only`: the UAVs this fleet serves
+    (default all), each on the spot it has in the whole mission's, so that several stub
+    processes can share one mission's fleet."""
     o = mission.origin
     frame = LocalFrame(o.lat_deg, o.lon_deg, o.alt_amsl_m)
     specs = []
@@ -57,6 +60,8 @@ def fleet_for_mission(mission: Mission, *, speed_factor: float | None = None,
     endurance_s = uav_endurance_s(mission)
     modelled = any(e is not None for e in endurance_s.values())
     for u, (dx, dy) in zip(mission.uavs, stand_offsets_m(len(mission.uavs), spacing_m), strict=True):
+        if only is not None and u.id not in only:
+            continue
         addr = udp_listen_address(u.url)
         if addr is None:
             raise ValueError(f"{u.id}: the bundled stub serves udpin:// URLs only, not {u.url}")
