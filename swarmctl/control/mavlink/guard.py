@@ -10,6 +10,9 @@ MAVSDK pings "to all" once per 5 s from every System it knows, on every connecti
 vehicles each one is pinged N times per 5 s and answers each (2,000 PINGs a second each way at
 100 UAVs, more than all their telemetry). Pings only measure latency (liveness is the
 HEARTBEAT's), so the guard passes one ping request per `PING_EVERY_WALL_S` to its vehicle.
+Once it has passed one, the rest of that interval's are dropped in the kernel (ping_filter.py:
+12,500 requests a second at 250 UAVs, each else a wake-up of the event loop); the next other
+datagram from MAVSDK after the interval (its HEARTBEAT comes every second) lifts the filter.
 
 The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
 went: MAVSDK's latest value says where the UAV is, this says whether that is news
@@ -25,6 +28,7 @@ from collections.abc import Callable
 
 from ..clock import Clock
 from ..decide.pinning import Alert, PortPin, split_frames
+from .ping_filter import PingFilter
 from .signing import LinkSigner
 
 __all__ = ["LinkGuard", "is_ping_request", "PING_EVERY_WALL_S"]
@@ -82,7 +86,8 @@ class LinkGuard:
         self._mavsdk: Address | None = None
         self.inner_port = 0
         self._ping_wall_s = -1e18
-        self.pings_held = 0  # ping requests from MAVSDK not passed on (see the module's docstring)
+        self.pings_held = 0  # ping requests from MAVSDK dropped here, not in the kernel
+        self._ping_filter: PingFilter | None = None
         self.positions = 0  # position fixes passed to MAVSDK, and when the last went (mission s)
         self.position_t_s: float | None = None
 
@@ -100,6 +105,7 @@ class LinkGuard:
         self._outer, _ = await loop.create_datagram_endpoint(lambda: _Outer(self), sock=outer)
         self._inner, _ = await loop.create_datagram_endpoint(lambda: _Inner(self), local_addr=("127.0.0.1", 0))
         self.inner_port = int(self._inner.get_extra_info("sockname")[1])
+        self._ping_filter = PingFilter(self._inner.get_extra_info("socket"))
         return f"udpout://127.0.0.1:{self.inner_port}"
 
     def close(self) -> None:
@@ -154,10 +160,14 @@ class LinkGuard:
             self._mavsdk = source  # MAVSDK's own socket: the first to speak on our private port
         elif source != self._mavsdk:
             return
+        now = self.clock.wall_s()
         if is_ping_request(data):
-            now = self.clock.wall_s()
             if now - self._ping_wall_s < PING_EVERY_WALL_S:
                 self.pings_held += 1
                 return
             self._ping_wall_s = now
+            if self._ping_filter is not None:
+                self._ping_filter.set(True)
+        elif self._ping_filter is not None and self._ping_filter.on and now - self._ping_wall_s >= PING_EVERY_WALL_S:
+            self._ping_filter.set(False)
         self.to_vehicle(data)

@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.clock import ManualClock
 from swarmctl.control.context import FlightContext
-from swarmctl.control.mavlink.guard import LinkGuard, is_ping_request
+from swarmctl.control.mavlink.guard import LinkGuard, _msgid, is_ping_request
 from swarmctl.control.mavlink.telemetry import UNUSED_STREAMS, USED_RATES_HZ, rate_plan
 
 MAVSDK = mavlink2.MAVLink(None, srcSystem=245, srcComponent=190)
@@ -89,10 +89,16 @@ async def test_guard_passes_one_ping_request_per_interval_and_counts_positions(u
         mt.sendto(_pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4)), to_inner)
         await _until(lambda: len(vehicle.got) == 4)
         await asyncio.sleep(0.2)
-        assert len(vehicle.got) == 4 and guard.pings_held == 4  # heartbeat, one request, the reply, heartbeat
+        assert len(vehicle.got) == 4  # heartbeat, one request, the reply, heartbeat
+        mt.sendto(request, to_inner)  # dropped in the kernel now, or here
+        await asyncio.sleep(0.2)
+        assert len(vehicle.got) == 4
         clock.advance(5.0)
+        mt.sendto(_pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4)), to_inner)  # lifts the kernel's filter
+        await _until(lambda: len(vehicle.got) == 5)
         mt.sendto(request, to_inner)
-        await _until(lambda: len(vehicle.got) == 5)  # the next interval's request goes through
+        await _until(lambda: len(vehicle.got) == 6)  # the next interval's request goes through
+        assert [_msgid(d) for d in vehicle.got] == [0, 4, 4, 0, 0, 4]
     finally:
         vt.close()
         mt.close()
