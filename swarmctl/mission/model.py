@@ -430,6 +430,13 @@ def parse_located(text: str, file: str = "<mission>") -> LocatedMission:
     data, lines = loaded.data, loaded.lines
     if not isinstance(data, dict):
         raise MissionError([MissionProblem(file, 1, "(top level)", "not a mapping (a YAML mapping of sections)")])
+    uavs = data.get("uavs")
+    if isinstance(uavs, list) and len(uavs) > MAX_UAVS:  # one line, not one per sysid out of range
+        raise MissionError([MissionProblem(
+            file, line_for(lines, ("uavs",)), "uavs",
+            f"{len(uavs)} UAVs; one controller flies at most {MAX_UAVS} (a MAVLink sysid each, 1..{MAX_UAVS}; "
+            f"{GROUND_SYSID} is its own): split the fleet into missions of at most {MAX_UAVS} UAVs, each flown "
+            "by its own controller on its own ports")])
     try:
         mission = Mission.model_validate(data)
     except ValidationError as exc:

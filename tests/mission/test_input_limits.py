@@ -223,6 +223,17 @@ def test_sysids_above_px4s_range_are_refused(sysid, tmp_path, capsys):
     fleet_for_mission(parse_world(edit("sysid: 5,", "sysid: 250,")).mission)  # the stub takes the top sysid
 
 
+def test_more_uavs_than_sysids_is_one_line_naming_the_split(tmp_path, capsys):
+    uavs = "".join(f'  - {{id: u{i}, sysid: {i}, url: "udpin://0.0.0.0:{20000 + i}"}}\n' for i in range(1, 252))
+    head, _, rest = DEMO.partition("uavs:\n")
+    tail = rest[rest.index("\nflight:") + 1:]  # the demo's own five UAVs out, the sections after them kept
+    text = head + "uavs:\n" + uavs + tail
+    assert validate(tmp_path, text, capsys) == [
+        f"f.yaml:{line_of(text, 'uavs:')}: uavs: 251 UAVs; one controller flies at most 250 (a MAVLink sysid each, "
+        "1..250; 254 is its own): split the fleet into missions of at most 250 UAVs, each flown by its own "
+        "controller on its own ports"]
+
+
 @pytest.mark.parametrize("char", ["\x00", "\x07", "\x1b", "\ud800"])
 def test_control_characters_are_one_line_at_their_own_line(char):
     text = edit("name: demo-30x30", f"name: demo{char}30x30")
