@@ -1,4 +1,5 @@
-"""`swarmctl bench controller`: the flight controller's shell at 5 to 250 stub UAVs.
+"""`swarmctl bench controller`: the flight controller's shell at 5, 100 and 250 stub UAVs (any
+of 1..250 with `--uavs`).
 
 Per case (`--uavs`), three parts, one after the other (controller_case.py says what each
 measures and how):
@@ -33,7 +34,7 @@ from typing import Any
 
 __all__ = ["add_arguments", "main", "bench_mission", "free_port_run", "run_case", "KEYS"]
 
-UAVS = (5, 20, 50, 100, 250)
+UAVS = (5, 100, 250)  # within 10 minutes on 2 cores; with 20 and 50 (--uavs 5,20,50,100,250) 12
 KEYS = ("uavs", "dispatch_ms_median", "link_loss_detect_s", "cpu_pct", "rss_mb", "telemetry_hz_min",
         "dropped_callbacks")
 PORT_LOW, PORT_HIGH = 20000, 32000

@@ -51,6 +51,7 @@ IDLE_SETTLE_WALL_S = 4.0  # rates set, guards pinned, before the idle window ope
 IDLE_WALL_S = 10.0
 POLL_WALL_S = 0.05
 LINK_CUT_WALL_S = 15.0
+DRAIN_WALL_S = 5.0  # MAVSDK gives up on a command after 2 s; a goto is two
 BURST_WALL_S = 2.0  # gotos started this soon after their plan belong to its burst
 
 
@@ -269,6 +270,8 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
                 flight.cancel()
             with contextlib.suppress(asyncio.CancelledError):
                 await flight
+            if not land:  # the commands it had under way answer or time out before MAVSDK goes
+                await asyncio.sleep(DRAIN_WALL_S)
             t_end = time.monotonic()
             await asyncio.sleep(0.5)  # the last events reach the watcher
             watcher.cancel()
@@ -331,10 +334,13 @@ def main(argv: list[str] | None = None) -> int:
         return asyncio.run(run_stub(args.mission, args.control_port, args.speed_factor, part, parts))
     stub_pids = [int(v) for v in args.stub_pid.split(",") if v]
     if args.part == "fly":
-        out = asyncio.run(fly(args.mission, args.control_port, stub_pids, args.rounds, args.speed_factor,
-                              args.land))
-    else:
-        out = asyncio.run(reference(args.mission, stub_pids))
+        # not asyncio.run: a MAVSDK call cut off by the end of the flight may never come back
+        # after destroy(), and asyncio.run (then the interpreter) would wait for its thread
+        out = asyncio.new_event_loop().run_until_complete(
+            fly(args.mission, args.control_port, stub_pids, args.rounds, args.speed_factor, args.land))
+        print(json.dumps(out), flush=True)
+        os._exit(0)
+    out = asyncio.run(reference(args.mission, stub_pids))
     print(json.dumps(out), flush=True)
     return 0
 
