@@ -6,8 +6,8 @@
 
 `stub` runs the bundled stub for the mission (as `swarmctl sitl` does) with its fault channel on
 `P`, and prints `ready` once its sockets are open; with `--share I/K` only the I-th of K
-consecutive shares of the mission's UAVs (one stub process per share: one process's Python
-loop serves a few hundred vehicles' streams and commands, not the fleet's bursts). `fly`'s `P`
+consecutive shares of the mission's UAVs (one stub process per share, each vehicle on its
+spot of the whole fleet: headroom for a round's burst, one Python loop per share). `fly`'s `P`
 is the fault channel of the stub that serves the mission's last UAV (the one whose link is cut).
 `fly` flies the real controller (Swarm, its guards and MAVSDK) against them and prints one JSON line of measurements:
 

@@ -36,6 +36,15 @@ def test_bench_controller_prints_the_cases_json_with_sane_values():
 def test_bench_mission_is_a_valid_mission_for_every_size():
     from swarmctl.mission import parse_mission
 
-    for n in (1, 5, 100):
+    for n in (1, 5, 100, 250):
         m = parse_mission(bench_mission(n, 20000, 1.0), "bench.yaml")
         assert len(m.uavs) == n and m.uavs[-1].url == f"udpin://127.0.0.1:{20000 + n - 1}"
+
+
+def test_stub_shares_split_the_fleet_into_consecutive_runs_that_cover_it_once():
+    from swarmctl.bench.controller_case import stub_share
+
+    ids = [f"uav{i + 1}" for i in range(250)]
+    shares = [stub_share(ids, i, 3) for i in range(3)]
+    assert [len(s) for s in shares] == [84, 83, 83]
+    assert sum(shares, []) == ids and shares[-1][-1] == "uav250"  # the last stub serves the cut UAV
