@@ -381,12 +381,15 @@ class RoundPlanner:
         k = len(plan.available)
         _, _, counts, chains = self._round_terms(k)
         xy = g.xy_m
-        near = [int(n) for n in g.neighbors(here) if n != g.base and n != plan.master_node and g.hop_from_base[n] <= k]
+        holders = {u: n for u, n in plan.assignment.items() if u not in plan.available}  # busy: at their task
+        positions = {u: self.last_nodes[u] for u in plan.available}
+        # a node another UAV stands on is not the master's to step to: that UAV holds (or relays) there
+        taken = {n for u, n in positions.items() if u != plan.master} | set(holders.values())
+        near = [int(n) for n in g.neighbors(here) if n != g.base and n != plan.master_node and n not in taken
+                and g.hop_from_base[n] <= k]
         near.sort(key=lambda n: (float(np.linalg.norm(xy[n] - xy[here])), n))
         near = near[:SHORT_CANDIDATES]
         chains.want(near)
-        holders = {u: n for u, n in plan.assignment.items() if u not in plan.available}  # busy: at their task
-        positions = {u: self.last_nodes[u] for u in plan.available}
         ranked: list[tuple[float, float, int, RoundPlan]] = []
         tried: set[tuple[int, ...]] = set()
         keepable = len(kept) >= 2 and kept[0] == g.base and len(kept) - 1 <= k

@@ -320,6 +320,9 @@ def test_short_steps_move_the_master_one_node_and_hold_the_spares():
     before = json.dumps(planner.snapshot(), sort_keys=True)
     steps = list(planner.short_steps(plan))
     assert json.dumps(planner.snapshot(), sort_keys=True) == before
+    # never onto a node another UAV stands on (it holds there): two UAVs share only the base
+    others = {n for u, n in planner.last_nodes.items() if u != plan.master}
+    assert all(s.master_node not in others for s in planner.short_steps(plan, limit=100))
     g = planner.graph
     here = planner.last_nodes[plan.master]
     assert 1 <= len(steps) <= 4

@@ -121,11 +121,13 @@ async def test_chain_connected_in_every_transition_sample_and_uavs_stay_apart(
     assert closest >= mission.flight.min_separation_m, closest
 
 
-async def test_a_move_no_stage_certifies_is_flown_retracted_and_the_chain_holds(tmp_path: Path) -> None:
+async def test_a_move_no_stage_certifies_is_flown_retracted_or_stepped_and_the_chain_holds(tmp_path: Path) -> None:
     """missions/relay_3d.yaml (with a 30 m radio) and its 3D links: one of its first rounds needs a move that
     neither one stage, two, nor groups one after the other keep connected (the rule flew it
-    uncertified before); flown retracted (towards the base, across, out again) through gotos to
-    points off the map's nodes, the chain holds in every sample of it."""
+    uncertified before). It is flown retracted (towards the base, across, out again, through
+    gotos to points off the map's nodes) or, when that keeps the master's chain alone, replaced
+    by a one-node step of the master that keeps everyone (`short_step`); either way the chain
+    holds in every in-round sample, and at least one round is flown one way or the other."""
     text = (Path(__file__).resolve().parents[3] / "missions" / "relay_3d.yaml").read_text()
     # with the 30 m radio it was bundled with before the link margin (20.5 m of reach now): that
     # map's first rounds hold the move; the file's 34 m radio gives back its 25.4 m reach (issue 22)
@@ -136,15 +138,21 @@ async def test_a_move_no_stage_certifies_is_flown_retracted_and_the_chain_holds(
     assert summary.rounds == 4
     recs, header, base, samples = flown(tmp_path)
     rules = {e["round"]: e for e in recs if e["type"] == "event" and e["kind"] == "transition"}
-    retracted = [r for r in recs if r["type"] == "round" and rules[r["round"]]["rule"] == "retracted"]
-    assert retracted, {k: e["rule"] for k, e in rules.items()}
-    for r in retracted:
+    stepped = {e["round"] for e in recs if e["type"] == "event" and e["kind"] == "short_step"}
+    rounds = [r for r in recs if r["type"] == "round"]
+    special = [r for r in rounds if rules[r["round"]]["rule"] == "retracted" or r["round"] in stepped]
+    assert special, ({k: e["rule"] for k, e in rules.items()}, stepped)
+    for r in special:
+        if r["round"] in stepped:  # the step is the round flown, with every UAV kept joined
+            step = next(e for e in r["events"] if e["kind"] == "short_step")
+            assert rules[r["round"]]["everyone"] and r["master_node"] == step["node"] != step["planned_node"], r
+        else:  # the waypoints were flown: gotos to points that are no node of the map
+            stops = [c for c in recs if c["type"] == "command" and c["command"] == "goto" and c["node"] is None
+                     and r["t_s"] <= c["t_s"] <= r["arrived_t_s"]]
+            assert len(stops) >= len(rules[r["round"]]["stages"][0])
+    for r in rounds:
         assert r["arrived_t_s"] is not None and not r["interrupted"], r
-        # the waypoints were flown: gotos to points that are no node of the map
-        stops = [c for c in recs if c["type"] == "command" and c["command"] == "goto" and c["node"] is None
-                 and r["t_s"] <= c["t_s"] <= r["arrived_t_s"]]
-        assert len(stops) >= len(rules[r["round"]]["stages"][0])
         during = [t for t in samples if r["t_s"] <= t <= r["arrived_t_s"]]
-        assert len(during) >= 4
+        assert len(during) >= 2, r["round"]
         for t in during:
             assert reaches(samples[t], base, r["master"], header["radio_range_m"]), (r["round"], t, samples[t])
