@@ -109,6 +109,7 @@ class _Planner(_Strict):
     counts: _Counts
     idleness: _Idleness | None = None  # written since patrol mode
     leaves_rejoins: tuple[int, int] | None = None
+    short_run: int | None = Field(default=None, ge=0)  # written since the flight's short steps
     rng: dict[str, Any]
     pending: list[dict[str, Any]]
 

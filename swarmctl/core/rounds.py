@@ -57,11 +57,12 @@ from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
 from .vocab import Solver
 
-__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_CANDIDATES", "SHORT_STEPS",
+__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_CANDIDATES", "SHORT_RUN", "SHORT_STEPS",
            "TargetSpec"]
 
 SHORT_STEPS = 4  # rounds `short_steps` yields: the least travel few (each costs the flight a transition search)
 SHORT_CANDIDATES = 16  # neighbours it solves a chain to, the nearest first
+SHORT_RUN = 3  # short steps in a row at most: then the policy's round is flown as it is
 
 
 @dataclass(frozen=True)
@@ -149,6 +150,7 @@ class RoundPlanner:
         self.targets_done = set()
         self.operator_target = None
         self.leaves = self.rejoins = 0  # applied leave and rejoin events (battery rotation)
+        self.short_run = 0  # rounds flown in a row as short steps (short_steps stops at SHORT_RUN)
         self.counts = VisitCounts(
             self.graph.n_nodes, self.graph.base, self.config.normalise, self.config.window_rounds,
             self.graph.hop_from_base <= len(self.uav_ids),
@@ -362,9 +364,14 @@ class RoundPlanner:
         order of moves may keep them all in the mesh (a spare cut off is unheard, and PX4
         returns it home by itself). A one-node step is a small move from a joined configuration
         to a joined one, and the smaller the move the likelier the transition rule certifies it:
-        of the master's neighbours (the `SHORT_CANDIDATES` nearest), the rounds are yielded
-        least total travel first (every UAV's straight way from its node to its new one; then
-        the least visited, the levels in patrol mode; then the lowest id), at most `limit`.
+        of the master's neighbours (the `SHORT_CANDIDATES` nearest, none another UAV stands on),
+        the rounds are yielded those nearer the policy's node first, then the least total travel
+        (every UAV's straight way from its node to its new one), the least visited (the levels
+        in patrol mode), the lowest id; at most `limit`. At most `SHORT_RUN` rounds in a row
+        are short steps (`commit` counts them): a policy that keeps asking for the same far node
+        would otherwise have the master step back and forth beside it forever (seen in a
+        simulated flight: 2,000 rounds between two nodes); after that its round is flown as the
+        transition rule grades it.
         Measured on a flown patrol round that nothing certified: of 13 neighbours, the one
         round that kept everyone was the least travel (46 m against 87-115 m) and the 11th in
         visit order. `kept`: the chain the swarm flies now (the last round's); each neighbour
@@ -374,7 +381,8 @@ class RoundPlanner:
         which no order of moves keeps joined). None for a busy master (its node is its task's) or when `plan` has no
         master. Reads the planner's state and does not change it: `commit` takes whichever
         round is flown."""
-        if plan.master is None or plan.master_node is None or plan.master in self.busy or not plan.chain:
+        if plan.master is None or plan.master_node is None or plan.master in self.busy or not plan.chain \
+                or self.short_run >= SHORT_RUN:
             return
         g = self.graph
         here = self.last_nodes[plan.master]
@@ -390,7 +398,7 @@ class RoundPlanner:
         near.sort(key=lambda n: (float(np.linalg.norm(xy[n] - xy[here])), n))
         near = near[:SHORT_CANDIDATES]
         chains.want(near)
-        ranked: list[tuple[float, float, int, RoundPlan]] = []
+        ranked: list[tuple[bool, float, float, int, RoundPlan]] = []
         tried: set[tuple[int, ...]] = set()
         keepable = len(kept) >= 2 and kept[0] == g.base and len(kept) - 1 <= k
         for node, keep in [(n, False) for n in near] + [(n, True) for n in near if keepable]:
@@ -411,12 +419,14 @@ class RoundPlanner:
             travel_m = sum(float(np.linalg.norm(xy[n] - xy[positions[u]])) for u, n in assignment.items()
                            if u in positions)
             hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
-            ranked.append((round(travel_m, 6), float(counts[node]), node, replace(
+            goal = xy[plan.master_node]
+            closer = bool(np.linalg.norm(xy[node] - goal) < np.linalg.norm(xy[here] - goal))
+            ranked.append((not closer, round(travel_m, 6), float(counts[node]), node, replace(
                 plan, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
                 relays=tuple(relays), spares=tuple(sorted(held.values())), comm_cost=float(sum(hop_costs)),
                 total_cost=chains.path_cost(nodes), bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0,
                 solver=solver_used, events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))))
-        ranked.sort(key=lambda r: r[:3])
+        ranked.sort(key=lambda r: r[:4])
         for *_, step in ranked[:limit]:
             yield step
 
@@ -427,6 +437,7 @@ class RoundPlanner:
             self.note_position(u, n)
         if plan.chain and plan.master_node is not None:
             self.last_master_node = plan.master_node  # the round flown (a short step, say), as plan() set it
+        self.short_run = self.short_run + 1 if any(isinstance(e, ShortStep) for e in plan.events) else 0
         visits = self.counts.add_round(list(reached.values()))
         self.idleness.visit(visits, float(self.round + 1) if t_s is None else t_s)
         events: list[PlanEvent] = []
@@ -465,6 +476,7 @@ class RoundPlanner:
             "counts": self.counts.snapshot(),
             "idleness": self.idleness.snapshot(),
             "leaves_rejoins": [self.leaves, self.rejoins],
+            "short_run": self.short_run,
             "rng": self.rng.bit_generator.state,
             "pending": [e.record() for e in self._pending],  # the checkpoint keeps the log's form
         }
@@ -486,5 +498,6 @@ class RoundPlanner:
         if snap.get("idleness") is not None:  # checkpoints from before patrol mode have none
             self.idleness.restore(snap["idleness"])
         self.leaves, self.rejoins = (int(v) for v in snap.get("leaves_rejoins") or (0, 0))
+        self.short_run = int(snap.get("short_run") or 0)  # checkpoints from before short steps have none
         self.rng.bit_generator.state = snap["rng"]
         self._pending = [PlanEvent.from_record(d) for d in snap["pending"]]

@@ -148,7 +148,7 @@ ADDED = {"main at 865ee32, before issue 25": ("paper3-default-dual-b0.5", "paper
                                             "city-default-20uav-dual", "city-chapter-20uav-dual")}
 
 
-PATROL_KEYS = ("idleness", "leaves_rejoins")
+ADDED_KEYS = ("idleness", "leaves_rejoins", "short_run")
 
 
 def _digest(obj: Any) -> str:
@@ -202,8 +202,9 @@ def run_case(case: Case, graph: MapGraph | None = None) -> dict[str, Any]:
         "digests": [_digest(r) for r in rounds],
         "first_rounds": rounds[:FULL_ROUNDS],
         # the snapshot as the golden run's planner had it: the patrol work (issue 13) added the
-        # idleness and the leave / rejoin counts to it, which the golden planner did not keep
-        "final": _digest({"snapshot": {k: v for k, v in p.snapshot().items() if k not in PATROL_KEYS}}),
+        # idleness and the leave / rejoin counts to it, the flight's short steps (issue 21) the
+        # count of them in a row, none of which the golden planner kept
+        "final": _digest({"snapshot": {k: v for k, v in p.snapshot().items() if k not in ADDED_KEYS}}),
     }
 
 

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from swarmctl.core.graph import LinearCommModel, build_map_graph
-from swarmctl.core.rounds import PlannerConfig, RoundPlanner, TargetSpec
+from swarmctl.core.rounds import SHORT_RUN, PlannerConfig, RoundPlanner, TargetSpec
 
 UAVS = ("a", "b", "c", "d", "e")
 # 6 x 6 grid, 5 m apart, range 7.5 m (8-neighbourhood), base at the south-west corner
@@ -340,15 +340,38 @@ def test_short_steps_move_the_master_one_node_and_hold_the_spares():
 
     def travel(s):  # type: ignore[no-untyped-def]
         return sum(float(np.linalg.norm(xy[n] - xy[planner.last_nodes[u]])) for u, n in s.assignment.items())
-    assert [travel(s) for s in steps] == sorted(travel(s) for s in steps)  # the smallest moves first
-    # brute force over every neighbour: none left out travels less than the last one yielded
+    goal = xy[plan.master_node]
+
+    def key(s):  # type: ignore[no-untyped-def]  # nearer the policy's node first, then the smallest move
+        return (not np.linalg.norm(xy[s.master_node] - goal) < np.linalg.norm(xy[here] - goal), travel(s))
+    assert [key(s) for s in steps] == sorted(key(s) for s in steps)
+    # brute force over every neighbour: none left out ranks before the last one yielded
     every = list(planner.short_steps(plan, limit=100))
     assert {s.master_node for s in steps} <= {s.master_node for s in every}
-    assert all(travel(s) >= travel(steps[-1]) - 1e-6 for s in every if s.master_node not in
-               {t.master_node for t in steps})
+    assert all(key(s) >= key(steps[-1]) for s in every if s.master_node not in {t.master_node for t in steps})
     chosen = steps[-1]
     planner.commit(chosen, dict(chosen.assignment))
     assert planner.last_master_node == chosen.master_node
+
+
+def test_short_steps_stop_after_short_run_in_a_row_and_a_policy_round_resets_them():
+    """A policy that asks for the same far node round after round would have the master step
+    beside it forever: after SHORT_RUN short steps in a row the planner offers none, and the
+    count survives a checkpoint."""
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    step(planner)
+    for i in range(SHORT_RUN):
+        plan = planner.plan()
+        steps = list(planner.short_steps(plan))
+        assert steps, i
+        planner.commit(steps[0], dict(steps[0].assignment))
+    plan = planner.plan()
+    assert list(planner.short_steps(plan)) == []
+    back = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    back.restore(json.loads(json.dumps(planner.snapshot())))
+    assert list(back.short_steps(plan)) == []
+    planner.commit(plan, dict(plan.assignment))  # the policy's own round
+    assert list(planner.short_steps(planner.plan()))
 
 
 def test_no_short_step_for_a_busy_master():
