@@ -57,12 +57,13 @@ from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
 from .vocab import Solver
 
-__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_CANDIDATES", "SHORT_RUN", "SHORT_STEPS",
-           "TargetSpec"]
+__all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_CANDIDATES", "SHORT_KEPT",
+           "SHORT_RUN", "SHORT_STEPS", "TargetSpec"]
 
 SHORT_STEPS = 4  # rounds `short_steps` yields: the least travel few (each costs the flight a transition search)
 SHORT_CANDIDATES = 16  # neighbours it solves a chain to, the nearest first
 SHORT_RUN = 3  # short steps in a row at most: then the policy's round is flown as it is
+SHORT_KEPT = 2  # steps keeping the chain flown, offered after the solved ones (they cover least)
 
 
 @dataclass(frozen=True)
@@ -398,7 +399,7 @@ class RoundPlanner:
         near.sort(key=lambda n: (float(np.linalg.norm(xy[n] - xy[here])), n))
         near = near[:SHORT_CANDIDATES]
         chains.want(near)
-        ranked: list[tuple[bool, float, float, int, RoundPlan]] = []
+        ranked: list[tuple[bool, bool, float, float, int, RoundPlan]] = []
         tried: set[tuple[int, ...]] = set()
         keepable = len(kept) >= 2 and kept[0] == g.base and len(kept) - 1 <= k
         for node, keep in [(n, False) for n in near] + [(n, True) for n in near if keepable]:
@@ -421,14 +422,15 @@ class RoundPlanner:
             hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
             goal = xy[plan.master_node]
             closer = bool(np.linalg.norm(xy[node] - goal) < np.linalg.norm(xy[here] - goal))
-            ranked.append((not closer, round(travel_m, 6), float(counts[node]), node, replace(
+            ranked.append((keep, not closer, round(travel_m, 6), float(counts[node]), node, replace(
                 plan, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
                 relays=tuple(relays), spares=tuple(sorted(held.values())), comm_cost=float(sum(hop_costs)),
                 total_cost=chains.path_cost(nodes), bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0,
                 solver=solver_used, events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))))
-        ranked.sort(key=lambda r: r[:4])
-        for *_, step in ranked[:limit]:
-            yield step
+        ranked.sort(key=lambda r: r[:5])
+        solved = [r[-1] for r in ranked if not r[0]]
+        yield from solved[:limit]
+        yield from [r[-1] for r in ranked if r[0]][:SHORT_KEPT]
 
     def commit(self, plan: RoundPlan, reached: dict[str, int], t_s: float | None = None) -> RoundOutcome:
         """Record the round: `reached` maps each UAV that got to a node to that node; `t_s` is the
