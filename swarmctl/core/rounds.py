@@ -400,44 +400,36 @@ class RoundPlanner:
         near = near[:SHORT_CANDIDATES]
         chains.want(near)
         ranked: list[tuple[bool, bool, float, float, int, RoundPlan]] = []
-
-        planned = plan.master_node
-
-        def offer(master: str, node: int, nodes: tuple[int, ...], solver_used: str, keep: bool) -> None:
+        tried: set[tuple[int, ...]] = set()
+        keepable = len(kept) >= 2 and kept[0] == g.base and len(kept) - 1 <= k
+        for node, keep in [(n, False) for n in near] + [(n, True) for n in near if keepable]:
+            nodes: tuple[int, ...] | None
+            if keep:
+                if node in kept[:-1] or not g.has_edge(kept[-2], node):
+                    continue
+                nodes, solver_used = (*(int(n) for n in kept[:-1]), node), "kept"
+            else:
+                nodes, solver_used = chains.solve(self.config.solver, node)
+            if nodes is None or len(nodes) - 1 > k or tuple(nodes) in tried:
+                continue
+            tried.add(tuple(nodes))
             relays = list(nodes[1:-1])
-            assignment = assign_nodes(xy, positions, master, node, relays)
+            assignment = assign_nodes(xy, positions, plan.master, node, relays)
             held = {u: positions[u] for u in plan.available if u not in assignment}
             assignment = assignment | held | holders
             travel_m = sum(float(np.linalg.norm(xy[n] - xy[positions[u]])) for u, n in assignment.items()
                            if u in positions)
             hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
-            goal, start = xy[planned], xy[positions[master]]
-            closer = bool(np.linalg.norm(xy[node] - goal) < np.linalg.norm(start - goal))
-            # the policy's handover is undone when the step keeps the chain of the master flown
-            events = [e for e in plan.events if master == plan.master or not
-                      (isinstance(e, MasterChange) and e.reason == "handover" and e.to_uav == plan.master)]
+            goal = xy[plan.master_node]
+            closer = bool(np.linalg.norm(xy[node] - goal) < np.linalg.norm(xy[here] - goal))
             ranked.append((keep, not closer, round(travel_m, 6), float(counts[node]), node, replace(
-                plan, master=master, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
+                plan, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
                 relays=tuple(relays), spares=tuple(sorted(held.values())), comm_cost=float(sum(hop_costs)),
                 total_cost=chains.path_cost(nodes), bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0,
-                solver=solver_used, events=(*events, ShortStep(master, planned, node)))))
-
-        for node in near:
-            chain, solver_used = chains.solve(self.config.solver, node)
-            if chain is not None and len(chain) - 1 <= k:
-                offer(plan.master, node, tuple(chain), solver_used, False)
-        # the chain flown kept: its end's UAV (the master of the last round, even when the policy
-        # handed the role to another UAV now) steps to a neighbour its last relay links to
-        end = next((u for u in plan.available if len(kept) >= 2 and positions[u] == kept[-1]), None)
-        if end is not None and kept[0] == g.base and len(kept) - 1 <= k:
-            others = {n for u, n in positions.items() if u != end} | set(holders.values())
-            steps = [int(n) for n in g.neighbors(kept[-1]) if n != g.base and n not in others and n not in kept
-                     and g.has_edge(kept[-2], int(n)) and g.hop_from_base[n] <= k]
-            steps.sort(key=lambda n: (float(np.linalg.norm(xy[n] - xy[kept[-1]])), n))
-            for node in steps[:SHORT_CANDIDATES]:
-                offer(end, node, (*(int(n) for n in kept[:-1]), node), "kept", True)
+                solver=solver_used, events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))))
         ranked.sort(key=lambda r: r[:5])
-        yield from [r[-1] for r in ranked if not r[0]][:limit]
+        solved = [r[-1] for r in ranked if not r[0]]
+        yield from solved[:limit]
         yield from [r[-1] for r in ranked if r[0]][:SHORT_KEPT]
 
     def commit(self, plan: RoundPlan, reached: dict[str, int], t_s: float | None = None) -> RoundOutcome:
@@ -448,8 +440,6 @@ class RoundPlanner:
         if plan.chain and plan.master_node is not None:
             self.last_master_node = plan.master_node  # the round flown (a short step, say), as plan() set it
         self.short_run = self.short_run + 1 if any(isinstance(e, ShortStep) for e in plan.events) else 0
-        if plan.master is not None:
-            self.master = plan.master  # the round flown: a short step may keep the last round's master
         visits = self.counts.add_round(list(reached.values()))
         self.idleness.visit(visits, float(self.round + 1) if t_s is None else t_s)
         events: list[PlanEvent] = []

@@ -392,18 +392,14 @@ def test_a_short_step_may_keep_the_chain_flown_and_move_the_masters_hop_alone():
     steps = list(planner.short_steps(plan, limit=100, kept=last.chain))
     kept = [s for s in steps if s.solver == "kept"]
     assert kept, "no neighbour of the master's node links to the chain's last relay"
-    end = next(u for u in plan.available if planner.last_nodes[u] == last.chain[-1])  # the chain's end holds it
+    here = planner.last_nodes[plan.master]
     for s in kept:
         check_plan(planner, s)
         assert s.chain[:-1] == last.chain[:-1] and g.has_edge(s.chain[-2], s.chain[-1])
-        assert s.master == end and s.master_node in set(g.neighbors(last.chain[-1]).tolist())
+        assert s.master_node in set(g.neighbors(here).tolist())
         # the relays stay with the UAVs on them: only the master moves, and whoever takes the
         # relay it leaves when the role was handed to a relay
         moved = {u for u, n in s.assignment.items() if n != planner.last_nodes[u]} - {s.master}
         assert all(s.assignment[u] == planner.last_nodes[s.master] for u in moved), moved
         assert len(moved) <= 1
-    assert len({(s.master, s.chain) for s in steps}) == len(steps)  # a round offered once
-    if plan.master != end:  # the policy handed the role over; the kept step undoes that
-        assert not any(r["kind"] == "master_changed" and r["reason"] == "handover" for r in records(kept[0].events))
-    planner.commit(kept[0], dict(kept[0].assignment))
-    assert planner.master == end and planner.last_master_node == kept[0].master_node
+    assert len({s.chain for s in steps}) == len(steps)  # a chain offered once
