@@ -270,6 +270,11 @@ class RoundPlanner:
         counts = self.counts.total if levels is None else levels
         return weighted, levels, counts, self._chains(k, levels)
 
+    def _chain_costs(self, chains: RoundChains, nodes: Sequence[int]) -> tuple[float, float, float]:
+        """A round's chain costs as RoundPlan keeps them: (c_comm summed, c_tot, the dearest hop's c_comm)."""
+        hop_costs = [self.graph.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
+        return float(sum(hop_costs)), chains.path_cost(tuple(nodes)), float(max(hop_costs)) if hop_costs else 0.0
+
     def plan(self, uav_nodes: dict[str, int] | None = None) -> RoundPlan:
         """Plan the next round. `uav_nodes` gives observed nodes (missing entries: last known)."""
         for u, n in (uav_nodes or {}).items():
@@ -334,8 +339,7 @@ class RoundPlanner:
         positions = {u: self.last_nodes[u] for u in chain_pool}
         assignment = assign_nodes(g.xy_m, positions, master, master_node, relays + spares)
         assignment.update(holders)
-        hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
-        total = chains.path_cost(nodes)
+        comm, total, bottleneck = self._chain_costs(chains, nodes)
         self.last_master_node = master_node
         return RoundPlan(
             round=self.round,
@@ -346,9 +350,9 @@ class RoundPlanner:
             relays=tuple(relays),
             spares=tuple(int(s) for s in spares),
             available=tuple(chain_pool),
-            comm_cost=float(sum(hop_costs)),
+            comm_cost=comm,
             total_cost=total,
-            bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0,
+            bottleneck_cost=bottleneck,
             solver=solver_used,
             events=tuple(events),
         )
@@ -379,9 +383,10 @@ class RoundPlanner:
         its last relay links to is also offered with that chain kept and the master's hop alone
         moved, the smallest move there is (where the cheapest chain to every neighbour runs on
         the other side of a box, a solved one swings the relays through its radio shadow,
-        which no order of moves keeps joined). None for a busy master (its node is its task's) or when `plan` has no
-        master. Reads the planner's state and does not change it: `commit` takes whichever
-        round is flown."""
+        which no order of moves keeps joined); these come after the solved ones, at most
+        `SHORT_KEPT` (they cover least: everyone else holds). None for a busy master (its node
+        is its task's) or when `plan` has no master. Reads the planner's state and does not
+        change it: `commit` takes whichever round is flown."""
         if plan.master is None or plan.master_node is None or plan.master in self.busy or not plan.chain \
                 or self.short_run >= SHORT_RUN:
             return
@@ -417,16 +422,16 @@ class RoundPlanner:
             assignment = assign_nodes(xy, positions, plan.master, node, relays)
             held = {u: positions[u] for u in plan.available if u not in assignment}
             assignment = assignment | held | holders
+            comm, total, bottleneck = self._chain_costs(chains, nodes)
             travel_m = sum(float(np.linalg.norm(xy[n] - xy[positions[u]])) for u, n in assignment.items()
                            if u in positions)
-            hop_costs = [g.edge_cost(a, b) for a, b in itertools.pairwise(nodes)]
             goal = xy[plan.master_node]
             closer = bool(np.linalg.norm(xy[node] - goal) < np.linalg.norm(xy[here] - goal))
             ranked.append((keep, not closer, round(travel_m, 6), float(counts[node]), node, replace(
                 plan, master_node=node, chain=tuple(int(n) for n in nodes), assignment=assignment,
-                relays=tuple(relays), spares=tuple(sorted(held.values())), comm_cost=float(sum(hop_costs)),
-                total_cost=chains.path_cost(nodes), bottleneck_cost=float(max(hop_costs)) if hop_costs else 0.0,
-                solver=solver_used, events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))))
+                relays=tuple(relays), spares=tuple(sorted(held.values())), comm_cost=comm, total_cost=total,
+                bottleneck_cost=bottleneck, solver=solver_used,
+                events=(*plan.events, ShortStep(plan.master, plan.master_node, node)))))
         ranked.sort(key=lambda r: r[:5])
         solved = [r[-1] for r in ranked if not r[0]]
         yield from solved[:limit]
