@@ -11,8 +11,9 @@ measures and how):
    link; the case ends at the controller's verdict on it (`--land`: once everyone has landed).
 
 The map is the issue's: 200 x 200 m at 5 m (1,600 nodes), base in a corner, range 12 m; layers
-0.5 m apart from 5 m (100 UAVs reach 54.5 m, 250 129.5 m). Ports are a free run below the kernel's ephemeral
-range (32768 up), where the stub's own sockets and other programs' could take one meanwhile.
+0.5 m apart from 5 m (100 UAVs reach 54.5 m, 250 129.5 m). Ports are a run leased for the case
+as the tests lease theirs (sitl_stub.ports): below the kernel's ephemeral range, and no other
+lease on the machine (a test run beside the bench) can take one until the case is over.
 Measures and prints; asserts nothing about time.
 """
 
@@ -24,7 +25,6 @@ import math
 import os
 import random
 import signal
-import socket
 import subprocess
 import sys
 import tempfile
@@ -32,12 +32,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-__all__ = ["add_arguments", "main", "bench_mission", "free_port_run", "run_case", "KEYS"]
+from sitl_stub.ports import lease_consecutive_udp_ports
+
+__all__ = ["add_arguments", "main", "bench_mission", "run_case", "KEYS"]
 
 UAVS = (5, 100, 250)  # within 10 minutes on 2 cores; with 20 and 50 (--uavs 5,20,50,100,250) 12
 KEYS = ("uavs", "dispatch_ms_median", "link_loss_detect_s", "cpu_pct", "rss_mb", "telemetry_hz_min",
         "dropped_callbacks")
-PORT_LOW, PORT_HIGH = 20000, 32000
 UAVS_PER_STUB = 100  # the cases up to 100 on one stub process, as they were measured before
 
 
@@ -77,25 +78,6 @@ uavs:
 """
 
 
-def free_port_run(count: int, rng: random.Random, tries: int = 200) -> int:
-    """A base port whose `count` ports (and one more, for the fault channel) are free now."""
-    for _ in range(tries):
-        base = rng.randrange(PORT_LOW, PORT_HIGH - count - 1)
-        socks: list[socket.socket] = []
-        try:
-            for port in range(base, base + count + 1):
-                s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-                socks.append(s)
-                s.bind(("127.0.0.1", port))
-            return base
-        except OSError:
-            continue
-        finally:
-            for s in socks:
-                s.close()
-    raise RuntimeError(f"no run of {count + 1} free UDP ports in {PORT_LOW}..{PORT_HIGH}")
-
-
 def _env() -> dict[str, str]:
     # the children import the same swarmctl and sitl_stub as this process
     root = str(Path(__file__).resolve().parents[2])
@@ -130,7 +112,10 @@ def run_case(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
 def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
              rng: random.Random, uavs_per_stub: int, land: bool) -> dict[str, Any]:
     stubs_n = max(1, math.ceil(n / uavs_per_stub))
-    base = free_port_run(n + stubs_n - 1, rng)
+    # leased and held for the whole case: ports merely free a moment ago may be a test's that it
+    # leased and has not bound yet (a five-UAV patrol beside a 250-UAV bench met a sysid 90 on one)
+    lease = lease_consecutive_udp_ports(n + stubs_n, rng=rng)
+    base = lease.ports[0]
     controls = [base + n + i for i in range(stubs_n)]  # the last stub serves the last UAV, the cut one
     mission = workdir / f"bench-{n}.yaml"
     mission.write_text(bench_mission(n, base, speed_factor))
@@ -166,6 +151,7 @@ def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
             except subprocess.TimeoutExpired:
                 stub.kill()
                 stub.wait()
+        lease.release()
     return {**{k: case.get(k) for k in KEYS}, **case}
 
 
