@@ -136,6 +136,10 @@ def report(mission: Mission, log: Path, summary: Any, truth: Truth, swaps: int, 
                       "idleness_max_rounds": sim.idleness_max_rounds, "revisit_ok_fraction": sim.revisit_ok_fraction,
                       "steady_from_s": sim.steady_from_s, "mean_round_s": round(sim.mission_s / max(sim.rounds, 1), 2)},
         "idleness_ratio": round(flight_idle / sim_idle, 3) if sim_idle else None,
+        # who was not on the ground at the end, and every change of a UAV's state (why it left)
+        "not_landed": list(summary.not_landed), "lost": list(summary.lost),
+        "uav_states": [[r["t_s"], r["uav"], r["old"], r["new"], r.get("reason")] for r in recs
+                       if r["type"] == "event" and r["kind"] == "uav_state"],
     }
     out["checks"] = {
         "ran_its_time": summary.reason == "time_limit",

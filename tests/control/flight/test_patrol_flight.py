@@ -8,6 +8,7 @@ simulator's prediction of the same mission.
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -52,13 +53,15 @@ def test_a_patrol_rotates_its_batteries_through_the_base_and_matches_the_simulat
     # simulator does not fly; seen at 10: idleness 1.25 and 1.50x the prediction, at 5: 1.08, 1.15
     out = patrol_flight.run(path, speed_factor=5.0, duration_s=None, log=tmp_path / "run.jsonl")
     flight, sim, checks = out["flight"], out["simulator"], out["checks"]
-    assert checks["ran_its_time"] and checks["everyone_landed"], out
-    assert checks["chain_every_round"], out  # base -> master in every round flown
-    assert flight["battery_swaps"] >= 5 and flight["leaves"] >= 5 and flight["rejoins"] >= 5, out
-    assert checks["above_reserve"], out  # every landing (stub truth) at 15 % or more
+    # the whole report as text: pytest shortens a dict message to a line (a CI failure said only
+    # "'reason': 'time_limit', ..."), and who was lost, and when it left, is what to look at
+    assert checks["ran_its_time"] and checks["everyone_landed"], json.dumps(out)
+    assert checks["chain_every_round"], json.dumps(out)  # base -> master in every round flown
+    assert flight["battery_swaps"] >= 5 and flight["leaves"] >= 5 and flight["rejoins"] >= 5, json.dumps(out)
+    assert checks["above_reserve"], json.dumps(out)  # every landing (stub truth) at 15 % or more
     # leavers land and rejoiners take off through the lower layers while the others fly: the
     # columns over the homes keep everyone min_separation_m apart (0.84-1.50 m without them)
-    assert checks["separation_kept"], out
-    assert sim["leaves"] >= 5 and sim["battery_swaps"] >= 5, out
+    assert checks["separation_kept"], json.dumps(out)
+    assert sim["leaves"] >= 5 and sim["battery_swaps"] >= 5, json.dumps(out)
     # ten mission minutes are a short patrol: the bench holds the 20 % on two hours
-    assert out["idleness_ratio"] == pytest.approx(1.0, abs=0.35), out
+    assert out["idleness_ratio"] == pytest.approx(1.0, abs=0.35), json.dumps(out)
