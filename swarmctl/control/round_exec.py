@@ -19,7 +19,7 @@ import asyncio
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -33,7 +33,8 @@ from ..core.roles import UavState
 from ..core.rotation import flight_per_battery_s, spaced_leaves, waves_of
 from ..core.rounds import RoundPlan
 from ..core.route import Route
-from ..core.transition_assign import RouteOf, certified_round, corners_of, routed_rule, straight_of
+from ..core.transition_assign import MAX_TRIED, RouteOf, certified_round, corners_of, routed_rule, straight_of
+from ..core.transition_fold import fold
 from ..core.vocab import EndReason
 from ..mission import radios
 from ..runlog.records import round_record
@@ -329,15 +330,20 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
         return routers[u].route((a[0], a[1]), (b[0], b[1]))
     clear = leg_check(fc, route_of)
 
+    settings: dict[str, Any] = dict(accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
+                                    asynchrony=asynchrony(fc), boxes=fc.world.graph.boxes)
     transition = routed_rule(str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s, route_of,
-                             clear, accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
-                             asynchrony=asynchrony(fc), boxes=fc.world.graph.boxes)
+                             clear, **settings)
+
+    def folded(start: dict[str, tr.Point], goals: dict[str, tr.Point]) -> tr.TransitionPlan | None:
+        return fold(start, goals, str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s,
+                    segment_free=clear, **settings)
 
     def goal_of(u: str, n: int) -> tr.Point:
         return float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m
     others = short_steps(fc, plan) if TRANSITION == "chain" else iter(())
     handed, moves = await fc.think(certified_round, plan, others, start, goal_of, transition,
-                                   dict(fc.planner.last_nodes))
+                                   dict(fc.planner.last_nodes), MAX_TRIED, folded if TRANSITION == "chain" else None)
     step = next((e for e in handed.events if isinstance(e, ShortStep)), None)
     if step is not None:
         fc.log_event("short_step", round=plan.round, uav=step.uav, planned_node=step.planned_node, node=step.node,

@@ -35,14 +35,16 @@ from scipy.optimize import linear_sum_assignment
 from .rounds import RoundPlan
 from .transition import Point, SegmentFree, TransitionPlan, plan_transition
 
-__all__ = ["MAX_PERMUTED", "MAX_TRIED", "RouteOf", "certified_assignment", "certified_round", "corners_of", "grade",
-           "routed_rule", "straight_of"]
+__all__ = ["Fold", "MAX_PERMUTED", "MAX_TRIED", "RouteOf", "certified_assignment", "certified_round", "corners_of",
+           "grade", "routed_rule", "straight_of"]
 
 MAX_PERMUTED = 5  # 120 assignments at most; above it the few structured alternatives
 MAX_TRIED = 24  # transition plans per uncertified round, at most (4 free UAVs: every order)
 
 # (start, goals, walk): the transition rule; `walk` lets it fall back on one UAV at a time
 Transition = Callable[[Mapping[str, Point], Mapping[str, Point], bool], TransitionPlan]
+# (start, goals): the folded move (transition_fold), None when there is none
+Fold = Callable[[Mapping[str, Point], Mapping[str, Point]], TransitionPlan | None]
 
 
 def certified_assignment(plan: RoundPlan, start: Mapping[str, Point], goal_of: Callable[[str, int], Point],
@@ -85,13 +87,14 @@ def certified_assignment(plan: RoundPlan, start: Mapping[str, Point], goal_of: C
 def certified_round(plan: RoundPlan, others: Iterable[RoundPlan], start: Mapping[str, Point],
                     goal_of: Callable[[str, int], Point], transition: Transition,
                     nodes_now: Mapping[str, int] | None = None,
-                    tries: int = MAX_TRIED) -> tuple[RoundPlan, TransitionPlan]:
+                    tries: int = MAX_TRIED, fold: Fold | None = None) -> tuple[RoundPlan, TransitionPlan]:
     """`certified_assignment` of `plan`; when that cannot keep every UAV heard, the same for
     each of `others` in turn (other rounds, e.g. `RoundPlanner.short_steps`, drawn only when
     needed), and the first that keeps everyone wins, else the best graded, `plan` on ties.
     Like the hand-rounds, another round may not leave a UAV out of the mesh at its nodes when
     `plan`'s nodes keep them all. Each other round gets `tries // 4` hand-rounds (a round
-    that needs many is unlikely to be the one)."""
+    that needs many is unlikely to be the one). When none keeps everyone, `fold(start, goals)`
+    (transition_fold, the slowest move there is) flies `plan`'s nodes if it can."""
     best = certified_assignment(plan, start, goal_of, transition, nodes_now, tries)
     if grade(best[1]) == 2:
         return best
@@ -103,7 +106,11 @@ def certified_round(plan: RoundPlan, others: Iterable[RoundPlan], start: Mapping
         if grade(got[1]) > grade(best[1]):
             best = got
             if grade(got[1]) == 2:
-                break
+                return best
+    if fold is not None:
+        folded = fold(start, {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start})
+        if folded is not None and grade(folded) > grade(best[1]):
+            return plan, folded
     return best
 
 

@@ -17,7 +17,7 @@ RequestKind = Literal["missing", "leave", "rejoin", "busy", "free", "release", "
 # a UAV's part in a round as the log's rounds record it (runlog.reader.Run.roles)
 Role = Literal["master", "relay", "spare", "busy", "out"]
 # how a transition was planned (core.transition), how its links were judged, what slack it kept
-TransitionRule = Literal["direct", "staged", "sequential", "retracted", "routed", "walked", "uncertified"]
+TransitionRule = Literal["direct", "staged", "sequential", "retracted", "routed", "walked", "folded", "uncertified"]
 Links = Literal["3d", "horizontal", "none"]
 Slack = Literal["full", "motion", "schedule"]
 # the mission's planner settings (mission.model)

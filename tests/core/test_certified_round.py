@@ -69,3 +69,38 @@ def test_when_nothing_keeps_everyone_the_best_graded_is_flown() -> None:
     rule, _ = rule_for({5: ("uncertified", False, True), 7: ("uncertified", False, True), 8: ("direct", False, True)})
     got, moves = certified_round(plan(5, 6), iter([plan(7, 6), plan(8, 6)]), START, goal_of, rule)
     assert got.master_node == 8 and grade(moves) == 1
+
+
+def folder(result: TransitionPlan | None):  # type: ignore[no-untyped-def]
+    """A fake fold (transition_fold) that records the master's goal node it was asked for."""
+    asked: list[int] = []
+
+    def fold(start: Mapping[str, Point], goals: Mapping[str, Point]) -> TransitionPlan | None:
+        asked.append(int(goals["a"][0]))
+        return result
+    return fold, asked
+
+
+FOLDED = TransitionPlan((), "folded", everyone=True, mesh=True)
+
+
+def test_the_fold_is_the_last_resort_for_the_policys_round() -> None:
+    # neither the policy's round nor the short steps keep everyone: the policy's nodes are folded
+    rule, _ = rule_for({5: ("uncertified", False, True), 7: ("direct", False, True)})
+    fold, asked = folder(FOLDED)
+    got, moves = certified_round(plan(5, 6), iter([plan(7, 6)]), START, goal_of, rule, fold=fold)
+    assert got.master_node == 5 and moves.rule == "folded" and asked == [5]
+
+
+def test_no_fold_is_asked_for_when_a_short_step_keeps_everyone() -> None:
+    rule, _ = rule_for({5: ("uncertified", False, True), 7: ("direct", True, True)})
+    fold, asked = folder(FOLDED)
+    got, moves = certified_round(plan(5, 6), iter([plan(7, 6)]), START, goal_of, rule, fold=fold)
+    assert got.master_node == 7 and moves.rule == "direct" and asked == []
+
+
+def test_without_a_fold_the_best_graded_round_stands() -> None:
+    rule, _ = rule_for({5: ("uncertified", False, True), 7: ("uncertified", False, True)})
+    fold, asked = folder(None)
+    got, moves = certified_round(plan(5, 6), iter([plan(7, 6)]), START, goal_of, rule, fold=fold)
+    assert got.master_node == 5 and moves.rule == "uncertified" and asked == [5]

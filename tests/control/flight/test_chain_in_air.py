@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+from swarmctl.control import round_exec
 from swarmctl.core.link_reach import Radios, default_margin_m, range_for_reach_m
 from swarmctl.report.chain_hold import chain_hold
 from swarmctl.runlog.reader import load_run
@@ -101,3 +102,33 @@ async def test_the_chapters_plane_loses_vehicles_in_the_air(tmp_path: Path) -> N
     assert sum(c.dropped for c in counts.values()) > 0
     unheard = {u for r in read(tmp_path / "run.jsonl") if r["type"] == "round" for u in r.get("unheard", [])}
     assert missing or unheard, "the medium dropped datagrams but nobody was seen to go unheard"
+
+
+async def test_a_round_flown_folded_keeps_everyone_heard_all_the_way(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The shell flies a folded move (core.transition_fold: up the start's link tree onto the
+    base, down the end's) stop by stop and the medium drops nothing. Which round gets folded
+    is the planner's decision (tests/core/test_certified_round.py); here round 2 of the demo is
+    folded whatever the rest would choose, to fly one."""
+    real = round_exec.certified_round
+    folded: list[int] = []
+
+    def fold_round_2(plan, others, start, goal_of, transition, nodes_now, tries, fold):  # type: ignore[no-untyped-def]
+        if fold is not None and plan.round == 2:
+            got = fold(start, {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start})
+            if got is not None:
+                folded.append(plan.round)
+                return plan, got
+        return real(plan, others, start, goal_of, transition, nodes_now, tries, fold)
+    monkeypatch.setattr(round_exec, "certified_round", fold_round_2)
+    mission = repo_mission("demo.yaml")
+    summary, counts, missing, hold = await fly(mission, tmp_path, rounds=3)
+    assert folded == [2]
+    held(summary, counts, missing, hold, mission)
+    recs = read(tmp_path / "run.jsonl")
+    move = next(e for e in recs if e["type"] == "event" and e["kind"] == "transition" and e["round"] == 2)
+    assert move["rule"] == "folded" and move["everyone"] and len(move["stages"]) >= 2, move
+    r2 = next(r for r in recs if r["type"] == "round" and r["round"] == 2)
+    stops = [c for c in recs if c["type"] == "command" and c["command"] == "goto" and c["node"] is None
+             and r2["t_s"] <= c["t_s"] <= r2["arrived_t_s"]]
+    assert len(stops) >= len(mission.uavs), stops  # every UAV stopped over the base at least
+    assert r2["arrived_t_s"] is not None and not r2["interrupted"], r2
