@@ -17,8 +17,10 @@ cut off is unheard, and PX4 flies it home by itself); none may leave a UAV out o
 the nodes when the given one does not. Failing that, the spares hold at the nodes
 they are at while the chain moves (they cover nothing new this round, but stay heard).
 When none is, the given assignment is flown one UAV at a time if that is certified (the
-transition rule's slowest resort, `walk`), else its uncertified move stands. Pure: the caller passes the
-transition rule as a function of the start and the goals.
+transition rule's slowest resort, `walk`), else its uncertified move stands. `certified_round`
+then tries the planner's other rounds (short steps), and only when none keeps everyone heard
+folds the policy's round (transition_fold: in to the base along the links and out again). Pure:
+the caller passes the transition rule as a function of the start and the goals.
 """
 
 from __future__ import annotations
