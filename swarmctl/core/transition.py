@@ -89,7 +89,17 @@ from .rounds import RoundPlan
 from .route import path_length_m
 from .transition_check import Asynchrony, Ends
 from .transition_search import MAX_SUBSET_MOVERS, search
-from .transition_stage import MOVE_EPS_M, Point, Stage, TransitionPlan, as_array, as_point, move_s, stage_speeds_m_s
+from .transition_stage import (
+    MOVE_EPS_M,
+    Point,
+    Stage,
+    TransitionPlan,
+    as_array,
+    as_point,
+    min_pair_m,
+    move_s,
+    stage_speeds_m_s,
+)
 from .vocab import Links, Slack
 
 __all__ = [
@@ -207,14 +217,6 @@ def separation_kept(start: Mapping[str, Point], end: Mapping[str, Point], min_se
     e, names = _ends(start, end, (0.0, 0.0, 0.0), 0.0, min_separation_m)
     n = len(names)
     return e.stage_separation_m(np.zeros(n, dtype=bool), np.ones(n, dtype=bool)) >= min_separation_m
-
-
-def _min_pair_m(p: NDArray[np.float64]) -> float:
-    if len(p) < 2:
-        return math.inf
-    d = np.sqrt(((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2))
-    np.fill_diagonal(d, np.inf)
-    return float(d.min())
 
 
 def retracted(points: NDArray[np.float64], which: NDArray[np.bool_], base: Point, factor: float) -> NDArray[np.float64]:
@@ -395,7 +397,7 @@ def _plan_leg(start: Mapping[str, Point], targets: Mapping[str, Point], master: 
     end_d = dict(start) | {u: targets[u] for u in order}
     a, b = as_array(start, names), as_array(end_d, names)
     mi = names.index(master) if master in start else -1
-    keep_sep = min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m
+    keep_sep = min_separation_m > 0 and min(min_pair_m(a), min_pair_m(b)) >= min_separation_m
     sep = min_separation_m if keep_sep else 0.0
     bs = np.array(base, dtype=np.float64)
     # the links between the radios' real positions where the ends have them, with the most slack in

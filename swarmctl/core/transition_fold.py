@@ -44,7 +44,7 @@ from numpy.typing import NDArray
 from .geometry import Box
 from .transition import PACES, SLACKS, Point, SegmentFree
 from .transition_check import Asynchrony, Ends
-from .transition_stage import MOVE_EPS_M, Stage, TransitionPlan, as_array, as_point, stage_speeds_m_s
+from .transition_stage import MOVE_EPS_M, Stage, TransitionPlan, as_array, as_point, min_pair_m, stage_speeds_m_s
 from .transition_walk import kept_links
 
 __all__ = ["fold", "link_tree"]
@@ -135,7 +135,7 @@ def fold(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, 
     a, b = as_array(start, names), as_array(targets, names)
     bs = np.array(base, dtype=np.float64)
     mi, zero = names.index(master), np.zeros(len(names), dtype=bool)
-    sep = min_separation_m if min_separation_m > 0 and min(_min_pair_m(a), _min_pair_m(b)) >= min_separation_m else 0.0
+    sep = min_separation_m if min_separation_m > 0 and min(min_pair_m(a), min_pair_m(b)) >= min_separation_m else 0.0
     for slack in SLACKS:
         asy0 = {"full": asynchrony, "motion": asynchrony and replace(asynchrony, arrive_m=0.0, tracking_m=0.0),
                 "schedule": None}[slack]
@@ -196,10 +196,3 @@ def _certified(names: list[str], a: NDArray[np.float64], stops: list[tuple[NDArr
         here = nxt
     return tuple(out)
 
-
-def _min_pair_m(p: NDArray[np.float64]) -> float:
-    if len(p) < 2:
-        return math.inf
-    d = np.sqrt(((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2))
-    np.fill_diagonal(d, np.inf)
-    return float(d.min())

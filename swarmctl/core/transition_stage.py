@@ -12,7 +12,8 @@ from numpy.typing import NDArray
 
 from .vocab import Links, Slack, TransitionRule
 
-__all__ = ["MOVE_EPS_M", "Point", "Stage", "TransitionPlan", "as_array", "as_point", "move_s", "stage_speeds_m_s"]
+__all__ = ["MOVE_EPS_M", "Point", "Stage", "TransitionPlan", "as_array", "as_point", "min_pair_m", "move_s",
+           "stage_speeds_m_s"]
 
 Point = tuple[float, float, float]  # east, north, up (m)
 MOVE_EPS_M = 1e-6  # a move shorter than this is no move
@@ -45,6 +46,15 @@ def as_array(points: Mapping[str, Point], names: Sequence[str]) -> NDArray[np.fl
 
 def as_point(p: NDArray[np.float64]) -> Point:
     return float(p[0]), float(p[1]), float(p[2])
+
+
+def min_pair_m(p: NDArray[np.float64]) -> float:
+    """The least distance between two rows of `p` (inf for fewer than two)."""
+    if len(p) < 2:
+        return math.inf
+    d = np.sqrt(((p[:, None, :] - p[None, :, :]) ** 2).sum(axis=2))
+    np.fill_diagonal(d, np.inf)
+    return float(d.min())
 
 
 def move_s(d_m: float, cruise_m_s: float, accel_m_s2: float | None) -> float:
