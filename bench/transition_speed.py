@@ -16,7 +16,8 @@ fastest counts (the reference at 100 UAVs once: it takes seconds).
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
+import re
 import statistics
 import subprocess
 import sys
@@ -30,6 +31,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from swarmctl import core  # noqa: E402
 from swarmctl.bench.controller import bench_mission  # noqa: E402
 from swarmctl.core import transition as ours  # noqa: E402
 from swarmctl.core.rounds import RoundPlanner  # noqa: E402
@@ -40,19 +42,21 @@ Case = tuple[dict[str, ours.Point], dict[str, ours.Point], str, ours.Point, floa
 
 
 def reference_module(ref: str) -> ModuleType:
-    """`swarmctl/core/transition.py` as it is at git `ref`, imported inside swarmctl.core (its
-    relative imports resolve to this tree's assign and rounds, which the rule only reads)."""
-    text = subprocess.run(["git", "-C", str(ROOT), "show", f"{ref}:swarmctl/core/transition.py"],
-                          check=True, capture_output=True, text=True).stdout
-    path = Path(tempfile.mkdtemp(prefix="transition-ref-")) / "transition_reference.py"
-    path.write_text(text)
-    name = "swarmctl.core._transition_reference"
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    """`swarmctl/core/transition.py` as it is at git `ref`, with the `transition_*` modules it
+    imports as they are there too (its certificate checks and searches are most of its cost),
+    imported inside swarmctl.core under a `_ref_` prefix (the other relative imports resolve to
+    this tree's assign and rounds, which the rule only reads)."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(ROOT), *args], check=True, capture_output=True, text=True).stdout
+    folder = Path(tempfile.mkdtemp(prefix="transition-ref-"))
+    for path in git("ls-tree", "--name-only", ref, "swarmctl/core/").split():
+        name = Path(path).name
+        if re.fullmatch(r"transition(_\w+)?\.py", name):
+            text = re.sub(r"from \.(transition\w*) import", r"from ._ref_\1 import", git("show", f"{ref}:{path}"))
+            text = re.sub(r"from \. import (transition\w*)", r"from . import _ref_\1", text)
+            (folder / f"_ref_{name}").write_text(text)
+    core.__path__.append(str(folder))
+    return importlib.import_module("swarmctl.core._ref_transition")
 
 
 def cases(n: int, rounds: int) -> list[Case]:
