@@ -57,8 +57,33 @@ Array = NDArray[np.float64]
 
 
 def _pair_dist(p: Array, q: Array) -> Array:
-    """(n, m): |p_i - q_j|."""
-    return np.asarray(np.sqrt(((p[:, None, :] - q[None, :, :]) ** 2).sum(axis=2)), dtype=np.float64)
+    """(n, m): |p_i - q_j|. One (n, m) array per coordinate, summed x + y + z in that order:
+    the same floats as summing the (n, m, 3) differences over their last axis (numpy adds a row
+    of three left to right), at a fifth of the cost; tests/core/test_transition_fast.py holds
+    the two to equality."""
+    out = np.subtract.outer(p[:, 0], q[:, 0])
+    out *= out
+    for k in (1, 2):
+        d = np.subtract.outer(p[:, k], q[:, k])
+        d *= d
+        out += d
+    return np.sqrt(out, out=out)
+
+
+def _closest_table(d0: tuple[Array, Array, Array], dd: tuple[Array, Array, Array]) -> Array:
+    """`closest_m` with each coordinate in an array of its own (the same floats, summed in the
+    same order; see `_pair_dist`)."""
+    vv = dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]
+    dot = d0[0] * dd[0] + d0[1] * dd[1] + d0[2] * dd[2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(vv > 0, -dot / np.where(vv > 0, vv, 1.0), 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    out = np.zeros_like(vv)
+    for k in range(3):
+        c = d0[k] + s * dd[k]
+        c *= c
+        out += c
+    return np.sqrt(out, out=out)
 
 
 def closest_m(d0: Array, dd: Array) -> Array:
@@ -249,12 +274,20 @@ class Ends:
         if got is None:
             pa, pb = self.a, self.b
             n = len(pa)
-            move = np.broadcast_to((pb - pa)[:, None, :], (n, n, 3))
+            m = pb - pa
+
+            def rel(p: Array, q: Array) -> tuple[Array, Array, Array]:
+                x, y, z = (np.subtract.outer(p[:, k], q[:, k]) for k in range(3))
+                return x, y, z
+
+            def own() -> tuple[Array, Array, Array]:  # i's move, whoever j is
+                x, y, z = (np.broadcast_to(m[:, k, None], (n, n)) for k in range(3))
+                return x, y, z
             make: dict[str, Callable[[], Array]] = {
                 "aa": lambda: _pair_dist(pa, pa), "ab": lambda: _pair_dist(pa, pb), "bb": lambda: _pair_dist(pb, pb),
-                "mm": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move - (pb - pa)[None, :, :]),
-                "ma": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move),
-                "mb": lambda: closest_m(pa[:, None, :] - pb[None, :, :], move),
+                "mm": lambda: _closest_table(rel(pa, pa), rel(m, m)),
+                "ma": lambda: _closest_table(rel(pa, pa), own()),
+                "mb": lambda: _closest_table(rel(pa, pb), own()),
             }
             got = self._sep_tables[key] = make[key]()
         return got
