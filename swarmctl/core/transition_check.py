@@ -237,6 +237,7 @@ class Ends:
     boxes: tuple[Box, ...] = ()  # radio obstacles (none: open air)
     _cache: dict[bytes, tuple[Mask, Mask]] = field(default_factory=dict, init=False, repr=False)
     _sep_tables: dict[str, Array] = field(default_factory=dict, init=False, repr=False)
+    _near: dict[str, tuple[NDArray[np.intp], NDArray[np.intp]]] = field(default_factory=dict, init=False, repr=False)
 
     @cached_property
     def _links(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
@@ -359,11 +360,37 @@ class Ends:
         np.fill_diagonal(d, np.inf)
         return float(d.min())
 
+    def _too_close(self, key: str) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """The pairs (i, j), i != j, of separation table `key` nearer than the minimum (or not a
+        number): few or none, so a stage's separation is a look at them, not a minimum over n^2."""
+        got = self._near.get(key)
+        if got is None:
+            near = ~(self._sep(key) >= self.min_separation_m)
+            np.fill_diagonal(near, False)
+            i, j = np.nonzero(near)
+            got = self._near[key] = (i, j)
+        return got
+
+    def separation_ok(self, done: Mask, moving: Mask) -> bool:
+        """`stage_separation_m(done, moving) >= min_separation_m`: no pair too close in the table
+        that holds the pair in this stage (by the roles of its two UAVs, `_SEP_ROLES`)."""
+        if len(self.a) < 2:
+            return True
+        role = np.where(moving, 2, done.astype(np.int8))
+        present = np.bincount(role, minlength=3)
+        for key, (ri, rj) in _SEP_ROLES.items():
+            if present[ri] < (2 if ri == rj else 1) or present[rj] == 0:
+                continue  # no pair of these roles in this stage
+            i, j = self._too_close(key)
+            if i.size and ((role[i] == ri) & (role[j] == rj)).any():
+                return False
+        return True
+
     def stage_ok(self, done: Mask, moving: Mask, master: int) -> bool:
         """The stage is certified: the links (when kept) and the separation (when kept)."""
         if self.keep_links and not self.stage_links_ok(done, moving, master):
             return False
-        return self.min_separation_m <= 0 or self.stage_separation_m(done, moving) >= self.min_separation_m
+        return self.min_separation_m <= 0 or self.separation_ok(done, moving)
 
     # --- many stages at once (the subset search of a small swarm) -------------------------------
     def _links_batch(self, at_b: Mask) -> tuple[Mask, Mask]:
@@ -387,12 +414,18 @@ class Ends:
                 frontier = nxt
             ok = np.asarray(seen.all(axis=1) if self.keep_all else seen[:, master], dtype=bool)
         if self.min_separation_m > 0 and n >= 2:
-            s = self._sep
-            di, dj = done[:, :, None], done[:, None, :]
-            static = np.where(di, np.where(dj, s("bb"), s("ab").T), np.where(dj, s("ab"), s("aa")))
-            mi, mj = moving[:, :, None], moving[:, None, :]
-            one = np.where(dj, s("mb"), s("ma"))
-            d = np.where(mi & mj, s("mm"), np.where(mi, one, np.where(mj, one.swapaxes(1, 2), static)))
-            d[:, np.arange(n), np.arange(n)] = np.inf
-            ok &= d.min(axis=(1, 2)) >= self.min_separation_m
+            role = np.where(moving, 2, done.astype(np.int8))
+            present = np.bincount(role.ravel(), minlength=3)
+            for key, (ri, rj) in _SEP_ROLES.items():
+                if not (present[ri] and present[rj]):
+                    continue  # no stage of the batch has a pair of these roles: no table to build
+                i, j = self._too_close(key)
+                if i.size:
+                    ok &= ~((role[:, i] == ri) & (role[:, j] == rj)).any(axis=1)
         return ok
+
+
+# a UAV's role in a stage: 0 standing at a, 1 standing at b, 2 moving; the separation table that
+# holds a pair (i, j) by their roles (the tables are indexed (i, j) in that order)
+_SEP_ROLES: dict[str, tuple[int, int]] = {"aa": (0, 0), "ab": (0, 1), "bb": (1, 1), "mm": (2, 2), "ma": (2, 0),
+                                          "mb": (2, 1)}
