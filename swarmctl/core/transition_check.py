@@ -40,7 +40,7 @@ off a box's corner (a UAV waiting exactly at a corner is as often inside it as o
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -403,7 +403,9 @@ class Ends:
         """`stage_ok` of K stages at once: done and moving (K, n); (K,) bool."""
         k, n = done.shape
         ok = np.ones(k, dtype=bool)
-        if self.keep_links:
+        if self.keep_links and k <= FEW_STAGES and self._symmetric:  # one fill of K n^2 a step: dear
+            ok = np.array([self.stage_links_ok(d, m, master) for d, m in zip(done, moving, strict=True)], dtype=bool)
+        elif self.keep_links:
             adj0, base0 = self._links_batch(done)
             adj1, base1 = self._links_batch(done | moving)
             adj, seen = adj0 & adj1, base0 & base1
@@ -424,8 +426,127 @@ class Ends:
                     ok &= ~((role[:, i] == ri) & (role[:, j] == rj)).any(axis=1)
         return ok
 
+    # --- the grouped search: one mover more at a time -------------------------------------------
+    def group(self, done: Mask, left: Sequence[int], master: int) -> list[int]:
+        """The movers of `left`, in its order, that join the stage from `done` while it stays
+        certified: each in turn is kept when `stage_ok(done, group so far + it)`, which is what
+        this answers without a flood fill per mover. A mover changes only its own links, so a
+        certified stage stays certified with one more mover when the base's path to the master
+        (`keep_all`: the tree that reaches everyone, the mover one of its leaves) does not pass
+        through it; only a mover on that path needs a fill of the stage graph it would make."""
+        if not (self.keep_links and self._symmetric):
+            return self._group_each(done, left, master)
+        n = len(self.a)
+        g = np.zeros(n, dtype=bool)
+        out: list[int] = []
+        sep = self.min_separation_m > 0
+        _, ab, bb, _, base_b = self._links
+        adj0, base0 = self._links_cached(done)
+        graph, base = adj0.copy(), base0.copy()  # the stage's links, the movers so far at b
+        tree = _Tree.of(graph, base, master, self.keep_all)
+        if tree is None:  # one mover's stage keeps a subset of these links: none is certified
+            return out
+        for u in left:
+            at_b = done | g
+            at_b[u] = True
+            row = adj0[u] & np.where(at_b, bb[u], ab[:, u])  # u's links at both ends of the stage
+            base_u = bool(base0[u] and base_b[u])
+            new_tree: _Tree | None = None
+            if tree.spares(u):
+                linked = not self.keep_all or base_u or bool(row.any())
+            else:
+                g_adj, g_base = graph.copy(), base.copy()
+                g_adj[u, :] = g_adj[:, u] = row
+                g_base[u] = base_u
+                new_tree = _Tree.of(g_adj, g_base, master, self.keep_all)
+                linked = new_tree is not None
+            g[u] = True
+            if not linked or (sep and not self.separation_ok(done, g)):
+                g[u] = False
+                continue
+            out.append(u)
+            graph[u, :] = graph[:, u] = row
+            base[u] = base_u
+            if new_tree is not None:
+                tree = new_tree
+            else:
+                tree.reattach(u, row, base_u)
+        return out
+
+    def _group_each(self, done: Mask, left: Sequence[int], master: int) -> list[int]:
+        """`group` one `stage_ok` per mover."""
+        g = np.zeros(len(self.a), dtype=bool)
+        out: list[int] = []
+        for u in left:
+            g[u] = True
+            if self.stage_ok(done, g, master):
+                out.append(u)
+            else:
+                g[u] = False
+        return out
+
+    @cached_property
+    def _symmetric(self) -> bool:
+        """The links in motion between two UAVs at the same end hold both ways. Less both ends'
+        slack, r - s_i - s_j, may round apart from r - s_j - s_i; where it does, a stage's links
+        are read as `stage_links_ok` reads them, one mover at a time."""
+        aa, _, bb, _, _ = self._links
+        return bool((aa == aa.T).all() and (bb == bb.T).all())
+
 
 # a UAV's role in a stage: 0 standing at a, 1 standing at b, 2 moving; the separation table that
 # holds a pair (i, j) by their roles (the tables are indexed (i, j) in that order)
 _SEP_ROLES: dict[str, tuple[int, int]] = {"aa": (0, 0), "ab": (0, 1), "bb": (1, 1), "mm": (2, 2), "ma": (2, 0),
                                           "mb": (2, 1)}
+FEW_STAGES = 8  # below this many a batch's links are checked stage by stage
+
+
+@dataclass
+class _Tree:
+    """A breadth-first tree of a stage graph from the base, when it certifies the stage: the
+    UAVs it needs (the path to the master, or every UAV that has children) and each UAV's
+    parent (-1: linked to the base)."""
+
+    parent: NDArray[np.intp]
+    needed: Mask
+    keep_all: bool
+
+    @staticmethod
+    def of(adj: Mask, base: Mask, master: int, keep_all: bool) -> _Tree | None:
+        n = len(base)
+        parent = np.full(n, -2, dtype=np.intp)  # -2: not reached
+        parent[base] = -1
+        seen, frontier = base.copy(), base.copy()
+        while frontier.any():
+            idx = np.flatnonzero(frontier)
+            step = adj[idx] & ~seen
+            nxt = np.asarray(step.any(axis=0), dtype=bool)
+            parent[nxt] = idx[step[:, nxt].argmax(axis=0)]
+            seen |= nxt
+            frontier = nxt
+        if keep_all:
+            if not seen.all():
+                return None
+            needed = np.zeros(n, dtype=bool)
+            needed[parent[parent >= 0]] = True
+            return _Tree(parent, needed, True)
+        if not seen[master]:
+            return None
+        needed = np.zeros(n, dtype=bool)
+        u = master % n  # the master's index as numpy reads it (-1: the last UAV)
+        while u >= 0:
+            needed[u] = True
+            u = int(parent[u])
+        return _Tree(parent, needed, False)
+
+    def spares(self, u: int) -> bool:
+        """Without u's links the tree still certifies the stage."""
+        return not self.needed[u]
+
+    def reattach(self, u: int, row: Mask, base_u: bool) -> None:
+        """u (a UAV the tree spares) now has the links `row` (and the base's when base_u)."""
+        if not self.keep_all:
+            return  # the path to the master does not touch u
+        self.parent[u] = -1 if base_u else int(np.argmax(row))
+        if self.parent[u] >= 0:
+            self.needed[self.parent[u]] = True

@@ -117,18 +117,12 @@ def _grouped(e: Ends, movers: Sequence[int], master: int) -> list[list[int]] | N
     n = len(e.a)
     done, left, out = np.zeros(n, dtype=bool), list(movers), []
     while left:
-        group, g = [], np.zeros(n, dtype=bool)
-        for u in left:
-            g[u] = True
-            if e.stage_ok(done, g, master):
-                group.append(u)
-            else:
-                g[u] = False
+        group = e.group(done, left, master)
         if not group:
             return None
         out.append(group)
-        done |= g
-        left = [u for u in left if not g[u]]
+        done[group] = True
+        left = [u for u in left if not done[u]]
     return out
 
 
