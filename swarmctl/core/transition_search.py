@@ -87,27 +87,28 @@ def _candidate_subsets(e: Ends, movers: Sequence[int], master: int, names: Seque
 
 def path_uavs(e: Ends, master: int, names: Sequence[str]) -> set[int]:
     """The UAVs of a shortest base -> master path in the start's links (breadth first,
-    neighbours in name order)."""
+    neighbours in name order: a UAV's parent is the first UAV of the level before, in that
+    level's order, that it is linked to, and a level is ordered by parent, then name)."""
     adj, base = e.links(np.zeros(len(e.a), dtype=bool))
-    by_name = sorted(range(len(names)), key=lambda i: names[i])
-    prev: dict[int, int] = {}
-    todo = [i for i in by_name if base[i]]
-    for i in todo:
-        prev[i] = -1
-    while todo:
-        nxt: list[int] = []
-        for u in todo:
-            for v in by_name:
-                if adj[u, v] and v not in prev:
-                    prev[v] = u
-                    nxt.append(v)
-        todo = nxt
-    if master not in prev:
+    n = len(names)
+    rank = np.empty(n, dtype=np.intp)
+    rank[sorted(range(n), key=lambda i: names[i])] = np.arange(n)
+    prev = np.full(n, -2, dtype=np.intp)  # -2: not reached, -1: linked to the base
+    prev[base] = -1
+    todo = np.flatnonzero(base)
+    todo = todo[np.argsort(rank[todo])]
+    while todo.size:
+        step = adj[todo] & (prev == -2)
+        new = np.flatnonzero(step.any(axis=0))
+        first = step[:, new].argmax(axis=0)  # where in `todo` its parent stands
+        prev[new] = todo[first]
+        todo = new[np.lexsort((rank[new], first))]
+    if not 0 <= master < n or prev[master] == -2:
         return set()
     out, u = set(), master
     while u != -1:
         out.add(u)
-        u = prev[u]
+        u = int(prev[u])
     return out
 
 
