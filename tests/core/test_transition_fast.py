@@ -32,6 +32,9 @@ from swarmctl.core.transition_check import Ends, Mask, closest_m
 from swarmctl.sim.run import layer_altitudes_m
 from swarmctl.world import parse_world
 
+from .test_transition_routed import BOX, LAYER
+from .test_transition_routed import transition as routed_transition
+
 Array = Any
 
 
@@ -321,8 +324,8 @@ ASY = Asynchrony(arrive_m=0.5, tracking_m=0.3, skew_s=0.05, cruise_m_s=10.0, acc
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(st.integers(0, 2**32 - 1), st.sampled_from(["plain", "asynchrony", "box"]))
 def test_random_moves_plan_the_same(seed: int, kind: str) -> None:
-    """Chains swapping places (every rule of the module turns up: direct, staged, sequential,
-    retracted, walked, uncertified)."""
+    """Chains swapping places (direct, staged, sequential, retracted and uncertified plans all
+    turn up)."""
     rng = random.Random(seed)
     n = rng.randint(2, 30)
     pts = swarm(rng, n, 9.0, rng.random() < 0.7)
@@ -340,4 +343,24 @@ def test_random_moves_plan_the_same(seed: int, kind: str) -> None:
         kw["boxes"] = (Box(20.0, 20.0, 10.0, 10.0),)
     fast, slow = both(lambda: plan_transition(start, goals, master, (0.0, 0.0, 1.0), 10.0, 5.0, **kw))
     assert isinstance(fast, TransitionPlan)
+    assert fast == slow
+
+
+def off_the_box(rng: random.Random) -> tuple[float, float]:
+    while True:
+        x, y = round(rng.uniform(0.0, 30.0), 1), round(rng.uniform(0.0, 30.0), 1)
+        if not (BOX.x_m - 1 <= x <= BOX.x_max_m + 1 and BOX.y_m - 1 <= y <= BOX.y_max_m + 1):
+            return x, y
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.integers(0, 2**32 - 1))
+def test_moves_round_the_box_plan_the_same(seed: int) -> None:
+    """The bundled demo's box, five UAVs on their layers, routes round it and the walk (routed,
+    walked, retracted, uncertified plans turn up)."""
+    rng = random.Random(seed)
+    start = {u: (*off_the_box(rng), z) for u, z in LAYER.items()}
+    goals = {u: (*off_the_box(rng), z) for u, z in LAYER.items() if rng.random() < 0.9} or {"uav1": start["uav1"]}
+    master = rng.choice(sorted(goals))
+    fast, slow = both(partial(routed_transition, start, goals, master))
     assert fast == slow
