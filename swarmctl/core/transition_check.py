@@ -431,9 +431,10 @@ class Ends:
         """The movers of `left`, in its order, that join the stage from `done` while it stays
         certified: each in turn is kept when `stage_ok(done, group so far + it)`, which is what
         this answers without a flood fill per mover. A mover changes only its own links, so a
-        certified stage stays certified with one more mover when the base's path to the master
-        (`keep_all`: the tree that reaches everyone, the mover one of its leaves) does not pass
-        through it; only a mover on that path needs a fill of the stage graph it would make."""
+        certified stage stays certified with one more mover when the breadth-first path from
+        the base to the master (`keep_all`: the tree that reaches everyone) does not pass
+        through it, or keeps the mover's links on it (a leaf of the tree: any link); only
+        otherwise is the stage graph it would make filled again (`_Tree`)."""
         if not (self.keep_links and self._symmetric):
             return self._group_each(done, left, master)
         n = len(self.a)
@@ -452,9 +453,8 @@ class Ends:
             row = adj0[u] & np.where(at_b, bb[u], ab[:, u])  # u's links at both ends of the stage
             base_u = bool(base0[u] and base_b[u])
             new_tree: _Tree | None = None
-            if tree.spares(u):
-                linked = not self.keep_all or base_u or bool(row.any())
-            else:
+            linked = tree.holds(u, row, base_u)
+            if not linked:
                 g_adj, g_base = graph.copy(), base.copy()
                 g_adj[u, :] = g_adj[:, u] = row
                 g_base[u] = base_u
@@ -503,18 +503,18 @@ FEW_STAGES = 8  # below this many a batch's links are checked stage by stage
 
 @dataclass
 class _Tree:
-    """A breadth-first tree of a stage graph from the base, when it certifies the stage: the
-    UAVs it needs (the path to the master, or every UAV that has children) and each UAV's
-    parent (-1: linked to the base)."""
+    """A breadth-first tree of a stage graph from the base, when it certifies the stage: each
+    UAV's parent (-1: linked to the base, -2: not reached) and, when only the master must be
+    reached, the path to it (`child`: the next UAV on it, -1 past the master, -2 off it)."""
 
     parent: NDArray[np.intp]
-    needed: Mask
+    child: NDArray[np.intp]
     keep_all: bool
 
     @staticmethod
     def of(adj: Mask, base: Mask, master: int, keep_all: bool) -> _Tree | None:
         n = len(base)
-        parent = np.full(n, -2, dtype=np.intp)  # -2: not reached
+        parent = np.full(n, -2, dtype=np.intp)
         parent[base] = -1
         seen, frontier = base.copy(), base.copy()
         while frontier.any():
@@ -524,29 +524,32 @@ class _Tree:
             parent[nxt] = idx[step[:, nxt].argmax(axis=0)]
             seen |= nxt
             frontier = nxt
+        child = np.full(n, -2, dtype=np.intp)
         if keep_all:
-            if not seen.all():
-                return None
-            needed = np.zeros(n, dtype=bool)
-            needed[parent[parent >= 0]] = True
-            return _Tree(parent, needed, True)
+            return _Tree(parent, child, True) if seen.all() else None
         if not seen[master]:
             return None
-        needed = np.zeros(n, dtype=bool)
-        u = master % n  # the master's index as numpy reads it (-1: the last UAV)
+        u, below = master % n, -1  # the master's index as numpy reads it (-1: the last UAV)
         while u >= 0:
-            needed[u] = True
-            u = int(parent[u])
-        return _Tree(parent, needed, False)
+            child[u] = below
+            u, below = int(parent[u]), u
+        return _Tree(parent, child, False)
 
-    def spares(self, u: int) -> bool:
-        """Without u's links the tree still certifies the stage."""
-        return not self.needed[u]
+    def holds(self, u: int, row: Mask, base_u: bool) -> bool:
+        """The tree (or a leaf u hung from another of its links) still certifies the stage once
+        u's links are `row` and, when base_u, the base's: the stage graph changes nowhere else."""
+        if not self.keep_all and self.child[u] == -2:
+            return True  # the path to the master does not touch u
+        up = base_u if self.parent[u] == -1 else bool(row[self.parent[u]])
+        if self.keep_all:
+            kids = self.parent == u
+            if not kids.any():
+                return base_u or bool(row.any())  # a leaf: any link reaches the rest
+            return up and bool(row[kids].all())
+        return up and (self.child[u] == -1 or bool(row[self.child[u]]))
 
     def reattach(self, u: int, row: Mask, base_u: bool) -> None:
-        """u (a UAV the tree spares) now has the links `row` (and the base's when base_u)."""
-        if not self.keep_all:
-            return  # the path to the master does not touch u
-        self.parent[u] = -1 if base_u else int(np.argmax(row))
-        if self.parent[u] >= 0:
-            self.needed[self.parent[u]] = True
+        """u now has the links `row` (and the base's when base_u), which `holds`."""
+        if not self.keep_all or (base_u if self.parent[u] == -1 else row[self.parent[u]]):
+            return  # its own tree links are still there
+        self.parent[u] = -1 if base_u else int(np.argmax(row))  # a leaf: hang it from a link it has
