@@ -9,7 +9,8 @@ grid, 12 m radio, layers 5 m + 0.5 m per UAV, 0.5 m separation), planned round a
 the planner with the hop order kept, as `swarmctl simulate` flies a patrol (sim._staged):
 each round's start is where the last one put everyone, its targets the new assignment. Per swarm
 size it prints the median and worst plan time of both, the ratio reference / ours, the stages
-per round (mean and worst) and the rules chosen. Each plan is timed `--repeat` times and the
+per round (mean and worst), how many moves both planned alike (rule, pace, every stage's movers,
+speeds, duration and stops) and the rules chosen. Each plan is timed `--repeat` times and the
 fastest counts (the reference at 100 UAVs once: it takes seconds).
 """
 
@@ -98,6 +99,14 @@ def timed(mod: Any, case: Case, repeat: int = 1) -> tuple[float, Any]:
     return best, plan
 
 
+def same(p: Any, q: Any) -> bool:
+    """Two plans (each of its own module's classes) say the same: rule, settings, every stage."""
+    def key(t: Any) -> tuple[Any, ...]:
+        return (t.rule, t.links, t.pace, t.everyone, t.mesh, t.slack,
+                [(s.movers, s.speeds_m_s, s.duration_s, s.waypoints_m) for s in t.stages])
+    return key(p) == key(q)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--uavs", type=int, nargs="+", default=[5, 20, 50, 100])
@@ -107,18 +116,21 @@ def main() -> None:
     args = ap.parse_args()
     ref = reference_module(args.reference_ref)
     print(f"{'UAVs':>4} {'moves':>5} | {'ours ms med/max':>16} {'ref ms med/max':>17} {'ref/ours':>8} | "
-          f"{'stages ours mean/max':>20} {'ref':>9} | rules ours; reference")
+          f"{'stages ours mean/max':>20} {'ref':>9} | same | rules ours; reference")
     for n in args.uavs:
         cs = cases(n, args.rounds)
         t_new, t_ref, s_new, s_ref = [], [], [], []
         r_new: Counter[str] = Counter()
         r_ref: Counter[str] = Counter()
+        alike = 0
         for c in cs:
             dt, p = timed(ours, c, args.repeat)
             t_new.append(dt * 1e3)
             s_new.append(len(p.stages))
             r_new[p.rule] += 1
-            dt, p = timed(ref, c, args.repeat if n < 100 else 1)
+            dt, q = timed(ref, c, args.repeat if n < 100 else 1)
+            alike += same(p, q)
+            p = q
             t_ref.append(dt * 1e3)
             s_ref.append(len(p.stages))
             r_ref[p.rule] += 1
@@ -128,7 +140,8 @@ def main() -> None:
         med_new, med_ref = statistics.median(t_new), statistics.median(t_ref)
         print(f"{n:>4} {len(cs):>5} | {med_new:>7.1f} / {max(t_new):>6.1f} {med_ref:>8.1f} / {max(t_ref):>6.1f} "
               f"{med_ref / med_new:>8.1f} | {statistics.mean(s_new):>9.1f} / {max(s_new):>3} "
-              f"{statistics.mean(s_ref):>4.1f} / {max(s_ref):>3} | {dict(r_new)}; {dict(r_ref)}", flush=True)
+              f"{statistics.mean(s_ref):>4.1f} / {max(s_ref):>3} | {alike:>2}/{len(cs):<2}| "
+              f"{dict(r_new)}; {dict(r_ref)}", flush=True)
 
 
 if __name__ == "__main__":
