@@ -517,7 +517,7 @@ class _Tree:
         parent = np.full(n, -2, dtype=np.intp)
         parent[base] = -1
         seen, frontier = base.copy(), base.copy()
-        while frontier.any():
+        while frontier.any() and (keep_all or not seen[master]):  # the path is found once the master is
             idx = np.flatnonzero(frontier)
             step = adj[idx] & ~seen
             nxt = np.asarray(step.any(axis=0), dtype=bool)
