@@ -9,6 +9,15 @@ with a few mask selections and a breadth-first search over at most n UAVs; the s
 separation: the closest approach of two straight synchronised moves, of a move and a UAV
 standing at either end, and the static distances.
 
+**What a check costs** (250 UAVs: a plan asks some 500 stages, most of them of the grouped
+search). The separation tables are read once, for the few pairs nearer than the minimum
+(usually none: the layers keep UAVs apart); a stage keeps the separation when none of those
+pairs has, in it, the roles of its table (`separation_ok`). The grouped search grows a stage a
+mover at a time (`Ends.group`): a mover changes only its own links, so the stage graph keeps the
+breadth-first path from the base to the master unless the mover is on it and loses a link of
+it, and only then is the graph filled again. Every shortcut gives the verdict of the plain
+check, and tests/core/test_transition_fast.py holds them to it.
+
 **Bounded asynchrony.** Real vehicles do not keep the common schedule: a stage's next goto goes
 out once a UAV is within the arrival tolerance of its last end, PX4 holds a position to a few
 decimetres, the gotos of one stage leave a few milliseconds apart, and a UAV speeds up and
