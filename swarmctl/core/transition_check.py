@@ -49,7 +49,7 @@ off a box's corner (a UAV waiting exactly at a corner is as often inside it as o
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -65,34 +65,32 @@ OVERSHOOT_M = 0.01  # a move may end a little past its goal (the stub's point ma
 Array = NDArray[np.float64]
 
 
-def _pair_dist(p: Array, q: Array) -> Array:
-    """(n, m): |p_i - q_j|. One (n, m) array per coordinate, summed x + y + z in that order:
-    the same floats as summing the (n, m, 3) differences over their last axis (numpy adds a row
-    of three left to right), at a fifth of the cost; tests/core/test_transition_fast.py holds
-    the two to equality."""
-    out = np.subtract.outer(p[:, 0], q[:, 0])
-    out *= out
-    for k in (1, 2):
-        d = np.subtract.outer(p[:, k], q[:, k])
-        d *= d
-        out += d
+def _norm(x: Array, y: Array, z: Array) -> Array:
+    """sqrt(x^2 + y^2 + z^2), summed x + y + z in that order: the same floats as summing the
+    (..., 3) squares over their last axis (numpy adds a row of three left to right), at a
+    fraction of the cost; tests/core/test_transition_fast.py holds the two to equality."""
+    out = x * x
+    out += y * y
+    out += z * z
     return np.sqrt(out, out=out)
+
+
+def _pair_dist(p: Array, q: Array) -> Array:
+    """(n, m): |p_i - q_j|, one (n, m) array per coordinate."""
+    x, y, z = (np.subtract.outer(p[:, k], q[:, k]) for k in range(3))
+    return _norm(x, y, z)
 
 
 def _closest_table(d0: tuple[Array, Array, Array], dd: tuple[Array, Array, Array]) -> Array:
     """`closest_m` with each coordinate in an array of its own (the same floats, summed in the
-    same order; see `_pair_dist`)."""
+    same order; see `_norm`)."""
     vv = dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]
     dot = d0[0] * dd[0] + d0[1] * dd[1] + d0[2] * dd[2]
     with np.errstate(invalid="ignore", divide="ignore"):
         s = np.where(vv > 0, -dot / np.where(vv > 0, vv, 1.0), 0.0)
     s = np.clip(s, 0.0, 1.0)
-    out = np.zeros_like(vv)
-    for k in range(3):
-        c = d0[k] + s * dd[k]
-        c *= c
-        out += c
-    return np.sqrt(out, out=out)
+    x, y, z = (d0[k] + s * dd[k] for k in range(3))
+    return _norm(x, y, z)
 
 
 def closest_m(d0: Array, dd: Array) -> Array:
@@ -282,26 +280,20 @@ class Ends:
         both moving together (mm), i moving while j stands at a_j (ma) or at b_j (mb)."""
         got = self._sep_tables.get(key)
         if got is None:
-            pa, pb = self.a, self.b
-            n = len(pa)
-            m = pb - pa
-
-            def rel(p: Array, q: Array) -> tuple[Array, Array, Array]:
-                x, y, z = (np.subtract.outer(p[:, k], q[:, k]) for k in range(3))
-                return x, y, z
-
-            def own() -> tuple[Array, Array, Array]:  # i's move, whoever j is
-                x, y, z = (np.broadcast_to(m[:, k, None], (n, n)) for k in range(3))
-                return x, y, z
-            make: dict[str, Callable[[], Array]] = {
-                "aa": lambda: _pair_dist(pa, pa), "ab": lambda: _pair_dist(pa, pb), "bb": lambda: _pair_dist(pb, pb),
-                "mm": lambda: _closest_table(rel(pa, pa), rel(m, m)),
-                "ma": lambda: _closest_table(rel(pa, pa), own()),
-                "mb": lambda: _closest_table(rel(pa, pb), own()),
-            }
-            got = self._sep_tables[key] = make[key]()
+            n = len(self.a)
+            got = self._sep_tables[key] = self._sep_of(key, np.arange(n)[:, None], np.arange(n)[None, :])
         return got
 
+    def _sep_of(self, key: str, i: NDArray[np.intp], j: NDArray[np.intp]) -> Array:
+        """Table `key`'s entries (i, j), index arrays broadcast together: the whole table or a
+        few of its pairs, the same floats either way (every operation is element by element)."""
+        p, q = (self.b if key == "bb" else self.a), (self.a if key in ("aa", "mm", "ma") else self.b)
+        rel = (p[i, 0] - q[j, 0], p[i, 1] - q[j, 1], p[i, 2] - q[j, 2])
+        if key in ("aa", "ab", "bb"):
+            return _norm(*rel)
+        m = self.b - self.a
+        move = tuple(m[i, k] - m[j, k] if key == "mm" else np.broadcast_to(m[i, k], rel[k].shape) for k in range(3))
+        return _closest_table(rel, (move[0], move[1], move[2]))
     def links(self, at_b: Mask, at_rest: bool = False) -> tuple[Mask, Mask]:
         """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`: those that hold while a
         stage moves, or (`at_rest`) with everyone standing still."""
@@ -371,14 +363,42 @@ class Ends:
 
     def _too_close(self, key: str) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         """The pairs (i, j), i != j, of separation table `key` nearer than the minimum (or not a
-        number): few or none, so a stage's separation is a look at them, not a minimum over n^2."""
+        number): few or none, so a stage's separation is a look at them, not a minimum over n^2.
+        Only the pairs the height gap alone does not keep apart are measured (`_apart`)."""
         got = self._near.get(key)
         if got is None:
-            near = ~(self._sep(key) >= self.min_separation_m)
+            if key in self._sep_tables or not self._bounded:
+                near = ~(self._sep(key) >= self.min_separation_m)
+            else:
+                near = ~self._apart(key)
             np.fill_diagonal(near, False)
             i, j = np.nonzero(near)
+            if key not in self._sep_tables and self._bounded:
+                close = ~(self._sep_of(key, i, j) >= self.min_separation_m)
+                i, j = i[close], j[close]
             got = self._near[key] = (i, j)
         return got
+
+    def _apart(self, key: str) -> Mask:
+        """(n, n): pairs of table `key` that its height gap alone keeps at least the minimum apart.
+        Each entry is sqrt(x^2 + y^2 + z^2) (rounded at every step, and monotone in each term),
+        never below sqrt(z^2), and z is the height gap itself when neither UAV climbs relative
+        to the other; so the entry is at least the minimum wherever sqrt(z^2) is."""
+        p, q = (self.b if key == "bb" else self.a), (self.a if key in ("aa", "mm", "ma") else self.b)
+        dz = np.subtract.outer(p[:, 2], q[:, 2])
+        apart = np.sqrt(dz * dz) >= self.min_separation_m
+        if key in ("mm", "ma", "mb"):
+            mz = self.b[:, 2] - self.a[:, 2]
+            climb = np.subtract.outer(mz, mz) if key == "mm" else np.broadcast_to(mz[:, None], dz.shape)
+            apart &= climb == 0
+        return np.asarray(apart, dtype=bool)
+
+    @cached_property
+    def _bounded(self) -> bool:
+        """Coordinates finite and far from overflow, so that no entry is ever infinite or not a
+        number, where the bound of `_apart` would not hold."""
+        return bool(np.isfinite(self.a).all() and np.isfinite(self.b).all()
+                    and max(np.abs(self.a).max(initial=0.0), np.abs(self.b).max(initial=0.0)) < 1e100)
 
     def separation_ok(self, done: Mask, moving: Mask) -> bool:
         """`stage_separation_m(done, moving) >= min_separation_m`: no pair too close in the table

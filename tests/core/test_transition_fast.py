@@ -165,6 +165,30 @@ def swarm(rng: random.Random, n: int, step_m: float, layered: bool) -> np.ndarra
     return np.array(pts, dtype=np.float64)
 
 
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.integers(0, 2**32 - 1))
+def test_the_pairs_too_close_are_those_of_the_whole_tables(seed: int) -> None:
+    """Layers exactly the minimum apart, UAVs sharing one, some climbing: the pairs measured
+    past the height-gap bound are exactly the whole table's pairs nearer than the minimum."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 30))
+    sep = float(rng.choice([0.5, 0.7, 2.0]))
+    a = np.round(rng.uniform(-6.0, 6.0, (n, 3)), 1)
+    a[:, 2] = 5.0 + 0.5 * rng.integers(0, n, n)
+    b = a + np.round(rng.uniform(-4.0, 4.0, (n, 3)), 1)
+    flat = rng.random(n) < 0.7
+    b[flat, 2] = a[flat, 2]
+    still = rng.random(n) < 0.2
+    b[still] = a[still]
+    fast, slow = Ends(a, b, np.zeros(3), 5.0, False, sep), Ends(a, b, np.zeros(3), 5.0, False, sep)
+    for key in ("aa", "ab", "bb", "mm", "ma", "mb"):
+        want = ~(straight_sep(slow, key) >= sep)
+        np.fill_diagonal(want, False)
+        got = np.zeros((n, n), dtype=bool)
+        got[fast._too_close(key)] = True
+        assert (got == want).all(), key
+
+
 def random_ends(seed: int) -> tuple[Callable[[], Ends], random.Random, int]:
     rng = random.Random(seed)
     n = rng.randint(2, 24)
