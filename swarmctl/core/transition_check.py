@@ -11,8 +11,9 @@ standing at either end, and the static distances.
 
 **What a check costs** (250 UAVs: a plan asks some 500 stages, most of them of the grouped
 search). The separation tables are read once, for the few pairs nearer than the minimum
-(usually none: the layers keep UAVs apart); a stage keeps the separation when none of those
-pairs has, in it, the roles of its table (`separation_ok`). The grouped search grows a stage a
+(usually none: the layers keep UAVs apart, and a pair its height gap alone keeps apart is not
+even measured); a stage keeps the separation when none of those pairs has, in it, the roles of
+its table (`separation_ok`). The grouped search grows a stage a
 mover at a time (`Ends.group`): a mover changes only its own links, so the stage graph keeps the
 breadth-first path from the base to the master unless the mover is on it and loses a link of
 it, and only then is the graph filled again. Every shortcut gives the verdict of the plain
