@@ -194,7 +194,7 @@ def random_ends(seed: int) -> tuple[Callable[[], Ends], random.Random, int]:
     n = rng.randint(2, 24)
     a = swarm(rng, n, 9.0, rng.random() < 0.5)
     b = a[rng.sample(range(n), n)] + np.array([rng.uniform(-2, 2), rng.uniform(-2, 2), 0.0])
-    b[:, 2] = a[:, 2]
+    b[:, 2] = a[:, 2] + np.array([rng.choice([0.0, 0.0, 0.0, 0.5, -1.0]) for _ in range(n)])  # a few climb
     still = np.array([rng.random() < 0.2 for _ in range(n)])
     b[still] = a[still]
     asy = rng.choice([None, Asynchrony(arrive_m=0.4, tracking_m=0.3, skew_s=0.05, cruise_m_s=5.0, accel_m_s2=3.0)])
