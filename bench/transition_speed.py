@@ -9,14 +9,16 @@ grid, 12 m radio, layers 5 m + 0.5 m per UAV, 0.5 m separation), planned round a
 the planner with the hop order kept, as `swarmctl simulate` flies a patrol (sim._staged):
 each round's start is where the last one put everyone, its targets the new assignment. Per swarm
 size it prints the median and worst plan time of both, the ratio reference / ours, the stages
-per round (mean and worst) and the rules chosen. Each plan is timed `--repeat` times and the
+per round (mean and worst), how many moves both planned alike (rule, pace, every stage's movers,
+speeds, duration and stops) and the rules chosen. Each plan is timed `--repeat` times and the
 fastest counts (the reference at 100 UAVs once: it takes seconds).
 """
 
 from __future__ import annotations
 
 import argparse
-import importlib.util
+import importlib
+import re
 import statistics
 import subprocess
 import sys
@@ -30,6 +32,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from swarmctl import core  # noqa: E402
 from swarmctl.bench.controller import bench_mission  # noqa: E402
 from swarmctl.core import transition as ours  # noqa: E402
 from swarmctl.core.rounds import RoundPlanner  # noqa: E402
@@ -40,19 +43,21 @@ Case = tuple[dict[str, ours.Point], dict[str, ours.Point], str, ours.Point, floa
 
 
 def reference_module(ref: str) -> ModuleType:
-    """`swarmctl/core/transition.py` as it is at git `ref`, imported inside swarmctl.core (its
-    relative imports resolve to this tree's assign and rounds, which the rule only reads)."""
-    text = subprocess.run(["git", "-C", str(ROOT), "show", f"{ref}:swarmctl/core/transition.py"],
-                          check=True, capture_output=True, text=True).stdout
-    path = Path(tempfile.mkdtemp(prefix="transition-ref-")) / "transition_reference.py"
-    path.write_text(text)
-    name = "swarmctl.core._transition_reference"
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    mod = importlib.util.module_from_spec(spec)
-    sys.modules[name] = mod
-    spec.loader.exec_module(mod)
-    return mod
+    """`swarmctl/core/transition.py` as it is at git `ref`, with the `transition_*` modules it
+    imports as they are there too (its certificate checks and searches are most of its cost),
+    imported inside swarmctl.core under a `_ref_` prefix (the other relative imports resolve to
+    this tree's assign and rounds, which the rule only reads)."""
+    def git(*args: str) -> str:
+        return subprocess.run(["git", "-C", str(ROOT), *args], check=True, capture_output=True, text=True).stdout
+    folder = Path(tempfile.mkdtemp(prefix="transition-ref-"))
+    for path in git("ls-tree", "--name-only", ref, "swarmctl/core/").split():
+        name = Path(path).name
+        if re.fullmatch(r"transition(_\w+)?\.py", name):
+            text = re.sub(r"from \.(transition\w*) import", r"from ._ref_\1 import", git("show", f"{ref}:{path}"))
+            text = re.sub(r"from \. import (transition\w*)", r"from . import _ref_\1", text)
+            (folder / f"_ref_{name}").write_text(text)
+    core.__path__.append(str(folder))
+    return importlib.import_module("swarmctl.core._ref_transition")
 
 
 def cases(n: int, rounds: int) -> list[Case]:
@@ -94,6 +99,14 @@ def timed(mod: Any, case: Case, repeat: int = 1) -> tuple[float, Any]:
     return best, plan
 
 
+def same(p: Any, q: Any) -> bool:
+    """Two plans (each of its own module's classes) say the same: rule, settings, every stage."""
+    def key(t: Any) -> tuple[Any, ...]:
+        return (t.rule, t.links, t.pace, t.everyone, t.mesh, t.slack,
+                [(s.movers, s.speeds_m_s, s.duration_s, s.waypoints_m) for s in t.stages])
+    return key(p) == key(q)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--uavs", type=int, nargs="+", default=[5, 20, 50, 100])
@@ -103,18 +116,21 @@ def main() -> None:
     args = ap.parse_args()
     ref = reference_module(args.reference_ref)
     print(f"{'UAVs':>4} {'moves':>5} | {'ours ms med/max':>16} {'ref ms med/max':>17} {'ref/ours':>8} | "
-          f"{'stages ours mean/max':>20} {'ref':>9} | rules ours; reference")
+          f"{'stages ours mean/max':>20} {'ref':>9} | same | rules ours; reference")
     for n in args.uavs:
         cs = cases(n, args.rounds)
         t_new, t_ref, s_new, s_ref = [], [], [], []
         r_new: Counter[str] = Counter()
         r_ref: Counter[str] = Counter()
+        alike = 0
         for c in cs:
             dt, p = timed(ours, c, args.repeat)
             t_new.append(dt * 1e3)
             s_new.append(len(p.stages))
             r_new[p.rule] += 1
-            dt, p = timed(ref, c, args.repeat if n < 100 else 1)
+            dt, q = timed(ref, c, args.repeat if n < 100 else 1)
+            alike += same(p, q)
+            p = q
             t_ref.append(dt * 1e3)
             s_ref.append(len(p.stages))
             r_ref[p.rule] += 1
@@ -124,7 +140,8 @@ def main() -> None:
         med_new, med_ref = statistics.median(t_new), statistics.median(t_ref)
         print(f"{n:>4} {len(cs):>5} | {med_new:>7.1f} / {max(t_new):>6.1f} {med_ref:>8.1f} / {max(t_ref):>6.1f} "
               f"{med_ref / med_new:>8.1f} | {statistics.mean(s_new):>9.1f} / {max(s_new):>3} "
-              f"{statistics.mean(s_ref):>4.1f} / {max(s_ref):>3} | {dict(r_new)}; {dict(r_ref)}", flush=True)
+              f"{statistics.mean(s_ref):>4.1f} / {max(s_ref):>3} | {alike:>2}/{len(cs):<2}| "
+              f"{dict(r_new)}; {dict(r_ref)}", flush=True)
 
 
 if __name__ == "__main__":

@@ -9,6 +9,16 @@ with a few mask selections and a breadth-first search over at most n UAVs; the s
 separation: the closest approach of two straight synchronised moves, of a move and a UAV
 standing at either end, and the static distances.
 
+**What a check costs** (250 UAVs: a plan asks some 500 stages, most of them of the grouped
+search). The separation tables are read once, for the few pairs nearer than the minimum
+(usually none: the layers keep UAVs apart, and a pair its height gap alone keeps apart is not
+even measured); a stage keeps the separation when none of those pairs has, in it, the roles of
+its table (`separation_ok`). The grouped search grows a stage a
+mover at a time (`Ends.group`): a mover changes only its own links, so the stage graph keeps the
+breadth-first path from the base to the master unless the mover is on it and loses a link of
+it, and only then is the graph filled again. Every shortcut gives the verdict of the plain
+check, and tests/core/test_transition_fast.py holds them to it.
+
 **Bounded asynchrony.** Real vehicles do not keep the common schedule: a stage's next goto goes
 out once a UAV is within the arrival tolerance of its last end, PX4 holds a position to a few
 decimetres, the gotos of one stage leave a few milliseconds apart, and a UAV speeds up and
@@ -40,7 +50,7 @@ off a box's corner (a UAV waiting exactly at a corner is as often inside it as o
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -56,9 +66,32 @@ OVERSHOOT_M = 0.01  # a move may end a little past its goal (the stub's point ma
 Array = NDArray[np.float64]
 
 
+def _norm(x: Array, y: Array, z: Array) -> Array:
+    """sqrt(x^2 + y^2 + z^2), summed x + y + z in that order: the same floats as summing the
+    (..., 3) squares over their last axis (numpy adds a row of three left to right), at a
+    fraction of the cost; tests/core/test_transition_fast.py holds the two to equality."""
+    out = x * x
+    out += y * y
+    out += z * z
+    return np.sqrt(out, out=out)
+
+
 def _pair_dist(p: Array, q: Array) -> Array:
-    """(n, m): |p_i - q_j|."""
-    return np.asarray(np.sqrt(((p[:, None, :] - q[None, :, :]) ** 2).sum(axis=2)), dtype=np.float64)
+    """(n, m): |p_i - q_j|, one (n, m) array per coordinate."""
+    x, y, z = (np.subtract.outer(p[:, k], q[:, k]) for k in range(3))
+    return _norm(x, y, z)
+
+
+def _closest_table(d0: tuple[Array, Array, Array], dd: tuple[Array, Array, Array]) -> Array:
+    """`closest_m` with each coordinate in an array of its own (the same floats, summed in the
+    same order; see `_norm`)."""
+    vv = dd[0] * dd[0] + dd[1] * dd[1] + dd[2] * dd[2]
+    dot = d0[0] * dd[0] + d0[1] * dd[1] + d0[2] * dd[2]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = np.where(vv > 0, -dot / np.where(vv > 0, vv, 1.0), 0.0)
+    s = np.clip(s, 0.0, 1.0)
+    x, y, z = (d0[k] + s * dd[k] for k in range(3))
+    return _norm(x, y, z)
 
 
 def closest_m(d0: Array, dd: Array) -> Array:
@@ -212,6 +245,7 @@ class Ends:
     boxes: tuple[Box, ...] = ()  # radio obstacles (none: open air)
     _cache: dict[bytes, tuple[Mask, Mask]] = field(default_factory=dict, init=False, repr=False)
     _sep_tables: dict[str, Array] = field(default_factory=dict, init=False, repr=False)
+    _near: dict[str, tuple[NDArray[np.intp], NDArray[np.intp]]] = field(default_factory=dict, init=False, repr=False)
 
     @cached_property
     def _links(self) -> tuple[Mask, Mask, Mask, Mask, Mask]:
@@ -247,18 +281,20 @@ class Ends:
         both moving together (mm), i moving while j stands at a_j (ma) or at b_j (mb)."""
         got = self._sep_tables.get(key)
         if got is None:
-            pa, pb = self.a, self.b
-            n = len(pa)
-            move = np.broadcast_to((pb - pa)[:, None, :], (n, n, 3))
-            make: dict[str, Callable[[], Array]] = {
-                "aa": lambda: _pair_dist(pa, pa), "ab": lambda: _pair_dist(pa, pb), "bb": lambda: _pair_dist(pb, pb),
-                "mm": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move - (pb - pa)[None, :, :]),
-                "ma": lambda: closest_m(pa[:, None, :] - pa[None, :, :], move),
-                "mb": lambda: closest_m(pa[:, None, :] - pb[None, :, :], move),
-            }
-            got = self._sep_tables[key] = make[key]()
+            n = len(self.a)
+            got = self._sep_tables[key] = self._sep_of(key, np.arange(n)[:, None], np.arange(n)[None, :])
         return got
 
+    def _sep_of(self, key: str, i: NDArray[np.intp], j: NDArray[np.intp]) -> Array:
+        """Table `key`'s entries (i, j), index arrays broadcast together: the whole table or a
+        few of its pairs, the same floats either way (every operation is element by element)."""
+        p, q = (self.b if key == "bb" else self.a), (self.a if key in ("aa", "mm", "ma") else self.b)
+        rel = (p[i, 0] - q[j, 0], p[i, 1] - q[j, 1], p[i, 2] - q[j, 2])
+        if key in ("aa", "ab", "bb"):
+            return _norm(*rel)
+        m = self.b - self.a
+        move = tuple(m[i, k] - m[j, k] if key == "mm" else np.broadcast_to(m[i, k], rel[k].shape) for k in range(3))
+        return _closest_table(rel, (move[0], move[1], move[2]))
     def links(self, at_b: Mask, at_rest: bool = False) -> tuple[Mask, Mask]:
         """(UAV-UAV adjacency, UAV-base links) of the mixture `at_b`: those that hold while a
         stage moves, or (`at_rest`) with everyone standing still."""
@@ -326,11 +362,65 @@ class Ends:
         np.fill_diagonal(d, np.inf)
         return float(d.min())
 
+    def _too_close(self, key: str) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """The pairs (i, j), i != j, of separation table `key` nearer than the minimum (or not a
+        number): few or none, so a stage's separation is a look at them, not a minimum over n^2.
+        Only the pairs the height gap alone does not keep apart are measured (`_apart`)."""
+        got = self._near.get(key)
+        if got is None:
+            if key in self._sep_tables or not self._bounded:
+                near = ~(self._sep(key) >= self.min_separation_m)
+            else:
+                near = ~self._apart(key)
+            np.fill_diagonal(near, False)
+            i, j = np.nonzero(near)
+            if key not in self._sep_tables and self._bounded:
+                close = ~(self._sep_of(key, i, j) >= self.min_separation_m)
+                i, j = i[close], j[close]
+            got = self._near[key] = (i, j)
+        return got
+
+    def _apart(self, key: str) -> Mask:
+        """(n, n): pairs of table `key` that its height gap alone keeps at least the minimum apart.
+        Each entry is sqrt(x^2 + y^2 + z^2) (rounded at every step, and monotone in each term),
+        never below sqrt(z^2), and z is the height gap itself when neither UAV climbs relative
+        to the other; so the entry is at least the minimum wherever sqrt(z^2) is."""
+        p, q = (self.b if key == "bb" else self.a), (self.a if key in ("aa", "mm", "ma") else self.b)
+        dz = np.subtract.outer(p[:, 2], q[:, 2])
+        apart = np.sqrt(dz * dz) >= self.min_separation_m
+        if key in ("mm", "ma", "mb"):
+            mz = self.b[:, 2] - self.a[:, 2]
+            climb = np.subtract.outer(mz, mz) if key == "mm" else np.broadcast_to(mz[:, None], dz.shape)
+            apart &= climb == 0
+        return np.asarray(apart, dtype=bool)
+
+    @cached_property
+    def _bounded(self) -> bool:
+        """Coordinates finite and far from overflow, so that no entry is ever infinite or not a
+        number, where the bound of `_apart` would not hold."""
+        return bool(np.isfinite(self.a).all() and np.isfinite(self.b).all()
+                    and max(np.abs(self.a).max(initial=0.0), np.abs(self.b).max(initial=0.0)) < 1e100)
+
+    def separation_ok(self, done: Mask, moving: Mask) -> bool:
+        """`stage_separation_m(done, moving) >= min_separation_m`: no pair too close in the table
+        that holds the pair in this stage (by the roles of its two UAVs, `_SEP_ROLES`)."""
+        if len(self.a) < 2:
+            return True
+        role = np.where(moving, 2, done.astype(np.int8))
+        present = np.bincount(role, minlength=3)
+        for key, (ri, rj) in _SEP_ROLES.items():
+            if present[ri] < (2 if ri == rj else 1) or present[rj] == 0:
+                continue  # no pair of these roles in this stage
+            i, j = self._too_close(key)
+            if i.size and ((role[i] == ri) & (role[j] == rj)).any():
+                return False
+        return True
+
     def stage_ok(self, done: Mask, moving: Mask, master: int) -> bool:
         """The stage is certified: the links (when kept) and the separation (when kept)."""
         if self.keep_links and not self.stage_links_ok(done, moving, master):
             return False
-        return self.min_separation_m <= 0 or self.stage_separation_m(done, moving) >= self.min_separation_m
+        return self.min_separation_m <= 0 or self.separation_ok(done, moving)
 
     # --- many stages at once (the subset search of a small swarm) -------------------------------
     def _links_batch(self, at_b: Mask) -> tuple[Mask, Mask]:
@@ -343,7 +433,9 @@ class Ends:
         """`stage_ok` of K stages at once: done and moving (K, n); (K,) bool."""
         k, n = done.shape
         ok = np.ones(k, dtype=bool)
-        if self.keep_links:
+        if self.keep_links and k <= FEW_STAGES and self._symmetric:  # one fill of K n^2 a step: dear
+            ok = np.array([self.stage_links_ok(d, m, master) for d, m in zip(done, moving, strict=True)], dtype=bool)
+        elif self.keep_links:
             adj0, base0 = self._links_batch(done)
             adj1, base1 = self._links_batch(done | moving)
             adj, seen = adj0 & adj1, base0 & base1
@@ -354,12 +446,140 @@ class Ends:
                 frontier = nxt
             ok = np.asarray(seen.all(axis=1) if self.keep_all else seen[:, master], dtype=bool)
         if self.min_separation_m > 0 and n >= 2:
-            s = self._sep
-            di, dj = done[:, :, None], done[:, None, :]
-            static = np.where(di, np.where(dj, s("bb"), s("ab").T), np.where(dj, s("ab"), s("aa")))
-            mi, mj = moving[:, :, None], moving[:, None, :]
-            one = np.where(dj, s("mb"), s("ma"))
-            d = np.where(mi & mj, s("mm"), np.where(mi, one, np.where(mj, one.swapaxes(1, 2), static)))
-            d[:, np.arange(n), np.arange(n)] = np.inf
-            ok &= d.min(axis=(1, 2)) >= self.min_separation_m
+            role = np.where(moving, 2, done.astype(np.int8))
+            present = np.bincount(role.ravel(), minlength=3)
+            for key, (ri, rj) in _SEP_ROLES.items():
+                if not (present[ri] and present[rj]):
+                    continue  # no stage of the batch has a pair of these roles: no table to build
+                i, j = self._too_close(key)
+                if i.size:
+                    ok &= ~((role[:, i] == ri) & (role[:, j] == rj)).any(axis=1)
         return ok
+
+    # --- the grouped search: one mover more at a time -------------------------------------------
+    def group(self, done: Mask, left: Sequence[int], master: int) -> list[int]:
+        """The movers of `left`, in its order, that join the stage from `done` while it stays
+        certified: each in turn is kept when `stage_ok(done, group so far + it)`, which is what
+        this answers without a flood fill per mover. A mover changes only its own links, so a
+        certified stage stays certified with one more mover when the breadth-first path from
+        the base to the master (`keep_all`: the tree that reaches everyone) does not pass
+        through it, or keeps the mover's links on it (a leaf of the tree: any link); only
+        otherwise is the stage graph it would make filled again (`_Tree`)."""
+        if not (self.keep_links and self._symmetric):
+            return self._group_each(done, left, master)
+        n = len(self.a)
+        g = np.zeros(n, dtype=bool)
+        out: list[int] = []
+        sep = self.min_separation_m > 0
+        _, ab, bb, _, base_b = self._links
+        adj0, base0 = self._links_cached(done)
+        graph, base = adj0.copy(), base0.copy()  # the stage's links, the movers so far at b
+        tree = _Tree.of(graph, base, master, self.keep_all)
+        if tree is None:  # one mover's stage keeps a subset of these links: none is certified
+            return out
+        for u in left:
+            at_b = done | g
+            at_b[u] = True
+            row = adj0[u] & np.where(at_b, bb[u], ab[:, u])  # u's links at both ends of the stage
+            base_u = bool(base0[u] and base_b[u])
+            new_tree: _Tree | None = None
+            linked = tree.holds(u, row, base_u)
+            if not linked:
+                g_adj, g_base = graph.copy(), base.copy()
+                g_adj[u, :] = g_adj[:, u] = row
+                g_base[u] = base_u
+                new_tree = _Tree.of(g_adj, g_base, master, self.keep_all)
+                linked = new_tree is not None
+            g[u] = True
+            if not linked or (sep and not self.separation_ok(done, g)):
+                g[u] = False
+                continue
+            out.append(u)
+            graph[u, :] = graph[:, u] = row
+            base[u] = base_u
+            if new_tree is not None:
+                tree = new_tree
+            else:
+                tree.reattach(u, row, base_u)
+        return out
+
+    def _group_each(self, done: Mask, left: Sequence[int], master: int) -> list[int]:
+        """`group` one `stage_ok` per mover."""
+        g = np.zeros(len(self.a), dtype=bool)
+        out: list[int] = []
+        for u in left:
+            g[u] = True
+            if self.stage_ok(done, g, master):
+                out.append(u)
+            else:
+                g[u] = False
+        return out
+
+    @cached_property
+    def _symmetric(self) -> bool:
+        """The links in motion between two UAVs at the same end hold both ways. Less both ends'
+        slack, r - s_i - s_j, may round apart from r - s_j - s_i; where it does, a stage's links
+        are read as `stage_links_ok` reads them, one mover at a time."""
+        aa, _, bb, _, _ = self._links
+        return bool((aa == aa.T).all() and (bb == bb.T).all())
+
+
+# a UAV's role in a stage: 0 standing at a, 1 standing at b, 2 moving; the separation table that
+# holds a pair (i, j) by their roles (the tables are indexed (i, j) in that order)
+_SEP_ROLES: dict[str, tuple[int, int]] = {"aa": (0, 0), "ab": (0, 1), "bb": (1, 1), "mm": (2, 2), "ma": (2, 0),
+                                          "mb": (2, 1)}
+FEW_STAGES = 8  # below this many a batch's links are checked stage by stage
+
+
+@dataclass
+class _Tree:
+    """A breadth-first tree of a stage graph from the base, when it certifies the stage: each
+    UAV's parent (-1: linked to the base, -2: not reached) and, when only the master must be
+    reached, the path to it (`child`: the next UAV on it, -1 past the master, -2 off it)."""
+
+    parent: NDArray[np.intp]
+    child: NDArray[np.intp]
+    keep_all: bool
+
+    @staticmethod
+    def of(adj: Mask, base: Mask, master: int, keep_all: bool) -> _Tree | None:
+        n = len(base)
+        parent = np.full(n, -2, dtype=np.intp)
+        parent[base] = -1
+        seen, frontier = base.copy(), base.copy()
+        while frontier.any() and (keep_all or not seen[master]):  # the path is found once the master is
+            idx = np.flatnonzero(frontier)
+            step = adj[idx] & ~seen
+            nxt = np.asarray(step.any(axis=0), dtype=bool)
+            parent[nxt] = idx[step[:, nxt].argmax(axis=0)]
+            seen |= nxt
+            frontier = nxt
+        child = np.full(n, -2, dtype=np.intp)
+        if keep_all:
+            return _Tree(parent, child, True) if seen.all() else None
+        if not seen[master]:
+            return None
+        u, below = master % n, -1  # the master's index as numpy reads it (-1: the last UAV)
+        while u >= 0:
+            child[u] = below
+            u, below = int(parent[u]), u
+        return _Tree(parent, child, False)
+
+    def holds(self, u: int, row: Mask, base_u: bool) -> bool:
+        """The tree (or a leaf u hung from another of its links) still certifies the stage once
+        u's links are `row` and, when base_u, the base's: the stage graph changes nowhere else."""
+        if not self.keep_all and self.child[u] == -2:
+            return True  # the path to the master does not touch u
+        up = base_u if self.parent[u] == -1 else bool(row[self.parent[u]])
+        if self.keep_all:
+            kids = self.parent == u
+            if not kids.any():
+                return base_u or bool(row.any())  # a leaf: any link reaches the rest
+            return up and bool(row[kids].all())
+        return up and (self.child[u] == -1 or bool(row[self.child[u]]))
+
+    def reattach(self, u: int, row: Mask, base_u: bool) -> None:
+        """u now has the links `row` (and the base's when base_u), which `holds`."""
+        if not self.keep_all or (base_u if self.parent[u] == -1 else row[self.parent[u]]):
+            return  # its own tree links are still there
+        self.parent[u] = -1 if base_u else int(np.argmax(row))  # a leaf: hang it from a link it has
