@@ -320,7 +320,7 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
     (core.transition_assign); a hand-round is logged."""
     if TRANSITION == "legacy" or plan.master is None:
         return plan, None
-    here = {u: fc.local(u) for u in fc.flying_links()}
+    here = {u: fc.local(u) for u in radios_in_round(fc)}
     start = {u: p for u, p in here.items() if p is not None}
     f, xy = fc.mission.flight, fc.world.graph.xy_m
     # the layer routers are built here, in the loop, so the planning thread only reads them
@@ -391,6 +391,19 @@ async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.Transiti
             await asyncio.gather(*(bounded(fc, u, "set_speed", fc.links[u].set_speed(f.speed_m_s))
                                    for u in slowed if u in fc.links))
     return merged
+
+
+def radios_in_round(fc: FlightContext) -> list[str]:
+    """The UAVs whose radios the round's move can count on, in mission order: the pool, and the
+    leavers not sent home yet (`send_leavers_home` sends them after the round), which hover
+    where they are meanwhile and hold it still. A relay that leaves is still relaying for the
+    UAVs beyond it: planned without it, the move cut them off at once (in a two-hour patrol of
+    patrol_70x70 a relay's leave cut off the master and another relay for 135 s, and the last
+    one, at the time limit, left two UAVs unheard at the end)."""
+    pool = fc.flying_links()
+    leaving = {u for u in fc.pending_home if u in fc.links and fc.verdict(u) is None
+               and (tel := fc.telemetry(u)) is not None and tel.in_air}
+    return [u for u in fc.table if u in pool or u in leaving]
 
 
 def leg_check(fc: FlightContext, route_of: RouteOf) -> tr.SegmentFree:

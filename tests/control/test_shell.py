@@ -12,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from swarmctl.control import events as ev
+from swarmctl.control import round_exec
 from swarmctl.control.link import SetupError
 from swarmctl.control.swarm import Swarm
 from swarmctl.mission import Mission
@@ -134,6 +135,33 @@ async def test_low_battery_leaves_after_the_chain_is_rebuilt_then_recharges_and_
     assert min(r["t_s"] for r in planned_without) <= returning
     cmds = [c for _, c in ff.link("uav3").commands]
     assert cmds.count("takeoff") == 2 and "return_to_launch" in cmds
+
+
+async def test_a_leaver_still_in_the_air_is_a_radio_of_the_move_that_rebuilds_the_chain(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The round planned without a leaver is flown before the leaver is sent home, so the leaver
+    hovers where it was and relays meanwhile: the move's certificate counts its radio (as a UAV
+    holding still), or the UAVs beyond a leaving relay are cut off by the move itself."""
+    real = round_exec.certified_round
+    starts: dict[int, list[str]] = {}
+
+    def recording(plan, others, start, *args):  # type: ignore[no-untyped-def]
+        starts[plan.round] = list(start)
+        return real(plan, others, start, *args)
+    monkeypatch.setattr(round_exec, "certified_round", recording)
+
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(1)
+        ff.link("uav3").battery_percent = 20.0
+        await ff.until(lambda: ff.swarm.planner.states["uav3"].value == "left")
+
+    ff = await run_fake(mission(3, coverage={"beta": 1.0, "min_visits": 4}), tmp_path, script)
+    returning = next(r["t_s"] for r in ff.records("event") if r["kind"] == "returning" and r["uav"] == "uav3")
+    first_without = next(r for r in ff.records("round") if "uav3" not in r["available"])
+    assert first_without["arrived_t_s"] <= returning  # flown before the leaver went home
+    assert "uav3" in starts[first_without["round"]], starts  # ... with the leaver's radio in it
+    later = [k for k, r in starts.items() if k > first_without["round"]]
+    assert later and all("uav3" not in starts[k] for k in later)  # gone home: no radio of later moves
 
 
 async def test_pause_stops_planning_and_resume_goes_on(tmp_path: Path) -> None:
