@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import random
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -106,13 +107,18 @@ async def test_the_chapters_plane_loses_vehicles_in_the_air(tmp_path: Path) -> N
 
 async def test_a_round_flown_folded_keeps_everyone_heard_all_the_way(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     """The shell flies a folded move (core.transition_fold: up the start's link tree onto the
-    base, down the end's) stop by stop and the medium drops nothing. Which round gets folded
-    is the planner's decision (tests/core/test_certified_round.py); here round 2 of the demo is
-    folded whatever the rest would choose, to fly one."""
+    base, down the end's) stop by stop and the medium drops nothing while it does. Which round
+    gets folded is the planner's decision (tests/core/test_certified_round.py); here round 2 of
+    the demo is folded whatever the rest would choose, to fly one. The medium's counts are read
+    as rounds 2 and 3 are planned, so what they differ by was dropped while round 2 flew (the
+    homecoming after a short flight is not certified and may drop a few: not counted here)."""
     real = round_exec.certified_round
     folded: list[int] = []
+    dropped_at: dict[int, dict[int, int]] = {}
+    fleets: list[Any] = []
 
     def fold_round_2(plan, others, start, goal_of, transition, nodes_now, tries, fold):  # type: ignore[no-untyped-def]
+        dropped_at[plan.round] = {k: c.dropped for k, c in fleets[0].radio_counts().items()}
         if fold is not None and plan.round == 2:
             got = fold(start, {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start})
             if got is not None:
@@ -121,10 +127,14 @@ async def test_a_round_flown_folded_keeps_everyone_heard_all_the_way(tmp_path: P
         return real(plan, others, start, goal_of, transition, nodes_now, tries, fold)
     monkeypatch.setattr(round_exec, "certified_round", fold_round_2)
     mission = repo_mission("demo.yaml")
-    summary, counts, missing, hold = await fly(mission, tmp_path, rounds=3)
-    assert folded == [2]
-    held(summary, counts, missing, hold, mission)
+    async with flight(mission, tmp_path, max_rounds=4, speed_factor=3.0) as (fleet, swarm):
+        fleets.append(fleet)
+        summary = await swarm.run()
+    assert folded == [2] and summary.rounds == 4
+    assert set(summary.landed) == set(mission.uav_ids) and not summary.lost, summary
+    assert dropped_at[2] and dropped_at[3] == dropped_at[2], dropped_at
     recs = read(tmp_path / "run.jsonl")
+    assert not [r for r in recs if r["type"] == "event" and r.get("kind") == "uav_state" and r.get("new") == "missing"]
     move = next(e for e in recs if e["type"] == "event" and e["kind"] == "transition" and e["round"] == 2)
     assert move["rule"] == "folded" and move["everyone"] and len(move["stages"]) >= 2, move
     r2 = next(r for r in recs if r["type"] == "round" and r["round"] == 2)
@@ -132,3 +142,5 @@ async def test_a_round_flown_folded_keeps_everyone_heard_all_the_way(tmp_path: P
              and r2["t_s"] <= c["t_s"] <= r2["arrived_t_s"]]
     assert len(stops) >= len(mission.uavs), stops  # every UAV stopped over the base at least
     assert r2["arrived_t_s"] is not None and not r2["interrupted"], r2
+    hold = chain_hold(load_run(tmp_path / "run.jsonl"))
+    assert hold is not None and hold.joined_3d == hold.looks, hold
