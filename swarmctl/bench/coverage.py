@@ -48,7 +48,7 @@ from ..world import build_world
 __all__ = ["add_arguments", "main", "family_mission", "FAMILIES", "run_case"]
 
 FAMILIES = Path(__file__).resolve().parents[2] / "tests" / "data" / "families" / "families.yaml"
-POLICIES = ("default", "chapter", "reach", "reach-ahead")
+POLICIES = ("default", "chapter", "reach", "reach-ahead", "reach-cheap")
 WALL_M = 1.0  # a corridor wall's thickness: between two node rows, it cuts the links across
 
 

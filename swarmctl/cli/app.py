@@ -108,7 +108,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--beta", type=float, nargs="+", help="one or more beta values, >= 0 (default: the mission's)")
     s.add_argument("--seeds", default="0", help="seed offsets: 3, 0-9 or 0,2,5 (default 0)")
     s.add_argument("--min-visits", type=int, help="coverage goal, visits per target (default: the mission's)")
-    s.add_argument("--policy", choices=["default", "chapter", "reach", "reach-ahead"], help=POLICY_HELP)
+    s.add_argument("--policy", choices=["default", "chapter", "reach", "reach-ahead", "reach-cheap"], help=POLICY_HELP)
     s.add_argument("--solver", choices=["dual-ascent", "exact"],
                    help="chain solver (default: the mission's planner.solver)")
     s.add_argument("--max-rounds", type=int, help="round cap (default: planner.max_rounds)")
@@ -139,7 +139,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint", type=Path,
                    help="keep the mission state in this file after every round, for --resume (default: none)")
     r.add_argument("--resume", action="store_true", help="carry on from --checkpoint's state (needs --checkpoint)")
-    r.add_argument("--policy", choices=["default", "chapter", "reach", "reach-ahead"], help=POLICY_HELP)
+    r.add_argument("--policy", choices=["default", "chapter", "reach", "reach-ahead", "reach-cheap"], help=POLICY_HELP)
     r.add_argument("--quiet", action="store_true", help="no live status")
     r.add_argument("--foxglove", metavar="[HOST:]PORT",
                    help="stream the run live to Foxglove (WebSocket server; host default 127.0.0.1): the topics "

@@ -52,6 +52,7 @@ from .plan_events import (
 from .policy import Policy, StepContext, make_policy
 from .policy_reach import ReachPolicy
 from .policy_reach_ahead import Jobs, ReachAheadPolicy
+from .policy_reach_cheap import ReachCheapPolicy
 from .roles import UavState, next_state
 from .round_chains import ChainKernel, RoundChains
 from .tree_plan import Tree
@@ -163,6 +164,8 @@ class RoundPlanner:
             self.policy: Policy = ReachPolicy()
         elif self.config.policy == "reach-ahead":
             self.policy = ReachAheadPolicy(self.jobs)
+        elif self.config.policy == "reach-cheap":
+            self.policy = ReachCheapPolicy(self.jobs)
         else:
             self.policy = make_policy(self.config.policy)
         prepare = getattr(self.policy, "prepare", None)

@@ -22,7 +22,7 @@ Links = Literal["3d", "horizontal", "none"]
 Slack = Literal["full", "motion", "schedule"]
 # the mission's planner settings (mission.model)
 Solver = Literal["dual-ascent", "exact"]
-Policy = Literal["default", "chapter", "reach", "reach-ahead"]
+Policy = Literal["default", "chapter", "reach", "reach-ahead", "reach-cheap"]
 LinkModel = Literal["horizontal", "3d"]
 
 END_REASONS: tuple[EndReason, ...] = get_args(EndReason)
