@@ -21,6 +21,15 @@ made, and `reach` plans each round's tree for that round, seconds a round at sca
 no cycle ahead for the smaller pools either (a pool that shrinks into a cycle's size asks for
 its cycle then, due AHEAD_ROUNDS rounds later, as `reach-ahead` does).
 
+A flight may fly another round than the one planned (a short step or a hand-round, when the
+planned move cannot keep every UAV heard); the cycle's play rule then picks the same tree again,
+its targets not visited, and a tree that cannot be flown from where the swarm stands is asked
+for forever (seen on missions/demo.yaml: `reach` and `reach-ahead` stepped the master between two
+nodes by the base for hundreds of rounds in a fake flight). So when the tree is the one this
+policy gave last and the UAVs do not stand on it, this round is `default`'s (its lookahead reads
+the counts and the UAVs where they are), and the next asks the tree again. In the simulator every
+round is flown as planned, so this never happens there without a busy master in between.
+
 The trees planned round by round break value ties by the distance from where `reach` would
 have its master, the deep end of the last tree this policy planned (kept here; a planner made
 anew or resumed starts from its master's node, as `reach` does).
@@ -50,7 +59,8 @@ class ReachCheapPolicy(ReachAheadPolicy):
     def __init__(self, jobs: Jobs | None = None) -> None:
         super().__init__(jobs)
         self._deep_end: int | None = None  # the last tree's master as `reach` names it
-        self._default = DefaultPolicy()  # the rounds of a map too big for a cycle
+        self._default = DefaultPolicy()  # the rounds of a map too big for a cycle, and of a stuck tree
+        self._last: frozenset[int] | None = None  # the nodes of the tree this policy gave last
 
     def prepare(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> None:
         if cycle_sized(g, k, targets):
@@ -66,6 +76,11 @@ class ReachCheapPolicy(ReachAheadPolicy):
         if tree is None:
             return None
         self._deep_end = tree.chain[-1]
+        nodes = tree_nodes(tree)
+        if nodes == self._last and not nodes <= {ctx.master_node, *ctx.pool_nodes}:
+            self._last = None  # the flight flew another round instead (see the module): `default`'s now
+            return None
+        self._last = nodes
         wanted = self._wanted(ctx)
         eligible = [n for n in tree_nodes(tree) if wanted[n] or n == tree.chain[-1]]
         return cheapest_master(ctx.graph, tree, eligible)

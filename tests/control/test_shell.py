@@ -50,6 +50,21 @@ async def test_demo_reaches_coverage_finds_the_target_and_lands_everyone(tmp_pat
     assert {int(k): v for k, v in ff.records("summary")[0]["counts"].items() if v} == counted
 
 
+async def test_reach_cheap_covers_the_demo_though_the_flight_flies_other_rounds_than_its_trees(tmp_path: Path) -> None:
+    """The demo's flight hands some of reach-cheap's trees round or steps short instead of flying
+    them; its cycle then asks for the same tree again (the cycle policies stepped the master
+    between two nodes for hundreds of rounds here), and the policy flies `default`'s round
+    instead (core/policy_reach_cheap.py)."""
+    m = demo()
+    m = m.model_copy(update={"planner": m.planner.model_copy(update={"policy": "reach-cheap"})})
+    ff = await run_fake(m, tmp_path)
+    s = ff.summary
+    assert s is not None and s.reason == "covered" and s.covered and s.rounds <= 30
+    rounds = ff.records("round")
+    assert {r["solver"] for r in rounds} >= {"tree", "dual-ascent"}  # trees, and default's rounds for stuck ones
+    assert set(s.landed) == set(m.uav_ids) and not s.lost
+
+
 async def test_a_lost_master_is_replaced_and_the_pool_shrinks(tmp_path: Path) -> None:
     lost: dict[str, str] = {}
 

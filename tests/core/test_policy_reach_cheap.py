@@ -153,3 +153,22 @@ def test_on_the_reference_map_its_chains_cost_less_than_the_naive_chain_and_it_c
     assert cheap.covered and cheap.rounds <= 1.2 * cheap.lower_bound
     assert cheap.comm_cost_mean < naive.comm_cost_mean
     assert np.isfinite(cheap.comm_cost_mean)
+
+
+def test_a_tree_the_swarm_was_not_flown_to_is_followed_by_defaults_round_then_asked_again():
+    """As in a flight that hands a round or steps short: the UAVs hold where they are instead of
+    flying the tree; the cycle asks for the same tree, and the policy gives `default`'s round."""
+    g, k = graph_of("corner-open", 0)
+    uavs = tuple(f"u{i}" for i in range(k))
+    p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-cheap", seed=0))
+    first = p.plan()
+    p.commit(first, dict(first.assignment))
+    planned = p.plan()
+    assert planned.solver == "tree"
+    p.commit(planned, {u: p.last_nodes[u] for u in planned.assignment})  # nobody moved
+    stuck = p.plan()
+    assert stuck.solver != "tree"  # default's step and chain solve
+    p.commit(stuck, {u: p.last_nodes[u] for u in stuck.assignment})
+    again = p.plan()
+    assert again.solver == "tree"
+    assert frozenset(again.assignment.values()) == frozenset(planned.assignment.values())
