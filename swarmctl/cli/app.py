@@ -49,7 +49,9 @@ examples:
 POLICY_HELP = ("planner policy (default: the mission's planner.policy): `default` swarmctl's own, quick to plan, "
                "for covering an area; `reach` near the tether bound on every map shape and the best patrols "
                "(idleness in seconds, revisit compliance), slower to plan; `reach-ahead` reach's rounds with its "
-               "cover cycle made in the background (a flight's round loop never waits for it); `chapter` the "
+               "cover cycle made in the background (a flight's round loop never waits for it); `reach-cheap` "
+               "reach-ahead's rounds with each round's master where the chain is cheapest (chains cheaper than "
+               "the chapter's naive chain); `chapter` the "
                "chapter's loop as written, only to reproduce its tables (many more rounds to cover)")
 MISSION_HELP = "the mission file (YAML; see docs/mission-file.md)"
 

@@ -1,4 +1,4 @@
-"""The `reach-cheap` policy (the default): `reach-ahead`'s trees, each round's master named where
+"""The `reach-cheap` policy: `reach-ahead`'s trees, each round's master named where
 its chain is cheapest; `default`'s rounds on maps too big for a cover cycle.
 
 `reach` covers within a few per cent of the best lower bound on every map shape of the family
@@ -10,8 +10,9 @@ plans (its cover cycles made off the round loop, the rounds before a cycle is du
 on its own) and names master the node whose chain within the tree costs least (core.tree_master)
 among the least-visited targets the tree holds (the round is flown for them; the chapter's master
 is the UAV that goes where nobody has been) and `reach`'s own master: so a round's chain never
-costs more than `reach-ahead`'s. The trees, hence the coverage, are `reach-ahead`'s round for round
-(tests/core/test_policy_reach_cheap.py). Measured in docs/policies.md ("What the chains cost").
+costs more than `reach-ahead`'s (in a round it plans a tree for: see the stuck tree below). The
+trees, hence the coverage, are `reach-ahead`'s round for round (tests/core/test_policy_reach_cheap.py).
+Measured in docs/policies.md ("What the chains cost").
 
 On a map whose pool's reach holds more than policy_reach.MAX_CYCLE_TARGETS targets no cycle is
 made, and `reach` plans each round's tree for that round, seconds a round at scale (measured: the
