@@ -165,8 +165,8 @@ BAD = [
     ("infinite", "beta: 1.0", "beta: .inf",
      [("beta: .inf", "coverage.beta: Input should be a finite number (a finite number)")]),
     ("bad-literal", "policy: chapter", "policy: greedy",
-     [("policy: greedy", "planner.policy: Input should be 'default', 'chapter', 'reach' or 'reach-ahead' "
-                         "(one of 'default', 'chapter', 'reach' or 'reach-ahead')")]),
+     [("policy: greedy", "planner.policy: Input should be 'default', 'chapter', 'reach', 'reach-ahead' or "
+                         "'reach-cheap' (one of 'default', 'chapter', 'reach', 'reach-ahead' or 'reach-cheap')")]),
     ("negative-seed", "  seed: 0\nuavs", "  seed: -1\nuavs",
      [("seed: -1\nuavs", "planner.seed: Input should be greater than or equal to 0 (>= 0 and <= 4294967295)")]),
     ("min-above-max", "min_size_m: 2", "min_size_m: 4",
