@@ -148,7 +148,7 @@ def fold(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, 
             continue
         stops = _configurations(a, b, base, up, down)
         if not _legs_clear(names, a, stops, segment_free):
-            return None  # the same legs at every pace and slack
+            continue  # the same legs at every pace (another slack may draw other trees)
         for pace in PACES if asy0 is not None and asy0.accel_m_s2 else PACES[:1]:
             asy = None if asy0 is None else replace(asy0, cruise_m_s=asy0.cruise_m_s * pace)
             stages = _certified(names, a, stops, bs, range_m, planar, sep, asy, tuple(boxes), mi,
