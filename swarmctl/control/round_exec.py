@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import asyncio
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -335,7 +335,7 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
     transition = routed_rule(str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s, route_of,
                              clear, **settings)
 
-    def folded(start: dict[str, tr.Point], goals: dict[str, tr.Point]) -> tr.TransitionPlan | None:
+    def folded(start: Mapping[str, tr.Point], goals: Mapping[str, tr.Point]) -> tr.TransitionPlan | None:
         return fold(start, goals, str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s,
                     segment_free=clear, **settings)
 
