@@ -27,11 +27,12 @@ from typing import Any
 
 from mavsdk import logging as mavsdk_logging
 from mavsdk.asyncio import Configuration, ForwardingOption, Mavsdk
-from mavsdk.asyncio.plugins.action import ActionAsync
 from mavsdk.asyncio.plugins.geofence import FenceType, GeofenceAsync, GeofenceData, Point, Polygon
 from mavsdk.asyncio.plugins.param import ParamAsync
 from mavsdk.asyncio.plugins.telemetry import TelemetryAsync
 from mavsdk.exceptions import MavsdkError
+from mavsdk.plugins.action import Action as SyncAction
+from mavsdk.plugins.action import ActionError, ActionResult
 from mavsdk.plugins.telemetry import Telemetry as SyncTelemetry
 from mavsdk.plugins.telemetry import TelemetryError
 
@@ -40,6 +41,7 @@ from ...mission.model import GROUND_SYSID
 from ..clock import Clock
 from ..decide.pinning import Alert
 from ..link import LinkError, SetupError, Telemetry, UavLink
+from .answers import Answers
 from .census import PortCensus, take_census, udp_listen_address
 from .gcs import GcsPort, MavsdkRelay
 from .guard import LinkGuard
@@ -90,6 +92,20 @@ def dropped_callbacks() -> int:
 COMMAND_TIMEOUT_S = 6.0  # wall: MAVSDK gives up after 2 s (4 sends); DO_SET_MODE + REPOSITION is two
 
 
+def _blocking(call: Callable[..., Any], *args: Any) -> Awaitable[Any]:
+    """One of MAVSDK's blocking calls in the loop's executor, as mavsdk.asyncio runs them."""
+    return asyncio.get_running_loop().run_in_executor(None, call, *args)
+
+
+def _succeeded(result: Any) -> bool:
+    return bool(result == ActionResult.SUCCESS)
+
+
+def _action_failure(result: Any, name: str) -> Exception:
+    failure: Exception = ActionError(result, f"{name}()")
+    return failure
+
+
 def _finite(*values: float) -> bool:
     return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
 
@@ -99,13 +115,16 @@ class MavsdkUavLink:
                  mirrored: bool = False):
         self.uav, self.sysid = uav, sysid
         self._system = system
-        self._action = ActionAsync(system)
         self._param = ParamAsync(system)
         self._geofence = GeofenceAsync(system)
         # telemetry is read from the synchronous System's getters (mavsdk_telemetry.py says why);
         # mavsdk.asyncio has no public accessor for the System it wraps
         raw = system._system
         self._reader = Reader(uav, raw, SyncTelemetry(raw), TelemetryError, clock, positions, mirrored=mirrored)
+        # MAVSDK's Action plugin: its blocking calls in the loop's executor (as mavsdk.asyncio runs
+        # them), and the commands a round sends at once without a worker thread each (answers.py)
+        self._action = SyncAction(raw)
+        self._answers = Answers(getattr(self._action, "_callbacks", None), _succeeded, _action_failure)
 
     # --- telemetry ---------------------------------------------------------------------------
     def telemetry(self) -> Telemetry:
@@ -127,33 +146,40 @@ class MavsdkUavLink:
             raise LinkError(self.uav, name, "timeout", f"no answer in {COMMAND_TIMEOUT_S} s") from None
 
     async def set_takeoff_altitude(self, rel_alt_m: float) -> None:
-        await self._command("set_takeoff_altitude", lambda: self._action.set_takeoff_altitude(float(rel_alt_m)))
+        await self._command("set_takeoff_altitude",
+                            lambda: _blocking(self._action.set_takeoff_altitude, float(rel_alt_m)))
 
     async def set_rtl_altitude(self, rel_alt_m: float) -> None:
-        await self._command("set_rtl_altitude", lambda: self._action.set_return_to_launch_altitude(float(rel_alt_m)))
+        await self._command("set_rtl_altitude",
+                            lambda: _blocking(self._action.set_return_to_launch_altitude, float(rel_alt_m)))
 
     async def set_speed(self, speed_m_s: float) -> None:
-        await self._command("set_speed", lambda: self._action.set_current_speed(float(speed_m_s)))
+        action = self._action
+        await self._command("set_speed", lambda: self._answers.send(
+            "set_current_speed", lambda answered: action.set_current_speed_async(float(speed_m_s), answered)))
 
     async def arm(self) -> None:
-        await self._command("arm", self._action.arm)
+        await self._command("arm", lambda: _blocking(self._action.arm))
 
     async def takeoff(self) -> None:
-        await self._command("takeoff", self._action.takeoff)
+        await self._command("takeoff", lambda: _blocking(self._action.takeoff))
 
     async def goto(self, lat_deg: float, lon_deg: float, alt_amsl_m: float, yaw_deg: float) -> None:
         if not _finite(lat_deg, lon_deg, alt_amsl_m, yaw_deg):
             raise LinkError(self.uav, "goto", "invalid", "non-finite coordinate refused before sending")
-        await self._command("goto", lambda: self._action.goto_location(lat_deg, lon_deg, alt_amsl_m, yaw_deg))
+        action = self._action
+        await self._command("goto", lambda: self._answers.send(
+            "goto_location", lambda answered: action.goto_location_async(lat_deg, lon_deg, alt_amsl_m, yaw_deg,
+                                                                         answered)))
 
     async def hold(self) -> None:
-        await self._command("hold", self._action.hold)
+        await self._command("hold", lambda: _blocking(self._action.hold))
 
     async def return_to_launch(self) -> None:
-        await self._command("return_to_launch", self._action.return_to_launch)
+        await self._command("return_to_launch", lambda: _blocking(self._action.return_to_launch))
 
     async def land(self) -> None:
-        await self._command("land", self._action.land)
+        await self._command("land", lambda: _blocking(self._action.land))
 
     async def set_param(self, name: str, value: int | float) -> None:
         if isinstance(value, int):
