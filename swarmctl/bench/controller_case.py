@@ -17,7 +17,9 @@ is the fault channel of the stub that serves the mission's last UAV (the one who
   "legacy"`: the chain rule flies moves in stages, so its gotos are not one burst); dispatch is
   plan ready (RoundPlanned) -> every goto of that round acknowledged (a goto is DO_REPOSITION,
   after a DO_SET_MODE to hold when the vehicle is not holding), its spread the first goto sent
-  -> the last;
+  -> the last; split at the guards (the last goto called, the last command passed toward the
+  vehicles, the last ack passed back to MAVSDK, the last goto returned) with the commands a
+  goto took;
 - link loss: once the last round is done, one UAV's link is cut at the stub (both directions,
   `LINK_CUT_WALL_S`) while the swarm flies home; the time until the controller's verdict for
   it is not "ok" (MAVSDK's 3 s without HEARTBEAT plus the shell's 2 s grace, by design).
@@ -154,6 +156,36 @@ async def stub_request(port: int, request: dict[str, Any], timeout_s: float = 5.
 @dataclass
 class Timings:
     gotos: list[tuple[float, float, bool]] = field(default_factory=list)  # (start, end) wall s, accepted
+    goto_sysids: list[int] = field(default_factory=list)  # the vehicle of each of `gotos`
+    commands_out: dict[int, list[float]] = field(default_factory=dict)  # by sysid: commands the guard passed on
+    acks_in: dict[int, list[float]] = field(default_factory=dict)  # by sysid: COMMAND_ACKs it passed to MAVSDK
+
+
+_COMMAND_INT, _COMMAND_LONG, _COMMAND_ACK = 75, 76, 77
+
+
+def _msgid_of(data: bytes) -> int:
+    """The message id of the first MAVLink 2 frame of a datagram (-1 if not MAVLink 2)."""
+    return data[7] | data[8] << 8 | data[9] << 16 if len(data) >= 10 and data[0] == 0xFD else -1
+
+
+def tap_guard(guard: Any, sysid: int, timings: Timings) -> None:
+    """Note when the guard passes a command toward the vehicle and an ack back to MAVSDK (the
+    guard wakes for each datagram anyway; this reads three bytes of it)."""
+    to_vehicle, to_mavsdk = guard.from_mavsdk, guard.from_vehicle
+    out, acks = timings.commands_out.setdefault(sysid, []), timings.acks_in.setdefault(sysid, [])
+
+    def from_mavsdk(data: bytes, source: Any) -> None:
+        to_vehicle(data, source)
+        if _msgid_of(data) in (_COMMAND_INT, _COMMAND_LONG):
+            out.append(time.monotonic())
+
+    def from_vehicle(data: bytes, source: Any) -> None:
+        to_mavsdk(data, source)
+        if _msgid_of(data) == _COMMAND_ACK:
+            acks.append(time.monotonic())
+
+    guard.from_mavsdk, guard.from_vehicle = from_mavsdk, from_vehicle
 
 
 def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
@@ -168,6 +200,7 @@ def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
                 ok = True
             finally:
                 timings.gotos.append((t0, time.monotonic(), ok))
+                timings.goto_sysids.append(self.sysid)
 
     @dataclass
     class TimingHub(MavsdkHub):
@@ -177,6 +210,12 @@ def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
             link = super()._link(uav, sysid, system)
             links[uav] = link
             return link
+
+        async def connect(self) -> tuple[dict[str, Any], list[str]]:
+            out = await super().connect()
+            for uav, guard in self._guards.items():
+                tap_guard(guard, self.mission.uav(uav).sysid, timings)
+            return out
 
     return TimingHub
 
@@ -191,6 +230,35 @@ def dispatch_ms(plans_wall: list[float], gotos: list[tuple[float, float, bool]])
             starts = [start for start, _, _ in burst]
             out.append((round(1000 * (max(end for _, end, _ in burst) - t), 1),
                         round(1000 * (max(starts) - min(starts)), 1)))
+    return out
+
+
+def dispatch_split(plans_wall: list[float], timings: Timings) -> dict[str, Any]:
+    """Where a round's dispatch goes, at the guards (medians over rounds, ms after plan ready):
+    the last goto called, the last of their commands passed toward the vehicles, the last ack
+    passed back to MAVSDK, the last goto returned; and the commands a goto took (1: DO_REPOSITION
+    alone, 2: DO_SET_MODE to hold first; more: retransmissions, or another command to that
+    vehicle meanwhile)."""
+    marks: dict[str, list[float]] = {"called": [], "out": [], "acked": [], "returned": []}
+    per_goto: list[int] = []
+    for t in plans_wall:
+        burst = [(g, s) for g, s in zip(timings.gotos, timings.goto_sysids, strict=True)
+                 if t <= g[0] <= t + BURST_WALL_S]
+        if not burst:
+            continue
+        outs, acks = [], []
+        for (start, end, _), sysid in burst:
+            mine = [w for w in timings.commands_out.get(sysid, []) if start <= w <= end]
+            per_goto.append(len(mine))
+            outs += mine
+            acks += [w for w in timings.acks_in.get(sysid, []) if start <= w <= end]
+        for key, values in (("called", [g[0] for g, _ in burst]), ("out", outs), ("acked", acks),
+                            ("returned", [g[1] for g, _ in burst])):
+            if values:
+                marks[key].append(1000 * (max(values) - t))
+    out: dict[str, Any] = {f"dispatch_last_{k}_ms_median": round(statistics.median(v), 1) if v else None
+                           for k, v in marks.items()}
+    out["commands_per_goto"] = round(statistics.mean(per_goto), 2) if per_goto else None
     return out
 
 
@@ -280,6 +348,7 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
     phases["close_s"] = time.monotonic() - t_end
     disp = dispatch_ms(plans_wall, timings.gotos)
     result.update(window.get("result", {}))
+    result.update(dispatch_split(plans_wall, timings))
     result.update({
         "rounds": swarm.planner.round,
         "landed": land,
