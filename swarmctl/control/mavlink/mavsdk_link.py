@@ -10,7 +10,8 @@ benchmark's reference: MAVSDK used plainly, with its asyncio subscriptions.
 
 Why one instance: 20+ `Mavsdk` instances in one process crashed at exit after destroy(); one
 instance with 40 connections did not (mavsdk-px4-notes.md). MAVSDK's blocking calls run in the
-loop's default executor, which the hub sizes to the fleet (6 workers would queue 20 arms).
+loop's default executor, which the hub sizes to the fleet (6 workers would queue 20 arms); the
+commands a round sends at once (gotos, speed changes) take no thread (answers.py).
 """
 
 from __future__ import annotations
