@@ -24,6 +24,11 @@ def test_bench_controller_prints_the_cases_json_with_sane_values():
     assert list(case)[:len(KEYS)] == list(KEYS) and "error" not in case
     assert case["uavs"] == 3 and case["rounds"] == 2 and case["gotos"] >= 6
     assert 0 < case["dispatch_ms_median"] < 60_000
+    # one round trip a goto (the vehicles hold after take-off and after each DO_REPOSITION, as
+    # PX4 does), and the split at the guards in the order a goto goes
+    assert 1.0 <= case["commands_per_goto"] < 2.0
+    split = [case[f"dispatch_last_{k}_ms_median"] for k in ("called", "out", "acked", "returned")]
+    assert split == sorted(split) and abs(split[-1] - case["dispatch_ms_median"]) <= 0.2
     # MAVSDK's 3 s without HEARTBEAT, then the shell's 2 s grace, less up to a heartbeat period
     assert 2.0 <= case["link_loss_detect_s"] <= 30.0
     assert 0 < case["cpu_pct"] < 200 and 0 < case["cpu_pct_idle"] < 200
