@@ -18,7 +18,7 @@ from swarmctl.core import policy_reach_cheap
 from swarmctl.core.graph import MapGraph
 from swarmctl.core.policy_reach_ahead import ReachAheadPolicy
 from swarmctl.core.policy_reach_cheap import ReachCheapPolicy
-from swarmctl.core.rounds import PlannerConfig, RoundPlan, RoundPlanner
+from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.core.tree_master import cheapest_chains, cheapest_master
 from swarmctl.core.tree_plan import Tree
 from swarmctl.mission import load_mission
@@ -26,6 +26,7 @@ from swarmctl.sim import simulate
 from swarmctl.world import build_world
 
 from .map_strategies import configurations, small_maps
+from .test_policy_reach_ahead import fly
 
 FAMS = {f["name"]: f for f in load_families(FAMILIES)}
 ROOT = Path(__file__).resolve().parents[2]
@@ -35,20 +36,6 @@ maps = small_maps(cols=(2, 5), rows=(2, 5), ranges_m=(5.5, 7.5, 10.5), max_boxes
 def graph_of(family: str, seed: int) -> tuple[MapGraph, int]:
     m = family_mission(FAMS[family], seed)
     return build_world(m, 0).graph, len(m.uavs)
-
-
-def fly(p: RoundPlanner, rounds: int, leave_at: int | None = None, rejoin_at: int | None = None,
-        leaving: tuple[str, ...] = ("u1",)) -> list[RoundPlan]:
-    plans = []
-    for r in range(rounds):
-        for u in leaving if r == leave_at else ():
-            assert p.apply_event(u, "leave")
-        for u in leaving if r == rejoin_at else ():
-            assert p.apply_event(u, "rejoin")
-        plan = p.plan()
-        plans.append(plan)
-        p.commit(plan, dict(plan.assignment), t_s=10.0 * (r + 1))
-    return plans
 
 
 def simple_paths(g: MapGraph, inside: frozenset[int]) -> dict[int, list[tuple[int, ...]]]:
@@ -111,10 +98,10 @@ def test_the_trees_are_reach_aheads_round_for_round_and_the_chains_no_dearer(fam
     """Through a leave (its rounds planned on their own until the cycle is due) and a rejoin."""
     g, k = graph_of(family, seed)
     uavs = tuple(f"u{i}" for i in range(k))
-    a = fly(RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", mode=mode, seed=seed)), 30, 2, 14)
+    a = fly(RoundPlanner(g, uavs, PlannerConfig(policy="reach-ahead", mode=mode, seed=seed)), 30, 2, rejoin_at=14)
     p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-cheap", mode=mode, seed=seed))
     assert isinstance(p.policy, ReachCheapPolicy)
-    b = fly(p, 30, 2, 14)
+    b = fly(p, 30, 2, rejoin_at=14)
     assert [frozenset(x.assignment.values()) for x in a] == [frozenset(y.assignment.values()) for y in b]
     for y in b:
         cheapest = cheapest_chains(g, set(y.assignment.values()) - {g.base})
@@ -128,7 +115,7 @@ def test_a_map_too_big_for_a_cycle_flies_defaults_rounds_bit_for_bit(monkeypatch
     uavs = tuple(f"u{i}" for i in range(k))
 
     def run(policy: str) -> list[tuple[object, ...]]:
-        plans = fly(RoundPlanner(g, uavs, PlannerConfig(policy=policy, seed=3)), 25, 4, 12)
+        plans = fly(RoundPlanner(g, uavs, PlannerConfig(policy=policy, seed=3)), 25, 4, rejoin_at=12)
         return [(x.master, x.chain, x.assignment, x.spares, x.comm_cost) for x in plans]
 
     cheap = run("reach-cheap")
