@@ -50,7 +50,7 @@ async def supervise_uav(fc: FlightContext, uav: str, hub: Hub, attach: Callable[
             fc.on_ground_since_s.setdefault(uav, fc.now_s())
         action = supervise(fc.planner.states[uav], fc.table[uav], tel, fc.verdict(uav), fc.now_s(),
                            leave_percent=f.battery_leave_percent, rejoin_percent=f.battery_rejoin_percent,
-                           standing_down=fc.standing_down())
+                           standing_down=fc.standing_down(), leaves_after_round=uav in fc.pending_home)
         if not isinstance(action, GoHome):
             holding = None
         if isinstance(action, Post):

@@ -175,6 +175,11 @@ async def test_a_leaver_still_in_the_air_is_a_radio_of_the_move_that_rebuilds_th
     first_without = next(r for r in ff.records("round") if "uav3" not in r["available"])
     assert first_without["arrived_t_s"] <= returning  # flown before the leaver went home
     assert "uav3" in starts[first_without["round"]], starts  # ... with the leaver's radio in it
+    left_at = next(r["t_s"] for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left")
+    # and it did hold still meanwhile: no move, its supervisor's included, until the round was flown
+    early = [(t, c) for t, c in ff.link("uav3").commands
+             if left_at <= t < first_without["arrived_t_s"] and c in ("goto", "return_to_launch", "land", "hold")]
+    assert not early, early
     later = [k for k, r in starts.items() if k > first_without["round"]]
     assert later and all("uav3" not in starts[k] for k in later)  # gone home: no radio of later moves
 

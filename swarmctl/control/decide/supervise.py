@@ -52,7 +52,10 @@ SupervisorAction = Idle | Post | GoHome | BringBack
 
 
 def supervise(role: UavState, row: UavRow, tel: Telemetry, verdict: str | None, now_s: float, *,
-              leave_percent: float, rejoin_percent: float, standing_down: bool) -> SupervisorAction:
+              leave_percent: float, rejoin_percent: float, standing_down: bool,
+              leaves_after_round: bool = False) -> SupervisorAction:
+    """`leaves_after_round`: a leaver the round loop sends home itself once the round's move is
+    flown (it relays meanwhile, and the move was certified with it holding still)."""
     if row.requested is not None:
         return Idle("a request is in flight")
     battery = tel.battery_percent
@@ -65,7 +68,7 @@ def supervise(role: UavState, row: UavRow, tel: Telemetry, verdict: str | None, 
     if verdict is not None:
         return Idle("no usable link")
     if role is UavState.LEFT and tel.in_air and tel.flight_mode not in HOMING_MODES and not standing_down:
-        return GoHome()
+        return Idle("it leaves once the round's move is flown") if leaves_after_round else GoHome()
     if row.released:
         return Idle("released")
     if standing_down:

@@ -125,9 +125,9 @@ GROUND = Telemetry(connected=True, position_t_s=0.0, in_air=False, armed=False, 
 
 
 def sup(role: UavState, tel: Telemetry, verdict: str | None = None, now_s: float = 0.0, *,
-        row: UavRow | None = None, standing_down: bool = False) -> object:
+        row: UavRow | None = None, standing_down: bool = False, leaves_after_round: bool = False) -> object:
     return supervise(role, row or UavRow("a", 1, 0, 6.0), tel, verdict, now_s, leave_percent=25.0,
-                     rejoin_percent=80.0, standing_down=standing_down)
+                     rejoin_percent=80.0, standing_down=standing_down, leaves_after_round=leaves_after_round)
 
 
 def test_supervisor_reports_lost_and_low_uavs_in_the_pool() -> None:
@@ -154,6 +154,8 @@ def test_supervisor_brings_back_only_fit_uavs() -> None:
     # box, is sent on home; not while the run's own homing is in charge
     assert sup(L, low_air) == GoHome() and sup(L, FLYING, row=UavRow("a", 1, 0, 6.0, released=True)) == GoHome()
     assert isinstance(sup(L, low_air, standing_down=True), Idle)
+    # ... nor before the round loop has sent it: it relays until the round's move is flown
+    assert sup(L, low_air, leaves_after_round=True) == Idle("it leaves once the round's move is flown")
     charging = Telemetry(**{**GROUND.__dict__, "battery_percent": 70.0})
     assert isinstance(sup(L, charging), Idle)
     unhealthy = Telemetry(**{**GROUND.__dict__, "health_ok": False})
