@@ -130,6 +130,20 @@ PACES = (1.0, 0.5, 0.25)
 SLACKS: tuple[Slack, ...] = ("full", "motion", "schedule")  # what a certificate keeps in hand, most first
 
 
+def slack_asynchrony(asynchrony: Asynchrony | None, slack: Slack) -> Asynchrony | None:
+    """The asynchrony a certificate keeps in hand at `slack` (see `_judged`)."""
+    return {"full": asynchrony, "motion": asynchrony and replace(asynchrony, arrive_m=0.0, tracking_m=0.0),
+            "schedule": None}[slack]
+
+
+def paced(asynchrony: Asynchrony | None) -> list[tuple[float, Asynchrony | None]]:
+    """(pace, the asynchrony at that pace) to certify at, cruise first: the slower paces only
+    when the asynchrony models acceleration (they lag less)."""
+    paces = PACES if asynchrony is not None and asynchrony.accel_m_s2 else PACES[:1]
+    return [(p, None if asynchrony is None else replace(asynchrony, cruise_m_s=asynchrony.cruise_m_s * p))
+            for p in paces]
+
+
 def hop_holders(chain: Sequence[int], assignment: Mapping[str, int], pool: Iterable[str],
                 master: str | None) -> list[str]:
     """The UAVs that held chain[1:], in hop order (the master holds the last hop). A node no
@@ -416,9 +430,7 @@ def _plan_leg(start: Mapping[str, Point], targets: Mapping[str, Point], master: 
     direct: TransitionPlan | None = None
     for keep, retract, (links, slack, asy0, first) in attempts:
         in_plane = links == "horizontal"
-        paces = PACES if asy0 is not None and asy0.accel_m_s2 else PACES[:1]
-        for pace in paces:
-            asy = None if asy0 is None else replace(asy0, cruise_m_s=asy0.cruise_m_s * pace)
+        for pace, asy in paced(asy0):
             r = _Rule(names, order, a, b, base, mi, range_m, in_plane, links != "none", sep,
                       cruise_m_s * pace, accel_m_s2, min_speed_m_s, asy, keep, radio_boxes)
             if direct is None:
@@ -451,8 +463,7 @@ def _judged(a: NDArray[np.float64], b: NDArray[np.float64], base: NDArray[np.flo
     whose chain had one of the planner's 8.9 m links was such a stage (the chain broke in one)."""
     if asynchrony is None and slack != "full":
         return None
-    asy = {"full": asynchrony, "motion": asynchrony and replace(asynchrony, arrive_m=0.0, tracking_m=0.0),
-           "schedule": None}[slack]
+    asy = slack_asynchrony(asynchrony, slack)
     zero, one = np.zeros(len(a), dtype=bool), np.ones(len(a), dtype=bool)
     e = Ends(a, b, base, range_m, planar, sep, asynchrony=asy, keep_all=keep_all, boxes=boxes)
     if master >= 0 and e.connected(zero, master) and e.connected(one, master):

@@ -35,14 +35,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from .geometry import Box
-from .transition import PACES, SLACKS, Point, SegmentFree
+from .transition import SLACKS, Point, SegmentFree, paced, slack_asynchrony
 from .transition_check import Asynchrony, Ends
 from .transition_stage import MOVE_EPS_M, Stage, TransitionPlan, as_array, as_point, min_pair_m, stage_speeds_m_s
 from .transition_walk import kept_links
@@ -137,10 +136,9 @@ def fold(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, 
     mi, zero = names.index(master), np.zeros(len(names), dtype=bool)
     sep = min_separation_m if min_separation_m > 0 and min(min_pair_m(a), min_pair_m(b)) >= min_separation_m else 0.0
     for slack in SLACKS:
-        asy0 = {"full": asynchrony, "motion": asynchrony and replace(asynchrony, arrive_m=0.0, tracking_m=0.0),
-                "schedule": None}[slack]
         if asynchrony is None and slack != "full":
             break
+        asy0 = slack_asynchrony(asynchrony, slack)
         ends = Ends(a, b, bs, range_m, planar, 0.0, asynchrony=asy0, keep_all=True, boxes=tuple(boxes))
         up = link_tree(a, *ends.links(zero, at_rest=True))
         down = link_tree(b, *ends.links(~zero, at_rest=True))
@@ -149,8 +147,7 @@ def fold(start: Mapping[str, Point], targets: Mapping[str, Point], master: str, 
         stops = _configurations(a, b, base, up, down)
         if not _legs_clear(names, a, stops, segment_free):
             continue  # the same legs at every pace (another slack may draw other trees)
-        for pace in PACES if asy0 is not None and asy0.accel_m_s2 else PACES[:1]:
-            asy = None if asy0 is None else replace(asy0, cruise_m_s=asy0.cruise_m_s * pace)
+        for pace, asy in paced(asy0):
             stages = _certified(names, a, stops, bs, range_m, planar, sep, asy, tuple(boxes), mi,
                                 cruise_m_s * pace, accel_m_s2, min_speed_m_s)
             if stages is not None:
