@@ -343,7 +343,8 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
         return float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m
     others = short_steps(fc, plan) if TRANSITION == "chain" else iter(())
     handed, moves = await fc.think(certified_round, plan, others, start, goal_of, transition,
-                                   dict(fc.planner.last_nodes), MAX_TRIED, folded if TRANSITION == "chain" else None)
+                                   dict(fc.planner.last_nodes), MAX_TRIED, folded if TRANSITION == "chain" else None,
+                                   homes_of(fc, [u for u in start if u not in plan.assignment]))
     step = next((e for e in handed.events if isinstance(e, ShortStep)), None)
     if step is not None:
         fc.log_event("short_step", round=plan.round, uav=step.uav, planned_node=step.planned_node, node=step.node,
@@ -358,6 +359,18 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
     return handed, moves
 
 
+def homes_of(fc: FlightContext, leavers: list[str]) -> dict[str, tr.Point]:
+    """Over each leaver's home at its layer, where `send_leavers_home` would send it (the move
+    flies it there when that keeps everyone heard: `certified_round`); a leaver whose home is
+    not known is left out (held still)."""
+    out = {}
+    for u in leavers:
+        home = home_xy(fc, u)
+        if home is not None:
+            out[u] = (home[0], home[1], fc.table[u].layer_alt_m)
+    return out
+
+
 async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.TransitionPlan | None) -> RoundWatch:
     """Fly the round's moves: the legacy way (everyone at once at cruise speed), or in the
     certified stages of the transition rule (`plan_moves`); returns one watch over every mover."""
@@ -369,19 +382,25 @@ async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.Transiti
                  stages=[list(s.movers) for s in plan.stages])
     planned = {u for st in plan.stages for u in st.movers}
     unplanned = {u: n for u, n in movers.items() if u not in planned}  # no position: fly with the first stage
+    # a leaver the move flies home (certified_round's homes): to over its home, as a stop, since
+    # no node is its; it is no mover of the round, whose watch does not wait for it
+    homeward = homes_of(fc, [u for u in planned if u not in movers])
     merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)
     merged.pending.clear()
     slowed: set[str] = set()
     try:
         for i, stage in enumerate(plan.stages):
-            sub = {u: movers[u] for u in stage.movers if u in fc.links} | (unplanned if i == 0 else {})
+            base = fc.world.graph.base
+            sub = ({u: movers.get(u, base) for u in stage.movers if u in fc.links and (u in movers or u in homeward)}
+                   | (unplanned if i == 0 else {}))
             slowed |= {u for u, v in stage.speeds_m_s.items() if v < f.speed_m_s}
             # a UAV flying at cruise speed already has it (preflight, and the reset below): only
             # the slowed ones get a command, so a dead link costs no extra timeout
             w = await fly_stage(fc, sub, {u: v for u, v in stage.speeds_m_s.items() if v < f.speed_m_s},
-                                stage.waypoints_m)
+                                {u: homeward[u] for u in stage.movers if u in homeward} | dict(stage.waypoints_m))
             # reaching a waypoint of a retracted move is not reaching the round's node
-            merged.arrived_s.update({u: t for u, t in w.arrived_s.items() if u not in stage.waypoints_m})
+            merged.arrived_s.update({u: t for u, t in w.arrived_s.items()
+                                     if u not in stage.waypoints_m and u in movers})
             merged.out.update(w.out)
             if fc.abort.is_set() or w.interrupted or len(w.arrived_s) < len(sub):
                 break  # the next stage was certified from everyone's arrival: do not fly it

@@ -89,14 +89,40 @@ def certified_assignment(plan: RoundPlan, start: Mapping[str, Point], goal_of: C
 def certified_round(plan: RoundPlan, others: Iterable[RoundPlan], start: Mapping[str, Point],
                     goal_of: Callable[[str, int], Point], transition: Transition,
                     nodes_now: Mapping[str, int] | None = None,
-                    tries: int = MAX_TRIED, fold: Fold | None = None) -> tuple[RoundPlan, TransitionPlan]:
+                    tries: int = MAX_TRIED, fold: Fold | None = None,
+                    homes: Mapping[str, Point] | None = None) -> tuple[RoundPlan, TransitionPlan]:
     """`certified_assignment` of `plan`; when that cannot keep every UAV heard, the same for
     each of `others` in turn (other rounds, e.g. `RoundPlanner.short_steps`, drawn only when
     needed), and the first that keeps everyone wins, else the best graded, `plan` on ties.
     Like the hand-rounds, another round may not leave a UAV out of the mesh at its nodes when
     `plan`'s nodes keep them all. Each other round gets `tries // 4` hand-rounds (a round
     that needs many is unlikely to be the one). When none keeps everyone, `fold(start, goals)`
-    (transition_fold, the slowest move there is) flies `plan`'s nodes if it can."""
+    (transition_fold, the slowest move there is) flies `plan`'s nodes if it can.
+
+    `homes`: the UAVs of `start` that are not in the round (leavers still in the air) and the
+    point over each one's home at its layer. The move flies them there with everyone else: they
+    relay all the way, and once over their homes they are joined to the base by themselves, so
+    nobody is left joined only through them when they go down (held still instead, a relay's
+    leave cut off the UAVs beyond it as soon as it flew home; the fold, which needs a target for
+    every UAV, could not fly such a round at all). Held still is kept only when that keeps more
+    UAVs heard."""
+    if not homes:
+        return _certified_round(plan, others, start, goal_of, transition, nodes_now, tries, fold, {})
+    homeward_others, still_others = itertools.tee(others)
+
+    def homeward(s: Mapping[str, Point], goals: Mapping[str, Point], walk: bool) -> TransitionPlan:
+        return transition(s, {**goals, **homes}, walk)
+    flown = _certified_round(plan, homeward_others, start, goal_of, homeward, nodes_now, tries, fold, homes)
+    if flown[1].everyone:
+        return flown
+    held = _certified_round(plan, still_others, start, goal_of, transition, nodes_now, tries, None, {})
+    return held if (held[1].everyone, grade(held[1])) > (flown[1].everyone, grade(flown[1])) else flown
+
+
+def _certified_round(plan: RoundPlan, others: Iterable[RoundPlan], start: Mapping[str, Point],
+                     goal_of: Callable[[str, int], Point], transition: Transition,
+                     nodes_now: Mapping[str, int] | None, tries: int, fold: Fold | None,
+                     homes: Mapping[str, Point]) -> tuple[RoundPlan, TransitionPlan]:
     best = certified_assignment(plan, start, goal_of, transition, nodes_now, tries)
     if grade(best[1]) == 2:
         return best
@@ -110,7 +136,8 @@ def certified_round(plan: RoundPlan, others: Iterable[RoundPlan], start: Mapping
             if grade(got[1]) == 2:
                 return best
     if fold is not None:
-        folded = fold(start, {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start})
+        goals = {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start} | dict(homes)
+        folded = fold(start, goals)
         if folded is not None and grade(folded) > grade(best[1]):
             return plan, folded
     return best

@@ -154,14 +154,17 @@ async def test_low_battery_leaves_after_the_chain_is_rebuilt_then_recharges_and_
 
 async def test_a_leaver_still_in_the_air_is_a_radio_of_the_move_that_rebuilds_the_chain(
         tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The round planned without a leaver is flown before the leaver is sent home, so the leaver
-    hovers where it was and relays meanwhile: the move's certificate counts its radio (as a UAV
-    holding still), or the UAVs beyond a leaving relay are cut off by the move itself."""
+    """The round planned without a leaver is flown before the leaver is sent home, and the
+    leaver's radio is in the move's certificate: it flies home with the move, to over its home
+    (relaying all the way, and joined to the base by itself at the end, so nobody beyond it is
+    cut off when it goes down), never ahead of the move by its supervisor's RTL or a hold."""
     real = round_exec.certified_round
     starts: dict[int, list[str]] = {}
+    homes: dict[int, dict[str, object]] = {}
 
     def recording(plan, others, start, *args):  # type: ignore[no-untyped-def]
         starts[plan.round] = list(start)
+        homes[plan.round] = dict(args[-1] or {})
         return real(plan, others, start, *args)
     monkeypatch.setattr(round_exec, "certified_round", recording)
 
@@ -175,11 +178,17 @@ async def test_a_leaver_still_in_the_air_is_a_radio_of_the_move_that_rebuilds_th
     first_without = next(r for r in ff.records("round") if "uav3" not in r["available"])
     assert first_without["arrived_t_s"] <= returning  # flown before the leaver went home
     assert "uav3" in starts[first_without["round"]], starts  # ... with the leaver's radio in it
+    assert set(homes[first_without["round"]]) == {"uav3"}  # ... to be flown home with the move
+    move = next(r for r in ff.records("event") if r["kind"] == "transition" and r["round"] == first_without["round"])
+    assert move["everyone"] and any("uav3" in stage for stage in move["stages"]), move
     left_at = next(r["t_s"] for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left")
-    # and it did hold still meanwhile: no move, its supervisor's included, until the round was flown
     early = [(t, c) for t, c in ff.link("uav3").commands
              if left_at <= t < first_without["arrived_t_s"] and c in ("goto", "return_to_launch", "land", "hold")]
-    assert not early, early
+    assert early and all(c == "goto" for _, c in early), early  # the move's gotos, no RTL, land or hold
+    gotos = [r for r in ff.records("command") if r["uav"] == "uav3" and r["command"] == "goto"
+             and left_at <= r["t_s"] < first_without["arrived_t_s"]]
+    hx, hy, _ = homes[first_without["round"]]["uav3"]  # type: ignore[misc]
+    assert gotos and math.hypot(gotos[-1]["x_m"] - hx, gotos[-1]["y_m"] - hy) < 0.5, gotos  # to over its home
     later = [k for k, r in starts.items() if k > first_without["round"]]
     assert later and all("uav3" not in starts[k] for k in later)  # gone home: no radio of later moves
 

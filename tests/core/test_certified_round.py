@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Iterator, Mapping
 
 from swarmctl.core.rounds import RoundPlan
-from swarmctl.core.transition import Point, Stage, TransitionPlan
+from swarmctl.core.transition import Point, Stage, TransitionPlan, plan_transition
 from swarmctl.core.transition_assign import certified_round, grade
 
 UAVS = ("a", "b")
@@ -104,3 +104,40 @@ def test_without_a_fold_the_best_graded_round_stands() -> None:
     fold, asked = folder(None)
     got, moves = certified_round(plan(5, 6), iter([plan(7, 6)]), START, goal_of, rule, fold=fold)
     assert got.master_node == 5 and moves.rule == "uncertified" and asked == [5]
+
+
+# A leaver ("l", in the air, in no round) and the point over its home: certified_round's homes.
+LEAVER_HOME: dict[str, Point] = {"l": (0.5, 0.0, 4.0)}
+
+
+def test_a_leaver_flies_home_with_the_move_when_that_keeps_everyone() -> None:
+    # the real rule and geometry: the master "a" is heard only through the leaver at the start
+    # (a-b 11 m, radios of 10 m); at the round's nodes a is joined through b alone. Held still,
+    # the leaver is no mover; with its home given, the certified move takes it there too
+    start: dict[str, Point] = {"a": (15.0, 0.0, 2.0), "b": (4.0, 0.0, 3.0), "l": (8.0, 0.0, 4.0)}
+    goals = {12: (12.0, 0.0, 2.0), 5: (5.0, 0.0, 3.0)}
+
+    def at(u: str, n: int) -> Point:
+        return goals[n]
+
+    def rule(s: Mapping[str, Point], g: Mapping[str, Point], walk: bool) -> TransitionPlan:
+        return plan_transition(s, g, "a", (0.0, 0.0, 0.0), 10.0, 5.0, walk=walk)
+    p = RoundPlan(0, "a", 12, (0, 5, 12), {"a": 12, "b": 5}, (5,), (), UAVS, 1.0, 1.0, 1.0, "test")
+    held = certified_round(p, iter(()), start, at, rule)[1]
+    assert held.everyone and not any("l" in st.movers for st in held.stages)  # held still: it stays
+    got, moves = certified_round(p, iter(()), start, at, rule, homes=LEAVER_HOME)
+    assert got is p and moves.everyone and moves.rule != "uncertified"
+    assert any("l" in st.movers for st in moves.stages)
+
+
+def test_a_leaver_is_held_still_when_only_that_keeps_everyone_heard() -> None:
+    # fake rule: the move with the leaver flown home keeps the master's chain alone, held still
+    # it keeps everyone; then the leaver holds
+    def rule(s: Mapping[str, Point], g: Mapping[str, Point], walk: bool) -> TransitionPlan:
+        home = "l" in g
+        return TransitionPlan((Stage(tuple(g), dict.fromkeys(g, 5.0), 1.0),), "direct", everyone=not home, mesh=True)
+    start = dict(START) | {"l": (3.0, 0.0, 14.0)}
+    fold, asked = folder(None)
+    got, moves = certified_round(plan(5, 6), iter(()), start, goal_of, rule, fold=fold, homes=LEAVER_HOME)
+    assert moves.everyone and all("l" not in st.movers for st in moves.stages)
+    assert asked == [5]  # the fold was asked for with the leaver flown home (it needs every UAV's target)
