@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import asyncio
 import math
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -51,7 +51,7 @@ from .ending import next_leg_home, send_home
 from .link import Telemetry
 from .vertical import home_xy, wait_for_columns
 
-__all__ = ["run_rounds", "fly_round", "send_leavers_home", "checkpoint_state", "TRANSITION",
+__all__ = ["run_rounds", "fly_home", "fly_round", "send_leavers_home", "checkpoint_state", "TRANSITION",
            "ACC_HOR_M_S2"]
 
 TRANSITION: Literal["chain", "legacy"] = "chain"
@@ -314,6 +314,34 @@ def targets_of(fc: FlightContext, movers: dict[str, int]) -> dict[str, tr.Point]
     return {u: (float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m) for u, n in movers.items()}
 
 
+@dataclass(frozen=True)
+class MoveRules:
+    """The flight's transition rule and fold for one move (`master` kept heard first), each
+    mover routed round the boxes at its layer, with the vehicles' asynchrony in hand."""
+
+    route_of: RouteOf
+    transition: Callable[[Mapping[str, tr.Point], Mapping[str, tr.Point], bool], tr.TransitionPlan]
+    folded: Callable[[Mapping[str, tr.Point], Mapping[str, tr.Point]], tr.TransitionPlan | None]
+
+
+def move_rules(fc: FlightContext, master: str, uavs: Iterable[str]) -> MoveRules:
+    f = fc.mission.flight
+    # the layer routers are built here, in the loop, so the planning thread only reads them
+    routers = {u: fc.router.layer(fc.table[u].layer_alt_m) for u in uavs}
+
+    def route_of(u: str, a: tr.Point, b: tr.Point) -> Route:
+        return routers[u].route((a[0], a[1]), (b[0], b[1]))
+    clear = leg_check(fc, route_of)
+    settings: dict[str, Any] = dict(accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
+                                    asynchrony=asynchrony(fc), boxes=fc.world.graph.boxes)
+    transition = routed_rule(master, base_point(fc), fc.mission.comm.range_m, f.speed_m_s, route_of, clear, **settings)
+
+    def folded(start: Mapping[str, tr.Point], goals: Mapping[str, tr.Point]) -> tr.TransitionPlan | None:
+        return fold(start, goals, master, base_point(fc), fc.mission.comm.range_m, f.speed_m_s,
+                    segment_free=clear, **settings)
+    return MoveRules(route_of, transition, folded)
+
+
 async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.TransitionPlan | None]:
     """The certified stages of the round's move (None: the legacy way, everyone at once), and
     the plan, its free UAVs' nodes handed round when only that certifies the move
@@ -322,22 +350,9 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
         return plan, None
     here = {u: fc.local(u) for u in radios_in_round(fc)}
     start = {u: p for u, p in here.items() if p is not None}
-    f, xy = fc.mission.flight, fc.world.graph.xy_m
-    # the layer routers are built here, in the loop, so the planning thread only reads them
-    routers = {u: fc.router.layer(fc.table[u].layer_alt_m) for u in start}
-
-    def route_of(u: str, a: tr.Point, b: tr.Point) -> Route:
-        return routers[u].route((a[0], a[1]), (b[0], b[1]))
-    clear = leg_check(fc, route_of)
-
-    settings: dict[str, Any] = dict(accel_m_s2=ACC_HOR_M_S2, min_separation_m=f.min_separation_m,
-                                    asynchrony=asynchrony(fc), boxes=fc.world.graph.boxes)
-    transition = routed_rule(str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s, route_of,
-                             clear, **settings)
-
-    def folded(start: Mapping[str, tr.Point], goals: Mapping[str, tr.Point]) -> tr.TransitionPlan | None:
-        return fold(start, goals, str(plan.master), base_point(fc), fc.mission.comm.range_m, f.speed_m_s,
-                    segment_free=clear, **settings)
+    xy = fc.world.graph.xy_m
+    rules = move_rules(fc, str(plan.master), start)
+    route_of, transition, folded = rules.route_of, rules.transition, rules.folded
 
     def goal_of(u: str, n: int) -> tr.Point:
         return float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m
@@ -371,13 +386,41 @@ def homes_of(fc: FlightContext, leavers: list[str]) -> dict[str, tr.Point]:
     return out
 
 
-async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.TransitionPlan | None) -> RoundWatch:
+async def fly_home(fc: FlightContext) -> None:
+    """The last move: every UAV heard in the air to over its home at its layer, in certified
+    stages (the transition rule, else the fold), as a round's move is flown, so nobody is cut
+    off on the way in; the homing that follows (`ending.return_all`) sends them down layer by
+    layer, each joined to the base by itself by then. Its own way home (everyone at once, a
+    UAV far out heard through others that may outrun it) when the run was aborted (a signal:
+    home now), when the move is the legacy one, or when nothing certifies it."""
+    if TRANSITION != "chain" or fc.abort.is_set():
+        return
+    flying = [u for u in fc.table if u in fc.links and fc.verdict(u) is None
+              and (tel := fc.telemetry(u)) is not None and tel.in_air]
+    start = {u: p for u in flying if (p := fc.local(u)) is not None}
+    goals = homes_of(fc, list(start))
+    if not goals:
+        return
+    master = str(fc.plan.master) if fc.plan is not None and fc.plan.master in start else next(iter(start))
+    rules = move_rules(fc, master, start)
+    moves = await fc.think(rules.transition, start, goals, True)
+    if not moves.everyone and set(goals) == set(start):
+        folded = await fc.think(rules.folded, start, goals)
+        moves = moves if folded is None else folded
+    if moves.rule == "uncertified" or fc.abort.is_set():
+        return
+    await fly_round(fc, {}, moves, kind="homecoming")
+
+
+async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.TransitionPlan | None,
+                    kind: str = "transition") -> RoundWatch:
     """Fly the round's moves: the legacy way (everyone at once at cruise speed), or in the
-    certified stages of the transition rule (`plan_moves`); returns one watch over every mover."""
+    certified stages of the transition rule (`plan_moves`); returns one watch over every mover.
+    `kind`: the log's name for the move (the homecoming's is `fly_home`'s)."""
     if plan is None:
         return await fly_stage(fc, movers, {})
     f = fc.mission.flight
-    fc.log_event("transition", round=fc.plan.round if fc.plan else None, rule=plan.rule, links=plan.links,
+    fc.log_event(kind, round=fc.plan.round if fc.plan else None, rule=plan.rule, links=plan.links,
                  pace=plan.pace, everyone=plan.everyone, mesh=plan.mesh, slack=plan.slack,
                  stages=[list(s.movers) for s in plan.stages])
     planned = {u for st in plan.stages for u in st.movers}

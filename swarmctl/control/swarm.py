@@ -52,7 +52,7 @@ from .geofence import Geofence
 from .link import Hub, UavLink
 from .preflight import place, preflight
 from .recorder import Recorder, has_header
-from .round_exec import run_rounds
+from .round_exec import fly_home, run_rounds
 from .supervisor import sample_positions, supervise_uav
 
 __all__ = ["Swarm", "RunSummary", "UavStatus"]
@@ -372,6 +372,10 @@ class Swarm:
             await preflight(fc)
             reason = await run_rounds(fc, self.max_rounds, self.max_time_s)
         finally:
+            try:  # before the supervisors stand down: the move waits for columns as a round's does
+                await fly_home(fc)
+            except Exception as exc:  # the homing below must run whatever the last move met
+                fc.log_event("homecoming_failed", error=repr(exc))
             fc.finishing = True
             report = await return_all(fc)
             summary = self._summary(reason, report.landed, report.not_landed, report.lost)

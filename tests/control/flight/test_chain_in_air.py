@@ -110,29 +110,34 @@ async def test_a_round_flown_folded_keeps_everyone_heard_all_the_way(tmp_path: P
     base, down the end's) stop by stop and the medium drops nothing while it does. Which round
     gets folded is the planner's decision (tests/core/test_certified_round.py); here round 2 of
     the demo is folded whatever the rest would choose, to fly one. The medium's counts are read
-    as rounds 2 and 3 are planned, so what they differ by was dropped while round 2 flew (the
-    homecoming after a short flight is not certified and may drop a few: not counted here)."""
+    as rounds 2 and 3 are planned, so what they differ by was dropped while round 2 flew; and
+    at the end, after the homecoming (round_exec.fly_home, certified as a round's move), the
+    medium has dropped nothing at all."""
     real = round_exec.certified_round
     folded: list[int] = []
     dropped_at: dict[int, dict[int, int]] = {}
     fleets: list[Any] = []
 
-    def fold_round_2(plan, others, start, goal_of, transition, nodes_now, tries, fold):  # type: ignore[no-untyped-def]
+    def fold_round_2(plan, others, start, goal_of, transition, nodes_now, tries, fold, homes=None):  # type: ignore[no-untyped-def]
         dropped_at[plan.round] = {k: c.dropped for k, c in fleets[0].radio_counts().items()}
         if fold is not None and plan.round == 2:
             got = fold(start, {u: goal_of(u, n) for u, n in plan.assignment.items() if u in start})
             if got is not None:
                 folded.append(plan.round)
                 return plan, got
-        return real(plan, others, start, goal_of, transition, nodes_now, tries, fold)
+        return real(plan, others, start, goal_of, transition, nodes_now, tries, fold, homes)
     monkeypatch.setattr(round_exec, "certified_round", fold_round_2)
     mission = repo_mission("demo.yaml")
     async with flight(mission, tmp_path, max_rounds=4, speed_factor=3.0) as (fleet, swarm):
         fleets.append(fleet)
         summary = await swarm.run()
+        at_end = {k: c.dropped for k, c in fleet.radio_counts().items()}
     assert folded == [2] and summary.rounds == 4
     assert set(summary.landed) == set(mission.uav_ids) and not summary.lost, summary
     assert dropped_at[2] and dropped_at[3] == dropped_at[2], dropped_at
+    assert not any(at_end.values()), at_end  # the homecoming included
+    homecoming = [e for e in read(tmp_path / "run.jsonl") if e["type"] == "event" and e["kind"] == "homecoming"]
+    assert len(homecoming) == 1 and homecoming[0]["everyone"], homecoming
     recs = read(tmp_path / "run.jsonl")
     assert not [r for r in recs if r["type"] == "event" and r.get("kind") == "uav_state" and r.get("new") == "missing"]
     move = next(e for e in recs if e["type"] == "event" and e["kind"] == "transition" and e["round"] == 2)
