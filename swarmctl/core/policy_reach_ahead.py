@@ -104,6 +104,17 @@ class ReachAheadPolicy(ReachPolicy):
         for j, size in enumerate(range(k, 0, -1)):
             if int((targets & (g.hop_from_base <= size)).sum()) <= MAX_CYCLE_TARGETS:
                 self._ask(g, size, targets, due=j * AHEAD_ROUNDS)
+                if j == 0:
+                    self._asked_start(g, size, targets, self._asked[(size, targets.tobytes())][0])
+
+    def _asked_start(self, g: MapGraph, k: int, targets: NDArray[np.bool_], job: Job[tuple[Tree, ...]]) -> None:
+        """Called once the starting pool's cycle is asked, before the smaller pools' are: what a
+        subclass hands the worker here runs right after that cycle."""
+
+    def adopt(self, g: MapGraph, k: int, targets: NDArray[np.bool_], cycle: tuple[Tree, ...]) -> None:
+        """Play `cycle` (made elsewhere: a trial run of this policy's rounds) for a pool of k
+        from the next round on, as if it had been made and due."""
+        self._made_for(g)[(k, targets.tobytes())] = cycle
 
     def configuration(self, ctx: StepContext) -> Tree | None:
         try:

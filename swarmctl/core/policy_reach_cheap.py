@@ -1,5 +1,6 @@
 """The `reach-cheap` policy: `reach-ahead`'s trees, each round's master named where
-its chain is cheapest; `default`'s rounds on maps too big for a cover cycle.
+its chain is cheapest; `default`'s rounds on maps too big for a cover cycle, and where a trial
+of each says `default`'s cover sooner (the race, below).
 
 `reach` covers within a few per cent of the best lower bound on every map shape of the family
 bench, but its chains cost about twice `default`'s: it names the deep end of each round's tree
@@ -34,10 +35,31 @@ round is flown as planned, so this never happens there without a busy master in 
 The trees planned round by round break value ties by the distance from where `reach` would
 have its master, the deep end of the last tree this policy planned (kept here; a planner made
 anew or resumed starts from its master's node, as `reach` does).
+
+A cycle is a cover found by a greedy and a programme over a few hundred columns, not the
+shortest there is, and on a small tight map `default`'s lookahead can cover in fewer rounds
+than the cycle plays: missions/demo.yaml (34 targets, 5 UAVs, a tether bound of 7 rounds, and
+seven hop-1 nodes, so a 7-round cover takes a fresh hop-1 node every round) has a cycle of 8
+trees, its columns' best integer cover 8 (the programme's optimum 6.8), and after the tree
+that finds the target a round held by the busy master to the target node; the simulator covers
+in 9 rounds against `default`'s 7. So in a visits run (single coverage, or min_visits levels)
+the policy races the two, off the round loop: right after the starting pool's cycle the
+worker runs a trial of this policy's own rounds from nothing (the cycle played as the
+simulator flies it, RoundPlanner.cover_trial) and one of `default`'s, stopped once it cannot
+be shorter; when `default`'s covers in fewer rounds the mission flies `default`'s rounds bit
+for bit, as on a map too big for a cycle, else this policy's (ties: the cycle's, its chains
+are cheaper). The first round waits for the race as it waits for the starting cycle; the
+trials are a cycle's play and `default`'s rounds (measured: a family map's `default` coverage
+0.03-0.15 s). Measured on the 45 maps of the family bench (seeds 0-4) the cycle wins or ties
+on every map, so the figures there are the cycle's; on the demo `default`'s wins (7 rounds
+against 9), as on missions/px4_sitl.yaml. A patrol keeps the cycle (its worst idleness is the
+cycle's length), and the choice is made once, for the starting pool: a pool that changes size
+later keeps it.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -45,16 +67,23 @@ from numpy.typing import NDArray
 
 from .cover_cycle import tree_nodes
 from .graph import MapGraph
-from .policy import DefaultPolicy, StepContext
+from .policy import DefaultPolicy, Policy, StepContext
 from .policy_reach import MAX_CYCLE_TARGETS
-from .policy_reach_ahead import Jobs, ReachAheadPolicy
+from .policy_reach_ahead import Job, Jobs, ReachAheadPolicy
 from .tree_master import cheapest_master
 from .tree_plan import Tree
 
-__all__ = ["ReachCheapPolicy", "cycle_sized"]
+__all__ = ["CheapTreePolicy", "ReachCheapPolicy", "Trial", "cycle_sized", "lookahead_covers_sooner"]
+
+# the rounds a policy takes to cover from nothing, None when not within the rounds given
+# (None: the trial's own cap); RoundPlanner.cover_trial
+Trial = Callable[[Policy, int | None], int | None]
 
 
-class ReachCheapPolicy(ReachAheadPolicy):
+class CheapTreePolicy(ReachAheadPolicy):
+    """The cycle's trees with the master named where the chain is cheapest (the module), without
+    the race against `default`: what ReachCheapPolicy flies when its cycle wins, and its trial."""
+
     name = "reach-cheap"
 
     def __init__(self, jobs: Jobs | None = None) -> None:
@@ -96,3 +125,39 @@ class ReachCheapPolicy(ReachAheadPolicy):
 def cycle_sized(g: MapGraph, k: int, targets: NDArray[np.bool_]) -> bool:
     """A pool of k makes a cover cycle on this map (reach's rule, policy_reach.MAX_CYCLE_TARGETS)."""
     return int((targets & (g.hop_from_base <= k)).sum()) <= MAX_CYCLE_TARGETS
+
+
+class ReachCheapPolicy(CheapTreePolicy):
+    """CheapTreePolicy's rounds, or `default`'s when a trial of each says `default`'s cover in
+    fewer rounds (the module)."""
+
+    def __init__(self, jobs: Jobs | None = None, trial: Trial | None = None) -> None:
+        super().__init__(jobs)
+        self._trial = trial  # None: no race (a patrol, or a caller without a planner's trial)
+        self._race: Job[bool] | None = None
+        self._lookahead = False  # the race went to `default`: its rounds for the whole mission
+
+    def _asked_start(self, g: MapGraph, k: int, targets: NDArray[np.bool_], job: Job[tuple[Tree, ...]]) -> None:
+        if self._trial is not None:
+            self._race = self._jobs.submit(lookahead_covers_sooner, job, g, k, targets.copy(), self._trial)
+
+    def configuration(self, ctx: StepContext) -> Tree | None:
+        if self._race is not None:
+            self._lookahead = self._race.result()  # the first round's, as the starting cycle is
+            self._race = None
+        if self._lookahead:
+            return None
+        return super().configuration(ctx)
+
+
+def lookahead_covers_sooner(cycle: Job[tuple[Tree, ...]], g: MapGraph, k: int, targets: NDArray[np.bool_],
+                            trial: Trial) -> bool:
+    """Whether `default`'s rounds cover in fewer rounds than CheapTreePolicy's playing `cycle`
+    (the starting pool's), each tried from nothing; `default`'s trial stops once it cannot be
+    shorter. False when the cycle's trial does not cover (nothing to compare)."""
+    own = CheapTreePolicy()
+    own.adopt(g, k, targets, cycle.result())
+    ours = trial(own, None)
+    if ours is None or ours <= 1:
+        return False
+    return trial(DefaultPolicy(), ours - 1) is not None

@@ -59,12 +59,13 @@ from .tree_plan import Tree
 from .vocab import Solver
 
 __all__ = ["PlannerConfig", "RoundPlan", "RoundOutcome", "RoundPlanner", "SHORT_CANDIDATES", "SHORT_KEPT",
-           "SHORT_RUN", "SHORT_STEPS", "TargetSpec"]
+           "SHORT_RUN", "SHORT_STEPS", "TRIAL_MAX_ROUNDS", "TargetSpec"]
 
 SHORT_STEPS = 4  # rounds `short_steps` yields: the least travel few (each costs the flight a transition search)
 SHORT_CANDIDATES = 16  # neighbours it solves a chain to, the nearest first
 SHORT_RUN = 3  # short steps in a row at most: then the policy's round is flown as it is
 SHORT_KEPT = 2  # steps keeping the chain flown, offered after the solved ones (they cover least)
+TRIAL_MAX_ROUNDS = 5000  # a cover_trial's rounds at most when not told: the mission's default round cap
 
 
 @dataclass(frozen=True)
@@ -165,7 +166,8 @@ class RoundPlanner:
         elif self.config.policy == "reach-ahead":
             self.policy = ReachAheadPolicy(self.jobs)
         elif self.config.policy == "reach-cheap":
-            self.policy = ReachCheapPolicy(self.jobs)
+            # a visits run races its cycle against `default`'s rounds (core.policy_reach_cheap)
+            self.policy = ReachCheapPolicy(self.jobs, self.cover_trial if self.config.mode == "visits" else None)
         else:
             self.policy = make_policy(self.config.policy)
         prepare = getattr(self.policy, "prepare", None)
@@ -471,6 +473,23 @@ class RoundPlanner:
 
     def covered(self) -> bool:
         return self.counts.covered(self.config.min_visits)
+
+    def cover_trial(self, policy: Policy, within: int | None = None) -> int | None:
+        """The rounds `policy` takes to cover from nothing on this planner's map, UAVs and
+        settings, every round flown as planned (as the simulator flies a visits run; a task timed
+        on a flight's clock lasts one round here); None when not covered within `within` rounds
+        (None: TRIAL_MAX_ROUNDS). It reads only what a planner never changes (the map, the UAVs,
+        the config), so a worker thread may run it while this planner plans."""
+        targets = tuple(t if t.task_rounds is not None else replace(t, task_rounds=1) for t in self.config.targets)
+        trial = RoundPlanner(self.graph, self.uav_ids, replace(self.config, policy="default", targets=targets))
+        trial.policy = policy
+        cap = TRIAL_MAX_ROUNDS if within is None else within
+        while not trial.covered():
+            if trial.round >= cap:
+                return None
+            plan = trial.plan()
+            trial.commit(plan, dict(plan.assignment))
+        return trial.round
 
     # --- checkpointing ------------------------------------------------------------------------
     def snapshot(self) -> dict[str, Any]:

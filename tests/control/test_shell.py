@@ -15,6 +15,7 @@ from swarmctl.control import events as ev
 from swarmctl.control import round_exec
 from swarmctl.control.link import SetupError
 from swarmctl.control.swarm import Swarm
+from swarmctl.core import policy_reach_cheap
 from swarmctl.mission import Mission
 
 from .fakeflight import FakeFlight, run_fake
@@ -51,13 +52,29 @@ async def test_demo_reaches_coverage_finds_the_target_and_lands_everyone(tmp_pat
     assert {int(k): v for k, v in ff.records("summary")[0]["counts"].items() if v} == counted
 
 
-async def test_reach_cheap_covers_the_demo_though_the_flight_flies_other_rounds_than_its_trees(tmp_path: Path) -> None:
-    """The demo's flight hands some of reach-cheap's trees round or steps short instead of flying
-    them; its cycle then asks for the same tree again (the cycle policies stepped the master
-    between two nodes for hundreds of rounds here), and the policy flies `default`'s round
-    instead (core/policy_reach_cheap.py)."""
-    m = demo()
-    m = m.model_copy(update={"planner": m.planner.model_copy(update={"policy": "reach-cheap"})})
+def with_policy(m: Mission, policy: str) -> Mission:
+    return m.model_copy(update={"planner": m.planner.model_copy(update={"policy": policy})})
+
+
+async def test_reach_cheap_flies_defaults_rounds_on_the_demo_which_cover_it_sooner(tmp_path: Path) -> None:
+    """Its race (core/policy_reach_cheap.py), run on the flight's worker thread, goes to
+    `default`'s rounds on the demo: the flight is `default`'s round for round."""
+    flown = {}
+    for policy in ("reach-cheap", "default"):
+        ff = await run_fake(with_policy(demo(), policy), tmp_path / policy)
+        assert ff.summary is not None and ff.summary.reason == "covered"
+        flown[policy] = [(r["master"], r["chain"], r["assignment"], r["visits"]) for r in ff.records("round")]
+    assert flown["reach-cheap"] == flown["default"]
+
+
+async def test_reach_cheap_covers_the_demo_though_the_flight_flies_other_rounds_than_its_trees(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Its cycle played (the race taken out): the demo's flight hands some of the trees round or
+    steps short instead of flying them; the cycle then asks for the same tree again (the cycle
+    policies stepped the master between two nodes for hundreds of rounds here), and the policy
+    flies `default`'s round instead (core/policy_reach_cheap.py)."""
+    monkeypatch.setattr(policy_reach_cheap, "lookahead_covers_sooner", lambda *args: False)
+    m = with_policy(demo(), "reach-cheap")
     ff = await run_fake(m, tmp_path)
     s = ff.summary
     assert s is not None and s.reason == "covered" and s.covered and s.rounds <= 30

@@ -1,11 +1,12 @@
 """The `reach-cheap` policy (core/policy_reach_cheap.py, core/tree_master.py): `reach-ahead`'s
 trees round for round, the master named where the chain within the tree is cheapest (checked
 against every simple path of small random sets by brute force), `default`'s rounds bit for bit
-on a map too big for a cycle."""
+on a map too big for a cycle, and `default`'s rounds where a trial of each says they cover sooner."""
 
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +17,9 @@ from hypothesis import strategies as st
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
 from swarmctl.core import policy_reach_cheap
 from swarmctl.core.graph import MapGraph
-from swarmctl.core.policy_reach_ahead import ReachAheadPolicy
-from swarmctl.core.policy_reach_cheap import ReachCheapPolicy
+from swarmctl.core.policy import DefaultPolicy
+from swarmctl.core.policy_reach_ahead import DeferredJobs, ReachAheadPolicy
+from swarmctl.core.policy_reach_cheap import CheapTreePolicy, ReachCheapPolicy, lookahead_covers_sooner
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 from swarmctl.core.tree_master import cheapest_chains, cheapest_master
 from swarmctl.core.tree_plan import Tree
@@ -159,3 +161,53 @@ def test_a_tree_the_swarm_was_not_flown_to_is_followed_by_defaults_round_then_as
     again = p.plan()
     assert again.solver == "tree"
     assert frozenset(again.assignment.values()) == frozenset(planned.assignment.values())
+
+
+def cover(p: RoundPlanner, cap: int = 60) -> list[tuple[object, ...]]:
+    """Plan and commit (every UAV reaching its node) until covered, as the simulator flies a visits run."""
+    out: list[tuple[object, ...]] = []
+    while not p.covered() and len(out) < cap:
+        x = p.plan()
+        p.commit(x, dict(x.assignment))
+        out.append((x.master, x.chain, x.assignment, x.spares, x.solver))
+    return out
+
+
+def test_on_the_demo_defaults_rounds_win_the_race_and_are_flown_bit_for_bit():
+    """missions/demo.yaml: the cycle's own play takes 9 rounds (8 trees and the target's held
+    round), `default`'s 7 (the tether bound), so the mission flies `default`'s rounds."""
+    w = build_world(load_mission(ROOT / "missions" / "demo.yaml"), 0)
+    g, uavs, k = w.graph, w.mission.uav_ids, len(w.mission.uav_ids)
+    cheap = RoundPlanner(g, uavs, replace(w.planner, policy="reach-cheap"))
+    ours = cover(cheap)
+    theirs = cover(RoundPlanner(g, uavs, replace(w.planner, policy="default")))
+    assert ours == theirs and len(ours) == w.lower_bound == 7
+    own = CheapTreePolicy()
+    targets = cheap.counts.targets()
+    own.adopt(g, k, targets, own.cycle(g, k, targets))
+    assert cheap.cover_trial(own) == 9  # what it flew before the race
+    assert cheap.cover_trial(DefaultPolicy(), 6) is None  # the trial stops at its cap
+
+
+def test_a_patrol_keeps_the_cycle_where_a_visits_run_takes_defaults_rounds():
+    w = build_world(load_mission(ROOT / "missions" / "demo.yaml"), 0)
+    for mode, trees in (("patrol", True), ("visits", False)):
+        p = RoundPlanner(w.graph, w.mission.uav_ids, replace(w.planner, policy="reach-cheap", mode=mode))
+        plans = fly(p, 6)
+        assert ("tree" in {x.solver for x in plans}) is trees  # a busy master's round is solved in both
+
+
+@pytest.mark.parametrize(("default_rounds", "lookahead"), [(4, True), (5, False), (6, False)])
+def test_defaults_rounds_must_cover_in_fewer_rounds_to_win(default_rounds, lookahead):
+    g, k = graph_of("corner-open", 0)
+    targets = np.ones(g.n_nodes, dtype=bool)
+    asked: list[int | None] = []
+
+    def trial(policy: object, within: int | None) -> int | None:
+        asked.append(within)
+        n = 5 if isinstance(policy, CheapTreePolicy) else default_rounds
+        return n if within is None or n <= within else None
+
+    made = DeferredJobs().submit(lambda: ())
+    assert lookahead_covers_sooner(made, g, k, targets, trial) is lookahead
+    assert asked == [None, 4]  # the cycle's trial to the end, then default's stopped once it cannot win
