@@ -1,7 +1,7 @@
 """Where a policy's chain cost comes from: the master's place, the relays, or which UAV is master.
 
     python3 bench/chain_cost_labels.py [--mission missions/paper_70x70.yaml | --family corner-open]
-                                       [--seeds 0-2] [--policies default reach reach-ahead]
+                                       [--seeds 0-2] [--policies lookahead reach reach-ahead]
 
 For every round of a single coverage (the mission's beta; `chapter` also at beta 0, its naive
 chain) it reads three figures, each a mean over the run's rounds:
@@ -78,7 +78,7 @@ def main() -> int:
     p.add_argument("--mission", default=str(MISSION))
     p.add_argument("--family", default=None, help="a family of `swarmctl bench coverage` instead of a mission")
     p.add_argument("--seeds", default="0-2")
-    p.add_argument("--policies", nargs="+", default=["default", "reach", "reach-ahead"])
+    p.add_argument("--policies", nargs="+", default=["lookahead", "reach", "reach-ahead"])
     args = p.parse_args()
     runs = [(pol, None) for pol in args.policies] + [("chapter", 0.0)]
     print(f"{'policy':<16}{'seed':>5}{'rounds':>8}{'ratio':>7}{'chain':>8}{'master':>8}{'dearest':>9}")

@@ -18,7 +18,7 @@ def main(rounds: int = 20) -> None:
     built = build_map(40_000, 12.0)
     ref = ReferenceMap.of(built.graph)
     g = built.graph
-    for policy in ("default", "chapter"):
+    for policy in ("lookahead", "chapter"):
         row = run_case(built, ref if policy == "chapter" else None, 20, policy, "exact", rounds, 3)
         ref_ms = row["reference_round_ms_median"]
         vs = f"  reference {ref_ms:.0f} ms/round (ours / reference {row['ratio']:.4f})" if ref_ms else ""

@@ -56,7 +56,7 @@ b.DUAL_ASCENT_MAX_NODES = 10**9
 rows = []
 for n, u in ((196, 5), (40_000, 20)):
     built = b.build_map(n, 12.0)
-    for policy in ("default", "chapter"):
+    for policy in ("lookahead", "chapter"):
         for solver in ("exact", "dual-ascent"):
             rows.append([n, u, policy, solver, b.run_case(built, None, u, policy, solver, 20, 0)["round_ms_median"]])
 print(json.dumps(rows))

@@ -18,7 +18,7 @@ mean steady-state idleness (s), and empty-sky time (s with nobody up) per rule, 
 `fleet.rotation: auto` picks for the cell (`core.rotation.resolve_rule`: spread when the
 fleet keeps the deepest hop's UAVs up on average, else joint; its figures are that column's).
 
-    python3 bench/patrol_logistics.py [--duration 7200] [--policy default] [--jobs 2] [--json]
+    python3 bench/patrol_logistics.py [--duration 7200] [--policy lookahead] [--jobs 2] [--json]
 """
 
 from __future__ import annotations
@@ -126,7 +126,7 @@ def cell(r: dict[str, Any], duration_s: float) -> str:
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--duration", type=float, default=7200.0)
-    p.add_argument("--policy", default="default", choices=["default", "chapter", "reach"])
+    p.add_argument("--policy", default="lookahead", choices=["lookahead", "chapter", "reach"])
     p.add_argument("--jobs", type=int, default=1)
     p.add_argument("--json", action="store_true")
     args = p.parse_args()

@@ -56,7 +56,7 @@ def main() -> int:
     p.add_argument("mission", type=Path)
     p.add_argument("--seeds", default="0-4")
     p.add_argument("--spreads", type=float, nargs="+", default=[0.0, 20.0, 40.0, 60.0])
-    p.add_argument("--policy", default="reach", choices=["default", "chapter", "reach"])
+    p.add_argument("--policy", default="reach", choices=["lookahead", "chapter", "reach"])
     p.add_argument("--json", action="store_true")
     args = p.parse_args()
     mission = load_mission(args.mission)

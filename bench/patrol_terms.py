@@ -51,7 +51,7 @@ TERMS: dict[str, dict[str, object]] = {
 
 def one(mission_path: str, seed: int, term: str, rounds: int, beta: float) -> dict[str, object]:
     m = load_mission(mission_path)
-    w = build_world(m, seed, beta=beta, policy="default")
+    w = build_world(m, seed, beta=beta, policy="lookahead")
     w = replace(w, planner=replace(w.planner, mode="patrol", **TERMS[term]))  # type: ignore[arg-type]
     r = simulate(w, max_rounds=rounds)
     return {"term": term, "seed": seed, "lower_bound": r.lower_bound, "rounds": r.rounds,

@@ -24,7 +24,7 @@ MISSION = Path(__file__).resolve().parents[1] / "missions" / "paper_70x70.yaml"
 
 def sweep(label: str) -> float:
     m = load_mission(MISSION)
-    runs = [simulate(build_world(m, s, beta=1.0, policy="default"), max_rounds=2000) for s in range(10)]
+    runs = [simulate(build_world(m, s, beta=1.0, policy="lookahead"), max_rounds=2000) for s in range(10)]
     rounds = statistics.median(r.rounds for r in runs)
     cost = statistics.median(r.comm_cost_mean for r in runs)
     print(f"{label:<34} median rounds {rounds:6.1f}  covered {sum(r.covered for r in runs)}/10  "

@@ -1,5 +1,5 @@
 # Long-term patrol of the reference map (issue #13): the chapter's 70 x 70 m area, 6 UAVs, the
-# default policy chasing the worst period-weighted idleness for two hours of mission time, a
+# lookahead policy chasing the worst period-weighted idleness for two hours of mission time, a
 # hot spot (the north-east quarter) to be seen every 3 minutes and the rest every 10, and
 # batteries of 20 minutes that are swapped at the base in a minute.
 name: patrol-70x70
@@ -17,7 +17,7 @@ coverage:
   revisit_s:
     - {polygon: [[35, 35], [70, 35], [70, 70], [35, 70]], revisit_s: 180}
     - {revisit_s: 600}
-planner: {policy: default, solver: dual-ascent, seed: 0}
+planner: {policy: lookahead, solver: dual-ascent, seed: 0}
 uavs:
   - {id: uav1, sysid: 1, url: "udpin://0.0.0.0:14540"}
   - {id: uav2, sysid: 2, url: "udpin://0.0.0.0:14541"}

@@ -13,7 +13,7 @@ the figure then a weaker bound still). With
 `--patrol R` each case also patrols for R rounds and reports its steady-state worst idleness
 against the same single-coverage bound.
 
-    swarmctl bench coverage [--families FILE] [--seeds 0-4] [--policies default chapter]
+    swarmctl bench coverage [--families FILE] [--seeds 0-4] [--policies lookahead chapter]
                             [--only NAME ...] [--patrol 400] [--cover-bound [--cover-time-s 600]]
                             [--jobs 2] [--json]
 
@@ -48,7 +48,7 @@ from ..world import build_world
 __all__ = ["add_arguments", "main", "family_mission", "FAMILIES", "run_case"]
 
 FAMILIES = Path(__file__).resolve().parents[2] / "tests" / "data" / "families" / "families.yaml"
-POLICIES = ("default", "chapter", "reach", "reach-ahead", "reach-cheap")
+POLICIES = ("lookahead", "chapter", "reach", "reach-ahead", "reach-cheap")
 WALL_M = 1.0  # a corridor wall's thickness: between two node rows, it cuts the links across
 
 
@@ -186,7 +186,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--families", type=Path, default=FAMILIES,
                    help="the family file (YAML; default: the bundled bench families)")
     p.add_argument("--seeds", default="0-4", help="maps per family: 0-4, 3, 0,2,5 (default 0-4)")
-    p.add_argument("--policies", nargs="+", default=["default"], choices=POLICIES,
+    p.add_argument("--policies", nargs="+", default=["lookahead"], choices=POLICIES,
                    help="planner policies to compare (default: default)")
     p.add_argument("--only", nargs="+", default=None, metavar="NAME",
                    help="only these families (default: every family)")

@@ -43,7 +43,7 @@ import numpy as np
 
 from ..core.geometry import random_boxes
 from ..core.graph import LinearCommModel, MapGraph, build_map_graph
-from ..core.policy import DefaultPolicy, StepContext, reachable_candidates
+from ..core.policy import LookaheadPolicy, StepContext, reachable_candidates
 from ..core.rounds import PlannerConfig, RoundPlanner
 from ..core.vocab import Solver
 from .planner_reference import ReferenceMap, reference_round
@@ -54,7 +54,7 @@ __all__ = ["add_arguments", "main", "run_case", "build_map"]
 NODES = (196, 2_500, 10_000, 40_000)
 RANGES_M = (12.0, 25.0)
 UAVS = (5, 20, 50)
-POLICIES = ("default", "chapter")
+POLICIES = ("lookahead", "chapter")
 SOLVERS: tuple[Solver, ...] = ("exact", "dual-ascent")
 SPACING_M = 5.0
 DEFAULT_REFERENCE_MAX_NODES = 2_500
@@ -99,7 +99,7 @@ def _round_inputs(p: RoundPlanner) -> tuple[list[int], np.ndarray, int]:
     others = tuple(p.last_nodes[u] for u in pool if u != master)
     ctx = StepContext(p.graph, p.counts.total, p.counts.targets(), p.last_nodes[master], len(pool),
                       np.random.default_rng(0), lambda n: None, others)
-    return reachable_candidates(ctx, others).tolist(), DefaultPolicy()._wanted(ctx), len(pool)
+    return reachable_candidates(ctx, others).tolist(), LookaheadPolicy()._wanted(ctx), len(pool)
 
 
 def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, solver: Solver, rounds: int,
@@ -131,7 +131,7 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
         times_ms.append(elapsed_ms)
         if inputs is not None and ref is not None and plan.master_node is not None:
             cands, wanted, k = inputs
-            work = (len(cands) + 1 if policy == "default" else 1) * g.n_nodes * (k + 1) * g.n_edges / g.n_nodes
+            work = (len(cands) + 1 if policy == "lookahead" else 1) * g.n_nodes * (k + 1) * g.n_edges / g.n_nodes
             if work > REFERENCE_MAX_WORK or sum(ref_ms) > 1e3 * REFERENCE_BUDGET_S:
                 ref_skipped = max(ref_skipped, work)
                 continue
@@ -156,7 +156,7 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
             row["chain_cost_mismatches"] = mismatches
     elif ref_skipped > REFERENCE_MAX_WORK:
         row["note"] = f"reference skipped: about {ref_skipped / 4e6 / 60:.0f} min a round"
-    elif ref is None and policy == "default" and g.n_nodes > DEFAULT_REFERENCE_MAX_NODES:
+    elif ref is None and policy == "lookahead" and g.n_nodes > DEFAULT_REFERENCE_MAX_NODES:
         row["note"] = f"reference skipped beyond {DEFAULT_REFERENCE_MAX_NODES} nodes for the default policy (minutes)"
     return row
 

@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+from ..core.vocab import POLICY_NAMES
 from ..errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, EXIT_UNCOVERED, SwarmctlError, UsageError, help_table
 from ..mission.model import DAY_S
 from ..sim.seeds import parse_seeds
@@ -44,9 +45,9 @@ EXAMPLES = """\
 examples:
   swarmctl run missions/demo.yaml --sitl                # the demo: 5 simulated vehicles, about 30 s
   swarmctl init --discover 14540-14544 --out m.yaml     # a mission for the vehicles on the network
-  swarmctl simulate missions/paper_70x70.yaml --policy default --seeds 0-9   # a sweep offline"""
+  swarmctl simulate missions/paper_70x70.yaml --policy lookahead --seeds 0-9   # a sweep offline"""
 
-POLICY_HELP = ("planner policy (default: the mission's planner.policy): `default` swarmctl's own, quick to plan, "
+POLICY_HELP = ("planner policy (default: the mission's planner.policy): `lookahead` swarmctl's own, quick to plan, "
                "for covering an area; `reach` near the tether bound on every map shape and the best patrols "
                "(idleness in seconds, revisit compliance), slower to plan; `reach-ahead` reach's rounds with its "
                "cover cycle made in the background (a flight's round loop never waits for it); `reach-cheap` "
@@ -110,7 +111,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--beta", type=float, nargs="+", help="one or more beta values, >= 0 (default: the mission's)")
     s.add_argument("--seeds", default="0", help="seed offsets: 3, 0-9 or 0,2,5 (default 0)")
     s.add_argument("--min-visits", type=int, help="coverage goal, visits per target (default: the mission's)")
-    s.add_argument("--policy", choices=["default", "chapter", "reach", "reach-ahead", "reach-cheap"], help=POLICY_HELP)
+    s.add_argument("--policy", choices=list(POLICY_NAMES), help=POLICY_HELP)
     s.add_argument("--solver", choices=["dual-ascent", "exact"],
                    help="chain solver (default: the mission's planner.solver)")
     s.add_argument("--max-rounds", type=int, help="round cap (default: planner.max_rounds)")
@@ -141,7 +142,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--checkpoint", type=Path,
                    help="keep the mission state in this file after every round, for --resume (default: none)")
     r.add_argument("--resume", action="store_true", help="carry on from --checkpoint's state (needs --checkpoint)")
-    r.add_argument("--policy", choices=["default", "chapter", "reach", "reach-ahead", "reach-cheap"], help=POLICY_HELP)
+    r.add_argument("--policy", choices=list(POLICY_NAMES), help=POLICY_HELP)
     r.add_argument("--quiet", action="store_true", help="no live status")
     r.add_argument("--foxglove", metavar="[HOST:]PORT",
                    help="stream the run live to Foxglove (WebSocket server; host default 127.0.0.1): the topics "

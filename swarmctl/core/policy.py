@@ -35,7 +35,7 @@ from . import kernels
 from .graph import MapGraph, hops_to_nearest
 from .spares import NeighbourLists, SpareGrower, draw, far_cm
 
-__all__ = ["StepContext", "Policy", "ChapterPolicy", "DefaultPolicy", "make_policy", "POLICIES"]
+__all__ = ["StepContext", "Policy", "ChapterPolicy", "LookaheadPolicy", "make_policy", "POLICIES"]
 
 
 @dataclass
@@ -104,13 +104,13 @@ class ChapterPolicy:
         return [ctx.graph.base] * n_spares
 
 
-class DefaultPolicy:
+class LookaheadPolicy:
     """See the module docstring. The lookahead's inner loop runs once per candidate master node;
     what it costs is kept out of this class: the spare trees are grown by `spares.SpareGrower`
     and, batched and compiled, `kernels.grow_untied` (`_spare_trees`), the frontier distance by
     `graph.hops_to_nearest`, the chains come from one shared table (round_chains.py)."""
 
-    name = "default"
+    name = "lookahead"
     # the master role passes to the UAV nearest the chosen node (the role is only logical)
     hands_on_master = True
 
@@ -206,7 +206,7 @@ class DefaultPolicy:
         return picks + [ctx.graph.base] * (n_spares - len(picks))
 
 
-POLICIES: dict[str, Callable[[], Policy]] = {"chapter": ChapterPolicy, "default": DefaultPolicy}
+POLICIES: dict[str, Callable[[], Policy]] = {"chapter": ChapterPolicy, "lookahead": LookaheadPolicy}
 
 
 def make_policy(name: str) -> Policy:

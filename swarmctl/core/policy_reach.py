@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from .cover_cycle import cover_cycle, pick, tree_nodes
 from .graph import MapGraph
-from .policy import DefaultPolicy, StepContext, _draw
+from .policy import LookaheadPolicy, StepContext, _draw
 from .spares import NeighbourLists, far_cm
 from .tree_plan import Layers, Tree, plan_tree, ring_value
 
@@ -61,7 +61,7 @@ def hop_major_far(g: MapGraph) -> NDArray[np.int64]:
     return out
 
 
-class ReachPolicy(DefaultPolicy):
+class ReachPolicy(LookaheadPolicy):
     name = "reach"
     hands_on_master = True
 

@@ -67,7 +67,7 @@ from numpy.typing import NDArray
 
 from .cover_cycle import tree_nodes
 from .graph import MapGraph
-from .policy import DefaultPolicy, Policy, StepContext
+from .policy import LookaheadPolicy, Policy, StepContext
 from .policy_reach import MAX_CYCLE_TARGETS
 from .policy_reach_ahead import Job, Jobs, ReachAheadPolicy
 from .tree_master import cheapest_master
@@ -89,7 +89,7 @@ class CheapTreePolicy(ReachAheadPolicy):
     def __init__(self, jobs: Jobs | None = None) -> None:
         super().__init__(jobs)
         self._deep_end: int | None = None  # the last tree's master as `reach` names it
-        self._default = DefaultPolicy()  # the rounds of a map too big for a cycle, and of a stuck tree
+        self._default = LookaheadPolicy()  # the rounds of a map too big for a cycle, and of a stuck tree
         self._last: frozenset[int] | None = None  # the nodes of the tree this policy gave last
 
     def prepare(self, g: MapGraph, k: int, targets: NDArray[np.bool_]) -> None:
@@ -160,4 +160,4 @@ def lookahead_covers_sooner(cycle: Job[tuple[Tree, ...]], g: MapGraph, k: int, t
     ours = trial(own, None)
     if ours is None or ours <= 1:
         return False
-    return trial(DefaultPolicy(), ours - 1) is not None
+    return trial(LookaheadPolicy(), ours - 1) is not None

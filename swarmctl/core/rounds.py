@@ -78,7 +78,7 @@ class TargetSpec:
 @dataclass(frozen=True)
 class PlannerConfig:
     beta: float = 1.0
-    policy: str = "default"
+    policy: str = "lookahead"
     solver: Solver = "dual-ascent"
     seed: int = 0
     min_visits: int = 1
@@ -481,7 +481,7 @@ class RoundPlanner:
         (None: TRIAL_MAX_ROUNDS). It reads only what a planner never changes (the map, the UAVs,
         the config), so a worker thread may run it while this planner plans."""
         targets = tuple(t if t.task_rounds is not None else replace(t, task_rounds=1) for t in self.config.targets)
-        trial = RoundPlanner(self.graph, self.uav_ids, replace(self.config, policy="default", targets=targets))
+        trial = RoundPlanner(self.graph, self.uav_ids, replace(self.config, policy="lookahead", targets=targets))
         trial.policy = policy
         cap = TRIAL_MAX_ROUNDS if within is None else within
         while not trial.covered():

@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Literal, get_args
 
 __all__ = ["EndReason", "END_REASONS", "RequestKind", "REQUEST_KINDS", "Role", "ROLES", "TransitionRule",
-           "TRANSITION_RULES", "Links", "Slack", "Solver", "Policy", "LinkModel"]
+           "TRANSITION_RULES", "Links", "Slack", "Solver", "Policy", "POLICY_NAMES", "LinkModel"]
 
 # why a run ended (RunSummary.reason, SimResult.reason, the log's `summary` record)
 EndReason = Literal["covered", "round_limit", "time_limit", "unreachable", "no_uav", "aborted"]
@@ -22,10 +22,11 @@ Links = Literal["3d", "horizontal", "none"]
 Slack = Literal["full", "motion", "schedule"]
 # the mission's planner settings (mission.model)
 Solver = Literal["dual-ascent", "exact"]
-Policy = Literal["default", "chapter", "reach", "reach-ahead", "reach-cheap"]
+Policy = Literal["lookahead", "chapter", "reach", "reach-ahead", "reach-cheap"]
 LinkModel = Literal["horizontal", "3d"]
 
 END_REASONS: tuple[EndReason, ...] = get_args(EndReason)
 REQUEST_KINDS: frozenset[RequestKind] = frozenset(get_args(RequestKind))
 ROLES: tuple[Role, ...] = get_args(Role)
 TRANSITION_RULES: tuple[TransitionRule, ...] = get_args(TransitionRule)
+POLICY_NAMES: tuple[Policy, ...] = get_args(Policy)

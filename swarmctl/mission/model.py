@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..core.link_reach import Radios, default_margin_m, reach_problem
 from ..core.vocab import LinkModel, Policy, Solver
@@ -196,13 +196,27 @@ class Comm(_Model):
     link_margin_m: Annotated[float, _f(ge=0, le=1_000.0)] | None = None
 
 
+RETIRED_DEFAULT = ("`default` is no longer a policy name: swarmctl's quick one-round lookahead, called `default` "
+                   "before, is `lookahead`; the default (planner.policy left out) is `reach-cheap` "
+                   "(see docs/policies.md)")
+
+
 class Planner(_Model):
-    policy: Policy = "default"
+    policy: Policy = "lookahead"
     solver: Solver = "dual-ascent"
     seed: Seed = 0
     max_rounds: Rounds = 5000
     # The offline simulator has no clock: a target's task_s becomes ceil(task_s / sim_round_s) rounds.
     sim_round_s: Annotated[float, _f(ge=0.1, le=DAY_S)] = 10.0
+
+    @field_validator("policy", mode="before")
+    @classmethod
+    def _retired_name(cls, v: Any) -> Any:
+        # `default` named the lookahead policy until the default became another one: a file that
+        # says it meant either, and flying the other without a word would be wrong either way
+        if v == "default":
+            raise ValueError(RETIRED_DEFAULT)
+        return v
 
 
 _URL_RE = re.compile(r"^(udpin|udp|udpout|tcpin|tcpout|tcp|serial)://.+$")

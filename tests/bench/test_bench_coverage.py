@@ -56,7 +56,7 @@ def test_corridor_walls_cut_every_link_across_them_but_the_gap():
 
 def test_bench_coverage_json_has_the_issue_keys_and_ratios(capsys):
     code = main(["bench", "coverage", "--only", "centre-open", "corner-corridor", "--seeds", "0", "--json",
-                 "--policies", "default", "chapter"])
+                 "--policies", "lookahead", "chapter"])
     assert code == 0
     doc = json.loads(capsys.readouterr().out)
     assert len(doc["cases"]) == 4
@@ -68,7 +68,7 @@ def test_bench_coverage_json_has_the_issue_keys_and_ratios(capsys):
         assert c["rounds"] >= c["lower_bound"]  # a lower bound
         assert c["time_ratio"] == pytest.approx(c["mission_s"] / c["time_bound_s"], abs=1e-3)
         assert c["comm_cost_mean"] > 0  # every round of a coverage flies a chain
-    assert {r["policy"] for r in doc["families"]} == {"default", "chapter"}
+    assert {r["policy"] for r in doc["families"]} == {"lookahead", "chapter"}
     assert np.isfinite([r["ratio_median"] for r in doc["families"]]).all()
     for r in doc["families"]:
         cs = [c["comm_cost_mean"] for c in doc["cases"] if c["policy"] == r["policy"] and c["family"] == r["family"]]

@@ -37,7 +37,7 @@ def test_simulate_json_has_exactly_the_issue_keys(capsys):
     assert list(doc) == ["results"]
     (row,) = doc["results"]
     assert list(row) == JSON_KEYS
-    assert row["policy"] == "default"  # demo.yaml names no policy: the project's own
+    assert row["policy"] == "lookahead"  # demo.yaml names no policy: the default
     assert row["covered"] is True and row["rounds"] >= row["lower_bound"] == 7
     assert isinstance(row["rounds"], int) and isinstance(row["avg_visits"], float)
 
@@ -78,7 +78,7 @@ def test_single_run_log_uses_the_given_name(tmp_path, capsys):
 
 
 def test_seed_offsets_give_different_maps(capsys):
-    assert main(["simulate", str(PAPER), "--policy", "default", "--seeds", "0-2", "--max-rounds", "1",
+    assert main(["simulate", str(PAPER), "--policy", "lookahead", "--seeds", "0-2", "--max-rounds", "1",
                  "--json"]) == 3  # one round covers nothing: exit 3 (not covered)
     rows = json.loads(capsys.readouterr().out)["results"]
     assert len({r["lower_bound"] for r in rows}) > 1

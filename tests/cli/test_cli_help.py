@@ -109,7 +109,7 @@ def test_a_sweep_of_the_chapters_loop_says_so_above_its_table(capsys):
     demo = str(REPO / "missions" / "demo.yaml")
     assert main(["simulate", demo, "--policy", "chapter", "--no-progress"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    assert lines[0].startswith("policy chapter: the chapter's loop as written") and "--policy default" in lines[0]
+    assert lines[0].startswith("policy chapter: the chapter's loop as written") and "--policy lookahead" in lines[0]
     assert lines[1].split()[:3] == ["beta", "runs", "rounds"]
     assert main(["simulate", demo, "--no-progress"]) == 0
     assert capsys.readouterr().out.split()[0] == "beta"  # the product's own policy needs no note

@@ -60,11 +60,11 @@ async def test_reach_cheap_flies_defaults_rounds_on_the_demo_which_cover_it_soon
     """Its race (core/policy_reach_cheap.py), run on the flight's worker thread, goes to
     `default`'s rounds on the demo: the flight is `default`'s round for round."""
     flown = {}
-    for policy in ("reach-cheap", "default"):
+    for policy in ("reach-cheap", "lookahead"):
         ff = await run_fake(with_policy(demo(), policy), tmp_path / policy)
         assert ff.summary is not None and ff.summary.reason == "covered"
         flown[policy] = [(r["master"], r["chain"], r["assignment"], r["visits"]) for r in ff.records("round")]
-    assert flown["reach-cheap"] == flown["default"]
+    assert flown["reach-cheap"] == flown["lookahead"]
 
 
 async def test_reach_cheap_covers_the_demo_though_the_flight_flies_other_rounds_than_its_trees(

@@ -104,40 +104,41 @@ EVENTS: dict[int, list[tuple[Any, ...]]] = {
 
 def cases() -> list[Case]:
     out: list[Case] = []
-    for policy in ("default", "chapter"):
+    # the fixture names the cases as they were recorded, when `lookahead` was called `default`
+    for name, policy in (("default", "lookahead"), ("chapter", "chapter")):
         for solver in ("exact", "dual-ascent"):
             for beta in (0.0, 1.0):
-                out.append(Case(f"paper-{policy}-{solver}-b{beta:g}", PAPER, 5,
+                out.append(Case(f"paper-{name}-{solver}-b{beta:g}", PAPER, 5,
                                 PlannerConfig(beta=beta, policy=policy, solver=solver, seed=0), 400))
-        out.append(Case(f"paper3-{policy}-exact-b0.5", PAPER3, 5,
+        out.append(Case(f"paper3-{name}-exact-b0.5", PAPER3, 5,
                         PlannerConfig(beta=0.5, policy=policy, solver="exact", seed=3), 400))
-        out.append(Case(f"paper-{policy}-patrol", PAPER, 5,
+        out.append(Case(f"paper-{name}-patrol", PAPER, 5,
                         PlannerConfig(beta=1.0, policy=policy, solver="exact", seed=1, min_visits=2), 500))
-        out.append(Case(f"paper-{policy}-normalise", PAPER, 5,
+        out.append(Case(f"paper-{name}-normalise", PAPER, 5,
                         PlannerConfig(beta=2.0, policy=policy, solver="exact", seed=2, normalise=True), 150))
-        out.append(Case(f"paper-{policy}-window", PAPER, 5,
+        out.append(Case(f"paper-{name}-window", PAPER, 5,
                         PlannerConfig(beta=1.0, policy=policy, solver="dual-ascent", seed=4, window_rounds=7), 150))
         targets = (TargetSpec(40, 2, 20.0), TargetSpec(120, None, 0.0), TargetSpec(77, 1, 5.0))
         for solver in ("exact", "dual-ascent"):
-            out.append(Case(f"paper-{policy}-{solver}-events", PAPER, 5,
+            out.append(Case(f"paper-{name}-{solver}-events", PAPER, 5,
                             PlannerConfig(beta=1.0, policy=policy, solver=solver, seed=5, targets=targets),
                             120, EVENTS, miss_every=5))
-        out.append(Case(f"mid12-{policy}", MID12, 20, PlannerConfig(beta=1.0, policy=policy, solver="exact"), 40))
-        out.append(Case(f"mid25-{policy}", MID25, 20, PlannerConfig(beta=1.0, policy=policy, solver="exact",
+        out.append(Case(f"mid12-{name}", MID12, 20, PlannerConfig(beta=1.0, policy=policy, solver="exact"), 40))
+        out.append(Case(f"mid25-{name}", MID25, 20, PlannerConfig(beta=1.0, policy=policy, solver="exact",
                                                                    seed=7), 40))
-        out.append(Case(f"mid12-{policy}-5uav-dual", MID12, 5,
+        out.append(Case(f"mid12-{name}-5uav-dual", MID12, 5,
                         PlannerConfig(beta=1.0, policy=policy, solver="dual-ascent", seed=8), 30))
-        out.append(Case(f"big-{policy}-50uav", BIG, 50, PlannerConfig(beta=1.0, policy=policy, solver="exact",
+        out.append(Case(f"big-{name}-50uav", BIG, 50, PlannerConfig(beta=1.0, policy=policy, solver="exact",
                                                                      seed=9), 12, miss_every=4))
-        out.append(Case(f"city-{policy}-20uav", CITY, 20, PlannerConfig(beta=1.0, policy=policy, solver="exact"),
+        out.append(Case(f"city-{name}-20uav", CITY, 20, PlannerConfig(beta=1.0, policy=policy, solver="exact"),
                         12))
         # issue 25 (dual ascent compiled): the default solver on every map size
-        out.append(Case(f"paper3-{policy}-dual-b0.5", PAPER3, 5,
+        out.append(Case(f"paper3-{name}-dual-b0.5", PAPER3, 5,
                         PlannerConfig(beta=0.5, policy=policy, solver="dual-ascent", seed=3), 400))
-        out.append(Case(f"mid25-{policy}-dual", MID25, 20, PlannerConfig(beta=1.0, policy=policy, seed=7), 40))
-        out.append(Case(f"big-{policy}-50uav-dual", BIG, 50, PlannerConfig(beta=1.0, policy=policy, seed=9), 12,
+        out.append(Case(f"mid25-{name}-dual", MID25, 20, PlannerConfig(beta=1.0, policy=policy, seed=7), 40))
+        out.append(Case(f"big-{name}-50uav-dual", BIG, 50, PlannerConfig(beta=1.0, policy=policy, seed=9), 12,
                         miss_every=4))
-        out.append(Case(f"city-{policy}-20uav-dual", CITY, 20, PlannerConfig(beta=1.0, policy=policy), 12))
+        out.append(Case(f"city-{name}-20uav-dual", CITY, 20, PlannerConfig(beta=1.0, policy=policy), 12))
     return out
 
 

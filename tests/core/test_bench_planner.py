@@ -25,11 +25,11 @@ def test_quick_bench_prints_the_issue_json(capsys):
     cases = out["cases"]
     (sim,) = out["simulate"]  # the end-to-end case on the reference map, on the default path
     assert (sim["case"], sim["nodes"], sim["uavs"], sim["policy"], sim["solver"]) == (
-        "simulate reference", 169, 5, "default", "dual-ascent")
+        "simulate reference", 169, 5, "lookahead", "dual-ascent")
     assert sim["rounds_measured"] == 4 and sim["planning_ms_median"] > 0 and sim["rest_ms_median"] > 0
     assert sim["round_ms_median"] >= sim["planning_ms_median"]
     assert [(c["policy"], c["solver"]) for c in cases] == [
-        ("default", "exact"), ("default", "dual-ascent"), ("chapter", "exact"), ("chapter", "dual-ascent")]
+        ("lookahead", "exact"), ("lookahead", "dual-ascent"), ("chapter", "exact"), ("chapter", "dual-ascent")]
     for c in cases:
         assert KEYS <= set(c)
         assert (c["nodes"], c["range_m"], c["uavs"]) == (169, 12.0, 5)  # 196 grid nodes, 27 under boxes
@@ -51,7 +51,7 @@ def test_bench_filters_and_bad_counts(capsys):
     assert main(["bench", "planner", "--quick", "--rounds", "0"]) == 2
 
 
-@pytest.mark.parametrize("policy", ["default", "chapter"])
+@pytest.mark.parametrize("policy", ["lookahead", "chapter"])
 def test_the_reference_finds_the_planners_chain_cost(policy):
     built = build_map(196, 12.0)
     ref = ReferenceMap.of(built.graph)
@@ -79,7 +79,7 @@ def test_the_simulate_case_flies_the_reference_mission_on_the_defaults():
     paper = load_world(Path(__file__).resolve().parents[2] / "missions" / "paper_70x70.yaml")
     ours = parse_world(mission_text("reference"))
     assert ours.graph.n_nodes == paper.graph.n_nodes and (ours.graph.c_comm == paper.graph.c_comm).all()
-    assert (ours.planner.policy, ours.planner.solver) == ("default", "dual-ascent")
+    assert (ours.planner.policy, ours.planner.solver) == ("lookahead", "dual-ascent")
     plan, commit = RoundPlanner.plan, RoundPlanner.commit
     row = run_simulate_case("reference", 3)
     assert (RoundPlanner.plan, RoundPlanner.commit) == (plan, commit)

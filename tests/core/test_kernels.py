@@ -81,7 +81,7 @@ def test_untied_trees_are_the_plain_trees_and_ties_are_where_the_plain_code_draw
             assert got == want and rng.bit_generator.state == before  # and drew nothing
 
 
-@pytest.mark.parametrize("policy", ["default", "chapter"])
+@pytest.mark.parametrize("policy", ["lookahead", "chapter"])
 def test_a_planner_with_the_kernels_plans_what_one_without_plans(policy, monkeypatch):
     g = build_map_graph((70, 70), 5, (32.5, 32.5), (), LinearCommModel(range_m=12))
     runs = []

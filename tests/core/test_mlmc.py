@@ -191,7 +191,7 @@ def test_the_weights_kept_between_rounds_are_the_whole_map_expression():
 
 
 @needs_numba
-@pytest.mark.parametrize("policy", ["default", "chapter"])
+@pytest.mark.parametrize("policy", ["lookahead", "chapter"])
 def test_a_dual_ascent_planner_plans_the_same_with_and_without_numba(policy, monkeypatch):
     g = build_map_graph((70, 70), 5, (32.5, 32.5), (), LinearCommModel(range_m=12))
     runs = []

@@ -75,7 +75,7 @@ def test_unknown_or_foreign_records_are_value_errors():
 
 def test_checkpoint_keeps_pending_events_as_records_and_restores_them_typed():
     g = build_map_graph((20, 20), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5))
-    p = RoundPlanner(g, ("a", "b", "c"), PlannerConfig(policy="default"))
+    p = RoundPlanner(g, ("a", "b", "c"), PlannerConfig(policy="lookahead"))
     plan = p.plan()
     p.commit(plan, dict(plan.assignment))
     p.apply_event("b", "busy", 2, reason="operator")
@@ -87,7 +87,7 @@ def test_checkpoint_keeps_pending_events_as_records_and_restores_them_typed():
         {"uav": "c", "kind": "free", "applied": False},
         {"kind": "master_set", "uav": "a"},
     ]
-    q = RoundPlanner(g, ("a", "b", "c"), PlannerConfig(policy="default"))
+    q = RoundPlanner(g, ("a", "b", "c"), PlannerConfig(policy="lookahead"))
     q.restore(snap)
     assert [type(e) for e in q.plan().events[:3]] == [UavEvent, UavEvent, MasterAssignment]
     assert q.snapshot()["pending"] == []
@@ -96,7 +96,7 @@ def test_checkpoint_keeps_pending_events_as_records_and_restores_them_typed():
 def test_target_found_carries_the_target_specs_task_s():
     g = build_map_graph((20, 20), 5, (2.5, 2.5), (), LinearCommModel(range_m=7.5))
     target = int(g.nearest_node(7.5, 2.5))
-    p = RoundPlanner(g, ("a", "b"), PlannerConfig(policy="default", targets=(TargetSpec(target, None, 42.5),)))
+    p = RoundPlanner(g, ("a", "b"), PlannerConfig(policy="lookahead", targets=(TargetSpec(target, None, 42.5),)))
     out = p.commit(p.plan(), {"b": target})  # whatever was planned, b reports the target's node
     found = [e for e in out.events if isinstance(e, TargetDiscovery)]
     assert found == [TargetDiscovery(target, "b", 42.5)]

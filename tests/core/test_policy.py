@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 from swarmctl.core import chain as chain_mod
 from swarmctl.core.geometry import Box
 from swarmctl.core.graph import LinearCommModel, build_map_graph
-from swarmctl.core.policy import ChapterPolicy, DefaultPolicy, StepContext, make_policy, reachable_candidates
+from swarmctl.core.policy import ChapterPolicy, LookaheadPolicy, StepContext, make_policy, reachable_candidates
 from swarmctl.core.spares import SpareGrower, far_cm
 
 # 4 x 4 grid, 5 m apart, range 7.5 m: 8-neighbourhood; base at the south-west corner (node 0)
@@ -33,7 +33,7 @@ def ctx_for(g, counts, master_node, k, seed=0, pool_nodes=()):
 
 def test_make_policy_names():
     assert isinstance(make_policy("chapter"), ChapterPolicy)
-    assert isinstance(make_policy("default"), DefaultPolicy)
+    assert isinstance(make_policy("lookahead"), LookaheadPolicy)
     with pytest.raises(ValueError, match="unknown policy 'greedy'"):
         make_policy("greedy")
 
@@ -78,7 +78,7 @@ def test_default_spares_grow_a_connected_tree_least_visited_first_far_first():
     counts[[1, 4, 5]] = 3  # visited near the base
     ctx = ctx_for(g, counts, 5, 5)
     occupied = [5]
-    picks = DefaultPolicy().spares(ctx, occupied, 3)
+    picks = LookaheadPolicy().spares(ctx, occupied, 3)
     assert len(picks) == 3 and len(set(picks)) == 3 and 0 not in picks and 5 not in picks
     placed = {0, *occupied}
     for p in picks:
@@ -96,7 +96,7 @@ def test_default_spares_grow_a_connected_tree_least_visited_first_far_first():
 def test_default_spares_left_over_hold_at_the_base():
     tiny = build_map_graph((10, 5), 5, (2.5, 2.5), (), LinearCommModel(range_m=6))  # 2 nodes
     ctx = ctx_for(tiny, np.zeros(2), 1, 5)
-    assert DefaultPolicy().spares(ctx, [1], 3) == [0, 0, 0]
+    assert LookaheadPolicy().spares(ctx, [1], 3) == [0, 0, 0]
 
 
 @settings(max_examples=60, deadline=None)
@@ -105,7 +105,7 @@ def test_default_spares_left_over_hold_at_the_base():
 def test_default_step_is_in_reach_and_never_the_base(counts, master, k, seed):
     counts[0] = 0
     ctx = ctx_for(GRID, counts, master, k, seed=seed, pool_nodes=(0, 3))
-    step = DefaultPolicy().master_step(ctx)
+    step = LookaheadPolicy().master_step(ctx)
     assert step != GRID.base
     assert GRID.hop_from_base[step] <= k
 
@@ -115,7 +115,7 @@ def test_default_step_brings_the_most_unvisited_nodes():
     # unvisited node into the round, stepping on to 3 (hop 3, in reach) brings node 3
     counts = np.array([0, 1, 1, 0, 0, 0, 0, 0])
     ctx = ctx_for(LINE, counts, master_node=2, k=3)
-    assert DefaultPolicy().master_step(ctx) == 3
+    assert LookaheadPolicy().master_step(ctx) == 3
 
 
 def plain_grow(g, counts, rng, occupied, n_spares):

@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from swarmctl.core import policy as policy_mod
 from swarmctl.core import spares as spares_mod
 from swarmctl.core.graph import LinearCommModel, build_map_graph
-from swarmctl.core.policy import DefaultPolicy
+from swarmctl.core.policy import LookaheadPolicy
 from swarmctl.core.policy_reach import ReachPolicy
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
 
@@ -68,7 +68,7 @@ def _never_worse(rng):
         counts = rng.integers(0, 2, 36)
         counts[0] = 0
         ctx = ctx_for(GRID6, counts, master_node=int(rng.integers(1, 8)), k=4, seed=trial)
-        d = DefaultPolicy().master_step(ctx)
+        d = LookaheadPolicy().master_step(ctx)
         r = ReachPolicy().master_step(ctx_for(GRID6, counts, ctx.master_node, 4, seed=trial))
         assert brute_gain(GRID6, ctx, r) >= brute_gain(GRID6, ctx, d)
 

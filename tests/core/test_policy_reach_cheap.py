@@ -17,7 +17,7 @@ from hypothesis import strategies as st
 from swarmctl.bench.coverage import FAMILIES, family_mission, load_families
 from swarmctl.core import policy_reach_cheap
 from swarmctl.core.graph import MapGraph
-from swarmctl.core.policy import DefaultPolicy
+from swarmctl.core.policy import LookaheadPolicy
 from swarmctl.core.policy_reach_ahead import DeferredJobs, ReachAheadPolicy
 from swarmctl.core.policy_reach_cheap import CheapTreePolicy, ReachCheapPolicy, lookahead_covers_sooner
 from swarmctl.core.rounds import PlannerConfig, RoundPlanner
@@ -121,7 +121,7 @@ def test_a_map_too_big_for_a_cycle_flies_defaults_rounds_bit_for_bit(monkeypatch
         return [(x.master, x.chain, x.assignment, x.spares, x.comm_cost) for x in plans]
 
     cheap = run("reach-cheap")
-    assert cheap != run("default")  # with its cycles it flies other rounds on this map
+    assert cheap != run("lookahead")  # with its cycles it flies other rounds on this map
     monkeypatch.setattr(policy_reach_cheap, "MAX_CYCLE_TARGETS", 3)
     asked: list[int] = []
     real = ReachAheadPolicy.prepare
@@ -131,7 +131,7 @@ def test_a_map_too_big_for_a_cycle_flies_defaults_rounds_bit_for_bit(monkeypatch
         real(self, g, k, targets)
 
     monkeypatch.setattr(ReachAheadPolicy, "prepare", prepare)
-    assert run("reach-cheap") == run("default")
+    assert run("reach-cheap") == run("lookahead")
     assert asked == []  # no cycle asked ahead for a pool too big for one
 
 
@@ -180,13 +180,13 @@ def test_on_the_demo_defaults_rounds_win_the_race_and_are_flown_bit_for_bit():
     g, uavs, k = w.graph, w.mission.uav_ids, len(w.mission.uav_ids)
     cheap = RoundPlanner(g, uavs, replace(w.planner, policy="reach-cheap"))
     ours = cover(cheap)
-    theirs = cover(RoundPlanner(g, uavs, replace(w.planner, policy="default")))
+    theirs = cover(RoundPlanner(g, uavs, replace(w.planner, policy="lookahead")))
     assert ours == theirs and len(ours) == w.lower_bound == 7
     own = CheapTreePolicy()
     targets = cheap.counts.targets()
     own.adopt(g, k, targets, own.cycle(g, k, targets))
     assert cheap.cover_trial(own) == 9  # what it flew before the race
-    assert cheap.cover_trial(DefaultPolicy(), 6) is None  # the trial stops at its cap
+    assert cheap.cover_trial(LookaheadPolicy(), 6) is None  # the trial stops at its cap
 
 
 def test_a_patrol_keeps_the_cycle_where_a_visits_run_takes_defaults_rounds():

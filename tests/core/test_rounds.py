@@ -72,7 +72,7 @@ def kinds(plan, out=None):
     return [e.record()["kind"] for e in plan.events] + ([e.record()["kind"] for e in out.events] if out else [])
 
 
-@pytest.mark.parametrize("policy", ["chapter", "default"])
+@pytest.mark.parametrize("policy", ["chapter", "lookahead"])
 @pytest.mark.parametrize("solver", ["dual-ascent", "exact"])
 @pytest.mark.parametrize("beta", [0.0, 1.0])
 def test_plans_keep_the_rules_until_coverage(policy, solver, beta):
@@ -81,20 +81,20 @@ def test_plans_keep_the_rules_until_coverage(policy, solver, beta):
         step(p)
         if p.covered():
             break
-    if policy == "default":
+    if policy == "lookahead":
         assert p.covered()  # 35 targets, 5 UAVs: the default policy covers this grid fast
         assert p.round <= 15
 
 
 def test_only_reached_nodes_count():
-    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default"))
+    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead"))
     # only the master gets there this round
     plan, out = step(p, reached=lambda plan: {plan.master: plan.master_node})
     assert out.visits == (plan.master_node,)
 
 
 def test_busy_uav_becomes_master_holds_and_counts_its_node():
-    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=1))
+    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead", seed=1))
     for _ in range(3):
         step(p)
     node = p.last_nodes["c"]
@@ -167,7 +167,7 @@ def test_missing_relay_shrinks_the_pool_and_rejoin_grows_it():
 
 
 def test_planned_leave_and_events_that_do_not_apply():
-    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default"))
+    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead"))
     step(p)
     assert p.apply_event("e", "leave")
     assert not p.apply_event("e", "free")  # not busy: ignored and reported, not an error
@@ -185,7 +185,7 @@ def test_planned_leave_and_events_that_do_not_apply():
 
 def test_target_found_makes_the_finder_busy_and_master():
     target = int(GRID.nearest_node(22.5, 22.5))
-    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=0, targets=(TargetSpec(target, 2),)))
+    p = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead", seed=0, targets=(TargetSpec(target, 2),)))
     for _ in range(40):
         plan, out = step(p)
         if "target_found" in kinds(plan, out):
@@ -266,7 +266,7 @@ def run_plans(planner: RoundPlanner, n: int, events=None) -> list:
 EVENTS = {3: [("b", "busy", 4)], 5: [("d", "missing", None)], 9: [("d", "rejoin", None)]}
 
 
-@pytest.mark.parametrize("policy", ["chapter", "default"])
+@pytest.mark.parametrize("policy", ["chapter", "lookahead"])
 def test_deterministic_for_a_seed(policy):
     mk = lambda seed: RoundPlanner(GRID, UAVS, PlannerConfig(policy=policy, seed=seed))  # noqa: E731
     assert run_plans(mk(7), 20, EVENTS) == run_plans(mk(7), 20, EVENTS)
@@ -278,7 +278,7 @@ def test_chapter_seeds_draw_different_ties():
     assert len(runs) > 1
 
 
-@pytest.mark.parametrize("policy", ["chapter", "default"])
+@pytest.mark.parametrize("policy", ["chapter", "lookahead"])
 @pytest.mark.parametrize("window", [None, 3])
 def test_snapshot_json_restore_continues_exactly(policy, window):
     target = int(GRID.nearest_node(17.5, 22.5))
@@ -313,7 +313,7 @@ def test_short_steps_move_the_master_one_node_and_hold_the_spares():
     """The flight's fallback rounds: the master goes to a neighbour of its node (the smallest
     moves first), the chain is a valid one to it, the spares stay where they are, and nothing in
     the planner changes until one of them is committed."""
-    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead", seed=3))
     for _ in range(4):
         step(planner)
     plan = planner.plan()
@@ -358,7 +358,7 @@ def test_short_steps_stop_after_short_run_in_a_row_and_a_policy_round_resets_the
     """A policy that asks for the same far node round after round would have the master step
     beside it forever: after SHORT_RUN short steps in a row the planner offers none, and the
     count survives a checkpoint."""
-    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead", seed=3))
     step(planner)
     for i in range(SHORT_RUN):
         plan = planner.plan()
@@ -367,7 +367,7 @@ def test_short_steps_stop_after_short_run_in_a_row_and_a_policy_round_resets_the
         planner.commit(steps[0], dict(steps[0].assignment))
     plan = planner.plan()
     assert list(planner.short_steps(plan)) == []
-    back = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    back = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead", seed=3))
     back.restore(json.loads(json.dumps(planner.snapshot())))
     assert list(back.short_steps(plan)) == []
     planner.commit(plan, dict(plan.assignment))  # the policy's own round
@@ -375,7 +375,7 @@ def test_short_steps_stop_after_short_run_in_a_row_and_a_policy_round_resets_the
 
 
 def test_no_short_step_for_a_busy_master():
-    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default"))
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead"))
     step(planner)
     planner.apply_event("b", "busy", rounds=3)
     plan = planner.plan()
@@ -384,7 +384,7 @@ def test_no_short_step_for_a_busy_master():
 
 
 def test_a_short_step_may_keep_the_chain_flown_and_move_the_masters_hop_alone():
-    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="default", seed=3))
+    planner = RoundPlanner(GRID, UAVS, PlannerConfig(policy="lookahead", seed=3))
     for _ in range(3):
         last, _ = step(planner)
     plan = planner.plan()

@@ -165,8 +165,12 @@ BAD = [
     ("infinite", "beta: 1.0", "beta: .inf",
      [("beta: .inf", "coverage.beta: Input should be a finite number (a finite number)")]),
     ("bad-literal", "policy: chapter", "policy: greedy",
-     [("policy: greedy", "planner.policy: Input should be 'default', 'chapter', 'reach', 'reach-ahead' or "
-                         "'reach-cheap' (one of 'default', 'chapter', 'reach', 'reach-ahead' or 'reach-cheap')")]),
+     [("policy: greedy", "planner.policy: Input should be 'lookahead', 'chapter', 'reach', 'reach-ahead' or "
+                         "'reach-cheap' (one of 'lookahead', 'chapter', 'reach', 'reach-ahead' or 'reach-cheap')")]),
+    ("retired-default", "policy: chapter", "policy: default",
+     [("policy: default", "planner.policy: `default` is no longer a policy name: swarmctl's quick one-round "
+                          "lookahead, called `default` before, is `lookahead`; the default (planner.policy left "
+                          "out) is `reach-cheap` (see docs/policies.md) (see docs/mission-reference.md)")]),
     ("negative-seed", "  seed: 0\nuavs", "  seed: -1\nuavs",
      [("seed: -1\nuavs", "planner.seed: Input should be greater than or equal to 0 (>= 0 and <= 4294967295)")]),
     ("min-above-max", "min_size_m: 2", "min_size_m: 4",

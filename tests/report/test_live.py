@@ -85,7 +85,7 @@ def test_the_status_table_has_a_row_per_uav():
 
 def test_the_sweep_shows_rich_progress_on_a_terminal_only():
     mission = load_mission(REPO / "missions" / "demo.yaml")
-    spec = SweepSpec(str(REPO / "missions" / "demo.yaml"), (0.0, 1.0), (0,), "default", "dual-ascent")
+    spec = SweepSpec(str(REPO / "missions" / "demo.yaml"), (0.0, 1.0), (0,), "lookahead", "dual-ascent")
     tty, pipe = Terminal(), io.StringIO()
     a = run_sweep(mission, spec, progress=True, out=tty)
     b = run_sweep(mission, spec, progress=False, out=pipe)

@@ -87,10 +87,10 @@ def check_log(path: Path) -> tuple[dict, list[dict], dict]:
 
 
 @pytest.mark.parametrize("mission, policy, extra", [
-    (DEMO, "default", []),
+    (DEMO, "lookahead", []),
     (DEMO, "chapter", ["--beta", "0.5"]),
-    (DEMO, "default", ["--min-visits", "3", "--solver", "exact"]),
-    (PAPER, "default", []),
+    (DEMO, "lookahead", ["--min-visits", "3", "--solver", "exact"]),
+    (PAPER, "lookahead", []),
     (PAPER, "chapter", ["--beta", "1", "--max-rounds", "400"]),  # seed 0 covers in ~140
 ])
 def test_logs_are_valid_against_their_own_header(mission, policy, extra, tmp_path, capsys):
@@ -117,7 +117,7 @@ events:
 """
 
 
-@pytest.mark.parametrize("policy", ["default", "chapter"])
+@pytest.mark.parametrize("policy", ["lookahead", "chapter"])
 def test_mission_events_are_applied(policy, tmp_path, capsys):
     mission = tmp_path / "events.yaml"
     # without the demo's target, whose task would queue ahead of uav1's (FIFO, tested in core);
@@ -168,7 +168,7 @@ def test_chapter_policy_hits_the_round_cap_and_says_covered_false(tmp_path, caps
 
 
 def test_simulate_stops_at_coverage_and_counts_rounds():
-    world = build_world(load_mission(DEMO), policy="default")
+    world = build_world(load_mission(DEMO), policy="lookahead")
     result = simulate(world)
     assert result.covered and result.rounds == len(result.comm_costs)
     more = simulate(world, max_rounds=result.rounds - 1)
@@ -180,7 +180,7 @@ def test_default_policy_within_1_25x_of_the_lower_bound():
     mission = load_mission(PAPER)
     ratios = []
     for seed in range(10):
-        world = build_world(mission, seed, beta=1.0, policy="default")
+        world = build_world(mission, seed, beta=1.0, policy="lookahead")
         r = simulate(world)
         assert r.covered
         ratios.append(r.rounds / r.lower_bound)
@@ -305,7 +305,7 @@ def check_distances(log: Path) -> tuple[float, float]:
 def test_reference_map_moves_detour_round_its_boxes(tmp_path, capsys):
     """The reference map's boxes have no top (taller than every layer): some moves go round."""
     log = tmp_path / "run.jsonl"
-    main(["simulate", str(PAPER), "--policy", "default", "--log", str(log), "--json"])
+    main(["simulate", str(PAPER), "--policy", "lookahead", "--log", str(log), "--json"])
     assert set(json.loads(capsys.readouterr().out)["results"][0]) == set(JSON_KEYS)  # --json unchanged
     header, rounds, _ = check_log(log)
     assert header["layers_m"] == {f"uav{i + 1}": 10.0 + 2.0 * i for i in range(5)}
@@ -321,7 +321,7 @@ def test_low_boxes_are_flown_over_and_only_distances_change(tmp_path, capsys):
     logs = {}
     for name, mission in (("tall", PAPER), ("low", low)):
         logs[name] = tmp_path / f"{name}.jsonl"
-        main(["simulate", str(mission), "--policy", "default", "--log", str(logs[name])])
+        main(["simulate", str(mission), "--policy", "lookahead", "--log", str(logs[name])])
     capsys.readouterr()
     flown, straight = check_distances(logs["low"])
     assert flown == pytest.approx(straight, abs=1e-6)

@@ -39,7 +39,7 @@ def patrol_mission(tmp_path: Path, coverage: str, fleet: str = "", flight: str =
 def test_without_batteries_the_rounds_are_the_planners_alone(tmp_path):
     """The clock only measures: chains, assignments and visits are those of a bare plan/commit
     loop, and each round starts when the one before it ended."""
-    world = build_world(load_mission(PAPER), 0, policy="default")
+    world = build_world(load_mission(PAPER), 0, policy="lookahead")
     with RunLog(tmp_path / "s.jsonl") as log:
         result = simulate(world, log=log)
     rounds = [r for r in read_log(tmp_path / "s.jsonl") if r["type"] == "round"]
@@ -158,7 +158,7 @@ def reference_patrol(tmp_path: Path, fleet: str, uavs: int = 5, name: str = "ref
 
     data = yaml.safe_load(PAPER.read_text())
     data["coverage"]["mode"] = "patrol"
-    data["planner"]["policy"] = "default"
+    data["planner"]["policy"] = "lookahead"
     data["flight"]["battery_leave_percent"] = 30
     data["uavs"] = [{"id": f"uav{i + 1}", "sysid": i + 1, "url": f"udpin://0.0.0.0:{14540 + i}"} for i in range(uavs)]
     # more layers stack higher over the 9 m mast: the range that keeps the chapter's 12 m of reach

@@ -17,7 +17,7 @@ distributed = pytest.importorskip("distributed")
 pytestmark = pytest.mark.flight  # a real scheduler on loopback TCP: sockets, so not a unit test
 
 MISSION = str(Path(__file__).resolve().parents[2] / "missions" / "paper_70x70.yaml")
-SWEEP = [MISSION, "--beta", "0", "1", "--seeds", "0-1", "--max-rounds", "12", "--policy", "default",
+SWEEP = [MISSION, "--beta", "0", "1", "--seeds", "0-1", "--max-rounds", "12", "--policy", "lookahead",
          "--solver", "exact", "--json", "--no-progress"]
 
 

@@ -32,7 +32,7 @@ obstacles:
   boxes: [{x_m: 14, y_m: 14, width_m: 4, height_m: 4}]
 comm: {range_m: 19, base_antenna_m: 4, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
 coverage: {beta: 1.0, mode: patrol, duration_s: 600, revisit_s: 120}
-planner: {policy: default, seed: 0}
+planner: {policy: lookahead, seed: 0}
 uavs:
   - {id: uav1, sysid: 1, url: "udpin://127.0.0.1:14540"}
   - {id: uav2, sysid: 2, url: "udpin://127.0.0.1:14541"}
