@@ -1,7 +1,7 @@
 """Which coverage term keeps a long patrol's idleness lowest? (issue #13; the chapter's remark:
 counts grow without bound in long-term operation; normalise them, or count in a window.)
 
-Patrols the reference map (`missions/paper_70x70.yaml`, seeds = maps) with the default policy,
+Patrols the reference map (`missions/paper_70x70.yaml`, seeds = maps) with the lookahead policy,
 no batteries (only the term differs), for a fixed number of rounds, once per term:
 
   counts           the visit counts, as in visits mode (c_cov = beta * count; the policy chases

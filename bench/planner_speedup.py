@@ -49,9 +49,9 @@ print(json.dumps({"build_s": build_s, "round_ms": statistics.median(times), "nod
 """
 
 CASES = [  # name, [side_m, base_m, boxes, box_max_m, uavs, policy, rounds]
-    ("reference map, default policy", [70, 32.5, 6, 15, 5, "lookahead", 40]),
+    ("reference map, lookahead policy", [70, 32.5, 6, 15, 5, "lookahead", 40]),
     ("reference map, chapter policy", [70, 32.5, 6, 15, 5, "chapter", 40]),
-    ("1 km map, 20 UAVs, default policy", [1000, 502.5, 100, 30, 20, "lookahead", 20]),
+    ("1 km map, 20 UAVs, lookahead policy", [1000, 502.5, 100, 30, 20, "lookahead", 20]),
     ("1 km map, 20 UAVs, chapter policy", [1000, 502.5, 100, 30, 20, "chapter", 20]),
 ]
 

@@ -1,4 +1,4 @@
-"""What the spare UAVs are worth: the default policy with spares covering (as shipped) against
+"""What the spare UAVs are worth: the lookahead policy with spares covering (as shipped) against
 the same policy with spares parked at the base (its lookahead told they add nothing).
 
     python3 bench/spares_ablation.py

@@ -40,6 +40,7 @@ from ..core.cover_bound import cover_bound
 from ..core.energy import PX4_DEFAULTS
 from ..core.pocket_bound import pocket_bound_of
 from ..mission import Mission, parse_mission
+from ..mission.model import Planner
 from ..mission.yamlsafe import load_yaml
 from ..sim import simulate
 from ..sim.seeds import parse_seeds
@@ -49,6 +50,7 @@ __all__ = ["add_arguments", "main", "family_mission", "FAMILIES", "run_case"]
 
 FAMILIES = Path(__file__).resolve().parents[2] / "tests" / "data" / "families" / "families.yaml"
 POLICIES = ("lookahead", "chapter", "reach", "reach-ahead", "reach-cheap")
+DEFAULT_POLICY = Planner().policy  # what a mission that names no policy flies
 WALL_M = 1.0  # a corridor wall's thickness: between two node rows, it cuts the links across
 
 
@@ -186,8 +188,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--families", type=Path, default=FAMILIES,
                    help="the family file (YAML; default: the bundled bench families)")
     p.add_argument("--seeds", default="0-4", help="maps per family: 0-4, 3, 0,2,5 (default 0-4)")
-    p.add_argument("--policies", nargs="+", default=["lookahead"], choices=POLICIES,
-                   help="planner policies to compare (default: default)")
+    p.add_argument("--policies", nargs="+", default=[DEFAULT_POLICY], choices=POLICIES,
+                   help=f"planner policies to compare (default: {DEFAULT_POLICY}, the mission's default)")
     p.add_argument("--only", nargs="+", default=None, metavar="NAME",
                    help="only these families (default: every family)")
     p.add_argument("--patrol", type=int, default=None, metavar="ROUNDS",

@@ -17,7 +17,7 @@ Dual ascent runs on every map since it is compiled (core/mlmc.py, issue 25); a r
 needs nearly every UAV still steps alpha through hundreds of whole-map trees (seconds on the
 largest maps with 50 UAVs): the median hides them, `round_ms_max` shows them.
 
-Null where it would take minutes: the reference of the default policy
+Null where it would take minutes: the reference of the lookahead policy
 beyond 2,500 nodes (a state Dijkstra per candidate), and any reference round estimated at more
 than a minute (REFERENCE_MAX_WORK); a case also stops its reference rounds after a minute in
 all, and its own rounds after `--budget-s`. `--quick` is the smallest map only.
@@ -157,7 +157,7 @@ def run_case(built: BuiltMap, ref: ReferenceMap | None, uavs: int, policy: str, 
     elif ref_skipped > REFERENCE_MAX_WORK:
         row["note"] = f"reference skipped: about {ref_skipped / 4e6 / 60:.0f} min a round"
     elif ref is None and policy == "lookahead" and g.n_nodes > DEFAULT_REFERENCE_MAX_NODES:
-        row["note"] = f"reference skipped beyond {DEFAULT_REFERENCE_MAX_NODES} nodes for the default policy (minutes)"
+        row["note"] = f"reference skipped beyond {DEFAULT_REFERENCE_MAX_NODES} nodes for the lookahead policy (minutes)"
     return row
 
 

@@ -3,7 +3,7 @@ obvious way on a networkx DiGraph, to time against the planner on the same round
 
 It does what a round needs without any of the planner's shortcuts: the round's weights
 c_tot = c_comm + beta * count are written onto every edge; the chapter policy then needs one
-chain (Dijkstra over states (node, hops used), `chain.reference_networkx`); the default policy
+chain (Dijkstra over states (node, hops used), `chain.reference_networkx`); the lookahead policy
 needs the best chain to every candidate (that Dijkstra for each), a spare tree per candidate
 (the frontier set sorted per spare) and the frontier distance (a BFS from the wanted nodes).
 The chain to the node the planner chose is returned, so the bench can check the two agree on

@@ -47,12 +47,13 @@ examples:
   swarmctl init --discover 14540-14544 --out m.yaml     # a mission for the vehicles on the network
   swarmctl simulate missions/paper_70x70.yaml --policy lookahead --seeds 0-9   # a sweep offline"""
 
-POLICY_HELP = ("planner policy (default: the mission's planner.policy): `lookahead` swarmctl's own, quick to plan, "
-               "for covering an area; `reach` near the tether bound on every map shape and the best patrols "
-               "(idleness in seconds, revisit compliance), slower to plan; `reach-ahead` reach's rounds with its "
-               "cover cycle made in the background (a flight's round loop never waits for it); `reach-cheap` "
-               "reach-ahead's rounds with each round's master where the chain is cheapest (chains cheaper than "
-               "the chapter's naive chain); `chapter` the "
+POLICY_HELP = ("planner policy (default: the mission's planner.policy, reach-cheap when it names none): "
+               "`reach-cheap` reach-ahead's rounds with each round's master where the chain is cheapest (chains "
+               "cheaper than the chapter's naive chain), or lookahead's where a trial of both says they cover "
+               "sooner; `lookahead` swarmctl's one-round lookahead, the quickest to plan; `reach` near the tether "
+               "bound on every map shape and the best patrols (idleness in seconds, revisit compliance), slower "
+               "to plan; `reach-ahead` reach's rounds with its cover cycle made in the background (a flight's "
+               "round loop never waits for it); `chapter` the "
                "chapter's loop as written, only to reproduce its tables (many more rounds to cover)")
 MISSION_HELP = "the mission file (YAML; see docs/mission-file.md)"
 

@@ -5,7 +5,8 @@ Two named policies:
 ``chapter``  the chapter's loop as written: the master takes a Node Count step on the shared
              map (the least-visited neighbour, ties drawn with the seeded generator); UAVs the
              chain does not need hold at the base station and count nothing.
-``default``  ours: one round of lookahead over the whole swarm. Candidate master nodes are the
+``lookahead`` ours (called ``default`` until reach-cheap became the default): one round of
+             lookahead over the whole swarm. Candidate master nodes are the
              neighbours of every pool UAV (the master role is only logical, so it passes to the
              UAV nearest the chosen node: the chapter lets the master change at any round). For
              each candidate it builds the configuration the round would fly (the best chain to

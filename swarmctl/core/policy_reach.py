@@ -71,7 +71,7 @@ class ReachPolicy(LookaheadPolicy):
         self._cycles: tuple[MapGraph, dict[tuple[int, bytes], tuple[Tree, ...]]] | None = None
 
     def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
-        """The default's per-map keys, with the spares' far key hop-major (see the module)."""
+        """The lookahead's per-map keys, with the spares' far key hop-major (see the module)."""
         if self._per_map_cache is None or self._per_map_cache[0] is not g:
             self._per_map_cache = (g, hop_major_far(g), NeighbourLists(g))
         return self._per_map_cache

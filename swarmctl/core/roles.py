@@ -16,7 +16,7 @@ Master rule (the chapter defines it for one busy UAV; we define it for several):
   busy UAVs queue in the order they became busy (FIFO). The head of the queue is the master
   and the chain ends at its node. The other busy UAVs hold their nodes outside the relay
   pool; they become master in turn as the head finishes. With nobody busy the master stays
-  who it is while ACTIVE, unless the policy hands the role on (the default policy gives it to
+  who it is while ACTIVE, unless the policy hands the role on (the lookahead policy gives it to
   the UAV nearest the node it chose; the role is only logical); a master that goes MISSING or
   LEFT is replaced by the ACTIVE UAV nearest its last node (ties: mission order).
 """

@@ -11,7 +11,7 @@ Why a module of its own (performance, issue 12; no change of behaviour):
 - The pass itself is windowed (`exact.layered_table`): layer k visits the nodes that layer k-1
   improved and their out-neighbours, not the whole map; its predecessor table is the kernel's,
   reused round after round (a round's table is valid for that round only).
-- The default policy asks for the best chain to every candidate node and the round then solves
+- The lookahead policy asks for the best chain to every candidate node and the round then solves
   the chain to the chosen one with the same weights and hop limit: that is one table, computed
   once, and with the exact solver the round's chain is read from it.
 - The pass knows which chains are wanted (`want`, the policy's candidates; else the round's

@@ -78,7 +78,7 @@ class TargetSpec:
 @dataclass(frozen=True)
 class PlannerConfig:
     beta: float = 1.0
-    policy: str = "lookahead"
+    policy: str = "reach-cheap"  # the mission's default (mission.model.Planner)
     solver: Solver = "dual-ascent"
     seed: int = 0
     min_visits: int = 1
@@ -166,7 +166,7 @@ class RoundPlanner:
         elif self.config.policy == "reach-ahead":
             self.policy = ReachAheadPolicy(self.jobs)
         elif self.config.policy == "reach-cheap":
-            # a visits run races its cycle against `default`'s rounds (core.policy_reach_cheap)
+            # a visits run races its cycle against `lookahead`'s rounds (core.policy_reach_cheap)
             self.policy = ReachCheapPolicy(self.jobs, self.cover_trial if self.config.mode == "visits" else None)
         else:
             self.policy = make_policy(self.config.policy)

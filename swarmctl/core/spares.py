@@ -1,4 +1,4 @@
-"""The default policy's spare tree, grown greedily: each spare takes the least-visited node within
+"""The lookahead policy's spare tree, grown greedily: each spare takes the least-visited node within
 radio range of the base or of a node already occupied this round, farthest from the base first,
 ties drawn with the seeded generator (policy.py says why).
 

@@ -5,7 +5,7 @@ the base form one connected set; every UAV is linked to the base through the oth
 of them is master. The master is the end of the round's chain, and the chain's c_comm is the
 round's chain cost (`comm_cost` of a plan, `comm_cost_mean` of a run). `reach` names the deep
 end of the tree master (the hop-shortest path with the most value on it), so its chains run the
-whole depth of the tree and cost about twice `default`'s (docs/policies.md, "What the chains
+whole depth of the tree and cost about twice `lookahead`'s (docs/policies.md, "What the chains
 cost"). Here the tree keeps its nodes, hence the round its coverage, and the master is named
 anew:
 

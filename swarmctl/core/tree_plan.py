@@ -1,7 +1,7 @@
 """The `reach` policy's round: the whole swarm's configuration planned as one connected tree.
 
 A round puts the pool's K UAVs on K nodes that, with the base, form a connected subgraph of the
-comm graph: a chain base -> master plus spares hanging off it. `default` picks the master and
+comm graph: a chain base -> master plus spares hanging off it. `lookahead` picks the master and
 lets the chain solver (least c_comm) choose the relays, so relays often stand on nodes already
 seen; here the relays are chosen for coverage too:
 

@@ -202,7 +202,7 @@ RETIRED_DEFAULT = ("`default` is no longer a policy name: swarmctl's quick one-r
 
 
 class Planner(_Model):
-    policy: Policy = "lookahead"
+    policy: Policy = "reach-cheap"  # docs/policies.md: the best on the family bench and the demo
     solver: Solver = "dual-ascent"
     seed: Seed = 0
     max_rounds: Rounds = 5000

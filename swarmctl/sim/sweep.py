@@ -182,7 +182,7 @@ def summarise(results: list[SimResult]) -> list[dict[str, float]]:
 
 
 CHAPTER_NOTE = ("policy chapter: the chapter's loop as written, for reproducing its tables; swarmctl's own "
-                "covers in far fewer rounds (--policy lookahead, or reach on any map shape)")
+                "covers in far fewer rounds (the default reach-cheap, or --policy lookahead)")
 
 
 def _policy_line(results: list[SimResult], out: TextIO) -> None:

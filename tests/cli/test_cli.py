@@ -37,7 +37,7 @@ def test_simulate_json_has_exactly_the_issue_keys(capsys):
     assert list(doc) == ["results"]
     (row,) = doc["results"]
     assert list(row) == JSON_KEYS
-    assert row["policy"] == "lookahead"  # demo.yaml names no policy: the default
+    assert row["policy"] == "reach-cheap"  # demo.yaml names no policy: the default
     assert row["covered"] is True and row["rounds"] >= row["lower_bound"] == 7
     assert isinstance(row["rounds"], int) and isinstance(row["avg_visits"], float)
 

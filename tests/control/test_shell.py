@@ -56,9 +56,9 @@ def with_policy(m: Mission, policy: str) -> Mission:
     return m.model_copy(update={"planner": m.planner.model_copy(update={"policy": policy})})
 
 
-async def test_reach_cheap_flies_defaults_rounds_on_the_demo_which_cover_it_sooner(tmp_path: Path) -> None:
+async def test_reach_cheap_flies_lookaheads_rounds_on_the_demo_which_cover_it_sooner(tmp_path: Path) -> None:
     """Its race (core/policy_reach_cheap.py), run on the flight's worker thread, goes to
-    `default`'s rounds on the demo: the flight is `default`'s round for round."""
+    `lookahead`'s rounds on the demo: the flight is `lookahead`'s round for round."""
     flown = {}
     for policy in ("reach-cheap", "lookahead"):
         ff = await run_fake(with_policy(demo(), policy), tmp_path / policy)
@@ -72,14 +72,14 @@ async def test_reach_cheap_covers_the_demo_though_the_flight_flies_other_rounds_
     """Its cycle played (the race taken out): the demo's flight hands some of the trees round or
     steps short instead of flying them; the cycle then asks for the same tree again (the cycle
     policies stepped the master between two nodes for hundreds of rounds here), and the policy
-    flies `default`'s round instead (core/policy_reach_cheap.py)."""
+    flies `lookahead`'s round instead (core/policy_reach_cheap.py)."""
     monkeypatch.setattr(policy_reach_cheap, "lookahead_covers_sooner", lambda *args: False)
     m = with_policy(demo(), "reach-cheap")
     ff = await run_fake(m, tmp_path)
     s = ff.summary
     assert s is not None and s.reason == "covered" and s.covered and s.rounds <= 30
     rounds = ff.records("round")
-    assert {r["solver"] for r in rounds} >= {"tree", "dual-ascent"}  # trees, and default's rounds for stuck ones
+    assert {r["solver"] for r in rounds} >= {"tree", "dual-ascent"}  # trees, and lookahead's rounds for stuck ones
     assert set(s.landed) == set(m.uav_ids) and not s.lost
 
 
@@ -482,7 +482,9 @@ async def test_a_leaver_flies_home_round_a_tall_box_not_through_it(tmp_path: Pat
         await ff.until(lambda: ff.swarm.planner.states["uav2"].value == "left")
         await ff.until(lambda: not ff.link("uav2").truth().armed)
 
-    m = mission(3, obstacles={"boxes": [tall]}, coverage={"beta": 1.0, "min_visits": 3})
+    # lookahead's rounds take uav2 beyond the wall (reach-cheap's trees keep it west of x = 12.5 m)
+    m = mission(3, obstacles={"boxes": [tall]}, coverage={"beta": 1.0, "min_visits": 3},
+                planner={"policy": "lookahead", "solver": "dual-ascent", "seed": 0})
     ff = await run_fake(m, tmp_path, script)
     body = ff.link("uav2").truth()
     assert math.hypot(body.x_m - body.home_xy[0], body.y_m - body.home_xy[1]) < 0.5  # home, not elsewhere

@@ -25,7 +25,7 @@ def test_quick_bench_prints_the_issue_json(capsys):
     cases = out["cases"]
     (sim,) = out["simulate"]  # the end-to-end case on the reference map, on the default path
     assert (sim["case"], sim["nodes"], sim["uavs"], sim["policy"], sim["solver"]) == (
-        "simulate reference", 169, 5, "lookahead", "dual-ascent")
+        "simulate reference", 169, 5, "reach-cheap", "dual-ascent")
     assert sim["rounds_measured"] == 4 and sim["planning_ms_median"] > 0 and sim["rest_ms_median"] > 0
     assert sim["round_ms_median"] >= sim["planning_ms_median"]
     assert [(c["policy"], c["solver"]) for c in cases] == [
@@ -79,7 +79,7 @@ def test_the_simulate_case_flies_the_reference_mission_on_the_defaults():
     paper = load_world(Path(__file__).resolve().parents[2] / "missions" / "paper_70x70.yaml")
     ours = parse_world(mission_text("reference"))
     assert ours.graph.n_nodes == paper.graph.n_nodes and (ours.graph.c_comm == paper.graph.c_comm).all()
-    assert (ours.planner.policy, ours.planner.solver) == ("lookahead", "dual-ascent")
+    assert (ours.planner.policy, ours.planner.solver) == ("reach-cheap", "dual-ascent")
     plan, commit = RoundPlanner.plan, RoundPlanner.commit
     row = run_simulate_case("reference", 3)
     assert (RoundPlanner.plan, RoundPlanner.commit) == (plan, commit)

@@ -1,7 +1,7 @@
 """The `reach-cheap` policy (core/policy_reach_cheap.py, core/tree_master.py): `reach-ahead`'s
 trees round for round, the master named where the chain within the tree is cheapest (checked
-against every simple path of small random sets by brute force), `default`'s rounds bit for bit
-on a map too big for a cycle, and `default`'s rounds where a trial of each says they cover sooner."""
+against every simple path of small random sets by brute force), `lookahead`'s rounds bit for bit
+on a map too big for a cycle, and `lookahead`'s rounds where a trial of each says they cover sooner."""
 
 from __future__ import annotations
 
@@ -112,7 +112,7 @@ def test_the_trees_are_reach_aheads_round_for_round_and_the_chains_no_dearer(fam
     assert sum(y.comm_cost for y in b) < sum(x.comm_cost for x in a)
 
 
-def test_a_map_too_big_for_a_cycle_flies_defaults_rounds_bit_for_bit(monkeypatch):
+def test_a_map_too_big_for_a_cycle_flies_lookaheads_rounds_bit_for_bit(monkeypatch):
     g, k = graph_of("edge-open", 3)
     uavs = tuple(f"u{i}" for i in range(k))
 
@@ -144,9 +144,9 @@ def test_on_the_reference_map_its_chains_cost_less_than_the_naive_chain_and_it_c
     assert np.isfinite(cheap.comm_cost_mean)
 
 
-def test_a_tree_the_swarm_was_not_flown_to_is_followed_by_defaults_round_then_asked_again():
+def test_a_tree_the_swarm_was_not_flown_to_is_followed_by_lookaheads_round_then_asked_again():
     """As in a flight that hands a round or steps short: the UAVs hold where they are instead of
-    flying the tree; the cycle asks for the same tree, and the policy gives `default`'s round."""
+    flying the tree; the cycle asks for the same tree, and the policy gives `lookahead`'s round."""
     g, k = graph_of("corner-open", 0)
     uavs = tuple(f"u{i}" for i in range(k))
     p = RoundPlanner(g, uavs, PlannerConfig(policy="reach-cheap", seed=0))
@@ -156,7 +156,7 @@ def test_a_tree_the_swarm_was_not_flown_to_is_followed_by_defaults_round_then_as
     assert planned.solver == "tree"
     p.commit(planned, {u: p.last_nodes[u] for u in planned.assignment})  # nobody moved
     stuck = p.plan()
-    assert stuck.solver != "tree"  # default's step and chain solve
+    assert stuck.solver != "tree"  # lookahead's step and chain solve
     p.commit(stuck, {u: p.last_nodes[u] for u in stuck.assignment})
     again = p.plan()
     assert again.solver == "tree"
@@ -173,9 +173,9 @@ def cover(p: RoundPlanner, cap: int = 60) -> list[tuple[object, ...]]:
     return out
 
 
-def test_on_the_demo_defaults_rounds_win_the_race_and_are_flown_bit_for_bit():
+def test_on_the_demo_lookaheads_rounds_win_the_race_and_are_flown_bit_for_bit():
     """missions/demo.yaml: the cycle's own play takes 9 rounds (8 trees and the target's held
-    round), `default`'s 7 (the tether bound), so the mission flies `default`'s rounds."""
+    round), `lookahead`'s 7 (the tether bound), so the mission flies `lookahead`'s rounds."""
     w = build_world(load_mission(ROOT / "missions" / "demo.yaml"), 0)
     g, uavs, k = w.graph, w.mission.uav_ids, len(w.mission.uav_ids)
     cheap = RoundPlanner(g, uavs, replace(w.planner, policy="reach-cheap"))
@@ -189,7 +189,7 @@ def test_on_the_demo_defaults_rounds_win_the_race_and_are_flown_bit_for_bit():
     assert cheap.cover_trial(LookaheadPolicy(), 6) is None  # the trial stops at its cap
 
 
-def test_a_patrol_keeps_the_cycle_where_a_visits_run_takes_defaults_rounds():
+def test_a_patrol_keeps_the_cycle_where_a_visits_run_takes_lookaheads_rounds():
     w = build_world(load_mission(ROOT / "missions" / "demo.yaml"), 0)
     for mode, trees in (("patrol", True), ("visits", False)):
         p = RoundPlanner(w.graph, w.mission.uav_ids, replace(w.planner, policy="reach-cheap", mode=mode))
@@ -197,17 +197,17 @@ def test_a_patrol_keeps_the_cycle_where_a_visits_run_takes_defaults_rounds():
         assert ("tree" in {x.solver for x in plans}) is trees  # a busy master's round is solved in both
 
 
-@pytest.mark.parametrize(("default_rounds", "lookahead"), [(4, True), (5, False), (6, False)])
-def test_defaults_rounds_must_cover_in_fewer_rounds_to_win(default_rounds, lookahead):
+@pytest.mark.parametrize(("lookahead_rounds", "lookahead"), [(4, True), (5, False), (6, False)])
+def test_lookaheads_rounds_must_cover_in_fewer_rounds_to_win(lookahead_rounds, lookahead):
     g, k = graph_of("corner-open", 0)
     targets = np.ones(g.n_nodes, dtype=bool)
     asked: list[int | None] = []
 
     def trial(policy: object, within: int | None) -> int | None:
         asked.append(within)
-        n = 5 if isinstance(policy, CheapTreePolicy) else default_rounds
+        n = 5 if isinstance(policy, CheapTreePolicy) else lookahead_rounds
         return n if within is None or n <= within else None
 
     made = DeferredJobs().submit(lambda: ())
     assert lookahead_covers_sooner(made, g, k, targets, trial) is lookahead
-    assert asked == [None, 4]  # the cycle's trial to the end, then default's stopped once it cannot win
+    assert asked == [None, 4]  # the cycle's trial to the end, then lookahead's stopped once it cannot win

@@ -82,7 +82,7 @@ def test_plans_keep_the_rules_until_coverage(policy, solver, beta):
         if p.covered():
             break
     if policy == "lookahead":
-        assert p.covered()  # 35 targets, 5 UAVs: the default policy covers this grid fast
+        assert p.covered()  # 35 targets, 5 UAVs: the lookahead policy covers this grid fast
         assert p.round <= 15
 
 
