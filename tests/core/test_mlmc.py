@@ -175,7 +175,8 @@ def test_dual_ascent_on_a_map_is_the_plain_algorithm(hops):
 def test_the_weights_kept_between_rounds_are_the_whole_map_expression():
     """Round after round (a few counts change, then many), the same floats as c_comm + term[head]."""
     g = build_map_graph((70, 70), 5, (32.5, 32.5), (), LinearCommModel(range_m=12))
-    p = RoundPlanner(g, tuple(f"u{i}" for i in range(5)), PlannerConfig(beta=1.0))
+    # lookahead: its rounds solve the chain on these weights (reach-cheap's trees solve none)
+    p = RoundPlanner(g, tuple(f"u{i}" for i in range(5)), PlannerConfig(beta=1.0, policy="lookahead"))
     seen = set()
     for r in range(14):
         if r == 10:
