@@ -1,7 +1,7 @@
 """Which coverage term keeps a long patrol's idleness lowest? (issue #13; the chapter's remark:
 counts grow without bound in long-term operation; normalise them, or count in a window.)
 
-Patrols the reference map (`missions/paper_70x70.yaml`, seeds = maps) with the default policy,
+Patrols the reference map (`missions/paper_70x70.yaml`, seeds = maps) with the lookahead policy,
 no batteries (only the term differs), for a fixed number of rounds, once per term:
 
   counts           the visit counts, as in visits mode (c_cov = beta * count; the policy chases
@@ -51,7 +51,7 @@ TERMS: dict[str, dict[str, object]] = {
 
 def one(mission_path: str, seed: int, term: str, rounds: int, beta: float) -> dict[str, object]:
     m = load_mission(mission_path)
-    w = build_world(m, seed, beta=beta, policy="default")
+    w = build_world(m, seed, beta=beta, policy="lookahead")
     w = replace(w, planner=replace(w.planner, mode="patrol", **TERMS[term]))  # type: ignore[arg-type]
     r = simulate(w, max_rounds=rounds)
     return {"term": term, "seed": seed, "lower_bound": r.lower_bound, "rounds": r.rounds,

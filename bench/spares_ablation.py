@@ -1,4 +1,4 @@
-"""What the spare UAVs are worth: the default policy with spares covering (as shipped) against
+"""What the spare UAVs are worth: the lookahead policy with spares covering (as shipped) against
 the same policy with spares parked at the base (its lookahead told they add nothing).
 
     python3 bench/spares_ablation.py
@@ -24,7 +24,7 @@ MISSION = Path(__file__).resolve().parents[1] / "missions" / "paper_70x70.yaml"
 
 def sweep(label: str) -> float:
     m = load_mission(MISSION)
-    runs = [simulate(build_world(m, s, beta=1.0, policy="default"), max_rounds=2000) for s in range(10)]
+    runs = [simulate(build_world(m, s, beta=1.0, policy="lookahead"), max_rounds=2000) for s in range(10)]
     rounds = statistics.median(r.rounds for r in runs)
     cost = statistics.median(r.comm_cost_mean for r in runs)
     print(f"{label:<34} median rounds {rounds:6.1f}  covered {sum(r.covered for r in runs)}/10  "

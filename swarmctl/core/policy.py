@@ -5,7 +5,8 @@ Two named policies:
 ``chapter``  the chapter's loop as written: the master takes a Node Count step on the shared
              map (the least-visited neighbour, ties drawn with the seeded generator); UAVs the
              chain does not need hold at the base station and count nothing.
-``default``  ours: one round of lookahead over the whole swarm. Candidate master nodes are the
+``lookahead`` ours (called ``default`` until reach-cheap became the default): one round of
+             lookahead over the whole swarm. Candidate master nodes are the
              neighbours of every pool UAV (the master role is only logical, so it passes to the
              UAV nearest the chosen node: the chapter lets the master change at any round). For
              each candidate it builds the configuration the round would fly (the best chain to
@@ -35,7 +36,7 @@ from . import kernels
 from .graph import MapGraph, hops_to_nearest
 from .spares import NeighbourLists, SpareGrower, draw, far_cm
 
-__all__ = ["StepContext", "Policy", "ChapterPolicy", "DefaultPolicy", "make_policy", "POLICIES"]
+__all__ = ["StepContext", "Policy", "ChapterPolicy", "LookaheadPolicy", "make_policy", "POLICIES"]
 
 
 @dataclass
@@ -104,13 +105,13 @@ class ChapterPolicy:
         return [ctx.graph.base] * n_spares
 
 
-class DefaultPolicy:
+class LookaheadPolicy:
     """See the module docstring. The lookahead's inner loop runs once per candidate master node;
     what it costs is kept out of this class: the spare trees are grown by `spares.SpareGrower`
     and, batched and compiled, `kernels.grow_untied` (`_spare_trees`), the frontier distance by
     `graph.hops_to_nearest`, the chains come from one shared table (round_chains.py)."""
 
-    name = "default"
+    name = "lookahead"
     # the master role passes to the UAV nearest the chosen node (the role is only logical)
     hands_on_master = True
 
@@ -206,7 +207,7 @@ class DefaultPolicy:
         return picks + [ctx.graph.base] * (n_spares - len(picks))
 
 
-POLICIES: dict[str, Callable[[], Policy]] = {"chapter": ChapterPolicy, "default": DefaultPolicy}
+POLICIES: dict[str, Callable[[], Policy]] = {"chapter": ChapterPolicy, "lookahead": LookaheadPolicy}
 
 
 def make_policy(name: str) -> Policy:

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from .cover_cycle import cover_cycle, pick, tree_nodes
 from .graph import MapGraph
-from .policy import DefaultPolicy, StepContext, _draw
+from .policy import LookaheadPolicy, StepContext, _draw
 from .spares import NeighbourLists, far_cm
 from .tree_plan import Layers, Tree, plan_tree, ring_value
 
@@ -61,7 +61,7 @@ def hop_major_far(g: MapGraph) -> NDArray[np.int64]:
     return out
 
 
-class ReachPolicy(DefaultPolicy):
+class ReachPolicy(LookaheadPolicy):
     name = "reach"
     hands_on_master = True
 
@@ -71,7 +71,7 @@ class ReachPolicy(DefaultPolicy):
         self._cycles: tuple[MapGraph, dict[tuple[int, bytes], tuple[Tree, ...]]] | None = None
 
     def _per_map(self, g: MapGraph) -> tuple[MapGraph, NDArray[np.int64], NeighbourLists]:
-        """The default's per-map keys, with the spares' far key hop-major (see the module)."""
+        """The lookahead's per-map keys, with the spares' far key hop-major (see the module)."""
         if self._per_map_cache is None or self._per_map_cache[0] is not g:
             self._per_map_cache = (g, hop_major_far(g), NeighbourLists(g))
         return self._per_map_cache
