@@ -329,6 +329,15 @@ class Mission(_Model):
             return {**data, "origin": {**PX4_SITL_HOME.model_dump(), "auto": True}}
         return data
 
+    @model_validator(mode="after")
+    def _default_policy_for_the_mode(self) -> Mission:
+        # the default is the best policy for what the mission does: reach-cheap covers soonest
+        # on cheap chains, but a patrol's worst idleness is lowest with lookahead's rounds
+        # (patrol_70x70 in the simulator: 1544 s against 1728 s; docs/policies.md)
+        if self.coverage.mode == "patrol" and "policy" not in self.planner.model_fields_set:
+            object.__setattr__(self, "planner", self.planner.model_copy(update={"policy": "lookahead"}))
+        return self
+
     @property
     def uav_ids(self) -> tuple[str, ...]:
         return tuple(u.id for u in self.uavs)

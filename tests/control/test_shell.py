@@ -198,12 +198,13 @@ async def test_a_leaver_still_in_the_air_is_a_radio_of_the_move_that_rebuilds_th
     assert set(homes[first_without["round"]]) == {"uav3"}  # ... to be flown home with the move
     move = next(r for r in ff.records("event") if r["kind"] == "transition" and r["round"] == first_without["round"])
     assert move["everyone"] and any("uav3" in stage for stage in move["stages"]), move
+    # (the log rounds times to the millisecond; the links' clock reads 10.999999999999998 for 11)
     left_at = next(r["t_s"] for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left")
     early = [(t, c) for t, c in ff.link("uav3").commands
-             if left_at <= t < first_without["arrived_t_s"] and c in ("goto", "return_to_launch", "land", "hold")]
+             if left_at - 0.01 <= t <= first_without["arrived_t_s"] and c in ("goto", "return_to_launch", "land", "hold")]
     assert early and all(c == "goto" for _, c in early), early  # the move's gotos, no RTL, land or hold
     gotos = [r for r in ff.records("command") if r["uav"] == "uav3" and r["command"] == "goto"
-             and left_at <= r["t_s"] < first_without["arrived_t_s"]]
+             and left_at - 0.01 <= r["t_s"] <= first_without["arrived_t_s"]]
     hx, hy, _ = homes[first_without["round"]]["uav3"]  # type: ignore[misc]
     assert gotos and math.hypot(gotos[-1]["x_m"] - hx, gotos[-1]["y_m"] - hy) < 0.5, gotos  # to over its home
     later = [k for k, r in starts.items() if k > first_without["round"]]

@@ -398,3 +398,16 @@ def test_target_specs_carry_task_s_the_first_target_on_a_node_wins():
 
     assert [(s.task_rounds, s.task_s) for s in flight_world(w).planner.targets] == [
         (None, 10), (None, 45), (None, 10)]
+
+
+def test_the_default_policy_is_the_best_for_the_missions_mode() -> None:
+    # reach-cheap covers soonest on cheap chains; a patrol's worst idleness is lowest with
+    # lookahead's rounds (docs/policies.md): a file that names a policy gets that one
+    bare = GOOD.replace("planner:\n  policy: chapter\n  seed: 0\n", "")
+    assert bare != GOOD
+    patrol = bare.replace("  min_visits: 1\n", "  mode: patrol\n  duration_s: 600\n")
+    assert patrol != bare
+    assert parse_mission(bare, "m.yaml").planner.policy == "reach-cheap"
+    assert parse_mission(patrol, "m.yaml").planner.policy == "lookahead"
+    named = patrol + "planner: {policy: reach-cheap}\n"
+    assert parse_mission(named, "m.yaml").planner.policy == "reach-cheap"
