@@ -201,7 +201,8 @@ async def test_a_leaver_still_in_the_air_is_a_radio_of_the_move_that_rebuilds_th
     # (the log rounds times to the millisecond; the links' clock reads 10.999999999999998 for 11)
     left_at = next(r["t_s"] for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left")
     early = [(t, c) for t, c in ff.link("uav3").commands
-             if left_at - 0.01 <= t <= first_without["arrived_t_s"] and c in ("goto", "return_to_launch", "land", "hold")]
+             if left_at - 0.01 <= t <= first_without["arrived_t_s"]
+             and c in ("goto", "return_to_launch", "land", "hold")]
     assert early and all(c == "goto" for _, c in early), early  # the move's gotos, no RTL, land or hold
     gotos = [r for r in ff.records("command") if r["uav"] == "uav3" and r["command"] == "goto"
              and left_at - 0.01 <= r["t_s"] <= first_without["arrived_t_s"]]
