@@ -1,57 +1,26 @@
 """Our own small programs for the MAVSDK-Python 3.x (gRPC) API, one per official example flow.
 
 Run by `tests/stub/test_mavsdk3_examples.py` with an interpreter that has `mavsdk<4` (never the
-test environment's mavsdk 4): `python flows.py FLOW UDP_PORT GRPC_PORT`. Each flow makes the same
-API calls, in the same order, as the MAVSDK-Python example of its name, but waits on telemetry
-instead of fixed sleeps, and prints one JSON object per line of what it saw, for the test to
-compare with the vehicle's true state. Exit code 0 when the flow ran to its end.
+test environment's mavsdk 4): `python flows.py FLOW UDP_PORT GRPC_PORT [FLOW UDP_PORT GRPC_PORT ...]`
+runs the flows at once, each against its own vehicle (UDP_PORT) through its own mavsdk_server
+(GRPC_PORT). Each flow makes the same API calls, in the same order, as the MAVSDK-Python example
+of its name, but waits on telemetry instead of fixed sleeps, and prints one JSON object per line
+of what it saw (`steps.say`: its name, the monotonic time, the step), for the test to compare
+with the vehicle's true state; its last line is step "done", or step "failed" with the error.
+Exit code 0 when every flow ran to its end.
 """
 
 from __future__ import annotations
 
 import asyncio
-import json
 import math
 import sys
-from collections.abc import AsyncIterator, Callable
-from typing import Any, TypeVar
+import traceback
+from typing import Any
 
-from mavsdk import System  # type: ignore[import-not-found]
-
-T = TypeVar("T")
-STEP_TIMEOUT_S = 60.0
-
-
-def say(**fields: Any) -> None:
-    print(json.dumps(fields), flush=True)
-
-
-async def first(stream: AsyncIterator[T], predicate: Callable[[T], bool], what: str) -> T:
-    async def scan() -> T:
-        async for value in stream:
-            if predicate(value):
-                return value
-        raise RuntimeError(f"stream ended before {what}")
-
-    try:
-        return await asyncio.wait_for(scan(), STEP_TIMEOUT_S)
-    except TimeoutError:
-        raise RuntimeError(f"timed out waiting for {what}") from None
-
-
-async def connect(udp_port: int, grpc_port: int) -> Any:
-    drone = System(port=grpc_port)
-    await drone.connect(system_address=f"udpin://0.0.0.0:{udp_port}")
-    await first(drone.core.connection_state(), lambda s: s.is_connected, "connected")
-    await first(drone.telemetry.health(), lambda h: h.is_global_position_ok and h.is_home_position_ok, "health")
-    return drone
-
-
-async def take_off(drone: Any) -> None:
-    await drone.action.arm()
-    await drone.action.takeoff()
-    await first(drone.telemetry.in_air(), bool, "in air")
-    await first(drone.telemetry.flight_mode(), lambda m: m.name == "HOLD", "hold after takeoff")
+import flight_flows
+import ground_flows
+from steps import FLOW_NAME, connect, first, say, take_off
 
 
 async def takeoff_and_land(drone: Any) -> None:
@@ -135,14 +104,26 @@ async def param_read(drone: Any) -> None:
         MPC_XY_VEL_MAX=await drone.param.get_param_float("MPC_XY_VEL_MAX"))
 
 
-FLOWS = {f.__name__: f for f in (takeoff_and_land, goto, mission, offboard_position_ned, telemetry, param_read)}
+FLOWS = {f.__name__: f for f in (takeoff_and_land, goto, mission, offboard_position_ned, telemetry, param_read,
+                                 *flight_flows.FLOWS, *ground_flows.FLOWS)}
 
 
-async def main(flow: str, udp_port: int, grpc_port: int) -> None:
-    drone = await connect(udp_port, grpc_port)
-    await FLOWS[flow](drone)
+async def run(flow: str, udp_port: int, grpc_port: int) -> bool:
+    FLOW_NAME.set(flow)  # the task's own copy of the context: every line it says carries its name
+    try:
+        drone = await connect(udp_port, grpc_port)
+        await FLOWS[flow](drone)
+    except Exception as error:  # noqa: BLE001 - reported; the other flows go on
+        say(step="failed", error=repr(error), traceback=traceback.format_exc())
+        return False
     say(step="done")
+    return True
+
+
+async def main(args: list[str]) -> bool:
+    triples = [(args[i], int(args[i + 1]), int(args[i + 2])) for i in range(0, len(args), 3)]
+    return all(await asyncio.gather(*(run(*triple) for triple in triples)))
 
 
 if __name__ == "__main__":
-    asyncio.run(main(sys.argv[1], int(sys.argv[2]), int(sys.argv[3])))
+    sys.exit(0 if asyncio.run(main(sys.argv[1:])) else 1)
