@@ -98,7 +98,11 @@ class FlowRun:
 
     @property
     def end(self) -> Sample:
-        return self.trace[-1]
+        """The state the flow left its vehicle in: the first sample after its last line. (Later the
+        vehicle may change on its own: the finished flow's mavsdk_server stops, and with it the
+        ground station's heartbeat, so the data-link-loss failsafe flies it home.)"""
+        t_s = self.said[-1]["t_s"] if self.said else math.inf
+        return next((s for s in self.trace if s.t_s >= t_s), self.trace[-1])
 
 
 @dataclass

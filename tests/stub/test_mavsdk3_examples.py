@@ -5,35 +5,34 @@ Most user code is written against `mavsdk<4`, which cannot share an environment 
 mavsdk 4: the flows (`mavsdk3/flows.py`, our own programs making the examples' calls) run in a
 subprocess of the interpreter named by SWARMCTL_MAVSDK3_PYTHON (CI makes one from
 requirements/mavsdk3.txt); without it, or when that interpreter has no mavsdk 3, they are skipped.
+
+All of them run at once (`mavsdk3_runner.py`): one subprocess, one fleet, one vehicle and one
+mavsdk_server per flow. The flows mostly wait, so together they take about as long as the longest
+(the mission), not their sum. One test, not one per flow: under pytest-xdist a module-scoped run
+would be repeated on every worker that drew one of its tests. Every flow's checks still run, and
+the failure names each flow that failed and why.
 """
 
 from __future__ import annotations
 
-import asyncio
-import contextlib
-import json
 import math
 import os
-import signal
 import subprocess
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Any
 
 import pytest
 
-from sitl_stub.autopilot import VehicleTruth
-from sitl_stub.pytest_plugin import StubFactory
 from sitl_stub.services import px4_version
 from sitl_stub.vehicle.param_table import PX4_PARAMS
 from sitl_stub.wire.modes import LandedState
-from tests.stub.mavsdk3_runner import FLOWS_SCRIPT, FlowRun, Sample, distance_m, free_tcp_port, run_flows
+from tests.stub.mavsdk3_runner import FlowRun, Sample, distance_m, run_flows
 from tests.stub.mavsdk_helpers import distance_m as geo_distance_m
 from tests.stub.mavsdk_helpers import offset_deg
 
 ENV_VAR = "SWARMCTL_MAVSDK3_PYTHON"
 FLOW_TIMEOUT_S = 120.0
+SPEED_FACTOR = 5.0
 
 
 def mavsdk3_python() -> str | None:
@@ -60,114 +59,52 @@ pytestmark = [
 ]
 
 
-@dataclass
-class Run:
-    said: list[dict[str, Any]]
-    trace: list[VehicleTruth] = field(default_factory=list)
-
-    def step(self, name: str) -> dict[str, Any]:
-        return next(line for line in self.said if line["step"] == name)
-
-
-async def run_flow(stub: Any, flow: str) -> Run:
-    """Runs the flow against vehicle 1, sampling its true state every 50 ms of wall time."""
-    assert PYTHON is not None
-    proc = await asyncio.create_subprocess_exec(
-        PYTHON, str(FLOWS_SCRIPT), flow, str(stub.ports[0]), str(free_tcp_port()),
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
-    )
-    trace: list[VehicleTruth] = []
-
-    async def sample() -> None:
-        while True:
-            trace.append(stub.state(1))
-            await asyncio.sleep(0.05)
-
-    sampler = asyncio.create_task(sample())
-    try:
-        out, err = await asyncio.wait_for(proc.communicate(), FLOW_TIMEOUT_S)
-    finally:
-        sampler.cancel()
-        # the flow's own session: its mavsdk_server child goes with it, however the flow ended
-        with contextlib.suppress(ProcessLookupError):
-            os.killpg(proc.pid, signal.SIGKILL)
-        if proc.returncode is None:
-            await proc.wait()
-    said = [json.loads(line) for line in out.decode().splitlines() if line.startswith("{")]
-    assert proc.returncode == 0 and said[-1]["step"] == "done", err.decode()[-3000:]
-    return Run(said, trace)
-
-
-async def test_mavsdk3_takeoff_and_land(px4_stub: StubFactory) -> None:
-    stub = px4_stub(speed_factor=5.0)
-    run = await run_flow(stub, "takeoff_and_land")
-    top_m = max(t.relative_alt_m for t in run.trace)
+def check_takeoff_and_land(run: FlowRun) -> None:
+    top_m = max(s.truth.relative_alt_m for s in run.trace)
     assert abs(top_m - 2.5) < 0.3  # MIS_TAKEOFF_ALT
     assert abs(run.step("hovering")["relative_altitude_m"] - 2.5) < 0.3
-    end = stub.state(1)
+    end = run.end.truth
     assert not end.armed and end.landed_state is LandedState.ON_GROUND and end.relative_alt_m < 0.05
 
 
-async def test_mavsdk3_goto(px4_stub: StubFactory) -> None:
-    stub = px4_stub(speed_factor=5.0)
-    run = await run_flow(stub, "goto")
+def check_goto(run: FlowRun) -> None:
     lat_deg, lon_deg, alt_amsl_m = run.step("arrived")["target"]
-    end = stub.state(1)
+    end = run.end.truth
     assert abs(end.lat_deg - lat_deg) < 1e-5 and abs(end.lon_deg - lon_deg) < 1e-5
     assert abs(end.alt_amsl_m - alt_amsl_m) < 0.5 and end.armed
 
 
-async def test_mavsdk3_mission_with_return(px4_stub: StubFactory) -> None:
-    stub = px4_stub(speed_factor=5.0)
-    run = await run_flow(stub, "mission")
+def check_mission(run: FlowRun) -> None:
     for lat_deg, lon_deg in run.step("uploaded")["points"]:
-        closest_m = min(math.hypot((t.lat_deg - lat_deg) * 111_195.0,
-                                   (t.lon_deg - lon_deg) * 111_195.0 * math.cos(math.radians(lat_deg)))
-                        for t in run.trace)
+        closest_m = min(geo_distance_m(s.truth.lat_deg, s.truth.lon_deg, lat_deg, lon_deg) for s in run.trace)
         assert closest_m < 3.0  # NAV_ACC_RAD 2 m, sampled at 50 ms of wall time
-    assert max(t.relative_alt_m for t in run.trace) > 9.0
+    assert max(s.truth.relative_alt_m for s in run.trace) > 9.0
     assert run.step("progress")["current"] == 3
-    end = stub.state(1)
+    end = run.end.truth
     assert end.mode.name == "RTL" and end.landed_state is LandedState.ON_GROUND
-    assert math.hypot(end.x_m, end.y_m) < 1.0
+    assert geo_distance_m(end.lat_deg, end.lon_deg, end.home_lat_deg, end.home_lon_deg) < 1.0
 
 
-async def test_mavsdk3_offboard_position_ned(px4_stub: StubFactory) -> None:
-    stub = px4_stub(speed_factor=5.0)
-    run = await run_flow(stub, "offboard_position_ned")
-    # the last setpoint, 5 m north and 10 m east at 5 m up (x_m is east, y_m north)
-    reached = [t for t in run.trace
-               if math.hypot(t.y_m - 5.0, t.x_m - 10.0) < 0.3 and abs(t.relative_alt_m - 5.0) < 0.3]
+def check_offboard_position_ned(run: FlowRun) -> None:
+    # the last setpoint, 5 m north and 10 m east of the vehicle's own origin at 5 m up (x_m is east, y_m north)
+    reached = [s.truth for s in run.trace
+               if math.hypot(s.truth.y_m - 5.0, s.truth.x_m - 10.0) < 0.3 and abs(s.truth.relative_alt_m - 5.0) < 0.3]
     assert reached and abs(reached[-1].yaw_deg - 90.0) < 5.0
-    assert run.step("stopped")["mode"] == "HOLD" and stub.state(1).mode.name == "HOLD"
+    assert run.step("stopped")["mode"] == "HOLD" and run.end.truth.mode.name == "HOLD"
 
 
-async def test_mavsdk3_telemetry(px4_stub: StubFactory) -> None:
-    stub = px4_stub()
-    run = await run_flow(stub, "telemetry")
-    seen, truth = run.step("telemetry"), stub.state(1)
+def check_telemetry(run: FlowRun) -> None:
+    seen, truth = run.step("telemetry"), run.end.truth
     assert abs(seen["latitude_deg"] - truth.lat_deg) < 1e-6 and abs(seen["longitude_deg"] - truth.lon_deg) < 1e-6
     assert abs(seen["absolute_altitude_m"] - truth.alt_amsl_m) < 0.1
     assert abs(seen["battery_remaining_percent"] - truth.battery_percent) < 1.0
     assert seen["in_air"] is False and seen["num_satellites"] > 0 and seen["fix_type"] == "FIX_3D"
 
 
-async def test_mavsdk3_param_read(px4_stub: StubFactory) -> None:
-    stub = px4_stub()
-    run = await run_flow(stub, "param_read")
+def check_param_read(run: FlowRun) -> None:
     assert run.step("all")["names"] == sorted(p.name for p in PX4_PARAMS)
     one = run.step("one")
     assert one["SYS_AUTOSTART"] == 4001 and one["MPC_XY_VEL_MAX"] == pytest.approx(12.0)
-
-
-
-# ----- the rest of the examples' calls, all at once -----------------------------------------------
-# One subprocess, one fleet, one vehicle and one mavsdk_server per flow (mavsdk3_runner.py): the
-# flows mostly wait, so together they take about as long as the longest. One test, not one per
-# flow: under pytest-xdist a module-scoped run would be repeated on every worker that drew one of
-# its tests. Every flow's checks still run, and the failure names each flow that failed.
-
-AT_ONCE_SPEED_FACTOR = 5.0
 
 
 def turn_deg(headings_deg: list[float]) -> float:
@@ -303,6 +240,12 @@ def check_set_home(run: FlowRun) -> None:
 
 
 CHECKS: dict[str, Callable[[FlowRun], None]] = {
+    "takeoff_and_land": check_takeoff_and_land,
+    "goto": check_goto,
+    "mission": check_mission,
+    "offboard_position_ned": check_offboard_position_ned,
+    "telemetry": check_telemetry,
+    "param_read": check_param_read,
     "offboard_velocity_body": check_offboard_velocity_body,
     "manual_control": check_manual_control,
     "offboard_attitude": check_offboard_attitude,
@@ -318,9 +261,9 @@ CHECKS: dict[str, Callable[[FlowRun], None]] = {
 }
 
 
-def test_mavsdk3_examples_at_once() -> None:
+def test_mavsdk3_example_flows_against_the_true_state() -> None:
     assert PYTHON is not None
-    run = run_flows(PYTHON, list(CHECKS), FLOW_TIMEOUT_S, AT_ONCE_SPEED_FACTOR)
+    run = run_flows(PYTHON, list(CHECKS), FLOW_TIMEOUT_S, SPEED_FACTOR)
     assert not run.problems, run.problems
     failed: dict[str, str] = {}
     for flow, check in CHECKS.items():

@@ -212,11 +212,11 @@ async def follow_me(drone: Any) -> None:
                         f"5 m behind the target at {north_m} m north")
             await still(drone, "held behind the target")
             say(step="behind", target=list(target["at"]), home=[home.latitude_deg, home.longitude_deg])
-        await drone.follow_me.stop()
-    finally:
+    finally:  # no target after the stop: the plugin would refuse it (NOT_ACTIVE)
         task.cancel()
         with contextlib.suppress(asyncio.CancelledError):
             await task
+    await drone.follow_me.stop()
     say(step="stopped")
 
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import os
 import sys
 import traceback
 from typing import Any
@@ -108,10 +109,10 @@ FLOWS = {f.__name__: f for f in (takeoff_and_land, goto, mission, offboard_posit
                                  *flight_flows.FLOWS, *ground_flows.FLOWS)}
 
 
-async def run(flow: str, udp_port: int, grpc_port: int) -> bool:
+async def run(flow: str, udp_port: int, grpc_port: int, drones: list[Any]) -> bool:
     FLOW_NAME.set(flow)  # the task's own copy of the context: every line it says carries its name
     try:
-        drone = await connect(udp_port, grpc_port)
+        drones.append(drone := await connect(udp_port, grpc_port))
         await FLOWS[flow](drone)
     except Exception as error:  # noqa: BLE001 - reported; the other flows go on
         say(step="failed", error=repr(error), traceback=traceback.format_exc())
@@ -122,8 +123,17 @@ async def run(flow: str, udp_port: int, grpc_port: int) -> bool:
 
 async def main(args: list[str]) -> bool:
     triples = [(args[i], int(args[i + 1]), int(args[i + 2])) for i in range(0, len(args), 3)]
-    return all(await asyncio.gather(*(run(*triple) for triple in triples)))
+    # every flow keeps its connection until all have ended: a vehicle whose ground station went
+    # silent would fly its data-link-loss failsafe
+    drones: list[Any] = []
+    ok = all(await asyncio.gather(*(run(*triple, drones) for triple in triples)))
+    for drone in drones:
+        drone._stop_mavsdk_server()  # the System's own way; its __del__ does the same
+    return ok
 
 
 if __name__ == "__main__":
-    sys.exit(0 if asyncio.run(main(sys.argv[1:])) else 1)
+    ok = asyncio.run(main(sys.argv[1:]))
+    sys.stdout.flush()
+    # at once: after a failed flow the interpreter's shutdown can wait on gRPC for minutes
+    os._exit(0 if ok else 1)
