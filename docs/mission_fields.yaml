@@ -85,7 +85,7 @@ coverage.revisit_s: >-
 coverage.revisit_s[].polygon: 'the region''s `[x_m, y_m]` vertices, at least 3; absent: the rest of the area'
 coverage.revisit_s[].revisit_s: the region's revisit period
 planner: the planner
-planner.policy: see [Policies](policies.md) and [Long-term patrol](patrol.md)
+planner.policy: 'left out: `reach-cheap`, and `lookahead` for a patrol (`coverage.mode: patrol`); see [Policies](policies.md) and [Long-term patrol](patrol.md)'
 planner.solver: chain solver (dual ascent falls back to exact when it fails)
 planner.seed: tie-breaking generator; a sweep seed s adds s
 planner.max_rounds: 'round cap; a run that hits it reports `covered: false`'
