@@ -7,18 +7,25 @@ daemon thread runs the jobs in the order given: cycles are numpy and HiGHS work 
 loop's thread run (measured: a 10 ms ticker stayed under 17 ms apart while the slowest family
 cycle was made). The swarm closes its runner when it closes (`close`): the jobs not started are
 cancelled and the thread ends after the one it is making, so no worker outlives its swarm by
-more than one cycle (a daemon, so that one cycle does not hold the process's exit either).
+more than one cycle. At the process's exit the runner is closed and that last cycle waited for
+(`EXIT_WAIT_S` at most), whether or not its swarm was: a daemon thread stopped by the
+interpreter's finalization in the middle of HiGHS's C++ aborted the process ("terminate called
+without an active exception", exit 134), as a `run` refused before its flight did 4 times in 6
+once `reach-cheap`, whose cycles start as its planner is made, became the default.
 """
 
 from __future__ import annotations
 
+import atexit
 import queue
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future
 from typing import Any, TypeVar
 
-__all__ = ["ThreadJobs"]
+__all__ = ["EXIT_WAIT_S", "ThreadJobs"]
+
+EXIT_WAIT_S = 120.0  # the cycle being made at exit, waited for at most this long
 
 T = TypeVar("T")
 
@@ -47,7 +54,13 @@ class ThreadJobs:
             if self._thread is None:
                 self._thread = threading.Thread(target=self._run, name="cover-cycle", daemon=True)
                 self._thread.start()
+                atexit.register(self._at_exit)
         return job
+
+    def _at_exit(self) -> None:
+        self.close()
+        if self._thread is not None:
+            self._thread.join(EXIT_WAIT_S)
 
     def _run(self) -> None:
         while True:

@@ -45,3 +45,24 @@ def test_an_error_reaches_whoever_asks_for_the_result() -> None:
         job.result(timeout=10)
     assert jobs.submit(lambda: 2).result(timeout=10) == 2
     jobs.close()
+
+
+def test_the_process_exit_waits_for_the_cycle_being_made(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """A swarm never closed (a run refused before its flight): at exit the runner is closed and
+    its cycle finished, so the interpreter never stops the thread in the middle of C++ (HiGHS
+    aborted the process, exit 134, when it did). The job here marks its end in a file."""
+    import subprocess
+    import sys
+
+    done = tmp_path / "done"
+    code = ("import threading, time\n"
+            "from swarmctl.control.cycle_jobs import ThreadJobs\n"
+            "jobs, started = ThreadJobs(), threading.Event()\n"
+            "def cycle():\n"
+            "    started.set(); time.sleep(1.0)\n"
+            f"    open({str(done)!r}, 'w').write('made')\n"
+            "jobs.submit(cycle); jobs.submit(lambda: 1 / 0)\n"
+            "started.wait(10)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=False)
+    assert out.returncode == 0, out.stderr
+    assert done.read_text() == "made"  # a daemon thread alone would have been dropped before this
