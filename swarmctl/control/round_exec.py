@@ -17,15 +17,14 @@ from __future__ import annotations
 
 import asyncio
 import math
-from collections import deque
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 
 from ..core import transition as tr
-from ..core.energy import Recharge, leaves_within, must_leave
+from ..core.energy import Recharge, must_leave
 from ..core.link_reach import vehicle_asynchrony
 from ..core.mesh import keep_spares_in_mesh
 from ..core.plan_events import MasterChange, ShortStep, TargetDiscovery
@@ -56,7 +55,6 @@ __all__ = ["run_rounds", "fly_home", "fly_round", "send_leavers_home", "checkpoi
            "ACC_HOR_M_S2"]
 
 TRANSITION: Literal["chain", "legacy"] = "chain"
-ROUNDS_LOOKED_AT = 3  # the leaves due within a round look as far ahead as the longest of these
 SPEED_SYNC_WALL_S = 0.5
 ACC_HOR_M_S2 = PX4_DEFAULTS.accel_m_s2  # MPC_ACC_HOR (and the stub's): the speed-up/brake time of a move
 
@@ -96,7 +94,6 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
             fc.log_event("resumed")
             fc.bus.emit(ev.RequestApplied(fc.now_s(), "resume"))
         fc.drain_requests()
-        rotation.send_due(fc)
         rotation.send_early(fc)
         patrol = fc.world.planner.mode == "patrol"  # no coverage goal: the time or round limit ends it
         why = end_reason(aborted=fc.abort.is_set(), covered=fc.planner.covered() and not patrol,
@@ -107,7 +104,6 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
             return why
         if not patrol and goal_out_of_reach(fc, reach):
             return "unreachable"  # a patrol patrols what it can reach until its time is up
-        t_planning = fc.now_s()
         plan = await fc.think(fc.planner.plan, uav_nodes(fc))
         if TRANSITION == "chain":
             plan = tr.chain_ordered(plan, fc.plan, fc.planner.last_nodes, fc.world.graph.xy_m)
@@ -142,7 +138,6 @@ async def _run_rounds(fc: FlightContext, max_rounds: int, max_time_s: float | No
         idle.somebody()
         watch = await fly_round(fc, movers, moves)
         commit_round(fc, plan, watch, t_sent)
-        rotation.flown(fc.now_s() - t_planning)
         await send_leavers_home(fc)
         fc.recorder.checkpoint(checkpoint_state(fc))
 
@@ -176,27 +171,6 @@ class Rotating:
     gap_s: float
     wave_of: dict[str, int]
     recharge: Recharge
-    recent_s: deque[float] = field(default_factory=lambda: deque(maxlen=ROUNDS_LOOKED_AT))  # rounds' lengths
-
-    def flown(self, length_s: float) -> None:
-        self.recent_s.append(length_s)
-
-    def send_due(self, fc: FlightContext) -> None:
-        """A UAV that will read under `battery_leave_percent` before this round is over (as long
-        as the longest of the last few) leaves now (`core.energy.leaves_within`); one already
-        under it is the supervisor's."""
-        if not self.recent_s:
-            return
-        f, within_s = fc.mission.flight, max(self.recent_s)
-        for u in fc.flying_links():
-            pct = (fc.telemetry(u) or Telemetry()).battery_percent
-            if u not in self.endurance_s or pct is None or must_leave(pct, f.battery_leave_percent) \
-                    or fc.table[u].requested is not None:
-                continue
-            if leaves_within(pct, f.battery_leave_percent, self.endurance_s[u], within_s):
-                fc.apply(apply_request(fc.planner, fc.table,
-                                       Request(u, "leave", f"battery {pct:.0f}%, under {f.battery_leave_percent:g}% "
-                                               f"within the round ({within_s:.0f} s)", "controller"), fc.now_s()))
 
     @classmethod
     def of(cls, fc: FlightContext) -> Rotating:

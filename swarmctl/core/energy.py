@@ -23,21 +23,12 @@ from dataclasses import dataclass
 
 from .px4 import PX4_DEFAULTS, RESERVE_PERCENT, Airframe
 
-__all__ = ["Airframe", "PX4_DEFAULTS", "must_leave", "leaves_within", "may_rejoin", "Battery", "RESERVE_PERCENT",
-           "Recharge", "landing_percent"]
+__all__ = ["Airframe", "PX4_DEFAULTS", "must_leave", "may_rejoin", "Battery", "RESERVE_PERCENT", "Recharge",
+           "landing_percent"]
 
 def must_leave(battery_percent: float | None, leave_percent: float) -> bool:
     """A UAV in the pool goes home once its battery reads below `leave_percent`."""
     return battery_percent is not None and battery_percent < leave_percent
-
-
-def leaves_within(battery_percent: float | None, leave_percent: float, endurance_s: float, within_s: float) -> bool:
-    """Will a UAV reading `battery_percent` read below `leave_percent` within `within_s` of
-    flight (`endurance_s` on a full battery)? A flight's round loop asks it as a round is
-    planned, with the length of its recent rounds: a leave due within the round is taken now,
-    since a UAV found below the line in the middle of a round goes home only after that round
-    and the next one's move (in a two-hour patrol that came to 160 s, and a landing at 11 %)."""
-    return battery_percent is not None and battery_percent - 100.0 * max(within_s, 0.0) / endurance_s < leave_percent
 
 
 def may_rejoin(battery_percent: float | None, rejoin_percent: float) -> bool:

@@ -107,28 +107,3 @@ async def test_the_rotation_rule_sends_some_home_early_from_telemetry_and_keeps_
     assert sorted(u for u in m.uav_ids if states[u].value == "active") == \
         sorted(set(m.uav_ids) - {r["uav"] for r in left})
     assert ff.records("summary")[0]["uav_waits"] == 0  # never nobody up
-
-
-async def test_a_leave_due_within_the_round_is_taken_as_the_round_is_planned(tmp_path: Path) -> None:
-    """A battery that will read under battery_leave_percent (25 %) before the coming round is
-    over, as long as the recent rounds were, leaves as that round is planned: found under the
-    line in the middle of a round, it would go home only after that round and the next one's
-    move. The fake battery holds its reading, so the threshold itself never fires here."""
-    m = make_mission(3, ports=[20341, 20342, 20343],
-                     coverage={"beta": 1.0, "mode": "patrol", "duration_s": 200, "revisit_s": 60},
-                     fleet={"endurance_s": 1200.0, "swap_s": 60.0})
-
-    async def script(ff) -> None:
-        await ff.rounds_done(3)
-        ff.link("uav2").battery_percent = 25.2  # 0.2 % above the line: 2.4 s of flight
-        ff.link("uav3").battery_percent = 40.0  # far above it: stays
-
-    ff = await run_fake(m, tmp_path, script)
-    left = [r for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "left"]
-    assert [r["uav"] for r in left] == ["uav2"], left
-    assert left[0]["reason"].startswith("battery 25%, under 25% within the round"), left
-    rounds = ff.records("round")
-    lengths = [b["t_s"] - a["t_s"] for a, b in zip(rounds, rounds[1:], strict=False)]
-    assert max(lengths) > 2.4  # the rounds are longer than what the battery had left above the line
-    planned = next(r for r in rounds if "uav2" not in r["available"])
-    assert planned["t_s"] >= left[0]["t_s"] and planned["t_s"] - left[0]["t_s"] < 1.0  # at that planning

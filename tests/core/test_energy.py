@@ -10,16 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sitl_stub.vehicle.physics import Limits, landing_speed_m_s
-from swarmctl.core.energy import (
-    PX4_DEFAULTS,
-    Airframe,
-    Battery,
-    Recharge,
-    landing_percent,
-    leaves_within,
-    may_rejoin,
-    must_leave,
-)
+from swarmctl.core.energy import PX4_DEFAULTS, Airframe, Battery, Recharge, landing_percent, may_rejoin, must_leave
 
 
 def _integrated_move_s(d_m: float, v: float, a: float, dt: float = 1e-4) -> float:
@@ -85,19 +76,3 @@ def test_swap_gives_a_full_battery_after_swap_s_and_a_charger_charges_to_the_rej
 
 def test_landing_percent_is_leave_less_the_late_round_and_the_way_home():
     assert landing_percent(25.0, 1200.0, 30.0, 30.0) == pytest.approx(20.0)
-
-
-@given(st.floats(0.0, 100.0), st.floats(1.0, 60.0), st.floats(60.0, 3600.0), st.floats(0.0, 300.0))
-def test_leaves_within_is_the_drained_reading_under_the_line(pct: float, leave: float, endurance_s: float,
-                                                             within_s: float) -> None:
-    # brute force: drain the battery second by second (the last step a fraction) and look
-    b = Battery(endurance_s, pct)
-    steps, rest = int(within_s), within_s - int(within_s)
-    for _ in range(steps):
-        b.drain(1.0)
-    b.drain(rest)
-    drained = b.percent
-    if abs(drained - leave) > 1e-6 and drained > 1e-6:  # off the line itself and the floor at 0
-        assert leaves_within(pct, leave, endurance_s, within_s) == (drained < leave)
-    assert not leaves_within(None, leave, endurance_s, within_s)
-    assert leaves_within(pct, leave, endurance_s, 0.0) == must_leave(pct, leave)
