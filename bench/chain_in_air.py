@@ -31,6 +31,7 @@ sys.path.insert(0, str(ROOT))
 from transition_connectivity import load  # noqa: E402  (a bundled mission on fresh loopback ports)
 
 from swarmctl.control.clock import ScaledClock  # noqa: E402
+from swarmctl.control.mavlink.runner import run_flight  # noqa: E402
 from swarmctl.control.sitl import fleet_for_mission  # noqa: E402
 from swarmctl.control.swarm import Swarm  # noqa: E402
 from swarmctl.mission import Mission  # noqa: E402
@@ -106,7 +107,7 @@ def main() -> None:
                 folder = a.keep_logs or Path(tmp)
                 folder.mkdir(parents=True, exist_ok=True)
                 log = folder / f"{k}-{Path(name).stem}-{i}.jsonl"
-                drops = asyncio.run(fly(mission, a.rounds, a.speed_factor, log))
+                drops = run_flight(fly(mission, a.rounds, a.speed_factor, log))
                 print(json.dumps({**analyse(mission, log, drops), "log": str(log) if a.keep_logs else None}),
                       flush=True)
 

@@ -40,6 +40,7 @@ sys.path.insert(0, str(REPO))
 
 from sitl_stub.ports import PortLease, lease_udp_ports  # noqa: E402
 from swarmctl.control.clock import ScaledClock  # noqa: E402
+from swarmctl.control.mavlink.runner import run_flight  # noqa: E402
 from swarmctl.control.sitl import fleet_for_mission  # noqa: E402
 from swarmctl.control.swarm import Swarm  # noqa: E402
 from swarmctl.core.energy import RESERVE_PERCENT  # noqa: E402
@@ -160,7 +161,7 @@ def run(mission_path: Path, speed_factor: float, duration_s: float | None, log: 
     with tempfile.TemporaryDirectory() as tmp:
         log = log or Path(tmp) / "patrol.jsonl"
         t0 = time.monotonic()
-        summary, truth, swaps = asyncio.run(fly(mission, speed_factor, log, radio))
+        summary, truth, swaps = run_flight(fly(mission, speed_factor, log, radio))
         return report(mission, log, summary, truth, swaps, time.monotonic() - t0, speed_factor)
 
 

@@ -23,6 +23,7 @@ from ..control import events as ev
 from ..control.clock import ScaledClock
 from ..control.link import SetupError
 from ..control.mavlink.census import udp_listen_address
+from ..control.mavlink.runner import run_flight
 from ..control.swarm import RunSummary, Swarm
 from ..errors import (
     EXIT_DATA_LOST,
@@ -328,7 +329,7 @@ def run_from_cli(args: Any) -> int:
         raise UsageError("--speed-factor must be > 0")
     # the controller's mission clock must run at the simulator's speed
     speed = args.speed_factor if args.speed_factor is not None else (mission.sitl.speed_factor if args.sitl else 1.0)
-    return asyncio.run(_run(world, args, speed))
+    return run_flight(_run(world, args, speed))
 
 
 async def _sitl(mission: Mission, speed_factor: float | None, radio: bool = True) -> int:
@@ -369,4 +370,4 @@ def sitl_from_cli(args: Any) -> int:
     mission = _with_gcs_options(load_world(args.mission).mission, args)
     if args.speed_factor is not None and not args.speed_factor > 0:
         raise UsageError("--speed-factor must be > 0")
-    return asyncio.run(_sitl(mission, args.speed_factor, radio=not args.no_radio))
+    return run_flight(_sitl(mission, args.speed_factor, radio=not args.no_radio))

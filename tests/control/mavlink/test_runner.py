@@ -1,0 +1,42 @@
+"""run_flight: a blocking call that never returns (a MAVSDK request whose vehicle is gone) holds
+neither the loop's close nor the process's exit, where asyncio.run waits for it for good."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+BLOCKED = """
+import asyncio, threading
+from swarmctl.control.mavlink.runner import run_flight
+
+never = threading.Event()
+
+async def flight():
+    loop = asyncio.get_running_loop()
+    try:  # a bounded await, as every one of swarmctl's is
+        await asyncio.wait_for(loop.run_in_executor(None, never.wait), 0.2)
+    except TimeoutError:
+        return "gave up waiting"
+
+print({runner}(flight()))
+"""
+
+
+def _run(runner: str, timeout_s: float = 30.0) -> subprocess.CompletedProcess[str] | None:
+    try:
+        return subprocess.run([sys.executable, "-c", BLOCKED.format(runner=runner)], capture_output=True,
+                              text=True, timeout=timeout_s, check=False)
+    except subprocess.TimeoutExpired:
+        return None
+
+
+def test_a_call_never_answered_holds_neither_the_close_nor_the_exit() -> None:
+    done = _run("run_flight")
+    assert done is not None and done.returncode == 0, done
+    assert done.stdout.strip() == "gave up waiting"
+
+
+def test_asyncio_run_is_held_by_it_for_good() -> None:
+    # the same flight under asyncio.run: the loop's close waits for the executor's thread
+    assert _run("asyncio.run", timeout_s=5.0) is None  # still waiting 5 s on
