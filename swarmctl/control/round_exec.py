@@ -357,9 +357,10 @@ async def plan_moves(fc: FlightContext, plan: RoundPlan) -> tuple[RoundPlan, tr.
     def goal_of(u: str, n: int) -> tr.Point:
         return float(xy[n][0]), float(xy[n][1]), fc.table[u].layer_alt_m
     others = short_steps(fc, plan) if TRANSITION == "chain" else iter(())
+    leavers = [u for u in start if u not in plan.assignment and u in fc.pending_home]
     handed, moves = await fc.think(certified_round, plan, others, start, goal_of, transition,
                                    dict(fc.planner.last_nodes), MAX_TRIED, folded if TRANSITION == "chain" else None,
-                                   homes_of(fc, [u for u in start if u not in plan.assignment]))
+                                   homes_of(fc, leavers))
     step = next((e for e in handed.events if isinstance(e, ShortStep)), None)
     if step is not None:
         fc.log_event("short_step", round=plan.round, uav=step.uav, planned_node=step.planned_node, node=step.node,
