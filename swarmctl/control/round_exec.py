@@ -432,16 +432,16 @@ async def fly_round(fc: FlightContext, movers: dict[str, int], plan: tr.Transiti
     merged = RoundWatch(targets_of(fc, movers), fc.now_s(), f.round_timeout_s, f.arrive_tolerance_m)
     merged.pending.clear()
     slowed: set[str] = set()
+    base = fc.world.graph.base
     try:
         for i, stage in enumerate(plan.stages):
-            base = fc.world.graph.base
             sub = ({u: movers.get(u, base) for u in stage.movers if u in fc.links and (u in movers or u in homeward)}
                    | (unplanned if i == 0 else {}))
             slowed |= {u for u, v in stage.speeds_m_s.items() if v < f.speed_m_s}
             # a UAV flying at cruise speed already has it (preflight, and the reset below): only
             # the slowed ones get a command, so a dead link costs no extra timeout
             w = await fly_stage(fc, sub, {u: v for u, v in stage.speeds_m_s.items() if v < f.speed_m_s},
-                                {u: homeward[u] for u in stage.movers if u in homeward} | dict(stage.waypoints_m))
+                                homeward | dict(stage.waypoints_m))  # fly_stage keeps the stage's own
             # reaching a waypoint of a retracted move is not reaching the round's node
             merged.arrived_s.update({u: t for u, t in w.arrived_s.items()
                                      if u not in stage.waypoints_m and u in movers})

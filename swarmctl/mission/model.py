@@ -329,14 +329,20 @@ class Mission(_Model):
             return {**data, "origin": {**PX4_SITL_HOME.model_dump(), "auto": True}}
         return data
 
-    @model_validator(mode="after")
-    def _default_policy_for_the_mode(self) -> Mission:
+    @model_validator(mode="before")
+    @classmethod
+    def _default_policy_for_the_mode(cls, data: Any) -> Any:
         # the default is the best policy for what the mission does: reach-cheap covers soonest
         # on cheap chains, but a patrol's worst idleness is lowest with lookahead's rounds
-        # (patrol_70x70 in the simulator: 1544 s against 1728 s; docs/policies.md)
-        if self.coverage.mode == "patrol" and "policy" not in self.planner.model_fields_set:
-            object.__setattr__(self, "planner", self.planner.model_copy(update={"policy": "lookahead"}))
-        return self
+        # (patrol_70x70 in the simulator: 1544 s against 1728 s; docs/policies.md); anything
+        # malformed is left for the fields' own checks
+        if not isinstance(data, dict) or not isinstance(data.get("coverage"), dict) \
+                or data["coverage"].get("mode") != "patrol":
+            return data
+        planner = data.get("planner", {})
+        if isinstance(planner, dict) and "policy" not in planner:
+            return {**data, "planner": {**planner, "policy": "lookahead"}}
+        return data
 
     @property
     def uav_ids(self) -> tuple[str, ...]:
