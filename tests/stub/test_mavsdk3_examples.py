@@ -51,6 +51,11 @@ def mavsdk3_python() -> str | None:
 PYTHON = mavsdk3_python()
 pytestmark = [
     pytest.mark.slow,
+    # 18 mavsdk_servers and their flows start at once: beside three other xdist workers on two
+    # cores that burst both bent its own orbit (a radius 0.51 m off, over its 0.5 m check) and
+    # stalled a neighbour's controller bench (dispatch medians of 1.2-2.2 s) in one CI run, after
+    # two clean ones; run alone it passed every time it was tried (six runs)
+    pytest.mark.serial,
     pytest.mark.skipif(
         PYTHON is None,
         reason=f"{ENV_VAR} unset or its interpreter lacks mavsdk 3.x (python3 -m venv V && "
