@@ -1,5 +1,7 @@
 """A patrol flown end to end (issue #13): the real controller, real MAVSDK, the real sitl_stub with
-its base service, on UDP loopback; batteries short enough to rotate twice in ten mission minutes.
+its base service, on UDP loopback; batteries short enough to rotate twice in eight mission
+minutes (ten until 2026-12-24: eight still fly 10 swaps, leaves and rejoins, and save CI's
+serial stage 30 s; seven fly 5 swaps, the bound below).
 
 The full version (5 UAVs, 20 min batteries, 2 h of mission time) is `bench/patrol_flight.py`;
 this is the same code on the small demo map, checked against the stub's own truth and the
@@ -31,7 +33,7 @@ base: {x_m: 2.5, y_m: 2.5}
 obstacles:
   boxes: [{x_m: 14, y_m: 14, width_m: 4, height_m: 4}]
 comm: {range_m: 19, base_antenna_m: 4, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
-coverage: {beta: 1.0, mode: patrol, duration_s: 600, revisit_s: 120}
+coverage: {beta: 1.0, mode: patrol, duration_s: 480, revisit_s: 120}
 planner: {policy: lookahead, seed: 0}
 uavs:
   - {id: uav1, sysid: 1, url: "udpin://127.0.0.1:14540"}
@@ -63,11 +65,12 @@ def test_a_patrol_rotates_its_batteries_through_the_base_and_matches_the_simulat
     # columns over the homes keep everyone min_separation_m apart (0.84-1.50 m without them)
     assert checks["separation_kept"], json.dumps(out)
     assert sim["leaves"] >= 5 and sim["battery_swaps"] >= 5, json.dumps(out)
-    # the simulator predicts the rounds: the worst idleness counted in rounds agrees (flown 15-19
-    # against its 18 in quiet runs, 2026-12-24). In seconds the flight's rounds are longer by what
-    # the simulator does not fly: staged, routed and folded moves, leavers holding until the move
-    # is flown (1.06-1.26 x in quiet runs, 2.15 x once in CI's serial stage, with 37 rounds flown
-    # against the usual 44-52); the seconds only bound a gross slowdown here
+    # the simulator predicts the rounds: the worst idleness counted in rounds agrees (ten minutes:
+    # flown 15-19 against its 18 in quiet runs; eight: 14 against 15, 2026-12-24). In seconds the
+    # flight's rounds are longer by what the simulator does not fly: staged, routed and folded
+    # moves, leavers holding until the move is flown (1.06-1.26 x in quiet runs, 2.15 x once in
+    # CI's serial stage, with 37 rounds flown against the usual 44-52 of ten minutes); the
+    # seconds only bound a gross slowdown here
     assert flight["idleness_max_rounds"] == pytest.approx(sim["idleness_max_rounds"],
                                                           rel=0.35), json.dumps(out)
     assert out["idleness_ratio"] is not None and out["idleness_ratio"] <= 2.5, json.dumps(out)
