@@ -2,12 +2,14 @@
 this tree's `plan_transition` against a reference copy (by default `main`'s, read with git)
 on the same moves, measured in the same run.
 
-    python3 bench/transition_speed.py [--uavs 5 20 50 100] [--rounds 8] [--reference-ref main]
+    python3 bench/transition_speed.py [--uavs 5 20 50 100] [--rounds 8] [--reference-ref main] [--policy NAME]
 
 The moves are realistic ones: the missions of `swarmctl bench controller` (200 m square, 5 m
 grid, 12 m radio, layers 5 m + 0.5 m per UAV, 0.5 m separation), planned round after round by
 the planner with the hop order kept, as `swarmctl simulate` flies a patrol (sim._staged):
-each round's start is where the last one put everyone, its targets the new assignment. Per swarm
+each round's start is where the last one put everyone, its targets the new assignment (the
+moves of the mission's default policy, or of `--policy`'s: the rounds, hence the moves, are the
+policy's). Per swarm
 size it prints the median and worst plan time of both, the ratio reference / ours, the stages
 per round (mean and worst), how many moves both planned alike (rule, pace, every stage's movers,
 speeds, duration and stops) and the rules chosen. Each plan is timed `--repeat` times and the
@@ -25,6 +27,7 @@ import sys
 import tempfile
 import time
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 from types import ModuleType
 from typing import Any
@@ -60,11 +63,12 @@ def reference_module(ref: str) -> ModuleType:
     return importlib.import_module("swarmctl.core._ref_transition")
 
 
-def cases(n: int, rounds: int) -> list[Case]:
+def cases(n: int, rounds: int, policy: str | None = None) -> list[Case]:
     world = parse_world(bench_mission(n, 14540, 10.0), f"<bench {n}>")
     m = world.mission
     uavs = m.uav_ids
-    planner = RoundPlanner(world.graph, uavs, world.planner)
+    config = world.planner if policy is None else replace(world.planner, policy=policy)
+    planner = RoundPlanner(world.graph, uavs, config)
     xy = world.graph.xy_m
     layers = layer_altitudes_m(world)
     bx, by = (float(v) for v in xy[world.graph.base])
@@ -113,12 +117,13 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--repeat", type=int, default=3, help="plans per move and rule (the fastest counts)")
     ap.add_argument("--reference-ref", default="main", help="git revision of the reference transition.py")
+    ap.add_argument("--policy", help="the planner's policy (default: the mission's default)")
     args = ap.parse_args()
     ref = reference_module(args.reference_ref)
     print(f"{'UAVs':>4} {'moves':>5} | {'ours ms med/max':>16} {'ref ms med/max':>17} {'ref/ours':>8} | "
           f"{'stages ours mean/max':>20} {'ref':>9} | same | rules ours; reference")
     for n in args.uavs:
-        cs = cases(n, args.rounds)
+        cs = cases(n, args.rounds, args.policy)
         t_new, t_ref, s_new, s_ref = [], [], [], []
         r_new: Counter[str] = Counter()
         r_ref: Counter[str] = Counter()
