@@ -10,14 +10,15 @@ benchmark's reference: MAVSDK used plainly, with its asyncio subscriptions.
 
 Why one instance: 20+ `Mavsdk` instances in one process crashed at exit after destroy(); one
 instance with 40 connections did not (mavsdk-px4-notes.md). MAVSDK's blocking calls run in the
-loop's default executor, which the hub sizes to the fleet (6 workers would queue 20 arms); the
-commands a round sends at once (gotos, speed changes) take no thread (answers.py).
+loop's default executor, which the hub makes `runner.DaemonCalls`: each call in a thread of its
+own, so none queues (a pool of 6 workers would queue 20 arms) and none whose vehicle is gone
+holds the loop's close or the exit; the commands a round sends at once (gotos, speed changes)
+take no thread (answers.py).
 """
 
 from __future__ import annotations
 
 import asyncio
-import concurrent.futures
 import logging
 import math
 import re
@@ -46,6 +47,7 @@ from .answers import Answers
 from .census import PortCensus, take_census, udp_listen_address
 from .gcs import GcsPort, MavsdkRelay
 from .guard import LinkGuard
+from .runner import DaemonCalls
 from .signing import LinkSigner
 from .telemetry import PositionSource, Reader
 
@@ -240,7 +242,7 @@ class MavsdkHub:
                                                      "sysid": alert.sysid, "dropped": alert.dropped})
 
     async def __aenter__(self) -> MavsdkHub:
-        _size_executor(len(self.mission.uavs))
+        _calls_executor()
         mavsdk_logging.log_subscribe(_MavsdkLog.route)
         self._mavsdk = ground_station()
         return self
@@ -387,10 +389,11 @@ class MavsdkHub:
             await asyncio.sleep(0.1)
 
 
-def _size_executor(vehicles: int) -> None:
-    # MAVSDK's blocking calls run in the loop's default executor: 6 workers would queue 20 arms
-    asyncio.get_running_loop().set_default_executor(
-        concurrent.futures.ThreadPoolExecutor(max_workers=max(16, 4 * vehicles), thread_name_prefix="mavsdk"))
+def _calls_executor() -> None:
+    # MAVSDK's blocking calls run in the loop's default executor (see the module). It was a pool
+    # sized to the fleet, which replaced run_flight's DaemonCalls as the hub opened: a flight's
+    # process then still waited at the loop's close for a call its vehicle never answered
+    asyncio.get_running_loop().set_default_executor(DaemonCalls())
 
 
 @asynccontextmanager
@@ -399,7 +402,7 @@ async def plain_ground_station(urls: list[str], timeout_s: float = 30.0) -> Asyn
     one Mavsdk, one connection per URL, MAVSDK's asyncio subscriptions to the values the shell
     reads (position, home, armed, in air, landed state, mode, battery, health, connection).
     Yields the position fixes received so far, by sysid (kept up to date)."""
-    _size_executor(len(urls))
+    _calls_executor()
     mavsdk_logging.log_subscribe(_MavsdkLog.route)
     drone = ground_station()
     fixes: dict[int, int] = {}

@@ -1,10 +1,15 @@
 """run_flight: a blocking call that never returns (a MAVSDK request whose vehicle is gone) holds
-neither the loop's close nor the process's exit, where asyncio.run waits for it for good."""
+neither the loop's close nor the process's exit, where asyncio.run waits for it for good; nor
+with the MAVSDK hub open, which sets the loop's executor for MAVSDK's calls (its pool sized to
+the fleet used to replace run_flight's, and such a flight waited for good too)."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
+
+DEMO = Path(__file__).resolve().parents[3] / "missions" / "demo.yaml"
 
 BLOCKED = """
 import asyncio, threading
@@ -22,10 +27,30 @@ async def flight():
 print({runner}(flight()))
 """
 
+IN_HUB = f"""
+import asyncio, threading
+from swarmctl.control.clock import ScaledClock
+from swarmctl.control.mavlink.mavsdk_link import MavsdkHub
+from swarmctl.control.mavlink.runner import run_flight
+from swarmctl.world import load_world
 
-def _run(runner: str, timeout_s: float = 30.0) -> subprocess.CompletedProcess[str] | None:
+never = threading.Event()
+
+async def flight():
+    async with MavsdkHub(load_world({str(DEMO)!r}).mission, ScaledClock()):
+        loop = asyncio.get_running_loop()
+        try:
+            await asyncio.wait_for(loop.run_in_executor(None, never.wait), 0.2)
+        except TimeoutError:
+            return "gave up waiting"
+
+print({{runner}}(flight()))
+"""
+
+
+def _run(runner: str, timeout_s: float = 30.0, program: str = BLOCKED) -> subprocess.CompletedProcess[str] | None:
     try:
-        return subprocess.run([sys.executable, "-c", BLOCKED.format(runner=runner)], capture_output=True,
+        return subprocess.run([sys.executable, "-c", program.format(runner=runner)], capture_output=True,
                               text=True, timeout=timeout_s, check=False)
     except subprocess.TimeoutExpired:
         return None
@@ -40,3 +65,9 @@ def test_a_call_never_answered_holds_neither_the_close_nor_the_exit() -> None:
 def test_asyncio_run_is_held_by_it_for_good() -> None:
     # the same flight under asyncio.run: the loop's close waits for the executor's thread
     assert _run("asyncio.run", timeout_s=5.0) is None  # still waiting 5 s on
+
+
+def test_the_mavsdk_hubs_executor_holds_neither_either() -> None:
+    done = _run("run_flight", program=IN_HUB)
+    assert done is not None and done.returncode == 0, done
+    assert done.stdout.strip() == "gave up waiting"
