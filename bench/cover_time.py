@@ -12,27 +12,22 @@ Prints one JSON line per mission.
 from __future__ import annotations
 
 import json
-import os
 import statistics
-import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
+
+from default_path_speedup import run_in_tree  # the same run in a tree (exit 3, not covered, is a result)
 
 REPEATS = 3
 
 
 def one(tree: Path, mission: Path) -> tuple[float, dict[str, Any]]:
-    env = dict(os.environ, PYTHONPATH=str(tree))
     t0 = time.perf_counter()
-    done = subprocess.run([sys.executable, "-m", "swarmctl", "simulate", str(mission), "--json", "--no-progress"],
-                          env=env, cwd=tempfile.gettempdir(), capture_output=True, text=True)
+    out = run_in_tree(tree, ["-m", "swarmctl", "simulate", str(mission), "--json", "--no-progress"])
     took = time.perf_counter() - t0
-    if done.returncode not in (0, 3):  # 3: not covered within the round cap
-        raise SystemExit(f"{tree}: simulate {mission} exited {done.returncode}:\n{done.stderr}")
-    r = json.loads(done.stdout)["results"][0]
+    r = json.loads(out)["results"][0]
     return took, {k: r[k] for k in ("policy", "rounds", "lower_bound", "covered", "comm_cost_mean")}
 
 

@@ -63,7 +63,8 @@ print(json.dumps(rows))
 """
 
 
-def _run(tree: Path, argv: list[str]) -> str:
+def run_in_tree(tree: Path, argv: list[str]) -> str:
+    """`python3 ARGV` with `tree` first on the path, from a scratch folder; its stdout."""
     env = dict(os.environ, PYTHONPATH=str(tree))
     done = subprocess.run([sys.executable, *argv], env=env, cwd=tempfile.gettempdir(), capture_output=True, text=True)
     if done.returncode not in (0, 3):  # 3: simulate's "not covered", which a round cap means here
@@ -75,7 +76,8 @@ def _cli_ms(tree: Path, mission: Path, short: int, long: int) -> float:
     times = []
     for n in (short, long):
         t0 = time.perf_counter()
-        _run(tree, ["-m", "swarmctl", "simulate", str(mission), "--max-rounds", str(n), "--json", "--no-progress"])
+        run_in_tree(tree, ["-m", "swarmctl", "simulate", str(mission), "--max-rounds", str(n), "--json",
+                           "--no-progress"])
         times.append(time.perf_counter() - t0)
     return 1e3 * (times[1] - times[0]) / (long - short)
 
@@ -114,7 +116,7 @@ def main() -> int:
             for _ in range(args.repeats):
                 for k, t in trees.items():
                     argv = ["-c", SPLIT_PROBE, str(SPLIT_FILE), name, str(rounds), mission]
-                    rows[k].append(json.loads(_run(t, argv)))
+                    rows[k].append(json.loads(run_in_tree(t, argv)))
             for k, rs in rows.items():
                 out["split"].append({"case": name if not mission else "missions/paper_70x70.yaml", "tree": k,
                                      "policy": rs[0]["policy"], "solver": rs[0]["solver"],
@@ -124,7 +126,7 @@ def main() -> int:
     per_tree: dict[str, list[list[list[Any]]]] = {k: [] for k in trees}
     for _ in range(args.repeats):
         for k, t in trees.items():
-            per_tree[k].append(json.loads(_run(t, ["-c", PLANNER_PROBE])))
+            per_tree[k].append(json.loads(run_in_tree(t, ["-c", PLANNER_PROBE])))
     for i, row in enumerate(per_tree["after"][0]):
         med = {k: statistics.median(rep[i][4] for rep in reps) for k, reps in per_tree.items()}
         out["planner"].append({"nodes": row[0], "uavs": row[1], "policy": row[2], "solver": row[3],
