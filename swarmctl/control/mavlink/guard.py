@@ -10,9 +10,14 @@ MAVSDK pings "to all" once per 5 s from every System it knows, on every connecti
 vehicles each one is pinged N times per 5 s and answers each (2,000 PINGs a second each way at
 100 UAVs, more than all their telemetry). Pings only measure latency (liveness is the
 HEARTBEAT's), so the guard passes one ping request per `PING_EVERY_WALL_S` to its vehicle.
-Once it has passed one, the rest of that interval's are dropped in the kernel (ping_filter.py:
+Once it has passed one, the rest of that interval's are dropped in the kernel (socket_filter.py:
 12,500 requests a second at 250 UAVs, each else a wake-up of the event loop); the next other
 datagram from MAVSDK after the interval (its HEARTBEAT comes every second) lifts the filter.
+
+From the vehicle, the streams no decision reads (`drop_msg_ids`: telemetry.UNUSED_MSG_IDS unless
+a ground station mirrors the link) are dropped in the kernel from the first datagram on: the
+controller switches them off once connected, and until then a PX4's onboard link sends them at
+full rate to a controller that is still connecting the rest of the fleet.
 
 The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
 went: MAVSDK's latest value says where the UAV is, this says whether that is news
@@ -24,12 +29,12 @@ from __future__ import annotations
 import asyncio
 import logging
 import socket
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 
 from ..clock import Clock
 from ..decide.pinning import Alert, PortPin, split_frames
-from .ping_filter import PingFilter
 from .signing import LinkSigner
+from .socket_filter import SocketFilter, ping_filter, stream_filter
 
 __all__ = ["LinkGuard", "is_ping_request", "PING_EVERY_WALL_S"]
 
@@ -76,7 +81,8 @@ class _Inner(asyncio.DatagramProtocol):
 
 class LinkGuard:
     def __init__(self, uav: str, sysid: int, listen: Address, clock: Clock,
-                 on_alert: Callable[[str, Alert], None] | None = None, signer: LinkSigner | None = None):
+                 on_alert: Callable[[str, Alert], None] | None = None, signer: LinkSigner | None = None,
+                 drop_msg_ids: Collection[int] = ()):
         self.uav, self.listen, self.clock = uav, listen, clock
         self.pin = PortPin(sysid)
         self.signer = signer
@@ -87,7 +93,9 @@ class LinkGuard:
         self.inner_port = 0
         self._ping_wall_s = -1e18
         self.pings_held = 0  # ping requests from MAVSDK dropped here, not in the kernel
-        self._ping_filter: PingFilter | None = None
+        self._ping_filter: SocketFilter | None = None
+        self._drop_msg_ids = frozenset(drop_msg_ids)
+        self.stream_filter: SocketFilter | None = None  # on the vehicle's socket while `on`
         self.positions = 0  # position fixes passed to MAVSDK, and when the last went (mission s)
         self.position_t_s: float | None = None
 
@@ -102,10 +110,13 @@ class LinkGuard:
             outer.close()
             raise
         outer.setblocking(False)
+        if self._drop_msg_ids:  # before the first datagram can be queued
+            self.stream_filter = stream_filter(outer, self._drop_msg_ids)
+            self.stream_filter.set(True)
         self._outer, _ = await loop.create_datagram_endpoint(lambda: _Outer(self), sock=outer)
         self._inner, _ = await loop.create_datagram_endpoint(lambda: _Inner(self), local_addr=("127.0.0.1", 0))
         self.inner_port = int(self._inner.get_extra_info("sockname")[1])
-        self._ping_filter = PingFilter(self._inner.get_extra_info("socket"))
+        self._ping_filter = ping_filter(self._inner.get_extra_info("socket"))
         return f"udpout://127.0.0.1:{self.inner_port}"
 
     def close(self) -> None:

@@ -34,7 +34,7 @@ from ..decide.verdicts import implausible_fix
 from ..link import Telemetry
 
 __all__ = ["Reader", "PositionSource", "CountedPositions", "rate_plan", "USED_RATES_HZ", "UNUSED_STREAMS",
-           "FAST_WALL_S", "SLOW_WALL_S"]
+           "UNUSED_MSG_IDS", "FAST_WALL_S", "SLOW_WALL_S"]
 
 _log = logging.getLogger(__name__)
 
@@ -43,6 +43,10 @@ USED_RATES_HZ: tuple[tuple[str, float], ...] = (
 UNUSED_STREAMS: tuple[str, ...] = (
     "attitude_euler", "attitude_quaternion", "position_velocity_ned", "altitude", "imu", "odometry",
     "unix_epoch_time", "gps_info", "raw_gps")  # MAVSDK asks for the faster of gps_info and raw_gps
+# the messages MAVSDK's set_rate_* of UNUSED_STREAMS sets the interval of (MAVSDK telemetry_impl):
+# ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED, ALTITUDE, HIGHRES_IMU, ODOMETRY, SYSTEM_TIME,
+# GPS_RAW_INT; the guard drops them in the kernel until then (socket_filter.stream_filter)
+UNUSED_MSG_IDS: frozenset[int] = frozenset({30, 31, 32, 141, 105, 331, 2, 24})
 FAST_WALL_S = 0.1  # position comes at 10 Hz
 SLOW_WALL_S = 0.25  # states that change at 1 Hz at most
 RATES_LOOK_WALL_S = 1.0  # how often the follower looks for a reconnection to set the rates again

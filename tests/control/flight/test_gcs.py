@@ -163,6 +163,7 @@ async def test_allowed_station_commands_reach_their_vehicle_only_and_never_becom
 async def test_a_mirrored_link_keeps_the_streams_a_ground_station_wants(udp_ports, tmp_path):
     *ports, gcs_port = udp_ports(2)
     mission = make_mission(1, ports=ports).model_copy(update={"gcs": Gcs(url=f"udpout://127.0.0.1:{gcs_port}")})
+    gcs = await station(gcs_port)
     async with fleet_for_mission(mission, speed_factor=1.0) as fleet:
         streams = fleet.vehicle(1).streams
         streams.set_interval(POSITION, 500_000, 0.0)  # off their defaults: their change shows the plan
@@ -174,6 +175,8 @@ async def test_a_mirrored_link_keeps_the_streams_a_ground_station_wants(udp_port
             attitude_default_s = 1.0 / STREAM_PROFILES[DEFAULT_STREAM_PROFILE][ATTITUDE]  # the vehicle's own
             assert streams.interval_s(ATTITUDE) == pytest.approx(attitude_default_s)
             assert streams.interval_s(GPS_RAW) is not None
+            # and the guard lets them through to the station (unmirrored, the kernel drops them)
+            await until(lambda: gcs.count("ATTITUDE", 1) >= 5 and gcs.count("GPS_RAW_INT", 1) >= 5)
 
 
 async def _mirror(fleet: Fleet, mission: Any, allow: bool) -> tuple[FleetMirror, asyncio.Task[None]]:

@@ -1,17 +1,20 @@
 """The guard's ping throttle and count of position fixes, the stream rates asked for, and where
-planning runs: the pieces that keep the controller light at 100 UAVs."""
+planning runs, and the unread streams dropped in the kernel: the pieces that keep the controller
+light at 100-250 UAVs."""
 
 from __future__ import annotations
 
 import asyncio
+import sys
 import threading
 
+import pytest
 from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.clock import ManualClock
 from swarmctl.control.context import FlightContext
 from swarmctl.control.mavlink.guard import LinkGuard, _msgid, is_ping_request
-from swarmctl.control.mavlink.telemetry import UNUSED_STREAMS, USED_RATES_HZ, rate_plan
+from swarmctl.control.mavlink.telemetry import UNUSED_MSG_IDS, UNUSED_STREAMS, USED_RATES_HZ, rate_plan
 
 MAVSDK = mavlink2.MAVLink(None, srcSystem=245, srcComponent=190)
 
@@ -111,3 +114,35 @@ async def test_planning_runs_beside_the_loop_with_real_links_and_inline_under_a_
         fc.think_in_thread = threaded
         ident = await fc.think(threading.get_ident)
         assert (ident != threading.get_ident()) is threaded
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="SO_ATTACH_FILTER is Linux's")
+async def test_guard_drops_the_unread_streams_from_the_first_datagram_unless_told_none(udp_ports):
+    ports = udp_ports(2)
+    px4 = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    att = _pack(px4, px4.attitude_encode(1000, 0.01, -0.02, 1.5, 0, 0, 0))
+    gpi = _pack(px4, px4.global_position_int_encode(0, 444056000, 89463000, 50000, 0, 0, 0, 0, 0))
+    got: dict[bool, list[int]] = {}
+    loop = asyncio.get_running_loop()
+    for port, drop in zip(ports, (True, False), strict=True):
+        guard = LinkGuard("uav1", 1, ("127.0.0.1", port), ManualClock(), drop_msg_ids=UNUSED_MSG_IDS if drop else ())
+        inner = await guard.start()
+        vt, _ = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))
+        mt, mavsdk = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))
+        try:
+            to_inner = ("127.0.0.1", int(inner.rsplit(":", 1)[1]))
+            mt.sendto(_pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4)), to_inner)
+            await asyncio.sleep(0.1)
+            for data in (att, _heartbeat(1, 1, 2), att, gpi, att, gpi):  # the first before the pin, too
+                vt.sendto(data, ("127.0.0.1", port))
+            await _until(lambda: len(mavsdk.got) >= 3)  # noqa: B023 - awaited in this iteration
+            await asyncio.sleep(0.2)
+            got[drop] = [_msgid(d) for d in mavsdk.got]
+            assert guard.positions == 2
+            assert (guard.stream_filter is not None and guard.stream_filter.on) == drop
+        finally:
+            vt.close()
+            mt.close()
+            guard.close()
+    assert got[True] == [0, 33, 33]  # attitude never reached the loop
+    assert got[False] == [0, 30, 33, 30, 33]  # a mirrored link keeps it (the one before the pin is screened)
