@@ -14,7 +14,7 @@ Once it has passed one, the rest of that interval's are dropped in the kernel (s
 12,500 requests a second at 250 UAVs, each else a wake-up of the event loop); the next other
 datagram from MAVSDK after the interval (its HEARTBEAT comes every second) lifts the filter.
 
-From the vehicle, the streams no decision reads (`drop_msg_ids`: telemetry.UNUSED_MSG_IDS unless
+From the vehicle, the streams no decision reads (`drop_msg_ids`: telemetry.UNREAD_MSG_IDS unless
 a ground station mirrors the link) are dropped in the kernel from the first datagram on: the
 controller switches them off once connected, and until then a PX4's onboard link sends them at
 full rate to a controller that is still connecting the rest of the fleet.

@@ -49,7 +49,7 @@ from .gcs import GcsPort, MavsdkRelay
 from .guard import LinkGuard
 from .runner import DaemonCalls
 from .signing import LinkSigner
-from .telemetry import UNUSED_MSG_IDS, PositionSource, Reader
+from .telemetry import UNREAD_MSG_IDS, PositionSource, Reader
 
 __all__ = ["MavsdkHub", "MavsdkUavLink", "SetupError", "dropped_callbacks", "native_library_path",
            "plain_ground_station"]
@@ -279,7 +279,7 @@ class MavsdkHub:
                 key = m.safety.signing_key_file
                 signer = LinkSigner(read_signing_key(key)) if key is not None else None
                 guard = LinkGuard(u.id, u.sysid, listen, self.clock, self._on_guard_alert, signer,
-                                  drop_msg_ids=() if m.gcs is not None else UNUSED_MSG_IDS)
+                                  drop_msg_ids=() if m.gcs is not None else UNREAD_MSG_IDS)
                 try:
                     url = await guard.start()
                 except OSError as exc:

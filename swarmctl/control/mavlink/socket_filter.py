@@ -11,9 +11,9 @@ before, so a filter can only save work, never change what the guard decides.
   250 UAVs). While a guard holds pings, this drops exactly what `guard.is_ping_request`
   recognises: a PING with both targets 0 (trimmed away, so a payload of at most 12 bytes).
 - `stream_filter`, on a guard's vehicle-side socket: the streams a PX4 sends that no decision
-  reads (telemetry.UNUSED_MSG_IDS). The controller switches them off once connected, but until
-  then a PX4's onboard link sends them at its full rates (about three quarters of its datagrams:
-  40,000 a second at 250 UAVs), while the rest of the fleet is connecting.
+  reads (telemetry.UNREAD_MSG_IDS). The controller switches most of them off once connected, but
+  until then a PX4's onboard link sends them at its full rates (about three quarters of its
+  datagrams: 40,000 a second at 250 UAVs), while the rest of the fleet is connecting.
 """
 
 from __future__ import annotations

@@ -34,7 +34,7 @@ from ..decide.verdicts import implausible_fix
 from ..link import Telemetry
 
 __all__ = ["Reader", "PositionSource", "CountedPositions", "rate_plan", "USED_RATES_HZ", "UNUSED_STREAMS",
-           "UNUSED_MSG_IDS", "FAST_WALL_S", "SLOW_WALL_S"]
+           "UNUSED_MSG_IDS", "UNREAD_MSG_IDS", "FAST_WALL_S", "SLOW_WALL_S"]
 
 _log = logging.getLogger(__name__)
 
@@ -45,8 +45,12 @@ UNUSED_STREAMS: tuple[str, ...] = (
     "unix_epoch_time", "gps_info", "raw_gps")  # MAVSDK asks for the faster of gps_info and raw_gps
 # the messages MAVSDK's set_rate_* of UNUSED_STREAMS sets the interval of (MAVSDK telemetry_impl):
 # ATTITUDE, ATTITUDE_QUATERNION, LOCAL_POSITION_NED, ALTITUDE, HIGHRES_IMU, ODOMETRY, SYSTEM_TIME,
-# GPS_RAW_INT; the guard drops them in the kernel until then (socket_filter.stream_filter)
+# GPS_RAW_INT
 UNUSED_MSG_IDS: frozenset[int] = frozenset({30, 31, 32, 141, 105, 331, 2, 24})
+# what the guard drops in the kernel from the first datagram on (socket_filter.stream_filter):
+# those, which the vehicle sends until the rates are set, and two a PX4 streams that no MAVSDK
+# setter reaches and nothing here reads (MISSION_CURRENT: the mission plugins'; GPS_GLOBAL_ORIGIN)
+UNREAD_MSG_IDS: frozenset[int] = UNUSED_MSG_IDS | {42, 49}
 FAST_WALL_S = 0.1  # position comes at 10 Hz
 SLOW_WALL_S = 0.25  # states that change at 1 Hz at most
 RATES_LOOK_WALL_S = 1.0  # how often the follower looks for a reconnection to set the rates again

@@ -14,7 +14,7 @@ from sitl_stub import Fleet, grid_specs
 from sitl_stub.services.telemetry import PX4_ONBOARD_RATES_HZ
 from swarmctl.control.clock import ScaledClock
 from swarmctl.control.mavlink import mavsdk_link
-from swarmctl.control.mavlink.telemetry import UNUSED_MSG_IDS
+from swarmctl.control.mavlink.telemetry import UNREAD_MSG_IDS, UNUSED_MSG_IDS
 from swarmctl.control.swarm import Swarm
 from swarmctl.core.geo import LocalFrame
 
@@ -44,8 +44,8 @@ async def test_the_vehicle_is_asked_for_what_is_read_and_nothing_else_again_afte
             assert streams.interval_s(msg) == pytest.approx(1.0)
         for msg in (LOCAL, IMU):
             assert streams.interval_s(msg) is None
-        # what MAVSDK's setters switched off is what the guards drop in the kernel until then
-        assert {m for m in PX4_ONBOARD_RATES_HZ if streams.interval_s(m) is None} == UNUSED_MSG_IDS
+        # what MAVSDK's setters switched off the guards drop in the kernel until then (and after)
+        assert {m for m in PX4_ONBOARD_RATES_HZ if streams.interval_s(m) is None} == UNUSED_MSG_IDS <= UNREAD_MSG_IDS
         # a vehicle that forgot (as a rebooted PX4 does) is asked again once its link is back
         streams.set_interval(ATTITUDE, 0, 0.0)  # back to its default
         assert streams.interval_s(ATTITUDE) is not None

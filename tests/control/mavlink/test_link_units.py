@@ -14,7 +14,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from swarmctl.control.clock import ManualClock
 from swarmctl.control.context import FlightContext
 from swarmctl.control.mavlink.guard import LinkGuard, _msgid, is_ping_request
-from swarmctl.control.mavlink.telemetry import UNUSED_MSG_IDS, UNUSED_STREAMS, USED_RATES_HZ, rate_plan
+from swarmctl.control.mavlink.telemetry import UNREAD_MSG_IDS, UNUSED_STREAMS, USED_RATES_HZ, rate_plan
 
 MAVSDK = mavlink2.MAVLink(None, srcSystem=245, srcComponent=190)
 
@@ -125,7 +125,7 @@ async def test_guard_drops_the_unread_streams_from_the_first_datagram_unless_tol
     got: dict[bool, list[int]] = {}
     loop = asyncio.get_running_loop()
     for port, drop in zip(ports, (True, False), strict=True):
-        guard = LinkGuard("uav1", 1, ("127.0.0.1", port), ManualClock(), drop_msg_ids=UNUSED_MSG_IDS if drop else ())
+        guard = LinkGuard("uav1", 1, ("127.0.0.1", port), ManualClock(), drop_msg_ids=UNREAD_MSG_IDS if drop else ())
         inner = await guard.start()
         vt, _ = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))
         mt, mavsdk = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))

@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.mavlink.guard import is_ping_request
 from swarmctl.control.mavlink.socket_filter import ping_filter, stream_filter
-from swarmctl.control.mavlink.telemetry import UNUSED_MSG_IDS
+from swarmctl.control.mavlink.telemetry import UNREAD_MSG_IDS
 
 pytestmark = [pytest.mark.flight,  # loopback sockets, no port of its own (bound to 0)
               pytest.mark.skipif(not sys.platform.startswith("linux"), reason="SO_ATTACH_FILTER is Linux's")]
@@ -91,19 +91,21 @@ def _px4_streams() -> dict[str, bytes]:
         "HOME_POSITION": _pack(m.home_position_encode(444056000, 89463000, 50000, 0, 0, 0, [1, 0, 0, 0], 0, 0, 0), m),
         "COMMAND_ACK": _pack(m.command_ack_encode(511, 0), m),
         "BATTERY_STATUS": _pack(m.battery_status_encode(0, 0, 0, 2500, [12000] + [65535] * 9, -1, -1, -1, 90), m),
+        "MISSION_CURRENT": _pack(m.mission_current_encode(0), m),
+        "GPS_GLOBAL_ORIGIN": _pack(m.gps_global_origin_encode(444056000, 89463000, 50000), m),
     }
 
 
 def test_the_stream_filter_drops_the_unread_streams_only_each_alone_and_unsigned(pair) -> None:  # type: ignore[no-untyped-def]
     rx, tx = pair
     streams = _px4_streams()
-    f = stream_filter(rx, UNUSED_MSG_IDS)
+    f = stream_filter(rx, UNREAD_MSG_IDS)
     f.set(True)
     assert f.on and f.works
     kept = {name: _kept(rx, tx, d) for name, d in streams.items()}
     dropped = {name for name, k in kept.items() if not k}
     assert dropped == {"SYSTEM_TIME", "GPS_RAW_INT", "ATTITUDE", "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED",
-                       "HIGHRES_IMU", "ALTITUDE", "ODOMETRY"}
+                       "HIGHRES_IMU", "ALTITUDE", "ODOMETRY", "MISSION_CURRENT", "GPS_GLOBAL_ORIGIN"}
     # what the guard must still see whole: two frames in one datagram (as PX4 packs them), a
     # signed frame, a MAVLink 1 frame, a torn one
     att, gpi = streams["ATTITUDE"], streams["GLOBAL_POSITION_INT"]
