@@ -14,7 +14,9 @@ The map is the issue's: 200 x 200 m at 5 m (1,600 nodes), base in a corner, rang
 0.5 m apart from 5 m (100 UAVs reach 54.5 m, 250 129.5 m). Ports are a run leased for the case
 as the tests lease theirs (sitl_stub.ports): below the kernel's ephemeral range, and no other
 lease on the machine (a test run beside the bench) can take one until the case is over.
-Measures and prints; asserts nothing about time.
+Each case also says how fast the machine was before and after it (`machine_ms_*`, see
+`machine_ms`): compare runs by it, not only by the clock. Measures and prints; asserts nothing
+about time.
 """
 
 from __future__ import annotations
@@ -124,7 +126,7 @@ def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
                                "--share", f"{i}/{stubs_n}"],
                               stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env())
              for i, port in enumerate(controls)]
-    case: dict[str, Any] = {"uavs": n}
+    case: dict[str, Any] = {"uavs": n, "machine_ms_before": machine_ms()}
     try:
         for stub in stubs:
             assert stub.stdout is not None
@@ -152,14 +154,30 @@ def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
                 stub.kill()
                 stub.wait()
         lease.release()
+    case["machine_ms_after"] = machine_ms()
     return {**{k: case.get(k) for k in KEYS}, **case}
+
+
+def machine_ms(repeats: int = 3) -> float:
+    """This machine's speed now: the CPU time (ms, median of `repeats`) of one fixed pure-Python
+    loop. A shared 2-core guest's speed moves by a third from hour to hour (frequency, a busy
+    sibling core): the same controller code used 34 % of a core in one run and 51 % in the next.
+    CPU time, not wall time, so waiting for a core does not count; measured with nothing else of
+    the bench running, before and after each case."""
+    times = []
+    for _ in range(repeats):
+        t0, acc = time.process_time(), 0
+        for i in range(1_000_000):
+            acc += i * i % 7
+        times.append(1000.0 * (time.process_time() - t0))
+    return round(sorted(times)[len(times) // 2], 1)
 
 
 def _table(cases: list[dict[str, Any]]) -> str:
     cols = [("uavs", "UAVs"), ("dispatch_ms_median", "dispatch ms"), ("link_loss_detect_s", "loss s"),
             ("cpu_pct", "CPU %"), ("cpu_pct_idle", "idle CPU %"), ("reference_cpu_pct_idle", "MAVSDK ref %"),
             ("rss_mb", "RSS MB"), ("telemetry_hz_min", "min Hz"), ("dropped_callbacks", "dropped"),
-            ("false_verdicts", "false"), ("stub_cpu_pct", "stub CPU %")]
+            ("false_verdicts", "false"), ("stub_cpu_pct", "stub CPU %"), ("machine_ms_before", "machine ms")]
     rows = [" | ".join(h for _, h in cols)]
     for c in cases:
         rows.append(" | ".join("-" if c.get(k) is None else str(c[k]) for k, _ in cols)

@@ -33,6 +33,7 @@ def test_bench_controller_prints_the_cases_json_with_sane_values():
     assert 2.0 <= case["link_loss_detect_s"] <= 30.0
     assert 0 < case["cpu_pct"] < 200 and 0 < case["cpu_pct_idle"] < 200
     assert 10 < case["rss_mb"] < 4000
+    assert 1 < case["machine_ms_before"] < 60_000 and 1 < case["machine_ms_after"] < 60_000
     assert 5 <= case["telemetry_hz_min"] <= 15  # the 10 Hz position the controller asks for
     assert case["dropped_callbacks"] == 0 and case["false_verdicts"] == 0
     assert case["reference_systems"] == 3 and case["reference_cpu_pct_idle"] > 0
