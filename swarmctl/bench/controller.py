@@ -160,8 +160,9 @@ def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
 
 def machine_ms(repeats: int = 3) -> float:
     """This machine's speed now: the CPU time (ms, median of `repeats`) of one fixed pure-Python
-    loop. A shared 2-core guest's speed moves by a third from hour to hour (frequency, a busy
-    sibling core): the same controller code used 34 % of a core in one run and 51 % in the next.
+    loop. A shared 2-core guest's speed moves within the hour (40 to 91 ms here, 2026-12-24:
+    frequency, or a busy sibling core), and the controller's CPU share and dispatch with it (the
+    same code used 30 % of a core in rounds at 41 ms and 50 % at 80-91 ms, BENCHMARKS.md).
     CPU time, not wall time, so waiting for a core does not count; measured with nothing else of
     the bench running, before and after each case."""
     times = []
