@@ -135,8 +135,8 @@ async def test_guard_drops_the_unread_streams_from_the_first_datagram_unless_tol
             await asyncio.sleep(0.1)
             for data in (att, _heartbeat(1, 1, 2), att, gpi, att, gpi):  # the first before the pin, too
                 vt.sendto(data, ("127.0.0.1", port))
-            await _until(lambda: len(mavsdk.got) >= 3)  # noqa: B023 - awaited in this iteration
-            await asyncio.sleep(0.2)
+            await _until(lambda: len(mavsdk.got) >= (3 if drop else 5))  # noqa: B023 - awaited in this iteration
+            await asyncio.sleep(0.2)  # nothing more comes
             got[drop] = [_msgid(d) for d in mavsdk.got]
             assert guard.positions == 2
             assert (guard.stream_filter is not None and guard.stream_filter.on) == drop
