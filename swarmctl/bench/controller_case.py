@@ -157,6 +157,7 @@ async def stub_request(port: int, request: dict[str, Any], timeout_s: float = 5.
 class Timings:
     gotos: list[tuple[float, float, bool]] = field(default_factory=list)  # (start, end) wall s, accepted
     goto_sysids: list[int] = field(default_factory=list)  # the vehicle of each of `gotos`
+    refusals: list[str] = field(default_factory=list)  # "sysid N: why" of each goto not accepted
     commands_out: dict[int, list[float]] = field(default_factory=dict)  # by sysid: commands the guard passed on
     acks_in: dict[int, list[float]] = field(default_factory=dict)  # by sysid: COMMAND_ACKs it passed to MAVSDK
 
@@ -198,6 +199,9 @@ def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
             try:
                 await super().goto(lat_deg, lon_deg, alt_amsl_m, yaw_deg)
                 ok = True
+            except BaseException as exc:  # noted, and raised on as it came
+                timings.refusals.append(f"sysid {self.sysid}: {type(exc).__name__} {exc}"[:120])
+                raise
             finally:
                 timings.gotos.append((t0, time.monotonic(), ok))
                 timings.goto_sysids.append(self.sysid)
@@ -356,6 +360,7 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
         "dispatch_ms_max": max(d for d, _ in disp) if disp else None,
         "dispatch_spread_ms_median": round(statistics.median(s for _, s in disp), 1) if disp else None,
         "gotos": len(timings.gotos), "gotos_refused": sum(1 for g in timings.gotos if not g[2]),
+        "gotos_refused_why": timings.refusals[:10],
         "link_loss_detect_s": round(cut["detected_s"], 2) if "detected_s" in cut else None,
         "telemetry_hz_min": window.get("hz"),
         "dropped_callbacks": mavsdk_link.dropped_callbacks(),

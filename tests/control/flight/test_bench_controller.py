@@ -27,6 +27,7 @@ def test_bench_controller_prints_the_cases_json_with_sane_values():
     # one round trip a goto (the vehicles hold after take-off and after each DO_REPOSITION, as
     # PX4 does), and the split at the guards in the order a goto goes
     assert 1.0 <= case["commands_per_goto"] < 2.0
+    assert len(case["gotos_refused_why"]) == min(10, case["gotos_refused"])  # each with its reason
     split = [case[f"dispatch_last_{k}_ms_median"] for k in ("called", "out", "acked", "returned")]
     assert split == sorted(split) and abs(split[-1] - case["dispatch_ms_median"]) <= 0.2
     # MAVSDK's 3 s without HEARTBEAT, then the shell's 2 s grace, less up to a heartbeat period
