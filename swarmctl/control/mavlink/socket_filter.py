@@ -34,6 +34,7 @@ _FRAME_OVERHEAD = 12  # MAVLink 2: header 10 + checksum 2, unsigned
 # (code, jump if true, jump if false, k); jumps count the instructions after this one
 _LDB, _LDH, _JEQ_K, _JGT_K, _JEQ_X, _ADD_K, _TAX, _RET_K = 0x30, 0x28, 0x15, 0x25, 0x1D, 0x04, 0x07, 0x06
 _DROP, _KEEP = 0, 0xFFFFFFFF
+_MAX_IDS = 200  # a jump is one byte: the first test's to the returns passes every id's test
 _P = _UDP_HEADER
 Program = tuple[tuple[int, int, int, int], ...]
 
@@ -53,8 +54,8 @@ def _frames_program(msg_ids: Iterable[int]) -> Program:
     """Drop one unsigned MAVLink 2 frame alone in its datagram whose message id is one of
     `msg_ids` (each below 65,536); keep everything else."""
     ids = sorted(set(msg_ids))
-    if not ids or not all(0 <= m < 1 << 16 for m in ids):
-        raise ValueError(f"message ids {ids}: expected one or more below 65536")
+    if not 0 < len(ids) <= _MAX_IDS or not all(0 <= m < 1 << 16 for m in ids):
+        raise ValueError(f"message ids {ids}: expected 1 to {_MAX_IDS} of them, each below 65536")
     head: list[tuple[int, int, int, int]] = [
         (_LDB, 0, 0, _P + 0), (_JEQ_K, 0, -1, 0xFD),  # MAVLink 2 (-1: jump to keep)
         (_LDB, 0, 0, _P + 1), (_ADD_K, 0, 0, _UDP_HEADER + _FRAME_OVERHEAD), (_TAX, 0, 0, 0),
@@ -63,10 +64,9 @@ def _frames_program(msg_ids: Iterable[int]) -> Program:
         (_LDH, 0, 0, _P + 7),  # its low two bytes, read big-endian: (low << 8) | middle
     ]
     head += [(_JEQ_K, -2, 0, (m & 0xFF) << 8 | m >> 8) for m in ids]  # -2: jump to drop
-    keep, drop = len(head), len(head) + 1
+    to = {-1: len(head), -2: len(head) + 1}  # keep, drop: the two returns after the head
     out = []
     for i, (code, jt, jf, k) in enumerate(head):
-        to = {-1: keep, -2: drop}
         out.append((code, to[jt] - i - 1 if jt in to else jt, to[jf] - i - 1 if jf in to else jf, k))
     return (*out, (_RET_K, 0, 0, _KEEP), (_RET_K, 0, 0, _DROP))
 

@@ -134,6 +134,6 @@ def test_a_frame_is_dropped_exactly_when_its_id_is_named_and_it_is_alone_unsigne
 
 def test_a_program_needs_ids_it_can_match() -> None:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        for bad in ([], [70000], [-1]):
+        for bad in ([], [70000], [-1], range(201)):
             with pytest.raises(ValueError, match="message ids"):
                 stream_filter(s, bad)
