@@ -8,6 +8,7 @@ import dataclasses
 import json
 import signal
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -150,13 +151,25 @@ async def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _loop_factory() -> Callable[[], asyncio.AbstractEventLoop]:
+    """uvloop's loop where it is installed: a fleet's datagrams cost its loop less (the
+    controller's runner says the same, BENCHMARKS.md measures it); the vehicles' behaviour
+    does not depend on the loop."""
+    try:
+        import uvloop
+    except ImportError:
+        return asyncio.new_event_loop
+    return uvloop.new_event_loop
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.count < 1:
         print("--count must be >= 1", file=sys.stderr)
         return 2
     try:
-        return asyncio.run(run(args))
+        with asyncio.Runner(loop_factory=_loop_factory()) as runner:
+            return runner.run(run(args))
     except (ValueError, OSError) as exc:
         print(f"sitl_stub: {exc}", file=sys.stderr)
         return 2

@@ -36,6 +36,8 @@ from typing import Any
 
 from sitl_stub.ports import lease_consecutive_udp_ports
 
+from ..control.mavlink.runner import LOOPS, loop_name
+
 __all__ = ["add_arguments", "main", "bench_mission", "run_case", "KEYS"]
 
 UAVS = (5, 100, 250)  # within 10 minutes on 2 cores; with 20 and 50 (--uavs 5,20,50,100,250) 12
@@ -53,6 +55,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-reference", action="store_true", help="skip the plain-MAVSDK reference")
     p.add_argument("--land", action="store_true",
                    help="after the link loss verdict, fly everyone home and land (minutes more a case)")
+    p.add_argument("--loop", choices=LOOPS, default=None,
+                   help="the event loop of the controller and the stubs (default: uvloop where installed, "
+                        "as `swarmctl run` flies; asyncio's own to compare)")
     p.add_argument("--uavs-per-stub", type=int, default=UAVS_PER_STUB,
                    help="split each case's fleet over stub processes of at most this many vehicles "
                         "(default: %(default)s)")
@@ -99,20 +104,21 @@ def _part(part: str, mission: Path, *extra: str, timeout_s: float) -> dict[str, 
 
 def run_case(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
              rng: random.Random, attempts: int = 3, uavs_per_stub: int = UAVS_PER_STUB,
-             land: bool = False) -> dict[str, Any]:
+             land: bool = False, loop: str | None = None) -> dict[str, Any]:
     """One case; again on fresh ports when another program took one of them meanwhile (on a
     shared machine, test runs bind ports in this range too)."""
     case: dict[str, Any] = {}
     for _ in range(attempts):
         case = _attempt(n, rounds=rounds, speed_factor=speed_factor, reference=reference, workdir=workdir, rng=rng,
-                        uavs_per_stub=uavs_per_stub, land=land)
+                        uavs_per_stub=uavs_per_stub, land=land, loop=loop)
         if "cannot listen on port" not in case.get("error", ""):
             break
     return case
 
 
 def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
-             rng: random.Random, uavs_per_stub: int, land: bool) -> dict[str, Any]:
+             rng: random.Random, uavs_per_stub: int, land: bool, loop: str | None) -> dict[str, Any]:
+    loop = loop or loop_name()
     stubs_n = max(1, math.ceil(n / uavs_per_stub))
     # leased and held for the whole case: ports merely free a moment ago may be a test's that it
     # leased and has not bound yet (a five-UAV patrol beside a 250-UAV bench met a sysid 90 on one)
@@ -123,10 +129,10 @@ def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
     mission.write_text(bench_mission(n, base, speed_factor))
     stubs = [subprocess.Popen([sys.executable, "-m", "swarmctl.bench.controller_case", "stub", str(mission),
                                "--control-port", str(port), "--speed-factor", str(speed_factor),
-                               "--share", f"{i}/{stubs_n}"],
+                               "--share", f"{i}/{stubs_n}", "--loop", loop],
                               stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, env=_env())
              for i, port in enumerate(controls)]
-    case: dict[str, Any] = {"uavs": n, "machine_ms_before": machine_ms()}
+    case: dict[str, Any] = {"uavs": n, "loop": loop, "machine_ms_before": machine_ms()}
     try:
         for stub in stubs:
             assert stub.stdout is not None
@@ -138,7 +144,8 @@ def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
             case.update(_part("reference", mission, "--stub-pid", pids, timeout_s=120.0 + n))
             time.sleep(2.0)  # the reference's ports are closed before the controller takes them
         case.update(_part("fly", mission, "--control-port", str(controls[-1]), "--stub-pid", pids,
-                          "--rounds", str(rounds), "--speed-factor", str(speed_factor), *(["--land"] if land else []),
+                          "--rounds", str(rounds), "--speed-factor", str(speed_factor), "--loop", loop,
+                          *(["--land"] if land else []),
                           timeout_s=budget_s))
         if reference and case.get("reference_cpu_pct_idle"):
             case["cpu_idle_ratio"] = round(case["cpu_pct_idle"] / case["reference_cpu_pct_idle"], 2)
@@ -205,7 +212,7 @@ def main(args: argparse.Namespace) -> int:
                 print(f"swarmctl bench controller: {n} UAVs ...", file=sys.stderr, flush=True)
             cases.append(run_case(n, rounds=args.rounds, speed_factor=args.speed_factor,
                                   reference=not args.no_reference, workdir=Path(tmp), rng=rng,
-                                  uavs_per_stub=args.uavs_per_stub, land=args.land))
+                                  uavs_per_stub=args.uavs_per_stub, land=args.land, loop=args.loop))
     if args.json:
         print(json.dumps({"cases": cases}, indent=1))
     else:

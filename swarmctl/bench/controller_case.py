@@ -49,6 +49,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..control.mavlink.runner import LOOPS, loop_factory
+
 IDLE_SETTLE_WALL_S = 4.0  # rates set, guards pinned, before the idle window opens
 IDLE_WALL_S = 10.0
 POLL_WALL_S = 0.05
@@ -402,15 +404,17 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--speed-factor", type=float, default=1.0)
     parser.add_argument("--land", action="store_true", help="fly: home and land after the link loss verdict")
+    parser.add_argument("--loop", choices=LOOPS, default=None, help="stub, fly: the event loop (default: run_flight's)")
     args = parser.parse_args(argv)
     if args.part == "stub":
         part, parts = (int(v) for v in args.share.split("/"))
-        return asyncio.run(run_stub(args.mission, args.control_port, args.speed_factor, part, parts))
+        with asyncio.Runner(loop_factory=loop_factory(args.loop)) as runner:
+            return runner.run(run_stub(args.mission, args.control_port, args.speed_factor, part, parts))
     stub_pids = [int(v) for v in args.stub_pid.split(",") if v]
     if args.part == "fly":
         # not asyncio.run: a MAVSDK call cut off by the end of the flight may never come back
         # after destroy(), and asyncio.run (then the interpreter) would wait for its thread
-        out = asyncio.new_event_loop().run_until_complete(
+        out = loop_factory(args.loop)().run_until_complete(
             fly(args.mission, args.control_port, stub_pids, args.rounds, args.speed_factor, args.land))
         print(json.dumps(out), flush=True)
         os._exit(0)

@@ -9,17 +9,27 @@ again at the interpreter's exit: the test flight of the bundled patrol hung for 
 summary, its last UAV's fence download (a rejoin's preflight as the patrol's time ran out)
 stuck in a thread. Here each such call runs in a daemon thread of its own, and closing the loop
 waits for none of them.
+
+The loop is uvloop's where it is installed (a dependency everywhere but Windows): the guards
+pass every datagram between a vehicle and MAVSDK through the loop, one receive and one send
+each, and uvloop's cost per datagram is a fraction of asyncio's own (BENCHMARKS.md, "uvloop":
+the 250-UAV round's dispatch and the controller's CPU, both loops in the same session).
+Nothing here depends on which loop it is; the embedded API runs on whatever loop its caller
+brings, and the test suite flies most of its flights on asyncio's.
 """
 
 from __future__ import annotations
 
 import asyncio
+import importlib.util
 import threading
 from collections.abc import Callable, Coroutine
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any, TypeVar
 
-__all__ = ["DaemonCalls", "run_flight"]
+__all__ = ["DaemonCalls", "LOOPS", "loop_factory", "loop_name", "run_flight"]
+
+LOOPS = ("uvloop", "asyncio")
 
 T = TypeVar("T")
 
@@ -45,8 +55,30 @@ class DaemonCalls(ThreadPoolExecutor):
         return None  # a call MAVSDK never answers must not hold the loop's close or the exit
 
 
-def run_flight(main: Coroutine[Any, Any, T]) -> T:
-    """`asyncio.run(main)` with `DaemonCalls` as the loop's default executor."""
-    with asyncio.Runner() as runner:
+def loop_name(name: str | None = None) -> str:
+    """`name` (one of LOOPS), or for None the default: uvloop where it is installed, else asyncio."""
+    if name is None:
+        return "uvloop" if importlib.util.find_spec("uvloop") is not None else "asyncio"
+    if name not in LOOPS:
+        raise ValueError(f"unknown event loop {name!r}: one of {', '.join(LOOPS)}")
+    return name
+
+
+def loop_factory(name: str | None = None) -> Callable[[], asyncio.AbstractEventLoop]:
+    """What makes `loop_name(name)`'s event loop."""
+    name = loop_name(name)
+    if name == "asyncio":
+        return asyncio.new_event_loop
+    if name == "uvloop":
+        import uvloop
+
+        return uvloop.new_event_loop
+    raise AssertionError(name)
+
+
+def run_flight(main: Coroutine[Any, Any, T], loop: str | None = None) -> T:
+    """`asyncio.run(main)` on `loop_factory(loop)`'s loop, with `DaemonCalls` as its default
+    executor."""
+    with asyncio.Runner(loop_factory=loop_factory(loop)) as runner:
         runner.get_loop().set_default_executor(DaemonCalls())
         return runner.run(main)

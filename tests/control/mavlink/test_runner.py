@@ -1,18 +1,24 @@
 """run_flight: a blocking call that never returns (a MAVSDK request whose vehicle is gone) holds
 neither the loop's close nor the process's exit, where asyncio.run waits for it for good; nor
 with the MAVSDK hub open, which sets the loop's executor for MAVSDK's calls (its pool sized to
-the fleet used to replace run_flight's, and such a flight waited for good too)."""
+the fleet used to replace run_flight's, and such a flight waited for good too). On either loop
+run_flight makes: uvloop's (its default where installed) and asyncio's own."""
 
 from __future__ import annotations
 
+import asyncio
 import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
+from swarmctl.control.mavlink.runner import loop_factory, loop_name, run_flight
+
 DEMO = Path(__file__).resolve().parents[3] / "missions" / "demo.yaml"
 
 BLOCKED = """
-import asyncio, threading
+import asyncio, functools, threading
 from swarmctl.control.mavlink.runner import run_flight
 
 never = threading.Event()
@@ -28,7 +34,7 @@ print({runner}(flight()))
 """
 
 IN_HUB = f"""
-import asyncio, threading
+import asyncio, functools, threading
 from swarmctl.control.clock import ScaledClock
 from swarmctl.control.mavlink.mavsdk_link import MavsdkHub
 from swarmctl.control.mavlink.runner import run_flight
@@ -56,8 +62,12 @@ def _run(runner: str, timeout_s: float = 30.0, program: str = BLOCKED) -> subpro
         return None
 
 
-def test_a_call_never_answered_holds_neither_the_close_nor_the_exit() -> None:
-    done = _run("run_flight")
+RUNNERS = ["run_flight", "functools.partial(run_flight, loop='asyncio')"]
+
+
+@pytest.mark.parametrize("runner", RUNNERS)
+def test_a_call_never_answered_holds_neither_the_close_nor_the_exit(runner: str) -> None:
+    done = _run(runner)
     assert done is not None and done.returncode == 0, done
     assert done.stdout.strip() == "gave up waiting"
 
@@ -67,7 +77,21 @@ def test_asyncio_run_is_held_by_it_for_good() -> None:
     assert _run("asyncio.run", timeout_s=5.0) is None  # still waiting 5 s on
 
 
-def test_the_mavsdk_hubs_executor_holds_neither_either() -> None:
-    done = _run("run_flight", program=IN_HUB)
+@pytest.mark.parametrize("runner", RUNNERS)
+def test_the_mavsdk_hubs_executor_holds_neither_either(runner: str) -> None:
+    done = _run(runner, program=IN_HUB)
     assert done is not None and done.returncode == 0, done
     assert done.stdout.strip() == "gave up waiting"
+
+
+def test_the_flight_loop_is_uvloops_where_installed_and_asyncios_on_request() -> None:
+    uvloop = pytest.importorskip("uvloop")  # a dependency everywhere but Windows (pyproject)
+
+    async def which() -> type:
+        return type(asyncio.get_running_loop())
+
+    assert loop_name() == "uvloop" and issubclass(run_flight(which()), uvloop.Loop)
+    assert not issubclass(run_flight(which(), loop="asyncio"), uvloop.Loop)
+    assert loop_factory("asyncio") is asyncio.new_event_loop
+    with pytest.raises(ValueError, match="one of uvloop, asyncio"):
+        loop_name("trio")
