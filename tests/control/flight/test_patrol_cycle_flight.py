@@ -37,7 +37,7 @@ base: {x_m: 2.5, y_m: 2.5}
 obstacles:
   boxes: [{x_m: 0, y_m: 14, width_m: 19, height_m: 2}]
 comm: {range_m: 15.3, base_antenna_m: 4, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
-coverage: {beta: 1.0, mode: patrol, duration_s: 300}
+coverage: {beta: 1.0, mode: patrol, duration_s: 180}
 planner: {policy: reach, seed: 0}
 uavs:
   - {id: uav1, sysid: 1, url: "udpin://127.0.0.1:14540"}
@@ -67,6 +67,7 @@ def test_reach_flies_its_cover_cycle_round_after_round(tmp_path):
     head, tail = recs[0], recs[-1]
     rounds = [r for r in recs if r["type"] == "round"]
     assert summary.reason == "time_limit" and not summary.not_landed and not summary.lost, summary
+    # 180 s, not 300 (until 2026-12-24): 18 rounds of a 5-tree cycle flown in 170 s, 30 in 300
     assert len(rounds) >= 2 * n, (len(rounds), n)
     assert all(r["chain"] and r["chain"][0] == head["base"] for r in rounds)
 
@@ -94,7 +95,7 @@ def test_reach_covers_the_map_once_along_its_cycle(tmp_path, policy):
     """visits mode: the same cycle, each tree flown at most once, in order, until every target has
     its visit; the run ends covered with everyone landed. reach-ahead flies it too: its cycle made
     by the flight's worker thread (control.cycle_jobs) from the planner's making on."""
-    text = MISSION.replace("coverage: {beta: 1.0, mode: patrol, duration_s: 300}",
+    text = MISSION.replace("coverage: {beta: 1.0, mode: patrol, duration_s: 180}",
                            "coverage: {beta: 1.0, min_visits: 1}").replace("policy: reach,", f"policy: {policy},")
     assert f"policy: {policy}," in text
     assert text != MISSION

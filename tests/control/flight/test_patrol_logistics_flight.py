@@ -30,7 +30,7 @@ area: {width_m: 30, height_m: 30}
 grid: {spacing_m: 5}
 base: {x_m: 2.5, y_m: 2.5}
 comm: {range_m: 19, base_antenna_m: 4, max_cost: 10, obstacle_penalty: 2, penalty_radius_m: 3}
-coverage: {beta: 1.0, mode: patrol, duration_s: 600, revisit_s: 120}
+coverage: {beta: 1.0, mode: patrol, duration_s: 450, revisit_s: 120}
 planner: {policy: lookahead, seed: 0}
 uavs:
   - {id: uav1, sysid: 1, url: "udpin://127.0.0.1:14540"}
@@ -50,7 +50,9 @@ async def test_a_fleet_away_for_a_swap_longer_than_the_give_up_is_waited_for(tmp
     recs = [json.loads(line) for line in log.read_text().splitlines() if line.strip()]
     waits = [r for r in recs if r["type"] == "event" and r["kind"] == "no_uav_wait"]
     tail = recs[-1]
-    assert summary.reason == "time_limit" and summary.t_s >= 600, (summary, waits)
+    # 450 s, not 600 (until 2026-12-24): all three home at 166 s, back in the air at 348 s, so
+    # 100 s of patrol after the wait; the second rotation (495 s) is not waited for any more
+    assert summary.reason == "time_limit" and summary.t_s >= mission.coverage.duration_s, (summary, waits)
     assert not summary.lost and not summary.not_landed, summary
     assert swaps >= 3, swaps  # every battery swapped by the stub's base (its own count)
     assert tail["rejoins"] >= 3 and tail["uav_waits"] == len(waits) >= 1, tail
