@@ -34,7 +34,7 @@ coverage: {beta: 1.0, min_visits: 2}
 planner: {solver: dual-ascent, seed: 0}
 uavs: []
 flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30,
-         connect_timeout_s: 10}
+         connect_timeout_s: 20}
 """
 
 

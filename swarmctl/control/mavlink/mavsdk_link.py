@@ -294,7 +294,10 @@ class MavsdkHub:
         expected = {u.sysid: u.id for u in m.uavs}
         heard = {u.id for u in m.uavs if udp[u.id] is None or by_uav[u.id].sysids}
         wanted = {u.sysid for u in m.uavs if u.id in heard}
-        systems = await self._wait_systems(wanted, min(f.connect_timeout_s, 10.0))
+        # the census heard these, so MAVSDK should find them in a second or two; on a loaded machine
+        # (a companion computer, a CI runner) it has taken longer than 10 s: give it the full budget,
+        # which costs nothing when every heard vehicle shows up (the wait ends with the last one)
+        systems = await self._wait_systems(wanted, f.connect_timeout_s)
         for sysid in systems:
             if sysid not in expected:
                 problems.append(f"an unexpected vehicle with sysid {sysid} is on the mission's links "

@@ -45,7 +45,7 @@ uavs:
   - {id: uav3, sysid: 3, url: "udpin://127.0.0.1:14542"}
   - {id: uav4, sysid: 4, url: "udpin://127.0.0.1:14543"}
 flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30,
-         connect_timeout_s: 10}
+         connect_timeout_s: 20}
 """
 
 

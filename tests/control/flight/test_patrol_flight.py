@@ -43,7 +43,7 @@ uavs:
   - {id: uav5, sysid: 5, url: "udpin://127.0.0.1:14544"}
 fleet: {endurance_s: 300, swap_s: 20}
 flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30,
-         battery_leave_percent: 50, battery_rejoin_percent: 80, connect_timeout_s: 10}
+         battery_leave_percent: 50, battery_rejoin_percent: 80, connect_timeout_s: 20}
 """
 
 

@@ -38,7 +38,7 @@ uavs:
   - {id: uav3, sysid: 3, url: "udpin://127.0.0.1:14542"}
 fleet: {endurance_s: 240, swap_s: 150}
 flight: {altitude_m: 6, layer_spacing_m: 2, speed_m_s: 5, arrive_tolerance_m: 1.0, round_timeout_s: 30,
-         battery_leave_percent: 50, battery_rejoin_percent: 80, connect_timeout_s: 10}
+         battery_leave_percent: 50, battery_rejoin_percent: 80, connect_timeout_s: 20}
 """
 
 

@@ -43,7 +43,7 @@ coverage: {beta: 1.0, min_visits: 1}
 planner: {solver: dual-ascent, seed: 0}
 uavs: []
 flight: {altitude_m: 2, layer_spacing_m: 2, speed_m_s: 3, arrive_tolerance_m: 1.0, round_timeout_s: 30,
-         connect_timeout_s: 10, min_separation_m: 1.5}
+         connect_timeout_s: 20, min_separation_m: 1.5}
 """
 
 
