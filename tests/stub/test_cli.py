@@ -89,12 +89,15 @@ def test_cli_rejects_bad_arguments() -> None:
     assert result.returncode == 2 and "LAT,LON,ALT" in result.stderr
 
 
-def messages_heard(port: int, window_s: float) -> set[tuple[str, int, int]]:
+def messages_heard(port: int, window_s: float,
+                   until: set[tuple[str, int, int]] | None = None) -> set[tuple[str, int, int]]:
+    """What HEARTBEAT / RADIO_STATUS senders the port hears within `window_s` (sooner once every
+    one of `until` was heard: a stub starting on a loaded machine took longer than 1.5 s)."""
     conn = mavutil.mavlink_connection(f"udpin:127.0.0.1:{port}", dialect="common")
     try:
-        seen = set()
+        seen: set[tuple[str, int, int]] = set()
         end_s = time.monotonic() + window_s
-        while time.monotonic() < end_s:
+        while time.monotonic() < end_s and not (until and until <= seen):
             msg = conn.recv_match(type=["HEARTBEAT", "RADIO_STATUS"], blocking=True, timeout=0.2)
             if msg is not None:
                 seen.add((msg.get_type(), msg.get_srcSystem(), msg.get_srcComponent()))
@@ -113,9 +116,9 @@ def test_cli_radio_range_leaves_a_vehicle_beyond_it_unheard(udp_ports) -> None:
         cwd=REPO, stderr=subprocess.PIPE, text=True,
     )
     try:
-        assert messages_heard(base, 1.5) == {("HEARTBEAT", 1, 1), ("RADIO_STATUS", 1, 68)}
-        assert messages_heard(base + 1, 1.5) == {("HEARTBEAT", 2, 1), ("RADIO_STATUS", 2, 68)}
-        assert messages_heard(base + 2, 1.5) == {("HEARTBEAT", 3, 1), ("RADIO_STATUS", 3, 68)}
+        for i in range(3):
+            heard = {("HEARTBEAT", i + 1, 1), ("RADIO_STATUS", i + 1, 68)}
+            assert messages_heard(base + i, 20.0, until=heard) == heard
     finally:
         proc.send_signal(signal.SIGINT)
         code = proc.wait(10)
@@ -128,9 +131,11 @@ def test_cli_radio_range_leaves_a_vehicle_beyond_it_unheard(udp_ports) -> None:
         cwd=REPO, stderr=subprocess.PIPE, text=True,
     )
     try:
-        assert messages_heard(base, 1.5) == {("HEARTBEAT", 1, 1), ("RADIO_STATUS", 1, 68)}
-        assert messages_heard(base + 1, 1.5) == set()
-        assert messages_heard(base + 2, 1.5) == set()
+        heard = {("HEARTBEAT", 1, 1), ("RADIO_STATUS", 1, 68)}
+        assert messages_heard(base, 20.0, until=heard) == heard  # the stub is up and sending
+        # then three heartbeats' worth (1 Hz) of silence from the two out of range
+        assert messages_heard(base + 1, 3.0) == set()
+        assert messages_heard(base + 2, 3.0) == set()
     finally:
         proc.send_signal(signal.SIGINT)
         assert proc.wait(10) == 0
