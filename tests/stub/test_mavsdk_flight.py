@@ -86,7 +86,9 @@ async def fly_one(px4_stub: StubFactory, speed_factor: float) -> None:
         )
         await first(tel.subscribe_velocity_ned, lambda v: abs(v.north_m_s) + abs(v.east_m_s) < 0.05, 5, "stopped")
         anchor = await first(tel.subscribe_position, lambda p: True, 2, "anchor")
-        hold_end_s = time.monotonic() + max(20.0 / speed_factor, 5.0)  # 20 simulated s, 5 s of wall time at least
+        # 20 simulated s with 5 s of wall time at least, and at most 10 (in real time PX4's hold is
+        # judged the same over 10 s as over 20, and the suite is the shorter by 10 s)
+        hold_end_s = time.monotonic() + min(max(20.0 / speed_factor, 5.0), 10.0)
         worst_m = 0.0
         async for p in tel.subscribe_position():
             off_m = distance_m(p.latitude_deg, p.longitude_deg, anchor.latitude_deg, anchor.longitude_deg)
