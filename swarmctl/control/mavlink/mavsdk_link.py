@@ -1,4 +1,5 @@
-"""The production link: one `Mavsdk` instance, one `udpin` connection per mission UAV.
+"""The production link: `Mavsdk` instances of up to 100 UAVs each, one `udpin` connection per
+mission UAV.
 
 MAVSDK is imported in this file only. `MavsdkHub.connect()` checks the port census
 (census.py), adds the connections (and a ground station's, gcs.py), waits for the expected
@@ -8,8 +9,14 @@ from here); `streams()` returns the coroutine that keeps the vehicle's stream ra
 the swarm's task group to run: the hub starts no task of its own. `plain_ground_station` is the
 benchmark's reference: MAVSDK used plainly, with its asyncio subscriptions.
 
-Why one instance: 20+ `Mavsdk` instances in one process crashed at exit after destroy(); one
-instance with 40 connections did not (mavsdk-px4-notes.md). MAVSDK's blocking calls run in the
+Why instances of up to 100 (`SYSTEMS_PER_MAVSDK`): every System of an instance pings every one
+of its connections every 5 s, N^2 / 5 pings a second that MAVSDK's threads build and send (the
+guards drop them in the kernel, socket_filter.py, but not their cost): 12,500 a second for 250
+UAVs on one instance, a third of that on three. Idle, 250 stub vehicles without guards cost
+plain MAVSDK 44 % of a core on one instance and 28-30 % on three (BENCHMARKS.md). Not many
+more: 20+ instances in one process crashed at exit after destroy() (mavsdk-px4-notes.md), and a
+ground station's mirror (gcs.py) forwards only between connections of one instance, so a
+mission with `gcs:` keeps one. MAVSDK's blocking calls run in the
 loop's default executor, which the hub makes `runner.DaemonCalls`: each call in a thread of its
 own, so none queues (a pool of 6 workers would queue 20 arms) and none whose vehicle is gone
 holds the loop's close or the exit; the commands a round sends at once (gotos, speed changes)
@@ -222,13 +229,25 @@ class MavsdkUavLink:
         return of(FenceType.INCLUSION), of(FenceType.EXCLUSION)
 
 
+SYSTEMS_PER_MAVSDK = 100  # UAVs on one Mavsdk instance at most (see the module)
+
+
+def mavsdk_groups(n_uavs: int, per_instance: int, mirrored: bool) -> list[range]:
+    """Which of the mission's UAVs (by index) each Mavsdk instance holds: consecutive blocks of
+    at most `per_instance`, as even as they go; a single one when a ground station mirrors."""
+    k = 1 if mirrored or n_uavs <= per_instance else math.ceil(n_uavs / per_instance)
+    return [range(i * n_uavs // k, (i + 1) * n_uavs // k) for i in range(k)]
+
+
 @dataclass
 class MavsdkHub:
-    """Owns the one Mavsdk instance. Use `async with MavsdkHub(mission, clock) as hub`."""
+    """Owns the Mavsdk instances. Use `async with MavsdkHub(mission, clock) as hub`."""
 
     mission: Mission
     clock: Clock
-    _mavsdk: Mavsdk | None = None
+    systems_per_mavsdk: int = SYSTEMS_PER_MAVSDK
+    _instances: list[Mavsdk] = field(default_factory=list)
+    _instance_of: dict[str, Mavsdk] = field(default_factory=dict)  # by UAV id
     _guards: dict[str, LinkGuard] = field(default_factory=dict)  # by UAV id
     _alert: Callable[[str, str, dict[str, Any]], None] | None = None
     _relay: MavsdkRelay | None = None
@@ -244,13 +263,23 @@ class MavsdkHub:
     async def __aenter__(self) -> MavsdkHub:
         _calls_executor()
         mavsdk_logging.log_subscribe(_MavsdkLog.route)
-        self._mavsdk = ground_station()
+        m = self.mission
+        for group in mavsdk_groups(len(m.uavs), self.systems_per_mavsdk, m.gcs is not None):
+            instance = ground_station()
+            self._instances.append(instance)
+            self._instance_of.update({m.uavs[i].id: instance for i in group})
         return self
 
+    @property
+    def instances(self) -> int:
+        """How many Mavsdk instances fly the mission's UAVs."""
+        return len(self._instances)
+
     async def __aexit__(self, *exc: object) -> None:
-        if self._mavsdk is not None:
-            self._mavsdk.destroy()
-            self._mavsdk = None
+        for instance in self._instances:
+            instance.destroy()
+        self._instances.clear()
+        self._instance_of.clear()
         for g in self._guards.values():
             g.close()
         self._guards.clear()
@@ -261,7 +290,7 @@ class MavsdkHub:
     async def connect(self) -> tuple[dict[str, UavLink], list[str]]:
         """Returns (links by UAV id, UAVs that never appeared). Raises SetupError when the
         vehicles contradict the mission, or when fewer than the quorum appear in time."""
-        assert self._mavsdk is not None, "use `async with MavsdkHub(...)`"
+        assert self._instances, "use `async with MavsdkHub(...)`"
         m = self.mission
         f = m.flight
         quorum = f.quorum if f.quorum is not None else len(m.uavs)
@@ -287,7 +316,7 @@ class MavsdkHub:
                                       "(another program holds it; stop it or change the port)"]) from None
                 self._guards[u.id] = guard
             try:
-                await asyncio.wait_for(self._mavsdk.add_any_connection(url), 10.0)
+                await asyncio.wait_for(self._instance_of[u.id].add_any_connection(url), 10.0)
             except Exception as exc:  # noqa: BLE001 - MavsdkConnectionError and friends
                 raise SetupError([f"{u.id} ({u.url}): cannot open the connection: {exc}"]) from None
         await self._open_gcs()
@@ -320,7 +349,7 @@ class MavsdkHub:
         gcs = self.mission.gcs
         if gcs is None:
             return
-        assert self._mavsdk is not None
+        (instance,) = self._instances  # one when mirrored (mavsdk_groups): it forwards within itself
         guards = {self.mission.uav(uid).sysid: g for uid, g in self._guards.items()}
 
         def route(target: int, frame: bytes) -> None:
@@ -332,7 +361,7 @@ class MavsdkHub:
         self._relay = relay
         try:
             url = await relay.start()
-            await asyncio.wait_for(self._mavsdk.add_any_connection(url, forwarding_option=ForwardingOption.ON), 10.0)
+            await asyncio.wait_for(instance.add_any_connection(url, forwarding_option=ForwardingOption.ON), 10.0)
         except (OSError, TimeoutError) as exc:
             raise SetupError([f"gcs ({gcs.url}): cannot open it: {getattr(exc, 'strerror', None) or exc}"]) from None
         _log.info("ground station %s: every UAV mirrored, %s", gcs.url,
@@ -370,21 +399,20 @@ class MavsdkHub:
 
     async def find(self, uav_id: str) -> UavLink | None:
         """A UAV that was missing at start and has appeared since (its sysid now connected)."""
-        assert self._mavsdk is not None
         sysid = self.mission.uav(uav_id).sysid
-        for system in await self._mavsdk.get_systems():
+        for system in await self._instance_of[uav_id].get_systems():
             if await system.get_system_id() == sysid and await system.is_connected() and await system.has_autopilot():
                 return self._link(uav_id, sysid, system)
         return None
 
     async def _wait_systems(self, sysids: set[int], timeout_s: float) -> dict[int, Any]:
-        assert self._mavsdk is not None
         loop = asyncio.get_running_loop()
         deadline = loop.time() + timeout_s
         found: dict[int, Any] = {}
         while True:
             found = {}
-            for system in await self._mavsdk.get_systems():
+            systems = [s for instance in self._instances for s in await instance.get_systems()]
+            for system in systems:
                 # another ground station sharing the link is a System too, but no vehicle
                 if await system.is_connected() and await system.has_autopilot():
                     found[await system.get_system_id()] = system

@@ -132,7 +132,7 @@ async def test_read_only_station_sees_every_vehicle_at_the_stream_rate_and_comma
         assert fleet.vehicle(2).params["NAV_DLL_ACT"] == nav_dll
         assert gcs.acks(2, ARM) == [] and gcs.acks(3, TAKEOFF) == []  # no vehicle ever heard them
         # its HEARTBEATs never reached MAVSDK: no system but the mission's
-        systems = {await s.get_system_id() for s in await swarm._hub._mavsdk.get_systems()}  # type: ignore[union-attr]
+        systems = {await s.get_system_id() for s in await swarm._hub._instances[0].get_systems()}  # type: ignore[union-attr]
         assert systems == {1, 2, 3}
 
 
@@ -155,7 +155,7 @@ async def test_allowed_station_commands_reach_their_vehicle_only_and_never_becom
         assert not fleet.state(1).armed and not fleet.state(3).armed
         command(gcs, 2, ARM, 0.0)
         await until(lambda: not fleet.state(2).armed, 10.0)
-        systems = {await s.get_system_id() for s in await swarm._hub._mavsdk.get_systems()}  # type: ignore[union-attr]
+        systems = {await s.get_system_id() for s in await swarm._hub._instances[0].get_systems()}  # type: ignore[union-attr]
         assert systems == {1, 2, 3}
         assert set(swarm.table) == {"uav1", "uav2", "uav3"}
 

@@ -8,8 +8,9 @@ import socket
 
 import pytest
 
-from swarmctl.control.clock import ScaledClock
+from swarmctl.control.clock import Clock, ScaledClock
 from swarmctl.control.link import SetupError
+from swarmctl.control.mavlink.mavsdk_link import MavsdkHub, mavsdk_groups
 from swarmctl.control.sitl import fleet_for_mission
 from swarmctl.control.swarm import Swarm
 from swarmctl.mission import Mission
@@ -85,15 +86,33 @@ async def test_port_already_held_by_another_program_is_reported_not_shared():
 
 
 @pytest.mark.slow
+def _two_per_mavsdk(mission: Mission, clock: Clock) -> MavsdkHub:
+    return MavsdkHub(mission, clock, systems_per_mavsdk=2)
+
+
+def test_mavsdk_instances_take_consecutive_blocks_of_at_most_their_size():
+    for n in range(1, 260):
+        for per in (1, 2, 3, 100):
+            groups = mavsdk_groups(n, per, mirrored=False)
+            assert [i for g in groups for i in g] == list(range(n))  # everyone once, in order
+            assert max(map(len, groups)) <= per and len(groups) == -(-n // per)
+            assert max(map(len, groups)) - min(map(len, groups)) <= 1
+        assert mavsdk_groups(n, 2, mirrored=True) == [range(n)]  # a mirror forwards within one
+
+
 async def test_with_a_quorum_a_late_uav_joins_when_it_appears(tmp_path):
     mission = _short(make_mission(3, coverage={"beta": 1.0, "min_visits": 6}), quorum=2)
     early = mission.model_copy(update={"uavs": mission.uavs[:2]})
     late = mission.model_copy(update={"uavs": mission.uavs[2:]})
     # two stub fleets are two radio media: neither relays the other's datagrams, so the late
-    # UAV would be alone in its own; this test is about the quorum, so both fly without one
+    # UAV would be alone in its own; this test is about the quorum, so both fly without one.
+    # Two UAVs a Mavsdk instance: uav1 on one, uav2 and the late uav3 on the other (MavsdkHub
+    # splits fleets of over 100 so; here the split is flown, connect, late join and all)
     async with fleet_for_mission(early, speed_factor=10, radio=False) as fleet:
-        async with flight(mission, tmp_path, fleet=fleet) as (_, swarm):
+        async with flight(mission, tmp_path, fleet=fleet, hub_factory=_two_per_mavsdk,
+                          plan_in_thread=True) as (_, swarm):
             assert swarm.missing_at_start == ["uav3"]
+            assert isinstance(swarm._hub, MavsdkHub) and swarm._hub.instances == 2
 
             async def bring_late() -> None:
                 await asyncio.sleep(1.0)
