@@ -58,6 +58,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--loop", choices=LOOPS, default=None,
                    help="the event loop of the controller and the stubs (default: uvloop where installed, "
                         "as `swarmctl run` flies; asyncio's own to compare)")
+    p.add_argument("--uavs-per-mavsdk", type=int, default=None,
+                   help="fly at most this many UAVs on one Mavsdk instance (default: the controller's own, "
+                        "100; 250 to fly them all on one, as before 2026-12-24 night)")
     p.add_argument("--uavs-per-stub", type=int, default=UAVS_PER_STUB,
                    help="split each case's fleet over stub processes of at most this many vehicles "
                         "(default: %(default)s)")
@@ -104,20 +107,21 @@ def _part(part: str, mission: Path, *extra: str, timeout_s: float) -> dict[str, 
 
 def run_case(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
              rng: random.Random, attempts: int = 3, uavs_per_stub: int = UAVS_PER_STUB,
-             land: bool = False, loop: str | None = None) -> dict[str, Any]:
+             land: bool = False, loop: str | None = None, per_mavsdk: int | None = None) -> dict[str, Any]:
     """One case; again on fresh ports when another program took one of them meanwhile (on a
     shared machine, test runs bind ports in this range too)."""
     case: dict[str, Any] = {}
     for _ in range(attempts):
         case = _attempt(n, rounds=rounds, speed_factor=speed_factor, reference=reference, workdir=workdir, rng=rng,
-                        uavs_per_stub=uavs_per_stub, land=land, loop=loop)
+                        uavs_per_stub=uavs_per_stub, land=land, loop=loop, per_mavsdk=per_mavsdk)
         if "cannot listen on port" not in case.get("error", ""):
             break
     return case
 
 
 def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workdir: Path,
-             rng: random.Random, uavs_per_stub: int, land: bool, loop: str | None) -> dict[str, Any]:
+             rng: random.Random, uavs_per_stub: int, land: bool, loop: str | None,
+             per_mavsdk: int | None) -> dict[str, Any]:
     loop = loop or loop_name()
     stubs_n = max(1, math.ceil(n / uavs_per_stub))
     # leased and held for the whole case: ports merely free a moment ago may be a test's that it
@@ -146,6 +150,7 @@ def _attempt(n: int, *, rounds: int, speed_factor: float, reference: bool, workd
         case.update(_part("fly", mission, "--control-port", str(controls[-1]), "--stub-pid", pids,
                           "--rounds", str(rounds), "--speed-factor", str(speed_factor), "--loop", loop,
                           *(["--land"] if land else []),
+                          *(["--uavs-per-mavsdk", str(per_mavsdk)] if per_mavsdk else []),
                           timeout_s=budget_s))
         if reference and case.get("reference_cpu_pct_idle"):
             case["cpu_idle_ratio"] = round(case["cpu_pct_idle"] / case["reference_cpu_pct_idle"], 2)
@@ -200,9 +205,9 @@ def main(args: argparse.Namespace) -> int:
         print(f"swarmctl bench controller: --uavs {args.uavs}: expected numbers like 5,20", file=sys.stderr)
         return 2
     if not sizes or any(not 1 <= n <= 250 for n in sizes) or args.rounds < 1 or not args.speed_factor > 0 \
-            or args.uavs_per_stub < 1:
+            or args.uavs_per_stub < 1 or (args.uavs_per_mavsdk is not None and args.uavs_per_mavsdk < 1):
         print("swarmctl bench controller: --uavs 1..250 each, --rounds >= 1, --speed-factor > 0, "
-              "--uavs-per-stub >= 1", file=sys.stderr)
+              "--uavs-per-stub >= 1, --uavs-per-mavsdk >= 1", file=sys.stderr)
         return 2
     rng = random.Random()
     cases = []
@@ -212,7 +217,8 @@ def main(args: argparse.Namespace) -> int:
                 print(f"swarmctl bench controller: {n} UAVs ...", file=sys.stderr, flush=True)
             cases.append(run_case(n, rounds=args.rounds, speed_factor=args.speed_factor,
                                   reference=not args.no_reference, workdir=Path(tmp), rng=rng,
-                                  uavs_per_stub=args.uavs_per_stub, land=args.land, loop=args.loop))
+                                  uavs_per_stub=args.uavs_per_stub, land=args.land, loop=args.loop,
+                                  per_mavsdk=args.uavs_per_mavsdk))
     if args.json:
         print(json.dumps({"cases": cases}, indent=1))
     else:

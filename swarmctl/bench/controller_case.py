@@ -191,8 +191,10 @@ def tap_guard(guard: Any, sysid: int, timings: Timings) -> None:
     guard.from_mavsdk, guard.from_vehicle = from_mavsdk, from_vehicle
 
 
-def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
-    from ..control.mavlink.mavsdk_link import MavsdkHub, MavsdkUavLink
+def timing_hub_factory(timings: Timings, links: dict[str, Any], per_mavsdk: int | None = None) -> Any:
+    """The controller's hub with its gotos and guards timed; `per_mavsdk`: UAVs a Mavsdk instance
+    at most (None: the hub's own, SYSTEMS_PER_MAVSDK)."""
+    from ..control.mavlink.mavsdk_link import SYSTEMS_PER_MAVSDK, MavsdkHub, MavsdkUavLink
 
     class TimedLink(MavsdkUavLink):
         async def goto(self, lat_deg: float, lon_deg: float, alt_amsl_m: float, yaw_deg: float) -> None:
@@ -223,7 +225,9 @@ def timing_hub_factory(timings: Timings, links: dict[str, Any]) -> Any:
                 tap_guard(guard, self.mission.uav(uav).sysid, timings)
             return out
 
-    return TimingHub
+    def make(mission: Any, clock: Any) -> Any:
+        return TimingHub(mission, clock, systems_per_mavsdk=per_mavsdk or SYSTEMS_PER_MAVSDK)
+    return make
 
 
 def dispatch_ms(plans_wall: list[float], gotos: list[tuple[float, float, bool]]) -> list[tuple[float, float]]:
@@ -269,7 +273,7 @@ def dispatch_split(plans_wall: list[float], timings: Timings) -> dict[str, Any]:
 
 
 async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds: int,
-              speed_factor: float, land: bool = False) -> dict[str, Any]:
+              speed_factor: float, land: bool = False, per_mavsdk: int | None = None) -> dict[str, Any]:
     from ..control import events as ev
     from ..control import round_exec
     from ..control.clock import ScaledClock
@@ -283,12 +287,13 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
     victim = world.mission.uavs[-1]
     timings, links = Timings(), dict[str, Any]()
     clock = ScaledClock(speed_factor)
-    swarm = Swarm(world, clock=clock, hub_factory=timing_hub_factory(timings, links), max_rounds=rounds,
+    swarm = Swarm(world, clock=clock, hub_factory=timing_hub_factory(timings, links, per_mavsdk), max_rounds=rounds,
                   plan_in_thread=True)
     result: dict[str, Any] = {"uavs": n}
     t_connect = time.monotonic()
     async with swarm:
         result["connect_s"] = round(time.monotonic() - t_connect, 1)
+        result["mavsdk_instances"] = getattr(swarm._hub, "instances", None)
         await asyncio.sleep(IDLE_SETTLE_WALL_S)
         fixes0 = {u: link.telemetry().position_fixes for u, link in links.items()}
         win = CpuWindow(stub_pids).start()
@@ -405,6 +410,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--speed-factor", type=float, default=1.0)
     parser.add_argument("--land", action="store_true", help="fly: home and land after the link loss verdict")
     parser.add_argument("--loop", choices=LOOPS, default=None, help="stub, fly: the event loop (default: run_flight's)")
+    parser.add_argument("--uavs-per-mavsdk", type=int, default=None,
+                        help="fly: UAVs a Mavsdk instance at most (default: the hub's)")
     args = parser.parse_args(argv)
     if args.part == "stub":
         part, parts = (int(v) for v in args.share.split("/"))
@@ -415,7 +422,8 @@ def main(argv: list[str] | None = None) -> int:
         # not asyncio.run: a MAVSDK call cut off by the end of the flight may never come back
         # after destroy(), and asyncio.run (then the interpreter) would wait for its thread
         out = loop_factory(args.loop)().run_until_complete(
-            fly(args.mission, args.control_port, stub_pids, args.rounds, args.speed_factor, args.land))
+            fly(args.mission, args.control_port, stub_pids, args.rounds, args.speed_factor, args.land,
+                args.uavs_per_mavsdk))
         print(json.dumps(out), flush=True)
         os._exit(0)
     out = asyncio.run(reference(args.mission, stub_pids))

@@ -18,11 +18,13 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(420)]
 def test_bench_controller_prints_the_cases_json_with_sane_values():
     root = Path(__file__).resolve().parents[3]
     done = subprocess.run([sys.executable, "-m", "swarmctl", "bench", "controller", "--uavs", "3", "--rounds", "2",
-                           "--speed-factor", "4", "--json"], capture_output=True, text=True, cwd=root, timeout=400)
+                           "--speed-factor", "4", "--uavs-per-mavsdk", "2", "--json"],
+                          capture_output=True, text=True, cwd=root, timeout=400)
     assert done.returncode == 0, done.stderr[-2000:]
     (case,) = json.loads(done.stdout)["cases"]
     assert list(case)[:len(KEYS)] == list(KEYS) and "error" not in case
     assert case["uavs"] == 3 and case["rounds"] == 2 and case["gotos"] >= 6
+    assert case["mavsdk_instances"] == 2  # uav1 on one, uav2 and uav3 on the other (--uavs-per-mavsdk 2)
     assert 0 < case["dispatch_ms_median"] < 60_000
     # one round trip a goto (the vehicles hold after take-off and after each DO_REPOSITION, as
     # PX4 does), and the split at the guards in the order a goto goes
