@@ -85,7 +85,6 @@ async def test_port_already_held_by_another_program_is_reported_not_shared():
     assert f"cannot listen on port {port}" in str(err.value) and "uav2" in str(err.value)
 
 
-@pytest.mark.slow
 def _two_per_mavsdk(mission: Mission, clock: Clock) -> MavsdkHub:
     return MavsdkHub(mission, clock, systems_per_mavsdk=2)
 
@@ -100,6 +99,7 @@ def test_mavsdk_instances_take_consecutive_blocks_of_at_most_their_size():
         assert mavsdk_groups(n, 2, mirrored=True) == [range(n)]  # a mirror forwards within one
 
 
+@pytest.mark.slow
 async def test_with_a_quorum_a_late_uav_joins_when_it_appears(tmp_path):
     mission = _short(make_mission(3, coverage={"beta": 1.0, "min_visits": 6}), quorum=2)
     early = mission.model_copy(update={"uavs": mission.uavs[:2]})
