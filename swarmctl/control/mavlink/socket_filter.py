@@ -14,6 +14,10 @@ before, so a filter can only save work, never change what the guard decides.
   reads (telemetry.UNREAD_MSG_IDS). The controller switches most of them off once connected, but
   until then a PX4's onboard link sends them at its full rates (about three quarters of its
   datagrams: 40,000 a second at 250 UAVs), while the rest of the fleet is connecting.
+- `heartbeat_filter`, on a port census's socket (census.py): the census reads HEARTBEATs only,
+  and hears each port before the controller can switch any stream off, so a fleet on PX4's
+  onboard rates sends it some 50,000 datagrams a second at 250 UAVs. It keeps a HEARTBEAT and
+  drops any other message's frame alone and unsigned in its datagram.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import sys
 from collections.abc import Iterable
 from typing import Any
 
-__all__ = ["SocketFilter", "ping_filter", "stream_filter"]
+__all__ = ["SocketFilter", "heartbeat_filter", "ping_filter", "stream_filter"]
 
 _SO_ATTACH_FILTER, _SO_DETACH_FILTER = 26, 27  # <asm-generic/socket.h>
 _UDP_HEADER = 8  # a UDP socket's filter sees the datagram from its UDP header on
@@ -50,25 +54,31 @@ _PING_PROGRAM: Program = (
 )
 
 
-def _frames_program(msg_ids: Iterable[int]) -> Program:
-    """Drop one unsigned MAVLink 2 frame alone in its datagram whose message id is one of
-    `msg_ids` (each below 65,536); keep everything else."""
+def _frames_program(msg_ids: Iterable[int], *, drop_named: bool = True) -> Program:
+    """Of one unsigned MAVLink 2 frame alone in its datagram, drop it when its message id is one
+    of `msg_ids` (each below 65,536), or with `drop_named` False when it is none of them; keep
+    every other datagram."""
     ids = sorted(set(msg_ids))
     if not 0 < len(ids) <= _MAX_IDS or not all(0 <= m < 1 << 16 for m in ids):
         raise ValueError(f"message ids {ids}: expected 1 to {_MAX_IDS} of them, each below 65536")
+    # jump labels: -1 the first return after the head (where an unnamed id falls through),
+    # -2 the second (a named id's); -3 keep, whichever of the two that is
+    keep = -1 if drop_named else -2
     head: list[tuple[int, int, int, int]] = [
-        (_LDB, 0, 0, _P + 0), (_JEQ_K, 0, -1, 0xFD),  # MAVLink 2 (-1: jump to keep)
+        (_LDB, 0, 0, _P + 0), (_JEQ_K, 0, -3, 0xFD),  # MAVLink 2
         (_LDB, 0, 0, _P + 1), (_ADD_K, 0, 0, _UDP_HEADER + _FRAME_OVERHEAD), (_TAX, 0, 0, 0),
-        (_LDH, 0, 0, 4), (_JEQ_X, 0, -1, 0),  # the UDP length: that frame alone, unsigned
-        (_LDB, 0, 0, _P + 9), (_JEQ_K, 0, -1, 0),  # the message id's high byte 0
+        (_LDH, 0, 0, 4), (_JEQ_X, 0, -3, 0),  # the UDP length: that frame alone, unsigned
+        (_LDB, 0, 0, _P + 9), (_JEQ_K, 0, -1, 0),  # the message id's high byte 0, else unnamed
         (_LDH, 0, 0, _P + 7),  # its low two bytes, read big-endian: (low << 8) | middle
     ]
-    head += [(_JEQ_K, -2, 0, (m & 0xFF) << 8 | m >> 8) for m in ids]  # -2: jump to drop
-    to = {-1: len(head), -2: len(head) + 1}  # keep, drop: the two returns after the head
+    head += [(_JEQ_K, -2, 0, (m & 0xFF) << 8 | m >> 8) for m in ids]
+    to = {-1: len(head), -2: len(head) + 1}
+    to[-3] = to[keep]
     out = []
     for i, (code, jt, jf, k) in enumerate(head):
         out.append((code, to[jt] - i - 1 if jt in to else jt, to[jf] - i - 1 if jf in to else jf, k))
-    return (*out, (_RET_K, 0, 0, _KEEP), (_RET_K, 0, 0, _DROP))
+    unnamed, named = (_KEEP, _DROP) if drop_named else (_DROP, _KEEP)
+    return (*out, (_RET_K, 0, 0, unnamed), (_RET_K, 0, 0, named))
 
 
 class SocketFilter:
@@ -101,3 +111,7 @@ def ping_filter(sock: Any) -> SocketFilter:
 
 def stream_filter(sock: Any, msg_ids: Iterable[int]) -> SocketFilter:
     return SocketFilter(sock, _frames_program(msg_ids))
+
+
+def heartbeat_filter(sock: Any) -> SocketFilter:
+    return SocketFilter(sock, _frames_program([0], drop_named=False))  # 0: HEARTBEAT

@@ -1,6 +1,6 @@
 """The kernel's filters drop exactly the datagrams they name, and only while on: the ping filter
 what the guard calls a ping request, the stream filter one unread stream's frame alone and
-unsigned in its datagram."""
+unsigned in its datagram, the census's heartbeat filter any such frame but a HEARTBEAT's."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from pymavlink.dialects.v10 import common as mavlink1
 from pymavlink.dialects.v20 import common as mavlink2
 
 from swarmctl.control.mavlink.guard import is_ping_request
-from swarmctl.control.mavlink.socket_filter import ping_filter, stream_filter
+from swarmctl.control.mavlink.socket_filter import heartbeat_filter, ping_filter, stream_filter
 from swarmctl.control.mavlink.telemetry import UNREAD_MSG_IDS
 
 pytestmark = [pytest.mark.flight,  # loopback sockets, no port of its own (bound to 0)
@@ -116,6 +116,34 @@ def test_the_stream_filter_drops_the_unread_streams_only_each_alone_and_unsigned
         assert _kept(rx, tx, data)
     f.set(False)
     assert all(_kept(rx, tx, d) for d in streams.values())
+
+
+def test_the_heartbeat_filter_keeps_heartbeats_and_what_it_cannot_read_alone(pair) -> None:  # type: ignore[no-untyped-def]
+    rx, tx = pair
+    streams = _px4_streams()
+    f = heartbeat_filter(rx)
+    f.set(True)
+    assert f.on and f.works
+    assert {name for name, d in streams.items() if _kept(rx, tx, d)} == {"HEARTBEAT"}
+    assert _kept(rx, tx, DATAGRAMS["heartbeat"])  # another ground station's: the census names it
+    att, hb = streams["ATTITUDE"], streams["HEARTBEAT"]
+    signed = bytes([att[0], att[1], att[2] | 0x01]) + att[3:] + bytes(13)
+    v1 = bytes(V1.attitude_encode(0, 0, 0, 0, 0, 0, 0).pack(V1))
+    for data in (att + hb, att + att, signed, v1, att[:-1]):  # packed, signed, MAVLink 1, torn
+        assert _kept(rx, tx, data)
+
+
+@settings(max_examples=40, deadline=None)
+@given(msgid=st.integers(0, (1 << 24) - 1) | st.sampled_from([0, 256, 65536]), length=st.integers(0, 255))
+def test_the_heartbeat_filter_drops_a_frame_exactly_when_it_is_no_heartbeat_alone_unsigned(msgid, length) -> None:  # type: ignore[no-untyped-def]
+    """The BPF program against the rule written out in Python (the oracle), on raw frames."""
+    frame = bytes([0xFD, length, 0, 0, 7, 1, 1, msgid & 0xFF, msgid >> 8 & 0xFF, msgid >> 16]) + bytes(length + 2)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as rx, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+        rx.bind(("127.0.0.1", 0))
+        rx.settimeout(2.0)
+        heartbeat_filter(rx).set(True)
+        assert _kept(rx, tx, frame) == (msgid == 0)
+        assert _kept(rx, tx, frame + b"\x00")  # not alone: the census parses it
 
 
 @settings(max_examples=60, deadline=None)
