@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import math
 import socket
+import sys
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink2
@@ -12,6 +13,7 @@ from pymavlink.dialects.v20 import common as mavlink2
 from swarmctl.control.decide.verdicts import LINK_GRACE_WALL_S, STALE_WALL_S, link_verdict
 from swarmctl.control.geofence import Geofence
 from swarmctl.control.link import Telemetry
+from swarmctl.control.mavlink import census
 from swarmctl.control.mavlink.census import take_census, udp_listen_address
 from swarmctl.control.sitl import fleet_for_mission, stand_offsets_m
 from swarmctl.core.geo import LocalFrame
@@ -100,6 +102,34 @@ async def test_census_hears_each_sysid_on_its_port_and_ignores_garbage_and_gcs(u
     await sender
     assert [c.sysids for c in result] == [{4}, {5, 9}]
     assert all(c.bind_error is None for c in result)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="SO_ATTACH_FILTER is Linux's")
+async def test_census_reads_the_heartbeats_of_a_streaming_vehicle_and_the_kernel_drops_the_rest(udp_ports, monkeypatch):
+    (port,) = udp_ports(1)
+    read: list[bytes] = []
+    received = census._Listener.datagram_received
+    monkeypatch.setattr(census._Listener, "datagram_received",
+                        lambda self, data, addr: (read.append(data), received(self, data, addr))[1])
+    mav = mavlink2.MAVLink(None, srcSystem=7, srcComponent=1)
+    attitude = mav.attitude_encode(1000, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0).pack(mav)
+
+    async def stream() -> None:  # a PX4's onboard link before anyone switched a stream off
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        try:
+            for _ in range(10):
+                for _ in range(50):
+                    s.sendto(attitude, ("127.0.0.1", port))
+                s.sendto(_heartbeat(7), ("127.0.0.1", port))
+                await asyncio.sleep(0.1)
+        finally:
+            s.close()
+
+    sender = asyncio.create_task(stream())
+    (c,) = await take_census([("127.0.0.1", port)], timeout_s=3.0, settle_s=0.3)
+    await sender
+    assert c.sysids == {7}
+    assert read and all(mavlink2.MAVLink(None).parse_char(d).get_type() == "HEARTBEAT" for d in read)
 
 
 async def test_census_reports_a_port_someone_else_holds(udp_ports):

@@ -4,7 +4,9 @@ MAVSDK merges two vehicles with the same sysid into one System without a word, a
 say which connection a System came from. So before handing the ports to MAVSDK we listen on
 each mission port ourselves for a moment and note which sysids send autopilot HEARTBEATs
 there. That proves the sysid <-> port pinning of the mission, and catches a port already bound
-by another program (our bind fails instead of silently sharing the traffic).
+by another program (our bind fails instead of silently sharing the traffic). Only HEARTBEATs
+are read, and the kernel drops the rest where it can (socket_filter.heartbeat_filter): the
+census listens before any stream can be switched off.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from functools import partial
 from urllib.parse import urlsplit
 
 from pymavlink.dialects.v20 import common as mavlink2
+
+from .socket_filter import heartbeat_filter
 
 __all__ = ["PortCensus", "take_census", "udp_listen_address"]
 
@@ -70,6 +74,9 @@ async def take_census(addresses: list[tuple[str, int]], *, timeout_s: float, set
             heard = asyncio.Event()
             events.append(heard)
             sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            # before the bind, so nothing is queued unfiltered: the census reads HEARTBEATs only,
+            # and a fleet on PX4's onboard rates floods it (socket_filter.py)
+            heartbeat_filter(sock).set(True)
             try:
                 sock.bind(census.address)  # no SO_REUSEADDR: fail loudly if someone holds it
             except OSError as exc:
