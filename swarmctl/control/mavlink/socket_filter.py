@@ -1,10 +1,10 @@
 """Socket filters that drop MAVLink datagrams in the kernel (Linux; elsewhere a no-op).
 
 Each datagram the kernel drops is one the event loop is not woken up for, reads and drops in
-Python. Two classic BPF programs, each matching only one unsigned MAVLink 2 frame alone in its
+Python. Three classic BPF programs, each matching only one unsigned MAVLink 2 frame alone in its
 datagram (what MAVSDK and the stub send, one message per datagram); anything else (signed,
 MAVLink 1, several frames packed in one datagram as PX4 does) is queued and screened in Python as
-before, so a filter can only save work, never change what the guard decides.
+before, so a filter can only save work, never change what the guard or the census decides.
 
 - `ping_filter`, on a guard's MAVSDK-side socket: MAVSDK pings "to all" from every System on
   every connection, N vehicles make N * N / 5 ping requests a second into the guards (12,500 at
