@@ -17,10 +17,14 @@ import argparse
 import asyncio
 import socket
 import statistics
+import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
 
-import uvloop
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from swarmctl.control.mavlink.runner import loop_factory  # noqa: E402
 
 Address = tuple[str, int]
 
@@ -84,8 +88,8 @@ def main() -> None:
     p.add_argument("--datagrams", type=int, default=50_000)
     p.add_argument("--repeats", type=int, default=5)
     args = p.parse_args()
-    loops: dict[str, Callable[[], asyncio.AbstractEventLoop]] = {
-        "asyncio": asyncio.new_event_loop, "uvloop": uvloop.new_event_loop}
+    # the very loops run_flight makes (control/mavlink/runner.py)
+    loops = {name: loop_factory(name) for name in ("asyncio", "uvloop")}
     seen: dict[str, list[float]] = {name: [] for name in loops}
     for _ in range(args.repeats):
         for name, factory in loops.items():
