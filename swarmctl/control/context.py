@@ -87,6 +87,10 @@ class FlightContext:
         self.fingerprint = fingerprint(self.world)
         # every move flies round the boxes too tall for its layer (core.route), as offline
         self.router = Router(self.world.graph, self.mission.flight.obstacle_clearance_m, margin_m=TURN_MARGIN_M)
+        # each UAV's position in the map's frame, for the telemetry snapshot it came from: a
+        # link hands out the same snapshot until something in it changes, and the round's passes
+        # (columns, watch, routes) ask for every mover's place several times a poll
+        self._local_of: dict[str, tuple[Telemetry, tuple[float, float, float] | None]] = {}
 
     def safety_plan(self) -> SafetyPlan:
         m, f, g = self.mission, self.mission.flight, self.world.graph
@@ -128,7 +132,17 @@ class FlightContext:
         above its own home (the one altitude frame of the flight: layers are heights above the
         launch ground), if known."""
         tel = self.telemetry(uav)
-        if tel is None or tel.lat_deg is None or tel.lon_deg is None:
+        if tel is None:
+            return None
+        known = self._local_of.get(uav)
+        if known is not None and known[0] is tel:
+            return known[1]
+        here = self._local(tel)
+        self._local_of[uav] = (tel, here)
+        return here
+
+    def _local(self, tel: Telemetry) -> tuple[float, float, float] | None:
+        if tel.lat_deg is None or tel.lon_deg is None:
             return None
         height = height_above_home_m(tel)
         if height is None:

@@ -524,6 +524,9 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
 
     async with asyncio.TaskGroup() as tg:
         sends = [tg.create_task(send(u, n)) for u, n in movers.items()]
+        # every send its turn first (each runs to its goto's first wait for an answer), then the
+        # first look: at 250 movers a look before them held every goto up by a whole pass
+        await asyncio.sleep(0)
         while True:
             now = fc.now_s()
             obs = {u: Observation(fc.local(u), fc.fix_age_wall_s(u), fc.table[u].requested == "missing")

@@ -11,6 +11,7 @@ from .decide.columns import Column, Way, climb, crossing, descent
 __all__ = ["home_xy", "ways", "vertical_columns", "wait_for_columns"]
 
 _OVER_HOME_M = 2.0  # an RTL this near its home is descending over it (PX4 lands where it returned)
+_VERTICAL_MODES = frozenset({"takeoff", "land", "return_to_launch"})
 
 
 def home_xy(fc: FlightContext, uav: str) -> tuple[float, float] | None:
@@ -42,8 +43,11 @@ def vertical_columns(fc: FlightContext) -> list[Column]:
     """The UAVs climbing (take-off) or descending (landing, or an RTL over its home) now."""
     out = []
     for u in fc.links:
-        tel, here = fc.telemetry(u), fc.local(u)
-        if tel is None or here is None or not tel.in_air:
+        tel = fc.telemetry(u)
+        if tel is None or not tel.in_air or tel.flight_mode not in _VERTICAL_MODES:
+            continue  # asked first: the place is asked only of the few climbing or descending
+        here = fc.local(u)
+        if here is None:
             continue
         if tel.flight_mode == "takeoff":
             out.append(climb(u, (here[0], here[1]), here[2], fc.table[u].layer_alt_m))
@@ -65,12 +69,15 @@ async def wait_for_columns(fc: FlightContext, targets: dict[str, tuple[float, fl
     deadline_s = fc.now_s() + fc.mission.flight.round_timeout_s
     said = False
     while not fc.standing_down():
+        columns = vertical_columns(fc)
+        if not columns:  # nobody climbs or descends (a round in the air): the moves need no look
+            return
         moves = {}
         for u, (x, y) in targets.items():
             here = fc.local(u)
             if here is not None:
                 moves[u] = Way(here[0], here[1], fc.table[u].layer_alt_m, x, y)
-        blocked = {c.uav: crossing(c, moves, sep) for c in vertical_columns(fc)}
+        blocked = {c.uav: crossing(c, moves, sep) for c in columns}
         blocked = {k: v for k, v in blocked.items() if v}
         if not blocked:
             return
