@@ -297,7 +297,7 @@ class Vehicle:
 
     def _execute(self, cmd: Command, now_wall_s: float) -> MavResult | None:
         if cmd.command in _LINK_COMMANDS:
-            return link_command(self.streams, cmd, now_wall_s)
+            return link_command(self.streams, cmd, now_wall_s, self.snapshot)
         if cmd.command == DO_SET_MISSION_CURRENT:
             ok = math.isfinite(cmd.p1) and self.commander.nav.runner.set_current(int(cmd.p1))
             return MavResult.ACCEPTED if ok else MavResult.DENIED
@@ -306,7 +306,7 @@ class Vehicle:
             return None
         if refusing == "nack":
             return MavResult.DENIED
-        self.commander.gps_ok = not self.faults.gps_lost(self.clock.sim_s())
+        self._see_fix()
         if cmd.command == INJECT_FAILURE:
             return self._inject_failure(cmd)
         return self.commander.handle(cmd)
@@ -349,7 +349,7 @@ class Vehicle:
         now_sim_s, now_wall_s = self.clock.sim_s(), self.clock.wall_s()
         dt_s = max(0.0, now_sim_s - self._last_sim_s)
         self._last_sim_s = now_sim_s
-        self.commander.gps_ok = not self.faults.gps_lost(now_sim_s)
+        self._see_fix()
         if not self.faults.frozen(now_sim_s):
             self.kin.advance(dt_s, self.commander.setpoint())
         else:
@@ -419,6 +419,15 @@ class Vehicle:
 
     # ----- state ----------------------------------------------------------------------------
 
+    def _see_fix(self) -> bool:
+        """Whether the vehicle has a GPS fix now; the first one it sees gives it its home, where
+        it stands (the spawn point: it cannot arm without one), as PX4's commander does."""
+        ok = not self.faults.gps_lost(self.clock.sim_s())
+        self.commander.gps_ok = ok
+        if ok:
+            self.commander.home_valid = True
+        return ok
+
     def snapshot(self) -> Snapshot:
         s = self.kin.state
         c = self.commander
@@ -426,7 +435,7 @@ class Vehicle:
         lat, lon, alt = self.origin.to_global(s.x_m + ex, s.y_m + ey, s.z_m + ez)
         home_lat, home_lon, home_alt = self.origin.to_global(c.home.x_m, c.home.y_m, c.home.z_m)
         roll, pitch = self.kin.attitude_rad()
-        gps_ok = not self.faults.gps_lost(self.clock.sim_s())
+        gps_ok = self._see_fix()
         return Snapshot(
             time_boot_ms=int(self.clock.sim_s() * 1000),
             lat_deg=lat,
@@ -454,6 +463,7 @@ class Vehicle:
             home_lon_deg=home_lon,
             home_alt_amsl_m=home_alt,
             sysid=self.sysid,
+            home_valid=c.home_valid,
             x_m=s.x_m + ex,
             y_m=s.y_m + ey,
             z_m=s.z_m + ez,

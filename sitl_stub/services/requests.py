@@ -1,7 +1,8 @@
 """The link commands: SET_MESSAGE_INTERVAL, REQUEST_MESSAGE, REQUEST_AUTOPILOT_CAPABILITIES, and
 the messages sent after an ACK (split from the Vehicle, autopilot.py).
 
-REQUEST_MESSAGE answers every message the vehicle can build (telemetry.BUILDERS) and
+REQUEST_MESSAGE answers every message the vehicle can build (telemetry.BUILDERS; DENIED, as PX4,
+when it has nothing to build it from yet: HOME_POSITION before the first GPS fix) and
 AVAILABLE_MODES (435) as PX4's streams/AVAILABLE_MODES.hpp does: param2 0 sends one message per
 mode, param2 N (1-based) only the N-th; each carries number_modes, mode_index, PX4's custom mode,
 the MAV_STANDARD_MODE of `mode_util::getStandardModeFromNavState` for a multicopter and, for the
@@ -47,7 +48,11 @@ def available_modes(index: int) -> list[AvailableMode]:
                           _NOT_USER_SELECTABLE if _MODES[i][0] in _REFUSED else 0, _MODES[i][2]) for i in picked]
 
 
-def link_command(streams: StreamSchedule, cmd: Command, now_wall_s: float) -> MavResult:
+def link_command(streams: StreamSchedule, cmd: Command, now_wall_s: float,
+                 snapshot: Callable[[], Snapshot] | None = None) -> MavResult:
+    """`snapshot`: the vehicle's state now, for a REQUEST_MESSAGE of a message it may have
+    nothing to build from (HOME_POSITION before the first fix): PX4 answers DENIED when its
+    stream sent nothing (mavlink_receiver.cpp handle_request_message_command)."""
     if not math.isfinite(cmd.p1) or cmd.p1 < 0:
         return MavResult.DENIED
     msg_id = int(cmd.p1)
@@ -56,6 +61,9 @@ def link_command(streams: StreamSchedule, cmd: Command, now_wall_s: float) -> Ma
         return MavResult.ACCEPTED if ok else MavResult.UNSUPPORTED
     if cmd.command == Cmd.REQUEST_AUTOPILOT_CAPABILITIES:
         return MavResult.ACCEPTED
+    if msg_id in BUILDERS and snapshot is not None and cmd.command == Cmd.REQUEST_MESSAGE \
+            and BUILDERS[msg_id](snapshot()) is None:
+        return MavResult.DENIED
     return MavResult.ACCEPTED if msg_id in BUILDERS or msg_id == AVAILABLE_MODES_ID else MavResult.UNSUPPORTED
 
 

@@ -41,6 +41,7 @@ class Snapshot:
     home_lon_deg: float
     home_alt_amsl_m: float
     sysid: int
+    home_valid: bool = True  # False: no GPS fix yet since boot, so no home and no HOME_POSITION
     x_m: float = 0.0  # local east, north, up from the spawn point
     y_m: float = 0.0
     z_m: float = 0.0

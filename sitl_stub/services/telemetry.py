@@ -184,7 +184,9 @@ def _gps_raw(s: Snapshot) -> Outgoing:
     )
 
 
-def _home(s: Snapshot) -> Outgoing:
+def _home(s: Snapshot) -> Outgoing | None:
+    if not s.home_valid:
+        return None
     return HomePosition(s.home_lat_deg, s.home_lon_deg, s.home_alt_amsl_m)
 
 

@@ -99,6 +99,10 @@ class Commander:
         self.armed = False
         self.mode = FlightMode.HOLD
         self.home = Target(0.0, 0.0, 0.0)
+        # PX4 has no home until its first valid global position (commander HomePosition::update);
+        # until then its HOME_POSITION stream sends nothing (streams/HOME_POSITION.hpp: valid_hpos).
+        # The vehicle sets it on the first fix it sees (autopilot.Vehicle._see_fix)
+        self.home_valid = False
         self.target = Target(0.0, 0.0, 0.0)
         self.rtl_phase = RtlPhase.CLIMB
         self.rtl_alt_m = 0.0
@@ -198,7 +202,7 @@ class Commander:
         # restarts at arming), not from whenever the vehicle last touched down.
         self.on_ground_for_s = 0.0
         s = self.kin.state
-        self.home = Target(s.x_m, s.y_m, s.z_m)
+        self.home, self.home_valid = Target(s.x_m, s.y_m, s.z_m), True
         self.say(Severity.INFO, "Armed by external command")
         if self.mode == FlightMode.MISSION:
             self.nav.runner.start(on_ground=True)

@@ -26,9 +26,9 @@ def set_home(c: FlightView, cmd: Command) -> MavResult:
     if math.isfinite(cmd.p1) and cmd.p1 >= 0.5:
         if not c.gps_ok:
             return MavResult.TEMPORARILY_REJECTED
-        c.home = Target(s.x_m, s.y_m, s.z_m)
+        c.home, c.home_valid = Target(s.x_m, s.y_m, s.z_m), True
         return MavResult.ACCEPTED
     if not (math.isfinite(cmd.p7) and -90 <= cmd.p5 <= 90 and -180 <= cmd.p6 <= 180):  # NaN fails too
         return MavResult.DENIED
-    c.home = Target(*c.origin.to_local(cmd.p5, cmd.p6, cmd.p7))
+    c.home, c.home_valid = Target(*c.origin.to_local(cmd.p5, cmd.p6, cmd.p7)), True
     return MavResult.ACCEPTED

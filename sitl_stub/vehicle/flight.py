@@ -39,6 +39,7 @@ class FlightView(Protocol):
     gps_ok: bool
     wall_s: float
     home: Target
+    home_valid: bool
     target: Target
 
     @property

@@ -95,3 +95,27 @@ def test_rtl_text_gives_the_return_altitude_amsl_as_px4s_rtl_direct() -> None:
     assert h.command(20) == MavResult.ACCEPTED
     # RTL_RETURN_ALT 30 above a home at 488 m AMSL
     assert "RTL: start return at 518 m (30 m above destination)" in h.texts()
+
+
+def test_no_home_and_no_home_position_until_the_first_gps_fix() -> None:
+    # PX4 sets home on its first valid global position and streams HOME_POSITION only once it
+    # has one (streams/HOME_POSITION.hpp: valid_hpos); asked for it before, it answers DENIED
+    from sitl_stub.faults import Fault, FaultKind
+
+    h = Harness(speed_factor=10.0)
+    h.vehicle.inject(Fault(FaultKind.GPS_LOSS, sysid=1, at_s=0.0, duration_s=30.0))
+    h.run(20.0)
+    assert not [s for s in h.sent if isinstance(s.msg, HomePosition)]
+    assert h.command(512, 242) == MavResult.DENIED  # REQUEST_MESSAGE HOME_POSITION
+    h.run(40.0)  # the fix is back at 30 s; the stream's 0.5 Hz is of wall time (20 s here)
+    homes = [s.msg for s in h.sent if isinstance(s.msg, HomePosition)]
+    assert homes and abs(homes[-1].lat_deg - ORIGIN.lat_deg) < 1e-6  # where it stands: the spawn point
+    assert h.command(512, 242) == MavResult.ACCEPTED
+    assert isinstance(h.sent[-1].msg, HomePosition)
+
+
+def test_a_vehicle_with_a_fix_from_the_start_streams_its_home_at_once() -> None:
+    h = Harness(speed_factor=10.0)
+    h.run(3.0)
+    assert [s for s in h.sent if isinstance(s.msg, HomePosition)]
+    assert h.command(512, 242) == MavResult.ACCEPTED
