@@ -7,7 +7,7 @@ It follows PX4's shape of things closely enough for the controller's decisions: 
 take-off altitude then hold, goto then hold, RTL climbs to the return altitude, flies home,
 lands and disarms, land descends and disarms. Faults are switched on and off by the test:
 a cut link (commands time out after MAVSDK's 2 s, telemetry stops), a refused or unanswered
-command, a frozen vehicle, lost GPS, a battery level, an unhealthy vehicle.
+command, a frozen vehicle, lost GPS, no home yet, a battery level, an unhealthy vehicle.
 """
 
 from __future__ import annotations
@@ -56,6 +56,7 @@ class FakeLink:
     health_ok: bool = True
     frozen: bool = False
     gps_ok: bool = True
+    home_known: bool = True  # False: no GPS fix since it was switched on, so no home (as PX4)
     refuse: dict[str, Literal["denied", "no_ack"]] = field(default_factory=dict)
     commands: list[tuple[float, str]] = field(default_factory=list)  # (mission s, name) accepted
     params: dict[str, float] = field(default_factory=dict)
@@ -103,6 +104,8 @@ class FakeLink:
             snap = replace(snap, lat_deg=self._last.lat_deg, lon_deg=self._last.lon_deg,
                             alt_amsl_m=self._last.alt_amsl_m, rel_alt_m=self._last.rel_alt_m,
                             position_t_s=self._last.position_t_s)
+        if not self.home_known:
+            snap = replace(snap, home_lat_deg=None, home_lon_deg=None, home_alt_amsl_m=None)
         self._last = snap
         return snap
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import asyncio
 import logging
 from collections.abc import Awaitable, Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from functools import partial
 
 from ..core.link_reach import plane_warning
@@ -19,17 +19,40 @@ from .context import POLL_WALL_S, FlightContext
 from .decide.placement import check_placement, frame_for_homes, home_of
 from .decide.safety import FENCE_ITEMS_MAX, homes_in_no_fly, readback_problems
 from .decide.verdicts import at_layer
-from .link import LinkError, SetupError
+from .link import LinkError, SetupError, Telemetry
 
-__all__ = ["place", "preflight", "take_off", "apply_safety"]
+__all__ = ["place", "Placed", "homeless_reason", "preflight", "take_off", "apply_safety"]
 
 _log = logging.getLogger(__name__)
 
 
-async def place(fc: FlightContext) -> str | None:
+@dataclass(frozen=True)
+class Placed:
+    """What `place` found: the home-altitude spread problem to report (if the mission flies
+    anyway), and the UAVs with no home yet that the quorum lets the others fly without, with
+    why (taken out until their home comes: the supervisor brings them back, placement checked)."""
+
+    spread_problem: str | None
+    homeless: dict[str, str]
+
+
+def homeless_reason(tel: Telemetry | None, timeout_s: float) -> str:
+    """Why a UAV has no home, with what was heard from it: a vehicle that streams positions
+    has a GPS fix but sent no home; one that sends none has no fix (PX4 sets home on its first)."""
+    if tel is None or not tel.connected:
+        heard = "its link is down"
+    elif tel.position_t_s is None:
+        heard = "connected, no position yet: no GPS fix"
+    else:
+        fixes = f", {tel.position_fixes} position fixes" if tel.position_fixes else ""
+        heard = f"connected{fixes}, a position but no home sent"
+    return f"no home position (HOME_POSITION) within {timeout_s:g} s ({heard})"
+
+
+async def place(fc: FlightContext) -> Placed:
     """Wait for every linked vehicle's home, set the frame for `origin: auto`, and refuse
-    vehicles that stand too far from the base (SetupError, exit 4). Returns the home-altitude
-    spread problem to report, if the mission flies anyway."""
+    vehicles that stand too far from the base (SetupError, exit 4). A vehicle with no home by
+    then is left out when `flight.quorum` lets the others fly without it, else refused."""
     m, f = fc.mission, fc.mission.flight
     deadline = fc.clock.wall_s() + f.connect_timeout_s
     while not all(t.home_lat_deg is not None for link in fc.links.values() if (t := link.telemetry())):
@@ -37,10 +60,13 @@ async def place(fc: FlightContext) -> str | None:
             break
         await fc.clock.sleep_wall(POLL_WALL_S)
     known = [h for u, link in fc.links.items() if (h := home_of(u, link.telemetry())) is not None]
-    unknown = sorted(set(fc.links) - {h.uav for h in known})
-    if unknown:
-        raise SetupError([f"{u}: no home position (HOME_POSITION) within {f.connect_timeout_s} s: without "
-                          "it there is no altitude to fly its layer above (wait for a GPS fix)" for u in unknown])
+    homeless = {u: homeless_reason(fc.telemetry(u), f.connect_timeout_s)
+                for u in sorted(set(fc.links) - {h.uav for h in known})}
+    quorum = f.quorum if f.quorum is not None else len(m.uavs)
+    if homeless and len(known) < quorum:
+        raise SetupError([f"{u}: {why}: without it there is no altitude to fly its layer above (wait for a "
+                          f"GPS fix, or lower flight.quorum, now {quorum}, to fly the others without it)"
+                          for u, why in homeless.items()])
     base = (m.base.x_m, m.base.y_m)
     if m.origin.auto and known:
         fc.world = replace(fc.world, frame=frame_for_homes(known, base))
@@ -63,7 +89,9 @@ async def place(fc: FlightContext) -> str | None:
     warning = plane_warning(radios(m))
     if warning is not None:
         _log.warning("%s", warning)
-    return report.spread_problem
+    for u, why in homeless.items():
+        _log.warning("%s: %s; the others fly (flight.quorum %d), it joins once its home comes", u, why, quorum)
+    return Placed(report.spread_problem, homeless)
 
 
 async def apply_safety(fc: FlightContext, uav: str) -> str | None:

@@ -177,7 +177,8 @@ class Swarm:
             self.missing_at_start = missing
             for uid, link in links.items():
                 self._attach(uid, link)
-            self._home_spread = await place(self._fc)  # the vehicles must stand where the mission is
+            placed = await place(self._fc)  # the vehicles must stand where the mission is
+            self._home_spread = placed.spread_problem
             self.world = self._fc.world
             self._open_log()
             self._fc.log_event("homes", homes={u: [t.home_lat_deg, t.home_lon_deg, t.home_alt_amsl_m]
@@ -185,6 +186,8 @@ class Swarm:
                                spread_problem=self._home_spread)
             for uid in missing:
                 self._fc.take_out(uid, "never appeared")
+            for uid, why in placed.homeless.items():
+                self._fc.take_out(uid, why)
             for uid in self.table:
                 self._spawn(partial(supervise_uav, self._fc, uid, hub, self._attach), f"supervise-{uid}")
             self._spawn(partial(sample_positions, self._fc), "sampler")

@@ -522,3 +522,47 @@ async def test_a_uav_frozen_on_its_way_round_a_box_does_not_hold_up_the_round(tm
     stuck = [r for r in ff.records("event") if r["kind"] == "uav_state" and r["new"] == "missing"]
     assert stuck and stuck[0]["reason"] == "no progress"
     assert ff.summary is not None and ff.summary.reason == "aborted"
+
+
+async def test_a_uav_with_no_home_yet_is_left_out_under_a_quorum_and_joins_once_its_fix_comes(
+        tmp_path: Path) -> None:
+    from swarmctl.control.clock import ManualClock
+    from swarmctl.control.fake import FakeHub
+
+    m = mission(3, flight={**mission(3).flight.model_dump(), "quorum": 2, "connect_timeout_s": 5},
+                coverage={"beta": 1.0, "min_visits": 4})
+    hub = FakeHub(m, ManualClock(10.0))
+    hub.links["uav3"].home_known = False  # switched on without a GPS fix
+
+    async def script(ff: FakeFlight) -> None:
+        await ff.rounds_done(2)
+        assert ff.swarm.planner.states["uav3"].value == "missing"
+        ff.link("uav3").home_known = True  # the fix comes, and with it PX4's home
+
+    ff = await run_fake(m, tmp_path, script, hub=hub)
+    assert ff.states("uav3")[0] == "missing" and "active" in ff.states("uav3")
+    assert ff.reasons("uav3")[0].startswith("no home position (HOME_POSITION) within 5 s (connected")
+    first_two = [r for r in ff.records("round")][:2]
+    assert all("uav3" not in r["available"] for r in first_two)
+    assert ff.summary is not None and ff.summary.covered
+
+
+async def test_a_uav_with_no_home_and_no_quorum_to_spare_is_one_clear_line_before_anything_flies(
+        tmp_path: Path) -> None:
+    from swarmctl.control.clock import ManualClock
+    from swarmctl.control.fake import FakeHub
+
+    m = mission(2, flight={**mission(2).flight.model_dump(), "connect_timeout_s": 5})
+    clock = ManualClock(10.0)
+    hub = FakeHub(m, clock)
+    hub.links["uav2"].home_known = False
+    async with clock.running(limit_wall_s=600.0):
+        with pytest.raises(SetupError) as err:
+            async with Swarm(m, clock=clock, hub_factory=hub):
+                pass
+    assert err.value.problems == [
+        "uav2: no home position (HOME_POSITION) within 5 s (connected, a position but no home sent): without it "
+        "there is no altitude to fly its layer above (wait for a GPS fix, or lower flight.quorum, now 2, to fly "
+        "the others without it)"]
+    assert not any(cmd for link in hub.links.values() for _, cmd in link.commands)  # nobody armed or flew
+    assert hub.exited

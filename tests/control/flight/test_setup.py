@@ -138,3 +138,35 @@ async def test_a_vehicle_with_mavsdks_default_ground_sysid_flies_like_the_others
         nav_dll = {s: fleet.vehicle(s).params["NAV_DLL_ACT"] for s in (1, 245)}
     assert set(summary.landed) == {"uav1", "uav2"} and not summary.lost
     assert nav_dll[245] == nav_dll[1]
+
+
+@pytest.mark.slow
+async def test_a_uav_switched_on_without_a_gps_fix_is_left_out_under_a_quorum_then_joins(tmp_path):
+    # the stub's vehicle has no home until its first fix, as a PX4 (and sends no HOME_POSITION)
+    from swarmctl.control import events as ev
+
+    from ..harness import read
+
+    mission = _short(make_mission(2, coverage={"beta": 1.0, "min_visits": 6},
+                                  sitl={"faults": [{"uav": "uav2", "at_s": 0, "kind": "gps_loss", "duration_s": 100}]}),
+                     connect_timeout_s=5.0, quorum=1)
+    async with flight(mission, tmp_path, plan_in_thread=True) as (_, swarm):
+        assert swarm.planner.states["uav2"].value == "missing"
+        seen: list[ev.SwarmEvent] = []
+
+        async def collect() -> None:
+            async for e in swarm.events():
+                seen.append(e)
+
+        async with asyncio.TaskGroup() as tg:
+            collector = tg.create_task(collect())
+            summary = await asyncio.wait_for(swarm.run(), 200)
+            collector.cancel()
+    recs = read(tmp_path / "run.jsonl")
+    why = [r["reason"] for r in recs if r["type"] == "event" and r["kind"] == "uav_state" and r["uav"] == "uav2"]
+    assert why[0] == "no home position (HOME_POSITION) within 5 s (connected, no position yet: no GPS fix)", why
+    states = [r["new"] for r in recs if r["type"] == "event" and r["kind"] == "uav_state" and r["uav"] == "uav2"]
+    assert "active" in states  # its fix came at 100 s (10 s of wall time): home, take-off, rejoin
+    homes = next(r for r in recs if r["type"] == "event" and r["kind"] == "homes")["homes"]
+    assert homes["uav2"] == [None, None, None] and None not in homes["uav1"]
+    assert summary.covered and set(summary.landed) == {"uav1", "uav2"}
