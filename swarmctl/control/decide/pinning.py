@@ -95,6 +95,17 @@ class PortPin:
         self.count("foreign_source", source, None, 1)
         return True
 
+    def admit_alone(self, source: Address, data: bytes, now_s: float) -> tuple[bytes, list[Alert]] | None:
+        """`admit(source, split_frames(data), now_s)` without the split, for what nearly every
+        datagram is: one unsigned MAVLink 2 frame of the pinned UAV from its pinned source,
+        alone in the datagram (as PX4 and the stub send most of theirs); None for anything else,
+        which goes the long way. At 250 UAVs the guards pass some 3,600 such datagrams a second."""
+        if source != self.pinned or len(data) < 12 or data[0] != _V2 or data[2] & 0x01 \
+                or len(data) != 12 + data[1] or data[5] != self.sysid:
+            return None
+        self.last_heard_s = now_s
+        return data, self.reports(now_s) if self._dropped else []
+
     def admit(self, source: Address, frames: list[FrameInfo], now_s: float) -> tuple[bytes, list[Alert]]:
         """The bytes to pass on to MAVSDK from one datagram (possibly none), and what to report."""
         alerts: list[Alert] = []

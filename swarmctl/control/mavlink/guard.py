@@ -137,6 +137,17 @@ class LinkGuard:
         now = self.clock.wall_s()
         if self.pin.screens_out(source, now):
             return
+        alone = self.pin.admit_alone(source, data, now) if self.signer is None else None
+        if alone is not None:  # the common case: one frame of ours, as it came
+            passed, alerts = alone
+            if alerts:
+                self._alert(alerts)
+            if self._inner is not None and self._mavsdk is not None:
+                if data[7] == _GLOBAL_POSITION_INT and data[8] == 0 and data[9] == 0:
+                    self.positions += 1
+                    self.position_t_s = self.clock.now_s()
+                self._inner.sendto(passed, self._mavsdk)
+            return
         frames = split_frames(data)
         if self.signer is not None:  # only what the vehicle signed with our key, and fresh
             kept = []

@@ -78,3 +78,51 @@ def test_positions_that_cannot_be_are_refused() -> None:
     assert implausible_fix(44.0001, 8.9, 50.0, 10.1, last) is None  # 11 m in 0.1 s: within slack
     assert implausible_fix(44.01, 8.9, 50.0, 11.0, last) is not None  # 1.1 km in 1 s
     assert implausible_fix(44.01, 8.9, 50.0, 30.0, last) is None  # believed again after a while
+
+
+def _signed(raw: bytes) -> bytes:
+    """The frame marked signed (incompat flag 1) with a 13-byte signature after it: the splitter
+    reads headers only, so the signature need not verify."""
+    return raw[:2] + bytes([raw[2] | 0x01]) + raw[3:] + bytes(range(13))
+
+
+# a MAVLink 1 HEARTBEAT of sysid 3 written out (the helper's v1 flag does not make pymavlink's
+# MAVLink 2 dialect send MAVLink 1): magic, length 9, seq, sysid, compid, msgid 0, payload, CRC
+_V1_HEARTBEAT = bytes([0xFE, 9, 0, 3, 1, 0]) + bytes([0, 0, 0, 0, 2, 12, 1, 4, 3]) + b"\x00\x00"
+
+_PIECES = st.sampled_from([_V1_HEARTBEAT,
+    frame(3), frame(3, "ack"), frame(3, "gcs"), frame(3, compid=2), frame(3, v1=True), frame(3, "ack", v1=True),
+    frame(7), frame(7, "ack"), _signed(frame(3)), _signed(frame(3, "ack")), b"\x00\x01junk", frame(3)[:-3],
+    b"\xfd", frame(3, "ack")[:11]])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.lists(_PIECES, min_size=1, max_size=3), st.booleans(), st.floats(0.0, 8.0)),
+                max_size=25))
+def test_the_short_way_for_a_lone_frame_admits_exactly_what_the_long_way_does(
+        datagrams: list[tuple[list[bytes], bool, float]]) -> None:
+    # the oracle: the same pin fed every datagram the long way (split, then admit)
+    short, long = PortPin(3), PortPin(3)
+    now = 0.0
+    for pieces, from_vehicle, dt in datagrams:
+        now += dt
+        data, source = b"".join(pieces), VEHICLE if from_vehicle else ATTACKER
+        assert short.screens_out(source, now) == long.screens_out(source, now)
+        if long.screens_out(source, now):  # both dropped it unparsed (counted once more each)
+            short.screens_out(source, now)
+            continue
+        quick = short.admit_alone(source, data, now)
+        got = quick if quick is not None else short.admit(source, split_frames(data), now)
+        assert got == long.admit(source, split_frames(data), now)
+        assert (short.pinned, short.last_heard_s, short._dropped, short._reported_s) == \
+            (long.pinned, long.last_heard_s, long._dropped, long._reported_s)
+
+
+def test_the_short_way_takes_a_lone_frame_of_the_pinned_uav_only() -> None:
+    pin = PortPin(3)
+    assert pin.admit_alone(VEHICLE, frame(3), 0.0) is None  # not pinned yet: the long way proves it
+    pin.admit(VEHICLE, split_frames(frame(3)), 0.0)
+    assert pin.admit_alone(VEHICLE, frame(3, "ack"), 1.0) == (frame(3, "ack"), [])
+    for other in (frame(7), _V1_HEARTBEAT, _signed(frame(3)), frame(3) + frame(3), frame(3)[:-1]):
+        assert pin.admit_alone(VEHICLE, other, 2.0) is None
+    assert pin.admit_alone(ATTACKER, frame(3), 2.0) is None
