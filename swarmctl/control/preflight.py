@@ -16,12 +16,12 @@ from ..core.link_reach import plane_warning
 from ..mission import radios
 from .commands import bounded
 from .context import POLL_WALL_S, FlightContext
-from .decide.placement import check_placement, frame_for_homes, home_of
+from .decide.placement import check_placement, frame_for_homes, home_of, homeless_reason
 from .decide.safety import FENCE_ITEMS_MAX, homes_in_no_fly, readback_problems
 from .decide.verdicts import at_layer
-from .link import LinkError, SetupError, Telemetry
+from .link import LinkError, SetupError
 
-__all__ = ["place", "Placed", "homeless_reason", "preflight", "take_off", "apply_safety"]
+__all__ = ["place", "Placed", "preflight", "take_off", "apply_safety"]
 
 _log = logging.getLogger(__name__)
 
@@ -34,19 +34,6 @@ class Placed:
 
     spread_problem: str | None
     homeless: dict[str, str]
-
-
-def homeless_reason(tel: Telemetry | None, timeout_s: float) -> str:
-    """Why a UAV has no home, with what was heard from it: a vehicle that streams positions
-    has a GPS fix but sent no home; one that sends none has no fix (PX4 sets home on its first)."""
-    if tel is None or not tel.connected:
-        heard = "its link is down"
-    elif tel.position_t_s is None:
-        heard = "connected, no position yet: no GPS fix"
-    else:
-        fixes = f", {tel.position_fixes} position fixes" if tel.position_fixes else ""
-        heard = f"connected{fixes}, a position but no home sent"
-    return f"no home position (HOME_POSITION) within {timeout_s:g} s ({heard})"
 
 
 async def place(fc: FlightContext) -> Placed:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from ...core.geo import LocalFrame
 from .observations import Telemetry
 
-__all__ = ["Home", "PlacementReport", "home_of", "frame_for_homes", "check_placement"]
+__all__ = ["Home", "PlacementReport", "home_of", "homeless_reason", "frame_for_homes", "check_placement"]
 
 
 @dataclass(frozen=True)
@@ -32,6 +32,19 @@ def home_of(uav: str, tel: Telemetry | None) -> Home | None:
     if tel is None or tel.home_lat_deg is None or tel.home_lon_deg is None or tel.home_alt_amsl_m is None:
         return None
     return Home(uav, tel.home_lat_deg, tel.home_lon_deg, tel.home_alt_amsl_m)
+
+
+def homeless_reason(tel: Telemetry | None, timeout_s: float) -> str:
+    """Why a UAV has no home, with what was heard from it: a vehicle that streams positions
+    has a GPS fix but sent no home; one that sends none has no fix (PX4 sets home on its first)."""
+    if tel is None or not tel.connected:
+        heard = "its link is down"
+    elif tel.position_t_s is None:
+        heard = "connected, no position yet: no GPS fix"
+    else:
+        fixes = f", {tel.position_fixes} position fixes" if tel.position_fixes else ""
+        heard = f"connected{fixes}, a position but no home sent"
+    return f"no home position (HOME_POSITION) within {timeout_s:g} s ({heard})"
 
 
 @dataclass(frozen=True)

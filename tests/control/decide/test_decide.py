@@ -6,6 +6,7 @@ import pytest
 
 from swarmctl.control.decide.homing import RESEND_WALL_S, Homing, Layering, at_leg
 from swarmctl.control.decide.loop import IdleWatch, end_reason
+from swarmctl.control.decide.placement import homeless_reason
 from swarmctl.control.decide.requests import (
     REJOIN_COOLDOWN_S,
     Note,
@@ -365,3 +366,15 @@ def test_a_uav_on_its_battery_trip_is_ready_after_home_landing_swap_and_climb() 
     ways = {"a": flying_home, "b": swapping, "c": WayBack(UavState.LEFT, low, False, False, 0.0, 10.0)}
     assert soonest_ready_s(ways, **rule) == ("b", pytest.approx(50.0 + af.takeoff_s(10.0)))
     assert soonest_ready_s({"c": ways["c"]}, **rule) is None
+
+
+def test_a_homeless_uav_is_told_apart_by_what_was_heard_from_it() -> None:
+    assert homeless_reason(None, 30.0) == "no home position (HOME_POSITION) within 30 s (its link is down)"
+    down = Telemetry(connected=False, position_t_s=12.0)
+    assert homeless_reason(down, 30.0).endswith("(its link is down)")
+    blind = Telemetry(connected=True)  # heartbeats, and never a position: no GPS fix
+    assert homeless_reason(blind, 5.0) == \
+        "no home position (HOME_POSITION) within 5 s (connected, no position yet: no GPS fix)"
+    fixed = Telemetry(connected=True, position_t_s=3.0, position_fixes=290)
+    assert homeless_reason(fixed, 2.5).endswith(
+        "within 2.5 s (connected, 290 position fixes, a position but no home sent)")
