@@ -140,29 +140,24 @@ class LinkGuard:
         alone = self.pin.admit_alone(source, data, now) if self.signer is None else None
         if alone is not None:  # the common case: one frame of ours, as it came
             passed, alerts = alone
-            if alerts:
-                self._alert(alerts)
-            if self._inner is not None and self._mavsdk is not None:
-                if data[7] == _GLOBAL_POSITION_INT and data[8] == 0 and data[9] == 0:
-                    self.positions += 1
-                    self.position_t_s = self.clock.now_s()
-                self._inner.sendto(passed, self._mavsdk)
-            return
-        frames = split_frames(data)
-        if self.signer is not None:  # only what the vehicle signed with our key, and fresh
-            kept = []
-            for f in frames:
-                why = self.signer.verify(f.raw, f.sysid, f.compid)
-                if why is None:
-                    kept.append(f)
-                else:
-                    self.pin.count(why, source, f.sysid, 1)
-            frames = kept
-        passed, alerts = self.pin.admit(source, frames, now)
+            raws = [data]
+        else:
+            frames = split_frames(data)
+            if self.signer is not None:  # only what the vehicle signed with our key, and fresh
+                kept = []
+                for f in frames:
+                    why = self.signer.verify(f.raw, f.sysid, f.compid)
+                    if why is None:
+                        kept.append(f)
+                    else:
+                        self.pin.count(why, source, f.sysid, 1)
+                frames = kept
+            passed, alerts = self.pin.admit(source, frames, now)
+            raws = [f.raw for f in frames if f.sysid == self.pin.sysid]
         if alerts:
             self._alert(alerts)
         if passed and self._inner is not None and self._mavsdk is not None:
-            fixes = sum(1 for f in frames if f.sysid == self.pin.sysid and _msgid(f.raw) == _GLOBAL_POSITION_INT)
+            fixes = sum(1 for raw in raws if _msgid(raw) == _GLOBAL_POSITION_INT)
             if fixes:
                 self.positions += fixes
                 self.position_t_s = self.clock.now_s()
