@@ -230,44 +230,60 @@ def timing_hub_factory(timings: Timings, links: dict[str, Any], per_mavsdk: int 
     return make
 
 
-def dispatch_ms(plans_wall: list[float], gotos: list[tuple[float, float, bool]]) -> list[tuple[float, float]]:
-    """Per round (ms): plan ready -> the last goto of its burst acknowledged, and the spread of
-    the burst's sends (first goto sent -> last goto sent)."""
+def bursts(plans_wall: list[float], ends_wall: list[float], starts_wall: list[float]) -> list[tuple[float, list[int]]]:
+    """Per round: its plan's wall time and the gotos of its burst (indices into `starts_wall`):
+    those started within `BURST_WALL_S` of the plan and before the round is over (the first
+    after the plan of `ends_wall`, the rounds' completions, and the next plan). A round flown
+    in less than `BURST_WALL_S` must not count the next round's gotos as its own: its dispatch
+    would be the next one's plus the time between."""
     out = []
     for t in plans_wall:
-        burst = [g for g in gotos if t <= g[0] <= t + BURST_WALL_S]
+        end = min([t + BURST_WALL_S, *(e for e in (*ends_wall, *plans_wall) if e > t)])
+        burst = [i for i, s in enumerate(starts_wall) if t <= s < end]
         if burst:
-            starts = [start for start, _, _ in burst]
-            out.append((round(1000 * (max(end for _, end, _ in burst) - t), 1),
-                        round(1000 * (max(starts) - min(starts)), 1)))
+            out.append((t, burst))
     return out
 
 
-def dispatch_split(plans_wall: list[float], timings: Timings) -> dict[str, Any]:
+def dispatch_ms(plans_wall: list[float], ends_wall: list[float],
+                gotos: list[tuple[float, float, bool]]) -> list[tuple[float, float]]:
+    """Per round (ms): plan ready -> the last goto of its burst acknowledged, and the spread of
+    the burst's sends (first goto sent -> last goto sent)."""
+    out = []
+    for t, burst in bursts(plans_wall, ends_wall, [g[0] for g in gotos]):
+        starts = [gotos[i][0] for i in burst]
+        out.append((round(1000 * (max(gotos[i][1] for i in burst) - t), 1),
+                    round(1000 * (max(starts) - min(starts)), 1)))
+    return out
+
+
+def dispatch_split(plans_wall: list[float], ends_wall: list[float], timings: Timings) -> dict[str, Any]:
     """Where a round's dispatch goes, at the guards (medians over rounds, ms after plan ready):
     the last goto called, the last of their commands passed toward the vehicles, the last ack
     passed back to MAVSDK, the last goto returned; and the commands a goto took (1: DO_REPOSITION
     alone, 2: DO_SET_MODE to hold first; more: retransmissions, or another command to that
     vehicle meanwhile)."""
     marks: dict[str, list[float]] = {"called": [], "out": [], "acked": [], "returned": []}
+    rows: list[list[float | None]] = []
     per_goto: list[int] = []
-    for t in plans_wall:
-        burst = [(g, s) for g, s in zip(timings.gotos, timings.goto_sysids, strict=True)
-                 if t <= g[0] <= t + BURST_WALL_S]
-        if not burst:
-            continue
+    for t, indices in bursts(plans_wall, ends_wall, [g[0] for g in timings.gotos]):
+        burst = [(timings.gotos[i], timings.goto_sysids[i]) for i in indices]
         outs, acks = [], []
         for (start, end, _), sysid in burst:
             mine = [w for w in timings.commands_out.get(sysid, []) if start <= w <= end]
             per_goto.append(len(mine))
             outs += mine
             acks += [w for w in timings.acks_in.get(sysid, []) if start <= w <= end]
+        row: list[float | None] = []
         for key, values in (("called", [g[0] for g, _ in burst]), ("out", outs), ("acked", acks),
                             ("returned", [g[1] for g, _ in burst])):
+            row.append(round(1000 * (max(values) - t), 1) if values else None)
             if values:
                 marks[key].append(1000 * (max(values) - t))
+        rows.append(row)
     out: dict[str, Any] = {f"dispatch_last_{k}_ms_median": round(statistics.median(v), 1) if v else None
                            for k, v in marks.items()}
+    out["dispatch_split_rounds"] = rows  # each round's called / out / acked / returned: a slow one's why
     out["commands_per_goto"] = round(statistics.mean(per_goto), 2) if per_goto else None
     return out
 
@@ -303,6 +319,7 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
         result.update({f"{k}_idle": v for k, v in idle.items() if k != "wall_s"})
         result["telemetry_hz_min_idle"] = min_rate_hz(fixes0, fixes1, idle["wall_s"])
         plans_wall: list[float] = []
+        ends_wall: list[float] = []  # each round's completion: the end of its burst (bursts())
         taken_out: list[tuple[str, str]] = []
         cut: dict[str, float] = {}
         window: dict[str, Any] = {}
@@ -311,14 +328,18 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
 
         async def watch() -> None:
             async for e in swarm.events():
+                # the event's own time, not its arrival here: the bus may hand it over late
+                e_wall = e.t_s / clock.speed_factor + (time.monotonic() - clock.wall_s())
                 if isinstance(e, ev.RoundPlanned):
-                    plans_wall.append(e.t_s / clock.speed_factor + (time.monotonic() - clock.wall_s()))
+                    plans_wall.append(e_wall)
                     if e.round == 0:
                         window["cpu"] = CpuWindow(stub_pids).start()
                         window["fixes"] = {u: link.telemetry().position_fixes for u, link in links.items()}
                         window["t"] = time.monotonic()
                         phases["take_off_s"] = window["t"] - t_run
-                elif isinstance(e, ev.RoundCompleted) and e.round == rounds - 1 and "t" in window:
+                elif isinstance(e, ev.RoundCompleted):
+                    ends_wall.append(e_wall)
+                if isinstance(e, ev.RoundCompleted) and e.round == rounds - 1 and "t" in window:
                     window["result"] = window["cpu"].stop()
                     fixes = {u: link.telemetry().position_fixes for u, link in links.items()}
                     window["hz"] = min_rate_hz(window["fixes"], fixes, time.monotonic() - window["t"])
@@ -357,14 +378,15 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
             detector.cancel()
     phases["home_s"] = t_end - t_run - phases.get("take_off_s", 0.0) - phases.get("rounds_s", 0.0)
     phases["close_s"] = time.monotonic() - t_end
-    disp = dispatch_ms(plans_wall, timings.gotos)
+    disp = dispatch_ms(plans_wall, ends_wall, timings.gotos)
     result.update(window.get("result", {}))
-    result.update(dispatch_split(plans_wall, timings))
+    result.update(dispatch_split(plans_wall, ends_wall, timings))
     result.update({
         "rounds": swarm.planner.round,
         "landed": land,
         "dispatch_ms_median": round(statistics.median(d for d, _ in disp), 1) if disp else None,
         "dispatch_ms_max": max(d for d, _ in disp) if disp else None,
+        "dispatch_ms_rounds": [d for d, _ in disp],
         "dispatch_spread_ms_median": round(statistics.median(s for _, s in disp), 1) if disp else None,
         "gotos": len(timings.gotos), "gotos_refused": sum(1 for g in timings.gotos if not g[2]),
         "gotos_refused_why": timings.refusals[:10],
