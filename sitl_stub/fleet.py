@@ -33,6 +33,7 @@ from .wire.signing import SIGNING_KEY_LEN
 _log = logging.getLogger(__name__)
 DEFAULT_HOME = (47.397742, 8.545594, 488.0)  # PX4 SITL's default spawn point
 TICK_HZ = 25.0
+TICK_SLICE = 10  # vehicles ticked between two looks at the sockets (_tick_forever)
 
 
 @dataclass(frozen=True)
@@ -214,7 +215,11 @@ class Fleet:
         while True:
             self._apply_due_faults()
             self._update_radio()
-            for sysid, vehicle in self.vehicles.items():
+            for i, (sysid, vehicle) in enumerate(self.vehicles.items()):
+                if i and i % TICK_SLICE == 0:
+                    # the datagrams that came meanwhile first: each PX4 answers on its own CPU,
+                    # not after a whole fleet's tick (83 vehicles: 12 ms here, 2026-12-25)
+                    await asyncio.sleep(0)
                 endpoint = self._endpoints.get(sysid)
                 try:
                     sends = vehicle.tick()
