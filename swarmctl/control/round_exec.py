@@ -40,6 +40,7 @@ from ..mission import radios
 from ..runlog.records import round_record
 from ..world import rotation_gap_s, uav_endurance_s
 from . import events as ev
+from .collector import Hold
 from .commands import CORNER_TOLERANCE_M, bounded, fly_route
 from .context import POLL_WALL_S, FlightContext
 from .decide.loop import IdleWatch, ReachWatch, end_reason, unreachable_targets
@@ -522,25 +523,38 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
         if reason is not None:
             fc.take_out(u, reason)
 
-    async with asyncio.TaskGroup() as tg:
-        sends = [tg.create_task(send(u, n)) for u, n in movers.items()]
-        # every send its turn first (each runs to its goto's first wait for an answer), then the
-        # first look: at 250 movers a look before them held every goto up by a whole pass
-        await asyncio.sleep(0)
-        while True:
-            now = fc.now_s()
-            obs = {u: Observation(fc.local(u), fc.fix_age_wall_s(u), fc.table[u].requested == "missing")
-                   for u in movers}
-            for u, reason in watch.observe(now, obs):
-                fc.take_out(u, reason)
-            if fc.abort.is_set():
-                for t in sends:
-                    t.cancel()
-                break
-            if watch.finished(now):
-                break
-            await fc.clock.sleep_wall(POLL_WALL_S)
+    # no garbage collection until the stage's gotos are answered (collector.py: a full one took
+    # up to 390 ms at 250 UAVs and held every goto of the burst up by as long)
+    hold = Hold().start(fc.clock.wall_s())
+    try:
+        async with asyncio.TaskGroup() as tg:
+            sends = [tg.create_task(send(u, n)) for u, n in movers.items()]
+            # every send its turn first (each runs to its goto's first wait for an answer), then the
+            # first look: at 250 movers a look before them held every goto up by a whole pass
+            await asyncio.sleep(0)
+            await _watch_stage(fc, watch, movers, sends, hold)
+    finally:
+        hold.release()
     return watch
+
+
+async def _watch_stage(fc: FlightContext, watch: RoundWatch, movers: dict[str, int],
+                       sends: list[asyncio.Task[None]], hold: Hold) -> None:
+    while True:
+        if hold.on and (hold.due(fc.clock.wall_s()) or all(t.done() for t in sends)):
+            hold.release()
+        now = fc.now_s()
+        obs = {u: Observation(fc.local(u), fc.fix_age_wall_s(u), fc.table[u].requested == "missing")
+               for u in movers}
+        for u, reason in watch.observe(now, obs):
+            fc.take_out(u, reason)
+        if fc.abort.is_set():
+            for t in sends:
+                t.cancel()
+            return
+        if watch.finished(now):
+            return
+        await fc.clock.sleep_wall(POLL_WALL_S)
 
 
 async def send_leavers_home(fc: FlightContext) -> None:

@@ -27,6 +27,8 @@ from collections.abc import Callable, Coroutine
 from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any, TypeVar
 
+from ..collector import freeze_loaded
+
 __all__ = ["DaemonCalls", "LOOPS", "loop_factory", "loop_name", "run_flight"]
 
 LOOPS = ("uvloop", "asyncio")
@@ -78,7 +80,9 @@ def loop_factory(name: str | None = None) -> Callable[[], asyncio.AbstractEventL
 
 def run_flight(main: Coroutine[Any, Any, T], loop: str | None = None) -> T:
     """`asyncio.run(main)` on `loop_factory(loop)`'s loop, with `DaemonCalls` as its default
-    executor."""
+    executor, after freezing what the process has loaded (the mission's world among it) out of
+    the garbage collector's walks (collector.freeze_loaded)."""
+    freeze_loaded()
     with asyncio.Runner(loop_factory=loop_factory(loop)) as runner:
         runner.get_loop().set_default_executor(DaemonCalls())
         return runner.run(main)
