@@ -517,8 +517,7 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
             watch.pending.discard(u)
             raise
         reason = watch.goto_done(u, err)
-        verdict = fc.verdict(u)
-        if reason is not None and err == "timeout" and verdict in LINK_REASONS:
+        if reason is not None and err == "timeout" and (verdict := fc.verdict(u)) in LINK_REASONS:
             reason = verdict  # unanswered because the link is gone: say so, not "goto failed"
         if reason is not None:
             fc.take_out(u, reason)
