@@ -19,7 +19,9 @@ is the fault channel of the stub that serves the mission's last UAV (the one who
   after a DO_SET_MODE to hold when the vehicle is not holding), its spread the first goto sent
   -> the last; split at the guards (the last goto called, the last command passed toward the
   vehicles, the last ack passed back to MAVSDK, the last goto returned) with the commands a
-  goto took;
+  goto took; a round's burst is the gotos started before it is over (`bursts`); and the loop's
+  lag over the rounds (how late a 10 ms sleeper wakes: a garbage collection or any other
+  stall of the loop shows there);
 - link loss: once the last round is done, one UAV's link is cut at the stub (both directions,
   `LINK_CUT_WALL_S`) while the swarm flies home; the time until the controller's verdict for
   it is not "ok" (MAVSDK's 3 s without HEARTBEAT plus the shell's 2 s grace, by design).
@@ -56,6 +58,7 @@ IDLE_WALL_S = 10.0
 POLL_WALL_S = 0.05
 LINK_CUT_WALL_S = 15.0
 DRAIN_WALL_S = 5.0  # MAVSDK gives up on a command after 2 s; a goto is two
+LAG_TICK_WALL_S = 0.01  # the loop-lag probe's sleep in the rounds (loop_lag_ms_*)
 BURST_WALL_S = 2.0  # gotos started this soon after their plan belong to its burst
 
 
@@ -362,9 +365,21 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
                     return
                 await asyncio.sleep(POLL_WALL_S)
 
+        lags_ms: list[float] = []
+
+        async def lag() -> None:
+            # how late the loop wakes a sleeper in the rounds: a stall (a garbage collection, a
+            # long callback) shows here whatever the rounds' gotos were doing meanwhile
+            while True:
+                t = time.monotonic()
+                await asyncio.sleep(LAG_TICK_WALL_S)
+                if "t" in window and "result" not in window:
+                    lags_ms.append(1000 * (time.monotonic() - t - LAG_TICK_WALL_S))
+
         async with asyncio.TaskGroup() as tg:
             watcher = tg.create_task(watch())
             detector = tg.create_task(detect())
+            lagger = tg.create_task(lag())
             t_run = time.monotonic()  # the tasks start at the first await
             flight = tg.create_task(swarm.run())
             if not land:  # nothing after the verdict is measured: the flight home ends there
@@ -378,6 +393,7 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
             await asyncio.sleep(0.5)  # the last events reach the watcher
             watcher.cancel()
             detector.cancel()
+            lagger.cancel()
     phases["home_s"] = t_end - t_run - phases.get("take_off_s", 0.0) - phases.get("rounds_s", 0.0)
     phases["close_s"] = time.monotonic() - t_end
     disp = dispatch_ms(plans_wall, ends_wall, timings.gotos)
@@ -389,6 +405,8 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
         "dispatch_ms_median": round(statistics.median(d for d, _ in disp), 1) if disp else None,
         "dispatch_ms_max": max(d for d, _ in disp) if disp else None,
         "dispatch_ms_rounds": [d for d, _ in disp],
+        "loop_lag_ms_max": round(max(lags_ms), 1) if lags_ms else None,
+        "loop_lag_ms_p99": round(statistics.quantiles(lags_ms, n=100)[98], 1) if len(lags_ms) >= 100 else None,
         "dispatch_spread_ms_median": round(statistics.median(s for _, s in disp), 1) if disp else None,
         "gotos": len(timings.gotos), "gotos_refused": sum(1 for g in timings.gotos if not g[2]),
         "gotos_refused_why": timings.refusals[:10],

@@ -32,6 +32,11 @@ def test_bench_controller_prints_the_cases_json_with_sane_values():
     assert len(case["gotos_refused_why"]) == min(10, case["gotos_refused"])  # each with its reason
     split = [case[f"dispatch_last_{k}_ms_median"] for k in ("called", "out", "acked", "returned")]
     assert split == sorted(split) and abs(split[-1] - case["dispatch_ms_median"]) <= 0.2
+    # each round's own dispatch and split, in the same order
+    assert len(case["dispatch_ms_rounds"]) == len(case["dispatch_split_rounds"]) >= 2
+    assert all(row == sorted(row) and row[-1] == d
+               for row, d in zip(case["dispatch_split_rounds"], case["dispatch_ms_rounds"], strict=True))
+    assert 0 <= case["loop_lag_ms_p99"] <= case["loop_lag_ms_max"] < 60_000
     # MAVSDK's 3 s without HEARTBEAT, then the shell's 2 s grace, less up to a heartbeat period
     assert 2.0 <= case["link_loss_detect_s"] <= 30.0
     assert 0 < case["cpu_pct"] < 200 and 0 < case["cpu_pct_idle"] < 200
