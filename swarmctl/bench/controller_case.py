@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..control.mavlink.runner import LOOPS, loop_factory
+from ..control.mavlink.runner import LOOPS, loop_factory, settle_process
 
 IDLE_SETTLE_WALL_S = 4.0  # rates set, guards pinned, before the idle window opens
 IDLE_WALL_S = 10.0
@@ -296,14 +296,13 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
     from ..control import events as ev
     from ..control import round_exec
     from ..control.clock import ScaledClock
-    from ..control.collector import freeze_loaded
     from ..control.mavlink import mavsdk_link
     from ..control.swarm import Swarm
     from ..world import load_world
 
     round_exec.TRANSITION = "legacy"  # every goto of a round at once (see the module's docstring)
     world = load_world(mission_path)
-    freeze_loaded()  # as run_flight does once the mission is loaded (`swarmctl run`)
+    settle_process()  # as run_flight does once the mission is loaded (`swarmctl run`)
     n = len(world.mission.uavs)
     victim = world.mission.uavs[-1]
     timings, links = Timings(), dict[str, Any]()

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import asyncio
 import importlib.util
+import sys
 import threading
 from collections.abc import Callable, Coroutine
 from concurrent.futures import Future, ThreadPoolExecutor
@@ -29,9 +30,16 @@ from typing import Any, TypeVar
 
 from ..collector import freeze_loaded
 
-__all__ = ["DaemonCalls", "LOOPS", "loop_factory", "loop_name", "run_flight"]
+__all__ = ["DaemonCalls", "LOOPS", "SWITCH_INTERVAL_S", "loop_factory", "loop_name", "run_flight", "settle_process"]
 
 LOOPS = ("uvloop", "asyncio")
+# The planner thinks in a thread (context.think) while the loop serves the guards and MAVSDK.
+# Every MAVSDK getter or command is a ctypes call, which lets go of the GIL; a thread that is
+# computing takes it at once, and the loop gets it back only when the interpreter makes that
+# thread hand it over: after Python's default 5 ms. At 250 UAVs (2 to 3 s of planning a round,
+# most of it Python) the loop was 150 to 400 ms late then (a stall watchdog sampled the
+# planner's `spares.grow` each time). 1 ms makes each such wait a fifth.
+SWITCH_INTERVAL_S = 0.001
 
 T = TypeVar("T")
 
@@ -78,11 +86,18 @@ def loop_factory(name: str | None = None) -> Callable[[], asyncio.AbstractEventL
     raise AssertionError(name)
 
 
+def settle_process() -> None:
+    """What a flight's process is set to before it flies (`run_flight`, the flight bench):
+    what it has loaded (the mission's world among it) frozen out of the garbage collector's
+    walks (collector.freeze_loaded), and the GIL handed over within `SWITCH_INTERVAL_S`."""
+    freeze_loaded()
+    sys.setswitchinterval(SWITCH_INTERVAL_S)
+
+
 def run_flight(main: Coroutine[Any, Any, T], loop: str | None = None) -> T:
     """`asyncio.run(main)` on `loop_factory(loop)`'s loop, with `DaemonCalls` as its default
-    executor, after freezing what the process has loaded (the mission's world among it) out of
-    the garbage collector's walks (collector.freeze_loaded)."""
-    freeze_loaded()
+    executor, in a settled process (`settle_process`)."""
+    settle_process()
     with asyncio.Runner(loop_factory=loop_factory(loop)) as runner:
         runner.get_loop().set_default_executor(DaemonCalls())
         return runner.run(main)

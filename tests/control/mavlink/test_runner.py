@@ -7,13 +7,14 @@ run_flight makes: uvloop's (its default where installed) and asyncio's own."""
 from __future__ import annotations
 
 import asyncio
+import gc
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 
-from swarmctl.control.mavlink.runner import loop_factory, loop_name, run_flight
+from swarmctl.control.mavlink.runner import SWITCH_INTERVAL_S, loop_factory, loop_name, run_flight
 
 DEMO = Path(__file__).resolve().parents[3] / "missions" / "demo.yaml"
 
@@ -84,14 +85,40 @@ def test_the_mavsdk_hubs_executor_holds_neither_either(runner: str) -> None:
     assert done.stdout.strip() == "gave up waiting"
 
 
+SETTLED = """
+import gc, sys
+from swarmctl.control.mavlink.runner import run_flight
+
+loaded = [[i] for i in range(1000)]  # what a mission's world is: loaded before the flight
+
+async def flight():
+    return sys.getswitchinterval(), gc.get_freeze_count(), gc.is_tracked(loaded[0])
+
+print(sys.getswitchinterval(), *run_flight(flight()))
+"""
+
+
+def test_a_flight_runs_with_what_was_loaded_frozen_and_the_gil_handed_over_within_a_millisecond() -> None:
+    done = subprocess.run([sys.executable, "-c", SETTLED], capture_output=True, text=True, timeout=60, check=False)
+    assert done.returncode == 0, done.stderr
+    before, during, frozen, tracked = done.stdout.split()
+    assert float(before) == 0.005 and float(during) == SWITCH_INTERVAL_S == 0.001
+    assert int(frozen) >= 1000 and tracked == "True"  # frozen: still tracked, in no generation walked
+
+
 def test_the_flight_loop_is_uvloops_where_installed_and_asyncios_on_request() -> None:
     uvloop = pytest.importorskip("uvloop")  # a dependency everywhere but Windows (pyproject)
 
     async def which() -> type:
         return type(asyncio.get_running_loop())
 
-    assert loop_name() == "uvloop" and issubclass(run_flight(which()), uvloop.Loop)
-    assert not issubclass(run_flight(which(), loop="asyncio"), uvloop.Loop)
+    interval = sys.getswitchinterval()
+    try:
+        assert loop_name() == "uvloop" and issubclass(run_flight(which()), uvloop.Loop)
+        assert not issubclass(run_flight(which(), loop="asyncio"), uvloop.Loop)
+    finally:  # run_flight settled this process too: the rest of the tests run as before
+        sys.setswitchinterval(interval)
+        gc.unfreeze()
     assert loop_factory("asyncio") is asyncio.new_event_loop
     with pytest.raises(ValueError, match="one of uvloop, asyncio"):
         loop_name("trio")
