@@ -9,13 +9,14 @@ planner, MAVSDK's plugins), and one landing in a round's burst of gotos held eve
 as long. Two things here:
 
 - `freeze_loaded()`: collect once, then move everything alive into the collector's permanent
-  generation (`gc.freeze`), which no later collection walks. `run_flight` does it once, when
-  the mission is loaded and before anything flies. What is frozen is never collected as a
-  cycle any more: anything frozen that later becomes cyclic garbage stays (a one-off, bounded
-  by what was alive then; reference counting still frees the rest). A program embedding the
-  Swarm decides this for its own process (docs/controller.md).
+  generation (`gc.freeze`), which no later collection walks. `run_flight` does it once
+  (`runner.settle_process`), when the mission is loaded and before anything flies. What is
+  frozen is never collected as a cycle any more: anything frozen that later becomes cyclic
+  garbage stays (a one-off, bounded by what was alive then; reference counting still frees
+  the rest). A program embedding the Swarm decides this for its own process
+  (docs/controller.md).
 - `Hold`: no collection while a round's gotos go out (`round_exec.fly_stage`), at most
-  `HOLD_WALL_S`; what piles up meanwhile is collected as soon as it is released. Reference
+  `HOLD_WALL_S`; what piles up meanwhile is left to the first collection after it. Reference
   counting goes on freeing everything that is not a cycle. Process-wide, as the collector is:
   holds may overlap, and the collector runs again when the last is released; one that was off
   before the first (the embedding program's choice) stays off.

@@ -37,7 +37,7 @@ LOOPS = ("uvloop", "asyncio")
 # Every MAVSDK getter or command is a ctypes call, which lets go of the GIL; a thread that is
 # computing takes it at once, and the loop gets it back only when the interpreter makes that
 # thread hand it over: after Python's default 5 ms. At 250 UAVs (2 to 3 s of planning a round,
-# most of it Python) the loop was 150 to 400 ms late then (a stall watchdog sampled the
+# most of it Python) the loop was 150 to 420 ms late then (a stall watchdog sampled the
 # planner's `spares.grow` each time). 1 ms makes each such wait a fifth.
 SWITCH_INTERVAL_S = 0.001
 
