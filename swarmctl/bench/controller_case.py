@@ -266,8 +266,8 @@ def dispatch_split(plans_wall: list[float], ends_wall: list[float], timings: Tim
     passed back to MAVSDK, the last goto returned; and the commands a goto took (1: DO_REPOSITION
     alone, 2: DO_SET_MODE to hold first; more: retransmissions, or another command to that
     vehicle meanwhile)."""
-    marks: dict[str, list[float]] = {"called": [], "out": [], "acked": [], "returned": []}
-    rows: list[list[float | None]] = []
+    keys = ("called", "out", "acked", "returned")
+    rows: list[list[float | None]] = []  # per round, ms after its plan, in the order of `keys`
     per_goto: list[int] = []
     for t, indices in bursts(plans_wall, ends_wall, [g[0] for g in timings.gotos]):
         burst = [(timings.gotos[i], timings.goto_sysids[i]) for i in indices]
@@ -277,16 +277,14 @@ def dispatch_split(plans_wall: list[float], ends_wall: list[float], timings: Tim
             per_goto.append(len(mine))
             outs += mine
             acks += [w for w in timings.acks_in.get(sysid, []) if start <= w <= end]
-        row: list[float | None] = []
-        for key, values in (("called", [g[0] for g, _ in burst]), ("out", outs), ("acked", acks),
-                            ("returned", [g[1] for g, _ in burst])):
-            row.append(round(1000 * (max(values) - t), 1) if values else None)
-            if values:
-                marks[key].append(1000 * (max(values) - t))
-        rows.append(row)
-    out: dict[str, Any] = {f"dispatch_last_{k}_ms_median": round(statistics.median(v), 1) if v else None
-                           for k, v in marks.items()}
-    out["dispatch_split_rounds"] = rows  # each round's called / out / acked / returned: a slow one's why
+        rows.append([1000 * (max(values) - t) if values else None
+                     for values in ([g[0] for g, _ in burst], outs, acks, [g[1] for g, _ in burst])])
+    out: dict[str, Any] = {}
+    for k, column in zip(keys, list(zip(*rows, strict=True)) or [()] * len(keys), strict=True):
+        seen = [v for v in column if v is not None]
+        out[f"dispatch_last_{k}_ms_median"] = round(statistics.median(seen), 1) if seen else None
+    # each round's called / out / acked / returned: a slow one's why
+    out["dispatch_split_rounds"] = [[None if v is None else round(v, 1) for v in row] for row in rows]
     out["commands_per_goto"] = round(statistics.mean(per_goto), 2) if per_goto else None
     return out
 
