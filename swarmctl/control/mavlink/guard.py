@@ -21,7 +21,9 @@ full rate to a controller that is still connecting the rest of the fleet.
 
 The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
 went: MAVSDK's latest value says where the UAV is, this says whether that is news
-(mavsdk_telemetry.py reads the two together).
+(mavsdk_telemetry.py reads the two together). And it answers the commands a link awaits in
+`acks` (decide.acks: MAVSDK's own answer comes later, through its callback thread), as soon as
+the vehicle's ACCEPTED ack for one it passed goes by.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ import socket
 from collections.abc import Callable, Collection
 
 from ..clock import Clock
+from ..decide.acks import AwaitedAcks
 from ..decide.pinning import Alert, PortPin, split_frames
 from .signing import LinkSigner
 from .socket_filter import SocketFilter, ping_filter, stream_filter
@@ -98,6 +101,7 @@ class LinkGuard:
         self.stream_filter: SocketFilter | None = None  # on the vehicle's socket while `on`
         self.positions = 0  # position fixes passed to MAVSDK, and when the last went (mission s)
         self.position_t_s: float | None = None
+        self.acks: AwaitedAcks[asyncio.Future[None]] = AwaitedAcks()
 
     async def start(self) -> str:
         """Bind both ends; returns the URL MAVSDK should connect with. OSError when the UAV's
@@ -162,6 +166,11 @@ class LinkGuard:
                 self.positions += fixes
                 self.position_t_s = self.clock.now_s()
             self._inner.sendto(passed, self._mavsdk)
+            if self.acks.waiting:
+                for raw in raws:
+                    answered = self.acks.incoming(raw)
+                    if answered is not None and not answered.done():
+                        answered.set_result(None)
 
     def to_vehicle(self, data: bytes) -> None:
         """Frames of an allowed ground station (gcs.py), sent as MAVSDK's are: signed if the swarm
@@ -187,4 +196,7 @@ class LinkGuard:
                 self._ping_filter.set(True)
         elif self._ping_filter is not None and self._ping_filter.on and now - self._ping_wall_s >= PING_EVERY_WALL_S:
             self._ping_filter.set(False)
+        if self.acks.waiting and self.pin.pinned is not None:
+            for f in split_frames(data):
+                self.acks.outgoing(f.raw)
         self.to_vehicle(data)

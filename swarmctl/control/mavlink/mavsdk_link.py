@@ -48,6 +48,7 @@ from mavsdk.plugins.telemetry import TelemetryError
 from ...mission import Mission, read_signing_key
 from ...mission.model import GROUND_SYSID
 from ..clock import Clock
+from ..decide.acks import AwaitedAcks
 from ..decide.pinning import Alert
 from ..link import LinkError, SetupError, Telemetry, UavLink
 from .answers import Answers
@@ -116,14 +117,20 @@ def _action_failure(result: Any, name: str) -> Exception:
     return failure
 
 
+MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_DO_REPOSITION = 178, 192  # what set_current_speed / goto_location send to a PX4
+
+
 def _finite(*values: float) -> bool:
     return all(isinstance(v, (int, float)) and math.isfinite(v) for v in values)
 
 
 class MavsdkUavLink:
     def __init__(self, uav: str, sysid: int, system: Any, clock: Clock, *, positions: PositionSource | None = None,
-                 mirrored: bool = False):
+                 mirrored: bool = False, acks: AwaitedAcks[asyncio.Future[None]] | None = None):
+        """`acks`: the UAV's guard's, which answers a goto or speed change as soon as the vehicle's
+        ack passes (guard.py); None (no guard) waits for MAVSDK's answer alone."""
         self.uav, self.sysid = uav, sysid
+        self._acks = acks
         self._system = system
         self._param = ParamAsync(system)
         self._geofence = GeofenceAsync(system)
@@ -163,10 +170,21 @@ class MavsdkUavLink:
         await self._command("set_rtl_altitude",
                             lambda: _blocking(self._action.set_return_to_launch_altitude, float(rel_alt_m)))
 
+    def _answered(self, name: str, command: int, start: Callable[[Any], None]) -> asyncio.Future[None]:
+        """`Answers.send`, and the guard told to answer it too: whichever answer comes first ends
+        the wait (a success the guard saw is the vehicle's, which MAVSDK reports a little later)."""
+        done = self._answers.send(name, start)
+        acks = self._acks
+        if acks is not None and not done.done():
+            acks.expect(command, done)
+            done.add_done_callback(acks.forget)
+        return done
+
     async def set_speed(self, speed_m_s: float) -> None:
         action = self._action
-        await self._command("set_speed", lambda: self._answers.send(
-            "set_current_speed", lambda answered: action.set_current_speed_async(float(speed_m_s), answered)))
+        await self._command("set_speed", lambda: self._answered(
+            "set_current_speed", MAV_CMD_DO_CHANGE_SPEED,
+            lambda answered: action.set_current_speed_async(float(speed_m_s), answered)))
 
     async def arm(self) -> None:
         await self._command("arm", lambda: _blocking(self._action.arm))
@@ -178,9 +196,9 @@ class MavsdkUavLink:
         if not _finite(lat_deg, lon_deg, alt_amsl_m, yaw_deg):
             raise LinkError(self.uav, "goto", "invalid", "non-finite coordinate refused before sending")
         action = self._action
-        await self._command("goto", lambda: self._answers.send(
-            "goto_location", lambda answered: action.goto_location_async(lat_deg, lon_deg, alt_amsl_m, yaw_deg,
-                                                                         answered)))
+        await self._command("goto", lambda: self._answered(
+            "goto_location", MAV_CMD_DO_REPOSITION,
+            lambda answered: action.goto_location_async(lat_deg, lon_deg, alt_amsl_m, yaw_deg, answered)))
 
     async def hold(self) -> None:
         await self._command("hold", lambda: _blocking(self._action.hold))
@@ -394,8 +412,9 @@ class MavsdkHub:
     link_type = MavsdkUavLink  # what _link makes (a benchmark times its commands in a subclass)
 
     def _link(self, uav: str, sysid: int, system: Any) -> MavsdkUavLink:
-        return self.link_type(uav, sysid, system, self.clock, positions=self._guards.get(uav),
-                             mirrored=self.mission.gcs is not None)
+        guard = self._guards.get(uav)
+        return self.link_type(uav, sysid, system, self.clock, positions=guard,
+                              mirrored=self.mission.gcs is not None, acks=None if guard is None else guard.acks)
 
     async def find(self, uav_id: str) -> UavLink | None:
         """A UAV that was missing at start and has appeared since (its sysid now connected)."""

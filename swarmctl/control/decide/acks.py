@@ -1,0 +1,118 @@
+"""Which awaited commands a vehicle's COMMAND_ACK answers, read off the frames the guard passes.
+
+MAVSDK answers an asynchronous command on its one user-callback thread, which needs the GIL for
+each answer while the event loop holds it: at 250 UAVs a round's 250 acks reached the loop
+17-47 ms after the guard had passed the last of them to MAVSDK (BENCHMARKS.md, "Answers at the
+guard"). The guard already wakes for every frame each way; `AwaitedAcks` lets it see the answer
+itself. A command counts as answered once the guard has passed it toward the vehicle (so an ack
+of an earlier command of the same id, late, answers nothing sent before it) and an ack of that
+command id comes back ACCEPTED, addressed to whoever sent it (0 is anyone), which is MAVSDK's
+own rule (MavlinkCommandSender::receive_command_ack). Anything else, a refusal, IN_PROGRESS or
+silence, is left to MAVSDK, whose answer (or timeout) still comes and still counts.
+
+Frames are raw MAVLink 2 (MAVLink 1 too) as `pinning.split_frames` keeps them; MAVLink 2 trims
+trailing zero bytes off a payload, so a field past the end is 0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Generic, TypeVar
+
+__all__ = ["AwaitedAcks", "command_of", "ack_of", "COMMAND_ACK", "MAV_RESULT_ACCEPTED"]
+
+COMMAND_INT, COMMAND_LONG, COMMAND_ACK = 75, 76, 77
+MAV_RESULT_ACCEPTED = 0
+_COMMAND_AT = 28  # uint16 after the float params (and x, y, z of COMMAND_INT) in both
+_V1, _V2 = 0xFE, 0xFD
+
+T = TypeVar("T")
+
+
+def _header(raw: bytes) -> tuple[int, int, int, bytes] | None:
+    """(sysid, compid, msgid, payload) of one frame, None when it is no frame."""
+    if len(raw) >= 12 and raw[0] == _V2:
+        return raw[5], raw[6], raw[7] | raw[8] << 8 | raw[9] << 16, raw[10:10 + raw[1]]
+    if len(raw) >= 8 and raw[0] == _V1:
+        return raw[3], raw[4], raw[5], raw[6:6 + raw[1]]
+    return None
+
+
+def _u8(payload: bytes, at: int) -> int:
+    return payload[at] if at < len(payload) else 0
+
+
+def _u16(payload: bytes, at: int) -> int:
+    return _u8(payload, at) | _u8(payload, at + 1) << 8
+
+
+def command_of(raw: bytes) -> tuple[int, int, int] | None:
+    """(command id, sender's sysid, compid) of a COMMAND_INT / COMMAND_LONG frame; None else."""
+    h = _header(raw)
+    if h is None or h[2] not in (COMMAND_INT, COMMAND_LONG):
+        return None
+    return _u16(h[3], _COMMAND_AT), h[0], h[1]
+
+
+def ack_of(raw: bytes) -> tuple[int, int, int, int] | None:
+    """(command id, result, target sysid, target compid) of a COMMAND_ACK frame; None else."""
+    h = _header(raw)
+    if h is None or h[2] != COMMAND_ACK:
+        return None
+    p = h[3]  # MAVLink 1 has no extensions (command and result alone): the targets read 0, anyone
+    # command (2), result (1), progress (1), result_param2 (4), target_system, target_component
+    return _u16(p, 0), _u8(p, 2), _u8(p, 8), _u8(p, 9)
+
+
+@dataclass(eq=False)
+class _Awaited(Generic[T]):
+    token: T
+    command: int
+    sender: tuple[int, int] | None = None  # (sysid, compid) once the command has gone out
+
+
+@dataclass
+class AwaitedAcks(Generic[T]):
+    """The commands awaited on one vehicle's link, each with a token of the waiter's choosing
+    (the shell's: a future). `outgoing` / `incoming` take the frames the guard passes.
+    A handful are awaited at a time (a UAV's goto), so a list is the whole index."""
+
+    _awaited: list[_Awaited[T]] = field(default_factory=list)
+    answered: int = 0  # commands `incoming` found answered (a look at a run, and tests)
+
+    def expect(self, command: int, token: T) -> None:
+        self._awaited.append(_Awaited(token, command))
+
+    def forget(self, token: T) -> None:
+        """The waiter has its answer another way (or has given up)."""
+        self._awaited = [a for a in self._awaited if a.token is not token]
+
+    @property
+    def waiting(self) -> bool:
+        return bool(self._awaited)
+
+    def outgoing(self, raw: bytes) -> None:
+        """A frame passed toward the vehicle: an awaited command sent (again: a retransmission)."""
+        c = command_of(raw)
+        if c is None:
+            return
+        for a in self._awaited:
+            if a.command == c[0] and a.sender is None:
+                a.sender = (c[1], c[2])
+
+    def incoming(self, raw: bytes) -> T | None:
+        """A frame passed from the vehicle: the token its ACCEPTED ack answers, if any. One ack
+        answers one command, the oldest sent of its id, as MAVSDK finishes its first such work."""
+        ack = ack_of(raw) if self._awaited else None
+        if ack is None:
+            return None
+        command, result, target_sys, target_comp = ack
+        if result != MAV_RESULT_ACCEPTED:
+            return None
+        for a in self._awaited:
+            if a.command == command and a.sender is not None and target_sys in (0, a.sender[0]) \
+                    and target_comp in (0, a.sender[1]):
+                self._awaited.remove(a)
+                self.answered += 1
+                return a.token
+        return None

@@ -1,0 +1,62 @@
+"""A goto ends when its vehicle's ACCEPTED ack passes the guard, and a refusal still comes from
+MAVSDK. Real mavsdk, real stub, loopback."""
+
+from __future__ import annotations
+
+import asyncio
+
+import pytest
+
+from swarmctl.control.clock import ScaledClock
+from swarmctl.control.link import LinkError
+from swarmctl.control.mavlink.mavsdk_link import MavsdkHub, MavsdkUavLink
+from swarmctl.control.sitl import fleet_for_mission
+
+from ..harness import flight, make_mission
+
+pytestmark = pytest.mark.timeout(120)
+
+
+async def test_a_refused_goto_fails_with_mavsdks_answer_and_an_accepted_one_is_answered_at_the_guard():
+    mission = make_mission(1)
+    async with fleet_for_mission(mission, speed_factor=10, radio=False) as fleet, \
+            MavsdkHub(mission, ScaledClock(10.0)) as hub:
+        links, missing = await asyncio.wait_for(hub.connect(), 30)
+        link = links["uav1"]
+        assert isinstance(link, MavsdkUavLink) and not missing
+        guard = hub._guards["uav1"]
+        lat, lon = mission.origin.lat_deg, mission.origin.lon_deg
+        alt = mission.origin.alt_amsl_m + 6.0
+
+        # on the ground a PX4 denies DO_REPOSITION: the guard lets that answer go to MAVSDK
+        with pytest.raises(LinkError) as refused:
+            await link.goto(lat, lon, alt, 0.0)
+        assert "denied" in str(refused.value)
+        assert guard.acks.answered == 0 and not guard.acks.waiting
+
+        await link.arm()
+        await link.takeoff()
+
+        async def airborne() -> None:
+            while fleet.state(1).landed_state.name != "IN_AIR":
+                await asyncio.sleep(0.05)
+        await asyncio.wait_for(airborne(), 30)
+        await link.set_speed(3.0)
+        await link.goto(lat + 1e-5, lon, alt, 0.0)
+        assert guard.acks.answered == 2 and not guard.acks.waiting  # the speed change, the goto
+        # and the vehicle took it: the stub's own target (not its telemetry)
+        vehicle = fleet.vehicle(1)
+        x_m, y_m, _ = vehicle.origin.to_local(lat + 1e-5, lon, 0.0)
+        target = vehicle.commander.target
+        assert (target.x_m, target.y_m) == (pytest.approx(x_m, abs=0.01), pytest.approx(y_m, abs=0.01))
+
+
+async def test_every_goto_of_a_flight_is_answered_at_the_guard(tmp_path):
+    mission = make_mission(2)
+    async with flight(mission, tmp_path, max_rounds=2) as (_, swarm):
+        summary = await asyncio.wait_for(swarm.run(), 90)
+        guards = swarm._hub._guards  # type: ignore[union-attr]
+        answered = {u: g.acks.answered for u, g in guards.items()}
+        waiting = [u for u, g in guards.items() if g.acks.waiting]
+    assert set(summary.landed) == {"uav1", "uav2"} and not summary.lost
+    assert all(n >= 1 for n in answered.values()) and not waiting, answered
