@@ -391,6 +391,8 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
             watcher.cancel()
             detector.cancel()
             lagger.cancel()
+        # gotos and speed changes the guards saw accepted before MAVSDK said so (decide/acks.py)
+        answered_at_guard = sum(g.acks.answered for g in getattr(swarm._hub, "_guards", {}).values())
     phases["home_s"] = t_end - t_run - phases.get("take_off_s", 0.0) - phases.get("rounds_s", 0.0)
     phases["close_s"] = time.monotonic() - t_end
     disp = dispatch_ms(plans_wall, ends_wall, timings.gotos)
@@ -406,6 +408,7 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
         "loop_lag_ms_p99": round(statistics.quantiles(lags_ms, n=100)[98], 1) if len(lags_ms) >= 100 else None,
         "dispatch_spread_ms_median": round(statistics.median(s for _, s in disp), 1) if disp else None,
         "gotos": len(timings.gotos), "gotos_refused": sum(1 for g in timings.gotos if not g[2]),
+        "answered_at_guard": answered_at_guard,
         "gotos_refused_why": timings.refusals[:10],
         "link_loss_detect_s": round(cut["detected_s"], 2) if "detected_s" in cut else None,
         "telemetry_hz_min": window.get("hz"),

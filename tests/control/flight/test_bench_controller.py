@@ -30,6 +30,8 @@ def test_bench_controller_prints_the_cases_json_with_sane_values():
     # PX4 does), and the split at the guards in the order a goto goes
     assert 1.0 <= case["commands_per_goto"] < 2.0
     assert len(case["gotos_refused_why"]) == min(10, case["gotos_refused"])  # each with its reason
+    # MAVSDK hears an ack only through the guard, so the guard answers every accepted goto first
+    assert case["answered_at_guard"] >= case["gotos"] - case["gotos_refused"]
     split = [case[f"dispatch_last_{k}_ms_median"] for k in ("called", "out", "acked", "returned")]
     assert split == sorted(split) and abs(split[-1] - case["dispatch_ms_median"]) <= 0.2
     # each round's own dispatch and split, in the same order
