@@ -57,9 +57,6 @@ __all__ = ["run_rounds", "fly_home", "fly_round", "send_leavers_home", "checkpoi
 
 TRANSITION: Literal["chain", "legacy"] = "chain"
 SPEED_SYNC_WALL_S = 0.5
-# sends started between two looks at the sockets (fly_stage): the guards forward the commands
-# made so far, and the vehicles answer them, while the rest of a big burst is still being made
-SEND_SLICE = 25
 ACC_HOR_M_S2 = PX4_DEFAULTS.accel_m_s2  # MPC_ACC_HOR (and the stub's): the speed-up/brake time of a move
 
 
@@ -530,16 +527,9 @@ async def fly_stage(fc: FlightContext, movers: dict[str, int], speeds_m_s: dict[
     hold = Hold().start(fc.clock.wall_s())
     try:
         async with asyncio.TaskGroup() as tg:
-            sends: list[asyncio.Task[None]] = []
-            for i, (u, n) in enumerate(movers.items()):
-                if i and i % SEND_SLICE == 0:
-                    # each slice runs to its gotos' first wait for an answer; then the loop reads
-                    # the sockets: at 250 movers the guards passed on no command, and no vehicle
-                    # answered one, until all 250 were made (30-90 ms, BENCHMARKS.md)
-                    await asyncio.sleep(0)
-                sends.append(tg.create_task(send(u, n)))
-            # every send its turn first, then the first look: at 250 movers a look before them
-            # held every goto up by a whole pass
+            sends = [tg.create_task(send(u, n)) for u, n in movers.items()]
+            # every send its turn first (each runs to its goto's first wait for an answer), then the
+            # first look: at 250 movers a look before them held every goto up by a whole pass
             await asyncio.sleep(0)
             await _watch_stage(fc, watch, movers, sends, hold)
     finally:

@@ -4,7 +4,6 @@ Against fake vehicles under a manual clock (the 250-UAV figures are in BENCHMARK
 
 from __future__ import annotations
 
-import asyncio
 import dataclasses
 from pathlib import Path
 from typing import Any
@@ -57,45 +56,6 @@ async def test_every_goto_of_a_stage_leaves_before_its_watch_first_looks(tmp_pat
         assert sent == set(watch.targets), f"sent before the first look: {sorted(sent)} of {sorted(watch.targets)}"
         checked += 1
     assert checked >= 3  # the three rounds at least (the flight home's stage too, when it flies one)
-
-
-async def test_the_loop_serves_other_callbacks_between_slices_of_a_big_burst(tmp_path: Path,
-                                                                           monkeypatch: pytest.MonkeyPatch) -> None:
-    """A callback due while a stage's gotos are being made (in a flight: a guard's datagram, a
-    command to pass on or an ack) runs before the stage's last goto is made. Each goto here
-    schedules one; it fails when every goto of a stage is made before any other callback runs."""
-    happened: list[tuple[str, str]] = []
-    goto = FakeLink.goto
-
-    async def counted(self: FakeLink, *args: Any) -> None:
-        happened.append(("goto", self.uav))
-        asyncio.get_running_loop().call_soon(happened.append, ("served", self.uav))
-        await goto(self, *args)
-
-    stage = round_exec.fly_stage
-
-    async def marked(*args: Any, **kwargs: Any) -> Any:
-        happened.append(("stage", ""))
-        return await stage(*args, **kwargs)
-
-    monkeypatch.setattr(round_exec, "TRANSITION", "legacy")
-    monkeypatch.setattr(round_exec, "SEND_SLICE", 2)
-    monkeypatch.setattr(round_exec, "fly_stage", marked)
-    monkeypatch.setattr(FakeLink, "goto", counted)
-    ff = await run_fake(make_mission(6, ports=[20321 + i for i in range(6)]), tmp_path, max_rounds=2)
-    assert ff.summary is not None and ff.summary.rounds == 2
-    stages: list[list[tuple[str, str]]] = []
-    for event in happened:
-        if event[0] == "stage":
-            stages.append([])
-        elif stages:
-            stages[-1].append(event)
-    big = [s for s in stages if sum(1 for k, _ in s if k == "goto") >= 3]
-    assert len(big) >= 2  # the two rounds' at least
-    for s in big:
-        first = next(u for k, u in s if k == "goto")
-        last_goto = max(j for j, (k, _) in enumerate(s) if k == "goto")
-        assert ("served", first) in s[:last_goto], s
 
 
 class _Still:
