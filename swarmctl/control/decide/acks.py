@@ -1,14 +1,15 @@
 """Which awaited commands a vehicle's COMMAND_ACK answers, read off the frames the guard passes.
 
 MAVSDK answers an asynchronous command on its one user-callback thread, which needs the GIL for
-each answer while the event loop holds it: at 250 UAVs a round's 250 acks reached the loop
-17-47 ms after the guard had passed the last of them to MAVSDK (BENCHMARKS.md, "Answers at the
-guard"). The guard already wakes for every frame each way; `AwaitedAcks` lets it see the answer
-itself. A command counts as answered once the guard has passed it toward the vehicle (so an ack
-of an earlier command of the same id, late, answers nothing sent before it) and an ack of that
-command id comes back ACCEPTED, addressed to whoever sent it (0 is anyone), which is MAVSDK's
-own rule (MavlinkCommandSender::receive_command_ack). Anything else, a refusal, IN_PROGRESS or
-silence, is left to MAVSDK, whose answer (or timeout) still comes and still counts.
+each answer while the event loop holds it: at 250 UAVs a round's last answer reached the loop
+up to 47 ms (median 17 over 16 rounds) after the guard had passed the last ack to MAVSDK
+(BENCHMARKS.md, "Answers at the guard"). The guard already wakes for every frame each way;
+`AwaitedAcks` lets it see the answer itself. A command counts as answered once the guard has
+passed it toward the vehicle (so a late ack of an earlier command of the same id answers
+nothing sent before it) and an ack of that command id comes back ACCEPTED, addressed to whoever
+sent it (0 is anyone), which is MAVSDK's own rule (MavlinkCommandSender::receive_command_ack).
+Anything else, a refusal, IN_PROGRESS or silence, is left to MAVSDK, whose answer (or timeout)
+still comes and still counts.
 
 Frames are raw MAVLink 2 (MAVLink 1 too) as `pinning.split_frames` keeps them; MAVLink 2 trims
 trailing zero bytes off a payload, so a field past the end is 0.
