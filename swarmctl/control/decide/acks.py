@@ -2,7 +2,7 @@
 
 MAVSDK answers an asynchronous command on its one user-callback thread, which needs the GIL for
 each answer while the event loop holds it: at 250 UAVs a round's last answer reached the loop
-up to 47 ms (median 17 over 16 rounds) after the guard had passed the last ack to MAVSDK
+up to 47 ms (median 16 over 24 rounds) after the guard had passed the last ack to MAVSDK
 (BENCHMARKS.md, "Answers at the guard"). The guard already wakes for every frame each way;
 `AwaitedAcks` lets it see the answer itself. A command counts as answered once the guard has
 passed it toward the vehicle (so a late ack of an earlier command of the same id answers
