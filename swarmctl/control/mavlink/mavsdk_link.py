@@ -173,9 +173,9 @@ class MavsdkUavLink:
     def _answered(self, name: str, command: int, start: Callable[[Any], None]) -> asyncio.Future[None]:
         """`Answers.send`, and the guard told to answer it too: whichever answer comes first ends
         the wait (a success the guard saw is the vehicle's, which MAVSDK reports a little later)."""
-        done = self._answers.send(name, start)
+        done = self._answers.send(name, start)  # MAVSDK's answer reaches it by the loop: not yet
         acks = self._acks
-        if acks is not None and not done.done():
+        if acks is not None:
             acks.expect(command, done)
             done.add_done_callback(acks.forget)
         return done
