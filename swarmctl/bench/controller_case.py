@@ -391,7 +391,7 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
             watcher.cancel()
             detector.cancel()
             lagger.cancel()
-        # gotos and speed changes the guards saw accepted before MAVSDK said so (decide/acks.py)
+        # gotos and speed changes the guards answered from the vehicles' acks (decide/acks.py)
         answered_at_guard = sum(g.acks.answered for g in getattr(swarm._hub, "_guards", {}).values())
     phases["home_s"] = t_end - t_run - phases.get("take_off_s", 0.0) - phases.get("rounds_s", 0.0)
     phases["close_s"] = time.monotonic() - t_end

@@ -22,8 +22,9 @@ full rate to a controller that is still connecting the rest of the fleet.
 The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
 went: MAVSDK's latest value says where the UAV is, this says whether that is news
 (mavsdk_telemetry.py reads the two together). And it answers the commands a link awaits in
-`acks` (decide.acks: MAVSDK's own answer comes later, through its callback thread), as soon as
-the vehicle's ACCEPTED ack for one it passed goes by.
+`acks` (decide.acks) as soon as the vehicle's final ack for one it passed goes by: the future
+ends, or fails with `Refused` and the ack's MAV_RESULT. A guarded link sends its gotos and speed
+changes with no MAVSDK callback (quiet.py), so for them this is the only answer.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ import socket
 from collections.abc import Callable, Collection
 
 from ..clock import Clock
-from ..decide.acks import AwaitedAcks
+from ..decide.acks import MAV_RESULT_ACCEPTED, AwaitedAcks, Refused
 from ..decide.pinning import Alert, PortPin, split_frames
 from .signing import LinkSigner
 from .socket_filter import SocketFilter, ping_filter, stream_filter
@@ -169,8 +170,12 @@ class LinkGuard:
             if self.acks.waiting:
                 for raw in raws:
                     answered = self.acks.incoming(raw)
-                    if answered is not None and not answered.done():
-                        answered.set_result(None)
+                    if answered is not None and not answered[0].done():
+                        future, result = answered
+                        if result == MAV_RESULT_ACCEPTED:
+                            future.set_result(None)
+                        else:
+                            future.set_exception(Refused(result))
 
     def to_vehicle(self, data: bytes) -> None:
         """Frames of an allowed ground station (gcs.py), sent as MAVSDK's are: signed if the swarm
@@ -198,5 +203,5 @@ class LinkGuard:
             self._ping_filter.set(False)
         if self.acks.waiting and self.pin.pinned is not None:
             for f in split_frames(data):
-                self.acks.outgoing(f.raw)
+                self.acks.outgoing(f.raw, now)
         self.to_vehicle(data)

@@ -48,13 +48,14 @@ from mavsdk.plugins.telemetry import TelemetryError
 from ...mission import Mission, read_signing_key
 from ...mission.model import GROUND_SYSID
 from ..clock import Clock
-from ..decide.acks import AwaitedAcks
+from ..decide.acks import AwaitedAcks, Refused
 from ..decide.pinning import Alert
 from ..link import LinkError, SetupError, Telemetry, UavLink
 from .answers import Answers
 from .census import PortCensus, take_census, udp_listen_address
 from .gcs import GcsPort, MavsdkRelay
 from .guard import LinkGuard
+from .quiet import quiet
 from .runner import DaemonCalls
 from .signing import LinkSigner
 from .telemetry import UNREAD_MSG_IDS, PositionSource, Reader
@@ -101,6 +102,10 @@ def dropped_callbacks() -> int:
     """Subscription callbacks MAVSDK dropped in this process so far (0: none)."""
     return _MavsdkLog.dropped_callbacks
 COMMAND_TIMEOUT_S = 6.0  # wall: MAVSDK gives up after 2 s (4 sends); DO_SET_MODE + REPOSITION is two
+# wall: a command sent with no callback (quiet.py) hears no MAVSDK timeout; it is given up this
+# long after its first send (its prelude's, then its own), as MAVSDK gives up on a command after
+# four sends 0.5 s apart, and a quarter second more
+QUIET_GIVE_UP_S = 2.25
 
 
 def _blocking(call: Callable[..., Any], *args: Any) -> Awaitable[Any]:
@@ -118,6 +123,15 @@ def _action_failure(result: Any, name: str) -> Exception:
 
 
 MAV_CMD_DO_CHANGE_SPEED, MAV_CMD_DO_REPOSITION = 178, 192  # what set_current_speed / goto_location send to a PX4
+MAV_CMD_DO_SET_MODE = 176  # what goto_location sends first when the vehicle is not holding
+# MAVSDK's names for a vehicle's refusal (ActionImpl::action_result_from_command_result), so a
+# refusal read at the guard fails as MAVSDK's own answer would; any other final result: unknown
+_REFUSALS = {1: ActionResult.COMMAND_DENIED, 2: ActionResult.COMMAND_DENIED, 3: ActionResult.UNSUPPORTED,
+             4: ActionResult.FAILED}
+
+
+def _refusal(result: int) -> str:
+    return str(_REFUSALS.get(result, ActionResult.UNKNOWN).name).lower()
 
 
 def _finite(*values: float) -> bool:
@@ -131,6 +145,7 @@ class MavsdkUavLink:
         ack passes (guard.py); None (no guard) waits for MAVSDK's answer alone."""
         self.uav, self.sysid = uav, sysid
         self._acks = acks
+        self._clock = clock
         self._system = system
         self._param = ParamAsync(system)
         self._geofence = GeofenceAsync(system)
@@ -142,6 +157,10 @@ class MavsdkUavLink:
         # them), and the commands a round sends at once without a worker thread each (answers.py)
         self._action = SyncAction(raw)
         self._answers = Answers(getattr(self._action, "_callbacks", None), _succeeded, _action_failure)
+        # with a guard to answer them, a round's gotos and speed changes go out with no Python
+        # callback (quiet.py); None: through the plugin, with one
+        self._quiet_goto = None if acks is None else quiet(self._action, "mavsdk_action_goto_location_async", 4)
+        self._quiet_speed = None if acks is None else quiet(self._action, "mavsdk_action_set_current_speed_async", 1)
 
     # --- telemetry ---------------------------------------------------------------------------
     def telemetry(self) -> Telemetry:
@@ -159,6 +178,8 @@ class MavsdkUavLink:
         except MavsdkError as exc:
             result = getattr(exc, "result", None)
             raise LinkError(self.uav, name, getattr(result, "name", "error").lower()) from None
+        except Refused as exc:  # the vehicle's refusal, read at the guard before MAVSDK's
+            raise LinkError(self.uav, name, _refusal(exc.result)) from None
         except TimeoutError:
             raise LinkError(self.uav, name, "timeout", f"no answer in {COMMAND_TIMEOUT_S} s") from None
 
@@ -170,21 +191,54 @@ class MavsdkUavLink:
         await self._command("set_rtl_altitude",
                             lambda: _blocking(self._action.set_return_to_launch_altitude, float(rel_alt_m)))
 
-    def _answered(self, name: str, command: int, start: Callable[[Any], None]) -> asyncio.Future[None]:
+    def _answered(self, name: str, command: int, start: Callable[[Any], None],
+                  prelude: int | None = None) -> asyncio.Future[None]:
         """`Answers.send`, and the guard told to answer it too: whichever answer comes first ends
-        the wait (a success the guard saw is the vehicle's, which MAVSDK reports a little later)."""
+        the wait (an answer the guard saw is the vehicle's, which MAVSDK reports a little later)."""
         done = self._answers.send(name, start)  # MAVSDK's answer reaches it by the loop: not yet
         acks = self._acks
         if acks is not None:
-            acks.expect(command, done)
+            acks.expect(command, done, prelude)
             done.add_done_callback(acks.forget)
         return done
 
+    async def _quietly(self, name: str, command: int, send: Callable[[], None], prelude: int | None = None) -> None:
+        """A command sent with no callback (quiet.py): the guard's answer is the only one, and
+        silence is a timeout `QUIET_GIVE_UP_S` after the guard saw its latest stage go out."""
+        acks = self._acks
+        assert acks is not None, "quiet calls are made for guarded links only"
+        done: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+        acks.expect(command, done, prelude)
+        done.add_done_callback(acks.forget)
+        called_s = self._clock.wall_s()
+        try:
+            send()
+            while True:
+                sent_s = acks.sent_s(done)
+                left_s = (called_s if sent_s is None else sent_s) + QUIET_GIVE_UP_S - self._clock.wall_s()
+                if left_s <= 0:
+                    raise LinkError(self.uav, name, "timeout", f"no answer {QUIET_GIVE_UP_S} s after it went out")
+                try:
+                    await asyncio.wait_for(asyncio.shield(done), left_s)
+                    return
+                except TimeoutError:
+                    continue  # the deadline may have moved: the mode change answered, the goto sent
+        except Refused as exc:  # the vehicle's refusal, read at the guard
+            raise LinkError(self.uav, name, _refusal(exc.result)) from None
+        finally:
+            done.cancel()  # nobody waits any more (a no-op once answered)
+            acks.forget(done)  # now: its done-callback only runs on the loop's next turn
+
     async def set_speed(self, speed_m_s: float) -> None:
+        speed = float(speed_m_s)
+        quiet_speed = self._quiet_speed
+        if quiet_speed is not None:
+            await self._quietly("set_speed", MAV_CMD_DO_CHANGE_SPEED, lambda: quiet_speed(speed))
+            return
         action = self._action
         await self._command("set_speed", lambda: self._answered(
             "set_current_speed", MAV_CMD_DO_CHANGE_SPEED,
-            lambda answered: action.set_current_speed_async(float(speed_m_s), answered)))
+            lambda answered: action.set_current_speed_async(speed, answered)))
 
     async def arm(self) -> None:
         await self._command("arm", lambda: _blocking(self._action.arm))
@@ -195,10 +249,16 @@ class MavsdkUavLink:
     async def goto(self, lat_deg: float, lon_deg: float, alt_amsl_m: float, yaw_deg: float) -> None:
         if not _finite(lat_deg, lon_deg, alt_amsl_m, yaw_deg):
             raise LinkError(self.uav, "goto", "invalid", "non-finite coordinate refused before sending")
+        quiet_goto = self._quiet_goto
+        if quiet_goto is not None:
+            await self._quietly("goto", MAV_CMD_DO_REPOSITION,
+                                lambda: quiet_goto(lat_deg, lon_deg, alt_amsl_m, yaw_deg), MAV_CMD_DO_SET_MODE)
+            return
         action = self._action
         await self._command("goto", lambda: self._answered(
             "goto_location", MAV_CMD_DO_REPOSITION,
-            lambda answered: action.goto_location_async(lat_deg, lon_deg, alt_amsl_m, yaw_deg, answered)))
+            lambda answered: action.goto_location_async(lat_deg, lon_deg, alt_amsl_m, yaw_deg, answered),
+            MAV_CMD_DO_SET_MODE))
 
     async def hold(self) -> None:
         await self._command("hold", lambda: _blocking(self._action.hold))

@@ -1,4 +1,4 @@
-"""The guard's reading of a vehicle's COMMAND_ACKs: which awaited command one answers."""
+"""The guard's reading of a vehicle's COMMAND_ACKs: which awaited command one answers, and how."""
 
 from __future__ import annotations
 
@@ -6,10 +6,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from pymavlink.dialects.v20 import common as mavlink2
 
-from swarmctl.control.decide.acks import AwaitedAcks, ack_of, command_of
+from swarmctl.control.decide.acks import FINAL_RESULTS, AwaitedAcks, ack_of, command_of
 
 GCS, VEHICLE = (254, 190), (7, 1)
-REPOSITION, SPEED = 192, 178
+REPOSITION, SPEED, SET_MODE = 192, 178, 176
 
 
 def _mav(ids: tuple[int, int]) -> mavlink2.MAVLink:
@@ -25,6 +25,11 @@ def command_int(command: int = REPOSITION, sender: tuple[int, int] = GCS) -> byt
 def command_long(command: int = SPEED) -> bytes:
     mav = _mav(GCS)
     return bytes(mav.command_long_encode(7, 1, command, 0, 1, 5.0, -1, 0, 0, 0, 0).pack(mav))
+
+
+def set_mode() -> bytes:
+    mav = _mav(GCS)  # MAVSDK's hold: base mode custom, PX4 AUTO (4) / LOITER (3)
+    return bytes(mav.command_long_encode(7, 1, SET_MODE, 0, 1, 4, 3, 0, 0, 0, 0).pack(mav))
 
 
 def ack(command: int = REPOSITION, result: int = 0, target: tuple[int, int] = GCS) -> bytes:
@@ -55,23 +60,65 @@ def test_an_accepted_ack_answers_a_command_only_once_it_went_out() -> None:
     acks: AwaitedAcks[str] = AwaitedAcks()
     acks.expect(REPOSITION, "goto")
     assert acks.incoming(ack()) is None  # an earlier goto's ack, late: nothing of ours was sent yet
-    acks.outgoing(command_long(SPEED))  # another command
+    acks.outgoing(command_long(SPEED), 0.0)  # another command
     assert acks.incoming(ack()) is None
-    acks.outgoing(command_int())
+    acks.outgoing(command_int(), 0.0)
     assert acks.incoming(ack(SPEED)) is None  # another command's ack
-    assert acks.incoming(ack()) == "goto"
+    assert acks.incoming(ack()) == ("goto", 0)
     assert acks.incoming(ack()) is None and not acks.waiting and acks.answered == 1
 
 
-def test_refusals_progress_and_acks_to_someone_else_are_left_to_mavsdk() -> None:
+def test_a_refusal_is_an_answer_progress_and_acks_to_someone_else_are_not() -> None:
+    for result in (1, 2, 3, 4, 6):  # temporarily rejected, denied, unsupported, failed, cancelled
+        acks: AwaitedAcks[str] = AwaitedAcks()
+        acks.expect(REPOSITION, "goto")
+        acks.outgoing(command_int(), 0.0)
+        for unfinished in (5, 7, 8, 9):  # in progress, and results MAVSDK does not know: it waits on
+            assert acks.incoming(ack(result=unfinished)) is None
+        assert acks.incoming(ack(result=result, target=(255, 190))) is None  # QGC's own reposition, acked to QGC
+        assert acks.incoming(ack(result=result, target=(254, 1))) is None
+        assert acks.incoming(ack(result=result, target=(254, 0))) == ("goto", result)  # 0: anyone, as MAVSDK reads it
+        assert not acks.waiting
+
+
+def test_a_refused_mode_change_before_the_goto_answers_it_and_an_accepted_one_does_not() -> None:
+    """MAVSDK's goto changes the mode to hold first when the vehicle is not holding; a refusal
+    of that is the goto's answer (MAVSDK sends no reposition then)."""
     acks: AwaitedAcks[str] = AwaitedAcks()
-    acks.expect(REPOSITION, "goto")
-    acks.outgoing(command_int())
-    for result in (1, 2, 3, 4, 5, 6):  # temporarily rejected, denied, unsupported, failed, in progress, cancelled
-        assert acks.incoming(ack(result=result)) is None
-    assert acks.incoming(ack(target=(255, 190))) is None  # QGC's own reposition, acked to QGC
-    assert acks.incoming(ack(target=(254, 1))) is None
-    assert acks.incoming(ack(target=(254, 0))) == "goto"  # 0: anyone, as MAVSDK reads it
+    acks.expect(REPOSITION, "goto", prelude=SET_MODE)
+    assert acks.incoming(ack(SET_MODE, 2)) is None  # an earlier mode change's refusal, late: ours not sent
+    acks.outgoing(set_mode(), 0.0)
+    assert acks.incoming(ack(SET_MODE, 5)) is None  # in progress
+    assert acks.incoming(ack(SET_MODE, 0)) is None  # accepted: the reposition follows
+    acks.outgoing(command_int(), 0.0)
+    assert acks.incoming(ack(SET_MODE, 2)) is None  # the reposition went out: only its own ack answers
+    assert acks.incoming(ack(REPOSITION, 0)) == ("goto", 0)
+
+    acks.expect(REPOSITION, "goto", prelude=SET_MODE)
+    acks.outgoing(set_mode(), 0.0)
+    assert acks.incoming(ack(SET_MODE, 4)) == ("goto", 4)
+    assert not acks.waiting and acks.answered == 2
+
+    acks.expect(SPEED, "speed")  # no prelude: a mode change's refusal is not its answer
+    acks.outgoing(set_mode(), 0.0)
+    assert acks.incoming(ack(SET_MODE, 2)) is None and acks.waiting
+    acks.forget("speed")
+
+
+def test_the_latest_stage_is_dated_by_its_first_send() -> None:
+    """MAVSDK gives up a fixed time after a command's first send: a retransmission moves
+    nothing, the goto's own first send after its mode change does."""
+    acks: AwaitedAcks[str] = AwaitedAcks()
+    acks.expect(REPOSITION, "goto", prelude=SET_MODE)
+    assert acks.sent_s("goto") is None
+    acks.outgoing(set_mode(), 1.0)
+    acks.outgoing(set_mode(), 1.5)
+    assert acks.sent_s("goto") == 1.0
+    acks.outgoing(command_int(), 2.0)
+    acks.outgoing(command_int(), 2.5)
+    acks.outgoing(set_mode(), 2.6)
+    assert acks.sent_s("goto") == 2.0
+    assert acks.incoming(ack()) == ("goto", 0) and acks.sent_s("goto") is None
 
 
 def test_one_ack_answers_the_oldest_of_its_command_and_forget_drops_a_waiter() -> None:
@@ -79,11 +126,11 @@ def test_one_ack_answers_the_oldest_of_its_command_and_forget_drops_a_waiter() -
     acks.expect(REPOSITION, "first")
     acks.expect(REPOSITION, "second")
     acks.expect(SPEED, "speed")
-    acks.outgoing(command_int())
-    assert acks.incoming(ack()) == "first"
-    assert acks.incoming(ack()) == "second"
+    acks.outgoing(command_int(), 0.0)
+    assert acks.incoming(ack()) == ("first", 0)
+    assert acks.incoming(ack(result=2)) == ("second", 2)
     acks.forget("speed")
-    acks.outgoing(command_long(SPEED))
+    acks.outgoing(command_long(SPEED), 0.0)
     assert acks.incoming(ack(SPEED)) is None and not acks.waiting
 
 
@@ -91,8 +138,9 @@ def test_one_ack_answers_the_oldest_of_its_command_and_forget_drops_a_waiter() -
 @given(st.lists(st.tuples(st.sampled_from(["out", "ack"]), st.sampled_from([REPOSITION, SPEED]),
                           st.sampled_from([0, 0, 4, 5])), max_size=12))
 def test_never_answered_before_sent_nor_twice(events: list[tuple[str, int, int]]) -> None:
-    """Against a plain replay: a waiter is answered at most once, only by an ACCEPTED ack of its
-    command after a command of that id went out, the oldest such waiter first."""
+    """Against a plain replay: a waiter is answered at most once, only by a final ack of its
+    command (with that ack's result) after a command of that id went out, the oldest such
+    waiter first."""
     acks: AwaitedAcks[int] = AwaitedAcks()
     commands = {0: REPOSITION, 1: SPEED, 2: REPOSITION}
     for token, command in commands.items():
@@ -102,11 +150,11 @@ def test_never_answered_before_sent_nor_twice(events: list[tuple[str, int, int]]
     for kind, command, result in events:
         if kind == "out":
             sent |= {t for t, c in commands.items() if c == command and t not in answered}
-            acks.outgoing(command_int(command) if command == REPOSITION else command_long(command))
+            acks.outgoing(command_int(command) if command == REPOSITION else command_long(command), 0.0)
         else:
             got = acks.incoming(ack(command, result))
             ready = [t for t in sorted(sent) if commands[t] == command and t not in answered]
-            assert got == (ready[0] if ready and result == 0 else None)
+            assert got == ((ready[0], result) if ready and result in FINAL_RESULTS else None)
             if got is not None:
-                answered.append(got)
+                answered.append(got[0])
     assert len(answered) == len(set(answered)) == acks.answered

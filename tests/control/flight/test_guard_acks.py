@@ -1,5 +1,6 @@
-"""A goto ends when its vehicle's ACCEPTED ack passes the guard, and a refusal still comes from
-MAVSDK. Real mavsdk, real stub, loopback."""
+"""A goto or speed change ends when its vehicle's answer passes the guard, and goes to MAVSDK with no
+Python callback (quiet.py): the guard's answer, a refusal named as MAVSDK names it, or a timeout.
+Real mavsdk, real stub, loopback."""
 
 from __future__ import annotations
 
@@ -17,22 +18,26 @@ from ..harness import flight, make_mission
 pytestmark = pytest.mark.timeout(120)
 
 
-async def test_a_refused_goto_fails_with_mavsdks_answer_and_an_accepted_one_is_answered_at_the_guard():
+async def test_refused_and_accepted_gotos_are_answered_at_the_guard_with_no_callback_to_mavsdk():
     mission = make_mission(1)
     async with fleet_for_mission(mission, speed_factor=10, radio=False) as fleet, \
             MavsdkHub(mission, ScaledClock(10.0)) as hub:
         links, missing = await asyncio.wait_for(hub.connect(), 30)
         link = links["uav1"]
         assert isinstance(link, MavsdkUavLink) and not missing
+        # the pinned MAVSDK-Python offers the C calls (else the link would go through the plugin)
+        assert link._quiet_goto is not None and link._quiet_speed is not None
+        callbacks = link._action._callbacks  # what the plugin keeps of every callback it wrapped
+        held = len(callbacks)
         guard = hub._guards["uav1"]
         lat, lon = mission.origin.lat_deg, mission.origin.lon_deg
         alt = mission.origin.alt_amsl_m + 6.0
 
-        # on the ground a PX4 denies DO_REPOSITION: the guard lets that answer go to MAVSDK
+        # on the ground a PX4 denies DO_REPOSITION: MAVSDK's name for that, read at the guard
         with pytest.raises(LinkError) as refused:
             await link.goto(lat, lon, alt, 0.0)
-        assert "denied" in str(refused.value)
-        assert guard.acks.answered == 0 and not guard.acks.waiting
+        assert refused.value.reason == "command_denied"
+        assert guard.acks.answered == 1 and not guard.acks.waiting
 
         await link.arm()
         await link.takeoff()
@@ -43,7 +48,8 @@ async def test_a_refused_goto_fails_with_mavsdks_answer_and_an_accepted_one_is_a
         await asyncio.wait_for(airborne(), 30)
         await link.set_speed(3.0)
         await link.goto(lat + 1e-5, lon, alt, 0.0)
-        assert guard.acks.answered == 2 and not guard.acks.waiting  # the speed change, the goto
+        assert guard.acks.answered == 3 and not guard.acks.waiting  # and the speed change, the goto
+        assert len(callbacks) == held  # MAVSDK was handed no Python callback
         # and the vehicle took it: the stub's own target (not its telemetry)
         vehicle = fleet.vehicle(1)
         x_m, y_m, _ = vehicle.origin.to_local(lat + 1e-5, lon, 0.0)
@@ -60,3 +66,36 @@ async def test_every_goto_of_a_flight_is_answered_at_the_guard(tmp_path):
         waiting = [u for u, g in guards.items() if g.acks.waiting]
     assert set(summary.landed) == {"uav1", "uav2"} and not summary.lost
     assert all(n >= 1 for n in answered.values()) and not waiting, answered
+
+
+async def test_a_goto_the_vehicle_refuses_or_never_answers_fails_as_mavsdks_would():
+    mission = make_mission(1)
+    async with fleet_for_mission(mission, speed_factor=10, radio=False) as fleet, \
+            MavsdkHub(mission, ScaledClock(10.0)) as hub:
+        links, _ = await asyncio.wait_for(hub.connect(), 30)
+        link = links["uav1"]
+        guard = hub._guards["uav1"]
+        await link.arm()
+        await link.takeoff()
+
+        async def airborne() -> None:
+            while fleet.state(1).landed_state.name != "IN_AIR":
+                await asyncio.sleep(0.05)
+        await asyncio.wait_for(airborne(), 30)
+        lat, lon = mission.origin.lat_deg + 2e-5, mission.origin.lon_deg
+        alt = mission.origin.alt_amsl_m + 6.0
+        fleet.inject(1, "refuse_commands", mode="nack")
+        with pytest.raises(LinkError) as refused:
+            await link.goto(lat, lon, alt, 0.0)
+        assert refused.value.reason == "command_denied" and not guard.acks.waiting
+        fleet.clear(1, "refuse_commands")
+        fleet.inject(1, "refuse_commands", mode="no_ack")
+        with pytest.raises(LinkError) as silent:
+            await link.set_speed(2.0)
+        assert silent.value.reason == "timeout" and not guard.acks.waiting
+        fleet.clear(1, "refuse_commands")
+        await link.goto(lat, lon, alt, 0.0)  # and the link goes on: answered again
+        vehicle = fleet.vehicle(1)
+        x_m, y_m, _ = vehicle.origin.to_local(lat, lon, 0.0)
+        assert (vehicle.commander.target.x_m, vehicle.commander.target.y_m) == \
+            (pytest.approx(x_m, abs=0.01), pytest.approx(y_m, abs=0.01))
