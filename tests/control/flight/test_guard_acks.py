@@ -5,6 +5,9 @@ Real mavsdk, real stub, loopback."""
 from __future__ import annotations
 
 import asyncio
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from typing import Any
 
 import pytest
 
@@ -18,13 +21,29 @@ from ..harness import flight, make_mission
 pytestmark = pytest.mark.timeout(120)
 
 
-async def test_refused_and_accepted_gotos_are_answered_at_the_guard_with_no_callback_to_mavsdk():
+@asynccontextmanager
+async def one_uav() -> AsyncIterator[tuple[Any, Any, MavsdkHub, MavsdkUavLink]]:
     mission = make_mission(1)
     async with fleet_for_mission(mission, speed_factor=10, radio=False) as fleet, \
             MavsdkHub(mission, ScaledClock(10.0)) as hub:
         links, missing = await asyncio.wait_for(hub.connect(), 30)
         link = links["uav1"]
         assert isinstance(link, MavsdkUavLink) and not missing
+        yield mission, fleet, hub, link
+
+
+async def take_off(link: MavsdkUavLink, fleet: Any) -> None:
+    await link.arm()
+    await link.takeoff()
+
+    async def airborne() -> None:
+        while fleet.state(link.sysid).landed_state.name != "IN_AIR":
+            await asyncio.sleep(0.05)
+    await asyncio.wait_for(airborne(), 30)
+
+
+async def test_refused_and_accepted_gotos_are_answered_at_the_guard_with_no_callback_to_mavsdk():
+    async with one_uav() as (mission, fleet, hub, link):
         # the pinned MAVSDK-Python offers the C calls (else the link would go through the plugin)
         assert link._quiet_goto is not None and link._quiet_speed is not None
         callbacks = link._action._callbacks  # what the plugin keeps of every callback it wrapped
@@ -39,13 +58,7 @@ async def test_refused_and_accepted_gotos_are_answered_at_the_guard_with_no_call
         assert refused.value.reason == "command_denied"
         assert guard.acks.answered == 1 and not guard.acks.waiting
 
-        await link.arm()
-        await link.takeoff()
-
-        async def airborne() -> None:
-            while fleet.state(1).landed_state.name != "IN_AIR":
-                await asyncio.sleep(0.05)
-        await asyncio.wait_for(airborne(), 30)
+        await take_off(link, fleet)
         await link.set_speed(3.0)
         await link.goto(lat + 1e-5, lon, alt, 0.0)
         assert guard.acks.answered == 3 and not guard.acks.waiting  # and the speed change, the goto
@@ -69,19 +82,9 @@ async def test_every_goto_of_a_flight_is_answered_at_the_guard(tmp_path):
 
 
 async def test_a_goto_the_vehicle_refuses_or_never_answers_fails_as_mavsdks_would():
-    mission = make_mission(1)
-    async with fleet_for_mission(mission, speed_factor=10, radio=False) as fleet, \
-            MavsdkHub(mission, ScaledClock(10.0)) as hub:
-        links, _ = await asyncio.wait_for(hub.connect(), 30)
-        link = links["uav1"]
+    async with one_uav() as (mission, fleet, hub, link):
         guard = hub._guards["uav1"]
-        await link.arm()
-        await link.takeoff()
-
-        async def airborne() -> None:
-            while fleet.state(1).landed_state.name != "IN_AIR":
-                await asyncio.sleep(0.05)
-        await asyncio.wait_for(airborne(), 30)
+        await take_off(link, fleet)
         lat, lon = mission.origin.lat_deg + 2e-5, mission.origin.lon_deg
         alt = mission.origin.alt_amsl_m + 6.0
         fleet.inject(1, "refuse_commands", mode="nack")
