@@ -20,11 +20,13 @@ controller switches them off once connected, and until then a PX4's onboard link
 full rate to a controller that is still connecting the rest of the fleet.
 
 The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
-went: MAVSDK's latest value says where the UAV is, this says whether that is news
-(mavsdk_telemetry.py reads the two together). And it answers the commands a link awaits in
-`acks` (decide.acks) as soon as the vehicle's final ack for one it passed goes by: the future
-ends, or fails with `Refused` and the ack's MAV_RESULT. A guarded link sends its gotos and speed
-changes with no MAVSDK callback (quiet.py), so for them this is the only answer.
+went, and notes when the last frame of each message a state getter reads from went
+(`news_wall_s`, telemetry.STATE_MSG_IDS): MAVSDK's latest value says where the UAV is and what
+it is doing, this says whether that is news (telemetry.py reads the two together). And it
+answers the commands a link awaits in `acks` (decide.acks) as soon as the vehicle's final ack
+for one it passed goes by: the future ends, or fails with `Refused` and the ack's MAV_RESULT.
+A guarded link sends its gotos and speed changes with no MAVSDK callback (quiet.py), so for
+them this is the only answer.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from ..decide.acks import MAV_RESULT_ACCEPTED, AwaitedAcks, Refused
 from ..decide.pinning import Alert, PortPin, split_frames
 from .signing import LinkSigner
 from .socket_filter import SocketFilter, ping_filter, stream_filter
+from .telemetry import STATE_MSG_IDS
 
 __all__ = ["LinkGuard", "is_ping_request", "PING_EVERY_WALL_S"]
 
@@ -102,6 +105,7 @@ class LinkGuard:
         self.stream_filter: SocketFilter | None = None  # on the vehicle's socket while `on`
         self.positions = 0  # position fixes passed to MAVSDK, and when the last went (mission s)
         self.position_t_s: float | None = None
+        self.news_wall_s: dict[int, float] = {}  # msg id -> wall s its last frame was passed on
         self.acks: AwaitedAcks[asyncio.Future[None]] = AwaitedAcks()
 
     async def start(self) -> str:
@@ -162,10 +166,13 @@ class LinkGuard:
         if alerts:
             self._alert(alerts)
         if passed and self._inner is not None and self._mavsdk is not None:
-            fixes = sum(1 for raw in raws if _msgid(raw) == _GLOBAL_POSITION_INT)
-            if fixes:
-                self.positions += fixes
-                self.position_t_s = self.clock.now_s()
+            for raw in raws:
+                msgid = _msgid(raw)
+                if msgid == _GLOBAL_POSITION_INT:
+                    self.positions += 1
+                    self.position_t_s = self.clock.now_s()
+                elif msgid in STATE_MSG_IDS:
+                    self.news_wall_s[msgid] = now
             self._inner.sendto(passed, self._mavsdk)
             if self.acks.waiting:
                 for raw in raws:

@@ -14,6 +14,14 @@ A getter does not say whether its value is new, so freshness comes from a `Posit
 the UAV's guard (guard.py) counts the GLOBAL_POSITION_INT frames it passes to MAVSDK; a UAV
 without a guard (not a `udpin://` URL) gets one position subscription that only counts.
 
+The states are read the same way, getter by getter (`STATE_GETTERS`): every frame MAVSDK sees
+has passed the guard, which notes when the last of each message a state comes from went by
+(`news_wall_s`), so a getter is read on the first look `SETTLE_WALL_S` after such a frame (MAVSDK's
+thread has taken it in by then) and otherwise once per `STATE_REFRESH_WALL_S`, for whatever
+MAVSDK changes on its own (a stream's timeout). At 250 UAVs this takes the getters' calls from
+24 to about 7 a second a UAV: the six getters at 4 Hz were a seventh of the loop's time in
+rounds (BENCHMARKS.md). A UAV with no guard has no news, and its states are read every look.
+
 What the shell reads, and how often the vehicle is asked to send it (SET_MESSAGE_INTERVAL
 through MAVSDK's `set_rate_*`): position at 10 Hz (arrival, progress and staleness are judged on
 it), landed state, battery and health at 1 Hz, home at 0.5 Hz. Streams a PX4 sends that no
@@ -34,7 +42,8 @@ from ..decide.verdicts import implausible_fix
 from ..link import Telemetry
 
 __all__ = ["Reader", "PositionSource", "CountedPositions", "rate_plan", "USED_RATES_HZ", "UNUSED_STREAMS",
-           "UNUSED_MSG_IDS", "UNREAD_MSG_IDS", "FAST_WALL_S", "SLOW_WALL_S"]
+           "UNUSED_MSG_IDS", "UNREAD_MSG_IDS", "FAST_WALL_S", "SLOW_WALL_S", "STATE_GETTERS", "STATE_MSG_IDS",
+           "SETTLE_WALL_S", "STATE_REFRESH_WALL_S"]
 
 _log = logging.getLogger(__name__)
 
@@ -53,6 +62,15 @@ UNUSED_MSG_IDS: frozenset[int] = frozenset({30, 31, 32, 141, 105, 331, 2, 24})
 UNREAD_MSG_IDS: frozenset[int] = UNUSED_MSG_IDS | {42, 49}
 FAST_WALL_S = 0.1  # position comes at 10 Hz
 SLOW_WALL_S = 0.25  # states that change at 1 Hz at most
+SETTLE_WALL_S = 0.05  # a frame past the guard is in MAVSDK's getter by then (its thread parses it)
+STATE_REFRESH_WALL_S = 1.0  # a state with no news is read again this often all the same
+# each state getter, and the messages MAVSDK's telemetry sets it from (MAVSDK telemetry_impl):
+# EXTENDED_SYS_STATE; HEARTBEAT; SYS_STATUS and BATTERY_STATUS; HOME_POSITION; SYS_STATUS,
+# GPS_RAW_INT and HOME_POSITION
+STATE_GETTERS: tuple[tuple[str, frozenset[int]], ...] = (
+    ("landed_state", frozenset({245})), ("heartbeat", frozenset({0})), ("battery", frozenset({1, 147})),
+    ("home", frozenset({242})), ("health", frozenset({1, 24, 242})))
+STATE_MSG_IDS: frozenset[int] = frozenset().union(*(ids for _, ids in STATE_GETTERS))
 RATES_LOOK_WALL_S = 1.0  # how often the follower looks for a reconnection to set the rates again
 RATE_TIMEOUT_S = 6.0  # as the link's commands: MAVSDK gives up after 2 s of retransmissions
 _AIRBORNE = frozenset({"in_air", "taking_off", "landing"})
@@ -66,7 +84,8 @@ def rate_plan(mirrored: bool) -> tuple[tuple[str, float], ...]:
 
 
 class PositionSource(Protocol):
-    """How many position fixes reached MAVSDK, and when the last did (mission seconds)."""
+    """How many position fixes reached MAVSDK, and when the last did (mission seconds). A guard
+    also has `news_wall_s`: for each of `STATE_MSG_IDS`, the wall time its last frame went."""
 
     positions: int
     position_t_s: float | None
@@ -118,6 +137,10 @@ class Reader:
         self._told: set[tuple[str, str]] = set()
         self._fast_wall_s = self._slow_wall_s = -1e18
         self._seen_positions = self._source.positions
+        self._news: dict[int, float] | None = getattr(self._source, "news_wall_s", None)
+        # per state getter: when it was last read, and the news (wall s) that read took in
+        self._state_read_wall_s = dict.fromkeys((name for name, _ in STATE_GETTERS), -1e18)
+        self._state_taken_wall_s = dict(self._state_read_wall_s)
         self._state = Telemetry(connected=bool(system.is_connected()), connected_t_s=clock.now_s())
 
     def telemetry(self) -> Telemetry:
@@ -127,10 +150,27 @@ class Reader:
             slow = wall - self._slow_wall_s >= SLOW_WALL_S
             if slow:
                 self._slow_wall_s = wall
-            self._state = self._read(self._state, slow)
+            self._state = self._read(self._state, wall if slow else None)
         return self._state
 
-    def _read(self, s: Telemetry, slow: bool) -> Telemetry:
+    def _due(self, wall: float) -> list[str]:
+        """The state getters to read at this look: news settled since their last read, or none
+        for `STATE_REFRESH_WALL_S`; with no guard, all of them."""
+        news = self._news
+        if news is None:
+            return [name for name, _ in STATE_GETTERS]
+        due = []
+        settled = wall - SETTLE_WALL_S
+        for name, ids in STATE_GETTERS:
+            latest = max((news.get(i, -1e18) for i in ids), default=-1e18)
+            if self._state_taken_wall_s[name] < latest <= settled or \
+                    wall - self._state_read_wall_s[name] >= STATE_REFRESH_WALL_S:
+                due.append(name)
+                self._state_read_wall_s[name] = wall
+                self._state_taken_wall_s[name] = settled  # news after it is read at a later look
+        return due
+
+    def _read(self, s: Telemetry, slow_wall: float | None) -> Telemetry:
         tel = self._tel
         changes: dict[str, Any] = {}
         connected = bool(self._system.is_connected())
@@ -151,25 +191,34 @@ class Reader:
                 changes.update(refused_fixes=s.refused_fixes + 1)  # never reaches a decision
         if src.positions != s.position_fixes:
             changes.update(position_fixes=src.positions)
-        if slow:
-            changes.update(self._read_states(s))
+        if slow_wall is not None:
+            due = self._due(slow_wall)
+            if due:
+                changes.update(self._read_states(s, due))
         return _evolve(s, changes) if changes else s
 
-    def _read_states(self, s: Telemetry) -> dict[str, Any]:
+    def _read_states(self, s: Telemetry, due: list[str]) -> dict[str, Any]:
         tel = self._tel
         out: dict[str, Any] = {}
-        landed = tel.landed_state().name.lower()
-        # as MAVSDK's in_air: airborne states say yes, on_ground no, unknown keeps the last
-        in_air = True if landed in _AIRBORNE else False if landed == "on_ground" else s.in_air
-        out.update(landed_state=landed, in_air=in_air, armed=bool(tel.armed()),
-                   flight_mode=tel.flight_mode().name.lower(), health_ok=bool(tel.health_all_ok()))
-        b = tel.battery()
-        if _finite(b.remaining_percent):
-            out["battery_percent"] = float(b.remaining_percent)
-        h = tel.home()
-        if _finite(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m) and \
-                implausible_fix(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m, 0.0, None) is None:
-            out.update(home_lat_deg=h.latitude_deg, home_lon_deg=h.longitude_deg, home_alt_amsl_m=h.absolute_altitude_m)
+        if "landed_state" in due:
+            landed = tel.landed_state().name.lower()
+            # as MAVSDK's in_air: airborne states say yes, on_ground no, unknown keeps the last
+            in_air = True if landed in _AIRBORNE else False if landed == "on_ground" else s.in_air
+            out.update(landed_state=landed, in_air=in_air)
+        if "heartbeat" in due:
+            out.update(armed=bool(tel.armed()), flight_mode=tel.flight_mode().name.lower())
+        if "health" in due:
+            out["health_ok"] = bool(tel.health_all_ok())
+        if "battery" in due:
+            b = tel.battery()
+            if _finite(b.remaining_percent):
+                out["battery_percent"] = float(b.remaining_percent)
+        if "home" in due:
+            h = tel.home()
+            if _finite(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m) and \
+                    implausible_fix(h.latitude_deg, h.longitude_deg, h.absolute_altitude_m, 0.0, None) is None:
+                out.update(home_lat_deg=h.latitude_deg, home_lon_deg=h.longitude_deg,
+                           home_alt_amsl_m=h.absolute_altitude_m)
         return {k: v for k, v in out.items() if getattr(s, k) != v}
 
     # --- the follower: the swarm's task group runs it ------------------------------------------------

@@ -85,6 +85,7 @@ async def test_guard_passes_one_ping_request_per_interval_and_counts_positions(u
             vt.sendto(foreign, ("127.0.0.1", port))  # another sysid: dropped, never counted
         await _until(lambda: len(mavsdk.got) == 4)
         assert guard.positions == 3 and guard.position_t_s == clock.now_s()
+        assert guard.news_wall_s == {0: 0.0}  # the vehicle's HEARTBEAT: a state's news; a fix is not
         request = _pack(MAVSDK, MAVSDK.ping_encode(1, 1, 0, 0))
         for _ in range(5):  # MAVSDK pings from every System it knows, on every connection
             mt.sendto(request, to_inner)
