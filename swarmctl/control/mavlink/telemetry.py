@@ -18,9 +18,9 @@ The states are read the same way, getter by getter (`STATE_GETTERS`): every fram
 has passed the guard, which notes when the last of each message a state comes from went by
 (`news_wall_s`), so a getter is read on the first look `SETTLE_WALL_S` after such a frame (MAVSDK's
 thread has taken it in by then) and otherwise once per `STATE_REFRESH_WALL_S`, for whatever
-MAVSDK changes on its own (a stream's timeout). At 250 UAVs this takes the getters' calls from
-24 to about 7 a second a UAV: the six getters at 4 Hz were a seventh of the loop's time in
-rounds (BENCHMARKS.md). A UAV with no guard has no news, and its states are read every look.
+MAVSDK changes on its own (a stream's timeout). This takes the getters' calls from 24 to about
+8 a second a UAV: at 250 UAVs from some 15 ms of the loop's CPU a second to 5 (BENCHMARKS.md,
+"State getters read on news"). A UAV with no guard has no news: its states are read every look.
 
 What the shell reads, and how often the vehicle is asked to send it (SET_MESSAGE_INTERVAL
 through MAVSDK's `set_rate_*`): position at 10 Hz (arrival, progress and staleness are judged on
