@@ -138,9 +138,8 @@ class Reader:
         self._fast_wall_s = self._slow_wall_s = -1e18
         self._seen_positions = self._source.positions
         self._news: dict[int, float] | None = getattr(self._source, "news_wall_s", None)
-        # per state getter: when it was last read, and the news (wall s) that read took in
+        # per state getter: when it was last read (it took in the news up to SETTLE_WALL_S before)
         self._state_read_wall_s = dict.fromkeys((name for name, _ in STATE_GETTERS), -1e18)
-        self._state_taken_wall_s = dict(self._state_read_wall_s)
         self._state = Telemetry(connected=bool(system.is_connected()), connected_t_s=clock.now_s())
 
     def telemetry(self) -> Telemetry:
@@ -163,11 +162,10 @@ class Reader:
         settled = wall - SETTLE_WALL_S
         for name, ids in STATE_GETTERS:
             latest = max((news.get(i, -1e18) for i in ids), default=-1e18)
-            if self._state_taken_wall_s[name] < latest <= settled or \
-                    wall - self._state_read_wall_s[name] >= STATE_REFRESH_WALL_S:
+            read = self._state_read_wall_s[name]
+            if read - SETTLE_WALL_S < latest <= settled or wall - read >= STATE_REFRESH_WALL_S:
                 due.append(name)
-                self._state_read_wall_s[name] = wall
-                self._state_taken_wall_s[name] = settled  # news after it is read at a later look
+                self._state_read_wall_s[name] = wall  # news later than `settled` is read at a later look
         return due
 
     def _read(self, s: Telemetry, slow_wall: float | None) -> Telemetry:
