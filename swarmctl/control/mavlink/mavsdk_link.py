@@ -208,8 +208,7 @@ class MavsdkUavLink:
         acks = self._acks
         assert acks is not None, "quiet calls are made for guarded links only"
         done: asyncio.Future[None] = asyncio.get_running_loop().create_future()
-        acks.expect(command, done, prelude)
-        done.add_done_callback(acks.forget)
+        acks.expect(command, done, prelude)  # forgotten in `finally`, however the wait ends
         called_s = self._clock.wall_s()
         try:
             send()
