@@ -47,7 +47,8 @@ async def place(fc: FlightContext) -> Placed:
             break
         await fc.clock.sleep_wall(POLL_WALL_S)
     known = [h for u, link in fc.links.items() if (h := home_of(u, link.telemetry())) is not None]
-    homeless = {u: homeless_reason(fc.telemetry(u), f.connect_timeout_s)
+    homeless = {u: homeless_reason(fc.telemetry(u), f.connect_timeout_s, fc.clock.now_s(),
+                                     fc.clock.speed_factor)
                 for u in sorted(set(fc.links) - {h.uav for h in known})}
     quorum = f.quorum if f.quorum is not None else len(m.uavs)
     if homeless and len(known) < quorum:

@@ -30,3 +30,6 @@ class Telemetry:
     connected_t_s: float | None = None  # when `connected` last changed
     refused_fixes: int = 0  # position fixes not believed (out of range, impossible jumps)
     position_fixes: int = 0  # position fixes believed: their count over time is the stream's rate
+    # when the vehicle's last HEARTBEAT went past its guard to MAVSDK (None: no guard, or none yet):
+    # with `connected` False it tells a silent vehicle from a link MAVSDK lost on its own side
+    heartbeat_t_s: float | None = None

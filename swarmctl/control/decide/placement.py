@@ -16,7 +16,10 @@ from dataclasses import dataclass
 from ...core.geo import LocalFrame
 from .observations import Telemetry
 
-__all__ = ["Home", "PlacementReport", "home_of", "homeless_reason", "frame_for_homes", "check_placement"]
+__all__ = ["HEARTBEAT_TIMEOUT_S", "Home", "PlacementReport", "home_of", "homeless_reason", "frame_for_homes",
+           "check_placement"]
+
+HEARTBEAT_TIMEOUT_S = 3.0  # MAVSDK's: a link with no HEARTBEAT for this long is down
 
 
 @dataclass(frozen=True)
@@ -34,11 +37,20 @@ def home_of(uav: str, tel: Telemetry | None) -> Home | None:
     return Home(uav, tel.home_lat_deg, tel.home_lon_deg, tel.home_alt_amsl_m)
 
 
-def homeless_reason(tel: Telemetry | None, timeout_s: float) -> str:
+def homeless_reason(tel: Telemetry | None, timeout_s: float, now_s: float, speed_factor: float = 1.0) -> str:
     """Why a UAV has no home, with what was heard from it: a vehicle that streams positions
-    has a GPS fix but sent no home; one that sends none has no fix (PX4 sets home on its first)."""
+    has a GPS fix but sent no home; one that sends none has no fix (PX4 sets home on its first).
+    A link that is down says whether the vehicle still sends heartbeats (its guard saw one within
+    MAVSDK's timeout: the loss is MAVSDK's) or has gone quiet. `now_s` is the controller clock's
+    time, as `tel`'s; the age said is in wall seconds, as MAVSDK's timeout is."""
     if tel is None or not tel.connected:
         heard = "its link is down"
+        if tel is not None and tel.heartbeat_t_s is not None:
+            age_s = (now_s - tel.heartbeat_t_s) / speed_factor
+            if age_s <= HEARTBEAT_TIMEOUT_S:
+                heard += f" in MAVSDK, though the vehicle's last HEARTBEAT passed its guard {age_s:.1f} s ago"
+            else:
+                heard += f": its last HEARTBEAT came {age_s:.0f} s ago"
     elif tel.position_t_s is None:
         heard = "connected, no position yet: no GPS fix"
     else:

@@ -20,7 +20,8 @@ controller switches them off once connected, and until then a PX4's onboard link
 full rate to a controller that is still connecting the rest of the fleet.
 
 The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
-went, and notes when the last frame of each message a state getter reads from went
+went (and the last HEARTBEAT: a link MAVSDK calls down while heartbeats still pass is MAVSDK's
+loss, not the vehicle's silence), and notes when the last frame of each message a state getter reads from went
 (`news_wall_s`, telemetry.STATE_MSG_IDS): MAVSDK's latest value says where the UAV is and what
 it is doing, this says whether that is news (telemetry.py reads the two together). And it
 answers the commands a link awaits in `acks` (decide.acks) as soon as the vehicle's final ack
@@ -50,6 +51,7 @@ Address = tuple[str, int]
 PING_EVERY_WALL_S = 4.0  # a little less than one System's 5 s, so the vehicle is still pinged that often
 _PING = 4
 _GLOBAL_POSITION_INT = 33
+_HEARTBEAT = 0
 
 
 def _msgid(raw: bytes) -> int:
@@ -106,6 +108,7 @@ class LinkGuard:
         self.positions = 0  # position fixes passed to MAVSDK, and when the last went (mission s)
         self.position_t_s: float | None = None
         self.news_wall_s: dict[int, float] = {}  # msg id -> wall s its last frame was passed on
+        self.heartbeat_t_s: float | None = None  # the last HEARTBEAT passed on (mission s)
         self.acks: AwaitedAcks[asyncio.Future[None]] = AwaitedAcks()
 
     async def start(self) -> str:
@@ -173,6 +176,8 @@ class LinkGuard:
                     self.position_t_s = self.clock.now_s()
                 elif msgid in STATE_MSG_IDS:
                     self.news_wall_s[msgid] = now
+                    if msgid == _HEARTBEAT:
+                        self.heartbeat_t_s = self.clock.now_s()
             self._inner.sendto(passed, self._mavsdk)
             if self.acks.waiting:
                 for raw in raws:

@@ -190,6 +190,9 @@ class Reader:
         if src.positions != s.position_fixes:
             changes.update(position_fixes=src.positions)
         if slow_wall is not None:
+            heartbeat_t_s = getattr(src, "heartbeat_t_s", None)  # a guard's (CountedPositions has none)
+            if heartbeat_t_s != s.heartbeat_t_s:
+                changes["heartbeat_t_s"] = heartbeat_t_s
             due = self._due(slow_wall)
             if due:
                 changes.update(self._read_states(s, due))

@@ -369,12 +369,21 @@ def test_a_uav_on_its_battery_trip_is_ready_after_home_landing_swap_and_climb() 
 
 
 def test_a_homeless_uav_is_told_apart_by_what_was_heard_from_it() -> None:
-    assert homeless_reason(None, 30.0) == "no home position (HOME_POSITION) within 30 s (its link is down)"
-    down = Telemetry(connected=False, position_t_s=12.0)
-    assert homeless_reason(down, 30.0).endswith("(its link is down)")
+    assert homeless_reason(None, 30.0, 40.0) == "no home position (HOME_POSITION) within 30 s (its link is down)"
+    down = Telemetry(connected=False, position_t_s=12.0)  # no guard to say more (a TCP or serial link)
+    assert homeless_reason(down, 30.0, 40.0).endswith("(its link is down)")
+    # a guard passed its heartbeats: within MAVSDK's 3 s the vehicle still speaks, the loss is MAVSDK's
+    lost = Telemetry(connected=False, heartbeat_t_s=39.2)
+    assert homeless_reason(lost, 30.0, 40.0).endswith(
+        "(its link is down in MAVSDK, though the vehicle's last HEARTBEAT passed its guard 0.8 s ago)")
+    quiet = Telemetry(connected=False, heartbeat_t_s=12.0)
+    assert homeless_reason(quiet, 30.0, 40.0).endswith("(its link is down: its last HEARTBEAT came 28 s ago)")
+    # a clock run 10x fast: 8 s of mission time is 0.8 s of wall time, MAVSDK's timeout's kind
+    assert homeless_reason(Telemetry(connected=False, heartbeat_t_s=32.0), 30.0, 40.0, 10.0).endswith(
+        "passed its guard 0.8 s ago)")
     blind = Telemetry(connected=True)  # heartbeats, and never a position: no GPS fix
-    assert homeless_reason(blind, 5.0) == \
+    assert homeless_reason(blind, 5.0, 40.0) == \
         "no home position (HOME_POSITION) within 5 s (connected, no position yet: no GPS fix)"
     fixed = Telemetry(connected=True, position_t_s=3.0, position_fixes=290)
-    assert homeless_reason(fixed, 2.5).endswith(
+    assert homeless_reason(fixed, 2.5, 40.0).endswith(
         "within 2.5 s (connected, 290 position fixes, a position but no home sent)")

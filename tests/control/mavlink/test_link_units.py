@@ -86,6 +86,7 @@ async def test_guard_passes_one_ping_request_per_interval_and_counts_positions(u
         await _until(lambda: len(mavsdk.got) == 4)
         assert guard.positions == 3 and guard.position_t_s == clock.now_s()
         assert guard.news_wall_s == {0: 0.0}  # the vehicle's HEARTBEAT: a state's news; a fix is not
+        assert guard.heartbeat_t_s == clock.now_s()  # and when it last went, in the controller's time
         request = _pack(MAVSDK, MAVSDK.ping_encode(1, 1, 0, 0))
         for _ in range(5):  # MAVSDK pings from every System it knows, on every connection
             mt.sendto(request, to_inner)

@@ -58,6 +58,7 @@ class Guard:
         self.positions = 0
         self.position_t_s: float | None = None
         self.news_wall_s: dict[int, float] = {}
+        self.heartbeat_t_s: float | None = None
 
 
 def _reader(source: Any) -> tuple[Reader, FakeTelemetry, ManualClock]:
@@ -135,3 +136,21 @@ def test_with_no_guard_every_slow_look_reads_every_state():
     looks = round(2.0 / SLOW_WALL_S)  # as before the news: at 4 Hz, whatever the stream's rate
     assert tel.calls == dict.fromkeys(("landed_state", "armed", "flight_mode", "health_all_ok", "battery", "home"),
                                       looks)
+
+
+def test_the_guards_last_heartbeat_reaches_the_snapshot_on_a_slow_look():
+    guard = Guard()
+    reader, _, clock = _reader(guard)
+    assert reader.telemetry().heartbeat_t_s is None  # none passed yet
+    guard.heartbeat_t_s = 0.05
+    clock.advance(0.125)  # a fast look only: the states (this among them) wait for a slow one
+    assert reader.telemetry().heartbeat_t_s is None
+    clock.advance(SLOW_WALL_S)
+    assert reader.telemetry().heartbeat_t_s == 0.05
+
+
+def test_without_a_guard_no_heartbeat_time_is_claimed():
+    reader, _, clock = _reader(SimpleNamespace(positions=0, position_t_s=None))
+    for _ in range(3):
+        assert reader.telemetry().heartbeat_t_s is None
+        clock.advance(SLOW_WALL_S)
