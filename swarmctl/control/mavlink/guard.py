@@ -19,11 +19,14 @@ a ground station mirrors the link) are dropped in the kernel from the first data
 controller switches them off once connected, and until then a PX4's onboard link sends them at
 full rate to a controller that is still connecting the rest of the fleet.
 
-The guard also counts the position fixes (GLOBAL_POSITION_INT) it passes on, and when the last
-went (and the last HEARTBEAT: a link MAVSDK calls down while heartbeats still pass is MAVSDK's
-loss, not the vehicle's silence), and notes when the last frame of each message a state getter reads from went
-(`news_wall_s`, telemetry.STATE_MSG_IDS): MAVSDK's latest value says where the UAV is and what
-it is doing, this says whether that is news (telemetry.py reads the two together). And it
+The guard reads the position fixes (GLOBAL_POSITION_INT) itself (position.py): it counts them,
+keeps the last and when it came, and passes them on to MAVSDK only when a ground station mirrors
+the link (`positions_to_mavsdk`); nothing else of MAVSDK's needs them, and they are most of what
+MAVSDK's threads would parse. It notes when the last HEARTBEAT went (a link MAVSDK calls down
+while heartbeats still pass is MAVSDK's loss, not the vehicle's silence) and when the last frame
+of each message a state getter reads from went (`news_wall_s`, telemetry.STATE_MSG_IDS):
+MAVSDK's latest value says what the UAV is doing, this says whether that is news (telemetry.py
+reads the two together). And it
 answers the commands a link awaits in `acks` (decide.acks) as soon as the vehicle's final ack
 for one it passed goes by: the future ends, or fails with `Refused` and the ack's MAV_RESULT.
 A guarded link sends its gotos and speed changes with no MAVSDK callback (quiet.py), so for
@@ -40,6 +43,7 @@ from collections.abc import Callable, Collection
 from ..clock import Clock
 from ..decide.acks import MAV_RESULT_ACCEPTED, AwaitedAcks, Refused
 from ..decide.pinning import Alert, PortPin, split_frames
+from .position import GLOBAL_POSITION_INT, Fix, read_fix
 from .signing import LinkSigner
 from .socket_filter import SocketFilter, ping_filter, stream_filter
 from .telemetry import STATE_MSG_IDS
@@ -50,7 +54,6 @@ _log = logging.getLogger(__name__)
 Address = tuple[str, int]
 PING_EVERY_WALL_S = 4.0  # a little less than one System's 5 s, so the vehicle is still pinged that often
 _PING = 4
-_GLOBAL_POSITION_INT = 33
 _HEARTBEAT = 0
 
 
@@ -91,7 +94,7 @@ class _Inner(asyncio.DatagramProtocol):
 class LinkGuard:
     def __init__(self, uav: str, sysid: int, listen: Address, clock: Clock,
                  on_alert: Callable[[str, Alert], None] | None = None, signer: LinkSigner | None = None,
-                 drop_msg_ids: Collection[int] = ()):
+                 drop_msg_ids: Collection[int] = (), positions_to_mavsdk: bool = True):
         self.uav, self.listen, self.clock = uav, listen, clock
         self.pin = PortPin(sysid)
         self.signer = signer
@@ -105,8 +108,10 @@ class LinkGuard:
         self._ping_filter: SocketFilter | None = None
         self._drop_msg_ids = frozenset(drop_msg_ids)
         self.stream_filter: SocketFilter | None = None  # on the vehicle's socket while `on`
-        self.positions = 0  # position fixes passed to MAVSDK, and when the last went (mission s)
+        self.positions = 0  # position fixes taken in, and when the last came (mission s), and what it said
         self.position_t_s: float | None = None
+        self.fix: Fix | None = None
+        self._positions_to_mavsdk = positions_to_mavsdk
         self.news_wall_s: dict[int, float] = {}  # msg id -> wall s its last frame was passed on
         self.heartbeat_t_s: float | None = None  # the last HEARTBEAT passed on (mission s)
         self.acks: AwaitedAcks[asyncio.Future[None]] = AwaitedAcks()
@@ -169,16 +174,28 @@ class LinkGuard:
         if alerts:
             self._alert(alerts)
         if passed and self._inner is not None and self._mavsdk is not None:
-            for raw in raws:
+            onward: list[bytes] | None = None  # the frames left for MAVSDK, once a position is held back
+            for i, raw in enumerate(raws):
                 msgid = _msgid(raw)
-                if msgid == _GLOBAL_POSITION_INT:
-                    self.positions += 1
-                    self.position_t_s = self.clock.now_s()
-                elif msgid in STATE_MSG_IDS:
+                if msgid == GLOBAL_POSITION_INT:
+                    fix = read_fix(raw)
+                    if fix is not None:  # a bad checksum is no fix (MAVSDK would drop it too)
+                        self.positions += 1
+                        self.position_t_s = self.clock.now_s()
+                        self.fix = fix
+                    if not self._positions_to_mavsdk and onward is None:
+                        onward = raws[:i]
+                    continue
+                if msgid in STATE_MSG_IDS:
                     self.news_wall_s[msgid] = now
                     if msgid == _HEARTBEAT:
                         self.heartbeat_t_s = self.clock.now_s()
-            self._inner.sendto(passed, self._mavsdk)
+                if onward is not None:
+                    onward.append(raw)
+            if onward is not None:
+                passed = b"".join(onward)
+            if passed:
+                self._inner.sendto(passed, self._mavsdk)
             if self.acks.waiting:
                 for raw in raws:
                     answered = self.acks.incoming(raw)

@@ -385,7 +385,8 @@ class MavsdkHub:
                 key = m.safety.signing_key_file
                 signer = LinkSigner(read_signing_key(key)) if key is not None else None
                 guard = LinkGuard(u.id, u.sysid, listen, self.clock, self._on_guard_alert, signer,
-                                  drop_msg_ids=() if m.gcs is not None else UNREAD_MSG_IDS)
+                                  drop_msg_ids=() if m.gcs is not None else UNREAD_MSG_IDS,
+                                  positions_to_mavsdk=m.gcs is not None)
                 try:
                     url = await guard.start()
                 except OSError as exc:

@@ -10,9 +10,12 @@ MAVSDK keeps the latest value of every stream anyway (its getters read them, no 
 `Reader.telemetry()` reads them when someone asks, at most every `FAST_WALL_S` (position, link)
 or `SLOW_WALL_S` (home, arming, landed state, mode, battery, health).
 
-A getter does not say whether its value is new, so freshness comes from a `PositionSource`:
-the UAV's guard (guard.py) counts the GLOBAL_POSITION_INT frames it passes to MAVSDK; a UAV
-without a guard (not a `udpin://` URL) gets one position subscription that only counts.
+A getter does not say whether its value is new, so freshness comes from a `PositionSource`.
+The UAV's guard (guard.py) reads the GLOBAL_POSITION_INT frames itself (position.py): it counts
+them and keeps the last fix, which is the position read here, and MAVSDK does not get them
+unless a ground station mirrors the link (MAVSDK's threads would otherwise parse 10 a second a
+UAV for a getter nobody calls). A UAV without a guard (not a `udpin://` URL) gets one position
+subscription that only counts, and its position from MAVSDK's getter.
 
 The states are read the same way, getter by getter (`STATE_GETTERS`): every frame MAVSDK sees
 has passed the guard, which notes when the last of each message a state comes from went by
@@ -84,8 +87,9 @@ def rate_plan(mirrored: bool) -> tuple[tuple[str, float], ...]:
 
 
 class PositionSource(Protocol):
-    """How many position fixes reached MAVSDK, and when the last did (mission seconds). A guard
-    also has `news_wall_s`: for each of `STATE_MSG_IDS`, the wall time its last frame went."""
+    """How many position fixes came, and when the last did (mission seconds). A guard also has
+    `fix`, the last one's values (read off the wire: MAVSDK is not asked), and `news_wall_s`: for
+    each of `STATE_MSG_IDS`, the wall time its last frame went."""
 
     positions: int
     position_t_s: float | None
@@ -138,6 +142,7 @@ class Reader:
         self._fast_wall_s = self._slow_wall_s = -1e18
         self._seen_positions = self._source.positions
         self._news: dict[int, float] | None = getattr(self._source, "news_wall_s", None)
+        self._guarded = hasattr(self._source, "fix")  # the guard reads the fixes: MAVSDK never sees them
         # per state getter: when it was last read (it took in the news up to SETTLE_WALL_S before)
         self._state_read_wall_s = dict.fromkeys((name for name, _ in STATE_GETTERS), -1e18)
         self._state = Telemetry(connected=bool(system.is_connected()), connected_t_s=clock.now_s())
@@ -175,16 +180,21 @@ class Reader:
         if connected != s.connected:
             changes.update(connected=connected, connected_t_s=self._clock.now_s())
         src = self._source
-        p = tel.position() if src.positions != self._seen_positions and src.position_t_s is not None else None
-        # NaN: MAVSDK has not taken in the first fix yet (the guard counts it before MAVSDK does)
-        if p is not None and src.position_t_s is not None and \
-                _finite(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m):
+        fix = None
+        if src.positions != self._seen_positions and src.position_t_s is not None:
+            if self._guarded:
+                fix = src.fix  # type: ignore[attr-defined]
+            else:
+                p = tel.position()
+                fix = (p.latitude_deg, p.longitude_deg, p.absolute_altitude_m, p.relative_altitude_m)
+        # NaN: MAVSDK has not taken in the first fix yet (its callback counts it before the getter has it)
+        if fix is not None and src.position_t_s is not None and _finite(*fix):
             self._seen_positions = src.positions
+            lat, lon, alt, rel = fix
             last = None if s.lat_deg is None or s.lon_deg is None or s.alt_amsl_m is None or s.position_t_s is None \
                 else (s.lat_deg, s.lon_deg, s.alt_amsl_m, s.position_t_s)
-            if implausible_fix(p.latitude_deg, p.longitude_deg, p.absolute_altitude_m, src.position_t_s, last) is None:
-                changes.update(lat_deg=p.latitude_deg, lon_deg=p.longitude_deg, alt_amsl_m=p.absolute_altitude_m,
-                               rel_alt_m=p.relative_altitude_m, position_t_s=src.position_t_s)
+            if implausible_fix(lat, lon, alt, src.position_t_s, last) is None:
+                changes.update(lat_deg=lat, lon_deg=lon, alt_amsl_m=alt, rel_alt_m=rel, position_t_s=src.position_t_s)
             else:
                 changes.update(refused_fixes=s.refused_fixes + 1)  # never reaches a decision
         if src.positions != s.position_fixes:

@@ -1,11 +1,12 @@
 """Telemetry as the controller reads it, through real MAVSDK from the real stub: the stream
 rates it asks the vehicle for (and again after the link came back), MAVSDK's latest values read
-with the guard's count of fixes, and a UAV without a guard (a `udpout` URL) counted by MAVSDK's
+with the guard's fixes (which MAVSDK never sees), and a UAV without a guard (a `udpout` URL) counted by MAVSDK's
 own position stream. No MAVSDK subscription callback is dropped meanwhile."""
 
 from __future__ import annotations
 
 import asyncio
+import math
 from collections.abc import Callable
 
 import pytest
@@ -63,6 +64,9 @@ async def test_the_vehicle_is_asked_for_what_is_read_and_nothing_else_again_afte
         truth = fleet.state(2)
         assert abs(tel.lat_deg - truth.lat_deg) < 1e-6 and tel.connected and tel.health_ok
         assert tel.landed_state == "on_ground" and not tel.in_air and tel.home_lat_deg is not None
+        # the guard read those fixes off the wire and kept them from MAVSDK (nobody mirrors this link)
+        mavsdk_position = swarm._fc.links["uav2"]._reader._tel.position()  # type: ignore[attr-defined]
+        assert math.isnan(mavsdk_position.latitude_deg)
     assert mavsdk_link.dropped_callbacks() == 0
 
 

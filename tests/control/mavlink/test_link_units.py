@@ -60,6 +60,38 @@ async def _until(check, timeout_s: float = 5.0) -> None:  # type: ignore[no-unty
     await asyncio.wait_for(poll(), timeout_s)
 
 
+async def test_guard_reads_the_fixes_and_keeps_them_from_mavsdk_unless_mirrored(udp_ports):
+    (port,) = udp_ports(1)
+    clock = ManualClock()
+    guard = LinkGuard("uav1", 1, ("127.0.0.1", port), clock, positions_to_mavsdk=False)
+    inner = await guard.start()
+    loop = asyncio.get_running_loop()
+    vt, _ = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))
+    mt, mavsdk = await loop.create_datagram_endpoint(_Sink, local_addr=("127.0.0.1", 0))
+    px4 = mavlink2.MAVLink(None, srcSystem=1, srcComponent=1)
+    try:
+        mt.sendto(_pack(MAVSDK, MAVSDK.heartbeat_encode(6, 8, 0, 0, 4)), ("127.0.0.1", int(inner.rsplit(":", 1)[1])))
+        await asyncio.sleep(0.1)
+        heartbeat = _heartbeat(1, 1, 2)
+        vt.sendto(heartbeat, ("127.0.0.1", port))  # pins the vehicle
+        await _until(lambda: len(mavsdk.got) == 1)
+        gpi = _pack(px4, px4.global_position_int_encode(0, 444056000, 89463000, 50500, 500, 0, 0, 0, 0))
+        torn = bytearray(gpi)
+        torn[12] ^= 0xFF  # its checksum fails: no fix
+        vt.sendto(gpi, ("127.0.0.1", port))
+        vt.sendto(bytes(torn), ("127.0.0.1", port))
+        vt.sendto(gpi + heartbeat, ("127.0.0.1", port))  # two frames in one datagram: the heartbeat goes on alone
+        await _until(lambda: len(mavsdk.got) == 2)
+        await asyncio.sleep(0.2)
+        assert mavsdk.got == [heartbeat, heartbeat]
+        assert guard.positions == 2 and guard.position_t_s == clock.now_s()
+        assert guard.fix == pytest.approx((44.4056, 8.9463, 50.5, 0.5))
+    finally:
+        vt.close()
+        mt.close()
+        guard.close()
+
+
 async def test_guard_passes_one_ping_request_per_interval_and_counts_positions(udp_ports):
     (port,) = udp_ports(1)
     clock = ManualClock()
@@ -85,6 +117,7 @@ async def test_guard_passes_one_ping_request_per_interval_and_counts_positions(u
             vt.sendto(foreign, ("127.0.0.1", port))  # another sysid: dropped, never counted
         await _until(lambda: len(mavsdk.got) == 4)
         assert guard.positions == 3 and guard.position_t_s == clock.now_s()
+        assert guard.fix == pytest.approx((44.4056, 8.9463, 50.0, 0.0))  # read here, and passed on (the default)
         assert guard.news_wall_s == {0: 0.0}  # the vehicle's HEARTBEAT: a state's news; a fix is not
         assert guard.heartbeat_t_s == clock.now_s()  # and when it last went, in the controller's time
         request = _pack(MAVSDK, MAVSDK.ping_encode(1, 1, 0, 0))

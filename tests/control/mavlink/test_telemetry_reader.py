@@ -59,6 +59,7 @@ class Guard:
         self.position_t_s: float | None = None
         self.news_wall_s: dict[int, float] = {}
         self.heartbeat_t_s: float | None = None
+        self.fix: tuple[float, float, float, float] | None = None
 
 
 def _reader(source: Any) -> tuple[Reader, FakeTelemetry, ManualClock]:
@@ -154,3 +155,23 @@ def test_without_a_guard_no_heartbeat_time_is_claimed():
     for _ in range(3):
         assert reader.telemetry().heartbeat_t_s is None
         clock.advance(SLOW_WALL_S)
+
+
+def test_a_guarded_uavs_position_is_the_guards_fix_and_mavsdk_is_never_asked():
+    guard = Guard()
+    reader, tel, clock = _reader(guard)
+    assert reader.telemetry().position_t_s is None
+    guard.positions, guard.position_t_s, guard.fix = 1, 0.1, (44.4057, 8.9464, 55.0, 5.0)
+    clock.advance(0.125)
+    s = reader.telemetry()
+    assert (s.lat_deg, s.lon_deg, s.alt_amsl_m, s.rel_alt_m, s.position_t_s) == (44.4057, 8.9464, 55.0, 5.0, 0.1)
+    assert s.position_fixes == 1 and "position" not in tel.calls
+
+
+def test_without_a_guard_the_position_is_mavsdks():
+    source = SimpleNamespace(positions=0, position_t_s=None)
+    reader, tel, clock = _reader(source)
+    source.positions, source.position_t_s = 1, 0.1
+    clock.advance(0.125)
+    s = reader.telemetry()
+    assert (s.lat_deg, s.alt_amsl_m) == (44.4056, 50.0) and tel.calls["position"] == 1
