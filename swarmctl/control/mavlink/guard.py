@@ -26,9 +26,9 @@ MAVSDK's threads would parse. It notes when the last HEARTBEAT went (a link MAVS
 while heartbeats still pass is MAVSDK's loss, not the vehicle's silence) and when the last frame
 of each message a state getter reads from went (`news_wall_s`, telemetry.STATE_MSG_IDS):
 MAVSDK's latest value says what the UAV is doing, this says whether that is news (telemetry.py
-reads the two together). And it
-answers the commands a link awaits in `acks` (decide.acks) as soon as the vehicle's final ack
-for one it passed goes by: the future ends, or fails with `Refused` and the ack's MAV_RESULT.
+reads the two together). And it answers the commands a link awaits in `acks` (decide.acks) as
+soon as the vehicle's final ack for one it passed goes by: the future ends, or fails with
+`Refused` and the ack's MAV_RESULT.
 A guarded link sends its gotos and speed changes with no MAVSDK callback (quiet.py), so for
 them this is the only answer.
 """

@@ -1,8 +1,10 @@
 """A vehicle's position fix read off the wire, from its GLOBAL_POSITION_INT frame, by its guard.
 
-At 250 UAVs the fixes are 2,500 of the ~3,600 frames a second the vehicles send, and MAVSDK
-spends some 40-55 us of its threads' CPU on each frame it takes in (BENCHMARKS.md, "Positions
-read at the guard"). The guard sees every frame anyway, so it reads the fix itself and, unless a
+At 250 UAVs the fixes are 2,500 of the ~3,600 frames a second the vehicles send, and each one
+MAVSDK takes in costs its threads CPU for a getter nothing here needs to call: with the fixes
+kept from it, MAVSDK's threads took 10.6-10.8 % of a core in rounds instead of 15.7-16.8, and
+the controller 33.4-35.7 % instead of 40.6-43.8 (BENCHMARKS.md, "Positions read at the guard").
+The guard sees every frame anyway, so it reads the fix itself (1.8 us a frame) and, unless a
 ground station mirrors the link through MAVSDK, does not pass the frame on: nothing MAVSDK does
 for the shell needs it (its state getters come from other messages, telemetry.STATE_GETTERS; the
 gotos go out quietly, quiet.py). The values are MAVSDK's own conversion (telemetry_impl
