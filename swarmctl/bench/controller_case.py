@@ -296,9 +296,13 @@ async def fly(mission_path: str, control_port: int, stub_pids: list[int], rounds
     from ..control.clock import ScaledClock
     from ..control.mavlink import mavsdk_link
     from ..control.swarm import Swarm
+    from ..core import kernels
     from ..world import load_world
 
     round_exec.TRANSITION = "legacy"  # every goto of a round at once (see the module's docstring)
+    # the planner's kernels compiled (or their cache loaded) now: on a fresh clone the first case's
+    # compile ran in the idle window, 21 % of a core for 5 UAVs against 0.1 with the cache warm
+    kernels.warm()
     world = load_world(mission_path)
     settle_process()  # as run_flight does once the mission is loaded (`swarmctl run`)
     n = len(world.mission.uavs)
