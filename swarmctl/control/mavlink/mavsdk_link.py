@@ -353,16 +353,19 @@ class MavsdkHub:
         return len(self._instances)
 
     async def __aexit__(self, *exc: object) -> None:
-        for instance in self._instances:
-            instance.destroy()
-        self._instances.clear()
-        self._instance_of.clear()
+        # the vehicles' traffic stops first, then MAVSDK goes: MAVSDK has segfaulted when a message
+        # was processed while its plugins were being destroyed (MAVSDK PR #2721's kind; seen here
+        # once, in CI 2026-12-25, inside mavsdk_telemetry_destroy with the stub still streaming)
         for g in self._guards.values():
             g.close()
         self._guards.clear()
         if self._relay is not None:
             self._relay.close()
             self._relay = None
+        for instance in self._instances:
+            instance.destroy()
+        self._instances.clear()
+        self._instance_of.clear()
 
     async def connect(self) -> tuple[dict[str, UavLink], list[str]]:
         """Returns (links by UAV id, UAVs that never appeared). Raises SetupError when the
